@@ -1,0 +1,134 @@
+//! `reppo env ...`: the simulator on its own.
+
+use crate::util::{check_parent, load_sim_config};
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use rand::{Rng, SeedableRng};
+use reppo_ppo::io::write_atomic;
+use reppo_sim::{ObsMode, SceneDesc, SimRng, Trace, UavEnv};
+use std::path::PathBuf;
+
+/// Simulator subcommands.
+#[derive(Subcommand)]
+pub enum EnvCommand {
+    /// Print the complete default config of a scenario as TOML (to edit and pass back
+    /// with --config).
+    Config {
+        /// a, b or city.
+        #[arg(long, default_value = "a")]
+        scenario: String,
+    },
+    /// Render a top-down picture of one episode's start: layout, target, UAV, ray fan.
+    Render {
+        /// a, b or city.
+        #[arg(long)]
+        scenario: Option<String>,
+        /// A config TOML (see `reppo env config`); --scenario overrides its scenario.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Episode seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output PNG.
+        #[arg(long, default_value = "scene.png")]
+        out: PathBuf,
+    },
+    /// Fly one episode and write the scene and every step as JSON (schema in the
+    /// `reppo_sim::trace` docs and docs/TRACE.md).
+    Trace {
+        /// a, b or city.
+        #[arg(long)]
+        scenario: Option<String>,
+        /// A config TOML; --scenario overrides its scenario.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Episode seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Policy flying the UAV: `random` (uniform actions in [-1, 1]², seeded by --seed).
+        #[arg(long, default_value = "random")]
+        policy: String,
+        /// Output JSON.
+        #[arg(long, default_value = "trace.json")]
+        out: PathBuf,
+    },
+    /// Measure env steps per second with random actions.
+    Bench {
+        /// a, b or city.
+        #[arg(long, default_value = "b")]
+        scenario: String,
+        /// Environments stepped together.
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Seconds to measure.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs an env subcommand.
+pub fn run(cmd: EnvCommand) -> Result<()> {
+    match cmd {
+        EnvCommand::Config { scenario } => {
+            let cfg = load_sim_config(None, Some(&scenario))?;
+            print!("# reppo simulator config, scenario {}; every field shown is the default.\n# Edit and pass with --config FILE.toml. `layout_seed = N` fixes one layout.\n{}", cfg.scenario, cfg.to_toml());
+        }
+        EnvCommand::Render { scenario, config, seed, out } => {
+            let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
+            check_parent(&out)?;
+            let env = UavEnv::new(&cfg, seed);
+            let scene = SceneDesc::of(&env);
+            let title = format!("Scenario {} - seed {seed}", cfg.scenario);
+            let view = reppo_viz::SceneView::at_start(&scene, env.hits().to_vec(), title);
+            reppo_viz::render_scene(&scene, &view, &out)?;
+            eprintln!("wrote {}", out.display());
+        }
+        EnvCommand::Trace { scenario, config, seed, policy, out } => {
+            let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
+            check_parent(&out)?;
+            if policy != "random" {
+                bail!("unknown --policy `{policy}`: expected `random`");
+            }
+            let mut rng = SimRng::seed_from_u64(seed ^ 0x7ace);
+            let trace = Trace::record(&cfg, seed, "random", ObsMode::Absolute, |_| {
+                [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
+            });
+            let json = serde_json::to_vec_pretty(&trace).context("serialising the trace")?;
+            write_atomic(&out, &json).map_err(anyhow::Error::msg)?;
+            eprintln!(
+                "wrote {} ({} steps, {})",
+                out.display(),
+                trace.summary.length,
+                trace.summary.outcome.name()
+            );
+        }
+        EnvCommand::Bench { scenario, envs, threads, seconds, json } => {
+            if envs == 0 {
+                bail!("--envs must be >= 1");
+            }
+            if threads == 0 {
+                bail!("--threads must be >= 1");
+            }
+            if !(seconds.is_finite() && seconds > 0.0) {
+                bail!("--seconds must be > 0");
+            }
+            let cfg = load_sim_config(None, Some(&scenario))?;
+            let r = reppo_sim::bench::bench_env(&cfg, envs, threads, seconds, 0);
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!(
+                    "scenario {}: {:.0} env steps/s ({} envs, {} threads, {:.1} s, {} episodes, mean length {:.1})",
+                    r.scenario, r.steps_per_second, r.envs, r.threads, r.seconds, r.episodes, r.mean_episode_length
+                );
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,117 @@
+//! Adam with `torch.optim.Adam` semantics, and `clip_grad_norm_`.
+
+use crate::real::Real;
+use serde::{Deserialize, Serialize};
+
+/// Adam over one flat parameter buffer, matching `torch.optim.Adam` (no weight decay,
+/// no amsgrad) step for step:
+///
+/// ```text
+/// m = m + (1 - beta1) * (g - m)          (torch's lerp)
+/// v = beta2 * v + (1 - beta2) * g * g
+/// denom = sqrt(v) / sqrt(1 - beta2^t) + eps
+/// p = p - lr / (1 - beta1^t) * m / denom
+/// ```
+///
+/// The state (`m`, `v`, `step`) is public so it can be checkpointed and restored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Adam<T> {
+    /// Learning rate.
+    pub lr: f64,
+    /// First-moment decay (0.9).
+    pub beta1: f64,
+    /// Second-moment decay (0.999).
+    pub beta2: f64,
+    /// Denominator epsilon (1e-8).
+    pub eps: f64,
+    /// First moment, same layout as the parameters.
+    pub m: Vec<T>,
+    /// Second moment, same layout as the parameters.
+    pub v: Vec<T>,
+    /// Number of steps taken.
+    pub step: u64,
+}
+
+impl<T: Real> Adam<T> {
+    /// A fresh optimiser for `n` parameters with torch's default betas and epsilon.
+    pub fn new(n: usize, lr: f64) -> Self {
+        Self { lr, beta1: 0.9, beta2: 0.999, eps: 1e-8, m: vec![T::ZERO; n], v: vec![T::ZERO; n], step: 0 }
+    }
+
+    /// One update of `params` with `grads`.
+    ///
+    /// # Panics
+    /// If the lengths differ from the optimiser's.
+    pub fn step(&mut self, params: &mut [T], grads: &[T]) {
+        assert_eq!(params.len(), self.m.len(), "Adam: params length");
+        assert_eq!(grads.len(), self.m.len(), "Adam: grads length");
+        self.step += 1;
+        // Bias corrections in f64, as torch computes them with Python floats.
+        let t = self.step as i32;
+        let bc1 = 1.0 - self.beta1.powi(t);
+        let bc2_sqrt = (1.0 - self.beta2.powi(t)).sqrt();
+        let w1 = T::from_f64(1.0 - self.beta1);
+        let (b2, w2) = (T::from_f64(self.beta2), T::from_f64(1.0 - self.beta2));
+        let step_size = T::from_f64(self.lr / bc1);
+        let (bc2_sqrt, eps) = (T::from_f64(bc2_sqrt), T::from_f64(self.eps));
+        for i in 0..params.len() {
+            let g = grads[i];
+            let m = self.m[i] + w1 * (g - self.m[i]);
+            let v = b2 * self.v[i] + w2 * g * g;
+            self.m[i] = m;
+            self.v[i] = v;
+            let denom = v.sqrt() / bc2_sqrt + eps;
+            params[i] -= step_size * (m / denom);
+        }
+    }
+}
+
+/// Scales `grads` in place so their global L2 norm is at most `max_norm`, like
+/// `torch.nn.utils.clip_grad_norm_` (coefficient `max_norm / (norm + 1e-6)`, applied only when
+/// below 1). Returns the norm before clipping.
+///
+/// The sum of squares runs sequentially in index order, accumulated in `f64`, so the result
+/// is bit-for-bit reproducible.
+pub fn clip_grad_norm<T: Real>(grads: &mut [T], max_norm: f64) -> f64 {
+    let total = grads.iter().fold(0.0f64, |s, g| s + g.to_f64() * g.to_f64()).sqrt();
+    let coef = max_norm / (total + 1e-6);
+    if coef < 1.0 {
+        let c = T::from_f64(coef);
+        grads.iter_mut().for_each(|g| *g *= c);
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn adam_matches_hand_computed_steps() {
+        let mut opt = Adam::<f64>::new(2, 0.1);
+        let mut p = vec![1.0, -2.0];
+        // Step 1: m = 0.1 g, v = 0.001 g^2, m_hat = g, v_hat = g^2: p -= lr * g / (|g| + eps).
+        opt.step(&mut p, &[0.5, -4.0]);
+        assert!((p[0] - (1.0 - 0.1 * 0.5 / (0.5 + 1e-8))).abs() < 1e-12);
+        assert!((p[1] - (-2.0 + 0.1 * 4.0 / (4.0 + 1e-8))).abs() < 1e-12);
+        // Step 2 with g = 1 on the first entry, by the formula.
+        let p0 = p[0];
+        opt.step(&mut p, &[1.0, 0.0]);
+        let m = 0.9 * 0.05 + 0.1 * 1.0;
+        let v = 0.999 * 0.00025 + 0.001 * 1.0;
+        let want = p0 - 0.1 / (1.0 - 0.81) * m / (v.sqrt() / (1.0 - 0.999f64 * 0.999).sqrt() + 1e-8);
+        assert!((p[0] - want).abs() < 1e-12, "{} vs {want}", p[0]);
+        assert_eq!(opt.step, 2);
+    }
+
+    #[test]
+    fn clip_grad_norm_scales_only_above_max() {
+        let mut g = vec![3.0f32, 4.0];
+        assert!((clip_grad_norm(&mut g, 10.0) - 5.0).abs() < 1e-12);
+        assert_eq!(g, vec![3.0, 4.0]);
+        let n = clip_grad_norm(&mut g, 1.0);
+        assert!((n - 5.0).abs() < 1e-12);
+        let after = (g[0] * g[0] + g[1] * g[1]).sqrt();
+        assert!((after - 1.0).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,221 @@
+//! A GRU cell with exactly PyTorch's `nn.GRU` convention, so weights map 1:1.
+//!
+//! Gate blocks are stacked in the order `r, z, n` along the first axis of
+//! `weight_ih` (`[3H, in]`), `weight_hh` (`[3H, H]`), `bias_ih` and `bias_hh` (`[3H]`):
+//!
+//! ```text
+//! r  = sigmoid(W_ir x + b_ir + W_hr h + b_hr)
+//! z  = sigmoid(W_iz x + b_iz + W_hz h + b_hz)
+//! n  = tanh(W_in x + b_in + r * (W_hn h + b_hn))
+//! h' = (1 - z) * n + z * h
+//! ```
+//!
+//! The input projection `gi = x W_ih^T + b_ih` does not depend on `h`, so a sequence computes
+//! it for all `T * B` rows in one GEMM ([`GruCell::input_linear`]); only the recurrent
+//! product `gh = h W_hh^T + b_hh` runs per step ([`GruCell::step`]).
+
+use crate::linear::Linear;
+use crate::real::Real;
+
+/// A GRU cell: shapes and offsets into a flat parameter buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GruCell {
+    /// Input features.
+    pub input: usize,
+    /// Hidden size `H`.
+    pub hidden: usize,
+    /// Offset of `weight_ih` `[3H, input]`.
+    pub w_ih: usize,
+    /// Offset of `weight_hh` `[3H, H]`.
+    pub w_hh: usize,
+    /// Offset of `bias_ih` `[3H]`.
+    pub b_ih: usize,
+    /// Offset of `bias_hh` `[3H]`.
+    pub b_hh: usize,
+}
+
+impl GruCell {
+    /// The input projection as a Linear layer `input -> 3H`.
+    pub fn input_linear(&self) -> Linear {
+        Linear { in_dim: self.input, out_dim: 3 * self.hidden, weight: self.w_ih, bias: self.b_ih }
+    }
+
+    /// The recurrent projection as a Linear layer `H -> 3H`.
+    pub fn hidden_linear(&self) -> Linear {
+        Linear { in_dim: self.hidden, out_dim: 3 * self.hidden, weight: self.w_hh, bias: self.b_hh }
+    }
+
+    /// One step for `b` rows.
+    ///
+    /// `gi` (`[b, 3H]`) is the precomputed input projection; `h_prev` (`[b, H]`) the previous
+    /// state. Writes `gh = h_prev W_hh^T + b_hh` and the gates `[r | z | n]` (both `[b, 3H]`,
+    /// kept for the backward pass) and the new state `h_out` (`[b, H]`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn step<T: Real>(&self, params: &[T], gi: &[T], h_prev: &[T], gh: &mut [T], gates: &mut [T], h_out: &mut [T], b: usize) {
+        let hs = self.hidden;
+        self.hidden_linear().forward(params, h_prev, gh, b);
+        // Row by row, with the gate blocks split into equal-length slices so the loop has no
+        // bounds checks and vectorises.
+        let rows = gi.chunks_exact(3 * hs).zip(gh.chunks_exact(3 * hs)).zip(gates.chunks_exact_mut(3 * hs));
+        for (((gi, gh), g), (hp, ho)) in rows.zip(h_prev.chunks_exact(hs).zip(h_out.chunks_exact_mut(hs))).take(b) {
+            let (gi_r, gi) = gi.split_at(hs);
+            let (gi_z, gi_n) = gi.split_at(hs);
+            let (gh_r, gh) = gh.split_at(hs);
+            let (gh_z, gh_n) = gh.split_at(hs);
+            let (g_r, g) = g.split_at_mut(hs);
+            let (g_z, g_n) = g.split_at_mut(hs);
+            for j in 0..hs {
+                let r = (gi_r[j] + gh_r[j]).sigmoid();
+                let z = (gi_z[j] + gh_z[j]).sigmoid();
+                let n = (gi_n[j] + r * gh_n[j]).tanh();
+                g_r[j] = r;
+                g_z[j] = z;
+                g_n[j] = n;
+                ho[j] = (T::ONE - z) * n + z * hp[j];
+            }
+        }
+    }
+
+    /// Backward of one [`step`](Self::step), except the recurrent weight gradient.
+    ///
+    /// `dh` is the gradient w.r.t. `h_out`. Overwrites `dgi` (`[b, 3H]`, gradient w.r.t. the
+    /// input projection) and `dgh` (`[b, 3H]`, gradient w.r.t. the recurrent projection), and
+    /// `dh_prev` (`[b, H]`) with the gradient w.r.t. `h_prev`.
+    ///
+    /// Neither weight gradient is accumulated here: they do not feed back into the recursion,
+    /// so a sequence keeps every step's `dgi` / `dgh` and does each as ONE GEMM over all
+    /// `T * B` rows afterwards (`input_linear().backward(..)` and
+    /// `hidden_linear().backward_params(h_prev_all, dgh_all, ..)`), which is much faster than
+    /// `T` thin products.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_backward<T: Real>(
+        &self,
+        params: &[T],
+        gh: &[T],
+        gates: &[T],
+        h_prev: &[T],
+        dh: &[T],
+        dgi: &mut [T],
+        dgh: &mut [T],
+        dh_prev: &mut [T],
+        b: usize,
+    ) {
+        let hs = self.hidden;
+        for row in 0..b {
+            let o3 = row * 3 * hs;
+            let o1 = row * hs;
+            for j in 0..hs {
+                let (r, z, n) = (gates[o3 + j], gates[o3 + hs + j], gates[o3 + 2 * hs + j]);
+                let d = dh[o1 + j];
+                let hp = h_prev[o1 + j];
+                // h' = (1 - z) n + z h
+                let dn = d * (T::ONE - z);
+                let dz = d * (hp - n);
+                // n = tanh(a_n), a_n = gi_n + r * gh_n
+                let da_n = dn * (T::ONE - n * n);
+                let dr = da_n * gh[o3 + 2 * hs + j];
+                let da_r = dr * r * (T::ONE - r);
+                let da_z = dz * z * (T::ONE - z);
+                dgi[o3 + j] = da_r;
+                dgi[o3 + hs + j] = da_z;
+                dgi[o3 + 2 * hs + j] = da_n;
+                dgh[o3 + j] = da_r;
+                dgh[o3 + hs + j] = da_z;
+                dgh[o3 + 2 * hs + j] = da_n * r;
+            }
+        }
+        // dh_prev = dgh W_hh, then the direct path through `z * h`.
+        self.hidden_linear().backward_input(params, &dgh[..b * 3 * hs], dh_prev, b);
+        for row in 0..b {
+            for j in 0..hs {
+                dh_prev[row * hs + j] += dh[row * hs + j] * gates[row * 3 * hs + hs + j];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
+
+    fn cell(input: usize, hidden: usize) -> GruCell {
+        let w_ih = 0;
+        let w_hh = w_ih + 3 * hidden * input;
+        let b_ih = w_hh + 3 * hidden * hidden;
+        let b_hh = b_ih + 3 * hidden;
+        GruCell { input, hidden, w_ih, w_hh, b_ih, b_hh }
+    }
+
+    /// Runs `steps` steps from `h0` and returns the final state.
+    fn unroll(c: &GruCell, p: &[f64], xs: &[f64], h0: &[f64], b: usize, steps: usize) -> Vec<f64> {
+        let hs = c.hidden;
+        let mut h = h0.to_vec();
+        for t in 0..steps {
+            let x = &xs[t * b * c.input..(t + 1) * b * c.input];
+            let mut gi = vec![0.0; b * 3 * hs];
+            c.input_linear().forward(p, x, &mut gi, b);
+            let (mut gh, mut g, mut out) = (vec![0.0; b * 3 * hs], vec![0.0; b * 3 * hs], vec![0.0; b * hs]);
+            c.step(p, &gi, &h, &mut gh, &mut g, &mut out, b);
+            h = out;
+        }
+        h
+    }
+
+    #[test]
+    fn gru_matches_hand_computed_formula() {
+        // in = 1, H = 1: weight_ih = [w_ir, w_iz, w_in], weight_hh = [w_hr, w_hz, w_hn].
+        let c = cell(1, 1);
+        let p = [0.5, -0.3, 0.8, 0.2, 0.7, -0.6, 0.1, 0.05, -0.2, 0.3, -0.1, 0.4];
+        let (x, h) = (1.5f64, -0.4f64);
+        let sig = |v: f64| 1.0 / (1.0 + (-v).exp());
+        let r = sig(0.5 * x + 0.1 + 0.2 * h + 0.3);
+        let z = sig(-0.3 * x + 0.05 + 0.7 * h - 0.1);
+        let n = (0.8 * x - 0.2 + r * (-0.6 * h + 0.4)).tanh();
+        let want = (1.0 - z) * n + z * h;
+        let got = unroll(&c, &p, &[x], &[h], 1, 1);
+        assert!((got[0] - want).abs() < 1e-15, "{} vs {want}", got[0]);
+    }
+
+    #[test]
+    fn gru_gradients_match_finite_differences_through_three_steps() {
+        let (input, hs, b, steps) = (3, 4, 2, 3);
+        let c = cell(input, hs);
+        let np = c.b_hh + 3 * hs;
+        let p = rand_vec(np, 21);
+        let xs = rand_vec(steps * b * input, 22);
+        let h0 = rand_vec(b * hs, 23);
+        let w = rand_vec(b * hs, 24);
+        let loss = |p: &[f64], xs: &[f64], h0: &[f64]| {
+            unroll(&c, p, xs, h0, b, steps).iter().zip(&w).map(|(a, b)| a * b).sum::<f64>()
+        };
+        // Forward keeping every step's cache.
+        let n3 = b * 3 * hs;
+        let mut hsv = vec![h0.clone()];
+        let (mut gis, mut ghs, mut gts) = (vec![], vec![], vec![]);
+        for t in 0..steps {
+            let mut gi = vec![0.0; n3];
+            c.input_linear().forward(&p, &xs[t * b * input..(t + 1) * b * input], &mut gi, b);
+            let (mut gh, mut g, mut out) = (vec![0.0; n3], vec![0.0; n3], vec![0.0; b * hs]);
+            c.step(&p, &gi, &hsv[t], &mut gh, &mut g, &mut out, b);
+            gis.push(gi);
+            ghs.push(gh);
+            gts.push(g);
+            hsv.push(out);
+        }
+        let mut grads = vec![0.0; np];
+        let mut dh = w.clone();
+        let mut dxs = vec![0.0; xs.len()];
+        for t in (0..steps).rev() {
+            let (mut dgi, mut dgh, mut dhp) = (vec![0.0; n3], vec![0.0; n3], vec![0.0; b * hs]);
+            c.step_backward(&p, &ghs[t], &gts[t], &hsv[t], &dh, &mut dgi, &mut dgh, &mut dhp, b);
+            c.hidden_linear().backward_params(&hsv[t], &dgh, &mut grads, b);
+            let x = &xs[t * b * input..(t + 1) * b * input];
+            c.input_linear().backward(&p, x, &dgi, Some(&mut dxs[t * b * input..(t + 1) * b * input]), &mut grads, b);
+            dh = dhp;
+        }
+        assert_grad_close(&grads, &fd_grad(&p, |p| loss(p, &xs, &h0)), 1e-7);
+        assert_grad_close(&dxs, &fd_grad(&xs, |x| loss(&p, x, &h0)), 1e-7);
+        assert_grad_close(&dh, &fd_grad(&h0, |h| loss(&p, &xs, h)), 1e-7);
+    }
+}

@@ -1,0 +1,75 @@
+//! reppo-nn: a small, hand-written, verified network engine for the RE-PPO actor-critic.
+//!
+//! It knows nothing of reinforcement learning: layers with batched forward and backward
+//! passes ([`Linear`], [`Activation`], [`GruCell`], [`Mlp`]), the [`ActorCritic`] model
+//! built from a [`NetConfig`], the [`DiagGaussian`] policy head, [`Adam`] and
+//! [`clip_grad_norm`]. Everything is generic over [`Real`] (`f32` for training, `f64` for the
+//! finite-difference checks). Matrices are row-major `[rows, features]`; every product goes
+//! through `matrixmultiply`, and whatever is not sequential is batched into one GEMM (all
+//! `T * B` rows through the MLPs and the GRU input projection; only the recurrent product
+//! runs per time step).
+//!
+//! # Parameter layout
+//!
+//! All parameters live in one flat buffer ([`ActorCritic::params`]); gradients use the same
+//! layout. [`ActorCritic::tensors`] names each tensor exactly as a PyTorch module's
+//! `state_dict` would, in this order (`P = perception`, `S = state`, `H = gru`, `A` the
+//! action dimension, `F` the body output width, `a_i`/`c_i` actor/critic widths):
+//!
+//! | name | shape | module |
+//! |---|---|---|
+//! | `perception.{0,2,..}.weight` / `.bias` | `[P_i, P_{i-1}]` / `[P_i]`, `P_{-1} = ray_dim` | `nn.Sequential(Linear, ReLU, Linear, ReLU, ..)` |
+//! | `state.{0,2,..}.weight` / `.bias` | `[S_i, S_{i-1}]` / `[S_i]`, `S_{-1} = state_dim` | same |
+//! | `gru.weight_ih_l0` | `[3H, P_last + S_last]` (blocks `r, z, n`) | `nn.GRU(P_last + S_last, H)` |
+//! | `gru.weight_hh_l0` | `[3H, H]` | |
+//! | `gru.bias_ih_l0`, `gru.bias_hh_l0` | `[3H]` | |
+//! | `mlp.{0,2,..}.weight` / `.bias` (MLP body instead of the three above) | `[M_i, M_{i-1}]`, `M_{-1} = obs_dim` | `nn.Sequential(Linear, ReLU, ..)` |
+//! | `actor.{0,2,..,2k}.weight` / `.bias` | `[a_i, a_{i-1}]`, `a_{-1} = F`, last `[A, a_{k-1}]` | `nn.Sequential(Linear, Tanh, .., Linear)` |
+//! | `critic.{0,2,..,2k}.weight` / `.bias` | `[c_i, c_{i-1}]`, last `[1, c_{k-1}]` | same |
+//! | `log_std` | `[A]` | `nn.Parameter` |
+//!
+//! With the default (paper) configuration: `perception.0.weight [128, 60]`,
+//! `perception.2.weight [64, 128]`, `state.0.weight [128, 4]`, `state.2.weight [64, 128]`,
+//! `gru.weight_ih_l0 [384, 128]`, `gru.weight_hh_l0 [384, 128]`, `actor.0.weight [64, 128]`,
+//! `actor.2.weight [64, 64]`, `actor.4.weight [2, 64]`, `critic.0.weight [64, 128]`,
+//! `critic.2.weight [64, 64]`, `critic.4.weight [1, 64]`, `log_std [2]`: 149 061 scalars.
+//!
+//! The observation is `[ray_dim rays | state_dim state]`; the OMI body concatenates
+//! perception features first. `bench/pytorch/golden.py` builds the same model in PyTorch and
+//! `tests/torch_golden.rs` checks outputs, gradients and Adam steps against it.
+#![warn(missing_docs)]
+
+pub mod activation;
+pub mod adam;
+pub mod bench;
+pub mod config;
+pub mod distribution;
+pub mod gemm;
+pub mod gru;
+pub mod init;
+pub mod linear;
+pub mod mlp;
+pub mod model;
+pub mod params;
+pub mod real;
+#[cfg(test)]
+mod testutil;
+
+pub use activation::Activation;
+pub use adam::{clip_grad_norm, Adam};
+pub use config::{Body, NetConfig};
+pub use distribution::DiagGaussian;
+pub use gru::GruCell;
+pub use linear::Linear;
+pub use mlp::{Mlp, MlpCache};
+pub use model::{ActorCritic, SeqCache, StepWorkspace};
+pub use params::TensorInfo;
+pub use real::Real;
+
+/// Errors from building a network.
+#[derive(Debug, thiserror::Error)]
+pub enum NetError {
+    /// The configuration cannot describe a network.
+    #[error("invalid network config: {0}")]
+    InvalidConfig(String),
+}

@@ -1,0 +1,95 @@
+//! A fully connected layer `y = x W^T + b` over a batch of rows.
+
+use crate::gemm::{gemm, MatRef};
+use crate::real::Real;
+
+/// A Linear layer: a view into a flat parameter buffer, holding only shapes and offsets.
+///
+/// The weight is stored as PyTorch stores it, `[out, in]` row-major, at `weight`; the bias
+/// `[out]` at `bias`. Inputs and outputs are row-major `[batch, features]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Linear {
+    /// Input features.
+    pub in_dim: usize,
+    /// Output features.
+    pub out_dim: usize,
+    /// Offset of the weight in the parameter buffer.
+    pub weight: usize,
+    /// Offset of the bias in the parameter buffer.
+    pub bias: usize,
+}
+
+impl Linear {
+    /// Number of scalars in the weight.
+    pub fn weight_len(&self) -> usize {
+        self.in_dim * self.out_dim
+    }
+
+    /// `y[n, out] = x[n, in] W^T + b`; `y` is overwritten.
+    pub fn forward<T: Real>(&self, params: &[T], x: &[T], y: &mut [T], n: usize) {
+        let w = &params[self.weight..self.weight + self.weight_len()];
+        let b = &params[self.bias..self.bias + self.out_dim];
+        gemm(n, self.in_dim, self.out_dim, T::ONE, MatRef::rows(x, self.in_dim), MatRef::rows_t(w, self.in_dim), T::ZERO, y);
+        for row in y[..n * self.out_dim].chunks_exact_mut(self.out_dim) {
+            row.iter_mut().zip(b).for_each(|(y, b)| *y += *b);
+        }
+    }
+
+    /// Backward pass given the forward input `x` and the output gradient `dy[n, out]`.
+    ///
+    /// Accumulates `dW += dy^T x` and `db += sum_rows dy` into `grads` (same layout as the
+    /// parameters), and, when `dx` is given, overwrites it with `dy W` (`[n, in]`).
+    pub fn backward<T: Real>(&self, params: &[T], x: &[T], dy: &[T], dx: Option<&mut [T]>, grads: &mut [T], n: usize) {
+        self.backward_params(x, dy, grads, n);
+        if let Some(dx) = dx {
+            self.backward_input(params, dy, dx, n);
+        }
+    }
+
+    /// The parameter half of [`backward`](Self::backward): `dW += dy^T x`, `db += sum_rows dy`.
+    pub fn backward_params<T: Real>(&self, x: &[T], dy: &[T], grads: &mut [T], n: usize) {
+        let (i, o) = (self.in_dim, self.out_dim);
+        gemm(o, n, i, T::ONE, MatRef::rows_t(dy, o), MatRef::rows(x, i), T::ONE, &mut grads[self.weight..self.weight + o * i]);
+        // Rows are summed in order, so the result is deterministic.
+        let db = &mut grads[self.bias..self.bias + o];
+        for row in dy[..n * o].chunks_exact(o) {
+            db.iter_mut().zip(row).for_each(|(g, d)| *g += *d);
+        }
+    }
+
+    /// The input half of [`backward`](Self::backward): overwrites `dx` with `dy W`.
+    pub fn backward_input<T: Real>(&self, params: &[T], dy: &[T], dx: &mut [T], n: usize) {
+        let (i, o) = (self.in_dim, self.out_dim);
+        let w = &params[self.weight..self.weight + o * i];
+        gemm(n, o, i, T::ONE, MatRef::rows(dy, o), MatRef::rows(w, i), T::ZERO, dx);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
+
+    #[test]
+    fn linear_gradients_match_finite_differences() {
+        let (n, i, o) = (4, 5, 3);
+        let lin = Linear { in_dim: i, out_dim: o, weight: 2, bias: 2 + i * o };
+        let params = rand_vec(2 + i * o + o + 1, 1);
+        let x = rand_vec(n * i, 2);
+        let c = rand_vec(n * o, 3);
+        // Scalar loss L = sum(c * y); dL/dy = c.
+        let loss = |p: &[f64], x: &[f64]| {
+            let mut y = vec![0.0; n * o];
+            lin.forward(p, x, &mut y, n);
+            y.iter().zip(&c).map(|(a, b)| a * b).sum::<f64>()
+        };
+        let mut grads = vec![0.0; params.len()];
+        let mut dx = vec![0.0; n * i];
+        lin.backward(&params, &x, &c, Some(&mut dx), &mut grads, n);
+        assert_grad_close(&grads, &fd_grad(&params, |p| loss(p, &x)), 1e-7);
+        assert_grad_close(&dx, &fd_grad(&x, |x| loss(&params, x)), 1e-7);
+        // Parameters outside the layer get no gradient.
+        assert_eq!(grads[0], 0.0);
+        assert_eq!(grads[params.len() - 1], 0.0);
+    }
+}

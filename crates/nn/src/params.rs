@@ -1,0 +1,59 @@
+//! The flat parameter layout: one contiguous buffer, a table of named tensors into it.
+
+use serde::{Deserialize, Serialize};
+
+/// One named tensor inside a flat parameter buffer.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TensorInfo {
+    /// PyTorch `state_dict` key, e.g. `gru.weight_ih_l0`.
+    pub name: String,
+    /// Shape in PyTorch order (a Linear weight is `[out, in]`).
+    pub shape: Vec<usize>,
+    /// Offset of the first element in the flat buffer.
+    pub offset: usize,
+}
+
+impl TensorInfo {
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+    /// True for a tensor with no elements.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The element range of this tensor in the flat buffer.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.offset..self.offset + self.len()
+    }
+}
+
+/// Builds a [`TensorInfo`] table by appending tensors one after another.
+#[derive(Clone, Debug, Default)]
+pub struct LayoutBuilder {
+    tensors: Vec<TensorInfo>,
+    len: usize,
+}
+
+impl LayoutBuilder {
+    /// Appends a tensor and returns its offset.
+    pub fn push(&mut self, name: impl Into<String>, shape: &[usize]) -> usize {
+        let offset = self.len;
+        let info = TensorInfo { name: name.into(), shape: shape.to_vec(), offset };
+        self.len += info.len();
+        self.tensors.push(info);
+        offset
+    }
+    /// Total number of scalars so far.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// True when nothing has been pushed.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// The finished table.
+    pub fn finish(self) -> Vec<TensorInfo> {
+        self.tensors
+    }
+}

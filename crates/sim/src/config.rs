@@ -1,0 +1,556 @@
+//! The simulator's configuration: every number of `SPEC.md` as a field with that default.
+//!
+//! Parsed from TOML with unknown fields rejected; [`SimConfig::validate`] turns every
+//! invalid value into a [`ConfigError`] that names the field and the value, so no user
+//! input can make the simulator panic.
+
+use serde::{Deserialize, Serialize};
+
+/// Which world to fly in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScenarioKind {
+    /// A square arena bounded by four walls, nothing inside (paper's Scenario A).
+    A,
+    /// Arena A plus random cuboid pillars (paper's Scenario B).
+    B,
+    /// Streets between box buildings, with trees (paper's section 4.4).
+    City,
+}
+
+impl ScenarioKind {
+    /// Parses `a`, `b` or `city` (case-insensitive).
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s.to_ascii_lowercase().as_str() {
+            "a" => Ok(Self::A),
+            "b" => Ok(Self::B),
+            "city" => Ok(Self::City),
+            _ => Err(ConfigError::new("scenario", s, "expected one of a, b, city")),
+        }
+    }
+    /// The lowercase name used in configs and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::A => "a",
+            Self::B => "b",
+            Self::City => "city",
+        }
+    }
+}
+
+impl std::fmt::Display for ScenarioKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Which of the paper's three step-wise rewards (eqs. 22-24) are summed (Tables 4-5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "UPPERCASE")]
+pub enum RewardSet {
+    /// Avoidance + step + navigation (the paper's default).
+    Asn,
+    /// Avoidance + step.
+    As,
+    /// Avoidance + navigation.
+    An,
+    /// Step + navigation.
+    Sn,
+}
+
+impl RewardSet {
+    /// Parses `ASN`, `AS`, `AN` or `SN` (case-insensitive).
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s.to_ascii_uppercase().as_str() {
+            "ASN" => Ok(Self::Asn),
+            "AS" => Ok(Self::As),
+            "AN" => Ok(Self::An),
+            "SN" => Ok(Self::Sn),
+            _ => Err(ConfigError::new("reward.set", s, "expected one of ASN, AS, AN, SN")),
+        }
+    }
+    /// The uppercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Asn => "ASN",
+            Self::As => "AS",
+            Self::An => "AN",
+            Self::Sn => "SN",
+        }
+    }
+    /// Whether the avoidance reward (eq. 22) counts.
+    pub fn avoidance(self) -> bool {
+        matches!(self, Self::Asn | Self::As | Self::An)
+    }
+    /// Whether the per-step reward (eq. 23) counts.
+    pub fn step(self) -> bool {
+        matches!(self, Self::Asn | Self::As | Self::Sn)
+    }
+    /// Whether the navigation reward (eq. 24) counts.
+    pub fn navigation(self) -> bool {
+        matches!(self, Self::Asn | Self::An | Self::Sn)
+    }
+}
+
+impl std::fmt::Display for RewardSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The walled square of Scenarios A and B.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArenaConfig {
+    /// Side length of the square arena, metres (walls on its border).
+    pub size: f32,
+}
+
+impl Default for ArenaConfig {
+    fn default() -> Self {
+        Self { size: 40.0 }
+    }
+}
+
+/// The random cuboid pillars of Scenario B.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PillarConfig {
+    /// Fewest pillars per layout.
+    pub min_count: u32,
+    /// Most pillars per layout.
+    pub max_count: u32,
+    /// Shortest pillar side, metres.
+    pub min_side: f32,
+    /// Longest pillar side, metres.
+    pub max_side: f32,
+}
+
+impl Default for PillarConfig {
+    fn default() -> Self {
+        Self { min_count: 4, max_count: 8, min_side: 1.5, max_side: 4.0 }
+    }
+}
+
+/// The city block of section 4.4.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CityConfig {
+    /// Side length of the square city, metres (walls on its border).
+    pub size: f32,
+    /// Nominal street width, metres; leftover width is shared among the streets.
+    pub street_width: f32,
+    /// Shortest building side, metres.
+    pub min_building: f32,
+    /// Longest building side, metres.
+    pub max_building: f32,
+    /// Spacing of candidate tree positions along each street edge, metres.
+    pub tree_spacing: f32,
+    /// Probability that a candidate tree position holds a tree.
+    pub tree_probability: f32,
+    /// Distance of tree centres from the building line, metres.
+    pub tree_setback: f32,
+    /// Smallest tree radius, metres.
+    pub min_tree_radius: f32,
+    /// Largest tree radius, metres.
+    pub max_tree_radius: f32,
+    /// Largest start-target distance, metres, so that 1000 steps can find the target.
+    pub max_target_distance: f32,
+}
+
+impl Default for CityConfig {
+    fn default() -> Self {
+        Self {
+            size: 120.0,
+            street_width: 10.0,
+            min_building: 8.0,
+            max_building: 20.0,
+            tree_spacing: 10.0,
+            tree_probability: 0.5,
+            tree_setback: 1.6,
+            min_tree_radius: 0.4,
+            max_tree_radius: 1.2,
+            max_target_distance: 35.0,
+        }
+    }
+}
+
+/// The UAV's body and motion limits (eq. 5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct UavConfig {
+    /// Radius of the UAV's disc, metres.
+    pub radius: f32,
+    /// Top speed C, metres per second (eq. 5).
+    pub max_speed: f32,
+    /// Largest heading change per step, degrees (eq. 5: pi/3).
+    pub max_turn_deg: f32,
+    /// Length of one decision step, seconds.
+    pub dt: f32,
+}
+
+impl Default for UavConfig {
+    fn default() -> Self {
+        Self { radius: 0.3, max_speed: 2.8, max_turn_deg: 60.0, dt: 1.0 }
+    }
+}
+
+/// The target ball.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TargetConfig {
+    /// Radius of the target, metres.
+    pub radius: f32,
+}
+
+impl Default for TargetConfig {
+    fn default() -> Self {
+        Self { radius: 0.5 }
+    }
+}
+
+/// Where starts and targets may be drawn.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpawnConfig {
+    /// Least distance from the start and from the target to any obstacle surface, metres.
+    pub clearance: f32,
+    /// Least start-target distance, metres.
+    pub min_distance: f32,
+    /// Rejection-sampling attempts before a layout is declared unable to place a spawn.
+    pub max_attempts: u32,
+}
+
+impl Default for SpawnConfig {
+    fn default() -> Self {
+        Self { clearance: 1.5, min_distance: 5.0, max_attempts: 2000 }
+    }
+}
+
+/// The ray perception sensor (ML-Agents' RayPerceptionSensor, as the paper used).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Number of rays, spread evenly over `[-half_fov_deg, +half_fov_deg]`.
+    pub rays: u32,
+    /// Half the fan's angle, degrees.
+    pub half_fov_deg: f32,
+    /// Ray length, metres; distances are reported divided by it.
+    pub length: f32,
+    /// Radius of each sphere cast, metres.
+    pub cast_radius: f32,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        Self { rays: 15, half_fov_deg: 70.0, length: 13.0, cast_radius: 0.5 }
+    }
+}
+
+/// Reward parameters (eqs. 22-25, Table 3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// Which rewards are summed.
+    pub set: RewardSet,
+    /// Safe distance L, metres.
+    pub safe_distance: f32,
+    /// Collision penalty factor lambda1.
+    pub lambda1: f32,
+    /// Per-step penalty lambda2.
+    pub lambda2: f32,
+    /// Navigation reward lambda3.
+    pub lambda3: f32,
+    /// Arrival threshold d_min on the UAV-target surface gap, metres.
+    pub d_min: f32,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            set: RewardSet::Asn,
+            safe_distance: 1.0,
+            lambda1: 1.0,
+            lambda2: 0.001,
+            lambda3: 1.0,
+            d_min: 0.1,
+        }
+    }
+}
+
+/// Episode rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EpisodeConfig {
+    /// Steps after which an episode is truncated (a timeout).
+    pub max_steps: u32,
+}
+
+impl Default for EpisodeConfig {
+    fn default() -> Self {
+        Self { max_steps: 1000 }
+    }
+}
+
+/// Everything the simulator needs, with `SPEC.md`'s values as defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// The world.
+    pub scenario: ScenarioKind,
+    /// When set, every episode uses the layout of this seed (spawns still vary).
+    pub layout_seed: Option<u64>,
+    /// Scenarios A and B.
+    pub arena: ArenaConfig,
+    /// Scenario B.
+    pub pillars: PillarConfig,
+    /// City.
+    pub city: CityConfig,
+    /// UAV body and motion.
+    pub uav: UavConfig,
+    /// Target ball.
+    pub target: TargetConfig,
+    /// Spawn rules.
+    pub spawn: SpawnConfig,
+    /// Ray sensor.
+    pub sensor: SensorConfig,
+    /// Rewards.
+    pub reward: RewardConfig,
+    /// Episode rules.
+    pub episode: EpisodeConfig,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self::for_scenario(ScenarioKind::A)
+    }
+}
+
+/// An invalid configuration value, naming the field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("invalid config field `{field}` = {value}: {reason}")]
+pub struct ConfigError {
+    /// Dotted path of the field, e.g. `sensor.rays`.
+    pub field: String,
+    /// The offending value as text.
+    pub value: String,
+    /// Why it is rejected.
+    pub reason: String,
+}
+
+impl ConfigError {
+    /// A new error for `field` holding `value`.
+    pub fn new(field: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+        Self { field: field.into(), value: value.to_string(), reason: reason.into() }
+    }
+}
+
+fn positive(field: &str, v: f32) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, v, "must be a finite number > 0"))
+    }
+}
+
+fn non_negative(field: &str, v: f32) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, v, "must be a finite number >= 0"))
+    }
+}
+
+fn finite(field: &str, v: f32) -> Result<(), ConfigError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, v, "must be finite"))
+    }
+}
+
+impl SimConfig {
+    /// The default configuration of a scenario.
+    pub fn for_scenario(scenario: ScenarioKind) -> Self {
+        Self {
+            scenario,
+            layout_seed: None,
+            arena: ArenaConfig::default(),
+            pillars: PillarConfig::default(),
+            city: CityConfig::default(),
+            uav: UavConfig::default(),
+            target: TargetConfig::default(),
+            spawn: SpawnConfig::default(),
+            sensor: SensorConfig::default(),
+            reward: RewardConfig::default(),
+            episode: EpisodeConfig::default(),
+        }
+    }
+
+    /// Parses TOML, rejecting unknown fields, and validates the result.
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        let cfg: SimConfig = toml::from_str(text)
+            .map_err(|e| ConfigError::new("(toml)", "", e.to_string().trim().to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The configuration as TOML (every field, so it can be edited).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("SimConfig always serialises")
+    }
+
+    /// Side length of the square world of this scenario, metres.
+    pub fn world_size(&self) -> f32 {
+        match self.scenario {
+            ScenarioKind::A | ScenarioKind::B => self.arena.size,
+            ScenarioKind::City => self.city.size,
+        }
+    }
+
+    /// Half the world's side: the scale of x and y in the observation.
+    pub fn half_size(&self) -> f32 {
+        0.5 * self.world_size()
+    }
+
+    /// Number of numbers in an observation: 4 per ray plus the 4 state values.
+    pub fn obs_dim(&self) -> usize {
+        4 * self.sensor.rays as usize + 4
+    }
+
+    /// Checks every value, naming the first invalid field. Also checks that the
+    /// scenario can actually place a start and a target (by generating a few layouts).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("arena.size", self.arena.size)?;
+        positive("uav.radius", self.uav.radius)?;
+        positive("uav.max_speed", self.uav.max_speed)?;
+        non_negative("uav.max_turn_deg", self.uav.max_turn_deg)?;
+        if self.uav.max_turn_deg > 180.0 {
+            return Err(ConfigError::new("uav.max_turn_deg", self.uav.max_turn_deg, "must be <= 180"));
+        }
+        positive("uav.dt", self.uav.dt)?;
+        positive("target.radius", self.target.radius)?;
+        non_negative("spawn.clearance", self.spawn.clearance)?;
+        non_negative("spawn.min_distance", self.spawn.min_distance)?;
+        if self.spawn.max_attempts == 0 {
+            return Err(ConfigError::new("spawn.max_attempts", 0, "must be >= 1"));
+        }
+        if self.sensor.rays == 0 {
+            return Err(ConfigError::new("sensor.rays", 0, "must be >= 1"));
+        }
+        if self.sensor.rays > 256 {
+            return Err(ConfigError::new("sensor.rays", self.sensor.rays, "must be <= 256"));
+        }
+        non_negative("sensor.half_fov_deg", self.sensor.half_fov_deg)?;
+        if self.sensor.half_fov_deg > 180.0 {
+            return Err(ConfigError::new("sensor.half_fov_deg", self.sensor.half_fov_deg, "must be <= 180"));
+        }
+        positive("sensor.length", self.sensor.length)?;
+        non_negative("sensor.cast_radius", self.sensor.cast_radius)?;
+        non_negative("reward.safe_distance", self.reward.safe_distance)?;
+        finite("reward.lambda1", self.reward.lambda1)?;
+        finite("reward.lambda2", self.reward.lambda2)?;
+        finite("reward.lambda3", self.reward.lambda3)?;
+        non_negative("reward.d_min", self.reward.d_min)?;
+        if self.episode.max_steps == 0 {
+            return Err(ConfigError::new("episode.max_steps", 0, "must be >= 1"));
+        }
+        let p = &self.pillars;
+        if p.min_count > p.max_count {
+            return Err(ConfigError::new("pillars.min_count", p.min_count, format!("must be <= pillars.max_count ({})", p.max_count)));
+        }
+        if p.max_count > 1000 {
+            return Err(ConfigError::new("pillars.max_count", p.max_count, "must be <= 1000"));
+        }
+        positive("pillars.min_side", p.min_side)?;
+        positive("pillars.max_side", p.max_side)?;
+        if p.min_side > p.max_side {
+            return Err(ConfigError::new("pillars.min_side", p.min_side, format!("must be <= pillars.max_side ({})", p.max_side)));
+        }
+        let c = &self.city;
+        positive("city.size", c.size)?;
+        positive("city.street_width", c.street_width)?;
+        positive("city.min_building", c.min_building)?;
+        positive("city.max_building", c.max_building)?;
+        if c.min_building > c.max_building {
+            return Err(ConfigError::new("city.min_building", c.min_building, format!("must be <= city.max_building ({})", c.max_building)));
+        }
+        positive("city.tree_spacing", c.tree_spacing)?;
+        if !(0.0..=1.0).contains(&c.tree_probability) {
+            return Err(ConfigError::new("city.tree_probability", c.tree_probability, "must be in [0, 1]"));
+        }
+        non_negative("city.tree_setback", c.tree_setback)?;
+        positive("city.min_tree_radius", c.min_tree_radius)?;
+        positive("city.max_tree_radius", c.max_tree_radius)?;
+        if c.min_tree_radius > c.max_tree_radius {
+            return Err(ConfigError::new("city.min_tree_radius", c.min_tree_radius, format!("must be <= city.max_tree_radius ({})", c.max_tree_radius)));
+        }
+        positive("city.max_target_distance", c.max_target_distance)?;
+        if self.scenario == ScenarioKind::City && c.max_target_distance < self.spawn.min_distance {
+            return Err(ConfigError::new(
+                "city.max_target_distance",
+                c.max_target_distance,
+                format!("must be >= spawn.min_distance ({})", self.spawn.min_distance),
+            ));
+        }
+        // The spawn rules must be satisfiable: try a few layouts for real.
+        crate::layout::check_spawnable(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_round_trips_through_toml() {
+        for s in [ScenarioKind::A, ScenarioKind::B, ScenarioKind::City] {
+            let cfg = SimConfig::for_scenario(s);
+            let back = SimConfig::from_toml(&cfg.to_toml()).unwrap();
+            assert_eq!(cfg, back);
+        }
+    }
+
+    #[test]
+    fn unknown_field_is_rejected_with_its_name() {
+        let err = SimConfig::from_toml("[sensor]\nrayz = 3\n").unwrap_err();
+        assert!(err.to_string().contains("rayz"), "{err}");
+    }
+
+    #[test]
+    fn invalid_values_name_the_field() {
+        let cases: Vec<(&str, Box<dyn Fn(&mut SimConfig)>)> = vec![
+            ("sensor.rays", Box::new(|c| c.sensor.rays = 0)),
+            ("sensor.length", Box::new(|c| c.sensor.length = -1.0)),
+            ("arena.size", Box::new(|c| c.arena.size = f32::NAN)),
+            ("uav.radius", Box::new(|c| c.uav.radius = 0.0)),
+            ("pillars.min_count", Box::new(|c| c.pillars.min_count = 9)),
+            ("episode.max_steps", Box::new(|c| c.episode.max_steps = 0)),
+            ("arena.size", Box::new(|c| c.arena.size = 3.0)),
+            ("pillars.max_side", Box::new(|c| c.pillars.max_side = 60.0)),
+        ];
+        for (field, mutate) in cases {
+            let mut cfg = SimConfig::for_scenario(ScenarioKind::B);
+            mutate(&mut cfg);
+            let err = cfg.validate().unwrap_err();
+            assert_eq!(err.field, field, "{err}");
+        }
+    }
+
+    #[test]
+    fn city_that_cannot_place_a_target_is_rejected() {
+        let mut cfg = SimConfig::for_scenario(ScenarioKind::City);
+        cfg.city.street_width = 2.0; // streets narrower than twice the clearance
+        let err = cfg.validate().unwrap_err();
+        assert!(err.field.starts_with("city") || err.field.starts_with("spawn"), "{err}");
+    }
+
+    #[test]
+    fn reward_sets_parse_and_select() {
+        assert_eq!(RewardSet::parse("as").unwrap(), RewardSet::As);
+        assert!(!RewardSet::As.navigation() && RewardSet::As.avoidance() && RewardSet::As.step());
+        assert!(!RewardSet::Sn.avoidance());
+        assert!(!RewardSet::An.step());
+        assert!(RewardSet::parse("X").is_err());
+    }
+}

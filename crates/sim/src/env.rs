@@ -1,0 +1,488 @@
+//! One UAV episode: reset from a seed, step under eq. 5, detect contact along the swept
+//! segment, and score the step with eqs. 22-25.
+
+use crate::config::{ScenarioKind, SimConfig};
+use crate::geometry::{cast_arena_walls, cast_circle, wrap_angle, PreparedShape, Vec2};
+use crate::layout::Layout;
+use crate::rng::{derive_seed, uniform, SimRng};
+use crate::sensor::{HitKind, RayHit, RaySensor};
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+use std::f32::consts::PI;
+
+/// How an episode stands after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum Outcome {
+    /// Still flying.
+    Running = 0,
+    /// Reached the target (terminal).
+    Success = 1,
+    /// Touched an obstacle (terminal).
+    Collision = 2,
+    /// Reached the step limit (a truncation, not a termination).
+    Timeout = 3,
+}
+
+impl Outcome {
+    /// Lowercase name as written in CSV and JSON files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Running => "running",
+            Outcome::Success => "success",
+            Outcome::Collision => "collision",
+            Outcome::Timeout => "timeout",
+        }
+    }
+}
+
+/// The three step-wise rewards of one step, each already multiplied by its lambda and
+/// zero when the configured [`crate::RewardSet`] leaves it out, so they sum to the reward.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RewardComponents {
+    /// Eq. 22: `lambda1 * min(min_i d_i - L, 0)`, or `-lambda1 * L` on collision.
+    pub avoidance: f32,
+    /// Eq. 23: `-lambda2`.
+    pub step: f32,
+    /// Eq. 24: `lambda3` on arrival.
+    pub navigation: f32,
+}
+
+impl RewardComponents {
+    /// Eq. 25: the sum.
+    pub fn total(&self) -> f32 {
+        self.avoidance + self.step + self.navigation
+    }
+}
+
+/// The UAV's kinematic state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position, metres.
+    pub pos: Vec2,
+    /// Heading, radians in `[-pi, pi)`, counter-clockwise from +x.
+    pub heading: f32,
+    /// Speed set by the last action, metres per second (0 at reset).
+    pub speed: f32,
+}
+
+/// What one step produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// Eq. 25's reward.
+    pub reward: f32,
+    /// Its components.
+    pub components: RewardComponents,
+    /// Success or collision: do not bootstrap.
+    pub terminated: bool,
+    /// Step limit reached without termination: bootstrap from the final observation.
+    pub truncated: bool,
+    /// How the episode stands.
+    pub outcome: Outcome,
+}
+
+/// Which state part the observation carries (eq. 6 or DRPAR's eqs. 19-20).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObsMode {
+    /// `(x, y, v, theta)` in world coordinates (eq. 6).
+    #[default]
+    Absolute,
+    /// `(x - x0, y - y0, v, wrap(theta - theta0))` relative to the episode's start (DRPAR).
+    Relative,
+}
+
+/// Clips an action component to `[-1, 1]`; NaN counts as 0 (hover / keep heading), so
+/// a broken policy cannot put NaN into the world.
+#[inline]
+pub fn clip_action(a: f32) -> f32 {
+    if a.is_nan() {
+        0.0
+    } else {
+        a.clamp(-1.0, 1.0)
+    }
+}
+
+/// One UAV world with its current episode.
+#[derive(Clone, Debug)]
+pub struct UavEnv {
+    cfg: SimConfig,
+    sensor: RaySensor,
+    layout: Layout,
+    target: Vec2,
+    start: Pose,
+    pose: Pose,
+    steps: u32,
+    episode_seed: u64,
+    hits: Vec<RayHit>,
+    // Scratch reused every step so the hot path does not allocate.
+    near: Vec<PreparedShape>,
+    marks: Vec<u32>,
+    epoch: u32,
+    max_turn: f32,
+}
+
+/// Sub-stream indices for [`derive_seed`]: an episode seed drives its layout and spawn
+/// through unrelated streams.
+const LAYOUT_STREAM: u64 = 1;
+const SPAWN_STREAM: u64 = 2;
+
+impl UavEnv {
+    /// A world for a validated `cfg`, reset to the episode of `episode_seed`.
+    pub fn new(cfg: &SimConfig, episode_seed: u64) -> Self {
+        let n = cfg.sensor.rays as usize;
+        let mut env = Self {
+            cfg: cfg.clone(),
+            sensor: RaySensor::new(&cfg.sensor),
+            layout: Layout::default(),
+            target: Vec2::default(),
+            start: Pose::default(),
+            pose: Pose::default(),
+            steps: 0,
+            episode_seed,
+            hits: vec![RayHit { kind: HitKind::Void, distance: 0.0 }; n],
+            near: Vec::new(),
+            marks: Vec::new(),
+            epoch: 0,
+            max_turn: cfg.uav.max_turn_deg.to_radians(),
+        };
+        env.reset(episode_seed);
+        env
+    }
+
+    /// Starts the episode of `episode_seed`: its layout (unless the config fixes a layout
+    /// seed), start, target and heading are pure functions of it.
+    pub fn reset(&mut self, episode_seed: u64) {
+        self.episode_seed = episode_seed;
+        let mut spawn_rng = SimRng::seed_from_u64(derive_seed(episode_seed, SPAWN_STREAM));
+        // A layout whose spawn fails (validation makes this rare) is redrawn from a
+        // derived seed, so the episode stays a pure function of its seed.
+        let mut placed = None;
+        for attempt in 0..64u64 {
+            let layout_seed = match self.cfg.layout_seed {
+                Some(s) if attempt == 0 => s,
+                Some(s) => derive_seed(s, attempt),
+                None => derive_seed(episode_seed, LAYOUT_STREAM + 16 * attempt),
+            };
+            if self.layout.regenerate(&self.cfg, layout_seed).is_err() {
+                continue;
+            }
+            if let Ok(p) = self.layout.sample_spawn(&self.cfg, &mut spawn_rng) {
+                placed = Some(p);
+                break;
+            }
+        }
+        let (start, target) = placed.expect("validated config could not place a spawn in 64 layouts");
+        let heading = uniform(&mut spawn_rng, -PI, PI);
+        self.target = target;
+        self.start = Pose { pos: start, heading, speed: 0.0 };
+        self.pose = self.start;
+        self.steps = 0;
+        self.sense();
+    }
+
+    fn sense(&mut self) {
+        let reach = self.sensor.length + self.sensor.cast_radius;
+        self.layout.gather(self.pose.pos, reach, &mut self.near, &mut self.marks, &mut self.epoch);
+        self.sensor.sense(
+            self.pose.pos,
+            self.pose.heading,
+            self.layout.half_size,
+            &self.near,
+            self.target,
+            self.cfg.target.radius,
+            &mut self.hits,
+        );
+    }
+
+    /// Applies `action` (eq. 5: turn, then move at the new speed for `dt`), detects
+    /// collision and arrival along the whole swept segment, senses, and scores the step.
+    /// Calling it after the episode ended is allowed and keeps scoring the final pose;
+    /// callers normally reset first.
+    pub fn step(&mut self, action: [f32; 2]) -> StepInfo {
+        let a0 = clip_action(action[0]);
+        let a1 = clip_action(action[1]);
+        let eta = 0.5 * (a0 + 1.0);
+        let heading = wrap_angle(self.pose.heading + a1 * self.max_turn);
+        let speed = eta * self.cfg.uav.max_speed;
+        let dist = speed * self.cfg.uav.dt;
+        let dir = Vec2::from_angle(heading);
+        let r = self.cfg.uav.radius;
+        let p0 = self.pose.pos;
+
+        // Time of first contact along the segment: walls, then every nearby obstacle.
+        self.layout.gather(p0, dist + r, &mut self.near, &mut self.marks, &mut self.epoch);
+        let mut t_col = cast_arena_walls(p0, dir, self.layout.half_size, r);
+        for o in &self.near {
+            if let Some(t) = o.cast_disc(p0, dir, r, t_col.min(dist)) {
+                t_col = t_col.min(t);
+            }
+        }
+        let reach = r + self.cfg.target.radius + self.cfg.reward.d_min;
+        let t_arr = cast_circle(p0 - self.target, dir, reach, dist);
+
+        let outcome = match t_arr {
+            Some(ta) if ta <= t_col => {
+                self.pose.pos = p0 + dir.scale(ta);
+                Outcome::Success
+            }
+            _ if t_col <= dist => {
+                self.pose.pos = p0 + dir.scale(t_col);
+                Outcome::Collision
+            }
+            _ => {
+                self.pose.pos = p0 + dir.scale(dist);
+                Outcome::Running
+            }
+        };
+        self.pose.heading = heading;
+        self.pose.speed = speed;
+        self.steps += 1;
+        self.sense();
+
+        let rw = &self.cfg.reward;
+        let set = rw.set;
+        let avoidance = if outcome == Outcome::Collision {
+            -rw.lambda1 * rw.safe_distance
+        } else {
+            let nearest = self
+                .hits
+                .iter()
+                .filter(|h| h.kind == HitKind::Obstacle)
+                .fold(f32::INFINITY, |m, h| m.min(h.distance));
+            if nearest.is_finite() {
+                rw.lambda1 * (nearest - rw.safe_distance).min(0.0)
+            } else {
+                0.0
+            }
+        };
+        let components = RewardComponents {
+            avoidance: if set.avoidance() { avoidance } else { 0.0 },
+            step: if set.step() { -rw.lambda2 } else { 0.0 },
+            navigation: if set.navigation() && outcome == Outcome::Success { rw.lambda3 } else { 0.0 },
+        };
+        let terminated = matches!(outcome, Outcome::Success | Outcome::Collision);
+        let truncated = !terminated && self.steps >= self.cfg.episode.max_steps;
+        StepInfo {
+            reward: components.total(),
+            components,
+            terminated,
+            truncated,
+            outcome: if truncated { Outcome::Timeout } else { outcome },
+        }
+    }
+
+    /// Writes the observation (eq. 6, or DRPAR's relative state) into `out`, which holds
+    /// [`SimConfig::obs_dim`] numbers:
+    ///
+    /// * `out[4k..4k+4]` for ray `k` (see [`RaySensor`] for the order): eq. 2's
+    ///   `(void, obstacle, target, d)` with `d` the distance over the ray length;
+    /// * `out[4n..4n+4]`: `(x / H, y / H, v / C, theta / pi)` with `H` half the world's
+    ///   side and `C` the top speed; in [`ObsMode::Relative`] `x, y, theta` are replaced
+    ///   by `x - x0`, `y - y0`, `wrap(theta - theta0)` of the episode's start.
+    pub fn observe(&self, mode: ObsMode, out: &mut [f32]) {
+        let n = self.hits.len();
+        self.sensor.encode(&self.hits, &mut out[..4 * n]);
+        let h = self.layout.half_size;
+        let p = self.pose;
+        let (x, y, th) = match mode {
+            ObsMode::Absolute => (p.pos.x, p.pos.y, p.heading),
+            ObsMode::Relative => (
+                p.pos.x - self.start.pos.x,
+                p.pos.y - self.start.pos.y,
+                wrap_angle(p.heading - self.start.heading),
+            ),
+        };
+        out[4 * n] = x / h;
+        out[4 * n + 1] = y / h;
+        out[4 * n + 2] = p.speed / self.cfg.uav.max_speed;
+        out[4 * n + 3] = th / PI;
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+    /// The current episode's layout.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+    /// The target's centre.
+    pub fn target(&self) -> Vec2 {
+        self.target
+    }
+    /// The episode's start pose.
+    pub fn start(&self) -> Pose {
+        self.start
+    }
+    /// The current pose.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+    /// Steps taken in this episode.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+    /// The seed of the current episode.
+    pub fn episode_seed(&self) -> u64 {
+        self.episode_seed
+    }
+    /// The latest ray readings (after reset or the last step).
+    pub fn hits(&self) -> &[RayHit] {
+        &self.hits
+    }
+    /// The sensor.
+    pub fn sensor(&self) -> &RaySensor {
+        &self.sensor
+    }
+    /// The scenario.
+    pub fn scenario(&self) -> ScenarioKind {
+        self.cfg.scenario
+    }
+
+    /// Puts the running episode back at `pose` after `steps` steps (checkpoint restore);
+    /// the start, target and layout are those of the episode's seed.
+    pub fn restore_progress(&mut self, pose: Pose, steps: u32) {
+        self.pose = pose;
+        self.steps = steps;
+        self.sense();
+    }
+
+    /// Places the UAV and target by hand (tests and figures). The layout is kept.
+    pub fn set_state(&mut self, start: Pose, target: Vec2) {
+        self.start = start;
+        self.pose = start;
+        self.target = target;
+        self.steps = 0;
+        self.sense();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::RewardSet;
+
+    fn env_a() -> UavEnv {
+        UavEnv::new(&SimConfig::for_scenario(ScenarioKind::A), 1)
+    }
+
+    #[test]
+    fn eq5_turns_then_moves() {
+        let mut env = env_a();
+        env.set_state(Pose { pos: Vec2::new(0.0, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(15.0, 15.0));
+        // Full speed, full left turn (+60 degrees): moves 2.8 m along 60 degrees.
+        env.step([1.0, 1.0]);
+        let p = env.pose();
+        assert!((p.heading - PI / 3.0).abs() < 1e-6);
+        assert!((p.speed - 2.8).abs() < 1e-6);
+        assert!((p.pos.x - 1.4).abs() < 1e-5 && (p.pos.y - 2.8 * (PI / 3.0).sin()).abs() < 1e-5);
+        // Hover: a0 = -1 gives speed 0; out-of-range actions are clipped.
+        env.step([-5.0, 0.0]);
+        assert_eq!(env.pose().speed, 0.0);
+        assert!((env.pose().pos.x - 1.4).abs() < 1e-5);
+    }
+
+    #[test]
+    fn reward_components_match_hand_values() {
+        let mut env = env_a();
+        // 0.8 m from the east wall's inner surface once moved: the centre ray's sphere
+        // (r 0.5) touches the wall after 0.8 - 0.5 = 0.3 m... place at x = 19.2 heading +x.
+        env.set_state(Pose { pos: Vec2::new(16.4, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(-15.0, -15.0));
+        let info = env.step([1.0, 0.0]); // moves 2.8 m to x = 19.2
+        assert_eq!(info.outcome, Outcome::Running);
+        let d = 20.0 - 0.5 - 19.2; // 0.3 m
+        assert!((info.components.avoidance - (d - 1.0)).abs() < 1e-5, "{:?}", info.components);
+        assert!((info.components.step + 0.001).abs() < 1e-9);
+        assert_eq!(info.components.navigation, 0.0);
+        assert!((info.reward - (d - 1.0 - 0.001)).abs() < 1e-5);
+        // Next full-speed step hits the wall: collision, -lambda1 * L.
+        let info = env.step([1.0, 0.0]);
+        assert_eq!(info.outcome, Outcome::Collision);
+        assert!(info.terminated && !info.truncated);
+        assert_eq!(info.components.avoidance, -1.0);
+        assert!((env.pose().pos.x - 19.7).abs() < 1e-4, "stops on contact: {:?}", env.pose());
+    }
+
+    #[test]
+    fn arrival_pays_lambda3_and_terminates() {
+        let mut env = env_a();
+        env.set_state(Pose { pos: Vec2::new(0.0, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(3.5, 0.0));
+        // Reach = 0.3 + 0.5 + 0.1 = 0.9; passes through the target disc within 2.8 m.
+        let info = env.step([1.0, 0.0]);
+        assert_eq!(info.outcome, Outcome::Success);
+        assert!(info.terminated);
+        assert_eq!(info.components.navigation, 1.0);
+        assert!((env.pose().pos.x - 2.6).abs() < 1e-5);
+    }
+
+    #[test]
+    fn reward_sets_drop_components() {
+        for (set, a, s, n) in [
+            (RewardSet::Asn, true, true, true),
+            (RewardSet::As, true, true, false),
+            (RewardSet::An, true, false, true),
+            (RewardSet::Sn, false, true, true),
+        ] {
+            let mut cfg = SimConfig::for_scenario(ScenarioKind::A);
+            cfg.reward.set = set;
+            let mut env = UavEnv::new(&cfg, 3);
+            // Along the north wall: the left rays see it within L.
+            env.set_state(Pose { pos: Vec2::new(0.0, 19.0), heading: 0.0, speed: 0.0 }, Vec2::new(-15.0, 0.0));
+            let info = env.step([0.0, 0.0]);
+            assert_eq!(info.outcome, Outcome::Running);
+            assert_eq!(info.components.avoidance < 0.0, a, "{set:?}");
+            assert_eq!(info.components.step == -0.001, s, "{set:?}");
+            assert_eq!(info.components.navigation, 0.0);
+            env.set_state(Pose { pos: Vec2::new(0.0, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(2.0, 0.0));
+            let info = env.step([1.0, 0.0]);
+            assert_eq!(info.outcome, Outcome::Success);
+            assert_eq!(info.components.navigation == 1.0, n, "{set:?}");
+            assert!((info.reward - info.components.total()).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn truncates_at_exactly_max_steps() {
+        let mut env = env_a();
+        for i in 1..=1000 {
+            let info = env.step([-1.0, 0.0]); // hover forever
+            assert_eq!(info.truncated, i == 1000, "step {i}");
+            assert!(!info.terminated);
+            if i == 1000 {
+                assert_eq!(info.outcome, Outcome::Timeout);
+            }
+        }
+    }
+
+    #[test]
+    fn drpar_state_is_relative_to_start() {
+        let mut env = env_a();
+        env.set_state(Pose { pos: Vec2::new(4.0, -2.0), heading: 3.0, speed: 0.0 }, Vec2::new(-15.0, -15.0));
+        let mut rel = vec![0.0; 64];
+        let mut abs = vec![0.0; 64];
+        env.observe(ObsMode::Relative, &mut rel);
+        assert_eq!(&rel[60..], &[0.0, 0.0, 0.0, 0.0]);
+        env.step([0.0, 0.5]); // turn +30 deg (wraps past pi), 1.4 m
+        env.observe(ObsMode::Relative, &mut rel);
+        env.observe(ObsMode::Absolute, &mut abs);
+        let p = env.pose();
+        assert!((rel[60] - (p.pos.x - 4.0) / 20.0).abs() < 1e-6);
+        assert!((rel[61] - (p.pos.y + 2.0) / 20.0).abs() < 1e-6);
+        assert!((rel[62] - 0.5).abs() < 1e-6);
+        assert!((rel[63] - (PI / 6.0) / PI).abs() < 1e-5);
+        assert!((abs[63] - wrap_angle(3.0 + PI / 6.0) / PI).abs() < 1e-6);
+        assert_eq!(&rel[..60], &abs[..60]);
+    }
+
+    #[test]
+    fn regression_nan_action_is_treated_as_zero() {
+        let mut env = env_a();
+        let p0 = env.pose();
+        env.step([f32::NAN, f32::NAN]);
+        let p = env.pose();
+        assert!(p.pos.x.is_finite() && p.heading.is_finite());
+        assert!((p.speed - 1.4).abs() < 1e-6 && (p.heading - p0.heading).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,419 @@
+//! World layouts (Scenario A, Scenario B, City), drawn as pure functions of a seed, and
+//! the spawn rules for starts and targets.
+
+use crate::config::{ConfigError, ScenarioKind, SimConfig};
+use crate::geometry::{PreparedShape, Shape, Vec2};
+use crate::rng::{uniform, SimRng};
+use rand::SeedableRng;
+use std::f32::consts::PI;
+
+/// Cell side of the broad-phase grid, metres. About a building side, so a 13 m ray
+/// touches a handful of cells.
+const GRID_CELL: f32 = 8.0;
+
+/// The static obstacles of one episode inside the square world `[-half_size, half_size]²`,
+/// whose border is a wall.
+#[derive(Clone, Debug, Default)]
+pub struct Layout {
+    /// Half the side of the square world, metres.
+    pub half_size: f32,
+    /// Obstacles inside the walls (pillars, buildings, trees).
+    pub shapes: Vec<Shape>,
+    prepared: Vec<PreparedShape>,
+    grid: Option<Grid>,
+}
+
+/// A uniform grid over the world; each cell lists the shapes whose inflated bounding
+/// box overlaps it (compressed rows: `start[c]..start[c+1]` index `items`).
+#[derive(Clone, Debug, Default)]
+struct Grid {
+    n: usize,
+    origin: f32,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+/// Why a layout or spawn could not be produced.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LayoutError {
+    /// A pillar cannot fit inside the arena.
+    #[error("a pillar of bounding radius {0:.2} m does not fit in the arena")]
+    PillarTooLarge(f32),
+    /// Rejection sampling found no valid start or target.
+    #[error("no valid {what} found in {attempts} attempts")]
+    NoSpawn {
+        /// `start` or `target`.
+        what: &'static str,
+        /// Attempts made.
+        attempts: u32,
+    },
+}
+
+impl Layout {
+    /// Draws the layout of `cfg.scenario` for `seed`: the same seed always gives the
+    /// same layout.
+    pub fn generate(cfg: &SimConfig, seed: u64) -> Result<Self, LayoutError> {
+        let mut l = Layout::default();
+        l.regenerate(cfg, seed)?;
+        Ok(l)
+    }
+
+    /// As [`Layout::generate`], reusing this layout's allocations.
+    pub fn regenerate(&mut self, cfg: &SimConfig, seed: u64) -> Result<(), LayoutError> {
+        let mut rng = SimRng::seed_from_u64(seed);
+        self.half_size = cfg.half_size();
+        self.shapes.clear();
+        match cfg.scenario {
+            ScenarioKind::A => {}
+            ScenarioKind::B => self.draw_pillars(cfg, &mut rng)?,
+            ScenarioKind::City => self.draw_city(cfg, &mut rng),
+        }
+        self.prepared.clear();
+        self.prepared.extend(self.shapes.iter().map(Shape::prepare));
+        self.grid = None;
+        if self.shapes.len() > 16 {
+            let inflate = cfg.sensor.cast_radius.max(cfg.uav.radius);
+            self.grid = Some(Grid::build(&self.shapes, self.half_size, inflate));
+        }
+        Ok(())
+    }
+
+    fn draw_pillars(&mut self, cfg: &SimConfig, rng: &mut SimRng) -> Result<(), LayoutError> {
+        let p = &cfg.pillars;
+        let count = rng_count(rng, p.min_count, p.max_count);
+        let h = self.half_size;
+        for _ in 0..count {
+            let half = Vec2::new(
+                0.5 * uniform(rng, p.min_side, p.max_side),
+                0.5 * uniform(rng, p.min_side, p.max_side),
+            );
+            let yaw = uniform(rng, -PI, PI);
+            let bound = half.length();
+            if h - bound <= -h + bound {
+                return Err(LayoutError::PillarTooLarge(bound));
+            }
+            let center = Vec2::new(uniform(rng, -h + bound, h - bound), uniform(rng, -h + bound, h - bound));
+            self.shapes.push(Shape::Box { center, half, yaw });
+        }
+        Ok(())
+    }
+
+    fn draw_city(&mut self, cfg: &SimConfig, rng: &mut SimRng) {
+        let c = &cfg.city;
+        let xs = split_axis(c.size, c.street_width, c.min_building, c.max_building, rng);
+        let ys = split_axis(c.size, c.street_width, c.min_building, c.max_building, rng);
+        let off = -0.5 * c.size;
+        for &(x0, x1) in &xs {
+            for &(y0, y1) in &ys {
+                let center = Vec2::new(off + 0.5 * (x0 + x1), off + 0.5 * (y0 + y1));
+                let half = Vec2::new(0.5 * (x1 - x0), 0.5 * (y1 - y0));
+                self.shapes.push(Shape::Box { center, half, yaw: 0.0 });
+            }
+        }
+        // Trees stand along the street side of every building face.
+        let buildings = self.shapes.len();
+        for i in 0..buildings {
+            let Shape::Box { center, half, .. } = self.shapes[i] else { continue };
+            // (face midpoint offset, along-face axis, outward normal, face half length)
+            let faces = [
+                (Vec2::new(half.x, 0.0), Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0), half.y),
+                (Vec2::new(-half.x, 0.0), Vec2::new(0.0, 1.0), Vec2::new(-1.0, 0.0), half.y),
+                (Vec2::new(0.0, half.y), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0), half.x),
+                (Vec2::new(0.0, -half.y), Vec2::new(1.0, 0.0), Vec2::new(0.0, -1.0), half.x),
+            ];
+            for (mid, along, normal, len) in faces {
+                let slots = ((2.0 * len) / c.tree_spacing).floor() as i32;
+                for k in 0..slots.max(0) {
+                    let s = -len + c.tree_spacing * (k as f32 + 0.5) + (2.0 * len - slots as f32 * c.tree_spacing) * 0.5;
+                    let u: f32 = uniform(rng, 0.0, 1.0);
+                    let radius = uniform(rng, c.min_tree_radius, c.max_tree_radius);
+                    if u >= c.tree_probability {
+                        continue;
+                    }
+                    let pos = center + mid + along.scale(s) + normal.scale(c.tree_setback);
+                    let lim = self.half_size - radius;
+                    if pos.x.abs() < lim && pos.y.abs() < lim {
+                        self.shapes.push(Shape::Circle { center: pos, radius });
+                    }
+                }
+            }
+        }
+    }
+
+    /// The prepared shapes (same order as [`Layout::shapes`]).
+    pub fn prepared(&self) -> &[PreparedShape] {
+        &self.prepared
+    }
+
+    /// Appends to `out` every shape that may come within `radius` of `p` (a superset,
+    /// found through the grid when the layout has one). `marks`/`epoch` deduplicate
+    /// shapes registered in several cells without allocating.
+    pub fn gather(&self, p: Vec2, radius: f32, out: &mut Vec<PreparedShape>, marks: &mut Vec<u32>, epoch: &mut u32) {
+        out.clear();
+        let Some(g) = &self.grid else {
+            out.extend_from_slice(&self.prepared);
+            return;
+        };
+        if marks.len() != self.prepared.len() {
+            marks.clear();
+            marks.resize(self.prepared.len(), 0);
+            *epoch = 0;
+        }
+        *epoch = epoch.wrapping_add(1);
+        if *epoch == 0 {
+            marks.iter_mut().for_each(|m| *m = 0);
+            *epoch = 1;
+        }
+        let (c0x, c1x) = g.span(p.x - radius, p.x + radius);
+        let (c0y, c1y) = g.span(p.y - radius, p.y + radius);
+        for cy in c0y..=c1y {
+            for cx in c0x..=c1x {
+                let c = cy * g.n + cx;
+                for &i in &g.items[g.start[c] as usize..g.start[c + 1] as usize] {
+                    let m = &mut marks[i as usize];
+                    if *m != *epoch {
+                        *m = *epoch;
+                        out.push(self.prepared[i as usize]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Signed distance from `p` to the nearest obstacle surface, walls included.
+    pub fn clearance(&self, p: Vec2) -> f32 {
+        let wall = self.half_size - p.x.abs().max(p.y.abs());
+        self.prepared.iter().fold(wall, |d, s| d.min(s.signed_distance(p)))
+    }
+
+    /// Draws a start and a target by rejection sampling under `cfg.spawn` (and, in the
+    /// City, within `city.max_target_distance` of the start).
+    pub fn sample_spawn(&self, cfg: &SimConfig, rng: &mut SimRng) -> Result<(Vec2, Vec2), LayoutError> {
+        let sp = &cfg.spawn;
+        let lim = self.half_size - sp.clearance;
+        if lim <= 0.0 {
+            return Err(LayoutError::NoSpawn { what: "start", attempts: 0 });
+        }
+        let mut start = None;
+        for _ in 0..sp.max_attempts {
+            let p = Vec2::new(uniform(rng, -lim, lim), uniform(rng, -lim, lim));
+            if self.clearance(p) >= sp.clearance {
+                start = Some(p);
+                break;
+            }
+        }
+        let start = start.ok_or(LayoutError::NoSpawn { what: "start", attempts: sp.max_attempts })?;
+        let max_d = match cfg.scenario {
+            ScenarioKind::City => cfg.city.max_target_distance,
+            _ => f32::INFINITY,
+        };
+        let (lo_x, hi_x) = ((start.x - max_d).max(-lim), (start.x + max_d).min(lim));
+        let (lo_y, hi_y) = ((start.y - max_d).max(-lim), (start.y + max_d).min(lim));
+        for _ in 0..sp.max_attempts {
+            let t = Vec2::new(uniform(rng, lo_x, hi_x), uniform(rng, lo_y, hi_y));
+            let d = (t - start).length();
+            if d >= sp.min_distance && d <= max_d && self.clearance(t) >= sp.clearance {
+                return Ok((start, t));
+            }
+        }
+        Err(LayoutError::NoSpawn { what: "target", attempts: sp.max_attempts })
+    }
+}
+
+impl Grid {
+    fn build(shapes: &[Shape], half: f32, inflate: f32) -> Grid {
+        let n = ((2.0 * half) / GRID_CELL).ceil().max(1.0) as usize;
+        let mut g = Grid { n, origin: -half, start: vec![0; n * n + 1], items: Vec::new() };
+        // Two passes (count, then fill) give compressed rows without per-cell vectors.
+        let mut spans = Vec::with_capacity(shapes.len());
+        for s in shapes {
+            let (lo, hi) = s.aabb();
+            let (x0, x1) = g.span(lo.x - inflate, hi.x + inflate);
+            let (y0, y1) = g.span(lo.y - inflate, hi.y + inflate);
+            spans.push((x0, x1, y0, y1));
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    g.start[cy * n + cx + 1] += 1;
+                }
+            }
+        }
+        for c in 0..n * n {
+            g.start[c + 1] += g.start[c];
+        }
+        let mut fill = g.start.clone();
+        g.items = vec![0; g.start[n * n] as usize];
+        for (i, &(x0, x1, y0, y1)) in spans.iter().enumerate() {
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    let c = cy * n + cx;
+                    g.items[fill[c] as usize] = i as u32;
+                    fill[c] += 1;
+                }
+            }
+        }
+        g
+    }
+
+    /// Inclusive range of cell indices covering `[lo, hi]`, clamped to the grid.
+    fn span(&self, lo: f32, hi: f32) -> (usize, usize) {
+        let f = |v: f32| (((v - self.origin) / GRID_CELL).floor().max(0.0) as usize).min(self.n - 1);
+        (f(lo), f(hi))
+    }
+}
+
+fn rng_count(rng: &mut SimRng, lo: u32, hi: u32) -> u32 {
+    use rand::Rng;
+    rng.random_range(lo..=hi)
+}
+
+/// Splits `[0, size]` into alternating street / building intervals starting and ending
+/// with a street; returns the building intervals. Leftover width is spread over the
+/// streets so they stay about `street` wide.
+fn split_axis(size: f32, street: f32, bmin: f32, bmax: f32, rng: &mut SimRng) -> Vec<(f32, f32)> {
+    let mut widths = Vec::new();
+    let mut pos = street;
+    loop {
+        let room = size - pos - street;
+        if room < bmin {
+            break;
+        }
+        let w = uniform(rng, bmin, bmax.min(room));
+        widths.push(w);
+        pos += w + street;
+    }
+    let used: f32 = widths.iter().sum::<f32>() + street * (widths.len() as f32 + 1.0);
+    let extra = (size - used).max(0.0) / (widths.len() as f32 + 1.0);
+    let mut out = Vec::with_capacity(widths.len());
+    let mut x = street + extra;
+    for w in widths {
+        out.push((x, x + w));
+        x += w + street + extra;
+    }
+    out
+}
+
+/// Tries to draw layouts and spawns for a few seeds; used by config validation so a
+/// configuration that cannot place a start or a target is rejected up front.
+pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
+    let blame = |cfg: &SimConfig| -> ConfigError {
+        match cfg.scenario {
+            ScenarioKind::A => ConfigError::new(
+                "arena.size",
+                cfg.arena.size,
+                format!(
+                    "too small to place a start and a target {} m apart with {} m clearance (spawn.*)",
+                    cfg.spawn.min_distance, cfg.spawn.clearance
+                ),
+            ),
+            ScenarioKind::B => ConfigError::new(
+                "pillars.max_count",
+                cfg.pillars.max_count,
+                "pillars leave no room for a start and a target under the spawn rules (see also pillars.max_side, spawn.clearance)",
+            ),
+            ScenarioKind::City => ConfigError::new(
+                "city.street_width",
+                cfg.city.street_width,
+                "the city cannot place a start and a target on its streets under the spawn rules (see also spawn.clearance, city.max_target_distance)",
+            ),
+        }
+    };
+    if cfg.scenario == ScenarioKind::B {
+        let mut a = cfg.clone();
+        a.scenario = ScenarioKind::A;
+        check_spawnable(&a)?;
+    }
+    let seeds: Vec<u64> = match cfg.layout_seed {
+        Some(s) => vec![s],
+        None => (0..8).collect(),
+    };
+    for seed in seeds {
+        let layout = match Layout::generate(cfg, seed) {
+            Ok(l) => l,
+            Err(LayoutError::PillarTooLarge(b)) => {
+                return Err(ConfigError::new("pillars.max_side", cfg.pillars.max_side, format!("a pillar of bounding radius {b:.2} m does not fit in the arena")))
+            }
+            Err(_) => return Err(blame(cfg)),
+        };
+        let mut rng = SimRng::seed_from_u64(seed ^ 0x5eed);
+        if layout.sample_spawn(cfg, &mut rng).is_err() {
+            return Err(blame(cfg));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_layout() {
+        for s in [ScenarioKind::B, ScenarioKind::City] {
+            let cfg = SimConfig::for_scenario(s);
+            let a = Layout::generate(&cfg, 42).unwrap();
+            let b = Layout::generate(&cfg, 42).unwrap();
+            let c = Layout::generate(&cfg, 43).unwrap();
+            assert_eq!(a.shapes, b.shapes);
+            assert_ne!(a.shapes, c.shapes);
+        }
+    }
+
+    #[test]
+    fn pillar_counts_and_sizes_follow_config() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::B);
+        for seed in 0..500 {
+            let l = Layout::generate(&cfg, seed).unwrap();
+            assert!((4..=8).contains(&l.shapes.len()));
+            for s in &l.shapes {
+                let Shape::Box { center, half, .. } = *s else { panic!("pillars are boxes") };
+                assert!((0.75..=2.0).contains(&half.x) && (0.75..=2.0).contains(&half.y));
+                let (lo, hi) = s.aabb();
+                assert!(lo.x >= -20.0 && lo.y >= -20.0 && hi.x <= 20.0 && hi.y <= 20.0, "{center:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn city_has_buildings_and_trees_within_spec() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::City);
+        for seed in 0..50 {
+            let l = Layout::generate(&cfg, seed).unwrap();
+            let (mut boxes, mut trees) = (0, 0);
+            for s in &l.shapes {
+                match *s {
+                    Shape::Box { half, .. } => {
+                        boxes += 1;
+                        assert!(half.x >= 3.999 && half.x <= 10.001 && half.y >= 3.999 && half.y <= 10.001, "{half:?}");
+                    }
+                    Shape::Circle { radius, .. } => {
+                        trees += 1;
+                        assert!((0.4..=1.2).contains(&radius));
+                    }
+                }
+            }
+            assert!(boxes >= 9, "seed {seed}: {boxes} buildings");
+            assert!(trees >= 20, "seed {seed}: {trees} trees");
+        }
+    }
+
+    #[test]
+    fn grid_gather_is_a_superset_of_nearby_shapes() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::City);
+        let l = Layout::generate(&cfg, 7).unwrap();
+        let (mut out, mut marks, mut epoch) = (Vec::new(), Vec::new(), 0);
+        let mut rng = SimRng::seed_from_u64(1);
+        for _ in 0..500 {
+            let p = Vec2::new(uniform(&mut rng, -60.0, 60.0), uniform(&mut rng, -60.0, 60.0));
+            l.gather(p, 13.5, &mut out, &mut marks, &mut epoch);
+            for s in l.prepared() {
+                if s.signed_distance(p) <= 13.5 {
+                    assert!(out.contains(s), "missed a shape near {p:?}");
+                }
+            }
+            // no duplicates
+            for (i, a) in out.iter().enumerate() {
+                assert!(!out[i + 1..].contains(a));
+            }
+        }
+    }
+}

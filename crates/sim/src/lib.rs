@@ -1,0 +1,32 @@
+//! The RE-PPO UAV world (paper sections 2.1-2.3, 3.3, 4.1; project `SPEC.md`).
+//!
+//! A UAV at fixed altitude is a disc in the plane. Each step it turns and moves under
+//! eq. 5, senses with a fan of sphere-cast rays (eq. 2) and is scored by eqs. 22-25.
+//! Layouts (Scenario A, B, City) and spawns are pure functions of an episode seed.
+//!
+//! * [`SimConfig`]: every number, with the spec's defaults, strict TOML.
+//! * [`UavEnv`]: one episode; [`VecEnv`]: N of them into contiguous buffers on threads.
+//! * [`RaySensor`], [`Layout`], [`geometry`]: the world's parts.
+//! * [`Trace`]: a flown episode as data.
+//!
+//! This crate knows nothing of neural networks or pictures.
+#![warn(missing_docs)]
+
+pub mod bench;
+pub mod config;
+pub mod env;
+pub mod geometry;
+pub mod layout;
+pub mod rng;
+pub mod sensor;
+pub mod trace;
+pub mod vec_env;
+
+pub use config::{ConfigError, RewardSet, ScenarioKind, SimConfig};
+pub use env::{clip_action, ObsMode, Outcome, Pose, RewardComponents, StepInfo, UavEnv};
+pub use geometry::{Shape, Vec2};
+pub use layout::{Layout, LayoutError};
+pub use rng::{derive_seed, SimRng};
+pub use sensor::{HitKind, RayHit, RaySensor};
+pub use trace::{SceneDesc, Trace};
+pub use vec_env::{VecEnv, VecEnvSnapshot};

@@ -1,0 +1,174 @@
+//! The ray perception sensor: a fan of sphere casts and the paper's eq. 2 encoding.
+
+use crate::config::SensorConfig;
+use crate::geometry::{cast_arena_walls, cast_circle, PreparedShape, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// What a ray hit first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HitKind {
+    /// Nothing within the ray's length.
+    Void,
+    /// A wall, pillar, building or tree.
+    Obstacle,
+    /// The target ball.
+    Target,
+}
+
+/// One ray's reading.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RayHit {
+    /// What was hit first.
+    pub kind: HitKind,
+    /// Distance the cast sphere travelled before touching, metres (the ray length for
+    /// void). A sphere that already overlaps an obstacle at the UAV reports 0.
+    pub distance: f32,
+}
+
+/// A fan of `rays` sphere casts over `[-half_fov, +half_fov]` around the heading.
+///
+/// Ray `k` (0-based) points at `heading + offset[k]` with offsets increasing from
+/// `-half_fov` to `+half_fov` (counter-clockwise positive, so ray 0 is the rightmost
+/// and ray `rays - 1` the leftmost); with an odd count the middle ray looks straight ahead.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RaySensor {
+    offsets: Vec<f32>,
+    /// (cos, sin) of each offset, so a ray direction is one rotation of the heading.
+    rot: Vec<(f32, f32)>,
+    /// Ray length, metres.
+    pub length: f32,
+    /// Sphere-cast radius, metres.
+    pub cast_radius: f32,
+}
+
+impl RaySensor {
+    /// The sensor described by `cfg` (validated beforehand).
+    pub fn new(cfg: &SensorConfig) -> Self {
+        let n = cfg.rays as usize;
+        let half = cfg.half_fov_deg.to_radians();
+        let offsets: Vec<f32> = (0..n)
+            .map(|k| if n == 1 { 0.0 } else { -half + 2.0 * half * k as f32 / (n - 1) as f32 })
+            .collect();
+        let rot = offsets.iter().map(|a| (a.cos(), a.sin())).collect();
+        Self { offsets, rot, length: cfg.length, cast_radius: cfg.cast_radius }
+    }
+
+    /// Number of rays.
+    pub fn rays(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Angle of each ray relative to the heading, radians.
+    pub fn offsets(&self) -> &[f32] {
+        &self.offsets
+    }
+
+    /// Casts every ray from `pos` with heading `heading` against the arena walls
+    /// (`[-half_size, half_size]²`), the `obstacles` and the target disc, writing one
+    /// [`RayHit`] per ray into `out`. An obstacle in front of the target hides it.
+    pub fn sense(
+        &self,
+        pos: Vec2,
+        heading: f32,
+        half_size: f32,
+        obstacles: &[PreparedShape],
+        target: Vec2,
+        target_radius: f32,
+        out: &mut [RayHit],
+    ) {
+        let fwd = Vec2::from_angle(heading);
+        let r = self.cast_radius;
+        let target_rel = pos - target;
+        for (hit, &(c, s)) in out.iter_mut().zip(&self.rot) {
+            let dir = fwd.rotate_cs(c, s);
+            let mut best = self.length;
+            let mut kind = HitKind::Void;
+            let tw = cast_arena_walls(pos, dir, half_size, r);
+            if tw <= best {
+                best = tw;
+                kind = HitKind::Obstacle;
+            }
+            for o in obstacles {
+                if let Some(t) = o.cast_disc(pos, dir, r, best) {
+                    if t < best || kind == HitKind::Void {
+                        best = t;
+                        kind = HitKind::Obstacle;
+                    }
+                }
+            }
+            if let Some(t) = cast_circle(target_rel, dir, target_radius + r, best) {
+                if t < best || kind == HitKind::Void {
+                    best = t;
+                    kind = HitKind::Target;
+                }
+            }
+            *hit = RayHit { kind, distance: best };
+        }
+    }
+
+    /// Writes the paper's eq. 2 encoding of `hits`: 4 numbers per ray,
+    /// `(1,0,0,0)` void, `(0,1,0,d)` obstacle, `(0,0,1,d)` target, `d = distance / length`.
+    pub fn encode(&self, hits: &[RayHit], out: &mut [f32]) {
+        let inv = 1.0 / self.length;
+        for (h, o) in hits.iter().zip(out.chunks_exact_mut(4)) {
+            let d = (h.distance * inv).clamp(0.0, 1.0);
+            let v = match h.kind {
+                HitKind::Void => [1.0, 0.0, 0.0, 0.0],
+                HitKind::Obstacle => [0.0, 1.0, 0.0, d],
+                HitKind::Target => [0.0, 0.0, 1.0, d],
+            };
+            o.copy_from_slice(&v);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Shape;
+
+    fn sensor() -> RaySensor {
+        RaySensor::new(&SensorConfig::default())
+    }
+
+    #[test]
+    fn fan_is_fifteen_rays_ten_degrees_apart() {
+        let s = sensor();
+        assert_eq!(s.rays(), 15);
+        for k in 0..15 {
+            let deg = s.offsets()[k].to_degrees();
+            assert!((deg - (-70.0 + 10.0 * k as f32)).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn obstacle_in_front_of_target_is_reported() {
+        let s = sensor();
+        let pillar = Shape::Box { center: Vec2::new(4.0, 0.0), half: Vec2::new(0.5, 0.5), yaw: 0.0 }.prepare();
+        let mut hits = [RayHit { kind: HitKind::Void, distance: 0.0 }; 15];
+        s.sense(Vec2::new(0.0, 0.0), 0.0, 20.0, &[pillar], Vec2::new(8.0, 0.0), 0.5, &mut hits);
+        assert_eq!(hits[7].kind, HitKind::Obstacle);
+        assert!((hits[7].distance - 3.0).abs() < 1e-5);
+        // Without the pillar the centre ray sees the target at 8 - 0.5 - 0.5 = 7.
+        s.sense(Vec2::new(0.0, 0.0), 0.0, 20.0, &[], Vec2::new(8.0, 0.0), 0.5, &mut hits);
+        assert_eq!(hits[7].kind, HitKind::Target);
+        assert!((hits[7].distance - 7.0).abs() < 1e-5);
+        // The far-side rays see nothing within 13 m in a 40 m arena.
+        assert_eq!(hits[0].kind, HitKind::Void);
+        assert_eq!(hits[0].distance, 13.0);
+    }
+
+    #[test]
+    fn encoding_matches_eq_2() {
+        let s = sensor();
+        let hits = [
+            RayHit { kind: HitKind::Void, distance: 13.0 },
+            RayHit { kind: HitKind::Obstacle, distance: 6.5 },
+            RayHit { kind: HitKind::Target, distance: 1.3 },
+        ];
+        let mut out = [9.0; 12];
+        s.encode(&hits, &mut out);
+        assert_eq!(out, [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.1]);
+    }
+}

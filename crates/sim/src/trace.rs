@@ -1,0 +1,246 @@
+//! A flown episode as plain data: the scene and every step, in a documented JSON schema
+//! (`reppo env trace` writes it; a researcher loads it in Python with `json.load`).
+//!
+//! Schema `reppo-trace/1` (all lengths in metres, angles in radians, counter-clockwise
+//! from +x; a point is `{"x": .., "y": ..}`):
+//!
+//! ```text
+//! {
+//!   "schema": "reppo-trace/1",
+//!   "config": { ...the full simulator config... },
+//!   "episode_seed": u64,
+//!   "policy": "random" | ...,
+//!   "scene": {
+//!     "scenario": "a" | "b" | "city",
+//!     "half_size": f32,                      // the world is [-half_size, half_size]^2
+//!     "walls": [shape, ...],                 // the four border walls as 1 m thick boxes
+//!     "obstacles": [shape, ...],             // {"kind":"box","center","half","yaw"}
+//!                                            // or {"kind":"circle","center","radius"}
+//!     "target": {"center": point, "radius": f32},
+//!     "uav_radius": f32,
+//!     "sensor": {"rays": n, "offsets": [f32; n], "length": f32, "cast_radius": f32},
+//!     "start": {"pos": point, "heading": f32, "speed": f32}
+//!   },
+//!   "initial": {"pose": pose, "hits": [{"kind": "void"|"obstacle"|"target", "distance": f32}], "obs": [f32; 4n+4]},
+//!   "steps": [{
+//!     "t": 1-based step index,
+//!     "action": [a0, a1],                    // as given by the policy (before clipping)
+//!     "pose": pose after the step,
+//!     "hits": [...], "rays": [f32; 4n],      // eq. 2 encoding after the step
+//!     "obs": [f32; 4n+4],                    // full observation (absolute state, eq. 6)
+//!     "reward": f32,
+//!     "components": {"avoidance": f32, "step": f32, "navigation": f32},
+//!     "terminated": bool, "truncated": bool,
+//!     "outcome": "running" | "success" | "collision" | "timeout"
+//!   }, ...],
+//!   "summary": {"outcome": ..., "length": steps, "return": f32}
+//! }
+//! ```
+
+use crate::config::{ScenarioKind, SimConfig};
+use crate::env::{ObsMode, Outcome, Pose, RewardComponents, UavEnv};
+use crate::geometry::{Shape, Vec2};
+use crate::sensor::RayHit;
+use serde::{Deserialize, Serialize};
+
+/// Schema identifier written into every trace.
+pub const TRACE_SCHEMA: &str = "reppo-trace/1";
+
+/// The target ball.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TargetDesc {
+    /// Centre.
+    pub center: Vec2,
+    /// Radius.
+    pub radius: f32,
+}
+
+/// The sensor's geometry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorDesc {
+    /// Number of rays.
+    pub rays: usize,
+    /// Ray angles relative to the heading, radians, in observation order.
+    pub offsets: Vec<f32>,
+    /// Ray length.
+    pub length: f32,
+    /// Sphere-cast radius.
+    pub cast_radius: f32,
+}
+
+/// Everything static about an episode: what a picture or an analysis needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneDesc {
+    /// Scenario.
+    pub scenario: ScenarioKind,
+    /// Half the world's side.
+    pub half_size: f32,
+    /// Border walls as boxes 1 m thick just outside the world square.
+    pub walls: Vec<Shape>,
+    /// Obstacles inside.
+    pub obstacles: Vec<Shape>,
+    /// The target.
+    pub target: TargetDesc,
+    /// UAV disc radius.
+    pub uav_radius: f32,
+    /// Sensor geometry.
+    pub sensor: SensorDesc,
+    /// The episode's start pose.
+    pub start: Pose,
+}
+
+impl SceneDesc {
+    /// The scene of `env`'s current episode.
+    pub fn of(env: &UavEnv) -> Self {
+        let h = env.layout().half_size;
+        let t = 0.5;
+        let walls = vec![
+            Shape::Box { center: Vec2::new(h + t, 0.0), half: Vec2::new(t, h + 2.0 * t), yaw: 0.0 },
+            Shape::Box { center: Vec2::new(-h - t, 0.0), half: Vec2::new(t, h + 2.0 * t), yaw: 0.0 },
+            Shape::Box { center: Vec2::new(0.0, h + t), half: Vec2::new(h + 2.0 * t, t), yaw: 0.0 },
+            Shape::Box { center: Vec2::new(0.0, -h - t), half: Vec2::new(h + 2.0 * t, t), yaw: 0.0 },
+        ];
+        let cfg = env.config();
+        SceneDesc {
+            scenario: cfg.scenario,
+            half_size: h,
+            walls,
+            obstacles: env.layout().shapes.clone(),
+            target: TargetDesc { center: env.target(), radius: cfg.target.radius },
+            uav_radius: cfg.uav.radius,
+            sensor: SensorDesc {
+                rays: env.sensor().rays(),
+                offsets: env.sensor().offsets().to_vec(),
+                length: env.sensor().length,
+                cast_radius: env.sensor().cast_radius,
+            },
+            start: env.start(),
+        }
+    }
+}
+
+/// The UAV as seen at one instant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Pose.
+    pub pose: Pose,
+    /// Ray readings.
+    pub hits: Vec<RayHit>,
+    /// Observation (absolute state).
+    pub obs: Vec<f32>,
+}
+
+/// One step of a trace.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// 1-based step index.
+    pub t: u32,
+    /// Action as the policy gave it (the world clips it to `[-1, 1]`).
+    pub action: [f32; 2],
+    /// Pose after the step.
+    pub pose: Pose,
+    /// Ray readings after the step.
+    pub hits: Vec<RayHit>,
+    /// Eq. 2 encoding of the readings.
+    pub rays: Vec<f32>,
+    /// Full observation after the step (absolute state).
+    pub obs: Vec<f32>,
+    /// Reward.
+    pub reward: f32,
+    /// Its components.
+    pub components: RewardComponents,
+    /// Success or collision.
+    pub terminated: bool,
+    /// Timeout.
+    pub truncated: bool,
+    /// Outcome.
+    pub outcome: Outcome,
+}
+
+/// Totals of a traced episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraceSummary {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Steps.
+    pub length: u32,
+    /// Sum of rewards.
+    #[serde(rename = "return")]
+    pub ret: f32,
+}
+
+/// A whole flown episode (schema in the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// Always [`TRACE_SCHEMA`].
+    pub schema: String,
+    /// The simulator config.
+    pub config: SimConfig,
+    /// Seed of the episode.
+    pub episode_seed: u64,
+    /// Name of the policy that flew it.
+    pub policy: String,
+    /// The static scene.
+    pub scene: SceneDesc,
+    /// The state before the first step.
+    pub initial: Snapshot,
+    /// Every step.
+    pub steps: Vec<StepRecord>,
+    /// Totals.
+    pub summary: TraceSummary,
+}
+
+impl Trace {
+    /// Flies the episode of `episode_seed` with `policy` (called with the observation in
+    /// `mode`, returning an action) until it ends, recording every step.
+    pub fn record(
+        cfg: &SimConfig,
+        episode_seed: u64,
+        policy_name: &str,
+        mode: ObsMode,
+        mut policy: impl FnMut(&[f32]) -> [f32; 2],
+    ) -> Trace {
+        let mut env = UavEnv::new(cfg, episode_seed);
+        let d = cfg.obs_dim();
+        let n = env.sensor().rays();
+        let mut obs = vec![0.0; d];
+        let mut abs_obs = vec![0.0; d];
+        env.observe(ObsMode::Absolute, &mut abs_obs);
+        let initial = Snapshot { pose: env.pose(), hits: env.hits().to_vec(), obs: abs_obs.clone() };
+        let scene = SceneDesc::of(&env);
+        let mut steps = Vec::new();
+        let mut ret = 0.0;
+        loop {
+            env.observe(mode, &mut obs);
+            let action = policy(&obs);
+            let info = env.step(action);
+            ret += info.reward;
+            env.observe(ObsMode::Absolute, &mut abs_obs);
+            steps.push(StepRecord {
+                t: env.steps(),
+                action,
+                pose: env.pose(),
+                hits: env.hits().to_vec(),
+                rays: abs_obs[..4 * n].to_vec(),
+                obs: abs_obs.clone(),
+                reward: info.reward,
+                components: info.components,
+                terminated: info.terminated,
+                truncated: info.truncated,
+                outcome: info.outcome,
+            });
+            if info.terminated || info.truncated {
+                return Trace {
+                    schema: TRACE_SCHEMA.into(),
+                    config: cfg.clone(),
+                    episode_seed,
+                    policy: policy_name.into(),
+                    scene,
+                    initial,
+                    summary: TraceSummary { outcome: info.outcome, length: env.steps(), ret },
+                    steps,
+                };
+            }
+        }
+    }
+}
