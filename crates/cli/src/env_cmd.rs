@@ -79,7 +79,12 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             let cfg = load_sim_config(None, Some(&scenario))?;
             print!("# reppo simulator config, scenario {}; every field shown is the default.\n# Edit and pass with --config FILE.toml. `layout_seed = N` fixes one layout.\n{}", cfg.scenario, cfg.to_toml());
         }
-        EnvCommand::Render { scenario, config, seed, out } => {
+        EnvCommand::Render {
+            scenario,
+            config,
+            seed,
+            out,
+        } => {
             let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
             check_parent(&out)?;
             let env = UavEnv::new(&cfg, seed);
@@ -89,7 +94,13 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             reppo_viz::render_scene(&scene, &view, &out)?;
             eprintln!("wrote {}", out.display());
         }
-        EnvCommand::Trace { scenario, config, seed, policy, out } => {
+        EnvCommand::Trace {
+            scenario,
+            config,
+            seed,
+            policy,
+            out,
+        } => {
             let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
             check_parent(&out)?;
             if policy != "random" {
@@ -108,7 +119,13 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
                 trace.summary.outcome.name()
             );
         }
-        EnvCommand::Bench { scenario, envs, threads, seconds, json } => {
+        EnvCommand::Bench {
+            scenario,
+            envs,
+            threads,
+            seconds,
+            json,
+        } => {
             if envs == 0 {
                 bail!("--envs must be >= 1");
             }

@@ -3,7 +3,9 @@
 //! This binary only parses arguments and wires the crates together; the work lives in
 //! `reppo-sim` (the world), `reppo-viz` (pictures) and `reppo-ppo` (the learner).
 
+mod bench_cmd;
 mod env_cmd;
+mod train_cmd;
 mod util;
 
 use clap::{Parser, Subcommand};
@@ -21,12 +23,26 @@ enum Command {
     /// Inspect the simulator: print configs, render scenes, trace episodes, benchmark.
     #[command(subcommand)]
     Env(env_cmd::EnvCommand),
+    /// Train a policy; writes a run folder (config, metrics, episodes, checkpoints,
+    /// curves, evaluation, report).
+    Train(train_cmd::TrainArgs),
+    /// Evaluate a trained policy on held-out episodes; writes eval.json.
+    Eval(train_cmd::EvalArgs),
+    /// Draw flown episodes of a trained policy (4-frame figures and GIFs).
+    Render(train_cmd::RenderArgs),
+    /// Benchmarks: the network engine (W1, W2) and end-to-end training throughput.
+    #[command(subcommand)]
+    Bench(bench_cmd::BenchCommand),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Env(c) => env_cmd::run(c),
+        Command::Train(a) => train_cmd::train(a),
+        Command::Eval(a) => train_cmd::eval(a),
+        Command::Render(a) => train_cmd::render(a),
+        Command::Bench(c) => bench_cmd::run(c),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -10,8 +10,10 @@ use std::path::Path;
 pub fn load_sim_config(config: Option<&Path>, scenario: Option<&str>) -> Result<SimConfig> {
     let mut cfg = match config {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config file {}", path.display()))?;
-            let cfg: SimConfig = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim()))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read config file {}", path.display()))?;
+            let cfg: SimConfig = toml::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim()))?;
             cfg
         }
         None => SimConfig::for_scenario(ScenarioKind::A),
@@ -25,7 +27,9 @@ pub fn load_sim_config(config: Option<&Path>, scenario: Option<&str>) -> Result<
         }
     }
     match config {
-        Some(path) => cfg.validate().with_context(|| format!("in {}", path.display()))?,
+        Some(path) => cfg
+            .validate()
+            .with_context(|| format!("in {}", path.display()))?,
         None => cfg.validate()?,
     }
     Ok(cfg)

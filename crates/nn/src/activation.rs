@@ -20,7 +20,9 @@ impl Activation {
         match self {
             Activation::Identity => {}
             // A select (not a branch) so the loop vectorises; NaN maps to 0.
-            Activation::Relu => x.iter_mut().for_each(|v| *v = if *v > T::ZERO { *v } else { T::ZERO }),
+            Activation::Relu => x
+                .iter_mut()
+                .for_each(|v| *v = if *v > T::ZERO { *v } else { T::ZERO }),
             Activation::Tanh => x.iter_mut().for_each(|v| *v = v.tanh()),
         }
     }
@@ -31,8 +33,14 @@ impl Activation {
     pub fn backward<T: Real>(self, y: &[T], dy: &mut [T]) {
         match self {
             Activation::Identity => {}
-            Activation::Relu => dy.iter_mut().zip(y).for_each(|(d, y)| *d = if *y > T::ZERO { *d } else { T::ZERO }),
-            Activation::Tanh => dy.iter_mut().zip(y).for_each(|(d, y)| *d *= T::ONE - *y * *y),
+            Activation::Relu => dy
+                .iter_mut()
+                .zip(y)
+                .for_each(|(d, y)| *d = if *y > T::ZERO { *d } else { T::ZERO }),
+            Activation::Tanh => dy
+                .iter_mut()
+                .zip(y)
+                .for_each(|(d, y)| *d *= T::ONE - *y * *y),
         }
     }
 }
@@ -45,7 +53,10 @@ mod tests {
     #[test]
     fn activation_gradients_match_finite_differences() {
         // Values away from ReLU's kink so the central difference is exact.
-        let x: Vec<f64> = rand_vec(20, 4).into_iter().map(|v| if v.abs() < 0.05 { v + 0.2 } else { v }).collect();
+        let x: Vec<f64> = rand_vec(20, 4)
+            .into_iter()
+            .map(|v| if v.abs() < 0.05 { v + 0.2 } else { v })
+            .collect();
         let c = rand_vec(20, 5);
         for act in [Activation::Identity, Activation::Relu, Activation::Tanh] {
             let loss = |x: &[f64]| {

@@ -35,7 +35,15 @@ pub struct Adam<T> {
 impl<T: Real> Adam<T> {
     /// A fresh optimiser for `n` parameters with torch's default betas and epsilon.
     pub fn new(n: usize, lr: f64) -> Self {
-        Self { lr, beta1: 0.9, beta2: 0.999, eps: 1e-8, m: vec![T::ZERO; n], v: vec![T::ZERO; n], step: 0 }
+        Self {
+            lr,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            m: vec![T::ZERO; n],
+            v: vec![T::ZERO; n],
+            step: 0,
+        }
     }
 
     /// One update of `params` with `grads`.
@@ -73,7 +81,10 @@ impl<T: Real> Adam<T> {
 /// The sum of squares runs sequentially in index order, accumulated in `f64`, so the result
 /// is bit-for-bit reproducible.
 pub fn clip_grad_norm<T: Real>(grads: &mut [T], max_norm: f64) -> f64 {
-    let total = grads.iter().fold(0.0f64, |s, g| s + g.to_f64() * g.to_f64()).sqrt();
+    let total = grads
+        .iter()
+        .fold(0.0f64, |s, g| s + g.to_f64() * g.to_f64())
+        .sqrt();
     let coef = max_norm / (total + 1e-6);
     if coef < 1.0 {
         let c = T::from_f64(coef);
@@ -99,7 +110,8 @@ mod tests {
         opt.step(&mut p, &[1.0, 0.0]);
         let m = 0.9 * 0.05 + 0.1 * 1.0;
         let v = 0.999 * 0.00025 + 0.001 * 1.0;
-        let want = p0 - 0.1 / (1.0 - 0.81) * m / (v.sqrt() / (1.0 - 0.999f64 * 0.999).sqrt() + 1e-8);
+        let want =
+            p0 - 0.1 / (1.0 - 0.81) * m / (v.sqrt() / (1.0 - 0.999f64 * 0.999).sqrt() + 1e-8);
         assert!((p[0] - want).abs() < 1e-12, "{} vs {want}", p[0]);
         assert_eq!(opt.step, 2);
     }

@@ -65,15 +65,25 @@ fn time(iters: usize, flops: u64, mut f: impl FnMut()) -> Timing {
         .collect();
     ts.sort_by(f64::total_cmp);
     let median_s = ts[ts.len() / 2];
-    Timing { iters: ts.len(), median_s, min_s: ts[0], flops, gflops: flops as f64 / median_s / 1e9 }
+    Timing {
+        iters: ts.len(),
+        median_s,
+        min_s: ts[0],
+        flops,
+        gflops: flops as f64 / median_s / 1e9,
+    }
 }
 
 /// Deterministic pseudo-random inputs in [-1, 1) (a tiny LCG: no need for quality here).
 fn inputs(n: usize, seed: u64) -> Vec<f32> {
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (0..n)
         .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
         })
         .collect()
@@ -124,8 +134,16 @@ pub fn bench_w2(iters: usize) -> Timing {
 pub fn bench_all(w1_iters: usize, w2_iters: usize) -> NnBench {
     let w1 = bench_w1(w1_iters);
     let w2 = bench_w2(w2_iters);
-    let num_params = ActorCritic::<f32>::new(&NetConfig::default(), 0).expect("default config").num_params();
-    NnBench { w1_ms: w1.median_s * 1e3, w2_us: w2.median_s * 1e6, w1, w2, num_params }
+    let num_params = ActorCritic::<f32>::new(&NetConfig::default(), 0)
+        .expect("default config")
+        .num_params();
+    NnBench {
+        w1_ms: w1.median_s * 1e3,
+        w2_us: w2.median_s * 1e6,
+        w1,
+        w2,
+        num_params,
+    }
 }
 
 #[cfg(test)]

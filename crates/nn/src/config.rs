@@ -45,11 +45,17 @@ fn default_mlp() -> Vec<usize> {
 impl Body {
     /// The paper's OMI body: perception [128, 64], state [128, 64], GRU 128.
     pub fn omi_default() -> Self {
-        Body::Omi { perception: default_perception(), state: default_state(), gru: default_gru() }
+        Body::Omi {
+            perception: default_perception(),
+            state: default_state(),
+            gru: default_gru(),
+        }
     }
     /// The paper's non-OMI body: one MLP [128, 128].
     pub fn mlp_default() -> Self {
-        Body::Mlp { hidden: default_mlp() }
+        Body::Mlp {
+            hidden: default_mlp(),
+        }
     }
 }
 
@@ -109,11 +115,19 @@ impl NetConfig {
             return bad("actor/critic widths must be positive");
         }
         match &self.body {
-            Body::Omi { perception, state, gru } => {
+            Body::Omi {
+                perception,
+                state,
+                gru,
+            } => {
                 if self.ray_dim == 0 || self.state_dim == 0 {
                     return bad("the OMI body needs ray_dim > 0 and state_dim > 0");
                 }
-                if perception.is_empty() || state.is_empty() || perception.contains(&0) || state.contains(&0) {
+                if perception.is_empty()
+                    || state.is_empty()
+                    || perception.contains(&0)
+                    || state.contains(&0)
+                {
                     return bad("perception/state MLPs need at least one positive width");
                 }
                 if *gru == 0 {
@@ -146,6 +160,8 @@ mod tests {
         assert_eq!(partial.body, Body::mlp_default());
         assert_eq!(partial.actor, vec![64, 64]);
         assert!(serde_json::from_str::<NetConfig>(r#"{"bogus": 1}"#).is_err());
-        assert!(serde_json::from_str::<NetConfig>(r#"{"body": {"kind": "omi", "gru2": 3}}"#).is_err());
+        assert!(
+            serde_json::from_str::<NetConfig>(r#"{"body": {"kind": "omi", "gru2": 3}}"#).is_err()
+        );
     }
 }

@@ -30,7 +30,14 @@ impl DiagGaussian {
     /// d log_std` into `d_log_std`, and returns `log_prob`.
     ///
     /// `d/d mean = (a - mean) / sigma^2`, `d/d log_std = ((a - mean) / sigma)^2 - 1`.
-    pub fn log_prob_grad<T: Real>(mean: &[T], log_std: &[T], action: &[T], scale: T, d_mean: &mut [T], d_log_std: &mut [T]) -> T {
+    pub fn log_prob_grad<T: Real>(
+        mean: &[T],
+        log_std: &[T],
+        action: &[T],
+        scale: T,
+        d_mean: &mut [T],
+        d_log_std: &mut [T],
+    ) -> T {
         let c = T::from_f64(HALF_LN_2PI);
         let half = T::from_f64(0.5);
         let mut s = T::ZERO;
@@ -52,7 +59,9 @@ impl DiagGaussian {
 
     /// Accumulates `scale * d entropy / d log_std` (which is `scale` per dimension).
     pub fn entropy_grad<T: Real>(log_std: &[T], scale: T, d_log_std: &mut [T]) {
-        d_log_std[..log_std.len()].iter_mut().for_each(|d| *d += scale);
+        d_log_std[..log_std.len()]
+            .iter_mut()
+            .for_each(|d| *d += scale);
     }
 
     /// Writes `mean + exp(log_std) * eps`, `eps` standard normal, into `out`.

@@ -28,11 +28,19 @@ pub struct MatRef<'a, T> {
 impl<'a, T> MatRef<'a, T> {
     /// A row-major matrix with `cols` columns.
     pub fn rows(data: &'a [T], cols: usize) -> Self {
-        Self { data, rs: cols, cs: 1 }
+        Self {
+            data,
+            rs: cols,
+            cs: 1,
+        }
     }
     /// The transpose of a row-major matrix with `cols` columns.
     pub fn rows_t(data: &'a [T], cols: usize) -> Self {
-        Self { data, rs: 1, cs: cols }
+        Self {
+            data,
+            rs: 1,
+            cs: cols,
+        }
     }
 }
 
@@ -53,8 +61,14 @@ pub fn gemm<T: Real>(
     beta: T,
     c: &mut [T],
 ) {
-    assert!(a.data.len() >= extent(m, k, a.rs, a.cs), "gemm: A too short");
-    assert!(b.data.len() >= extent(k, n, b.rs, b.cs), "gemm: B too short");
+    assert!(
+        a.data.len() >= extent(m, k, a.rs, a.cs),
+        "gemm: A too short"
+    );
+    assert!(
+        b.data.len() >= extent(k, n, b.rs, b.cs),
+        "gemm: B too short"
+    );
     assert!(c.len() >= m * n, "gemm: C too short");
     if m == 0 || n == 0 {
         return;
@@ -97,7 +111,16 @@ mod tests {
         let a: Vec<f64> = (0..6).map(|i| i as f64 + 1.0).collect(); // 2x3
         let b: Vec<f64> = (0..12).map(|i| (i as f64) * 0.5 - 2.0).collect(); // 3x4
         let mut c = vec![0.0; 8];
-        gemm(2, 3, 4, 1.0, MatRef::rows(&a, 3), MatRef::rows(&b, 4), 0.0, &mut c);
+        gemm(
+            2,
+            3,
+            4,
+            1.0,
+            MatRef::rows(&a, 3),
+            MatRef::rows(&b, 4),
+            0.0,
+            &mut c,
+        );
         for i in 0..2 {
             for j in 0..4 {
                 let want: f64 = (0..3).map(|p| a[i * 3 + p] * b[p * 4 + j]).sum();
@@ -106,7 +129,16 @@ mod tests {
         }
         // A^T (3x2 stored) times A (2x3): uses the transposed view.
         let mut g = vec![1.0; 9];
-        gemm(3, 2, 3, 1.0, MatRef::rows_t(&a, 3), MatRef::rows(&a, 3), 1.0, &mut g);
+        gemm(
+            3,
+            2,
+            3,
+            1.0,
+            MatRef::rows_t(&a, 3),
+            MatRef::rows(&a, 3),
+            1.0,
+            &mut g,
+        );
         for i in 0..3 {
             for j in 0..3 {
                 let want: f64 = 1.0 + (0..2).map(|p| a[p * 3 + i] * a[p * 3 + j]).sum::<f64>();

@@ -37,12 +37,22 @@ pub struct GruCell {
 impl GruCell {
     /// The input projection as a Linear layer `input -> 3H`.
     pub fn input_linear(&self) -> Linear {
-        Linear { in_dim: self.input, out_dim: 3 * self.hidden, weight: self.w_ih, bias: self.b_ih }
+        Linear {
+            in_dim: self.input,
+            out_dim: 3 * self.hidden,
+            weight: self.w_ih,
+            bias: self.b_ih,
+        }
     }
 
     /// The recurrent projection as a Linear layer `H -> 3H`.
     pub fn hidden_linear(&self) -> Linear {
-        Linear { in_dim: self.hidden, out_dim: 3 * self.hidden, weight: self.w_hh, bias: self.b_hh }
+        Linear {
+            in_dim: self.hidden,
+            out_dim: 3 * self.hidden,
+            weight: self.w_hh,
+            bias: self.b_hh,
+        }
     }
 
     /// One step for `b` rows.
@@ -51,13 +61,28 @@ impl GruCell {
     /// state. Writes `gh = h_prev W_hh^T + b_hh` and the gates `[r | z | n]` (both `[b, 3H]`,
     /// kept for the backward pass) and the new state `h_out` (`[b, H]`).
     #[allow(clippy::too_many_arguments)]
-    pub fn step<T: Real>(&self, params: &[T], gi: &[T], h_prev: &[T], gh: &mut [T], gates: &mut [T], h_out: &mut [T], b: usize) {
+    pub fn step<T: Real>(
+        &self,
+        params: &[T],
+        gi: &[T],
+        h_prev: &[T],
+        gh: &mut [T],
+        gates: &mut [T],
+        h_out: &mut [T],
+        b: usize,
+    ) {
         let hs = self.hidden;
         self.hidden_linear().forward(params, h_prev, gh, b);
         // Row by row, with the gate blocks split into equal-length slices so the loop has no
         // bounds checks and vectorises.
-        let rows = gi.chunks_exact(3 * hs).zip(gh.chunks_exact(3 * hs)).zip(gates.chunks_exact_mut(3 * hs));
-        for (((gi, gh), g), (hp, ho)) in rows.zip(h_prev.chunks_exact(hs).zip(h_out.chunks_exact_mut(hs))).take(b) {
+        let rows = gi
+            .chunks_exact(3 * hs)
+            .zip(gh.chunks_exact(3 * hs))
+            .zip(gates.chunks_exact_mut(3 * hs));
+        for (((gi, gh), g), (hp, ho)) in rows
+            .zip(h_prev.chunks_exact(hs).zip(h_out.chunks_exact_mut(hs)))
+            .take(b)
+        {
             let (gi_r, gi) = gi.split_at(hs);
             let (gi_z, gi_n) = gi.split_at(hs);
             let (gh_r, gh) = gh.split_at(hs);
@@ -125,7 +150,8 @@ impl GruCell {
             }
         }
         // dh_prev = dgh W_hh, then the direct path through `z * h`.
-        self.hidden_linear().backward_input(params, &dgh[..b * 3 * hs], dh_prev, b);
+        self.hidden_linear()
+            .backward_input(params, &dgh[..b * 3 * hs], dh_prev, b);
         for row in 0..b {
             for j in 0..hs {
                 dh_prev[row * hs + j] += dh[row * hs + j] * gates[row * 3 * hs + hs + j];
@@ -144,7 +170,14 @@ mod tests {
         let w_hh = w_ih + 3 * hidden * input;
         let b_ih = w_hh + 3 * hidden * hidden;
         let b_hh = b_ih + 3 * hidden;
-        GruCell { input, hidden, w_ih, w_hh, b_ih, b_hh }
+        GruCell {
+            input,
+            hidden,
+            w_ih,
+            w_hh,
+            b_ih,
+            b_hh,
+        }
     }
 
     /// Runs `steps` steps from `h0` and returns the final state.
@@ -155,7 +188,11 @@ mod tests {
             let x = &xs[t * b * c.input..(t + 1) * b * c.input];
             let mut gi = vec![0.0; b * 3 * hs];
             c.input_linear().forward(p, x, &mut gi, b);
-            let (mut gh, mut g, mut out) = (vec![0.0; b * 3 * hs], vec![0.0; b * 3 * hs], vec![0.0; b * hs]);
+            let (mut gh, mut g, mut out) = (
+                vec![0.0; b * 3 * hs],
+                vec![0.0; b * 3 * hs],
+                vec![0.0; b * hs],
+            );
             c.step(p, &gi, &h, &mut gh, &mut g, &mut out, b);
             h = out;
         }
@@ -166,7 +203,9 @@ mod tests {
     fn gru_matches_hand_computed_formula() {
         // in = 1, H = 1: weight_ih = [w_ir, w_iz, w_in], weight_hh = [w_hr, w_hz, w_hn].
         let c = cell(1, 1);
-        let p = [0.5, -0.3, 0.8, 0.2, 0.7, -0.6, 0.1, 0.05, -0.2, 0.3, -0.1, 0.4];
+        let p = [
+            0.5, -0.3, 0.8, 0.2, 0.7, -0.6, 0.1, 0.05, -0.2, 0.3, -0.1, 0.4,
+        ];
         let (x, h) = (1.5f64, -0.4f64);
         let sig = |v: f64| 1.0 / (1.0 + (-v).exp());
         let r = sig(0.5 * x + 0.1 + 0.2 * h + 0.3);
@@ -187,7 +226,11 @@ mod tests {
         let h0 = rand_vec(b * hs, 23);
         let w = rand_vec(b * hs, 24);
         let loss = |p: &[f64], xs: &[f64], h0: &[f64]| {
-            unroll(&c, p, xs, h0, b, steps).iter().zip(&w).map(|(a, b)| a * b).sum::<f64>()
+            unroll(&c, p, xs, h0, b, steps)
+                .iter()
+                .zip(&w)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
         };
         // Forward keeping every step's cache.
         let n3 = b * 3 * hs;
@@ -195,7 +238,8 @@ mod tests {
         let (mut gis, mut ghs, mut gts) = (vec![], vec![], vec![]);
         for t in 0..steps {
             let mut gi = vec![0.0; n3];
-            c.input_linear().forward(&p, &xs[t * b * input..(t + 1) * b * input], &mut gi, b);
+            c.input_linear()
+                .forward(&p, &xs[t * b * input..(t + 1) * b * input], &mut gi, b);
             let (mut gh, mut g, mut out) = (vec![0.0; n3], vec![0.0; n3], vec![0.0; b * hs]);
             c.step(&p, &gi, &hsv[t], &mut gh, &mut g, &mut out, b);
             gis.push(gi);
@@ -208,10 +252,20 @@ mod tests {
         let mut dxs = vec![0.0; xs.len()];
         for t in (0..steps).rev() {
             let (mut dgi, mut dgh, mut dhp) = (vec![0.0; n3], vec![0.0; n3], vec![0.0; b * hs]);
-            c.step_backward(&p, &ghs[t], &gts[t], &hsv[t], &dh, &mut dgi, &mut dgh, &mut dhp, b);
-            c.hidden_linear().backward_params(&hsv[t], &dgh, &mut grads, b);
+            c.step_backward(
+                &p, &ghs[t], &gts[t], &hsv[t], &dh, &mut dgi, &mut dgh, &mut dhp, b,
+            );
+            c.hidden_linear()
+                .backward_params(&hsv[t], &dgh, &mut grads, b);
             let x = &xs[t * b * input..(t + 1) * b * input];
-            c.input_linear().backward(&p, x, &dgi, Some(&mut dxs[t * b * input..(t + 1) * b * input]), &mut grads, b);
+            c.input_linear().backward(
+                &p,
+                x,
+                &dgi,
+                Some(&mut dxs[t * b * input..(t + 1) * b * input]),
+                &mut grads,
+                b,
+            );
             dh = dhp;
         }
         assert_grad_close(&grads, &fd_grad(&p, |p| loss(p, &xs, &h0)), 1e-7);

@@ -24,7 +24,11 @@ pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
 /// Gram-Schmidt, which equals QR with a positive diagonal of R, i.e. torch's sign fix), and
 /// transposed when `rows < cols`.
 pub fn orthogonal<R: Rng + ?Sized>(rows: usize, cols: usize, gain: f64, rng: &mut R) -> Vec<f64> {
-    let (tall, short) = if rows >= cols { (rows, cols) } else { (cols, rows) };
+    let (tall, short) = if rows >= cols {
+        (rows, cols)
+    } else {
+        (cols, rows)
+    };
     // q is tall x short, stored column-major: column j is q[j*tall..(j+1)*tall].
     let mut q: Vec<f64> = (0..tall * short).map(|_| standard_normal(rng)).collect();
     for j in 0..short {
@@ -43,8 +47,12 @@ pub fn orthogonal<R: Rng + ?Sized>(rows: usize, cols: usize, gain: f64, rng: &mu
     for i in 0..rows {
         for c in 0..cols {
             // rows >= cols: out = q (tall=rows, column c); else out = q^T (column i).
-            out[i * cols + c] =
-                gain * if rows >= cols { q[c * tall + i] } else { q[i * tall + c] };
+            out[i * cols + c] = gain
+                * if rows >= cols {
+                    q[c * tall + i]
+                } else {
+                    q[i * tall + c]
+                };
         }
     }
     out
@@ -60,12 +68,21 @@ mod tests {
         let mut rng = Pcg64Mcg::seed_from_u64(7);
         let w = orthogonal(rows, cols, 2.0, &mut rng);
         // W W^T = 4 I when rows <= cols, W^T W = 4 I otherwise.
-        let (outer, inner, ri, ci) = if rows <= cols { (rows, cols, cols, 1) } else { (cols, rows, 1, cols) };
+        let (outer, inner, ri, ci) = if rows <= cols {
+            (rows, cols, cols, 1)
+        } else {
+            (cols, rows, 1, cols)
+        };
         for a in 0..outer {
             for b in 0..outer {
-                let dot: f64 = (0..inner).map(|k| w[a * ri + k * ci] * w[b * ri + k * ci]).sum();
+                let dot: f64 = (0..inner)
+                    .map(|k| w[a * ri + k * ci] * w[b * ri + k * ci])
+                    .sum();
                 let want = if a == b { 4.0 } else { 0.0 };
-                assert!((dot - want).abs() < 1e-10, "{rows}x{cols} ({a},{b}) = {dot}");
+                assert!(
+                    (dot - want).abs() < 1e-10,
+                    "{rows}x{cols} ({a},{b}) = {dot}"
+                );
             }
         }
     }

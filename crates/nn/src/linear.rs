@@ -29,7 +29,16 @@ impl Linear {
     pub fn forward<T: Real>(&self, params: &[T], x: &[T], y: &mut [T], n: usize) {
         let w = &params[self.weight..self.weight + self.weight_len()];
         let b = &params[self.bias..self.bias + self.out_dim];
-        gemm(n, self.in_dim, self.out_dim, T::ONE, MatRef::rows(x, self.in_dim), MatRef::rows_t(w, self.in_dim), T::ZERO, y);
+        gemm(
+            n,
+            self.in_dim,
+            self.out_dim,
+            T::ONE,
+            MatRef::rows(x, self.in_dim),
+            MatRef::rows_t(w, self.in_dim),
+            T::ZERO,
+            y,
+        );
         for row in y[..n * self.out_dim].chunks_exact_mut(self.out_dim) {
             row.iter_mut().zip(b).for_each(|(y, b)| *y += *b);
         }
@@ -39,7 +48,15 @@ impl Linear {
     ///
     /// Accumulates `dW += dy^T x` and `db += sum_rows dy` into `grads` (same layout as the
     /// parameters), and, when `dx` is given, overwrites it with `dy W` (`[n, in]`).
-    pub fn backward<T: Real>(&self, params: &[T], x: &[T], dy: &[T], dx: Option<&mut [T]>, grads: &mut [T], n: usize) {
+    pub fn backward<T: Real>(
+        &self,
+        params: &[T],
+        x: &[T],
+        dy: &[T],
+        dx: Option<&mut [T]>,
+        grads: &mut [T],
+        n: usize,
+    ) {
         self.backward_params(x, dy, grads, n);
         if let Some(dx) = dx {
             self.backward_input(params, dy, dx, n);
@@ -49,7 +66,16 @@ impl Linear {
     /// The parameter half of [`backward`](Self::backward): `dW += dy^T x`, `db += sum_rows dy`.
     pub fn backward_params<T: Real>(&self, x: &[T], dy: &[T], grads: &mut [T], n: usize) {
         let (i, o) = (self.in_dim, self.out_dim);
-        gemm(o, n, i, T::ONE, MatRef::rows_t(dy, o), MatRef::rows(x, i), T::ONE, &mut grads[self.weight..self.weight + o * i]);
+        gemm(
+            o,
+            n,
+            i,
+            T::ONE,
+            MatRef::rows_t(dy, o),
+            MatRef::rows(x, i),
+            T::ONE,
+            &mut grads[self.weight..self.weight + o * i],
+        );
         // Rows are summed in order, so the result is deterministic.
         let db = &mut grads[self.bias..self.bias + o];
         for row in dy[..n * o].chunks_exact(o) {
@@ -61,7 +87,16 @@ impl Linear {
     pub fn backward_input<T: Real>(&self, params: &[T], dy: &[T], dx: &mut [T], n: usize) {
         let (i, o) = (self.in_dim, self.out_dim);
         let w = &params[self.weight..self.weight + o * i];
-        gemm(n, o, i, T::ONE, MatRef::rows(dy, o), MatRef::rows(w, i), T::ZERO, dx);
+        gemm(
+            n,
+            o,
+            i,
+            T::ONE,
+            MatRef::rows(dy, o),
+            MatRef::rows(w, i),
+            T::ZERO,
+            dx,
+        );
     }
 }
 
@@ -73,7 +108,12 @@ mod tests {
     #[test]
     fn linear_gradients_match_finite_differences() {
         let (n, i, o) = (4, 5, 3);
-        let lin = Linear { in_dim: i, out_dim: o, weight: 2, bias: 2 + i * o };
+        let lin = Linear {
+            in_dim: i,
+            out_dim: o,
+            weight: 2,
+            bias: 2 + i * o,
+        };
         let params = rand_vec(2 + i * o + o + 1, 1);
         let x = rand_vec(n * i, 2);
         let c = rand_vec(n * o, 3);

@@ -103,16 +103,34 @@ mod tests {
     #[test]
     fn mlp_gradients_match_finite_differences() {
         let n = 3;
-        let l0 = Linear { in_dim: 4, out_dim: 6, weight: 0, bias: 24 };
-        let l1 = Linear { in_dim: 6, out_dim: 2, weight: 30, bias: 42 };
-        let mlp = Mlp { layers: vec![l0, l1], acts: vec![Activation::Tanh, Activation::Identity] };
+        let l0 = Linear {
+            in_dim: 4,
+            out_dim: 6,
+            weight: 0,
+            bias: 24,
+        };
+        let l1 = Linear {
+            in_dim: 6,
+            out_dim: 2,
+            weight: 30,
+            bias: 42,
+        };
+        let mlp = Mlp {
+            layers: vec![l0, l1],
+            acts: vec![Activation::Tanh, Activation::Identity],
+        };
         let params = rand_vec(44, 11);
         let x = rand_vec(n * 4, 12);
         let c = rand_vec(n * 2, 13);
         let loss = |p: &[f64], x: &[f64]| {
             let mut cache = MlpCache::default();
             mlp.forward(p, x, n, &mut cache);
-            cache.output().iter().zip(&c).map(|(a, b)| a * b).sum::<f64>()
+            cache
+                .output()
+                .iter()
+                .zip(&c)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
         };
         let mut cache = MlpCache::default();
         mlp.forward(&params, &x, n, &mut cache);

@@ -17,8 +17,14 @@ use rand_pcg::Pcg64Mcg;
 /// The feature extractor, resolved to layers.
 #[derive(Clone, Debug, PartialEq)]
 enum BodyNet {
-    Omi { perception: Mlp, state: Mlp, gru: GruCell },
-    Mlp { mlp: Mlp },
+    Omi {
+        perception: Mlp,
+        state: Mlp,
+        gru: GruCell,
+    },
+    Mlp {
+        mlp: Mlp,
+    },
 }
 
 /// The actor-critic network with its parameters in one flat buffer.
@@ -35,16 +41,30 @@ pub struct ActorCritic<T> {
 
 /// Appends an MLP named `prefix.{0,2,4,..}` (PyTorch `nn.Sequential` indices, activations in
 /// between) to the layout.
-fn push_mlp(lb: &mut LayoutBuilder, prefix: &str, input: usize, widths: &[usize], acts: &[Activation]) -> Mlp {
+fn push_mlp(
+    lb: &mut LayoutBuilder,
+    prefix: &str,
+    input: usize,
+    widths: &[usize],
+    acts: &[Activation],
+) -> Mlp {
     let mut layers = Vec::with_capacity(widths.len());
     let mut in_dim = input;
     for (i, &out_dim) in widths.iter().enumerate() {
         let weight = lb.push(format!("{prefix}.{}.weight", 2 * i), &[out_dim, in_dim]);
         let bias = lb.push(format!("{prefix}.{}.bias", 2 * i), &[out_dim]);
-        layers.push(Linear { in_dim, out_dim, weight, bias });
+        layers.push(Linear {
+            in_dim,
+            out_dim,
+            weight,
+            bias,
+        });
         in_dim = out_dim;
     }
-    Mlp { layers, acts: acts.to_vec() }
+    Mlp {
+        layers,
+        acts: acts.to_vec(),
+    }
 }
 
 /// Writes CleanRL's initialisation of `mlp`: orthogonal weights with `gains[i]`, zero biases.
@@ -77,18 +97,54 @@ impl<T: Real> ActorCritic<T> {
         let relu_all = |n: usize| vec![Activation::Relu; n];
         let mut lb = LayoutBuilder::default();
         let (body, feat) = match &config.body {
-            Body::Omi { perception, state, gru } => {
-                let p = push_mlp(&mut lb, "perception", config.ray_dim, perception, &relu_all(perception.len()));
-                let s = push_mlp(&mut lb, "state", config.state_dim, state, &relu_all(state.len()));
+            Body::Omi {
+                perception,
+                state,
+                gru,
+            } => {
+                let p = push_mlp(
+                    &mut lb,
+                    "perception",
+                    config.ray_dim,
+                    perception,
+                    &relu_all(perception.len()),
+                );
+                let s = push_mlp(
+                    &mut lb,
+                    "state",
+                    config.state_dim,
+                    state,
+                    &relu_all(state.len()),
+                );
                 let (h, input) = (*gru, p.out_dim() + s.out_dim());
                 let w_ih = lb.push("gru.weight_ih_l0", &[3 * h, input]);
                 let w_hh = lb.push("gru.weight_hh_l0", &[3 * h, h]);
                 let b_ih = lb.push("gru.bias_ih_l0", &[3 * h]);
                 let b_hh = lb.push("gru.bias_hh_l0", &[3 * h]);
-                (BodyNet::Omi { perception: p, state: s, gru: GruCell { input, hidden: h, w_ih, w_hh, b_ih, b_hh } }, h)
+                (
+                    BodyNet::Omi {
+                        perception: p,
+                        state: s,
+                        gru: GruCell {
+                            input,
+                            hidden: h,
+                            w_ih,
+                            w_hh,
+                            b_ih,
+                            b_hh,
+                        },
+                    },
+                    h,
+                )
             }
             Body::Mlp { hidden } => {
-                let m = push_mlp(&mut lb, "mlp", config.obs_dim(), hidden, &relu_all(hidden.len()));
+                let m = push_mlp(
+                    &mut lb,
+                    "mlp",
+                    config.obs_dim(),
+                    hidden,
+                    &relu_all(hidden.len()),
+                );
                 let f = m.out_dim();
                 (BodyNet::Mlp { mlp: m }, f)
             }
@@ -103,8 +159,17 @@ impl<T: Real> ActorCritic<T> {
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
         let s2 = std::f64::consts::SQRT_2;
         match &body {
-            BodyNet::Omi { perception, state, gru } => {
-                init_mlp(&mut p, perception, &vec![s2; perception.layers.len()], &mut rng);
+            BodyNet::Omi {
+                perception,
+                state,
+                gru,
+            } => {
+                init_mlp(
+                    &mut p,
+                    perception,
+                    &vec![s2; perception.layers.len()],
+                    &mut rng,
+                );
                 init_mlp(&mut p, state, &vec![s2; state.layers.len()], &mut rng);
                 let h = gru.hidden;
                 for (off, cols) in [(gru.w_ih, gru.input), (gru.w_hh, h)] {
@@ -141,7 +206,11 @@ impl<T: Real> ActorCritic<T> {
     pub fn cast<U: Real>(&self) -> ActorCritic<U> {
         ActorCritic {
             config: self.config.clone(),
-            params: self.params.iter().map(|x| U::from_f64(x.to_f64())).collect(),
+            params: self
+                .params
+                .iter()
+                .map(|x| U::from_f64(x.to_f64()))
+                .collect(),
             tensors: self.tensors.clone(),
             body: self.body.clone(),
             actor: self.actor.clone(),
@@ -208,7 +277,11 @@ impl<T: Real> ActorCritic<T> {
         let lin = |l: &Linear| 2 * (l.in_dim * l.out_dim) as u64;
         let mlp = |m: &Mlp| m.layers.iter().map(lin).sum::<u64>();
         let body = match &self.body {
-            BodyNet::Omi { perception, state, gru } => {
+            BodyNet::Omi {
+                perception,
+                state,
+                gru,
+            } => {
                 mlp(perception) + mlp(state) + lin(&gru.input_linear()) + lin(&gru.hidden_linear())
             }
             BodyNet::Mlp { mlp: m } => mlp(m),
@@ -222,7 +295,9 @@ impl<T: Real> ActorCritic<T> {
     pub fn backward_flops(&self, rows: usize) -> u64 {
         let lin = |l: &Linear| 2 * (l.in_dim * l.out_dim) as u64;
         let first = match &self.body {
-            BodyNet::Omi { perception, state, .. } => lin(&perception.layers[0]) + lin(&state.layers[0]),
+            BodyNet::Omi {
+                perception, state, ..
+            } => lin(&perception.layers[0]) + lin(&state.layers[0]),
             BodyNet::Mlp { mlp } => lin(&mlp.layers[0]),
         };
         2 * self.forward_flops(rows) - rows as u64 * first
@@ -237,22 +312,57 @@ impl<T: Real> ActorCritic<T> {
     ///
     /// # Panics
     /// If a slice is shorter than its shape.
-    pub fn step(&self, obs: &[T], h: &mut [T], batch: usize, mean_out: &mut [T], value_out: &mut [T], ws: &mut StepWorkspace<T>) {
+    pub fn step(
+        &self,
+        obs: &[T],
+        h: &mut [T],
+        batch: usize,
+        mean_out: &mut [T],
+        value_out: &mut [T],
+        ws: &mut StepWorkspace<T>,
+    ) {
         let (od, hs, a) = (self.obs_dim(), self.hidden_size(), self.action_dim());
-        assert!(obs.len() >= batch * od && h.len() >= batch * hs, "step: obs or h too short");
-        assert!(mean_out.len() >= batch * a && value_out.len() >= batch, "step: outputs too short");
+        assert!(
+            obs.len() >= batch * od && h.len() >= batch * hs,
+            "step: obs or h too short"
+        );
+        assert!(
+            mean_out.len() >= batch * a && value_out.len() >= batch,
+            "step: outputs too short"
+        );
         let p = &self.params;
         let feat: &[T] = match &self.body {
-            BodyNet::Omi { perception, state, gru } => {
-                omi_features(self.config.ray_dim, perception, state, p, &obs[..batch * od], batch, &mut ws.omi);
+            BodyNet::Omi {
+                perception,
+                state,
+                gru,
+            } => {
+                omi_features(
+                    self.config.ray_dim,
+                    perception,
+                    state,
+                    p,
+                    &obs[..batch * od],
+                    batch,
+                    &mut ws.omi,
+                );
                 let g3 = 3 * hs;
                 fit(&mut ws.gi, batch * g3);
-                gru.input_linear().forward(p, &ws.omi.feat, &mut ws.gi, batch);
+                gru.input_linear()
+                    .forward(p, &ws.omi.feat, &mut ws.gi, batch);
                 fit(&mut ws.h_prev, batch * hs);
                 ws.h_prev.copy_from_slice(&h[..batch * hs]);
                 fit(&mut ws.gh, batch * g3);
                 fit(&mut ws.gates, batch * g3);
-                gru.step(p, &ws.gi, &ws.h_prev, &mut ws.gh, &mut ws.gates, &mut h[..batch * hs], batch);
+                gru.step(
+                    p,
+                    &ws.gi,
+                    &ws.h_prev,
+                    &mut ws.gh,
+                    &mut ws.gates,
+                    &mut h[..batch * hs],
+                    batch,
+                );
                 &h[..batch * hs]
             }
             BodyNet::Mlp { mlp } => {
@@ -278,7 +388,15 @@ impl<T: Real> ActorCritic<T> {
     /// # Panics
     /// If a slice is shorter than its shape.
     #[allow(clippy::too_many_arguments)]
-    pub fn forward_seq(&self, obs: &[T], h0: &[T], starts: &[T], t: usize, b: usize, cache: &mut SeqCache<T>) {
+    pub fn forward_seq(
+        &self,
+        obs: &[T],
+        h0: &[T],
+        starts: &[T],
+        t: usize,
+        b: usize,
+        cache: &mut SeqCache<T>,
+    ) {
         let (od, hs) = (self.obs_dim(), self.hidden_size());
         let n = t * b;
         assert!(obs.len() >= n * od, "forward_seq: obs too short");
@@ -286,12 +404,28 @@ impl<T: Real> ActorCritic<T> {
         cache.b = b;
         let p = &self.params;
         match &self.body {
-            BodyNet::Omi { perception, state, gru } => {
-                assert!(h0.len() >= b * hs && starts.len() >= n, "forward_seq: h0 or starts too short");
-                omi_features(self.config.ray_dim, perception, state, p, &obs[..n * od], n, &mut cache.omi);
+            BodyNet::Omi {
+                perception,
+                state,
+                gru,
+            } => {
+                assert!(
+                    h0.len() >= b * hs && starts.len() >= n,
+                    "forward_seq: h0 or starts too short"
+                );
+                omi_features(
+                    self.config.ray_dim,
+                    perception,
+                    state,
+                    p,
+                    &obs[..n * od],
+                    n,
+                    &mut cache.omi,
+                );
                 let g3 = 3 * hs;
                 fit(&mut cache.gi, n * g3);
-                gru.input_linear().forward(p, &cache.omi.feat, &mut cache.gi, n);
+                gru.input_linear()
+                    .forward(p, &cache.omi.feat, &mut cache.gi, n);
                 fit(&mut cache.starts, n);
                 cache.starts.copy_from_slice(&starts[..n]);
                 for buf in [&mut cache.gh, &mut cache.gates] {
@@ -303,7 +437,11 @@ impl<T: Real> ActorCritic<T> {
                     let rows = s * b..(s + 1) * b;
                     // The state entering step s: h0 or the previous output, zeroed on a start.
                     let hp = &mut cache.h_prev[rows.start * hs..rows.end * hs];
-                    hp.copy_from_slice(if s == 0 { &h0[..b * hs] } else { &cache.hs[(rows.start - b) * hs..rows.start * hs] });
+                    hp.copy_from_slice(if s == 0 {
+                        &h0[..b * hs]
+                    } else {
+                        &cache.hs[(rows.start - b) * hs..rows.start * hs]
+                    });
                     for (row, hrow) in hp.chunks_exact_mut(hs).enumerate() {
                         if starts[s * b + row] != T::ZERO {
                             hrow.fill(T::ZERO);
@@ -327,8 +465,10 @@ impl<T: Real> ActorCritic<T> {
                 fit(&mut cache.obs, n * od);
                 cache.obs.copy_from_slice(&obs[..n * od]);
                 mlp.forward(p, &cache.obs, n, &mut cache.body);
-                self.actor.forward(p, cache.body.output(), n, &mut cache.actor);
-                self.critic.forward(p, cache.body.output(), n, &mut cache.critic);
+                self.actor
+                    .forward(p, cache.body.output(), n, &mut cache.actor);
+                self.critic
+                    .forward(p, cache.body.output(), n, &mut cache.critic);
             }
         }
     }
@@ -343,27 +483,80 @@ impl<T: Real> ActorCritic<T> {
     ///
     /// # Panics
     /// If a slice is shorter than its shape or `grads` is not `num_params` long.
-    pub fn backward_seq(&self, cache: &mut SeqCache<T>, d_mean: &[T], d_value: &[T], d_log_std: &[T], grads: &mut [T]) {
+    pub fn backward_seq(
+        &self,
+        cache: &mut SeqCache<T>,
+        d_mean: &[T],
+        d_value: &[T],
+        d_log_std: &[T],
+        grads: &mut [T],
+    ) {
         let (t, b) = (cache.t, cache.b);
-        let (n, a, fd, hs) = (t * b, self.action_dim(), self.feat_dim(), self.hidden_size());
+        let (n, a, fd, hs) = (
+            t * b,
+            self.action_dim(),
+            self.feat_dim(),
+            self.hidden_size(),
+        );
         assert_eq!(grads.len(), self.params.len(), "backward_seq: grads length");
-        assert!(d_mean.len() >= n * a && d_value.len() >= n && d_log_std.len() >= a, "backward_seq: gradients too short");
+        assert!(
+            d_mean.len() >= n * a && d_value.len() >= n && d_log_std.len() >= a,
+            "backward_seq: gradients too short"
+        );
         let p = &self.params;
-        for (g, d) in grads[self.log_std..self.log_std + a].iter_mut().zip(d_log_std) {
+        for (g, d) in grads[self.log_std..self.log_std + a]
+            .iter_mut()
+            .zip(d_log_std)
+        {
             *g += *d;
         }
         fit(&mut cache.d_feat, n * fd);
         fit(&mut cache.d_feat_critic, n * fd);
-        let SeqCache { omi, gi: _, gh, gates, h_prev, hs: hs_buf, starts, obs, body, actor, critic, d_feat, d_feat_critic, dgi, dgh, dh, dh_prev, .. } = cache;
+        let SeqCache {
+            omi,
+            gi: _,
+            gh,
+            gates,
+            h_prev,
+            hs: hs_buf,
+            starts,
+            obs,
+            body,
+            actor,
+            critic,
+            d_feat,
+            d_feat_critic,
+            dgi,
+            dgh,
+            dh,
+            dh_prev,
+            ..
+        } = cache;
         let feat_in: &[T] = match &self.body {
             BodyNet::Omi { .. } => hs_buf,
             BodyNet::Mlp { .. } => body.output(),
         };
-        self.actor.backward(p, feat_in, n, actor, &d_mean[..n * a], Some(d_feat), grads);
-        self.critic.backward(p, feat_in, n, critic, &d_value[..n], Some(d_feat_critic), grads);
-        d_feat.iter_mut().zip(d_feat_critic.iter()).for_each(|(x, y)| *x += *y);
+        self.actor
+            .backward(p, feat_in, n, actor, &d_mean[..n * a], Some(d_feat), grads);
+        self.critic.backward(
+            p,
+            feat_in,
+            n,
+            critic,
+            &d_value[..n],
+            Some(d_feat_critic),
+            grads,
+        );
+        d_feat
+            .iter_mut()
+            .zip(d_feat_critic.iter())
+            .for_each(|(x, y)| *x += *y);
         match &self.body {
-            BodyNet::Omi { perception, state, gru } => {
+            BodyNet::Omi {
+                perception,
+                state,
+                gru,
+            } => {
                 let g3 = 3 * hs;
                 fit(dgi, n * g3);
                 fit(dgh, n * g3);
@@ -374,8 +567,21 @@ impl<T: Real> ActorCritic<T> {
                 for s in (0..t).rev() {
                     let r1 = s * b * hs..(s + 1) * b * hs;
                     let r3 = s * b * g3..(s + 1) * b * g3;
-                    dh.iter_mut().zip(&d_feat[r1.clone()]).zip(dh_prev.iter()).for_each(|((d, f), c)| *d = *f + *c);
-                    gru.step_backward(p, &gh[r3.clone()], &gates[r3.clone()], &h_prev[r1], dh, &mut dgi[r3.clone()], &mut dgh[r3], dh_prev, b);
+                    dh.iter_mut()
+                        .zip(&d_feat[r1.clone()])
+                        .zip(dh_prev.iter())
+                        .for_each(|((d, f), c)| *d = *f + *c);
+                    gru.step_backward(
+                        p,
+                        &gh[r3.clone()],
+                        &gates[r3.clone()],
+                        &h_prev[r1],
+                        dh,
+                        &mut dgi[r3.clone()],
+                        &mut dgh[r3],
+                        dh_prev,
+                        b,
+                    );
                     // The state entering a start step was a constant zero: nothing flows back.
                     for (row, drow) in dh_prev.chunks_exact_mut(hs).enumerate() {
                         if starts[s * b + row] != T::ZERO {
@@ -387,7 +593,8 @@ impl<T: Real> ActorCritic<T> {
                 gru.hidden_linear().backward_params(h_prev, dgh, grads, n);
                 let input = gru.input;
                 fit(&mut omi.d_feat, n * input);
-                gru.input_linear().backward(p, &omi.feat, dgi, Some(&mut omi.d_feat), grads, n);
+                gru.input_linear()
+                    .backward(p, &omi.feat, dgi, Some(&mut omi.d_feat), grads, n);
                 omi_backward(perception, state, p, n, omi, grads);
             }
             BodyNet::Mlp { mlp } => mlp.backward(p, obs, n, body, d_feat, None, grads),
@@ -397,7 +604,15 @@ impl<T: Real> ActorCritic<T> {
 
 /// OMI feature extraction: split the observation, run both MLPs, concatenate (perception
 /// first) into `c.feat` (`[n, p_out + s_out]`).
-fn omi_features<T: Real>(ray_dim: usize, perception: &Mlp, state: &Mlp, p: &[T], obs: &[T], n: usize, c: &mut OmiCache<T>) {
+fn omi_features<T: Real>(
+    ray_dim: usize,
+    perception: &Mlp,
+    state: &Mlp,
+    p: &[T],
+    obs: &[T],
+    n: usize,
+    c: &mut OmiCache<T>,
+) {
     let sd = state.in_dim();
     let od = ray_dim + sd;
     fit(&mut c.rays, n * ray_dim);
@@ -418,7 +633,14 @@ fn omi_features<T: Real>(ray_dim: usize, perception: &Mlp, state: &Mlp, p: &[T],
 }
 
 /// Backward of [`omi_features`] given `c.d_feat`; the observation gets no gradient.
-fn omi_backward<T: Real>(perception: &Mlp, state: &Mlp, p: &[T], n: usize, c: &mut OmiCache<T>, grads: &mut [T]) {
+fn omi_backward<T: Real>(
+    perception: &Mlp,
+    state: &Mlp,
+    p: &[T],
+    n: usize,
+    c: &mut OmiCache<T>,
+    grads: &mut [T],
+) {
     let (po, so) = (perception.out_dim(), state.out_dim());
     fit(&mut c.d_perception, n * po);
     fit(&mut c.d_state, n * so);
@@ -427,7 +649,15 @@ fn omi_backward<T: Real>(perception: &Mlp, state: &Mlp, p: &[T], n: usize, c: &m
         c.d_perception[row * po..(row + 1) * po].copy_from_slice(&f[..po]);
         c.d_state[row * so..(row + 1) * so].copy_from_slice(&f[po..]);
     }
-    perception.backward(p, &c.rays, n, &mut c.perception, &c.d_perception, None, grads);
+    perception.backward(
+        p,
+        &c.rays,
+        n,
+        &mut c.perception,
+        &c.d_perception,
+        None,
+        grads,
+    );
     state.backward(p, &c.state_in, n, &mut c.state, &c.d_state, None, grads);
 }
 
@@ -517,7 +747,15 @@ mod tests {
     use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
 
     fn small_config(body: Body) -> NetConfig {
-        NetConfig { ray_dim: 5, state_dim: 3, action_dim: 2, body, actor: vec![4, 3], critic: vec![5], init_log_std: -0.3 }
+        NetConfig {
+            ray_dim: 5,
+            state_dim: 3,
+            action_dim: 2,
+            body,
+            actor: vec![4, 3],
+            critic: vec![5],
+            init_log_std: -0.3,
+        }
     }
 
     /// Loss sum(c1 * mean) + sum(c2 * value) + c3 . log_std through a T=5, B=3 unroll with
@@ -528,7 +766,10 @@ mod tests {
         let mut net = ActorCritic::<f64>::new(&cfg, 3).unwrap();
         // Non-zero biases and a non-tiny actor output, so every parameter matters.
         let noise = rand_vec(net.num_params(), 40);
-        net.params_mut().iter_mut().zip(&noise).for_each(|(p, r)| *p += 0.3 * r);
+        net.params_mut()
+            .iter_mut()
+            .zip(&noise)
+            .for_each(|(p, r)| *p += 0.3 * r);
         let (t, b, hs) = (5, 3, net.hidden_size());
         let obs = rand_vec(t * b * cfg.obs_dim(), 41);
         let h0 = rand_vec(b * hs, 42);
@@ -554,7 +795,11 @@ mod tests {
         assert_grad_close(&grads, &numeric, 1e-6);
         // Every tensor gets some gradient.
         for ti in net.tensors() {
-            assert!(grads[ti.range()].iter().any(|g| g.abs() > 1e-8), "{} has no gradient", ti.name);
+            assert!(
+                grads[ti.range()].iter().any(|g| g.abs() > 1e-8),
+                "{} has no gradient",
+                ti.name
+            );
         }
         // Accumulation: a second backward doubles the gradient.
         net.forward_seq(&obs, &h0, &starts, t, b, &mut cache);
@@ -565,7 +810,11 @@ mod tests {
 
     #[test]
     fn omi_model_gradients_match_finite_differences_through_time() {
-        check_model_gradients(Body::Omi { perception: vec![6, 4], state: vec![5, 3], gru: 4 });
+        check_model_gradients(Body::Omi {
+            perception: vec![6, 4],
+            state: vec![5, 3],
+            gru: 4,
+        });
     }
 
     #[test]
@@ -577,7 +826,11 @@ mod tests {
     fn reset_cuts_the_gradient_into_earlier_steps() {
         // With a start at step 2 for every env, outputs at steps >= 2 do not depend on obs
         // at steps < 2, and h0 only reaches steps 0 and 1.
-        let cfg = small_config(Body::Omi { perception: vec![4], state: vec![3], gru: 3 });
+        let cfg = small_config(Body::Omi {
+            perception: vec![4],
+            state: vec![3],
+            gru: 3,
+        });
         let net = ActorCritic::<f64>::new(&cfg, 1).unwrap();
         let (t, b) = (4, 2);
         let obs = rand_vec(t * b * cfg.obs_dim(), 1);
@@ -613,8 +866,18 @@ mod tests {
                     h[e * hs..(e + 1) * hs].fill(0.0);
                 }
             }
-            net.step(&obs[s * b * 64..(s + 1) * b * 64], &mut h, b, &mut mean, &mut value, &mut ws);
-            let (want_m, want_v) = (&cache.means()[s * b * 2..(s + 1) * b * 2], &cache.values()[s * b..(s + 1) * b]);
+            net.step(
+                &obs[s * b * 64..(s + 1) * b * 64],
+                &mut h,
+                b,
+                &mut mean,
+                &mut value,
+                &mut ws,
+            );
+            let (want_m, want_v) = (
+                &cache.means()[s * b * 2..(s + 1) * b * 2],
+                &cache.values()[s * b..(s + 1) * b],
+            );
             assert!(mean.iter().zip(want_m).all(|(x, y)| (x - y).abs() < 1e-12));
             assert!(value.iter().zip(want_v).all(|(x, y)| (x - y).abs() < 1e-12));
         }
@@ -630,7 +893,11 @@ mod tests {
         assert_eq!(a.params(), b.params());
         assert_ne!(a.params(), c.params());
         let d = ActorCritic::<f64>::new(&cfg, 17).unwrap();
-        assert!(a.params().iter().zip(d.params()).all(|(x, y)| (*x as f64 - y).abs() < 1e-6));
+        assert!(a
+            .params()
+            .iter()
+            .zip(d.params())
+            .all(|(x, y)| (*x as f64 - y).abs() < 1e-6));
         // Biases are zero; the actor mean output has row norms 0.01 (orthogonal rows).
         let t = a.tensor("actor.4.weight").unwrap();
         assert_eq!(t.shape, vec![2, 64]);
@@ -640,7 +907,11 @@ mod tests {
             assert!((norm - 0.01).abs() < 1e-6, "{norm}");
         }
         for ti in a.tensors().iter().filter(|t| t.name.contains("bias")) {
-            assert!(a.params()[ti.range()].iter().all(|x| *x == 0.0), "{}", ti.name);
+            assert!(
+                a.params()[ti.range()].iter().all(|x| *x == 0.0),
+                "{}",
+                ti.name
+            );
         }
         assert_eq!(a.log_std(), &[0.0, 0.0]);
     }
@@ -648,7 +919,11 @@ mod tests {
     #[test]
     fn tensor_table_uses_pytorch_names_and_shapes() {
         let net = ActorCritic::<f32>::new(&NetConfig::default(), 0).unwrap();
-        let names: Vec<(&str, Vec<usize>)> = net.tensors().iter().map(|t| (t.name.as_str(), t.shape.clone())).collect();
+        let names: Vec<(&str, Vec<usize>)> = net
+            .tensors()
+            .iter()
+            .map(|t| (t.name.as_str(), t.shape.clone()))
+            .collect();
         let want: Vec<(&str, Vec<usize>)> = vec![
             ("perception.0.weight", vec![128, 60]),
             ("perception.0.bias", vec![128]),
@@ -679,7 +954,14 @@ mod tests {
         assert_eq!(names, want);
         let total: usize = net.tensors().iter().map(|t| t.len()).sum();
         assert_eq!(total, net.num_params());
-        let mlp = ActorCritic::<f32>::new(&NetConfig { body: Body::mlp_default(), ..NetConfig::default() }, 0).unwrap();
+        let mlp = ActorCritic::<f32>::new(
+            &NetConfig {
+                body: Body::mlp_default(),
+                ..NetConfig::default()
+            },
+            0,
+        )
+        .unwrap();
         assert_eq!(mlp.hidden_size(), 0);
         assert_eq!(mlp.tensor("mlp.2.weight").unwrap().shape, vec![128, 128]);
         assert_eq!(mlp.tensor("actor.0.weight").unwrap().shape, vec![64, 128]);

@@ -39,7 +39,11 @@ impl LayoutBuilder {
     /// Appends a tensor and returns its offset.
     pub fn push(&mut self, name: impl Into<String>, shape: &[usize]) -> usize {
         let offset = self.len;
-        let info = TensorInfo { name: name.into(), shape: shape.to_vec(), offset };
+        let info = TensorInfo {
+            name: name.into(),
+            shape: shape.to_vec(),
+            offset,
+        };
         self.len += info.len();
         self.tensors.push(info);
         offset

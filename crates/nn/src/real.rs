@@ -197,7 +197,10 @@ mod tests {
         assert!(worst < 1e-6, "worst relative tanh error {worst}");
         for tiny in [1e-9f32, -3e-12, 1e-7, 1e-4, 0.0] {
             let want = (tiny as f64).tanh();
-            assert!((tanh_f32(tiny) as f64 - want).abs() <= 1e-6 * want.abs(), "tanh({tiny})");
+            assert!(
+                (tanh_f32(tiny) as f64 - want).abs() <= 1e-6 * want.abs(),
+                "tanh({tiny})"
+            );
         }
         assert_eq!(tanh_f32(100.0), tanh_f32(8.0));
         assert!((tanh_f32(-100.0) + 1.0).abs() < 1e-6);

@@ -32,7 +32,10 @@ pub fn assert_grad_close(analytic: &[f64], numeric: &[f64], tol: f64) {
     let mut nonzero = 0;
     for (i, (a, n)) in analytic.iter().zip(numeric).enumerate() {
         let scale = 1f64.max(a.abs()).max(n.abs());
-        assert!((a - n).abs() <= tol * scale, "element {i}: analytic {a} vs numeric {n}");
+        assert!(
+            (a - n).abs() <= tol * scale,
+            "element {i}: analytic {a} vs numeric {n}"
+        );
         nonzero += usize::from(a.abs() > 1e-9);
     }
     // A check where everything is zero proves nothing.

@@ -23,19 +23,33 @@ fn golden() -> Golden {
 }
 
 fn vec_of<T: Real>(v: &Value) -> Vec<T> {
-    v.as_array().expect("array").iter().map(|x| T::from_f64(x.as_f64().unwrap())).collect()
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| T::from_f64(x.as_f64().unwrap()))
+        .collect()
 }
 
 fn named(v: &Value) -> BTreeMap<String, Vec<f64>> {
-    v.as_object().unwrap().iter().map(|(k, x)| (k.clone(), vec_of(x))).collect()
+    v.as_object()
+        .unwrap()
+        .iter()
+        .map(|(k, x)| (k.clone(), vec_of(x)))
+        .collect()
 }
 
 /// Writes torch tensors into the flat buffer by name; every name must match both ways.
 fn load<T: Real>(net: &mut ActorCritic<T>, tensors: &BTreeMap<String, Vec<f64>>) {
     let table = net.tensors().to_vec();
-    assert_eq!(table.len(), tensors.len(), "tensor count differs from torch's state_dict");
+    assert_eq!(
+        table.len(),
+        tensors.len(),
+        "tensor count differs from torch's state_dict"
+    );
     for ti in table {
-        let src = tensors.get(&ti.name).unwrap_or_else(|| panic!("torch has no {}", ti.name));
+        let src = tensors
+            .get(&ti.name)
+            .unwrap_or_else(|| panic!("torch has no {}", ti.name));
         assert_eq!(src.len(), ti.len(), "{}", ti.name);
         for (d, s) in net.params_mut()[ti.range()].iter_mut().zip(src) {
             *d = T::from_f64(*s);
@@ -60,19 +74,35 @@ fn check<T: Real>(tol: f64) {
     let obs: Vec<T> = vec_of(&g.v["obs"]);
     let h0: Vec<T> = vec_of(&g.v["h0"]);
     let starts: Vec<T> = vec_of(&g.v["starts"]);
-    let (c1, c2, c3): (Vec<T>, Vec<T>, Vec<T>) = (vec_of(&g.v["c1"]), vec_of(&g.v["c2"]), vec_of(&g.v["c3"]));
+    let (c1, c2, c3): (Vec<T>, Vec<T>, Vec<T>) =
+        (vec_of(&g.v["c1"]), vec_of(&g.v["c2"]), vec_of(&g.v["c3"]));
 
     let mut cache = SeqCache::default();
     net.forward_seq(&obs, &h0, &starts, t, b, &mut cache);
     assert_close("means", cache.means(), &vec_of::<f64>(&g.v["means"]), tol);
-    assert_close("values", cache.values(), &vec_of::<f64>(&g.v["values"]), tol);
-    assert_close("final_hidden", cache.final_hidden(), &vec_of::<f64>(&g.v["final_hidden"]), tol);
+    assert_close(
+        "values",
+        cache.values(),
+        &vec_of::<f64>(&g.v["values"]),
+        tol,
+    );
+    assert_close(
+        "final_hidden",
+        cache.final_hidden(),
+        &vec_of::<f64>(&g.v["final_hidden"]),
+        tol,
+    );
 
     let mut grads = vec![T::ZERO; net.num_params()];
     net.backward_seq(&mut cache, &c1, &c2, &c3, &mut grads);
     let want_grads = named(&g.v["grads"]);
     for ti in net.tensors() {
-        assert_close(&format!("grad {}", ti.name), &grads[ti.range()], &want_grads[&ti.name], tol);
+        assert_close(
+            &format!("grad {}", ti.name),
+            &grads[ti.range()],
+            &want_grads[&ti.name],
+            tol,
+        );
     }
 
     let adam = &g.v["adam"];
@@ -85,7 +115,12 @@ fn check<T: Real>(tol: f64) {
     }
     let want_params = named(&adam["params"]);
     for ti in net.tensors().to_vec() {
-        assert_close(&format!("adam {}", ti.name), &net.params()[ti.range()], &want_params[&ti.name], tol);
+        assert_close(
+            &format!("adam {}", ti.name),
+            &net.params()[ti.range()],
+            &want_params[&ti.name],
+            tol,
+        );
     }
 }
 

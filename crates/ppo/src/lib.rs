@@ -3,4 +3,16 @@
 //! checkpoints, training and evaluation.
 #![warn(missing_docs)]
 
+pub mod config;
 pub mod io;
+pub mod loss;
+pub mod rollout;
+
+pub use config::{Method, PpoConfig, TrainConfig};
+pub mod checkpoint;
+pub mod eval;
+pub mod policy;
+pub mod train;
+
+pub use eval::{evaluate, EvalReport};
+pub use train::{Trainer, UpdateStats};

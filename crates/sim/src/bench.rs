@@ -33,7 +33,13 @@ pub struct EnvBench {
 
 /// Steps `envs` environments of `cfg` on `threads` threads with uniform random actions
 /// for about `seconds` (after a short warm-up) and reports env steps per second.
-pub fn bench_env(cfg: &SimConfig, envs: usize, threads: usize, seconds: f64, seed: u64) -> EnvBench {
+pub fn bench_env(
+    cfg: &SimConfig,
+    envs: usize,
+    threads: usize,
+    seconds: f64,
+    seed: u64,
+) -> EnvBench {
     let mut v = VecEnv::new(cfg, envs, seed, ObsMode::Relative, threads);
     let mut rng = SimRng::seed_from_u64(seed ^ 0xbe7c);
     let mut actions = vec![0.0f32; 2 * envs];
@@ -68,7 +74,11 @@ pub fn bench_env(cfg: &SimConfig, envs: usize, threads: usize, seconds: f64, see
         steps,
         steps_per_second: steps as f64 / secs,
         episodes,
-        mean_episode_length: if episodes > 0 { len_sum as f64 / episodes as f64 } else { 0.0 },
+        mean_episode_length: if episodes > 0 {
+            len_sum as f64 / episodes as f64
+        } else {
+            0.0
+        },
     }
 }
 
@@ -85,11 +95,24 @@ pub struct CastCost {
 
 /// Times the caster's primitive queries on fixed random rays.
 pub fn bench_casts(iters: usize) -> CastCost {
-    let b = Shape::Box { center: Vec2::new(5.0, 0.3), half: Vec2::new(1.0, 1.7), yaw: 0.4 }.prepare();
-    let c = Shape::Circle { center: Vec2::new(5.0, 0.3), radius: 0.8 }.prepare();
+    let b = Shape::Box {
+        center: Vec2::new(5.0, 0.3),
+        half: Vec2::new(1.0, 1.7),
+        yaw: 0.4,
+    }
+    .prepare();
+    let c = Shape::Circle {
+        center: Vec2::new(5.0, 0.3),
+        radius: 0.8,
+    }
+    .prepare();
     let mut rng = SimRng::seed_from_u64(1);
-    let near: Vec<Vec2> = (0..256).map(|_| Vec2::from_angle(uniform(&mut rng, -0.3, 0.3))).collect();
-    let far: Vec<Vec2> = (0..256).map(|_| Vec2::from_angle(uniform(&mut rng, 1.5, 4.5))).collect();
+    let near: Vec<Vec2> = (0..256)
+        .map(|_| Vec2::from_angle(uniform(&mut rng, -0.3, 0.3)))
+        .collect();
+    let far: Vec<Vec2> = (0..256)
+        .map(|_| Vec2::from_angle(uniform(&mut rng, 1.5, 4.5)))
+        .collect();
     let time = |shape: &crate::geometry::PreparedShape, dirs: &[Vec2]| {
         let t0 = Instant::now();
         let mut acc = 0.0f32;
@@ -101,5 +124,9 @@ pub fn bench_casts(iters: usize) -> CastCost {
         std::hint::black_box(acc);
         t0.elapsed().as_secs_f64() * 1e9 / iters as f64
     };
-    CastCost { culled_ns: time(&b, &far), box_cast_ns: time(&b, &near), circle_cast_ns: time(&c, &near) }
+    CastCost {
+        culled_ns: time(&b, &far),
+        box_cast_ns: time(&b, &near),
+        circle_cast_ns: time(&c, &near),
+    }
 }

@@ -25,7 +25,11 @@ impl ScenarioKind {
             "a" => Ok(Self::A),
             "b" => Ok(Self::B),
             "city" => Ok(Self::City),
-            _ => Err(ConfigError::new("scenario", s, "expected one of a, b, city")),
+            _ => Err(ConfigError::new(
+                "scenario",
+                s,
+                "expected one of a, b, city",
+            )),
         }
     }
     /// The lowercase name used in configs and on the command line.
@@ -66,7 +70,11 @@ impl RewardSet {
             "AS" => Ok(Self::As),
             "AN" => Ok(Self::An),
             "SN" => Ok(Self::Sn),
-            _ => Err(ConfigError::new("reward.set", s, "expected one of ASN, AS, AN, SN")),
+            _ => Err(ConfigError::new(
+                "reward.set",
+                s,
+                "expected one of ASN, AS, AN, SN",
+            )),
         }
     }
     /// The uppercase name.
@@ -128,7 +136,12 @@ pub struct PillarConfig {
 
 impl Default for PillarConfig {
     fn default() -> Self {
-        Self { min_count: 4, max_count: 8, min_side: 1.5, max_side: 4.0 }
+        Self {
+            min_count: 4,
+            max_count: 8,
+            min_side: 1.5,
+            max_side: 4.0,
+        }
     }
 }
 
@@ -191,7 +204,12 @@ pub struct UavConfig {
 
 impl Default for UavConfig {
     fn default() -> Self {
-        Self { radius: 0.3, max_speed: 2.8, max_turn_deg: 60.0, dt: 1.0 }
+        Self {
+            radius: 0.3,
+            max_speed: 2.8,
+            max_turn_deg: 60.0,
+            dt: 1.0,
+        }
     }
 }
 
@@ -223,7 +241,11 @@ pub struct SpawnConfig {
 
 impl Default for SpawnConfig {
     fn default() -> Self {
-        Self { clearance: 1.5, min_distance: 5.0, max_attempts: 2000 }
+        Self {
+            clearance: 1.5,
+            min_distance: 5.0,
+            max_attempts: 2000,
+        }
     }
 }
 
@@ -243,7 +265,12 @@ pub struct SensorConfig {
 
 impl Default for SensorConfig {
     fn default() -> Self {
-        Self { rays: 15, half_fov_deg: 70.0, length: 13.0, cast_radius: 0.5 }
+        Self {
+            rays: 15,
+            half_fov_deg: 70.0,
+            length: 13.0,
+            cast_radius: 0.5,
+        }
     }
 }
 
@@ -341,7 +368,11 @@ pub struct ConfigError {
 impl ConfigError {
     /// A new error for `field` holding `value`.
     pub fn new(field: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
-        Self { field: field.into(), value: value.to_string(), reason: reason.into() }
+        Self {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
     }
 }
 
@@ -426,7 +457,11 @@ impl SimConfig {
         positive("uav.max_speed", self.uav.max_speed)?;
         non_negative("uav.max_turn_deg", self.uav.max_turn_deg)?;
         if self.uav.max_turn_deg > 180.0 {
-            return Err(ConfigError::new("uav.max_turn_deg", self.uav.max_turn_deg, "must be <= 180"));
+            return Err(ConfigError::new(
+                "uav.max_turn_deg",
+                self.uav.max_turn_deg,
+                "must be <= 180",
+            ));
         }
         positive("uav.dt", self.uav.dt)?;
         positive("target.radius", self.target.radius)?;
@@ -439,11 +474,19 @@ impl SimConfig {
             return Err(ConfigError::new("sensor.rays", 0, "must be >= 1"));
         }
         if self.sensor.rays > 256 {
-            return Err(ConfigError::new("sensor.rays", self.sensor.rays, "must be <= 256"));
+            return Err(ConfigError::new(
+                "sensor.rays",
+                self.sensor.rays,
+                "must be <= 256",
+            ));
         }
         non_negative("sensor.half_fov_deg", self.sensor.half_fov_deg)?;
         if self.sensor.half_fov_deg > 180.0 {
-            return Err(ConfigError::new("sensor.half_fov_deg", self.sensor.half_fov_deg, "must be <= 180"));
+            return Err(ConfigError::new(
+                "sensor.half_fov_deg",
+                self.sensor.half_fov_deg,
+                "must be <= 180",
+            ));
         }
         positive("sensor.length", self.sensor.length)?;
         non_negative("sensor.cast_radius", self.sensor.cast_radius)?;
@@ -457,15 +500,27 @@ impl SimConfig {
         }
         let p = &self.pillars;
         if p.min_count > p.max_count {
-            return Err(ConfigError::new("pillars.min_count", p.min_count, format!("must be <= pillars.max_count ({})", p.max_count)));
+            return Err(ConfigError::new(
+                "pillars.min_count",
+                p.min_count,
+                format!("must be <= pillars.max_count ({})", p.max_count),
+            ));
         }
         if p.max_count > 1000 {
-            return Err(ConfigError::new("pillars.max_count", p.max_count, "must be <= 1000"));
+            return Err(ConfigError::new(
+                "pillars.max_count",
+                p.max_count,
+                "must be <= 1000",
+            ));
         }
         positive("pillars.min_side", p.min_side)?;
         positive("pillars.max_side", p.max_side)?;
         if p.min_side > p.max_side {
-            return Err(ConfigError::new("pillars.min_side", p.min_side, format!("must be <= pillars.max_side ({})", p.max_side)));
+            return Err(ConfigError::new(
+                "pillars.min_side",
+                p.min_side,
+                format!("must be <= pillars.max_side ({})", p.max_side),
+            ));
         }
         let c = &self.city;
         positive("city.size", c.size)?;
@@ -473,24 +528,39 @@ impl SimConfig {
         positive("city.min_building", c.min_building)?;
         positive("city.max_building", c.max_building)?;
         if c.min_building > c.max_building {
-            return Err(ConfigError::new("city.min_building", c.min_building, format!("must be <= city.max_building ({})", c.max_building)));
+            return Err(ConfigError::new(
+                "city.min_building",
+                c.min_building,
+                format!("must be <= city.max_building ({})", c.max_building),
+            ));
         }
         positive("city.tree_spacing", c.tree_spacing)?;
         if !(0.0..=1.0).contains(&c.tree_probability) {
-            return Err(ConfigError::new("city.tree_probability", c.tree_probability, "must be in [0, 1]"));
+            return Err(ConfigError::new(
+                "city.tree_probability",
+                c.tree_probability,
+                "must be in [0, 1]",
+            ));
         }
         non_negative("city.tree_setback", c.tree_setback)?;
         positive("city.min_tree_radius", c.min_tree_radius)?;
         positive("city.max_tree_radius", c.max_tree_radius)?;
         if c.min_tree_radius > c.max_tree_radius {
-            return Err(ConfigError::new("city.min_tree_radius", c.min_tree_radius, format!("must be <= city.max_tree_radius ({})", c.max_tree_radius)));
+            return Err(ConfigError::new(
+                "city.min_tree_radius",
+                c.min_tree_radius,
+                format!("must be <= city.max_tree_radius ({})", c.max_tree_radius),
+            ));
         }
         positive("city.max_target_distance", c.max_target_distance)?;
         if self.scenario == ScenarioKind::City && c.max_target_distance < self.spawn.min_distance {
             return Err(ConfigError::new(
                 "city.max_target_distance",
                 c.max_target_distance,
-                format!("must be >= spawn.min_distance ({})", self.spawn.min_distance),
+                format!(
+                    "must be >= spawn.min_distance ({})",
+                    self.spawn.min_distance
+                ),
             ));
         }
         // The spawn rules must be satisfiable: try a few layouts for real.
@@ -542,7 +612,10 @@ mod tests {
         let mut cfg = SimConfig::for_scenario(ScenarioKind::City);
         cfg.city.street_width = 2.0; // streets narrower than twice the clearance
         let err = cfg.validate().unwrap_err();
-        assert!(err.field.starts_with("city") || err.field.starts_with("spawn"), "{err}");
+        assert!(
+            err.field.starts_with("city") || err.field.starts_with("spawn"),
+            "{err}"
+        );
     }
 
     #[test]

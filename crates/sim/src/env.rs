@@ -141,7 +141,13 @@ impl UavEnv {
             pose: Pose::default(),
             steps: 0,
             episode_seed,
-            hits: vec![RayHit { kind: HitKind::Void, distance: 0.0 }; n],
+            hits: vec![
+                RayHit {
+                    kind: HitKind::Void,
+                    distance: 0.0
+                };
+                n
+            ],
             near: Vec::new(),
             marks: Vec::new(),
             epoch: 0,
@@ -173,10 +179,15 @@ impl UavEnv {
                 break;
             }
         }
-        let (start, target) = placed.expect("validated config could not place a spawn in 64 layouts");
+        let (start, target) =
+            placed.expect("validated config could not place a spawn in 64 layouts");
         let heading = uniform(&mut spawn_rng, -PI, PI);
         self.target = target;
-        self.start = Pose { pos: start, heading, speed: 0.0 };
+        self.start = Pose {
+            pos: start,
+            heading,
+            speed: 0.0,
+        };
         self.pose = self.start;
         self.steps = 0;
         self.sense();
@@ -184,7 +195,13 @@ impl UavEnv {
 
     fn sense(&mut self) {
         let reach = self.sensor.length + self.sensor.cast_radius;
-        self.layout.gather(self.pose.pos, reach, &mut self.near, &mut self.marks, &mut self.epoch);
+        self.layout.gather(
+            self.pose.pos,
+            reach,
+            &mut self.near,
+            &mut self.marks,
+            &mut self.epoch,
+        );
         self.sensor.sense(
             self.pose.pos,
             self.pose.heading,
@@ -212,7 +229,13 @@ impl UavEnv {
         let p0 = self.pose.pos;
 
         // Time of first contact along the segment: walls, then every nearby obstacle.
-        self.layout.gather(p0, dist + r, &mut self.near, &mut self.marks, &mut self.epoch);
+        self.layout.gather(
+            p0,
+            dist + r,
+            &mut self.near,
+            &mut self.marks,
+            &mut self.epoch,
+        );
         let mut t_col = cast_arena_walls(p0, dir, self.layout.half_size, r);
         for o in &self.near {
             if let Some(t) = o.cast_disc(p0, dir, r, t_col.min(dist)) {
@@ -260,7 +283,11 @@ impl UavEnv {
         let components = RewardComponents {
             avoidance: if set.avoidance() { avoidance } else { 0.0 },
             step: if set.step() { -rw.lambda2 } else { 0.0 },
-            navigation: if set.navigation() && outcome == Outcome::Success { rw.lambda3 } else { 0.0 },
+            navigation: if set.navigation() && outcome == Outcome::Success {
+                rw.lambda3
+            } else {
+                0.0
+            },
         };
         let terminated = matches!(outcome, Outcome::Success | Outcome::Collision);
         let truncated = !terminated && self.steps >= self.cfg.episode.max_steps;
@@ -371,7 +398,14 @@ mod tests {
     #[test]
     fn eq5_turns_then_moves() {
         let mut env = env_a();
-        env.set_state(Pose { pos: Vec2::new(0.0, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(15.0, 15.0));
+        env.set_state(
+            Pose {
+                pos: Vec2::new(0.0, 0.0),
+                heading: 0.0,
+                speed: 0.0,
+            },
+            Vec2::new(15.0, 15.0),
+        );
         // Full speed, full left turn (+60 degrees): moves 2.8 m along 60 degrees.
         env.step([1.0, 1.0]);
         let p = env.pose();
@@ -389,11 +423,22 @@ mod tests {
         let mut env = env_a();
         // 0.8 m from the east wall's inner surface once moved: the centre ray's sphere
         // (r 0.5) touches the wall after 0.8 - 0.5 = 0.3 m... place at x = 19.2 heading +x.
-        env.set_state(Pose { pos: Vec2::new(16.4, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(-15.0, -15.0));
+        env.set_state(
+            Pose {
+                pos: Vec2::new(16.4, 0.0),
+                heading: 0.0,
+                speed: 0.0,
+            },
+            Vec2::new(-15.0, -15.0),
+        );
         let info = env.step([1.0, 0.0]); // moves 2.8 m to x = 19.2
         assert_eq!(info.outcome, Outcome::Running);
         let d = 20.0 - 0.5 - 19.2; // 0.3 m
-        assert!((info.components.avoidance - (d - 1.0)).abs() < 1e-5, "{:?}", info.components);
+        assert!(
+            (info.components.avoidance - (d - 1.0)).abs() < 1e-5,
+            "{:?}",
+            info.components
+        );
         assert!((info.components.step + 0.001).abs() < 1e-9);
         assert_eq!(info.components.navigation, 0.0);
         assert!((info.reward - (d - 1.0 - 0.001)).abs() < 1e-5);
@@ -402,13 +447,24 @@ mod tests {
         assert_eq!(info.outcome, Outcome::Collision);
         assert!(info.terminated && !info.truncated);
         assert_eq!(info.components.avoidance, -1.0);
-        assert!((env.pose().pos.x - 19.7).abs() < 1e-4, "stops on contact: {:?}", env.pose());
+        assert!(
+            (env.pose().pos.x - 19.7).abs() < 1e-4,
+            "stops on contact: {:?}",
+            env.pose()
+        );
     }
 
     #[test]
     fn arrival_pays_lambda3_and_terminates() {
         let mut env = env_a();
-        env.set_state(Pose { pos: Vec2::new(0.0, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(3.5, 0.0));
+        env.set_state(
+            Pose {
+                pos: Vec2::new(0.0, 0.0),
+                heading: 0.0,
+                speed: 0.0,
+            },
+            Vec2::new(3.5, 0.0),
+        );
         // Reach = 0.3 + 0.5 + 0.1 = 0.9; passes through the target disc within 2.8 m.
         let info = env.step([1.0, 0.0]);
         assert_eq!(info.outcome, Outcome::Success);
@@ -429,13 +485,27 @@ mod tests {
             cfg.reward.set = set;
             let mut env = UavEnv::new(&cfg, 3);
             // Along the north wall: the left rays see it within L.
-            env.set_state(Pose { pos: Vec2::new(0.0, 19.0), heading: 0.0, speed: 0.0 }, Vec2::new(-15.0, 0.0));
+            env.set_state(
+                Pose {
+                    pos: Vec2::new(0.0, 19.0),
+                    heading: 0.0,
+                    speed: 0.0,
+                },
+                Vec2::new(-15.0, 0.0),
+            );
             let info = env.step([0.0, 0.0]);
             assert_eq!(info.outcome, Outcome::Running);
             assert_eq!(info.components.avoidance < 0.0, a, "{set:?}");
             assert_eq!(info.components.step == -0.001, s, "{set:?}");
             assert_eq!(info.components.navigation, 0.0);
-            env.set_state(Pose { pos: Vec2::new(0.0, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(2.0, 0.0));
+            env.set_state(
+                Pose {
+                    pos: Vec2::new(0.0, 0.0),
+                    heading: 0.0,
+                    speed: 0.0,
+                },
+                Vec2::new(2.0, 0.0),
+            );
             let info = env.step([1.0, 0.0]);
             assert_eq!(info.outcome, Outcome::Success);
             assert_eq!(info.components.navigation == 1.0, n, "{set:?}");
@@ -459,7 +529,14 @@ mod tests {
     #[test]
     fn drpar_state_is_relative_to_start() {
         let mut env = env_a();
-        env.set_state(Pose { pos: Vec2::new(4.0, -2.0), heading: 3.0, speed: 0.0 }, Vec2::new(-15.0, -15.0));
+        env.set_state(
+            Pose {
+                pos: Vec2::new(4.0, -2.0),
+                heading: 3.0,
+                speed: 0.0,
+            },
+            Vec2::new(-15.0, -15.0),
+        );
         let mut rel = vec![0.0; 64];
         let mut abs = vec![0.0; 64];
         env.observe(ObsMode::Relative, &mut rel);

@@ -390,7 +390,10 @@ mod tests {
             let a = i as f32 * 0.37;
             let w = wrap_angle(a);
             assert!((-PI..PI).contains(&w), "{a} -> {w}");
-            assert!(((a - w) / std::f32::consts::TAU).fract().abs() < 1e-3 || ((a - w) / std::f32::consts::TAU).fract().abs() > 0.999);
+            assert!(
+                ((a - w) / std::f32::consts::TAU).fract().abs() < 1e-3
+                    || ((a - w) / std::f32::consts::TAU).fract().abs() > 0.999
+            );
         }
         assert_eq!(wrap_angle(PI), -PI);
     }
@@ -402,8 +405,14 @@ mod tests {
         assert!((t - 4.0).abs() < 1e-6);
         assert!(cast_circle(Vec2::new(-5.0, 0.0), Vec2::new(-1.0, 0.0), 1.0, 10.0).is_none());
         assert!(cast_circle(Vec2::new(-5.0, 0.0), Vec2::new(1.0, 0.0), 1.0, 3.9).is_none());
-        assert_eq!(cast_circle(Vec2::new(0.5, 0.0), Vec2::new(-1.0, 0.0), 1.0, 1.0), Some(0.0));
-        assert_eq!(cast_circle(Vec2::new(0.5, 0.0), Vec2::new(1.0, 0.0), 1.0, 1.0), None);
+        assert_eq!(
+            cast_circle(Vec2::new(0.5, 0.0), Vec2::new(-1.0, 0.0), 1.0, 1.0),
+            Some(0.0)
+        );
+        assert_eq!(
+            cast_circle(Vec2::new(0.5, 0.0), Vec2::new(1.0, 0.0), 1.0, 1.0),
+            None
+        );
     }
 
     #[test]
@@ -417,7 +426,9 @@ mod tests {
         let expect = 4.0 - (0.25f32 - 0.09).sqrt();
         assert!((t - expect).abs() < 1e-5, "{t} vs {expect}");
         // Just past the rounded corner: miss.
-        assert!(cast_rounded_box(Vec2::new(-5.0, 2.51), Vec2::new(1.0, 0.0), h, 0.5, 13.0).is_none());
+        assert!(
+            cast_rounded_box(Vec2::new(-5.0, 2.51), Vec2::new(1.0, 0.0), h, 0.5, 13.0).is_none()
+        );
     }
 
     #[test]
@@ -427,7 +438,10 @@ mod tests {
         let d = Vec2::from_angle(std::f32::consts::FRAC_PI_4);
         let t = cast_arena_walls(Vec2::new(0.0, 0.0), d, 20.0, 0.0);
         assert!((t - 20.0 * 2f32.sqrt()).abs() < 1e-4);
-        assert_eq!(cast_arena_walls(Vec2::new(19.8, 0.0), Vec2::new(1.0, 0.0), 20.0, 0.5), 0.0);
+        assert_eq!(
+            cast_arena_walls(Vec2::new(19.8, 0.0), Vec2::new(1.0, 0.0), 20.0, 0.5),
+            0.0
+        );
         // Touching the east wall but moving west: the west wall is the first contact.
         let t = cast_arena_walls(Vec2::new(19.8, 0.0), Vec2::new(-1.0, 0.0), 20.0, 0.5);
         assert!((t - 39.3).abs() < 1e-4, "{t}");
@@ -437,10 +451,22 @@ mod tests {
     fn starting_in_contact_hits_only_when_moving_in() {
         let h = Vec2::new(1.0, 1.0);
         let o = Vec2::new(-1.3, 0.2); // 0.3 from the west face, r = 0.5 overlaps
-        assert_eq!(cast_rounded_box(o, Vec2::new(1.0, 0.0), h, 0.5, 13.0), Some(0.0));
-        assert_eq!(cast_rounded_box(o, Vec2::new(-1.0, 0.0), h, 0.5, 13.0), None);
+        assert_eq!(
+            cast_rounded_box(o, Vec2::new(1.0, 0.0), h, 0.5, 13.0),
+            Some(0.0)
+        );
+        assert_eq!(
+            cast_rounded_box(o, Vec2::new(-1.0, 0.0), h, 0.5, 13.0),
+            None
+        );
         assert_eq!(cast_rounded_box(o, Vec2::new(0.0, 1.0), h, 0.5, 13.0), None);
-        assert_eq!(cast_circle(Vec2::new(0.9, 0.0), Vec2::new(-1.0, 0.0), 1.0, 5.0), Some(0.0));
-        assert_eq!(cast_circle(Vec2::new(0.9, 0.0), Vec2::new(1.0, 0.0), 1.0, 5.0), None);
+        assert_eq!(
+            cast_circle(Vec2::new(0.9, 0.0), Vec2::new(-1.0, 0.0), 1.0, 5.0),
+            Some(0.0)
+        );
+        assert_eq!(
+            cast_circle(Vec2::new(0.9, 0.0), Vec2::new(1.0, 0.0), 1.0, 5.0),
+            None
+        );
     }
 }

@@ -92,7 +92,10 @@ impl Layout {
             if h - bound <= -h + bound {
                 return Err(LayoutError::PillarTooLarge(bound));
             }
-            let center = Vec2::new(uniform(rng, -h + bound, h - bound), uniform(rng, -h + bound, h - bound));
+            let center = Vec2::new(
+                uniform(rng, -h + bound, h - bound),
+                uniform(rng, -h + bound, h - bound),
+            );
             self.shapes.push(Shape::Box { center, half, yaw });
         }
         Ok(())
@@ -107,24 +110,52 @@ impl Layout {
             for &(y0, y1) in &ys {
                 let center = Vec2::new(off + 0.5 * (x0 + x1), off + 0.5 * (y0 + y1));
                 let half = Vec2::new(0.5 * (x1 - x0), 0.5 * (y1 - y0));
-                self.shapes.push(Shape::Box { center, half, yaw: 0.0 });
+                self.shapes.push(Shape::Box {
+                    center,
+                    half,
+                    yaw: 0.0,
+                });
             }
         }
         // Trees stand along the street side of every building face.
         let buildings = self.shapes.len();
         for i in 0..buildings {
-            let Shape::Box { center, half, .. } = self.shapes[i] else { continue };
+            let Shape::Box { center, half, .. } = self.shapes[i] else {
+                continue;
+            };
             // (face midpoint offset, along-face axis, outward normal, face half length)
             let faces = [
-                (Vec2::new(half.x, 0.0), Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0), half.y),
-                (Vec2::new(-half.x, 0.0), Vec2::new(0.0, 1.0), Vec2::new(-1.0, 0.0), half.y),
-                (Vec2::new(0.0, half.y), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0), half.x),
-                (Vec2::new(0.0, -half.y), Vec2::new(1.0, 0.0), Vec2::new(0.0, -1.0), half.x),
+                (
+                    Vec2::new(half.x, 0.0),
+                    Vec2::new(0.0, 1.0),
+                    Vec2::new(1.0, 0.0),
+                    half.y,
+                ),
+                (
+                    Vec2::new(-half.x, 0.0),
+                    Vec2::new(0.0, 1.0),
+                    Vec2::new(-1.0, 0.0),
+                    half.y,
+                ),
+                (
+                    Vec2::new(0.0, half.y),
+                    Vec2::new(1.0, 0.0),
+                    Vec2::new(0.0, 1.0),
+                    half.x,
+                ),
+                (
+                    Vec2::new(0.0, -half.y),
+                    Vec2::new(1.0, 0.0),
+                    Vec2::new(0.0, -1.0),
+                    half.x,
+                ),
             ];
             for (mid, along, normal, len) in faces {
                 let slots = ((2.0 * len) / c.tree_spacing).floor() as i32;
                 for k in 0..slots.max(0) {
-                    let s = -len + c.tree_spacing * (k as f32 + 0.5) + (2.0 * len - slots as f32 * c.tree_spacing) * 0.5;
+                    let s = -len
+                        + c.tree_spacing * (k as f32 + 0.5)
+                        + (2.0 * len - slots as f32 * c.tree_spacing) * 0.5;
                     let u: f32 = uniform(rng, 0.0, 1.0);
                     let radius = uniform(rng, c.min_tree_radius, c.max_tree_radius);
                     if u >= c.tree_probability {
@@ -133,7 +164,10 @@ impl Layout {
                     let pos = center + mid + along.scale(s) + normal.scale(c.tree_setback);
                     let lim = self.half_size - radius;
                     if pos.x.abs() < lim && pos.y.abs() < lim {
-                        self.shapes.push(Shape::Circle { center: pos, radius });
+                        self.shapes.push(Shape::Circle {
+                            center: pos,
+                            radius,
+                        });
                     }
                 }
             }
@@ -148,7 +182,14 @@ impl Layout {
     /// Appends to `out` every shape that may come within `radius` of `p` (a superset,
     /// found through the grid when the layout has one). `marks`/`epoch` deduplicate
     /// shapes registered in several cells without allocating.
-    pub fn gather(&self, p: Vec2, radius: f32, out: &mut Vec<PreparedShape>, marks: &mut Vec<u32>, epoch: &mut u32) {
+    pub fn gather(
+        &self,
+        p: Vec2,
+        radius: f32,
+        out: &mut Vec<PreparedShape>,
+        marks: &mut Vec<u32>,
+        epoch: &mut u32,
+    ) {
         out.clear();
         let Some(g) = &self.grid else {
             out.extend_from_slice(&self.prepared);
@@ -183,16 +224,25 @@ impl Layout {
     /// Signed distance from `p` to the nearest obstacle surface, walls included.
     pub fn clearance(&self, p: Vec2) -> f32 {
         let wall = self.half_size - p.x.abs().max(p.y.abs());
-        self.prepared.iter().fold(wall, |d, s| d.min(s.signed_distance(p)))
+        self.prepared
+            .iter()
+            .fold(wall, |d, s| d.min(s.signed_distance(p)))
     }
 
     /// Draws a start and a target by rejection sampling under `cfg.spawn` (and, in the
     /// City, within `city.max_target_distance` of the start).
-    pub fn sample_spawn(&self, cfg: &SimConfig, rng: &mut SimRng) -> Result<(Vec2, Vec2), LayoutError> {
+    pub fn sample_spawn(
+        &self,
+        cfg: &SimConfig,
+        rng: &mut SimRng,
+    ) -> Result<(Vec2, Vec2), LayoutError> {
         let sp = &cfg.spawn;
         let lim = self.half_size - sp.clearance;
         if lim <= 0.0 {
-            return Err(LayoutError::NoSpawn { what: "start", attempts: 0 });
+            return Err(LayoutError::NoSpawn {
+                what: "start",
+                attempts: 0,
+            });
         }
         let mut start = None;
         for _ in 0..sp.max_attempts {
@@ -202,7 +252,10 @@ impl Layout {
                 break;
             }
         }
-        let start = start.ok_or(LayoutError::NoSpawn { what: "start", attempts: sp.max_attempts })?;
+        let start = start.ok_or(LayoutError::NoSpawn {
+            what: "start",
+            attempts: sp.max_attempts,
+        })?;
         let max_d = match cfg.scenario {
             ScenarioKind::City => cfg.city.max_target_distance,
             _ => f32::INFINITY,
@@ -216,14 +269,22 @@ impl Layout {
                 return Ok((start, t));
             }
         }
-        Err(LayoutError::NoSpawn { what: "target", attempts: sp.max_attempts })
+        Err(LayoutError::NoSpawn {
+            what: "target",
+            attempts: sp.max_attempts,
+        })
     }
 }
 
 impl Grid {
     fn build(shapes: &[Shape], half: f32, inflate: f32) -> Grid {
         let n = ((2.0 * half) / GRID_CELL).ceil().max(1.0) as usize;
-        let mut g = Grid { n, origin: -half, start: vec![0; n * n + 1], items: Vec::new() };
+        let mut g = Grid {
+            n,
+            origin: -half,
+            start: vec![0; n * n + 1],
+            items: Vec::new(),
+        };
         // Two passes (count, then fill) give compressed rows without per-cell vectors.
         let mut spans = Vec::with_capacity(shapes.len());
         for s in shapes {
@@ -256,7 +317,8 @@ impl Grid {
 
     /// Inclusive range of cell indices covering `[lo, hi]`, clamped to the grid.
     fn span(&self, lo: f32, hi: f32) -> (usize, usize) {
-        let f = |v: f32| (((v - self.origin) / GRID_CELL).floor().max(0.0) as usize).min(self.n - 1);
+        let f =
+            |v: f32| (((v - self.origin) / GRID_CELL).floor().max(0.0) as usize).min(self.n - 1);
         (f(lo), f(hi))
     }
 }
@@ -330,7 +392,11 @@ pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
         let layout = match Layout::generate(cfg, seed) {
             Ok(l) => l,
             Err(LayoutError::PillarTooLarge(b)) => {
-                return Err(ConfigError::new("pillars.max_side", cfg.pillars.max_side, format!("a pillar of bounding radius {b:.2} m does not fit in the arena")))
+                return Err(ConfigError::new(
+                    "pillars.max_side",
+                    cfg.pillars.max_side,
+                    format!("a pillar of bounding radius {b:.2} m does not fit in the arena"),
+                ))
             }
             Err(_) => return Err(blame(cfg)),
         };
@@ -365,10 +431,15 @@ mod tests {
             let l = Layout::generate(&cfg, seed).unwrap();
             assert!((4..=8).contains(&l.shapes.len()));
             for s in &l.shapes {
-                let Shape::Box { center, half, .. } = *s else { panic!("pillars are boxes") };
+                let Shape::Box { center, half, .. } = *s else {
+                    panic!("pillars are boxes")
+                };
                 assert!((0.75..=2.0).contains(&half.x) && (0.75..=2.0).contains(&half.y));
                 let (lo, hi) = s.aabb();
-                assert!(lo.x >= -20.0 && lo.y >= -20.0 && hi.x <= 20.0 && hi.y <= 20.0, "{center:?}");
+                assert!(
+                    lo.x >= -20.0 && lo.y >= -20.0 && hi.x <= 20.0 && hi.y <= 20.0,
+                    "{center:?}"
+                );
             }
         }
     }
@@ -383,7 +454,13 @@ mod tests {
                 match *s {
                     Shape::Box { half, .. } => {
                         boxes += 1;
-                        assert!(half.x >= 3.999 && half.x <= 10.001 && half.y >= 3.999 && half.y <= 10.001, "{half:?}");
+                        assert!(
+                            half.x >= 3.999
+                                && half.x <= 10.001
+                                && half.y >= 3.999
+                                && half.y <= 10.001,
+                            "{half:?}"
+                        );
                     }
                     Shape::Circle { radius, .. } => {
                         trees += 1;
@@ -403,7 +480,10 @@ mod tests {
         let (mut out, mut marks, mut epoch) = (Vec::new(), Vec::new(), 0);
         let mut rng = SimRng::seed_from_u64(1);
         for _ in 0..500 {
-            let p = Vec2::new(uniform(&mut rng, -60.0, 60.0), uniform(&mut rng, -60.0, 60.0));
+            let p = Vec2::new(
+                uniform(&mut rng, -60.0, 60.0),
+                uniform(&mut rng, -60.0, 60.0),
+            );
             l.gather(p, 13.5, &mut out, &mut marks, &mut epoch);
             for s in l.prepared() {
                 if s.signed_distance(p) <= 13.5 {

@@ -29,4 +29,4 @@ pub use layout::{Layout, LayoutError};
 pub use rng::{derive_seed, SimRng};
 pub use sensor::{HitKind, RayHit, RaySensor};
 pub use trace::{SceneDesc, Trace};
-pub use vec_env::{VecEnv, VecEnvSnapshot};
+pub use vec_env::{VecEnv, VecEnvSnapshot, TRAIN_SEED_LIMIT};

@@ -48,10 +48,21 @@ impl RaySensor {
         let n = cfg.rays as usize;
         let half = cfg.half_fov_deg.to_radians();
         let offsets: Vec<f32> = (0..n)
-            .map(|k| if n == 1 { 0.0 } else { -half + 2.0 * half * k as f32 / (n - 1) as f32 })
+            .map(|k| {
+                if n == 1 {
+                    0.0
+                } else {
+                    -half + 2.0 * half * k as f32 / (n - 1) as f32
+                }
+            })
             .collect();
         let rot = offsets.iter().map(|a| (a.cos(), a.sin())).collect();
-        Self { offsets, rot, length: cfg.length, cast_radius: cfg.cast_radius }
+        Self {
+            offsets,
+            rot,
+            length: cfg.length,
+            cast_radius: cfg.cast_radius,
+        }
     }
 
     /// Number of rays.
@@ -103,7 +114,10 @@ impl RaySensor {
                     kind = HitKind::Target;
                 }
             }
-            *hit = RayHit { kind, distance: best };
+            *hit = RayHit {
+                kind,
+                distance: best,
+            };
         }
     }
 
@@ -145,13 +159,37 @@ mod tests {
     #[test]
     fn obstacle_in_front_of_target_is_reported() {
         let s = sensor();
-        let pillar = Shape::Box { center: Vec2::new(4.0, 0.0), half: Vec2::new(0.5, 0.5), yaw: 0.0 }.prepare();
-        let mut hits = [RayHit { kind: HitKind::Void, distance: 0.0 }; 15];
-        s.sense(Vec2::new(0.0, 0.0), 0.0, 20.0, &[pillar], Vec2::new(8.0, 0.0), 0.5, &mut hits);
+        let pillar = Shape::Box {
+            center: Vec2::new(4.0, 0.0),
+            half: Vec2::new(0.5, 0.5),
+            yaw: 0.0,
+        }
+        .prepare();
+        let mut hits = [RayHit {
+            kind: HitKind::Void,
+            distance: 0.0,
+        }; 15];
+        s.sense(
+            Vec2::new(0.0, 0.0),
+            0.0,
+            20.0,
+            &[pillar],
+            Vec2::new(8.0, 0.0),
+            0.5,
+            &mut hits,
+        );
         assert_eq!(hits[7].kind, HitKind::Obstacle);
         assert!((hits[7].distance - 3.0).abs() < 1e-5);
         // Without the pillar the centre ray sees the target at 8 - 0.5 - 0.5 = 7.
-        s.sense(Vec2::new(0.0, 0.0), 0.0, 20.0, &[], Vec2::new(8.0, 0.0), 0.5, &mut hits);
+        s.sense(
+            Vec2::new(0.0, 0.0),
+            0.0,
+            20.0,
+            &[],
+            Vec2::new(8.0, 0.0),
+            0.5,
+            &mut hits,
+        );
         assert_eq!(hits[7].kind, HitKind::Target);
         assert!((hits[7].distance - 7.0).abs() < 1e-5);
         // The far-side rays see nothing within 13 m in a 40 m arena.
@@ -163,12 +201,24 @@ mod tests {
     fn encoding_matches_eq_2() {
         let s = sensor();
         let hits = [
-            RayHit { kind: HitKind::Void, distance: 13.0 },
-            RayHit { kind: HitKind::Obstacle, distance: 6.5 },
-            RayHit { kind: HitKind::Target, distance: 1.3 },
+            RayHit {
+                kind: HitKind::Void,
+                distance: 13.0,
+            },
+            RayHit {
+                kind: HitKind::Obstacle,
+                distance: 6.5,
+            },
+            RayHit {
+                kind: HitKind::Target,
+                distance: 1.3,
+            },
         ];
         let mut out = [9.0; 12];
         s.encode(&hits, &mut out);
-        assert_eq!(out, [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.1]);
+        assert_eq!(
+            out,
+            [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.1]
+        );
     }
 }

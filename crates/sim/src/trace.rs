@@ -95,10 +95,26 @@ impl SceneDesc {
         let h = env.layout().half_size;
         let t = 0.5;
         let walls = vec![
-            Shape::Box { center: Vec2::new(h + t, 0.0), half: Vec2::new(t, h + 2.0 * t), yaw: 0.0 },
-            Shape::Box { center: Vec2::new(-h - t, 0.0), half: Vec2::new(t, h + 2.0 * t), yaw: 0.0 },
-            Shape::Box { center: Vec2::new(0.0, h + t), half: Vec2::new(h + 2.0 * t, t), yaw: 0.0 },
-            Shape::Box { center: Vec2::new(0.0, -h - t), half: Vec2::new(h + 2.0 * t, t), yaw: 0.0 },
+            Shape::Box {
+                center: Vec2::new(h + t, 0.0),
+                half: Vec2::new(t, h + 2.0 * t),
+                yaw: 0.0,
+            },
+            Shape::Box {
+                center: Vec2::new(-h - t, 0.0),
+                half: Vec2::new(t, h + 2.0 * t),
+                yaw: 0.0,
+            },
+            Shape::Box {
+                center: Vec2::new(0.0, h + t),
+                half: Vec2::new(h + 2.0 * t, t),
+                yaw: 0.0,
+            },
+            Shape::Box {
+                center: Vec2::new(0.0, -h - t),
+                half: Vec2::new(h + 2.0 * t, t),
+                yaw: 0.0,
+            },
         ];
         let cfg = env.config();
         SceneDesc {
@@ -106,7 +122,10 @@ impl SceneDesc {
             half_size: h,
             walls,
             obstacles: env.layout().shapes.clone(),
-            target: TargetDesc { center: env.target(), radius: cfg.target.radius },
+            target: TargetDesc {
+                center: env.target(),
+                radius: cfg.target.radius,
+            },
             uav_radius: cfg.uav.radius,
             sensor: SensorDesc {
                 rays: env.sensor().rays(),
@@ -206,7 +225,11 @@ impl Trace {
         let mut obs = vec![0.0; d];
         let mut abs_obs = vec![0.0; d];
         env.observe(ObsMode::Absolute, &mut abs_obs);
-        let initial = Snapshot { pose: env.pose(), hits: env.hits().to_vec(), obs: abs_obs.clone() };
+        let initial = Snapshot {
+            pose: env.pose(),
+            hits: env.hits().to_vec(),
+            obs: abs_obs.clone(),
+        };
         let scene = SceneDesc::of(&env);
         let mut steps = Vec::new();
         let mut ret = 0.0;
@@ -237,7 +260,11 @@ impl Trace {
                     policy: policy_name.into(),
                     scene,
                     initial,
-                    summary: TraceSummary { outcome: info.outcome, length: env.steps(), ret },
+                    summary: TraceSummary {
+                        outcome: info.outcome,
+                        length: env.steps(),
+                        ret,
+                    },
                     steps,
                 };
             }

@@ -16,13 +16,24 @@
 //! # Determinism
 //! Env `i` draws its episode seeds from its own generator seeded by
 //! `derive_seed(seed, i)`, and each env only touches its own slices, so results are
-//! bit-identical for any thread count.
+//! bit-identical for any thread count. Episode seeds drawn here are below 2^63
+//! ([`TRAIN_SEED_LIMIT`]); evaluation uses seeds at or above it, so an evaluation
+//! episode is never one seen in training.
 
 use crate::config::SimConfig;
 use crate::env::{ObsMode, Outcome, RewardComponents, UavEnv};
 use crate::rng::{derive_seed, SimRng};
 use rand::{RngCore, SeedableRng};
 use rayon::prelude::*;
+
+/// Every episode seed a [`VecEnv`] draws is below this; evaluation seeds are not.
+pub const TRAIN_SEED_LIMIT: u64 = 1 << 63;
+
+/// The next training episode seed of a stream (top bit cleared).
+#[inline]
+fn next_episode_seed(seeds: &mut SimRng) -> u64 {
+    seeds.next_u64() >> 1
+}
 
 /// One environment with its episode-seed stream and running totals.
 #[derive(Clone, Debug)]
@@ -70,8 +81,12 @@ impl VecEnv {
         let slots: Vec<Slot> = (0..n)
             .map(|i| {
                 let mut seeds = SimRng::seed_from_u64(derive_seed(seed, i as u64));
-                let env = UavEnv::new(cfg, seeds.next_u64());
-                Slot { env, seeds, ret: 0.0 }
+                let env = UavEnv::new(cfg, next_episode_seed(&mut seeds));
+                Slot {
+                    env,
+                    seeds,
+                    ret: 0.0,
+                }
             })
             .collect();
         let pool = (threads > 1).then(|| {
@@ -105,7 +120,11 @@ impl VecEnv {
     /// Steps every env with `actions` (`n x 2`, row-major) and auto-resets finished ones.
     pub fn step(&mut self, actions: &[f32]) {
         let n = self.slots.len();
-        assert_eq!(actions.len(), 2 * n, "VecEnv::step needs 2 action values per env");
+        assert_eq!(
+            actions.len(),
+            2 * n,
+            "VecEnv::step needs 2 action values per env"
+        );
         let (mode, d) = (self.mode, self.obs_dim);
         let rows = Rows {
             obs: &mut self.obs,
@@ -222,9 +241,18 @@ impl VecEnv {
     /// Restores a [`VecEnv::snapshot`] taken from a vec env of the same config and size.
     pub fn restore(&mut self, snap: &VecEnvSnapshot) -> Result<(), String> {
         if snap.envs.len() != self.slots.len() {
-            return Err(format!("snapshot has {} envs, this vec env {}", snap.envs.len(), self.slots.len()));
+            return Err(format!(
+                "snapshot has {} envs, this vec env {}",
+                snap.envs.len(),
+                self.slots.len()
+            ));
         }
-        for ((slot, s), o) in self.slots.iter_mut().zip(&snap.envs).zip(self.obs.chunks_exact_mut(self.obs_dim)) {
+        for ((slot, s), o) in self
+            .slots
+            .iter_mut()
+            .zip(&snap.envs)
+            .zip(self.obs.chunks_exact_mut(self.obs_dim))
+        {
             slot.seeds = s.seeds.clone();
             slot.ret = s.ret;
             slot.env.reset(s.episode_seed);
@@ -259,7 +287,12 @@ pub struct VecEnvSnapshot {
 
 type Work<'a> = (&'a mut [Slot], &'a [f32], Rows<'a>);
 
-fn split_rows<'a>(mut slots: &'a mut [Slot], mut actions: &'a [f32], mut r: Rows<'a>, chunk: usize) -> Vec<Work<'a>> {
+fn split_rows<'a>(
+    mut slots: &'a mut [Slot],
+    mut actions: &'a [f32],
+    mut r: Rows<'a>,
+    chunk: usize,
+) -> Vec<Work<'a>> {
     let d = r.obs.len() / slots.len().max(1);
     let mut out = Vec::new();
     while !slots.is_empty() {
@@ -322,7 +355,7 @@ fn step_rows(slots: &mut [Slot], actions: &[f32], r: Rows<'_>, mode: ObsMode, d:
             r.episode_return[i] = slot.ret;
             r.episode_length[i] = slot.env.steps();
             slot.ret = 0.0;
-            let seed = slot.seeds.next_u64();
+            let seed = next_episode_seed(&mut slot.seeds);
             slot.env.reset(seed);
         }
         slot.env.observe(mode, obs);
@@ -343,7 +376,9 @@ mod tests {
         let mut lengths = Vec::new();
         let mut actions = vec![0.0; 26];
         for _ in 0..300 {
-            actions.iter_mut().for_each(|a| *a = uniform(&mut rng, -1.0, 1.0));
+            actions
+                .iter_mut()
+                .for_each(|a| *a = uniform(&mut rng, -1.0, 1.0));
             v.step(&actions);
             rewards.extend_from_slice(v.reward());
             for i in 0..v.len() {
@@ -381,7 +416,10 @@ mod tests {
                     let f = &v.final_obs()[i * 64..(i + 1) * 64];
                     assert!((f[62] - 1.0).abs() < 1e-6, "final obs has the final speed");
                     assert_eq!(v.env(i).steps(), 0);
-                    assert_eq!(v.episode_length()[i] as usize, v.episode_length()[i] as usize);
+                    assert_eq!(
+                        v.episode_length()[i] as usize,
+                        v.episode_length()[i] as usize
+                    );
                 }
             }
         }
@@ -392,7 +430,9 @@ mod tests {
     fn snapshot_restore_continues_identically() {
         let cfg = SimConfig::for_scenario(ScenarioKind::B);
         let mut a = VecEnv::new(&cfg, 5, 3, ObsMode::Absolute, 1);
-        let acts: Vec<f32> = (0..10).map(|i| if i % 2 == 0 { 0.2 } else { 0.1 }).collect();
+        let acts: Vec<f32> = (0..10)
+            .map(|i| if i % 2 == 0 { 0.2 } else { 0.1 })
+            .collect();
         for _ in 0..37 {
             a.step(&acts);
         }

@@ -13,7 +13,11 @@ fn no_tunnelling_at_top_speed() {
     let mut steps = 0usize;
     let (mut collisions, mut arrivals) = (0, 0);
     let samples = 64;
-    for (scenario, total) in [(ScenarioKind::B, 70_000usize), (ScenarioKind::City, 30_000), (ScenarioKind::A, 5_000)] {
+    for (scenario, total) in [
+        (ScenarioKind::B, 70_000usize),
+        (ScenarioKind::City, 30_000),
+        (ScenarioKind::A, 5_000),
+    ] {
         let cfg = SimConfig::for_scenario(scenario);
         let r = cfg.uav.radius;
         let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
@@ -33,13 +37,19 @@ fn no_tunnelling_at_top_speed() {
                         let q = p0 + (p1 - p0).scale(k as f32 / samples as f32);
                         let gap = env.layout().clearance(q);
                         assert!(gap > r - 1e-4, "{scenario:?}: disc overlaps an obstacle at {q:?} (gap {gap}) without a collision");
-                        assert!((q - target).length() > reach - 1e-4, "{scenario:?}: passed through the target at {q:?} without arriving");
+                        assert!(
+                            (q - target).length() > reach - 1e-4,
+                            "{scenario:?}: passed through the target at {q:?} without arriving"
+                        );
                     }
                 }
                 Outcome::Collision => {
                     collisions += 1;
                     let gap = env.layout().clearance(p1);
-                    assert!((gap - r).abs() < 2e-3, "collision must stop at contact, gap {gap}");
+                    assert!(
+                        (gap - r).abs() < 2e-3,
+                        "collision must stop at contact, gap {gap}"
+                    );
                 }
                 Outcome::Success => {
                     arrivals += 1;
@@ -63,7 +73,14 @@ fn regression_step_through_target_is_arrival() {
     let cfg = SimConfig::for_scenario(ScenarioKind::A);
     let mut env = UavEnv::new(&cfg, 0);
     // Target 1.4 m ahead: a 2.8 m step ends 1.4 m past its centre.
-    env.set_state(reppo_sim::Pose { pos: Vec2::new(0.0, 0.0), heading: 0.0, speed: 0.0 }, Vec2::new(1.4, 0.0));
+    env.set_state(
+        reppo_sim::Pose {
+            pos: Vec2::new(0.0, 0.0),
+            heading: 0.0,
+            speed: 0.0,
+        },
+        Vec2::new(1.4, 0.0),
+    );
     // Start inside the reach? No: reach 0.9 < 1.4.
     assert_eq!(env.step([1.0, 0.0]).outcome, Outcome::Success);
 }
@@ -79,9 +96,19 @@ fn regression_pillar_corner_is_not_skipped() {
     let c = s.center();
     // Aim at the pillar's centre from 2 m beyond its bounding circle: the sweep must hit.
     let from = c + Vec2::new(s.bounding_radius() + 2.0, 0.0);
-    assert!(layout.clearance(from) > 0.5, "test setup: start must be free");
+    assert!(
+        layout.clearance(from) > 0.5,
+        "test setup: start must be free"
+    );
     {
-        env.set_state(reppo_sim::Pose { pos: from, heading: std::f32::consts::PI, speed: 0.0 }, Vec2::new(-100.0, -100.0));
+        env.set_state(
+            reppo_sim::Pose {
+                pos: from,
+                heading: std::f32::consts::PI,
+                speed: 0.0,
+            },
+            Vec2::new(-100.0, -100.0),
+        );
         let mut out = Outcome::Running;
         for _ in 0..3 {
             out = env.step([1.0, 0.0]).outcome;
@@ -95,7 +122,11 @@ fn regression_pillar_corner_is_not_skipped() {
 
 #[test]
 fn spawns_obey_the_rules_over_many_seeds() {
-    for (scenario, n) in [(ScenarioKind::A, 2000u64), (ScenarioKind::B, 2000), (ScenarioKind::City, 400)] {
+    for (scenario, n) in [
+        (ScenarioKind::A, 2000u64),
+        (ScenarioKind::B, 2000),
+        (ScenarioKind::City, 400),
+    ] {
         let cfg = SimConfig::for_scenario(scenario);
         let mut env = UavEnv::new(&cfg, 0);
         for seed in 0..n {
@@ -103,8 +134,14 @@ fn spawns_obey_the_rules_over_many_seeds() {
             let s = env.start();
             let t = env.target();
             let h = env.layout().half_size;
-            assert!(env.layout().clearance(s.pos) >= 1.5, "{scenario:?} seed {seed}: start too close");
-            assert!(env.layout().clearance(t) >= 1.5, "{scenario:?} seed {seed}: target too close");
+            assert!(
+                env.layout().clearance(s.pos) >= 1.5,
+                "{scenario:?} seed {seed}: start too close"
+            );
+            assert!(
+                env.layout().clearance(t) >= 1.5,
+                "{scenario:?} seed {seed}: target too close"
+            );
             let d = (t - s.pos).length();
             assert!(d >= 5.0, "{scenario:?} seed {seed}: start-target {d}");
             if scenario == ScenarioKind::City {
@@ -151,7 +188,12 @@ fn golden_seeded_episode_b() {
         [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
     });
     let last = trace.steps.last().unwrap();
-    let checksum: f64 = trace.steps.iter().flat_map(|s| s.obs.iter()).map(|&v| v as f64).sum();
+    let checksum: f64 = trace
+        .steps
+        .iter()
+        .flat_map(|s| s.obs.iter())
+        .map(|&v| v as f64)
+        .sum();
     let got = format!(
         "len={} outcome={} ret={:.6} x={:.5} y={:.5} obstacles={} checksum={:.4}",
         trace.summary.length,
@@ -165,4 +207,5 @@ fn golden_seeded_episode_b() {
     assert_eq!(got, GOLDEN_B, "golden episode changed");
 }
 
-const GOLDEN_B: &str = "len=16 outcome=collision ret=-1.435284 x=4.77235 y=-19.70000 obstacles=4 checksum=294.0802";
+const GOLDEN_B: &str =
+    "len=16 outcome=collision ret=-1.435284 x=4.77235 y=-19.70000 obstacles=4 checksum=294.0802";

@@ -16,7 +16,14 @@ fn close_to_parry(ours: f32, parry: f32) -> bool {
 /// At grazing incidence parry's distance tolerance is amplified along the ray, so
 /// agreement is judged by the gaps: our point must touch exactly, parry's must stop
 /// short of contact by no more than its tolerance.
-fn agrees_by_gap(sdf: impl Fn(Vec2) -> f32, o: Vec2, d: Vec2, r: f32, ours: f32, parry: f32) -> bool {
+fn agrees_by_gap(
+    sdf: impl Fn(Vec2) -> f32,
+    o: Vec2,
+    d: Vec2,
+    r: f32,
+    ours: f32,
+    parry: f32,
+) -> bool {
     if close_to_parry(ours, parry) {
         return true;
     }
@@ -38,9 +45,16 @@ fn random_shape(rng: &mut SimRng) -> Shape {
     let center = Vec2::new(rng.random_range(-15.0..15.0), rng.random_range(-15.0..15.0));
     if rng.random_bool(0.6) {
         let half = Vec2::new(rng.random_range(0.2..3.0), rng.random_range(0.2..3.0));
-        Shape::Box { center, half, yaw: rng.random_range(-3.2..3.2) }
+        Shape::Box {
+            center,
+            half,
+            yaw: rng.random_range(-3.2..3.2),
+        }
     } else {
-        Shape::Circle { center, radius: rng.random_range(0.2..2.0) }
+        Shape::Circle {
+            center,
+            radius: rng.random_range(0.2..2.0),
+        }
     }
 }
 
@@ -48,7 +62,11 @@ fn random_shape(rng: &mut SimRng) -> Shape {
 fn parry_cast(shape: &Shape, o: Vec2, d: Vec2, r: f32, max_t: f32) -> Option<f32> {
     let ball = Ball::new(r);
     let ball_pose = PPose::new(PVec::new(o.x, o.y), 0.0);
-    let opts = ShapeCastOptions { max_time_of_impact: max_t, stop_at_penetration: false, ..Default::default() };
+    let opts = ShapeCastOptions {
+        max_time_of_impact: max_t,
+        stop_at_penetration: false,
+        ..Default::default()
+    };
     let vel = PVec::new(d.x, d.y);
     let hit = match *shape {
         Shape::Box { center, half, yaw } => {
@@ -89,7 +107,8 @@ fn disc_cast_matches_parry_on_random_scenes() {
         // Half the origins are near the surface (within 1 m), some overlapping.
         let o = if rng.random_bool(0.5) {
             loop {
-                let c = shape.center() + Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+                let c = shape.center()
+                    + Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
                 let sd = p.signed_distance(c);
                 if sd > 0.0 && sd < 1.0 {
                     break c;
@@ -103,8 +122,14 @@ fn disc_cast_matches_parry_on_random_scenes() {
         }
         // Aim at the shape half the time so that many rays hit (and graze corners).
         let d = if rng.random_bool(0.5) {
-            let to = shape.center() + Vec2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)) - o;
-            if to.length() < 1e-3 { Vec2::new(1.0, 0.0) } else { to.scale(1.0 / to.length()) }
+            let to = shape.center()
+                + Vec2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0))
+                - o;
+            if to.length() < 1e-3 {
+                Vec2::new(1.0, 0.0)
+            } else {
+                to.scale(1.0 / to.length())
+            }
         } else {
             Vec2::from_angle(rng.random_range(-3.2..3.2))
         };
@@ -128,7 +153,10 @@ fn disc_cast_matches_parry_on_random_scenes() {
     }
     assert!(compared > 5900, "compared {compared}, skipped {skipped}");
     assert!(hits > 1500, "too few hits to mean anything: {hits}");
-    assert!(near_starts > 300, "too few near-surface starts: {near_starts}");
+    assert!(
+        near_starts > 300,
+        "too few near-surface starts: {near_starts}"
+    );
 }
 
 #[test]
@@ -162,10 +190,16 @@ fn disc_cast_matches_dense_sampling_of_inflated_shapes() {
         match (ours, sampled) {
             (Some(a), Some(b)) => {
                 hits += 1;
-                assert!((a - b).abs() < 3e-3, "{shape:?} o={o:?} d={d:?}: {a} vs sampled {b}")
+                assert!(
+                    (a - b).abs() < 3e-3,
+                    "{shape:?} o={o:?} d={d:?}: {a} vs sampled {b}"
+                )
             }
             (None, None) => {}
-            _ => assert!(near_tangent(&p, o, d, r, 13.0, 3e-3), "{shape:?} o={o:?} d={d:?}: {ours:?} vs {sampled:?}"),
+            _ => assert!(
+                near_tangent(&p, o, d, r, 13.0, 3e-3),
+                "{shape:?} o={o:?} d={d:?}: {ours:?} vs {sampled:?}"
+            ),
         }
     }
     assert!(hits > 400, "{hits}");
@@ -174,10 +208,26 @@ fn disc_cast_matches_dense_sampling_of_inflated_shapes() {
 fn wall_boxes() -> Vec<Shape> {
     let t = 5.0;
     vec![
-        Shape::Box { center: Vec2::new(HALF + t, 0.0), half: Vec2::new(t, HALF + 2.0 * t), yaw: 0.0 },
-        Shape::Box { center: Vec2::new(-HALF - t, 0.0), half: Vec2::new(t, HALF + 2.0 * t), yaw: 0.0 },
-        Shape::Box { center: Vec2::new(0.0, HALF + t), half: Vec2::new(HALF + 2.0 * t, t), yaw: 0.0 },
-        Shape::Box { center: Vec2::new(0.0, -HALF - t), half: Vec2::new(HALF + 2.0 * t, t), yaw: 0.0 },
+        Shape::Box {
+            center: Vec2::new(HALF + t, 0.0),
+            half: Vec2::new(t, HALF + 2.0 * t),
+            yaw: 0.0,
+        },
+        Shape::Box {
+            center: Vec2::new(-HALF - t, 0.0),
+            half: Vec2::new(t, HALF + 2.0 * t),
+            yaw: 0.0,
+        },
+        Shape::Box {
+            center: Vec2::new(0.0, HALF + t),
+            half: Vec2::new(HALF + 2.0 * t, t),
+            yaw: 0.0,
+        },
+        Shape::Box {
+            center: Vec2::new(0.0, -HALF - t),
+            half: Vec2::new(HALF + 2.0 * t, t),
+            yaw: 0.0,
+        },
     ]
 }
 
@@ -190,9 +240,20 @@ fn wall_cast_matches_parry() {
         let o = Vec2::new(rng.random_range(-19.4..19.4), rng.random_range(-19.4..19.4));
         let d = Vec2::from_angle(rng.random_range(-3.2..3.2));
         let ours = cast_arena_walls(o, d, HALF, r).min(100.0);
-        let theirs = walls.iter().filter_map(|w| parry_cast(w, o, d, r, 100.0)).fold(100.0f32, f32::min);
-        let sdf = |p: Vec2| walls.iter().map(|w| w.signed_distance(p)).fold(f32::INFINITY, f32::min);
-        assert!(agrees_by_gap(sdf, o, d, r, ours, theirs), "o={o:?} d={d:?}: {ours} vs {theirs}");
+        let theirs = walls
+            .iter()
+            .filter_map(|w| parry_cast(w, o, d, r, 100.0))
+            .fold(100.0f32, f32::min);
+        let sdf = |p: Vec2| {
+            walls
+                .iter()
+                .map(|w| w.signed_distance(p))
+                .fold(f32::INFINITY, f32::min)
+        };
+        assert!(
+            agrees_by_gap(sdf, o, d, r, ours, theirs),
+            "o={o:?} d={d:?}: {ours} vs {theirs}"
+        );
     }
 }
 
@@ -204,11 +265,23 @@ fn sensor_matches_parry_on_random_scenes() {
     let mut rng = SimRng::seed_from_u64(99);
     let walls = wall_boxes();
     let (mut rays, mut target_hits, mut hidden_targets) = (0, 0, 0);
-    let mut out = vec![RayHit { kind: HitKind::Void, distance: 0.0 }; 15];
+    let mut out = vec![
+        RayHit {
+            kind: HitKind::Void,
+            distance: 0.0
+        };
+        15
+    ];
     for _ in 0..1000 {
-        let shapes: Vec<Shape> = (0..rng.random_range(1..10)).map(|_| random_shape(&mut rng)).collect();
+        let shapes: Vec<Shape> = (0..rng.random_range(1..10))
+            .map(|_| random_shape(&mut rng))
+            .collect();
         let prepared: Vec<PreparedShape> = shapes.iter().map(Shape::prepare).collect();
-        let free = |p: Vec2| prepared.iter().all(|s| s.signed_distance(p) > 0.35) && p.x.abs() < 19.5 && p.y.abs() < 19.5;
+        let free = |p: Vec2| {
+            prepared.iter().all(|s| s.signed_distance(p) > 0.35)
+                && p.x.abs() < 19.5
+                && p.y.abs() < 19.5
+        };
         let o = loop {
             let c = Vec2::new(rng.random_range(-19.0..19.0), rng.random_range(-19.0..19.0));
             if free(c) {
@@ -216,7 +289,8 @@ fn sensor_matches_parry_on_random_scenes() {
             }
         };
         let target = loop {
-            let c = o + Vec2::from_angle(rng.random_range(-3.2..3.2)).scale(rng.random_range(1.5..12.0));
+            let c = o + Vec2::from_angle(rng.random_range(-3.2..3.2))
+                .scale(rng.random_range(1.5..12.0));
             if free(c) {
                 break c;
             }
@@ -230,12 +304,36 @@ fn sensor_matches_parry_on_random_scenes() {
                 .chain(&walls)
                 .filter_map(|s| parry_cast(s, o, d, 0.5, 13.0))
                 .fold(f32::INFINITY, f32::min);
-            let tgt = parry_cast(&Shape::Circle { center: target, radius: 0.5 }, o, d, 0.5, 13.0).unwrap_or(f32::INFINITY);
-            let graze = shapes.iter().chain(&walls).any(|s| near_tangent(&s.prepare(), o, d, 0.5, 13.0, PARRY_TOL))
+            let tgt = parry_cast(
+                &Shape::Circle {
+                    center: target,
+                    radius: 0.5,
+                },
+                o,
+                d,
+                0.5,
+                13.0,
+            )
+            .unwrap_or(f32::INFINITY);
+            let graze = shapes
+                .iter()
+                .chain(&walls)
+                .any(|s| near_tangent(&s.prepare(), o, d, 0.5, 13.0, PARRY_TOL))
                 || (tgt.is_finite() && (tgt - obst).abs() < 2.0 * PARRY_TOL)
                 || (obst - 13.0).abs() < 2.0 * PARRY_TOL
                 || (tgt - 13.0).abs() < 2.0 * PARRY_TOL
-                || near_tangent(&Shape::Circle { center: target, radius: 0.5 }.prepare(), o, d, 0.5, 13.0, PARRY_TOL);
+                || near_tangent(
+                    &Shape::Circle {
+                        center: target,
+                        radius: 0.5,
+                    }
+                    .prepare(),
+                    o,
+                    d,
+                    0.5,
+                    13.0,
+                    PARRY_TOL,
+                );
             if graze {
                 continue;
             }
@@ -251,17 +349,36 @@ fn sensor_matches_parry_on_random_scenes() {
                 hidden_targets += 1;
             }
             target_hits += (kind == HitKind::Target) as usize;
-            assert_eq!(hit.kind, kind, "ray {k} o={o:?} target={target:?} shapes={shapes:?}");
+            assert_eq!(
+                hit.kind, kind,
+                "ray {k} o={o:?} target={target:?} shapes={shapes:?}"
+            );
             let sdf = |p: Vec2| {
-                let s = shapes.iter().chain(&walls).map(|w| w.signed_distance(p)).fold(f32::INFINITY, f32::min);
-                if kind == HitKind::Target { (p - target).length() - 0.5 } else { s }
+                let s = shapes
+                    .iter()
+                    .chain(&walls)
+                    .map(|w| w.signed_distance(p))
+                    .fold(f32::INFINITY, f32::min);
+                if kind == HitKind::Target {
+                    (p - target).length() - 0.5
+                } else {
+                    s
+                }
             };
-            assert!(agrees_by_gap(sdf, o, d, 0.5, hit.distance, dist), "ray {k}: {} vs {}", hit.distance, dist);
+            assert!(
+                agrees_by_gap(sdf, o, d, 0.5, hit.distance, dist),
+                "ray {k}: {} vs {}",
+                hit.distance,
+                dist
+            );
         }
     }
     assert!(rays > 13000, "{rays}");
     assert!(target_hits > 1000, "{target_hits}");
-    assert!(hidden_targets > 100, "targets behind obstacles must be exercised: {hidden_targets}");
+    assert!(
+        hidden_targets > 100,
+        "targets behind obstacles must be exercised: {hidden_targets}"
+    );
 }
 
 #[test]
@@ -271,13 +388,19 @@ fn circle_cast_agrees_with_parry_ball() {
         let c = Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
         let o = Vec2::new(rng.random_range(-8.0..8.0), rng.random_range(-8.0..8.0));
         let d = Vec2::from_angle(rng.random_range(-3.2..3.2));
-        let s = Shape::Circle { center: c, radius: 0.5 };
+        let s = Shape::Circle {
+            center: c,
+            radius: 0.5,
+        };
         let ours = cast_circle(o - c, d, 1.0, 13.0);
         let theirs = parry_cast(&s, o, d, 0.5, 13.0);
         match (ours, theirs) {
             (Some(a), Some(b)) => assert!(close_to_parry(a, b)),
             (None, None) => {}
-            _ => assert!(near_tangent(&s.prepare(), o, d, 0.5, 13.0, PARRY_TOL), "{o:?} {d:?} {ours:?} {theirs:?}"),
+            _ => assert!(
+                near_tangent(&s.prepare(), o, d, 0.5, 13.0, PARRY_TOL),
+                "{o:?} {d:?} {ours:?} {theirs:?}"
+            ),
         }
     }
 }

@@ -14,7 +14,9 @@ pub(crate) type DrawResult<T> = Result<T, Box<dyn std::error::Error + Send + Syn
 /// Checks a picture size.
 pub(crate) fn check_size(width: u32, height: u32) -> Result<(), VizError> {
     if width == 0 || height == 0 || width > 16384 || height > 16384 {
-        return Err(VizError::Invalid(format!("picture size {width}x{height} (each side 1..=16384)")));
+        return Err(VizError::Invalid(format!(
+            "picture size {width}x{height} (each side 1..=16384)"
+        )));
     }
     Ok(())
 }
@@ -39,16 +41,28 @@ pub(crate) fn draw_rgb<T>(
 }
 
 pub(crate) fn draw_err(target: &str, e: impl std::fmt::Display) -> VizError {
-    VizError::Draw { target: target.to_string(), message: e.to_string() }
+    VizError::Draw {
+        target: target.to_string(),
+        message: e.to_string(),
+    }
 }
 
 /// Checks that `out` ends in `ext` and that a file can be created there.
 pub(crate) fn prepare_output(out: &Path, ext: &str) -> Result<(), VizError> {
-    let ok = out.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case(ext));
+    let ok = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
     if !ok {
-        return Err(VizError::Invalid(format!("{} must have a .{ext} extension", out.display())));
+        return Err(VizError::Invalid(format!(
+            "{} must have a .{ext} extension",
+            out.display()
+        )));
     }
-    std::fs::File::create(out).map_err(|source| VizError::Io { path: out.to_path_buf(), source })?;
+    std::fs::File::create(out).map_err(|source| VizError::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
     Ok(())
 }
 
@@ -57,12 +71,16 @@ pub(crate) fn save_png(buf: &[u8], width: u32, height: u32, out: &Path) -> Resul
     prepare_output(out, "png")?;
     let target = out.display().to_string();
     let mut backend = BitMapBackend::new(out, (width, height));
-    backend.blit_bitmap((0, 0), (width, height), buf).map_err(|e| draw_err(&target, e))?;
+    backend
+        .blit_bitmap((0, 0), (width, height), buf)
+        .map_err(|e| draw_err(&target, e))?;
     backend.present().map_err(|e| draw_err(&target, e))?;
     Ok(())
 }
 
 /// Text style in the bundled font.
 pub(crate) fn text_style(px: f64) -> TextStyle<'static> {
-    (crate::font::FAMILY, px).into_font().color(&crate::palette::TEXT)
+    (crate::font::FAMILY, px)
+        .into_font()
+        .color(&crate::palette::TEXT)
 }

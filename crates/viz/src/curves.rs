@@ -115,14 +115,23 @@ fn padded(lo: f64, hi: f64) -> std::ops::Range<f64> {
 fn draw_panel(area: &Area<'_>, panel: &CurvePanel) -> DrawResult<()> {
     let pts: Vec<_> = panel.series.iter().map(points).collect();
     let all = pts.iter().flatten();
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for &(x, lo, _, hi) in all {
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(lo);
         y1 = y1.max(hi);
     }
-    let xr = if x0.is_finite() && x1 > x0 { x0..x1 } else { padded(x0, x1) };
+    let xr = if x0.is_finite() && x1 > x0 {
+        x0..x1
+    } else {
+        padded(x0, x1)
+    };
     let yr = padded(y0, y1);
 
     let mut chart = ChartBuilder::on(area)
@@ -148,15 +157,24 @@ fn draw_panel(area: &Area<'_>, panel: &CurvePanel) -> DrawResult<()> {
     // Bands under all lines.
     for (i, (s, p)) in panel.series.iter().zip(&pts).enumerate() {
         if s.std.is_some() && p.len() >= 2 {
-            let band: Vec<(f64, f64)> =
-                p.iter().map(|q| (q.0, q.3)).chain(p.iter().rev().map(|q| (q.0, q.1))).collect();
-            chart.draw_series(std::iter::once(Polygon::new(band, palette::series_color(i).mix(0.18).filled())))?;
+            let band: Vec<(f64, f64)> = p
+                .iter()
+                .map(|q| (q.0, q.3))
+                .chain(p.iter().rev().map(|q| (q.0, q.1)))
+                .collect();
+            chart.draw_series(std::iter::once(Polygon::new(
+                band,
+                palette::series_color(i).mix(0.18).filled(),
+            )))?;
         }
     }
     let mut any_label = false;
     for (i, (s, p)) in panel.series.iter().zip(&pts).enumerate() {
         let color = palette::series_color(i);
-        let line = chart.draw_series(LineSeries::new(p.iter().map(|q| (q.0, q.2)), color.stroke_width(2)))?;
+        let line = chart.draw_series(LineSeries::new(
+            p.iter().map(|q| (q.0, q.2)),
+            color.stroke_width(2),
+        ))?;
         if !s.label.is_empty() {
             any_label = true;
             line.label(s.label.as_str()).legend(move |(x, y)| {
@@ -198,7 +216,9 @@ fn emptiest_corner(
             .filter(|q| {
                 let x = fx(q.0);
                 let inx = if right { x > 0.6 } else { x < 0.4 };
-                let iny = [q.1, q.2, q.3].iter().any(|&y| if upper { fy(y) > 0.6 } else { fy(y) < 0.4 });
+                let iny = [q.1, q.2, q.3]
+                    .iter()
+                    .any(|&y| if upper { fy(y) > 0.6 } else { fy(y) < 0.4 });
                 inx && iny
             })
             .count();

@@ -27,7 +27,9 @@ pub fn frame_times(len: u32, frames: usize) -> Vec<u32> {
     let mut out: Vec<u32> = match frames {
         0 => Vec::new(),
         1 => vec![len],
-        n => (0..n).map(|i| ((i as f64 * len as f64) / (n - 1) as f64).round() as u32).collect(),
+        n => (0..n)
+            .map(|i| ((i as f64 * len as f64) / (n - 1) as f64).round() as u32)
+            .collect(),
     };
     out.dedup();
     out
@@ -65,7 +67,7 @@ fn caption(trace: &Trace, t: u32) -> String {
 fn header(trace: &Trace) -> String {
     format!(
         "Scenario {} · seed {} · {} policy: {} after {} steps, return {:.2}",
-        trace.scene.scenario.name(),
+        crate::scene::scenario_label(trace.scene.scenario),
         trace.episode_seed,
         trace.policy,
         trace.summary.outcome.name(),
@@ -85,18 +87,75 @@ fn draw_row(area: &Area<'_>, trace: &Trace, frames: usize) -> DrawResult<()> {
         )),
         (12, HEADER_H as i32 / 2),
     )?;
+    let header_w = top
+        .estimate_text_size(&header(trace), &canvas::text_style(18.0))?
+        .0 as i32;
+    draw_legend(&top, HEADER_H as i32 / 2, 12 + header_w + 24)?;
     let times = frame_times(length(trace), frames);
     let panels = body.split_evenly((1, frames));
     for (panel, &t) in panels.iter().zip(&times) {
         let (pose, hits) = state_at(trace, t);
-        draw_scene_panel(panel, &trace.scene, Some((&pose, hits)), &path_to(trace, t), &caption(trace, t))?;
+        draw_scene_panel(
+            panel,
+            &trace.scene,
+            Some((&pose, hits)),
+            &path_to(trace, t),
+            &caption(trace, t),
+        )?;
+    }
+    Ok(())
+}
+
+/// A one-line key of the colours, right-aligned in `area` at row `y`; left out when it
+/// would start left of `min_x` (a narrow figure).
+fn draw_legend(area: &Area<'_>, y: i32, min_x: i32) -> DrawResult<()> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let items: [(&str, RGBColor, bool); 8] = [
+        ("building/pillar", palette::OBSTACLE, true),
+        ("tree", palette::TREE, true),
+        ("target", palette::TARGET, true),
+        ("UAV", palette::UAV, true),
+        ("path", palette::PATH, false),
+        ("ray: void", palette::RAY_VOID, false),
+        ("obstacle", palette::RAY_OBSTACLE, false),
+        ("target", palette::RAY_TARGET, false),
+    ];
+    let style = canvas::text_style(14.0).pos(Pos::new(HPos::Left, VPos::Center));
+    let widths: Vec<i32> = items
+        .iter()
+        .map(|(label, ..)| {
+            area.estimate_text_size(label, &style)
+                .map(|(w, _)| w as i32 + 30)
+        })
+        .collect::<Result<_, _>>()?;
+    let (w, _) = area.dim_in_pixel();
+    let mut x = w as i32 - 12 - widths.iter().sum::<i32>();
+    if x < min_x {
+        return Ok(());
+    }
+    for ((label, color, filled), dx) in items.iter().zip(&widths) {
+        if *filled {
+            area.draw(&Rectangle::new(
+                [(x, y - 6), (x + 14, y + 6)],
+                color.filled(),
+            ))?;
+        } else {
+            area.draw(&PathElement::new(
+                vec![(x - 2, y), (x + 16, y)],
+                color.stroke_width(3),
+            ))?;
+        }
+        area.draw_text(label, &style, (x + 20, y))?;
+        x += dx;
     }
     Ok(())
 }
 
 fn check_frames(frames: usize) -> Result<(), VizError> {
     if frames == 0 || frames > 64 {
-        return Err(VizError::Invalid(format!("{frames} frames per episode (1..=64)")));
+        return Err(VizError::Invalid(format!(
+            "{frames} frames per episode (1..=64)"
+        )));
     }
     Ok(())
 }
@@ -133,7 +192,12 @@ pub fn render_episodes_figure(traces: &[Trace], frames: usize, out: &Path) -> Re
 /// Writes an animated GIF of the episode at `out`: at most `max_frames` frames at
 /// [`frame_times`] (the start and the end always included), each shown for
 /// `frame_delay_ms` milliseconds (GIF resolution is 10 ms), looping forever.
-pub fn render_episode_gif(trace: &Trace, out: &Path, frame_delay_ms: u32, max_frames: usize) -> Result<(), VizError> {
+pub fn render_episode_gif(
+    trace: &Trace,
+    out: &Path,
+    frame_delay_ms: u32,
+    max_frames: usize,
+) -> Result<(), VizError> {
     if max_frames == 0 {
         return Err(VizError::Invalid("a GIF needs at least one frame".into()));
     }
@@ -141,12 +205,12 @@ pub fn render_episode_gif(trace: &Trace, out: &Path, frame_delay_ms: u32, max_fr
     let target = out.display().to_string();
     // `prepare_output` already proved the file can be created, so a failure here is
     // an encoder error.
-    let mut gif =
-        BitMapBackend::gif(out, (GIF_W, GIF_H), frame_delay_ms).map_err(|e| canvas::draw_err(&target, e))?;
+    let mut gif = BitMapBackend::gif(out, (GIF_W, GIF_H), frame_delay_ms)
+        .map_err(|e| canvas::draw_err(&target, e))?;
     let len = length(trace);
     let title = format!(
         "Scenario {} · seed {} · {}",
-        trace.scene.scenario.name(),
+        crate::scene::scenario_label(trace.scene.scenario),
         trace.episode_seed,
         trace.policy
     );
@@ -155,10 +219,17 @@ pub fn render_episode_gif(trace: &Trace, out: &Path, frame_delay_ms: u32, max_fr
             area.fill(&palette::BACKGROUND)?;
             let (pose, hits) = state_at(trace, t);
             let cap = format!("{title}: {} / {len}", caption(trace, t));
-            draw_scene_panel(area, &trace.scene, Some((&pose, hits)), &path_to(trace, t), &cap)?;
+            draw_scene_panel(
+                area,
+                &trace.scene,
+                Some((&pose, hits)),
+                &path_to(trace, t),
+                &cap,
+            )?;
             Ok(())
         })?;
-        gif.blit_bitmap((0, 0), (GIF_W, GIF_H), &buf).map_err(|e| canvas::draw_err(&target, e))?;
+        gif.blit_bitmap((0, 0), (GIF_W, GIF_H), &buf)
+            .map_err(|e| canvas::draw_err(&target, e))?;
         gif.present().map_err(|e| canvas::draw_err(&target, e))?;
     }
     Ok(())

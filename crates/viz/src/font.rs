@@ -14,7 +14,12 @@ static REGISTER: Once = Once::new();
 pub(crate) fn ensure_font() {
     REGISTER.call_once(|| {
         use plotters::style::FontStyle;
-        for style in [FontStyle::Normal, FontStyle::Bold, FontStyle::Italic, FontStyle::Oblique] {
+        for style in [
+            FontStyle::Normal,
+            FontStyle::Bold,
+            FontStyle::Italic,
+            FontStyle::Oblique,
+        ] {
             // The bytes are a valid TTF compiled into the binary; failure is a build bug.
             if plotters::style::register_font(FAMILY, style, DEJAVU_SANS).is_err() {
                 panic!("bundled DejaVuSans.ttf failed to parse");

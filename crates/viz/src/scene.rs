@@ -24,19 +24,32 @@ pub struct SceneView {
 
 impl Default for SceneView {
     fn default() -> Self {
-        Self { uav: None, path: Vec::new(), title: String::new(), width: 800, height: 840 }
+        Self {
+            uav: None,
+            path: Vec::new(),
+            title: String::new(),
+            width: 800,
+            height: 840,
+        }
     }
 }
 
 impl SceneView {
     /// An 800 x 840 view with `title`, no UAV and no path.
     pub fn new(title: impl Into<String>) -> Self {
-        Self { title: title.into(), ..Self::default() }
+        Self {
+            title: title.into(),
+            ..Self::default()
+        }
     }
 
     /// The view of `scene` at its start: the UAV at the start pose with `hits`.
     pub fn at_start(scene: &SceneDesc, hits: Vec<RayHit>, title: impl Into<String>) -> Self {
-        Self { uav: Some((scene.start, hits)), path: vec![scene.start.pos], ..Self::new(title) }
+        Self {
+            uav: Some((scene.start, hits)),
+            path: vec![scene.start.pos],
+            ..Self::new(title)
+        }
     }
 
     /// Sets the picture size.
@@ -67,7 +80,10 @@ impl PixelMap {
         let fy = (self.y_range.1 - p.y as f64) / (self.y_range.1 - self.y_range.0);
         let (l, t) = self.top_left;
         let (r, b) = self.bottom_right;
-        (l + ((r - l) as f64 * fx).round() as i32, t + ((b - t) as f64 * fy).round() as i32)
+        (
+            l + ((r - l) as f64 * fx).round() as i32,
+            t + ((b - t) as f64 * fy).round() as i32,
+        )
     }
 
     /// Pixels per metre along x.
@@ -92,7 +108,10 @@ pub fn render_scene_rgb(scene: &SceneDesc, view: &SceneView) -> Result<Vec<u8>, 
 }
 
 /// [`render_scene_rgb`], also returning where world points landed.
-pub fn render_scene_rgb_mapped(scene: &SceneDesc, view: &SceneView) -> Result<(Vec<u8>, PixelMap), VizError> {
+pub fn render_scene_rgb_mapped(
+    scene: &SceneDesc,
+    view: &SceneView,
+) -> Result<(Vec<u8>, PixelMap), VizError> {
     canvas::draw_rgb(view.width, view.height, "in-memory buffer", |area| {
         area.fill(&palette::BACKGROUND)?;
         let uav = view.uav.as_ref().map(|(p, h)| (p, h.as_slice()));
@@ -111,8 +130,8 @@ impl PanelStyle {
     pub(crate) fn for_size(w: u32, h: u32) -> Self {
         let s = (w.min(h) as f64 / 800.0).clamp(0.35, 2.0);
         Self {
-            title_px: (24.0 * s).max(12.0),
-            tick_px: (15.0 * s).max(10.0),
+            title_px: (24.0 * s).max(17.0),
+            tick_px: (15.0 * s).max(11.0),
             stroke: if s >= 0.7 { 2 } else { 1 },
         }
     }
@@ -139,10 +158,15 @@ pub(crate) fn draw_scene_panel(
     let margin = (st.tick_px * 0.8) as i32;
     let x_lab = (st.tick_px * 2.6) as i32;
     let y_lab = (st.tick_px * 3.2) as i32;
-    let side = (w as i32 - 2 * margin - y_lab).min(h as i32 - 2 * margin - x_lab).max(8);
+    let side = (w as i32 - 2 * margin - y_lab)
+        .min(h as i32 - 2 * margin - x_lab)
+        .max(8);
     let left = (w as i32 - side - y_lab) / 2;
     let top = (h as i32 - side - x_lab) / 2;
-    let sub = area.shrink((left.max(0), top.max(0)), ((side + y_lab) as u32, (side + x_lab) as u32));
+    let sub = area.shrink(
+        (left.max(0), top.max(0)),
+        ((side + y_lab) as u32, (side + x_lab) as u32),
+    );
 
     let hs = scene.half_size as f64;
     let ext = hs + 1.3; // the border walls are 1 m thick just outside the square
@@ -174,20 +198,36 @@ pub(crate) fn draw_scene_panel(
             Shape::Box { .. } => palette::OBSTACLE,
             Shape::Circle { .. } => palette::TREE,
         };
-        chart.draw_series(std::iter::once(Polygon::new(shape_outline(s), color.filled())))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            shape_outline(s),
+            color.filled(),
+        )))?;
     }
     for s in &scene.walls {
-        chart.draw_series(std::iter::once(Polygon::new(shape_outline(s), palette::WALL.filled())))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            shape_outline(s),
+            palette::WALL.filled(),
+        )))?;
     }
 
     // Target: a disc of its true radius, with a halo ring when it would be tiny.
     let t = &scene.target;
-    draw_disc(&mut chart, t.center, t.radius, palette::TARGET, ppm, 5.0, stroke)?;
+    draw_disc(
+        &mut chart,
+        t.center,
+        t.radius,
+        palette::TARGET,
+        ppm,
+        5.0,
+        stroke,
+    )?;
 
     // Path so far.
     if path.len() >= 2 {
         chart.draw_series(std::iter::once(PathElement::new(
-            path.iter().map(|p| (p.x as f64, p.y as f64)).collect::<Vec<_>>(),
+            path.iter()
+                .map(|p| (p.x as f64, p.y as f64))
+                .collect::<Vec<_>>(),
             palette::PATH.stroke_width(stroke),
         )))?;
     }
@@ -196,7 +236,13 @@ pub(crate) fn draw_scene_panel(
     let half = (0.6f64).max(5.0 / ppm);
     let (sx, sy) = (scene.start.pos.x as f64, scene.start.pos.y as f64);
     chart.draw_series(std::iter::once(PathElement::new(
-        vec![(sx - half, sy - half), (sx + half, sy - half), (sx + half, sy + half), (sx - half, sy + half), (sx - half, sy - half)],
+        vec![
+            (sx - half, sy - half),
+            (sx + half, sy - half),
+            (sx + half, sy + half),
+            (sx - half, sy + half),
+            (sx - half, sy - half),
+        ],
         palette::START.stroke_width(stroke),
     )))?;
 
@@ -216,11 +262,21 @@ pub(crate) fn draw_scene_panel(
     Ok(map)
 }
 
-type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
 /// The ray fan: each ray from the UAV to where its sphere stopped, coloured by what it
 /// hit; for hits, the cast sphere's outline at contact.
-fn draw_rays(chart: &mut Chart<'_, '_>, scene: &SceneDesc, pose: &Pose, hits: &[RayHit], stroke: u32) -> DrawResult<()> {
+fn draw_rays(
+    chart: &mut Chart<'_, '_>,
+    scene: &SceneDesc,
+    pose: &Pose,
+    hits: &[RayHit],
+    stroke: u32,
+) -> DrawResult<()> {
     let (px, py) = (pose.pos.x as f64, pose.pos.y as f64);
     let cast_r = scene.sensor.cast_radius;
     // Void rays first so the informative ones sit on top.
@@ -247,6 +303,15 @@ fn draw_rays(chart: &mut Chart<'_, '_>, scene: &SceneDesc, pose: &Pose, hits: &[
     Ok(())
 }
 
+/// A scenario's name as the paper writes it.
+pub(crate) fn scenario_label(kind: reppo_sim::ScenarioKind) -> &'static str {
+    match kind {
+        reppo_sim::ScenarioKind::A => "A",
+        reppo_sim::ScenarioKind::B => "B",
+        reppo_sim::ScenarioKind::City => "City",
+    }
+}
+
 /// The colour of a ray by what it hit.
 pub(crate) fn ray_color(kind: HitKind) -> RGBColor {
     match kind {
@@ -258,8 +323,19 @@ pub(crate) fn ray_color(kind: HitKind) -> RGBColor {
 
 /// A filled disc of true radius `r`; if that is under `min_px` pixels, also a ring of
 /// `min_px` so it can be found.
-fn draw_disc(chart: &mut Chart<'_, '_>, c: Vec2, r: f32, color: RGBColor, ppm: f64, min_px: f64, stroke: u32) -> DrawResult<()> {
-    chart.draw_series(std::iter::once(Polygon::new(circle_points(c, r, false), color.filled())))?;
+fn draw_disc(
+    chart: &mut Chart<'_, '_>,
+    c: Vec2,
+    r: f32,
+    color: RGBColor,
+    ppm: f64,
+    min_px: f64,
+    stroke: u32,
+) -> DrawResult<()> {
+    chart.draw_series(std::iter::once(Polygon::new(
+        circle_points(c, r, false),
+        color.filled(),
+    )))?;
     if (r as f64) * ppm < min_px {
         chart.draw_series(std::iter::once(PathElement::new(
             circle_points(c, (min_px / ppm) as f32, true),
@@ -276,7 +352,10 @@ fn circle_points(c: Vec2, r: f32, closed: bool) -> Vec<(f64, f64)> {
     (0..n)
         .map(|i| {
             let a = std::f64::consts::TAU * i as f64 / N as f64;
-            (c.x as f64 + r as f64 * a.cos(), c.y as f64 + r as f64 * a.sin())
+            (
+                c.x as f64 + r as f64 * a.cos(),
+                c.y as f64 + r as f64 * a.sin(),
+            )
         })
         .collect()
 }

@@ -12,10 +12,14 @@ fn env(kind: ScenarioKind, seed: u64) -> UavEnv {
 
 /// A deterministic pseudo-random policy (the viz crate has no rand dependency).
 fn random_policy(seed: u64) -> impl FnMut(&[f32]) -> [f32; 2] {
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     move |_| {
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
         };
         [next(), 0.5 * next()]
@@ -23,13 +27,24 @@ fn random_policy(seed: u64) -> impl FnMut(&[f32]) -> [f32; 2] {
 }
 
 fn trace(kind: ScenarioKind, seed: u64) -> Trace {
-    Trace::record(&SimConfig::for_scenario(kind), seed, "random", ObsMode::Absolute, random_policy(seed))
+    Trace::record(
+        &SimConfig::for_scenario(kind),
+        seed,
+        "random",
+        ObsMode::Absolute,
+        random_policy(seed),
+    )
 }
 
 /// Width and height from a PNG's IHDR chunk.
 fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap();
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     assert_eq!(&b[12..16], b"IHDR");
     let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
     (be(16), be(20))
@@ -45,7 +60,11 @@ fn near(buf: &[u8], width: u32, height: u32, at: (i32, i32), r: i32, color: RGBC
     (-r..=r).any(|dy| {
         (-r..=r).any(|dx| {
             let (x, y) = (at.0 + dx, at.1 + dy);
-            x >= 0 && y >= 0 && x < width as i32 && y < height as i32 && pixel(buf, width, (x, y)) == color
+            x >= 0
+                && y >= 0
+                && x < width as i32
+                && y < height as i32
+                && pixel(buf, width, (x, y)) == color
         })
     })
 }
@@ -56,8 +75,12 @@ fn every_scenario_renders_a_png_of_the_requested_size() {
     for kind in [ScenarioKind::A, ScenarioKind::B, ScenarioKind::City] {
         let e = env(kind, 7);
         let scene = SceneDesc::of(&e);
-        let view = SceneView::at_start(&scene, e.hits().to_vec(), format!("Scenario {}", kind.name()))
-            .with_size(640, 680);
+        let view = SceneView::at_start(
+            &scene,
+            e.hits().to_vec(),
+            format!("Scenario {}", kind.name()),
+        )
+        .with_size(640, 680);
         let out = dir.path().join(format!("scene_{}.png", kind.name()));
         render_scene(&scene, &view, &out).unwrap();
         assert_eq!(png_size(&out), (640, 680));
@@ -74,17 +97,41 @@ fn pixels_at_known_points_have_the_palette_colours() {
         assert_eq!(buf.len(), (view.width * view.height * 3) as usize);
         let (w, h) = (view.width, view.height);
         let t = scene.target.center;
-        assert_eq!(pixel(&buf, w, map.to_pixel(t)), palette::TARGET, "{kind:?} target centre");
+        assert_eq!(
+            pixel(&buf, w, map.to_pixel(t)),
+            palette::TARGET,
+            "{kind:?} target centre"
+        );
         // An obstacle centre away from the target and start marker.
         let far = |c: Vec2| (c - t).length() > 3.0 && (c - scene.start.pos).length() > 3.0;
-        let boxed = scene.obstacles.iter().find(|s| matches!(s, Shape::Box { .. }) && far(s.center())).unwrap();
-        assert_eq!(pixel(&buf, w, map.to_pixel(boxed.center())), palette::OBSTACLE, "{kind:?} box");
+        let boxed = scene
+            .obstacles
+            .iter()
+            .find(|s| matches!(s, Shape::Box { .. }) && far(s.center()))
+            .unwrap();
+        assert_eq!(
+            pixel(&buf, w, map.to_pixel(boxed.center())),
+            palette::OBSTACLE,
+            "{kind:?} box"
+        );
         if kind == ScenarioKind::City {
-            let tree = scene.obstacles.iter().find(|s| matches!(s, Shape::Circle { .. }) && far(s.center())).unwrap();
-            assert_eq!(pixel(&buf, w, map.to_pixel(tree.center())), palette::TREE, "tree");
+            let tree = scene
+                .obstacles
+                .iter()
+                .find(|s| matches!(s, Shape::Circle { .. }) && far(s.center()))
+                .unwrap();
+            assert_eq!(
+                pixel(&buf, w, map.to_pixel(tree.center())),
+                palette::TREE,
+                "tree"
+            );
         }
         let wall = Vec2::new(scene.half_size + 0.5, 0.0);
-        assert_eq!(pixel(&buf, w, map.to_pixel(wall)), palette::WALL, "{kind:?} wall");
+        assert_eq!(
+            pixel(&buf, w, map.to_pixel(wall)),
+            palette::WALL,
+            "{kind:?} wall"
+        );
         // The corner outside the walls is background.
         assert_eq!(pixel(&buf, w, (2, h as i32 - 2)), palette::BACKGROUND);
     }
@@ -106,12 +153,22 @@ fn rays_are_coloured_by_what_they_hit() {
             _ => continue,
         };
         let p = pose.pos + Vec2::from_angle(pose.heading + off).scale(frac * hit.distance);
-        assert!(near(&buf, view.width, view.height, map.to_pixel(p), 1, color), "{hit:?} at {off}");
+        assert!(
+            near(&buf, view.width, view.height, map.to_pixel(p), 1, color),
+            "{hit:?} at {off}"
+        );
         checked[slot] = true;
     }
     assert!(checked[0] || checked[1], "no ray checked: {hits:?}");
     // The UAV's centre is the UAV colour (the heading tick starts there, so look around).
-    assert!(near(&buf, view.width, view.height, map.to_pixel(pose.pos), 3, palette::UAV));
+    assert!(near(
+        &buf,
+        view.width,
+        view.height,
+        map.to_pixel(pose.pos),
+        3,
+        palette::UAV
+    ));
 }
 
 #[test]
@@ -119,7 +176,11 @@ fn a_ray_that_sees_the_target_is_green() {
     // Put the UAV 6 m from the target, looking at it, with nothing in between.
     let mut e = env(ScenarioKind::A, 5);
     let target = Vec2::new(0.0, 0.0);
-    let start = reppo_sim::Pose { pos: Vec2::new(-6.0, 0.0), heading: 0.0, speed: 0.0 };
+    let start = reppo_sim::Pose {
+        pos: Vec2::new(-6.0, 0.0),
+        heading: 0.0,
+        speed: 0.0,
+    };
     e.set_state(start, target);
     let scene = SceneDesc::of(&e);
     let mid = scene.sensor.rays / 2;
@@ -127,7 +188,14 @@ fn a_ray_that_sees_the_target_is_green() {
     let view = SceneView::at_start(&scene, e.hits().to_vec(), "");
     let (buf, map) = render_scene_rgb_mapped(&scene, &view).unwrap();
     let p = Vec2::new(-6.0 + 0.6 * e.hits()[mid].distance, 0.0);
-    assert!(near(&buf, view.width, view.height, map.to_pixel(p), 1, palette::RAY_TARGET));
+    assert!(near(
+        &buf,
+        view.width,
+        view.height,
+        map.to_pixel(p),
+        1,
+        palette::RAY_TARGET
+    ));
 }
 
 #[test]
@@ -139,7 +207,10 @@ fn titles_render_text() {
     assert_ne!(blank, buf);
     // The title strip above the map holds dark (text) pixels.
     let w = 800usize;
-    let dark = buf[..map.top_left.1 as usize * w * 3].chunks(3).filter(|p| p[0] < 100 && p[1] < 100).count();
+    let dark = buf[..map.top_left.1 as usize * w * 3]
+        .chunks(3)
+        .filter(|p| p[0] < 100 && p[1] < 100)
+        .count();
     assert!(dark > 50, "only {dark} dark pixels in the title strip");
 }
 
@@ -174,7 +245,12 @@ fn gif_frames(b: &[u8]) -> usize {
         i + 1
     };
     let packed = b[10];
-    let mut i = 13 + if packed & 0x80 != 0 { 3 << ((packed & 7) + 1) } else { 0 };
+    let mut i = 13
+        + if packed & 0x80 != 0 {
+            3 << ((packed & 7) + 1)
+        } else {
+            0
+        };
     let mut frames = 0;
     loop {
         match b[i] {
@@ -216,12 +292,22 @@ fn curves_with_std_bands_render() {
         std: Some(x.iter().map(|v| 0.1 + 0.1 * (v / 1e6)).collect()),
     };
     let panels = vec![
-        CurvePanel { title: "Return".into(), x_label: "steps".into(), y_label: "return".into(), series: vec![ret(1.0), ret(0.6)] },
+        CurvePanel {
+            title: "Return".into(),
+            x_label: "steps".into(),
+            y_label: "return".into(),
+            series: vec![ret(1.0), ret(0.6)],
+        },
         CurvePanel {
             title: "Episode length".into(),
             x_label: "steps".into(),
             y_label: "steps".into(),
-            series: vec![Series { label: "RE-PPO".into(), x: x.clone(), mean: smooth(&x.iter().map(|v| 1000.0 - v / 2e3).collect::<Vec<_>>(), 5), std: None }],
+            series: vec![Series {
+                label: "RE-PPO".into(),
+                x: x.clone(),
+                mean: smooth(&x.iter().map(|v| 1000.0 - v / 2e3).collect::<Vec<_>>(), 5),
+                std: None,
+            }],
         },
     ];
     let out = dir.path().join("curves.png");
@@ -235,7 +321,10 @@ fn curves_with_std_bands_render() {
 
 #[test]
 fn smooth_is_a_trailing_moving_average() {
-    assert_eq!(smooth(&[1.0, 2.0, 3.0, 4.0, 5.0], 3), vec![1.0, 1.5, 2.0, 3.0, 4.0]);
+    assert_eq!(
+        smooth(&[1.0, 2.0, 3.0, 4.0, 5.0], 3),
+        vec![1.0, 1.5, 2.0, 3.0, 4.0]
+    );
     assert_eq!(smooth(&[1.0, 5.0], 1), vec![1.0, 5.0]);
     assert_eq!(smooth(&[1.0, 5.0], 0), vec![1.0, 5.0]);
     assert_eq!(smooth(&[2.0, f64::NAN, 4.0], 2), vec![2.0, 2.0, 4.0]);
@@ -246,11 +335,22 @@ fn smooth_is_a_trailing_moving_average() {
 fn errors_name_the_output_path() {
     let e = env(ScenarioKind::A, 1);
     let scene = SceneDesc::of(&e);
-    let out = std::env::temp_dir().join("reppo-viz-no-such-dir-8c1f").join("x.png");
+    let out = std::env::temp_dir()
+        .join("reppo-viz-no-such-dir-8c1f")
+        .join("x.png");
     let err = render_scene(&scene, &SceneView::new("t"), &out).unwrap_err();
-    assert!(matches!(err, VizError::Io { ref path, .. } if path == &out), "{err:?}");
-    assert!(err.to_string().contains("reppo-viz-no-such-dir-8c1f"), "{err}");
+    assert!(
+        matches!(err, VizError::Io { ref path, .. } if path == &out),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string().contains("reppo-viz-no-such-dir-8c1f"),
+        "{err}"
+    );
     let err = render_scene(&scene, &SceneView::new("t"), Path::new("picture.jpeg")).unwrap_err();
     assert!(matches!(err, VizError::Invalid(_)), "{err:?}");
-    assert!(matches!(render_scene_rgb(&scene, &SceneView::new("t").with_size(0, 10)), Err(VizError::Invalid(_))));
+    assert!(matches!(
+        render_scene_rgb(&scene, &SceneView::new("t").with_size(0, 10)),
+        Err(VizError::Invalid(_))
+    ));
 }

@@ -1,0 +1,125 @@
+//! `reppo bench ...`: measurements, never assertions.
+
+use anyhow::{bail, Result};
+use clap::Subcommand;
+use reppo_ppo::{Method, TrainConfig, Trainer};
+use reppo_sim::{ScenarioKind, SimConfig};
+
+/// Benchmark subcommands.
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// The network engine, 1 thread: W1 = one PPO minibatch of 32 sequences x 16 steps
+    /// (forward, backward through time, Adam), W2 = one inference step for 16 envs.
+    Nn {
+        /// W1 repetitions.
+        #[arg(long, default_value_t = 30)]
+        w1_iters: usize,
+        /// W2 repetitions.
+        #[arg(long, default_value_t = 300)]
+        w2_iters: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// End-to-end training throughput (env steps per second, rollout + learning) for
+    /// each method with the paper's settings.
+    Train {
+        /// Scenario.
+        #[arg(long, default_value = "a")]
+        scenario: String,
+        /// Steps per method.
+        #[arg(long, default_value_t = 20480)]
+        steps: u64,
+        /// Threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Only this method (default: all four).
+        #[arg(long)]
+        method: Option<String>,
+        /// Print JSON lines.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs a bench subcommand.
+pub fn run(cmd: BenchCommand) -> Result<()> {
+    match cmd {
+        BenchCommand::Nn {
+            w1_iters,
+            w2_iters,
+            json,
+        } => {
+            if w1_iters == 0 || w2_iters == 0 {
+                bail!("--w1-iters and --w2-iters must be >= 1");
+            }
+            let r = reppo_nn::bench::bench_all(w1_iters, w2_iters);
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!(
+                    "W1 (32 x 16 minibatch, fwd + BPTT + Adam): {:.2} ms  ({:.0} MFLOP, {:.1} GFLOP/s)",
+                    r.w1_ms,
+                    r.w1.flops as f64 / 1e6,
+                    r.w1.gflops
+                );
+                println!(
+                    "W2 (16-env inference step):               {:.1} us  ({:.2} MFLOP, {:.1} GFLOP/s)",
+                    r.w2_us,
+                    r.w2.flops as f64 / 1e6,
+                    r.w2.gflops
+                );
+                println!("parameters: {}", r.num_params);
+            }
+        }
+        BenchCommand::Train {
+            scenario,
+            steps,
+            threads,
+            method,
+            json,
+        } => {
+            let methods = match method {
+                Some(m) => vec![Method::parse(&m).map_err(anyhow::Error::msg)?],
+                None => Method::ALL.to_vec(),
+            };
+            let kind = ScenarioKind::parse(&scenario)?;
+            for m in methods {
+                let dir =
+                    std::env::temp_dir().join(format!("reppo-bench-{}-{}", std::process::id(), m));
+                let _ = std::fs::remove_dir_all(&dir);
+                let cfg = TrainConfig {
+                    method: m,
+                    total_steps: steps,
+                    threads,
+                    eval_episodes: 0,
+                    sim: SimConfig::for_scenario(kind),
+                    ..TrainConfig::default()
+                };
+                let mut t = Trainer::new(cfg, &dir)?;
+                let t0 = std::time::Instant::now();
+                t.run(|_| {})?;
+                let secs = t0.elapsed().as_secs_f64();
+                let sps = t.global_step() as f64 / secs;
+                let _ = std::fs::remove_dir_all(&dir);
+                if json {
+                    println!(
+                        "{}",
+                        serde_json::json!({"method": m.name(), "scenario": kind.name(), "threads": threads, "steps": t.global_step(), "seconds": secs, "steps_per_second": sps})
+                    );
+                } else {
+                    println!(
+                        "{:<10} scenario {}: {:>8.0} env steps/s ({} steps in {:.1} s, {} threads)",
+                        m.label(),
+                        kind,
+                        sps,
+                        t.global_step(),
+                        secs,
+                        threads
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
