@@ -1,0 +1,155 @@
+//! Integration tests of `reppo env ...`: each subcommand as a user runs it.
+
+use std::process::Command;
+
+fn reppo() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_reppo"))
+}
+
+fn run_ok(cmd: &mut Command) -> (String, String) {
+    let out = cmd.output().expect("reppo runs");
+    let (so, se) = (
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    );
+    assert!(out.status.success(), "failed: {so}\n{se}");
+    (so, se)
+}
+
+fn run_err(cmd: &mut Command) -> String {
+    let out = cmd.output().expect("reppo runs");
+    assert!(!out.status.success(), "should have failed");
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+#[test]
+fn env_config_prints_a_complete_config_that_loads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let (toml, _) = run_ok(reppo().args(["env", "config", "--scenario", "b"]));
+    assert!(
+        toml.contains("scenario = \"b\"")
+            && toml.contains("[sensor]")
+            && toml.contains("rays = 15")
+    );
+    let p = dir.path().join("b.toml");
+    std::fs::write(&p, &toml).unwrap();
+    let out = dir.path().join("s.png");
+    run_ok(
+        reppo()
+            .args(["env", "render", "--config"])
+            .arg(&p)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(std::fs::metadata(&out).unwrap().len() > 1000);
+}
+
+#[test]
+fn env_render_writes_a_png_for_each_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    for s in ["a", "b", "city"] {
+        let out = dir.path().join(format!("{s}.png"));
+        run_ok(
+            reppo()
+                .args(["env", "render", "--scenario", s, "--seed", "3", "--out"])
+                .arg(&out),
+        );
+        let bytes = std::fs::read(&out).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    }
+}
+
+#[test]
+fn env_trace_writes_the_documented_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.json");
+    run_ok(
+        reppo()
+            .args([
+                "env",
+                "trace",
+                "--scenario",
+                "b",
+                "--seed",
+                "5",
+                "--policy",
+                "random",
+                "--out",
+            ])
+            .arg(&out),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    assert_eq!(v["schema"], "reppo-trace/1");
+    let scene = &v["scene"];
+    assert!(scene["obstacles"].as_array().unwrap().len() >= 4);
+    assert_eq!(scene["obstacles"][0]["kind"], "box");
+    assert!(scene["obstacles"][0]["yaw"].is_number());
+    assert_eq!(scene["sensor"]["rays"], 15);
+    assert_eq!(scene["uav_radius"], 0.3);
+    let steps = v["steps"].as_array().unwrap();
+    assert!(!steps.is_empty());
+    for s in steps {
+        assert_eq!(s["rays"].as_array().unwrap().len(), 60);
+        assert!(s["components"]["avoidance"].is_number());
+        assert!(s["pose"]["pos"]["x"].is_number());
+    }
+    let last = steps.last().unwrap();
+    assert_ne!(last["outcome"], "running");
+    assert_eq!(
+        v["summary"]["length"].as_u64().unwrap() as usize,
+        steps.len()
+    );
+    // Same seed, same trace.
+    let out2 = dir.path().join("t2.json");
+    run_ok(
+        reppo()
+            .args(["env", "trace", "--scenario", "b", "--seed", "5", "--out"])
+            .arg(&out2),
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&out2).unwrap());
+}
+
+#[test]
+fn env_bench_json_has_the_documented_keys() {
+    let (so, _) = run_ok(reppo().args([
+        "env",
+        "bench",
+        "--scenario",
+        "b",
+        "--envs",
+        "8",
+        "--threads",
+        "2",
+        "--seconds",
+        "0.2",
+        "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(so.trim()).unwrap();
+    assert!(v["steps_per_second"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["envs"], 8);
+    assert_eq!(v["threads"], 2);
+    assert_eq!(v["scenario"], "b");
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let err = run_err(reppo().args(["env", "render", "--scenario", "q"]));
+    assert!(err.contains("scenario") && err.contains("q"), "{err}");
+    let p = dir.path().join("bad.toml");
+    std::fs::write(&p, "[sensor]\nrays = 0\n").unwrap();
+    let err = run_err(reppo().args(["env", "render", "--config"]).arg(&p));
+    assert!(
+        err.contains("sensor.rays") && err.contains("bad.toml"),
+        "{err}"
+    );
+    std::fs::write(&p, "[sensor]\nrayz = 3\n").unwrap();
+    let err = run_err(reppo().args(["env", "render", "--config"]).arg(&p));
+    assert!(err.contains("rayz"), "{err}");
+    let err = run_err(reppo().args(["env", "render", "--config", "/nonexistent/x.toml"]));
+    assert!(err.contains("/nonexistent/x.toml"), "{err}");
+    let err = run_err(reppo().args(["env", "render", "--out", "/nonexistent/dir/x.png"]));
+    assert!(err.contains("/nonexistent/dir"), "{err}");
+    let err = run_err(reppo().args(["env", "bench", "--envs", "0"]));
+    assert!(err.contains("--envs"), "{err}");
+}

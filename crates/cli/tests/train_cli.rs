@@ -1,0 +1,305 @@
+//! Integration tests of `reppo train`, `eval` and `render`: run folders, resume after
+//! `kill -9`, determinism, bad input.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn reppo() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_reppo"))
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let out = cmd.output().expect("reppo runs");
+    let so = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "failed: {so}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    so
+}
+
+fn text(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The tensors of a checkpoint (names, shapes, bytes), ignoring the order of the
+/// metadata map in the header, which safetensors writes in hash order.
+fn tensors(p: &Path) -> Vec<(String, Vec<usize>, Vec<u8>)> {
+    let bytes = std::fs::read(p).unwrap();
+    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+    let mut v: Vec<_> = st
+        .tensors()
+        .into_iter()
+        .map(|(n, t)| (n, t.shape().to_vec(), t.data().to_vec()))
+        .collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
+fn run_err(cmd: &mut Command) -> String {
+    let out = cmd.output().expect("reppo runs");
+    assert!(
+        !out.status.success(),
+        "should have failed: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+/// Columns of metrics.csv without the wall-clock one (charts/SPS).
+fn metrics_without_sps(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let sps = text
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "charts/SPS")
+        .unwrap();
+    text.lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != sps)
+                .map(|(_, c)| c)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+/// A small, fast run: 3 updates of 16 envs x 32 steps.
+fn small(dir: &Path, extra: &[&str]) -> Command {
+    let cfg = dir.with_extension("toml");
+    std::fs::write(
+        &cfg,
+        "method = \"re-ppo\"\ntotal_steps = 1536\nseed = 3\neval_episodes = 5\ncheckpoint_every = 1\nsnapshot_every_steps = 1024\n[ppo]\nnum_steps = 32\nupdate_epochs = 2\n[sim]\nscenario = \"b\"\n",
+    )
+    .unwrap();
+    let mut c = reppo();
+    c.args(["train", "--quiet", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir)
+        .args(extra);
+    c
+}
+
+#[test]
+fn train_writes_a_complete_run_folder_and_eval_and_render_use_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let out = run_ok(&mut small(&dir, &[]));
+    assert!(out.contains("success"), "{out}");
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "episodes.csv",
+        "curves.png",
+        "eval.json",
+        "report.md",
+        "checkpoints/latest.safetensors",
+        "checkpoints/step_000001024.safetensors",
+    ] {
+        assert!(dir.join(f).exists(), "missing {f}");
+    }
+    let header = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    for col in [
+        "losses/policy_loss",
+        "losses/value_loss",
+        "losses/entropy",
+        "losses/approx_kl",
+        "losses/clipfrac",
+        "losses/explained_variance",
+        "charts/SPS",
+        "charts/success_rate",
+    ] {
+        assert!(header.lines().next().unwrap().contains(col), "{col}");
+    }
+    assert_eq!(header.lines().count(), 4, "header + 3 updates");
+    let cfg = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(
+        cfg.contains("total_steps = 1536") && cfg.contains("[sim.sensor]"),
+        "the resolved config is saved"
+    );
+
+    let evalp = tmp.path().join("e.json");
+    run_ok(
+        reppo()
+            .args(["eval", "--run"])
+            .arg(&dir)
+            .args([
+                "--episodes",
+                "7",
+                "--seed",
+                "9",
+                "--scenario",
+                "city",
+                "--out",
+            ])
+            .arg(&evalp),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&evalp).unwrap()).unwrap();
+    assert_eq!(v["episodes"], 7);
+    assert_eq!(v["scenario"], "city");
+    let total: f64 = ["success_rate", "timeout_rate", "collision_rate"]
+        .iter()
+        .map(|k| v[k].as_f64().unwrap())
+        .sum();
+    assert!((total - 1.0).abs() < 1e-9);
+    for k in ["mean_return", "mean_length"] {
+        assert!(v[k].is_number());
+    }
+
+    let pics = tmp.path().join("pics");
+    run_ok(
+        reppo()
+            .args(["render", "--run"])
+            .arg(&dir)
+            .args(["--episodes", "2", "--out"])
+            .arg(&pics),
+    );
+    for f in [
+        "episode_0.png",
+        "episode_1.gif",
+        "figure.png",
+        "trace_0.json",
+    ] {
+        assert!(pics.join(f).exists(), "missing {f}");
+    }
+}
+
+#[test]
+fn same_seed_gives_identical_metrics_and_weights_for_any_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    run_ok(&mut small(&a, &["--threads", "1", "--eval-episodes", "0"]));
+    run_ok(&mut small(&b, &["--threads", "2", "--eval-episodes", "0"]));
+    assert_eq!(metrics_without_sps(&a), metrics_without_sps(&b));
+    assert!(
+        text(&a.join("episodes.csv")) == text(&b.join("episodes.csv")),
+        "episodes.csv differs"
+    );
+    let (ta, tb) = (
+        tensors(&a.join("checkpoints/latest.safetensors")),
+        tensors(&b.join("checkpoints/latest.safetensors")),
+    );
+    assert!(
+        ta.len() > 30 && ta == tb,
+        "weights or optimiser state differ"
+    );
+}
+
+#[test]
+fn killed_and_resumed_run_ends_identical_to_uninterrupted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    let args = ["--eval-episodes", "0", "--steps", "4096"]; // 8 updates
+    run_ok(&mut small(&whole, &args));
+
+    let cut = tmp.path().join("cut");
+    let mut child = small(&cut, &args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill -9 as soon as the first checkpoint exists (mid-run).
+    let t0 = Instant::now();
+    while !cut.join("checkpoints/latest.safetensors").exists()
+        && t0.elapsed() < Duration::from_secs(60)
+    {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = child.kill(); // SIGKILL
+    let _ = child.wait();
+    let rows_at_kill = text(&cut.join("metrics.csv")).lines().count();
+    assert!(
+        rows_at_kill < 9,
+        "the run must be killed before it finished ({rows_at_kill} rows)"
+    );
+    run_ok(reppo().args(["train", "--quiet", "--resume"]).arg(&cut));
+    assert_eq!(metrics_without_sps(&whole), metrics_without_sps(&cut));
+    assert!(
+        text(&whole.join("episodes.csv")) == text(&cut.join("episodes.csv")),
+        "episodes.csv differs"
+    );
+    let (tw, tc) = (
+        tensors(&whole.join("checkpoints/latest.safetensors")),
+        tensors(&cut.join("checkpoints/latest.safetensors")),
+    );
+    assert!(
+        tw.len() > 30 && tw == tc,
+        "weights or optimiser state differ after resume"
+    );
+}
+
+#[test]
+fn bad_input_is_a_clear_error_and_overwrites_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    run_ok(&mut small(&dir, &["--eval-episodes", "0"]));
+    let before = std::fs::read(dir.join("metrics.csv")).unwrap();
+    // A second run into the same folder is refused.
+    let err = run_err(&mut small(&dir, &[]));
+    assert!(err.contains("already holds a run"), "{err}");
+    assert_eq!(std::fs::read(dir.join("metrics.csv")).unwrap(), before);
+    // Unknown and invalid fields.
+    let cfg = tmp.path().join("bad.toml");
+    std::fs::write(&cfg, "[ppo]\nlearning_rat = 1.0\n").unwrap();
+    let err = run_err(reppo().args(["train", "--config"]).arg(&cfg));
+    assert!(
+        err.contains("learning_rat") && err.contains("bad.toml"),
+        "{err}"
+    );
+    std::fs::write(&cfg, "[ppo]\ngamma = 2.0\n").unwrap();
+    let err = run_err(reppo().args(["train", "--config"]).arg(&cfg));
+    assert!(err.contains("ppo.gamma"), "{err}");
+    let err = run_err(reppo().args(["train", "--method", "sac"]));
+    assert!(err.contains("sac"), "{err}");
+    // Missing run folder, missing / truncated / foreign checkpoints.
+    let err = run_err(reppo().args(["eval", "--run", "/nonexistent/run"]));
+    assert!(err.contains("/nonexistent/run"), "{err}");
+    let ck = dir.join("checkpoints/latest.safetensors");
+    let bytes = std::fs::read(&ck).unwrap();
+    let broken = tmp.path().join("broken.safetensors");
+    std::fs::write(&broken, &bytes[..bytes.len() / 3]).unwrap();
+    let err = run_err(
+        reppo()
+            .args(["eval", "--run"])
+            .arg(&dir)
+            .arg("--checkpoint")
+            .arg(&broken),
+    );
+    assert!(
+        err.contains("broken.safetensors") && err.contains("corrupt"),
+        "{err}"
+    );
+    let err = run_err(
+        reppo()
+            .args(["eval", "--run"])
+            .arg(&dir)
+            .args(["--checkpoint", "/nonexistent/c.safetensors"]),
+    );
+    assert!(err.contains("/nonexistent/c.safetensors"), "{err}");
+    std::fs::write(&broken, b"not a checkpoint at all").unwrap();
+    let err = run_err(
+        reppo()
+            .args(["render", "--run"])
+            .arg(&dir)
+            .arg("--checkpoint")
+            .arg(&broken)
+            .args(["--out"])
+            .arg(tmp.path().join("p")),
+    );
+    assert!(err.contains("broken.safetensors"), "{err}");
+    let err = run_err(reppo().args(["train", "--resume", "/nonexistent/run"]));
+    assert!(err.contains("/nonexistent/run"), "{err}");
+    assert_eq!(
+        std::fs::read(&ck).unwrap(),
+        bytes,
+        "nothing was overwritten"
+    );
+}
