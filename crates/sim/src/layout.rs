@@ -179,8 +179,9 @@ impl Layout {
         &self.prepared
     }
 
-    /// Appends to `out` every shape that may come within `radius` of `p` (a superset,
-    /// found through the grid when the layout has one). `marks`/`epoch` deduplicate
+    /// Fills `out` with every shape whose bounding circle comes within `radius` of `p`
+    /// (a superset of the shapes within `radius`, found through the grid when the layout
+    /// has one). `marks`/`epoch` deduplicate
     /// shapes registered in several cells without allocating.
     pub fn gather(
         &self,
@@ -191,8 +192,11 @@ impl Layout {
         epoch: &mut u32,
     ) {
         out.clear();
+        // Only shapes whose bounding circle comes within `radius`: most pillars of a
+        // 40 m arena are out of a 13 m sensor's reach, and the sweep's reach is 3 m.
+        let near = |s: &PreparedShape| (s.center - p).length_sq() <= (s.bound + radius) * (s.bound + radius);
         let Some(g) = &self.grid else {
-            out.extend_from_slice(&self.prepared);
+            out.extend(self.prepared.iter().filter(|s| near(s)));
             return;
         };
         if marks.len() != self.prepared.len() {
@@ -214,7 +218,10 @@ impl Layout {
                     let m = &mut marks[i as usize];
                     if *m != *epoch {
                         *m = *epoch;
-                        out.push(self.prepared[i as usize]);
+                        let s = &self.prepared[i as usize];
+                        if near(s) {
+                            out.push(*s);
+                        }
                     }
                 }
             }
