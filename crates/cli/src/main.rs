@@ -5,6 +5,7 @@
 
 mod bench_cmd;
 mod env_cmd;
+mod reproduce_cmd;
 mod train_cmd;
 mod util;
 
@@ -30,6 +31,9 @@ enum Command {
     Eval(train_cmd::EvalArgs),
     /// Draw flown episodes of a trained policy (4-frame figures and GIFs).
     Render(train_cmd::RenderArgs),
+    /// Regenerate the paper's section 4 (Tables 4-7, Figures 7-10 and 12) with
+    /// statistics over seeds; parallel and resumable.
+    Reproduce(reproduce_cmd::ReproduceArgs),
     /// Benchmarks: the network engine (W1, W2) and end-to-end training throughput.
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
@@ -43,6 +47,7 @@ fn main() {
         Command::Eval(a) => train_cmd::eval(a),
         Command::Render(a) => train_cmd::render(a),
         Command::Bench(c) => bench_cmd::run(c),
+        Command::Reproduce(a) => reproduce_cmd::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

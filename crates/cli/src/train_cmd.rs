@@ -6,10 +6,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use reppo_ppo::checkpoint;
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::policy::PolicyRunner;
 use reppo_ppo::train::read_episodes;
 use reppo_ppo::{evaluate, EvalReport, Method, TrainConfig, Trainer};
-use reppo_sim::{RewardSet, ScenarioKind, SimConfig, Trace};
+use reppo_sim::{RewardSet, ScenarioKind, SimConfig};
 use reppo_viz::{CurvePanel, Series};
 use std::path::{Path, PathBuf};
 
@@ -361,39 +360,13 @@ pub struct RenderArgs {
     out: PathBuf,
 }
 
-/// Flies `episodes` held-out episodes with the mean action and records them.
-pub fn fly(
-    model: &reppo_nn::ActorCritic<f32>,
-    method: Method,
-    sim: &SimConfig,
-    seed: u64,
-    episodes: usize,
-) -> Vec<Trace> {
-    (0..episodes)
-        .map(|k| {
-            let mut runner = PolicyRunner::new(model, method, 1);
-            let mut act = [0.0f32; 2];
-            Trace::record(
-                sim,
-                reppo_ppo::eval::eval_episode_seed(seed, k as u64),
-                method.name(),
-                method.obs_mode(),
-                |obs| {
-                    runner.act(obs, &mut act, None);
-                    act
-                },
-            )
-        })
-        .collect()
-}
-
 /// Runs `reppo render`.
 pub fn render(a: RenderArgs) -> Result<()> {
     let ck = load_run_checkpoint(&a.run, a.checkpoint.as_deref())?;
     let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
-    let traces = fly(&ck.model, ck.method, &sim, a.seed, a.episodes.max(1));
+    let traces = reppo_ppo::eval::fly(&ck.model, ck.method, &sim, a.seed, a.episodes.max(1));
     for (k, t) in traces.iter().enumerate() {
         reppo_viz::render_episode_frames(
             t,

@@ -4,7 +4,7 @@ use crate::config::Method;
 use crate::policy::PolicyRunner;
 use rand::SeedableRng;
 use reppo_nn::ActorCritic;
-use reppo_sim::{derive_seed, Outcome, SimConfig, SimRng, UavEnv, TRAIN_SEED_LIMIT};
+use reppo_sim::{derive_seed, Outcome, SimConfig, SimRng, Trace, UavEnv, TRAIN_SEED_LIMIT};
 use serde::{Deserialize, Serialize};
 
 /// The seed of evaluation episode `k` under `eval_seed`: always >= 2^63, where training
@@ -124,6 +124,33 @@ pub fn evaluate(
         seed,
         stochastic,
     )
+}
+
+/// Flies held-out episodes `0..episodes` of `seed` with the mean action and records
+/// each as a [`Trace`] (for pictures).
+pub fn fly(
+    model: &ActorCritic<f32>,
+    method: Method,
+    sim: &SimConfig,
+    seed: u64,
+    episodes: usize,
+) -> Vec<Trace> {
+    (0..episodes)
+        .map(|k| {
+            let mut runner = PolicyRunner::new(model, method, 1);
+            let mut act = [0.0f32; 2];
+            Trace::record(
+                sim,
+                eval_episode_seed(seed, k as u64),
+                method.name(),
+                method.obs_mode(),
+                |obs| {
+                    runner.act(obs, &mut act, None);
+                    act
+                },
+            )
+        })
+        .collect()
 }
 
 /// Rates and means of a list of episodes.

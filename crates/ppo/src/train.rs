@@ -322,14 +322,17 @@ impl Trainer {
         if self.update % self.cfg.checkpoint_every as u64 == 0 || last {
             self.save_latest()?;
         }
+        // A snapshot for every multiple of `snapshot_every_steps` this update crossed,
+        // named by that multiple (the model is the first one at or past it).
         let every = self.cfg.snapshot_every_steps;
-        if every > 0 && start_step / every < self.global_step / every {
-            let at = self.global_step / every * every;
-            let path = self
-                .dir
-                .join("checkpoints")
-                .join(format!("step_{at:09}.safetensors"));
-            checkpoint::save(&path, &self.cfg, &self.model, None, None).map_err(io_err)?;
+        if every > 0 {
+            for k in start_step / every + 1..=self.global_step / every {
+                let path = self
+                    .dir
+                    .join("checkpoints")
+                    .join(format!("step_{:09}.safetensors", k * every));
+                checkpoint::save(&path, &self.cfg, &self.model, None, None).map_err(io_err)?;
+            }
         }
         Ok(stats)
     }

@@ -194,7 +194,9 @@ impl Layout {
         out.clear();
         // Only shapes whose bounding circle comes within `radius`: most pillars of a
         // 40 m arena are out of a 13 m sensor's reach, and the sweep's reach is 3 m.
-        let near = |s: &PreparedShape| (s.center - p).length_sq() <= (s.bound + radius) * (s.bound + radius);
+        let near = |s: &PreparedShape| {
+            (s.center - p).length_sq() <= (s.bound + radius) * (s.bound + radius)
+        };
         let Some(g) = &self.grid else {
             out.extend(self.prepared.iter().filter(|s| near(s)));
             return;

@@ -1,0 +1,93 @@
+//! `reppo reproduce` on a tiny grid: every table and figure is produced, and a rerun
+//! skips finished runs.
+
+use std::process::Command;
+
+#[test]
+fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("repro");
+    let args = [
+        "reproduce",
+        "--scale",
+        "0.005",
+        "--eval-episodes",
+        "3",
+        "--seeds",
+        "2",
+        "--jobs",
+        "2",
+        "--num-steps",
+        "32",
+        "--out",
+    ];
+    let run = || {
+        Command::new(env!("CARGO_BIN_EXE_reppo"))
+            .args(args)
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let o = run();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for heading in [
+        "Table 4",
+        "Table 5",
+        "Table 6",
+        "Table 7",
+        "The City",
+        "Figure 7",
+        "Figure 8",
+        "Figure 9",
+        "Figure 10",
+        "Figure 12",
+        "Reading",
+    ] {
+        assert!(report.contains(heading), "missing {heading}");
+    }
+    assert!(
+        report.contains("reproduce --scale 0.005"),
+        "the command is at the top"
+    );
+    for f in [
+        "figure7.png",
+        "figure8.png",
+        "figure9.png",
+        "figure10.png",
+        "figure12.png",
+        "results.json",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(v["table4"].as_array().unwrap().len(), 4);
+    assert_eq!(v["table5"].as_array().unwrap().len(), 6);
+    for m in ["re-ppo", "omi-ppo", "drpar-ppo", "ppo"] {
+        let sr = &v["table7"][m]["success_rate"];
+        assert!(
+            sr["lo"].as_f64().unwrap() <= sr["mean"].as_f64().unwrap()
+                && sr["mean"].as_f64().unwrap() <= sr["hi"].as_f64().unwrap()
+        );
+        assert_eq!(sr["seeds"], 2);
+    }
+    assert!(v["claims"].as_array().unwrap().len() >= 20);
+    // 30 runs = (4 methods + 3 reward sets) x 2 scenarios x 2 seeds + 2 city runs.
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 30);
+    let o = run();
+    assert!(o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("30 of 30 runs already done"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Other settings in the same folder are refused.
+    let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
+        .args(["reproduce", "--scale", "0.01", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("other settings"));
+}

@@ -1,0 +1,397 @@
+//! The reproduction grid (the paper's section 4) as a list of independent runs, and a
+//! parallel, resumable runner for them.
+
+use reppo_ppo::eval::{evaluate, EvalReport};
+use reppo_ppo::io::write_atomic;
+use reppo_ppo::{checkpoint, Method, PpoConfig, TrainConfig, Trainer};
+use reppo_sim::{RewardSet, ScenarioKind, SimConfig};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// What `reppo reproduce` runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReproduceConfig {
+    /// Seeds per cell (the paper: 3).
+    pub seeds: usize,
+    /// Parallel workers.
+    pub jobs: usize,
+    /// Fraction of the paper's budgets (1.0: A 200k, B and City 300k steps, reward-study
+    /// points every 50k); `--quick` is 0.1.
+    pub scale: f64,
+    /// Evaluation episodes per model (the paper: 100).
+    pub eval_episodes: usize,
+    /// PPO settings of every run.
+    pub ppo: PpoConfig,
+}
+
+impl Default for ReproduceConfig {
+    fn default() -> Self {
+        Self {
+            seeds: 3,
+            jobs: 2,
+            scale: 1.0,
+            eval_episodes: 100,
+            ppo: PpoConfig::default(),
+        }
+    }
+}
+
+impl ReproduceConfig {
+    /// Training budget of a scenario, env steps.
+    pub fn budget(&self, s: ScenarioKind) -> u64 {
+        let base = match s {
+            ScenarioKind::A => 200_000.0,
+            ScenarioKind::B | ScenarioKind::City => 300_000.0,
+        };
+        ((base * self.scale).round() as u64).max(1)
+    }
+    /// Spacing of the reward study's evaluation points (the paper: 50k).
+    pub fn study_interval(&self) -> u64 {
+        ((50_000.0 * self.scale).round() as u64).max(1)
+    }
+    /// The reward study's evaluation points of a scenario (Tables 4-5's rows).
+    pub fn study_points(&self, s: ScenarioKind) -> Vec<u64> {
+        let k = if s == ScenarioKind::A { 4 } else { 6 };
+        (1..=k).map(|i| i * self.study_interval()).collect()
+    }
+    /// Checks the values, naming the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.seeds == 0 {
+            return Err("--seeds must be >= 1".into());
+        }
+        if self.jobs == 0 {
+            return Err("--jobs must be >= 1".into());
+        }
+        if !(self.scale.is_finite() && self.scale > 0.0) {
+            return Err(format!("--scale must be > 0, got {}", self.scale));
+        }
+        if self.eval_episodes == 0 {
+            return Err("--eval-episodes must be >= 1".into());
+        }
+        let probe = TrainConfig {
+            ppo: self.ppo.clone(),
+            ..TrainConfig::default()
+        };
+        probe.validate()
+    }
+}
+
+/// One training run of the grid and the evaluations made of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// Folder name under `runs/`.
+    pub name: String,
+    /// Method.
+    pub method: Method,
+    /// Scenario trained in.
+    pub scenario: ScenarioKind,
+    /// Reward combination.
+    pub rewards: RewardSet,
+    /// Seed.
+    pub seed: u64,
+    /// Env steps.
+    pub steps: u64,
+    /// Reward-study snapshot spacing (0 = none).
+    pub snapshot_every: u64,
+    /// Also evaluate zero-shot in the City (the paper's section 4.4).
+    pub zero_shot_city: bool,
+}
+
+/// Every run of the grid: four methods x A and B x seeds; the reward study (RE-PPO with
+/// AS, AN, SN; ASN is the RE-PPO run itself); RE-PPO trained in the City. Longest first.
+pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
+    let mut runs = Vec::new();
+    for scenario in [ScenarioKind::B, ScenarioKind::A] {
+        for seed in 1..=cfg.seeds as u64 {
+            for method in Method::ALL {
+                let study = method == Method::RePpo;
+                runs.push(spec(
+                    cfg,
+                    method,
+                    scenario,
+                    RewardSet::Asn,
+                    seed,
+                    study,
+                    study && scenario == ScenarioKind::B,
+                ));
+            }
+            for rewards in [RewardSet::As, RewardSet::An, RewardSet::Sn] {
+                runs.push(spec(
+                    cfg,
+                    Method::RePpo,
+                    scenario,
+                    rewards,
+                    seed,
+                    true,
+                    false,
+                ));
+            }
+        }
+    }
+    for seed in 1..=cfg.seeds as u64 {
+        runs.push(spec(
+            cfg,
+            Method::RePpo,
+            ScenarioKind::City,
+            RewardSet::Asn,
+            seed,
+            false,
+            false,
+        ));
+    }
+    // OMI runs cost about three times an MLP run: start them first.
+    runs.sort_by_key(|r| std::cmp::Reverse(cost(r)));
+    runs
+}
+
+fn spec(
+    cfg: &ReproduceConfig,
+    method: Method,
+    scenario: ScenarioKind,
+    rewards: RewardSet,
+    seed: u64,
+    study: bool,
+    zero_shot_city: bool,
+) -> RunSpec {
+    RunSpec {
+        name: format!("{}-{}-{}-s{}", scenario, method, rewards, seed),
+        method,
+        scenario,
+        rewards,
+        seed,
+        steps: cfg.budget(scenario),
+        snapshot_every: if study { cfg.study_interval() } else { 0 },
+        zero_shot_city,
+    }
+}
+
+/// Relative cost of a run, for ordering and the ETA.
+pub fn cost(r: &RunSpec) -> u64 {
+    let per_step = if matches!(r.method, Method::RePpo | Method::OmiPpo) {
+        3
+    } else {
+        1
+    };
+    r.steps * per_step
+}
+
+/// The training config of a run.
+pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> TrainConfig {
+    let mut sim = SimConfig::for_scenario(r.scenario);
+    sim.reward.set = r.rewards;
+    TrainConfig {
+        method: r.method,
+        total_steps: r.steps,
+        seed: r.seed,
+        threads,
+        checkpoint_every: 10,
+        snapshot_every_steps: r.snapshot_every,
+        eval_episodes: 0,
+        eval_seed: 1000 + r.seed,
+        ppo: cfg.ppo.clone(),
+        sim,
+    }
+}
+
+/// File of the evaluation at reward-study point `step`.
+pub fn study_eval_file(step: u64) -> String {
+    format!("eval_step_{step:09}.json")
+}
+
+/// Trains (or resumes) one run and makes its evaluations; writes `DONE` at the end.
+pub fn run_one(
+    cfg: &ReproduceConfig,
+    r: &RunSpec,
+    dir: &Path,
+    threads: usize,
+) -> Result<(), String> {
+    let tc = train_config(cfg, r, threads);
+    let mut trainer = if dir.join("config.toml").exists() {
+        Trainer::resume(dir).map_err(|e| e.to_string())?
+    } else {
+        Trainer::new(tc.clone(), dir).map_err(|e| e.to_string())?
+    };
+    trainer.run(|_| {}).map_err(|e| e.to_string())?;
+    let eval_seed = tc.eval_seed;
+    let write = |name: &str, rep: &EvalReport| -> Result<(), String> {
+        write_atomic(
+            &dir.join(name),
+            &serde_json::to_vec(rep).map_err(|e| e.to_string())?,
+        )
+    };
+    let model = trainer.model();
+    write(
+        "eval.json",
+        &evaluate(
+            model,
+            r.method,
+            &tc.sim,
+            cfg.eval_episodes,
+            eval_seed,
+            false,
+        ),
+    )?;
+    if r.zero_shot_city {
+        let mut city = SimConfig::for_scenario(ScenarioKind::City);
+        city.reward = tc.sim.reward.clone();
+        write(
+            "eval_zeroshot_city.json",
+            &evaluate(model, r.method, &city, cfg.eval_episodes, eval_seed, false),
+        )?;
+    }
+    if r.snapshot_every > 0 {
+        for step in cfg.study_points(r.scenario) {
+            let path = dir
+                .join("checkpoints")
+                .join(format!("step_{step:09}.safetensors"));
+            let ck = checkpoint::load(&path)?;
+            write(
+                &study_eval_file(step),
+                &evaluate(
+                    &ck.model,
+                    r.method,
+                    &tc.sim,
+                    cfg.eval_episodes,
+                    eval_seed,
+                    false,
+                ),
+            )?;
+        }
+    }
+    write_atomic(&dir.join("DONE"), b"done\n")
+}
+
+/// Runs every run of `runs` not yet `DONE` under `root/runs/` on `cfg.jobs` workers,
+/// printing a progress line per finished run. Returns the first error, if any, after
+/// the other workers finish their current run.
+pub fn run_all(
+    cfg: &ReproduceConfig,
+    runs: &[RunSpec],
+    root: &Path,
+    mut progress: impl FnMut(&str) + Send,
+) -> Result<(), String> {
+    let runs_dir = root.join("runs");
+    std::fs::create_dir_all(&runs_dir)
+        .map_err(|e| format!("cannot create {}: {e}", runs_dir.display()))?;
+    let todo: VecDeque<RunSpec> = runs
+        .iter()
+        .filter(|r| !runs_dir.join(&r.name).join("DONE").exists())
+        .cloned()
+        .collect();
+    let total_cost: u64 = todo.iter().map(cost).sum();
+    let skipped = runs.len() - todo.len();
+    if skipped > 0 {
+        progress(&format!(
+            "{skipped} of {} runs already done, skipped",
+            runs.len()
+        ));
+    }
+    let workers = cfg.jobs.min(todo.len()).max(1);
+    let threads = if workers > 1 {
+        1
+    } else {
+        std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(2)
+    };
+    let queue = Arc::new(Mutex::new(todo));
+    let state = Arc::new(Mutex::new((0u64, skipped, None::<String>)));
+    let t0 = Instant::now();
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            let (queue, state, tx) = (queue.clone(), state.clone(), tx.clone());
+            let runs_dir = runs_dir.clone();
+            s.spawn(move || loop {
+                let next = {
+                    let mut q = queue.lock().expect("queue");
+                    if state.lock().expect("state").2.is_some() {
+                        None
+                    } else {
+                        q.pop_front()
+                    }
+                };
+                let Some(r) = next else { break };
+                let started = Instant::now();
+                let res = run_one(cfg, &r, &runs_dir.join(&r.name), threads);
+                let mut st = state.lock().expect("state");
+                match res {
+                    Ok(()) => {
+                        st.0 += cost(&r);
+                        st.1 += 1;
+                        let frac = st.0 as f64 / total_cost.max(1) as f64;
+                        let eta = t0.elapsed().as_secs_f64() * (1.0 - frac) / frac.max(1e-9);
+                        let _ = tx.send(format!(
+                            "[{}/{}] {} done in {:.0} s; ETA {}",
+                            st.1,
+                            runs.len(),
+                            r.name,
+                            started.elapsed().as_secs_f64(),
+                            fmt_duration(eta)
+                        ));
+                    }
+                    Err(e) => {
+                        let _ = tx.send(format!("run {} failed: {e}", r.name));
+                        st.2.get_or_insert(format!("run {} failed: {e}", r.name));
+                    }
+                }
+            });
+        }
+        drop(tx);
+        for line in rx {
+            progress(&line);
+        }
+    });
+    let err = state.lock().expect("state").2.clone();
+    match err {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// `1 h 02 min`, `12 min`, `40 s`.
+pub fn fmt_duration(secs: f64) -> String {
+    let s = secs.max(0.0).round() as u64;
+    if s >= 3600 {
+        format!("{} h {:02} min", s / 3600, (s % 3600) / 60)
+    } else if s >= 60 {
+        format!("{} min", (s + 30) / 60)
+    } else {
+        format!("{s} s")
+    }
+}
+
+/// Folder of a run.
+pub fn run_dir(root: &Path, r: &RunSpec) -> PathBuf {
+    root.join("runs").join(&r.name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_has_every_cell_of_the_paper() {
+        let cfg = ReproduceConfig::default();
+        let g = grid(&cfg);
+        // (4 methods + 3 extra reward sets) x 2 scenarios x 3 seeds + 3 city runs.
+        assert_eq!(g.len(), 7 * 2 * 3 + 3);
+        let names: std::collections::HashSet<_> = g.iter().map(|r| r.name.clone()).collect();
+        assert_eq!(names.len(), g.len(), "folder names are unique");
+        assert!(g.iter().any(|r| r.name == "b-re-ppo-ASN-s1"
+            && r.zero_shot_city
+            && r.snapshot_every == 50_000));
+        assert!(g
+            .iter()
+            .any(|r| r.name == "a-re-ppo-SN-s3" && r.steps == 200_000));
+        assert_eq!(
+            cfg.study_points(ScenarioKind::B),
+            vec![50_000, 100_000, 150_000, 200_000, 250_000, 300_000]
+        );
+        assert!(cost(&g[0]) >= cost(g.last().unwrap()));
+    }
+}

@@ -1,0 +1,192 @@
+//! Keyword arguments to [`SimConfig`].
+//!
+//! Scheme (documented in the package README): a config field `section.field` is the
+//! keyword `section_field` (`sensor_rays=15`, `reward_lambda2=0.01`,
+//! `episode_max_steps=500`); `layout_seed` is itself. A whole section may also be given
+//! as a dict (`sensor={"rays": 15}`). An unknown name is a `TypeError` naming it; a value
+//! of the wrong type or one [`SimConfig::validate`] rejects is a `ValueError` naming the
+//! field and its keyword.
+
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
+use reppo_sim::{ConfigError, ScenarioKind, SimConfig};
+use serde_json::{Map, Value};
+
+/// The keyword of a dotted config field (`sensor.rays` -> `sensor_rays`).
+pub fn keyword_of(field: &str) -> String {
+    field.replacen('.', "_", 1)
+}
+
+/// A [`ConfigError`] as a Python `ValueError` naming the field and its keyword.
+pub fn config_error(e: &ConfigError) -> PyErr {
+    PyValueError::new_err(format!(
+        "invalid config field `{}` (keyword `{}`) = {}: {}",
+        e.field,
+        keyword_of(&e.field),
+        e.value,
+        e.reason
+    ))
+}
+
+/// Parses a scenario name (`a`, `b`, `city`) into a `ValueError` on failure.
+pub fn scenario(name: &str) -> PyResult<ScenarioKind> {
+    ScenarioKind::parse(name).map_err(|e| {
+        PyValueError::new_err(format!(
+            "unknown scenario `{name}`: {} (keyword `scenario`)",
+            e.reason
+        ))
+    })
+}
+
+/// A Python value as JSON (bool, int, float, str, None, dict); `name` is the keyword
+/// used in error messages.
+fn to_json(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if v.is_none() {
+        return Ok(Value::Null);
+    }
+    if v.is_instance_of::<PyBool>() {
+        return Ok(Value::Bool(v.extract::<bool>()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(Value::String(v.extract::<String>()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut m = Map::new();
+        for (k, x) in d.iter() {
+            let k: String = k
+                .extract()
+                .map_err(|_| PyTypeError::new_err(format!("keys of `{name}` must be str")))?;
+            let sub = format!("{name}[{k:?}]");
+            m.insert(k, to_json(&sub, &x)?);
+        }
+        return Ok(Value::Object(m));
+    }
+    // Python ints and NumPy integers (anything with __index__), then floats.
+    if v.is_instance_of::<PyInt>() || v.hasattr("__index__")? {
+        if let Ok(i) = v.extract::<i64>() {
+            return Ok(Value::from(i));
+        }
+        if let Ok(u) = v.extract::<u64>() {
+            return Ok(Value::from(u));
+        }
+        return Err(PyValueError::new_err(format!(
+            "value of `{name}` is out of range: {v}"
+        )));
+    }
+    if v.is_instance_of::<PyFloat>() || v.hasattr("__float__")? {
+        let f: f64 = v.extract()?;
+        return serde_json::Number::from_f64(f)
+            .map(Value::Number)
+            .ok_or_else(|| PyValueError::new_err(format!("value of `{name}` must be finite, got {f}")));
+    }
+    Err(PyTypeError::new_err(format!(
+        "value of `{name}` has unsupported type {}",
+        v.get_type().name()?
+    )))
+}
+
+fn fields_of(section: &Map<String, Value>) -> String {
+    section.keys().cloned().collect::<Vec<_>>().join(", ")
+}
+
+fn unknown(name: &str, base: &Map<String, Value>) -> PyErr {
+    let sections: Vec<&String> = base.keys().filter(|k| base[*k].is_object()).collect();
+    // A known section prefix with an unknown field: list that section's fields.
+    for s in &sections {
+        if let Some(rest) = name.strip_prefix(&format!("{s}_")) {
+            let fields = base[*s].as_object().map(fields_of).unwrap_or_default();
+            return PyTypeError::new_err(format!(
+                "unknown keyword argument `{name}`: `{s}` has no field `{rest}` (fields: {fields})"
+            ));
+        }
+    }
+    let secs: Vec<&str> = sections.iter().map(|s| s.as_str()).collect();
+    PyTypeError::new_err(format!(
+        "unknown keyword argument `{name}`: not an env option and not a config field \
+         (config fields are `<section>_<field>`, e.g. `sensor_rays`, or `layout_seed`; \
+         sections: {})",
+        secs.join(", ")
+    ))
+}
+
+/// Checks that `cfg` still deserialises after setting `keyword` (its JSON type fits).
+fn check_type(cfg: &Value, keyword: &str, field: &str) -> PyResult<()> {
+    serde_json::from_value::<SimConfig>(cfg.clone())
+        .map(|_| ())
+        .map_err(|e| {
+            PyValueError::new_err(format!(
+                "invalid value for config field `{field}` (keyword `{keyword}`): {e}"
+            ))
+        })
+}
+
+/// The validated [`SimConfig`] of `scenario` with `overrides` (the keyword arguments
+/// that are config fields) applied.
+pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SimConfig> {
+    let kind = scenario(scenario_name)?;
+    let mut cfg = serde_json::to_value(SimConfig::for_scenario(kind))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    if let Some(kw) = overrides {
+        for (k, v) in kw.iter() {
+            let name: String = k
+                .extract()
+                .map_err(|_| PyTypeError::new_err("keyword names must be str"))?;
+            let value = to_json(&name, &v)?;
+            let root = cfg.as_object_mut().expect("config is an object");
+            if name == "scenario" {
+                return Err(PyTypeError::new_err(
+                    "`scenario` is chosen by the env id or the `scenario` argument, not a config override",
+                ));
+            }
+            match root.get(&name).map(|x| x.is_object()) {
+                Some(true) => {
+                    // A whole section as a dict.
+                    let Value::Object(fields) = value else {
+                        return Err(PyTypeError::new_err(format!(
+                            "keyword `{name}` is a config section and takes a dict of its fields (fields: {})",
+                            fields_of(root[&name].as_object().expect("section"))
+                        )));
+                    };
+                    for (f, fv) in fields {
+                        let sec = root[&name].as_object_mut().expect("section");
+                        if !sec.contains_key(&f) {
+                            return Err(PyTypeError::new_err(format!(
+                                "unknown config field `{name}.{f}` (in keyword `{name}`; fields: {})",
+                                fields_of(sec)
+                            )));
+                        }
+                        sec.insert(f.clone(), fv);
+                        check_type(&cfg, &name, &format!("{name}.{f}"))?;
+                    }
+                }
+                Some(false) => {
+                    root.insert(name.clone(), value);
+                    check_type(&cfg, &name, &name)?;
+                }
+                None => {
+                    let base = root.clone();
+                    let target = base
+                        .iter()
+                        .filter(|(_, x)| x.is_object())
+                        .find_map(|(s, x)| {
+                            let f = name.strip_prefix(&format!("{s}_"))?;
+                            x.as_object()?.contains_key(f).then(|| (s.clone(), f.to_string()))
+                        });
+                    let Some((s, f)) = target else {
+                        return Err(unknown(&name, &base));
+                    };
+                    root.get_mut(&s)
+                        .and_then(|x| x.as_object_mut())
+                        .expect("section")
+                        .insert(f.clone(), value);
+                    check_type(&cfg, &name, &format!("{s}.{f}"))?;
+                }
+            }
+        }
+    }
+    let cfg: SimConfig =
+        serde_json::from_value(cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    cfg.validate().map_err(|e| config_error(&e))?;
+    Ok(cfg)
+}

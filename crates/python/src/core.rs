@@ -1,0 +1,173 @@
+//! One environment as the Python layer sees it: a [`UavEnv`] with its own
+//! episode-seed stream, the observation mode, and (when rendering) the path flown.
+//!
+//! # Seeding
+//! `reseed(s)` sets the stream to `SimRng::seed_from_u64(derive_seed(s, 0))`, the
+//! stream of env 0 of `reppo_sim::VecEnv::new(cfg, n, s, ..)`; every episode start then
+//! draws its episode seed as `next_u64() >> 1` (below `TRAIN_SEED_LIMIT`, as training
+//! does). Gymnasium's `reset(seed=s)` is `reseed(s)` followed by an episode start.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::PyResult;
+use rand::{RngCore, SeedableRng};
+use reppo_sim::{derive_seed, ObsMode, Outcome, SimConfig, SimRng, StepInfo, UavEnv, Vec2};
+use reppo_viz::SceneView;
+
+/// What a NaN action component does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NanAction {
+    /// Counts as 0, as `reppo_sim::clip_action` does (the default).
+    Zero,
+    /// Raises `ValueError` and leaves the env(s) unstepped.
+    Raise,
+}
+
+impl NanAction {
+    /// Parses `"zero"` or `"raise"`.
+    pub fn parse(s: &str) -> PyResult<Self> {
+        match s {
+            "zero" => Ok(Self::Zero),
+            "raise" => Ok(Self::Raise),
+            _ => Err(PyValueError::new_err(format!(
+                "invalid `nan_action` = {s:?}: expected \"zero\" or \"raise\""
+            ))),
+        }
+    }
+}
+
+/// Parses `"absolute"` or `"relative"` (keyword `obs_mode`).
+pub fn obs_mode(s: &str) -> PyResult<ObsMode> {
+    match s {
+        "absolute" => Ok(ObsMode::Absolute),
+        "relative" => Ok(ObsMode::Relative),
+        _ => Err(PyValueError::new_err(format!(
+            "invalid `obs_mode` = {s:?}: expected \"relative\" (DRPAR, the default) or \"absolute\" (eq. 6)"
+        ))),
+    }
+}
+
+/// The info values of one step or reset (Python's `info` dict).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InfoVals {
+    /// `Outcome as u8`.
+    pub outcome: u8,
+    /// Avoidance, step and navigation reward components.
+    pub comps: [f32; 3],
+    /// The running episode's seed.
+    pub episode_seed: u64,
+    /// Steps taken in the running episode.
+    pub steps: u32,
+}
+
+/// One env with its seed stream.
+#[derive(Clone, Debug)]
+pub struct EnvCore {
+    /// The world.
+    pub env: UavEnv,
+    /// Observation mode.
+    pub mode: ObsMode,
+    seeds: Option<SimRng>,
+    /// Positions flown in this episode, when recording for pictures.
+    pub path: Option<Vec<Vec2>>,
+}
+
+impl EnvCore {
+    /// A core for a validated config (the episode is a placeholder until a reset).
+    pub fn new(cfg: &SimConfig, mode: ObsMode, record_path: bool) -> Self {
+        Self {
+            env: UavEnv::new(cfg, 0),
+            mode,
+            seeds: None,
+            path: record_path.then(Vec::new),
+        }
+    }
+
+    /// Whether a seed stream has been set.
+    pub fn seeded(&self) -> bool {
+        self.seeds.is_some()
+    }
+
+    /// Restarts the episode-seed stream from `seed`.
+    pub fn reseed(&mut self, seed: u64) {
+        self.seeds = Some(SimRng::seed_from_u64(derive_seed(seed, 0)));
+    }
+
+    /// Starts the next episode of the stream (or `episode_seed`), returning its info.
+    pub fn start(&mut self, episode_seed: Option<u64>) -> InfoVals {
+        let s = match episode_seed {
+            Some(s) => s,
+            None => {
+                self.seeds
+                    .as_mut()
+                    .expect("the stream is seeded before the first episode")
+                    .next_u64()
+                    >> 1
+            }
+        };
+        self.env.reset(s);
+        if let Some(p) = &mut self.path {
+            p.clear();
+            p.push(self.env.pose().pos);
+        }
+        InfoVals {
+            outcome: Outcome::Running as u8,
+            comps: [0.0; 3],
+            episode_seed: s,
+            steps: 0,
+        }
+    }
+
+    /// One step.
+    pub fn step(&mut self, a: [f32; 2]) -> (StepInfo, InfoVals) {
+        let info = self.env.step(a);
+        if let Some(p) = &mut self.path {
+            p.push(self.env.pose().pos);
+        }
+        let c = info.components;
+        let vals = InfoVals {
+            outcome: info.outcome as u8,
+            comps: [c.avoidance, c.step, c.navigation],
+            episode_seed: self.env.episode_seed(),
+            steps: self.env.steps(),
+        };
+        (info, vals)
+    }
+
+    /// Writes the observation.
+    pub fn observe(&self, out: &mut [f32]) {
+        self.env.observe(self.mode, out);
+    }
+
+    /// The top-down picture of the current state, RGB8 rows from the top-left.
+    pub fn render(&self, width: u32, height: u32, title: &str) -> PyResult<Vec<u8>> {
+        if width < 64 || height < 64 || width > 4096 || height > 4096 {
+            return Err(PyValueError::new_err(format!(
+                "render size {width}x{height} must be within 64..=4096 pixels per side"
+            )));
+        }
+        let scene = reppo_sim::SceneDesc::of(&self.env);
+        let view = SceneView {
+            uav: Some((self.env.pose(), self.env.hits().to_vec())),
+            path: self.path.clone().unwrap_or_default(),
+            title: title.to_string(),
+            width,
+            height,
+        };
+        reppo_viz::render_scene_rgb(&scene, &view)
+            .map_err(|e| PyValueError::new_err(format!("render failed: {e}")))
+    }
+}
+
+/// Checks an action batch for NaN under [`NanAction::Raise`].
+pub fn check_nan(actions: &[f32], policy: NanAction) -> PyResult<()> {
+    if policy == NanAction::Raise {
+        if let Some(i) = actions.iter().position(|a| a.is_nan()) {
+            return Err(PyValueError::new_err(format!(
+                "action of env {} has a NaN component (index {}); nan_action=\"raise\"",
+                i / 2,
+                i % 2
+            )));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,196 @@
+//! `reppo._reppo`: the native half of the `reppo` Python package.
+//!
+//! The Python package (`python/reppo/`) wraps these classes into a `gymnasium.Env`
+//! (`reppo.UavEnv`), a `gymnasium.vector.VectorEnv` (`reppo.UavVectorEnv`) and a
+//! checkpoint policy (`reppo.Policy`). Nothing here is meant to be used directly; the
+//! type stubs are in `python/reppo/_reppo.pyi`.
+//!
+//! * [`Env`]: one environment; each call returns fresh NumPy arrays.
+//! * [`VecCore`]: N environments stepped on a thread pool with the GIL released,
+//!   writing into NumPy arrays it owns (no per-step allocation on the Rust side).
+//! * [`Policy`]: a trained network from a `reppo train` checkpoint.
+//!
+//! This crate is not in the workspace's `default-members`: `cargo test` at the root
+//! never builds it, so the core crates need no Python.
+
+mod config;
+mod core;
+mod policy;
+mod vector;
+
+use crate::core::{check_nan, obs_mode, EnvCore, NanAction};
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// One UAV environment (the native part of `reppo.UavEnv`).
+#[pyclass(module = "reppo._reppo")]
+pub struct Env {
+    core: EnvCore,
+    nan: NanAction,
+    obs_dim: usize,
+    config_json: String,
+}
+
+#[pymethods]
+impl Env {
+    /// `Env(scenario, overrides, obs_mode, nan_action, record_path)`: `overrides` are
+    /// the config keyword arguments (see the package README for the scheme).
+    #[new]
+    #[pyo3(signature = (scenario, overrides=None, obs_mode="relative", nan_action="zero", record_path=false))]
+    fn new(
+        scenario: &str,
+        overrides: Option<&Bound<'_, PyDict>>,
+        obs_mode: &str,
+        nan_action: &str,
+        record_path: bool,
+    ) -> PyResult<Self> {
+        let cfg = config::resolve(scenario, overrides)?;
+        let mode = crate::core::obs_mode(obs_mode)?;
+        let nan = NanAction::parse(nan_action)?;
+        Ok(Self {
+            obs_dim: cfg.obs_dim(),
+            config_json: serde_json::to_string(&cfg).expect("config serialises"),
+            core: EnvCore::new(&cfg, mode, record_path),
+            nan,
+        })
+    }
+
+    /// Restarts the episode-seed stream from `seed` (Gymnasium's `reset(seed=...)`).
+    fn reseed(&mut self, seed: u64) {
+        self.core.reseed(seed);
+    }
+
+    /// Whether the episode-seed stream has been seeded.
+    #[getter]
+    fn seeded(&self) -> bool {
+        self.core.seeded()
+    }
+
+    /// Starts an episode (the stream's next, or `episode_seed`): `(obs, episode_seed)`.
+    #[pyo3(signature = (episode_seed=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        episode_seed: Option<u64>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, u64)> {
+        if episode_seed.is_none() && !self.core.seeded() {
+            return Err(PyValueError::new_err("reseed() before the first reset"));
+        }
+        let info = self.core.start(episode_seed);
+        Ok((self.obs(py), info.episode_seed))
+    }
+
+    /// One step: `(obs, reward, terminated, truncated, outcome, avoidance, step,
+    /// navigation, steps)`, `outcome` as a code (0 running, 1 success, 2 collision,
+    /// 3 timeout).
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        a0: f32,
+        a1: f32,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, u8, f64, f64, f64, u32)> {
+        check_nan(&[a0, a1], self.nan)?;
+        let (info, v) = self.core.step([a0, a1]);
+        Ok((
+            self.obs(py),
+            info.reward as f64,
+            info.terminated,
+            info.truncated,
+            v.outcome,
+            v.comps[0] as f64,
+            v.comps[1] as f64,
+            v.comps[2] as f64,
+            v.steps,
+        ))
+    }
+
+    /// The current observation (a new array).
+    fn obs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        let mut o = vec![0.0f32; self.obs_dim];
+        self.core.observe(&mut o);
+        PyArray1::from_vec(py, o)
+    }
+
+    /// The top-down picture, `[height, width, 3]` uint8.
+    #[pyo3(signature = (width=600, height=630, title=""))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        width: u32,
+        height: u32,
+        title: &str,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let buf = py.detach(|| self.core.render(width, height, title))?;
+        let arr = PyArray1::from_vec(py, buf);
+        arr.reshape([height as usize, width as usize, 3])
+    }
+
+    /// Numbers per observation (`4 * rays + 4`).
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    /// The resolved simulator config as JSON.
+    #[getter]
+    fn config_json(&self) -> &str {
+        &self.config_json
+    }
+    /// Steps taken in the running episode.
+    #[getter]
+    fn steps(&self) -> u32 {
+        self.core.env.steps()
+    }
+    /// The running episode's seed.
+    #[getter]
+    fn episode_seed(&self) -> u64 {
+        self.core.env.episode_seed()
+    }
+    /// `(x, y, heading, speed)` of the UAV, world units.
+    #[getter]
+    fn pose(&self) -> (f32, f32, f32, f32) {
+        let p = self.core.env.pose();
+        (p.pos.x, p.pos.y, p.heading, p.speed)
+    }
+    /// `(x, y, heading)` of the episode's start.
+    #[getter]
+    fn start(&self) -> (f32, f32, f32) {
+        let p = self.core.env.start();
+        (p.pos.x, p.pos.y, p.heading)
+    }
+    /// `(x, y)` of the target.
+    #[getter]
+    fn target(&self) -> (f32, f32) {
+        let t = self.core.env.target();
+        (t.x, t.y)
+    }
+}
+
+/// The validated config of `scenario` with `overrides`, as JSON (raises like `Env`).
+#[pyfunction]
+#[pyo3(signature = (scenario, overrides=None))]
+fn resolve_config(scenario: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<String> {
+    let cfg = config::resolve(scenario, overrides)?;
+    Ok(serde_json::to_string(&cfg).expect("config serialises"))
+}
+
+/// Checks an `obs_mode` string (raises `ValueError`).
+#[pyfunction]
+fn check_obs_mode(mode: &str) -> PyResult<()> {
+    obs_mode(mode).map(|_| ())
+}
+
+/// The native module.
+#[pymodule]
+fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Env>()?;
+    m.add_class::<vector::VecCore>()?;
+    m.add_class::<policy::Policy>()?;
+    m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
+    m.add_function(wrap_pyfunction!(check_obs_mode, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::write_init_checkpoint, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,396 @@
+//! N environments stepped natively (the engine of `reppo.UavVectorEnv`).
+//!
+//! The core owns its output arrays as NumPy arrays; `step` writes into them in place on
+//! a thread pool with the GIL released, then the Python side reads them (and copies
+//! them when the caller asked for copies). Each env only touches its own rows, so the
+//! results do not depend on the thread count.
+//!
+//! # Auto-reset
+//! * NEXT_STEP (Gymnasium's default): the step that ends an episode returns its last
+//!   observation; the env's next `step` ignores its action, starts the next episode and
+//!   returns that episode's first observation with reward 0 and both flags false.
+//!   `flag[i]` is true where that reset happened on this call.
+//! * SAME_STEP: the ending step starts the next episode at once; `obs` is the new
+//!   episode's first observation, `final_obs`/`final_*` hold the ended episode's last
+//!   observation and step info, and `flag[i]` marks the envs whose episode ended.
+
+use crate::core::{check_nan, EnvCore, InfoVals, NanAction};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
+use pyo3::exceptions::{PyIndexError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Out {
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+    flag: bool,
+    info: InfoVals,
+    fin: InfoVals,
+}
+
+fn step_env(
+    core: &mut EnvCore,
+    pending: &mut bool,
+    a: &[f32],
+    obs: &mut [f32],
+    fobs: &mut [f32],
+    out: &mut Out,
+    same_step: bool,
+) {
+    if *pending {
+        // NEXT_STEP: this call resets; the action is ignored.
+        *pending = false;
+        let info = core.start(None);
+        core.observe(obs);
+        *out = Out {
+            flag: true,
+            info,
+            ..Out::default()
+        };
+        return;
+    }
+    let (s, info) = core.step([a[0], a[1]]);
+    let done = s.terminated || s.truncated;
+    *out = Out {
+        reward: s.reward,
+        terminated: s.terminated,
+        truncated: s.truncated,
+        flag: false,
+        info,
+        fin: InfoVals::default(),
+    };
+    if done {
+        if same_step {
+            core.observe(fobs);
+            out.fin = info;
+            out.info = core.start(None);
+            out.flag = true;
+        } else {
+            *pending = true;
+        }
+    }
+    core.observe(obs);
+}
+
+/// N environments with NumPy output buffers (see the module docs).
+#[pyclass(module = "reppo._reppo")]
+pub struct VecCore {
+    cores: Vec<EnvCore>,
+    pending: Vec<bool>,
+    outs: Vec<Out>,
+    same_step: bool,
+    nan: NanAction,
+    obs_dim: usize,
+    pool: Option<rayon::ThreadPool>,
+    /// `[n, obs_dim]` float32: current observations.
+    #[pyo3(get)]
+    obs: Py<PyArray2<f32>>,
+    /// `[n, obs_dim]` float32: SAME_STEP's final observations (valid where `flag`).
+    #[pyo3(get)]
+    final_obs: Py<PyArray2<f32>>,
+    /// `[n]` float64 rewards of the latest step.
+    #[pyo3(get)]
+    reward: Py<PyArray1<f64>>,
+    /// `[n]` bool.
+    #[pyo3(get)]
+    terminated: Py<PyArray1<bool>>,
+    /// `[n]` bool.
+    #[pyo3(get)]
+    truncated: Py<PyArray1<bool>>,
+    /// `[n]` bool: NEXT_STEP: reset on this call; SAME_STEP: episode ended on this call.
+    #[pyo3(get)]
+    flag: Py<PyArray1<bool>>,
+    /// `[n]` uint8 outcome codes of `info`.
+    #[pyo3(get)]
+    info_outcome: Py<PyArray1<u8>>,
+    /// `[n, 3]` float64 reward components (avoidance, step, navigation) of `info`.
+    #[pyo3(get)]
+    info_comps: Py<PyArray2<f64>>,
+    /// `[n, 2]` int64 (episode_seed, steps) of `info`.
+    #[pyo3(get)]
+    info_ints: Py<PyArray2<i64>>,
+    /// SAME_STEP's `final_info` outcome codes (valid where `flag`).
+    #[pyo3(get)]
+    final_outcome: Py<PyArray1<u8>>,
+    /// SAME_STEP's `final_info` reward components.
+    #[pyo3(get)]
+    final_comps: Py<PyArray2<f64>>,
+    /// SAME_STEP's `final_info` (episode_seed, steps).
+    #[pyo3(get)]
+    final_ints: Py<PyArray2<i64>>,
+}
+
+fn write_info(i: usize, v: &InfoVals, oc: &mut [u8], comps: &mut [f64], ints: &mut [i64]) {
+    oc[i] = v.outcome;
+    for k in 0..3 {
+        comps[3 * i + k] = v.comps[k] as f64;
+    }
+    ints[2 * i] = v.episode_seed as i64;
+    ints[2 * i + 1] = v.steps as i64;
+}
+
+macro_rules! rw {
+    ($py:expr, $arr:expr) => {
+        $arr.bind($py).readwrite()
+    };
+}
+
+#[pymethods]
+impl VecCore {
+    /// `VecCore(scenario, num_envs, overrides, obs_mode, nan_action, threads,
+    /// same_step, record_path)`.
+    #[new]
+    #[pyo3(signature = (scenario, num_envs, overrides=None, obs_mode="relative", nan_action="zero", threads=1, same_step=false, record_path=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        scenario: &str,
+        num_envs: usize,
+        overrides: Option<&Bound<'_, PyDict>>,
+        obs_mode: &str,
+        nan_action: &str,
+        threads: usize,
+        same_step: bool,
+        record_path: bool,
+    ) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(PyValueError::new_err("num_envs must be >= 1"));
+        }
+        if threads == 0 || threads > 1024 {
+            return Err(PyValueError::new_err("threads must be in 1..=1024"));
+        }
+        let cfg = crate::config::resolve(scenario, overrides)?;
+        let mode = crate::core::obs_mode(obs_mode)?;
+        let nan = NanAction::parse(nan_action)?;
+        let n = num_envs;
+        let d = cfg.obs_dim();
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("reppo-py-{i}"))
+                    .build()
+                    .map_err(|e| PyValueError::new_err(format!("thread pool: {e}")))?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            cores: vec![EnvCore::new(&cfg, mode, record_path); n],
+            pending: vec![false; n],
+            outs: vec![Out::default(); n],
+            same_step,
+            nan,
+            obs_dim: d,
+            pool,
+            obs: PyArray2::zeros(py, [n, d], false).unbind(),
+            final_obs: PyArray2::zeros(py, [n, d], false).unbind(),
+            reward: PyArray1::zeros(py, n, false).unbind(),
+            terminated: PyArray1::zeros(py, n, false).unbind(),
+            truncated: PyArray1::zeros(py, n, false).unbind(),
+            flag: PyArray1::zeros(py, n, false).unbind(),
+            info_outcome: PyArray1::zeros(py, n, false).unbind(),
+            info_comps: PyArray2::zeros(py, [n, 3], false).unbind(),
+            info_ints: PyArray2::zeros(py, [n, 2], false).unbind(),
+            final_outcome: PyArray1::zeros(py, n, false).unbind(),
+            final_comps: PyArray2::zeros(py, [n, 3], false).unbind(),
+            final_ints: PyArray2::zeros(py, [n, 2], false).unbind(),
+        })
+    }
+
+    /// Number of envs.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.cores.len()
+    }
+    /// Numbers per observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    /// Threads used for stepping.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+    /// Whether each env's seed stream is set.
+    fn seeded(&self) -> Vec<bool> {
+        self.cores.iter().map(|c| c.seeded()).collect()
+    }
+
+    /// Resets every env: env `i` is reseeded from `seeds[i]` when that is not None
+    /// (every env must have been seeded once), then starts its stream's next episode.
+    /// Writes `obs` and the `info_*` arrays.
+    fn reset(&mut self, py: Python<'_>, seeds: Vec<Option<u64>>) -> PyResult<()> {
+        let n = self.cores.len();
+        if seeds.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "reset needs {n} seeds, got {}",
+                seeds.len()
+            )));
+        }
+        for (c, s) in self.cores.iter_mut().zip(&seeds) {
+            match s {
+                Some(s) => c.reseed(*s),
+                None if !c.seeded() => {
+                    return Err(PyValueError::new_err("every env needs a seed at its first reset"))
+                }
+                None => {}
+            }
+        }
+        let d = self.obs_dim;
+        let mut obs = rw!(py, self.obs);
+        let mut oc = rw!(py, self.info_outcome);
+        let mut comps = rw!(py, self.info_comps);
+        let mut ints = rw!(py, self.info_ints);
+        let (obs, oc, comps, ints) = (
+            obs.as_slice_mut()?,
+            oc.as_slice_mut()?,
+            comps.as_slice_mut()?,
+            ints.as_slice_mut()?,
+        );
+        for (i, c) in self.cores.iter_mut().enumerate() {
+            let v = c.start(None);
+            c.observe(&mut obs[i * d..(i + 1) * d]);
+            write_info(i, &v, oc, comps, ints);
+        }
+        self.pending.iter_mut().for_each(|p| *p = false);
+        for a in [&self.terminated, &self.truncated, &self.flag] {
+            a.bind(py).readwrite().as_slice_mut()?.fill(false);
+        }
+        rw!(py, self.reward).as_slice_mut()?.fill(0.0);
+        Ok(())
+    }
+
+    /// Steps every env with `actions` (`[n, 2]` float32, C-contiguous), GIL released.
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+        let n = self.cores.len();
+        let d = self.obs_dim;
+        if actions.shape() != [n, 2] {
+            return Err(PyValueError::new_err(format!(
+                "actions must have shape ({n}, 2), got {:?}",
+                actions.shape()
+            )));
+        }
+        let acts = actions.as_slice()?;
+        check_nan(acts, self.nan)?;
+        let mut obs_g = rw!(py, self.obs);
+        let mut fobs_g = rw!(py, self.final_obs);
+        let obs = obs_g.as_slice_mut()?;
+        let fobs = fobs_g.as_slice_mut()?;
+        let same = self.same_step;
+        let cores = &mut self.cores;
+        let pending = &mut self.pending;
+        let outs = &mut self.outs;
+        let pool = &self.pool;
+        py.detach(|| match pool {
+            None => {
+                for i in 0..n {
+                    step_env(
+                        &mut cores[i],
+                        &mut pending[i],
+                        &acts[2 * i..2 * i + 2],
+                        &mut obs[i * d..(i + 1) * d],
+                        &mut fobs[i * d..(i + 1) * d],
+                        &mut outs[i],
+                        same,
+                    );
+                }
+            }
+            Some(pool) => {
+                let chunk = n.div_ceil(pool.current_num_threads()).max(1);
+                pool.install(|| {
+                    cores
+                        .par_chunks_mut(chunk)
+                        .zip(pending.par_chunks_mut(chunk))
+                        .zip(acts.par_chunks(2 * chunk))
+                        .zip(obs.par_chunks_mut(chunk * d))
+                        .zip(fobs.par_chunks_mut(chunk * d))
+                        .zip(outs.par_chunks_mut(chunk))
+                        .for_each(|(((((c, p), a), o), f), u)| {
+                            for i in 0..c.len() {
+                                step_env(
+                                    &mut c[i],
+                                    &mut p[i],
+                                    &a[2 * i..2 * i + 2],
+                                    &mut o[i * d..(i + 1) * d],
+                                    &mut f[i * d..(i + 1) * d],
+                                    &mut u[i],
+                                    same,
+                                );
+                            }
+                        });
+                });
+            }
+        });
+        let mut rew = rw!(py, self.reward);
+        let mut term = rw!(py, self.terminated);
+        let mut trunc = rw!(py, self.truncated);
+        let mut flag = rw!(py, self.flag);
+        let mut oc = rw!(py, self.info_outcome);
+        let mut comps = rw!(py, self.info_comps);
+        let mut ints = rw!(py, self.info_ints);
+        let (rew, term, trunc, flag, oc, comps, ints) = (
+            rew.as_slice_mut()?,
+            term.as_slice_mut()?,
+            trunc.as_slice_mut()?,
+            flag.as_slice_mut()?,
+            oc.as_slice_mut()?,
+            comps.as_slice_mut()?,
+            ints.as_slice_mut()?,
+        );
+        let mut any_final = false;
+        for (i, u) in self.outs.iter().enumerate() {
+            rew[i] = u.reward as f64;
+            term[i] = u.terminated;
+            trunc[i] = u.truncated;
+            flag[i] = u.flag;
+            write_info(i, &u.info, oc, comps, ints);
+            any_final |= same && u.flag;
+        }
+        if any_final {
+            let mut foc = rw!(py, self.final_outcome);
+            let mut fcomps = rw!(py, self.final_comps);
+            let mut fints = rw!(py, self.final_ints);
+            let (foc, fcomps, fints) = (
+                foc.as_slice_mut()?,
+                fcomps.as_slice_mut()?,
+                fints.as_slice_mut()?,
+            );
+            for (i, u) in self.outs.iter().enumerate() {
+                let v = if u.flag { u.fin } else { InfoVals::default() };
+                write_info(i, &v, foc, fcomps, fints);
+            }
+        }
+        Ok(())
+    }
+
+    /// The top-down picture of env `i`, `[height, width, 3]` uint8.
+    #[pyo3(signature = (i, width=600, height=630, title=""))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+        width: u32,
+        height: u32,
+        title: &str,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let c = self
+            .cores
+            .get(i)
+            .ok_or_else(|| PyIndexError::new_err(format!("env {i} out of range")))?;
+        let buf = py.detach(|| c.render(width, height, title))?;
+        PyArray1::from_vec(py, buf).reshape([height as usize, width as usize, 3])
+    }
+
+    /// Seed of env `i`'s running episode.
+    fn episode_seed(&self, i: usize) -> PyResult<u64> {
+        self.cores
+            .get(i)
+            .map(|c| c.env.episode_seed())
+            .ok_or_else(|| PyIndexError::new_err(format!("env {i} out of range")))
+    }
+}
