@@ -137,9 +137,16 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             }
             let cfg = load_sim_config(None, Some(&scenario))?;
             let r = reppo_sim::bench::bench_env(&cfg, envs, threads, seconds, 0);
+            let casts = reppo_sim::bench::bench_casts(2_000_000);
             if json {
-                println!("{}", serde_json::to_string(&r)?);
+                let mut v = serde_json::to_value(&r)?;
+                v["cast_ns"] = serde_json::to_value(&casts)?;
+                println!("{v}");
             } else {
+                println!(
+                    "primitive casts, 1 thread: culled {:.1} ns, rotated box {:.1} ns, circle {:.1} ns",
+                    casts.culled_ns, casts.box_cast_ns, casts.circle_cast_ns
+                );
                 println!(
                     "scenario {}: {:.0} env steps/s ({} envs, {} threads, {:.1} s, {} episodes, mean length {:.1})",
                     r.scenario, r.steps_per_second, r.envs, r.threads, r.seconds, r.episodes, r.mean_episode_length

@@ -406,6 +406,29 @@ fn verdict(a: &Estimate, b: &Estimate) -> &'static str {
     }
 }
 
+/// Which way a claim's rate is better.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Better {
+    Higher,
+    Lower,
+}
+
+/// One reading line, "claim: a vs b -> verdict", with the claimed-better side `a` always
+/// printed first; for a lower-is-better rate (collisions) the verdict compares `b` to `a`.
+fn claim_line(text: String, a: &Estimate, b: &Estimate, better: Better) -> (String, Value) {
+    let v = match better {
+        Better::Higher => verdict(a, b),
+        Better::Lower => verdict(b, a),
+    };
+    let line = format!("- {text}: {} vs {} -> **{v}**", pct(a), pct(b));
+    let json = json!({
+        "claim": text, "a": est_json(a), "b": est_json(b),
+        "better": if better == Better::Higher { "higher" } else { "lower" },
+        "verdict": v,
+    });
+    (line, json)
+}
+
 fn reading(
     ctx: &Ctx<'_>,
     sr: &std::collections::HashMap<(ScenarioKind, Method, usize), Estimate>,
@@ -413,10 +436,10 @@ fn reading(
 ) -> (Vec<String>, Value) {
     let mut lines = Vec::new();
     let mut claims = Vec::new();
-    let mut claim = |text: String, a: &Estimate, b: &Estimate, lines: &mut Vec<String>| {
-        let v = verdict(a, b);
-        lines.push(format!("- {text}: {} vs {} -> **{v}**", pct(a), pct(b)));
-        claims.push(json!({"claim": text, "a": est_json(a), "b": est_json(b), "verdict": v}));
+    let mut claim = |text: String, a: &Estimate, b: &Estimate, better, lines: &mut Vec<String>| {
+        let (line, json) = claim_line(text, a, b, better);
+        lines.push(line);
+        claims.push(json);
     };
     for s in [ScenarioKind::A, ScenarioKind::B] {
         let g = |m, k| sr[&(s, m, k)];
@@ -435,20 +458,21 @@ fn reading(
                 format!("{} > {} in {}", a.label(), b.label(), scenario_name(s)),
                 &g(a, 0),
                 &g(b, 0),
+                Better::Higher,
                 &mut lines,
             );
         }
         lines.push(format!("\n**{}, collision rate:**\n", scenario_name(s)));
         for b in [Method::OmiPpo, Method::DrparPpo, Method::Ppo] {
-            // Lower is better: compare b's collision rate against RE-PPO's.
             claim(
                 format!(
                     "RE-PPO collides less than {} in {}",
                     b.label(),
                     scenario_name(s)
                 ),
-                &g(b, 2),
                 &g(Method::RePpo, 2),
+                &g(b, 2),
+                Better::Lower,
                 &mut lines,
             );
         }
@@ -478,6 +502,7 @@ fn reading(
                 format!("{a} > {b} in {}", scenario_name(s)),
                 &get(a),
                 &get(b),
+                Better::Higher,
                 &mut lines,
             );
         }
@@ -494,4 +519,65 @@ fn reading(
         ctx.cfg.seeds
     ));
     (lines, Value::Array(claims))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn est(mean: f64, lo: f64, hi: f64) -> Estimate {
+        Estimate {
+            mean,
+            lo,
+            hi,
+            seeds: 3,
+        }
+    }
+
+    #[test]
+    fn collision_claims_print_re_ppo_first_regression() {
+        // The first full report printed "RE-PPO collides less than PPO: <PPO's rate> vs
+        // <RE-PPO's rate>", the two sides swapped.
+        let re_ppo = est(0.01, 0.0, 0.03);
+        let ppo = est(0.0, 0.0, 0.0);
+        let (line, json) = claim_line("RE-PPO collides less".into(), &re_ppo, &ppo, Better::Lower);
+        assert_eq!(
+            line,
+            "- RE-PPO collides less: 1% [0, 3] vs 0% [0, 0] -> **not reproduced (reversed)**"
+        );
+        assert_eq!(json["a"]["mean"], 0.01);
+        let (line, _) = claim_line("x".into(), &ppo, &re_ppo, Better::Lower);
+        assert!(line.ends_with("**same direction, not significant (intervals overlap)**"));
+        let (line, _) = claim_line(
+            "x".into(),
+            &est(0.0, 0.0, 0.01),
+            &est(0.2, 0.1, 0.3),
+            Better::Lower,
+        );
+        assert!(
+            line.ends_with("**reproduced (intervals separate)**"),
+            "{line}"
+        );
+    }
+
+    #[test]
+    fn success_claims_compare_higher_is_better() {
+        let (line, _) = claim_line(
+            "x".into(),
+            &est(0.9, 0.8, 0.95),
+            &est(0.5, 0.4, 0.6),
+            Better::Higher,
+        );
+        assert!(
+            line.ends_with("**reproduced (intervals separate)**"),
+            "{line}"
+        );
+        let (line, _) = claim_line(
+            "x".into(),
+            &est(0.5, 0.4, 0.6),
+            &est(0.9, 0.8, 0.95),
+            Better::Higher,
+        );
+        assert!(line.ends_with("**not reproduced (reversed)**"), "{line}");
+    }
 }

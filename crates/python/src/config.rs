@@ -78,7 +78,9 @@ fn to_json(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
         let f: f64 = v.extract()?;
         return serde_json::Number::from_f64(f)
             .map(Value::Number)
-            .ok_or_else(|| PyValueError::new_err(format!("value of `{name}` must be finite, got {f}")));
+            .ok_or_else(|| {
+                PyValueError::new_err(format!("value of `{name}` must be finite, got {f}"))
+            });
     }
     Err(PyTypeError::new_err(format!(
         "value of `{name}` has unsupported type {}",
@@ -149,7 +151,7 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
                         )));
                     };
                     for (f, fv) in fields {
-                        let sec = root[&name].as_object_mut().expect("section");
+                        let sec = cfg[&name].as_object_mut().expect("section");
                         if !sec.contains_key(&f) {
                             return Err(PyTypeError::new_err(format!(
                                 "unknown config field `{name}.{f}` (in keyword `{name}`; fields: {})",
@@ -161,7 +163,7 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
                     }
                 }
                 Some(false) => {
-                    root.insert(name.clone(), value);
+                    cfg[&name] = value;
                     check_type(&cfg, &name, &name)?;
                 }
                 None => {
@@ -171,15 +173,14 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
                         .filter(|(_, x)| x.is_object())
                         .find_map(|(s, x)| {
                             let f = name.strip_prefix(&format!("{s}_"))?;
-                            x.as_object()?.contains_key(f).then(|| (s.clone(), f.to_string()))
+                            x.as_object()?
+                                .contains_key(f)
+                                .then(|| (s.clone(), f.to_string()))
                         });
                     let Some((s, f)) = target else {
                         return Err(unknown(&name, &base));
                     };
-                    root.get_mut(&s)
-                        .and_then(|x| x.as_object_mut())
-                        .expect("section")
-                        .insert(f.clone(), value);
+                    cfg[&s][&f] = value;
                     check_type(&cfg, &name, &format!("{s}.{f}"))?;
                 }
             }

@@ -91,7 +91,17 @@ impl Env {
         py: Python<'py>,
         a0: f32,
         a1: f32,
-    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, u8, f64, f64, f64, u32)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        u8,
+        f64,
+        f64,
+        f64,
+        u32,
+    )> {
         check_nan(&[a0, a1], self.nan)?;
         let (info, v) = self.core.step([a0, a1]);
         Ok((

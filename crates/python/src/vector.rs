@@ -15,11 +15,24 @@
 //!   observation and step info, and `flag[i]` marks the envs whose episode ended.
 
 use crate::core::{check_nan, EnvCore, InfoVals, NanAction};
-use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 use rayon::prelude::*;
+
+/// The keys of `info`, in the order `UavEnv` writes them.
+const INFO_KEYS: [&str; 7] = [
+    "outcome",
+    "is_success",
+    "reward_avoidance",
+    "reward_step",
+    "reward_navigation",
+    "episode_seed",
+    "steps",
+];
 
 #[derive(Clone, Copy, Debug, Default)]
 struct Out {
@@ -103,33 +116,8 @@ pub struct VecCore {
     /// `[n]` bool: NEXT_STEP: reset on this call; SAME_STEP: episode ended on this call.
     #[pyo3(get)]
     flag: Py<PyArray1<bool>>,
-    /// `[n]` uint8 outcome codes of `info`.
-    #[pyo3(get)]
-    info_outcome: Py<PyArray1<u8>>,
-    /// `[n, 3]` float64 reward components (avoidance, step, navigation) of `info`.
-    #[pyo3(get)]
-    info_comps: Py<PyArray2<f64>>,
-    /// `[n, 2]` int64 (episode_seed, steps) of `info`.
-    #[pyo3(get)]
-    info_ints: Py<PyArray2<i64>>,
-    /// SAME_STEP's `final_info` outcome codes (valid where `flag`).
-    #[pyo3(get)]
-    final_outcome: Py<PyArray1<u8>>,
-    /// SAME_STEP's `final_info` reward components.
-    #[pyo3(get)]
-    final_comps: Py<PyArray2<f64>>,
-    /// SAME_STEP's `final_info` (episode_seed, steps).
-    #[pyo3(get)]
-    final_ints: Py<PyArray2<i64>>,
-}
-
-fn write_info(i: usize, v: &InfoVals, oc: &mut [u8], comps: &mut [f64], ints: &mut [i64]) {
-    oc[i] = v.outcome;
-    for k in 0..3 {
-        comps[3 * i + k] = v.comps[k] as f64;
-    }
-    ints[2 * i] = v.episode_seed as i64;
-    ints[2 * i + 1] = v.steps as i64;
+    names: Vec<Py<PyString>>,
+    keys: Vec<Py<PyString>>,
 }
 
 macro_rules! rw {
@@ -192,12 +180,15 @@ impl VecCore {
             terminated: PyArray1::zeros(py, n, false).unbind(),
             truncated: PyArray1::zeros(py, n, false).unbind(),
             flag: PyArray1::zeros(py, n, false).unbind(),
-            info_outcome: PyArray1::zeros(py, n, false).unbind(),
-            info_comps: PyArray2::zeros(py, [n, 3], false).unbind(),
-            info_ints: PyArray2::zeros(py, [n, 2], false).unbind(),
-            final_outcome: PyArray1::zeros(py, n, false).unbind(),
-            final_comps: PyArray2::zeros(py, [n, 3], false).unbind(),
-            final_ints: PyArray2::zeros(py, [n, 2], false).unbind(),
+            names: ["running", "success", "collision", "timeout"]
+                .iter()
+                .map(|s| PyString::intern(py, s).unbind())
+                .collect(),
+            keys: INFO_KEYS
+                .iter()
+                .flat_map(|k| [k.to_string(), format!("_{k}")])
+                .map(|k| PyString::intern(py, &k).unbind())
+                .collect(),
         })
     }
 
@@ -214,7 +205,9 @@ impl VecCore {
     /// Threads used for stepping.
     #[getter]
     fn threads(&self) -> usize {
-        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+        self.pool
+            .as_ref()
+            .map_or(1, |p| p.current_num_threads())
     }
     /// Whether each env's seed stream is set.
     fn seeded(&self) -> Vec<bool> {
@@ -223,7 +216,7 @@ impl VecCore {
 
     /// Resets every env: env `i` is reseeded from `seeds[i]` when that is not None
     /// (every env must have been seeded once), then starts its stream's next episode.
-    /// Writes `obs` and the `info_*` arrays.
+    /// Writes `obs`; `infos()` then gives the reset infos.
     fn reset(&mut self, py: Python<'_>, seeds: Vec<Option<u64>>) -> PyResult<()> {
         let n = self.cores.len();
         if seeds.len() != n {
@@ -236,26 +229,23 @@ impl VecCore {
             match s {
                 Some(s) => c.reseed(*s),
                 None if !c.seeded() => {
-                    return Err(PyValueError::new_err("every env needs a seed at its first reset"))
+                    return Err(PyValueError::new_err(
+                        "every env needs a seed at its first reset",
+                    ))
                 }
                 None => {}
             }
         }
         let d = self.obs_dim;
         let mut obs = rw!(py, self.obs);
-        let mut oc = rw!(py, self.info_outcome);
-        let mut comps = rw!(py, self.info_comps);
-        let mut ints = rw!(py, self.info_ints);
-        let (obs, oc, comps, ints) = (
-            obs.as_slice_mut()?,
-            oc.as_slice_mut()?,
-            comps.as_slice_mut()?,
-            ints.as_slice_mut()?,
-        );
+        let obs = obs.as_slice_mut()?;
         for (i, c) in self.cores.iter_mut().enumerate() {
-            let v = c.start(None);
+            let info = c.start(None);
             c.observe(&mut obs[i * d..(i + 1) * d]);
-            write_info(i, &v, oc, comps, ints);
+            self.outs[i] = Out {
+                info,
+                ..Out::default()
+            };
         }
         self.pending.iter_mut().for_each(|p| *p = false);
         for a in [&self.terminated, &self.truncated, &self.flag] {
@@ -266,7 +256,9 @@ impl VecCore {
     }
 
     /// Steps every env with `actions` (`[n, 2]` float32, C-contiguous), GIL released.
-    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+    /// Returns whether any episode ended under SAME_STEP (then `final_obs_objects` and
+    /// `infos(final_info=True)` describe them).
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<bool> {
         let n = self.cores.len();
         let d = self.obs_dim;
         if actions.shape() != [n, 2] {
@@ -330,17 +322,11 @@ impl VecCore {
         let mut term = rw!(py, self.terminated);
         let mut trunc = rw!(py, self.truncated);
         let mut flag = rw!(py, self.flag);
-        let mut oc = rw!(py, self.info_outcome);
-        let mut comps = rw!(py, self.info_comps);
-        let mut ints = rw!(py, self.info_ints);
-        let (rew, term, trunc, flag, oc, comps, ints) = (
+        let (rew, term, trunc, flag) = (
             rew.as_slice_mut()?,
             term.as_slice_mut()?,
             trunc.as_slice_mut()?,
             flag.as_slice_mut()?,
-            oc.as_slice_mut()?,
-            comps.as_slice_mut()?,
-            ints.as_slice_mut()?,
         );
         let mut any_final = false;
         for (i, u) in self.outs.iter().enumerate() {
@@ -348,24 +334,88 @@ impl VecCore {
             term[i] = u.terminated;
             trunc[i] = u.truncated;
             flag[i] = u.flag;
-            write_info(i, &u.info, oc, comps, ints);
             any_final |= same && u.flag;
         }
-        if any_final {
-            let mut foc = rw!(py, self.final_outcome);
-            let mut fcomps = rw!(py, self.final_comps);
-            let mut fints = rw!(py, self.final_ints);
-            let (foc, fcomps, fints) = (
-                foc.as_slice_mut()?,
-                fcomps.as_slice_mut()?,
-                fints.as_slice_mut()?,
-            );
-            for (i, u) in self.outs.iter().enumerate() {
-                let v = if u.flag { u.fin } else { InfoVals::default() };
-                write_info(i, &v, foc, fcomps, fints);
-            }
+        Ok(any_final)
+    }
+
+    /// The latest `info` dict exactly as `SyncVectorEnv` batches `UavEnv` infos: per key
+    /// a fresh array and a `_key` mask (all true). With `final=True`, SAME_STEP's
+    /// `final_info` of the envs whose episode ended (masked to them).
+    #[pyo3(signature = (final_info=false))]
+    fn infos<'py>(&self, py: Python<'py>, final_info: bool) -> PyResult<Bound<'py, PyDict>> {
+        let vals: Vec<Option<InfoVals>> = self
+            .outs
+            .iter()
+            .map(|u| match (final_info, u.flag) {
+                (false, _) => Some(u.info),
+                (true, true) => Some(u.fin),
+                (true, false) => None,
+            })
+            .collect();
+        let mask: Vec<bool> = vals.iter().map(|v| v.is_some()).collect();
+        let d = PyDict::new(py);
+        let put = |k: usize, v: Bound<'py, PyAny>| -> PyResult<()> {
+            d.set_item(self.keys[2 * k].bind(py), v)?;
+            d.set_item(
+                self.keys[2 * k + 1].bind(py),
+                PyArray1::from_slice(py, &mask),
+            )
+        };
+        let outcome: Vec<Py<PyAny>> = vals
+            .iter()
+            .map(|v| match v {
+                Some(v) => self.names[v.outcome as usize].clone_ref(py).into_any(),
+                None => py.None(),
+            })
+            .collect();
+        put(0, PyArray1::from_vec(py, outcome).into_any())?;
+        let success: Vec<bool> = vals
+            .iter()
+            .map(|v| v.is_some_and(|v| v.outcome == 1))
+            .collect();
+        put(1, PyArray1::from_slice(py, &success).into_any())?;
+        for k in 0..3 {
+            let x: Vec<f64> = vals
+                .iter()
+                .map(|v| v.map_or(0.0, |v| v.comps[k] as f64))
+                .collect();
+            put(2 + k, PyArray1::from_slice(py, &x).into_any())?;
         }
-        Ok(())
+        let seeds: Vec<i64> = vals
+            .iter()
+            .map(|v| v.map_or(0, |v| v.episode_seed as i64))
+            .collect();
+        put(5, PyArray1::from_slice(py, &seeds).into_any())?;
+        let steps: Vec<i64> = vals
+            .iter()
+            .map(|v| v.map_or(0, |v| v.steps as i64))
+            .collect();
+        put(6, PyArray1::from_slice(py, &steps).into_any())?;
+        Ok(d)
+    }
+
+    /// SAME_STEP's `final_obs` as `SyncVectorEnv` gives it: an object array with a copy
+    /// of the final observation where an episode ended and None elsewhere.
+    fn final_obs_objects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Py<PyAny>>>> {
+        let d = self.obs_dim;
+        let f = self.final_obs.bind(py).readonly();
+        let f = f.as_slice()?;
+        let v: Vec<Py<PyAny>> = self
+            .outs
+            .iter()
+            .enumerate()
+            .map(|(i, u)| {
+                if u.flag {
+                    PyArray1::from_slice(py, &f[i * d..(i + 1) * d])
+                        .into_any()
+                        .unbind()
+                } else {
+                    py.None()
+                }
+            })
+            .collect();
+        Ok(PyArray1::from_vec(py, v))
     }
 
     /// The top-down picture of env `i`, `[height, width, 3]` uint8.

@@ -1,0 +1,49 @@
+"""reppo: the RE-PPO UAV navigation simulator for Python.
+
+* :class:`UavEnv`: one world as a ``gymnasium.Env``
+  (``gymnasium.make("reppo/UAV-B-v0")``; ids for A, B and City).
+* :class:`UavVectorEnv`: N worlds stepped natively in Rust, a
+  ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("reppo/UAV-B-v0", num_envs=64)``).
+* :class:`Policy`: a ``reppo train`` checkpoint acting from Python (Rust inference);
+  :mod:`reppo.torch_policy` loads the same checkpoint into ``torch.nn`` modules.
+
+The package does not require PyTorch.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+from . import _reppo
+from .env import OUTCOMES, UavEnv
+from .policy import Policy, write_init_checkpoint
+from .vector import UavVectorEnv
+
+__version__ = _reppo.__version__
+
+#: Registered env ids and their scenarios.
+ENV_IDS = {"reppo/UAV-A-v0": "a", "reppo/UAV-B-v0": "b", "reppo/UAV-City-v0": "city"}
+
+
+def _register() -> None:
+    for env_id, scenario in ENV_IDS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point="reppo.env:UavEnv",
+            vector_entry_point="reppo.vector:UavVectorEnv",
+            kwargs={"scenario": scenario},
+        )
+
+
+_register()
+
+__all__ = [
+    "ENV_IDS",
+    "OUTCOMES",
+    "Policy",
+    "UavEnv",
+    "UavVectorEnv",
+    "write_init_checkpoint",
+]

@@ -1,0 +1,160 @@
+"""`reppo train` checkpoints as PyTorch modules (optional: needs ``torch``).
+
+Checkpoint tensors are named exactly as this module's ``state_dict``, so loading is
+``model.load_state_dict(tensors)``; the network shape comes from the checkpoint's
+``net_config`` metadata. With the paper's network (method ``re-ppo``):
+
+==============================  ============  ==========================================
+safetensors name                shape         PyTorch module
+==============================  ============  ==========================================
+``perception.0.weight/.bias``   [128, 60]     ``perception = Sequential(Linear, ReLU,``
+``perception.2.weight/.bias``   [64, 128]     ``Linear, ReLU)`` on ``obs[..., :60]``
+``state.0.weight/.bias``        [128, 4]      ``state = Sequential(Linear, ReLU,``
+``state.2.weight/.bias``        [64, 128]     ``Linear, ReLU)`` on ``obs[..., 60:]``
+``gru.weight_ih_l0``            [384, 128]    ``gru = GRU(64 + 64, 128)`` on
+``gru.weight_hh_l0``            [384, 128]    ``cat([perception, state], -1)``
+``gru.bias_ih_l0/.bias_hh_l0``  [384]         (gate blocks r, z, n as PyTorch)
+``actor.{0,2,4}.weight/.bias``  [64,128] ..   ``actor = Sequential(Linear, Tanh, Linear,``
+                                [2, 64]       ``Tanh, Linear)``: the action mean
+``critic.{0,2,4}.weight/.bias`` .. [1, 64]    same shape, one output: the value
+``log_std``                     [2]           ``Parameter``: the Gaussian's log std
+==============================  ============  ==========================================
+
+Methods without OMI (``ppo``, ``drpar-ppo``) have ``mlp.{0,2}.weight/.bias``
+(``Sequential(Linear, ReLU, Linear, ReLU)`` on the whole observation) instead of
+perception/state/gru, and no hidden state. Training checkpoints also hold
+``adam.m.*``, ``adam.v.*`` and ``trainer.hidden``, which are ignored here.
+
+The observation must use the method's mode (``relative`` for re-ppo and drpar-ppo,
+``absolute`` for omi-ppo and ppo): pass ``obs_mode=policy.obs_mode`` to the env.
+
+Example::
+
+    model = load_torch_policy("runs/x/checkpoints/latest.safetensors")
+    h = model.initial_hidden(1)
+    mean, value, h = model.step(torch.as_tensor(obs)[None], h)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import struct
+from typing import Optional, Union
+
+import numpy as np
+import torch
+import torch.nn as nn
+
+__all__ = ["ActorCritic", "load_torch_policy", "read_safetensors"]
+
+
+def read_safetensors(path: Union[str, "os.PathLike[str]"]) -> tuple[dict, dict]:
+    """Reads a safetensors file without the ``safetensors`` package:
+    ``(tensors as numpy arrays, metadata)``."""
+    with open(path, "rb") as f:
+        data = f.read()
+    (n,) = struct.unpack("<Q", data[:8])
+    header = json.loads(data[8 : 8 + n])
+    meta = header.pop("__metadata__", {}) or {}
+    base = 8 + n
+    dtypes = {"F32": np.float32, "F64": np.float64, "I64": np.int64, "I32": np.int32}
+    tensors = {}
+    for name, t in header.items():
+        lo, hi = t["data_offsets"]
+        arr = np.frombuffer(data[base + lo : base + hi], dtype=dtypes[t["dtype"]])
+        tensors[name] = arr.reshape(t["shape"]).copy()
+    return tensors, meta
+
+
+def _mlp(sizes: list, act: type, last_act: bool = True) -> nn.Sequential:
+    layers: list = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if last_act or i < len(sizes) - 2:
+            layers.append(act())
+    return nn.Sequential(*layers)
+
+
+class ActorCritic(nn.Module):
+    """The reppo actor-critic (module names = checkpoint tensor names).
+
+    ``cfg`` is the checkpoint's ``net_config``: ``ray_dim``, ``state_dim``,
+    ``action_dim``, ``body`` (``{"kind": "omi", "perception", "state", "gru"}`` or
+    ``{"kind": "mlp", "hidden"}``), ``actor``, ``critic``, ``init_log_std``.
+    """
+
+    def __init__(self, cfg: dict) -> None:
+        super().__init__()
+        self.cfg = cfg
+        body = cfg["body"]
+        self.omi = body["kind"] == "omi"
+        self.ray_dim = int(cfg["ray_dim"])
+        if self.omi:
+            self.perception = _mlp([cfg["ray_dim"]] + body["perception"], nn.ReLU)
+            self.state = _mlp([cfg["state_dim"]] + body["state"], nn.ReLU)
+            self.gru = nn.GRU(body["perception"][-1] + body["state"][-1], body["gru"])
+            feat = body["gru"]
+            self.hidden_size = int(body["gru"])
+        else:
+            self.mlp = _mlp([cfg["ray_dim"] + cfg["state_dim"]] + body["hidden"], nn.ReLU)
+            feat = body["hidden"][-1]
+            self.hidden_size = 0
+        self.actor = _mlp([feat] + cfg["actor"] + [cfg["action_dim"]], nn.Tanh, last_act=False)
+        self.critic = _mlp([feat] + cfg["critic"] + [1], nn.Tanh, last_act=False)
+        self.log_std = nn.Parameter(
+            torch.full((cfg["action_dim"],), float(cfg.get("init_log_std", 0.0)))
+        )
+
+    def initial_hidden(self, n: int) -> torch.Tensor:
+        """Zero GRU state for ``n`` envs (``[n, 0]`` without a GRU)."""
+        return torch.zeros(n, self.hidden_size)
+
+    def step(
+        self, obs: torch.Tensor, h: Optional[torch.Tensor] = None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """One step: ``obs [n, obs_dim]``, ``h [n, hidden]`` -> ``(mean [n, A], value [n],
+        h')``; as ``reppo.Policy.act``."""
+        n = obs.shape[0]
+        if h is None:
+            h = self.initial_hidden(n)
+        if not self.omi:
+            f = self.mlp(obs)
+            return self.actor(f), self.critic(f).squeeze(-1), h
+        r = self.ray_dim
+        feat = torch.cat([self.perception(obs[:, :r]), self.state(obs[:, r:])], dim=-1)
+        out, h2 = self.gru(feat[None], h[None])
+        return self.actor(out[0]), self.critic(out[0]).squeeze(-1), h2[0]
+
+    def forward_seq(
+        self, obs: torch.Tensor, h0: torch.Tensor, starts: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, Optional[torch.Tensor]]:
+        """``obs [T, B, obs_dim]``, ``h0 [B, H]``, ``starts [T, B]`` (1 where an episode
+        starts, zeroing the state) -> ``(means [T, B, A], values [T, B], h_T)``."""
+        if not self.omi:
+            f = self.mlp(obs)
+            return self.actor(f), self.critic(f).squeeze(-1), None
+        r = self.ray_dim
+        feat = torch.cat([self.perception(obs[..., :r]), self.state(obs[..., r:])], dim=-1)
+        h = h0.unsqueeze(0)
+        outs = []
+        for t in range(obs.shape[0]):
+            h = h * (1.0 - starts[t]).view(1, -1, 1)
+            out, h = self.gru(feat[t : t + 1], h)
+            outs.append(out)
+        hs = torch.cat(outs, dim=0)
+        return self.actor(hs), self.critic(hs).squeeze(-1), h[0]
+
+
+def load_torch_policy(path: Union[str, "os.PathLike[str]"]) -> ActorCritic:
+    """Builds an :class:`ActorCritic` from a checkpoint's ``net_config`` and loads its
+    weights (strict: every network tensor must be present with its shape)."""
+    tensors, meta = read_safetensors(path)
+    if meta.get("format") != "reppo-checkpoint/1":
+        raise ValueError(f"{path}: not a reppo checkpoint (format {meta.get('format')!r})")
+    model = ActorCritic(json.loads(meta["net_config"]))
+    names = set(model.state_dict())
+    state = {k: torch.from_numpy(v) for k, v in tensors.items() if k in names}
+    model.load_state_dict(state, strict=True)
+    model.method = meta.get("method")  # type: ignore[attr-defined]
+    return model.eval()

@@ -1,0 +1,165 @@
+"""The single env: Gymnasium's checker, spaces, seeding, info, rendering, NaN actions."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import reppo
+from conftest import IDS, SCENARIOS
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", render_width=200, render_height=210)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert not [str(x.message) for x in w], [str(x.message) for x in w]
+
+
+def test_make_ids_and_spaces():
+    for env_id, scenario in reppo.ENV_IDS.items():
+        env = gym.make(env_id)
+        assert env.unwrapped.scenario == scenario
+        assert env.observation_space.shape == (64,)
+        assert env.observation_space.dtype == np.float32
+        assert env.action_space.shape == (2,)
+        np.testing.assert_array_equal(env.action_space.low, [-1, -1])
+        np.testing.assert_array_equal(env.action_space.high, [1, 1])
+    rel = reppo.UavEnv("b").observation_space
+    ab = reppo.UavEnv("b", obs_mode="absolute").observation_space
+    assert rel.high[60] == 2.0 and ab.high[60] == 1.0
+    assert (rel.low[:60] == 0).all() and (rel.high[:60] == 1).all()
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+@pytest.mark.parametrize("obs_mode", ["relative", "absolute"])
+def test_rollouts_stay_in_space_and_info_adds_up(scenario, obs_mode, rng):
+    env = reppo.UavEnv(scenario, obs_mode=obs_mode, episode_max_steps=80)
+    obs, info = env.reset(seed=7)
+    assert obs in env.observation_space
+    outcomes = set()
+    for _ in range(600):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        assert obs in env.observation_space, obs
+        parts = info["reward_avoidance"] + info["reward_step"] + info["reward_navigation"]
+        assert abs(parts - r) < 1e-6
+        assert info["is_success"] == (info["outcome"] == "success")
+        assert term == (info["outcome"] in ("success", "collision"))
+        assert trunc == (info["outcome"] == "timeout")
+        if term or trunc:
+            outcomes.add(info["outcome"])
+            assert info["steps"] <= 80
+            obs, info = env.reset()
+            assert info["steps"] == 0 and info["outcome"] == "running"
+    assert outcomes, "some episodes must end"
+
+
+def _trajectory(env, seed, n=300, actions_seed=3, reseed_each=False):
+    rng = np.random.default_rng(actions_seed)
+    obs, info = env.reset(seed=seed)
+    out = [obs]
+    seeds = [info["episode_seed"]]
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        out.append(obs)
+        out.append(np.array([r]))
+        if term or trunc:
+            obs, info = env.reset()
+            out.append(obs)
+            seeds.append(info["episode_seed"])
+    return np.concatenate(out), seeds
+
+
+def test_seeding_reproduces_episodes_and_streams():
+    a, sa = _trajectory(reppo.UavEnv("b", episode_max_steps=40), 11)
+    b, sb = _trajectory(reppo.UavEnv("b", episode_max_steps=40), 11)
+    c, sc = _trajectory(reppo.UavEnv("b", episode_max_steps=40), 12)
+    np.testing.assert_array_equal(a, b)
+    assert sa == sb and len(sa) > 3, "reset(seed) fixes the whole episode-seed stream"
+    assert sa != sc
+    # Reseeding the same env restarts the stream.
+    env = reppo.UavEnv("b", episode_max_steps=40)
+    _trajectory(env, 99)
+    d, sd = _trajectory(env, 11)
+    np.testing.assert_array_equal(a, d)
+    assert sd == sa
+
+
+def test_unseeded_resets_differ_and_np_random_is_untouched_by_reset():
+    o1, _ = reppo.UavEnv("b").reset()
+    o2, _ = reppo.UavEnv("b").reset()
+    assert not np.array_equal(o1, o2)  # entropy-seeded
+    env = reppo.UavEnv("b")
+    env.reset(seed=5)
+    state = env.np_random.bit_generator.state
+    env.reset()
+    assert env.np_random.bit_generator.state == state
+
+
+def test_episode_seed_option_replays_an_episode():
+    env = reppo.UavEnv("city")
+    env.reset(seed=1)
+    obs1, info1 = env.reset()
+    ep = info1["episode_seed"]
+    env.reset(seed=1234)
+    obs2, info2 = env.reset(options={"episode_seed": ep})
+    np.testing.assert_array_equal(obs1, obs2)
+    assert info2["episode_seed"] == ep
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(options={"epsiode_seed": 3})
+    with pytest.raises(ValueError, match="seed"):
+        env.reset(seed=-1)
+
+
+def test_render_rgb_array():
+    env = reppo.UavEnv("b", render_mode="rgb_array", render_width=160, render_height=170)
+    env.reset(seed=0)
+    env.step(np.array([1.0, 0.0], np.float32))
+    img = env.render()
+    assert img.shape == (170, 160, 3) and img.dtype == np.uint8
+    assert img.std() > 0
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert reppo.UavEnv("b").render() is None
+    with pytest.raises(ValueError, match="render_mode"):
+        reppo.UavEnv("b", render_mode="human")
+
+
+def _pair(**kw):
+    a, b = reppo.UavEnv("b", **kw), reppo.UavEnv("b", **kw)
+    a.reset(seed=4)
+    b.reset(seed=4)
+    return a, b
+
+
+def test_nan_action_counts_as_zero_by_default():
+    a, b = _pair()
+    oa = a.step(np.array([np.nan, np.nan], np.float32))
+    ob = b.step(np.array([0.0, 0.0], np.float32))
+    np.testing.assert_array_equal(oa[0], ob[0])
+    assert oa[1] == ob[1]
+    # Out-of-range components are clipped to [-1, 1].
+    oa = a.step(np.array([7.0, -np.inf], np.float32))
+    ob = b.step(np.array([1.0, -1.0], np.float32))
+    np.testing.assert_array_equal(oa[0], ob[0])
+
+
+def test_nan_action_raises_when_asked():
+    env = reppo.UavEnv("b", nan_action="raise")
+    env.reset(seed=0)
+    pose = env.pose
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.array([0.3, np.nan], np.float32))
+    assert env.pose == pose and env._core.steps == 0
+    with pytest.raises(ValueError, match="nan_action"):
+        reppo.UavEnv("b", nan_action="ignore")
+
+
+def test_bad_action_shape():
+    env = reppo.UavEnv("a")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="2 components"):
+        env.step(np.zeros(3, np.float32))
