@@ -138,14 +138,20 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             let cfg = load_sim_config(None, Some(&scenario))?;
             let r = reppo_sim::bench::bench_env(&cfg, envs, threads, seconds, 0);
             let casts = reppo_sim::bench::bench_casts(2_000_000);
+            let load = reppo_sim::bench::sensor_load(&cfg, 20_000, 0);
             if json {
                 let mut v = serde_json::to_value(&r)?;
                 v["cast_ns"] = serde_json::to_value(&casts)?;
+                v["sensor_load"] = serde_json::to_value(&load)?;
                 println!("{v}");
             } else {
                 println!(
                     "primitive casts, 1 thread: culled {:.1} ns, rotated box {:.1} ns, circle {:.1} ns",
                     casts.culled_ns, casts.box_cast_ns, casts.circle_cast_ns
+                );
+                println!(
+                    "sensor load: {:.2} obstacles in reach per step, {:.1} ray-obstacle tests per step ({} rays; plus arena walls and target per ray)",
+                    load.shapes_in_reach, load.ray_shape_tests, load.rays
                 );
                 println!(
                     "scenario {}: {:.0} env steps/s ({} envs, {} threads, {:.1} s, {} episodes, mean length {:.1})",

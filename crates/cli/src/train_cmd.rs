@@ -70,6 +70,12 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
             let set = cfg.sim.reward.set;
             cfg.sim = SimConfig::for_scenario(kind);
             cfg.sim.reward.set = set;
+            // The paper trains 200k steps in A and 300k in B (and we do in the City).
+            cfg.total_steps = if kind == ScenarioKind::A {
+                200_000
+            } else {
+                300_000
+            };
         } else {
             cfg.sim.scenario = kind;
         }

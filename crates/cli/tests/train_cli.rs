@@ -303,3 +303,22 @@ fn bad_input_is_a_clear_error_and_overwrites_nothing() {
         "nothing was overwritten"
     );
 }
+
+#[test]
+fn default_budget_is_the_papers_for_the_scenario() {
+    let budget = |args: &[&str]| -> String {
+        let out = run_ok(reppo().args(["train", "--print-config"]).args(args));
+        out.lines()
+            .find(|l| l.starts_with("total_steps"))
+            .unwrap_or_else(|| panic!("no total_steps in:\n{out}"))
+            .to_string()
+    };
+    assert_eq!(budget(&[]), "total_steps = 200000");
+    assert_eq!(budget(&["--scenario", "a"]), "total_steps = 200000");
+    assert_eq!(budget(&["--scenario", "b"]), "total_steps = 300000");
+    assert_eq!(budget(&["--scenario", "city"]), "total_steps = 300000");
+    assert_eq!(
+        budget(&["--scenario", "b", "--steps", "4096"]),
+        "total_steps = 4096"
+    );
+}

@@ -233,7 +233,7 @@ impl TrainConfig {
         if p.seq_len == 0 {
             return bad("ppo.seq_len", &p.seq_len, "must be >= 1");
         }
-        if p.num_steps == 0 || p.num_steps % p.seq_len != 0 {
+        if p.num_steps == 0 || !p.num_steps.is_multiple_of(p.seq_len) {
             return bad(
                 "ppo.num_steps",
                 &p.num_steps,

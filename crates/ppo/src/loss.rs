@@ -252,6 +252,7 @@ mod tests {
             );
             let eps = 1e-6;
             let mut worst: f64 = 0.0;
+            #[allow(clippy::needless_range_loop)]
             for i in 0..model.num_params() {
                 let mut p = model.clone();
                 p.params_mut()[i] += eps;

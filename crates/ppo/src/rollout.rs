@@ -46,7 +46,7 @@ impl RolloutBuffer {
     /// An empty buffer for `t` steps of `n` envs.
     pub fn new(t: usize, n: usize, obs_dim: usize, hidden: usize, seq_len: usize) -> Self {
         assert!(
-            t % seq_len == 0,
+            t.is_multiple_of(seq_len),
             "rollout length must be a multiple of the chunk length"
         );
         let rows = t * n;
@@ -117,6 +117,7 @@ pub fn gae(
     lambda: f32,
     adv: &mut [f32],
 ) {
+    #[allow(clippy::needless_range_loop)] // `i` indexes a column of [t, n] arrays
     for i in 0..n {
         let mut last = 0.0f32;
         for s in (0..t).rev() {

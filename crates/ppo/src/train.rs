@@ -319,14 +319,17 @@ impl Trainer {
         self.metrics.flush().map_err(io_err)?;
         self.episodes_csv.flush().map_err(io_err)?;
         let last = self.update == self.total_updates();
-        if self.update % self.cfg.checkpoint_every as u64 == 0 || last {
+        if self.update.is_multiple_of(self.cfg.checkpoint_every as u64) || last {
             self.save_latest()?;
         }
         // A snapshot for every multiple of `snapshot_every_steps` this update crossed,
         // named by that multiple (the model is the first one at or past it).
         let every = self.cfg.snapshot_every_steps;
-        if every > 0 {
-            for k in start_step / every + 1..=self.global_step / every {
+        if let (Some(first), Some(last)) = (
+            start_step.checked_div(every),
+            self.global_step.checked_div(every),
+        ) {
+            for k in first + 1..=last {
                 let path = self
                     .dir
                     .join("checkpoints")

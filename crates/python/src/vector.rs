@@ -205,9 +205,7 @@ impl VecCore {
     /// Threads used for stepping.
     #[getter]
     fn threads(&self) -> usize {
-        self.pool
-            .as_ref()
-            .map_or(1, |p| p.current_num_threads())
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
     }
     /// Whether each env's seed stream is set.
     fn seeded(&self) -> Vec<bool> {

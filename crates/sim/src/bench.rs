@@ -2,11 +2,11 @@
 //! `reppo env bench` prints). A measurement, not a test: it never asserts on time.
 
 use crate::config::SimConfig;
-use crate::env::ObsMode;
+use crate::env::{ObsMode, Outcome, UavEnv};
 use crate::geometry::{Shape, Vec2};
 use crate::rng::{uniform, SimRng};
 use crate::vec_env::VecEnv;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
@@ -93,6 +93,39 @@ pub struct CastCost {
     pub circle_cast_ns: f64,
 }
 
+/// How much ray-shape work a step of `cfg` asks for, measured on random-action episodes.
+#[derive(Clone, Debug, Serialize)]
+pub struct SensorLoad {
+    /// Rays per step.
+    pub rays: usize,
+    /// Mean obstacles within the sensor's reach per step (each tested against every ray).
+    pub shapes_in_reach: f64,
+    /// Mean ray-obstacle tests per step (`rays * shapes_in_reach`), not counting the arena
+    /// walls and the target, which every ray tests as well.
+    pub ray_shape_tests: f64,
+}
+
+/// Measures [`SensorLoad`] over `steps` single-env random-action steps (with resets).
+pub fn sensor_load(cfg: &SimConfig, steps: usize, seed: u64) -> SensorLoad {
+    let mut seeds = SimRng::seed_from_u64(seed);
+    let mut rng = SimRng::seed_from_u64(seed ^ 0x5e75);
+    let mut env = UavEnv::new(cfg, seeds.random());
+    let mut total = 0usize;
+    for _ in 0..steps {
+        let a = [uniform(&mut rng, -1.0, 1.0), uniform(&mut rng, -1.0, 1.0)];
+        if env.step(a).outcome != Outcome::Running {
+            env.reset(seeds.random());
+        }
+        total += env.shapes_in_reach();
+    }
+    let shapes = total as f64 / steps.max(1) as f64;
+    SensorLoad {
+        rays: cfg.sensor.rays as usize,
+        shapes_in_reach: shapes,
+        ray_shape_tests: shapes * cfg.sensor.rays as f64,
+    }
+}
+
 /// Times the caster's primitive queries on fixed random rays.
 pub fn bench_casts(iters: usize) -> CastCost {
     let b = Shape::Box {
@@ -128,5 +161,25 @@ pub fn bench_casts(iters: usize) -> CastCost {
         culled_ns: time(&b, &far),
         box_cast_ns: time(&b, &near),
         circle_cast_ns: time(&c, &near),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ScenarioKind;
+
+    #[test]
+    fn sensor_load_counts_shapes_in_reach() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::B);
+        let l = sensor_load(&cfg, 2_000, 3);
+        // B has 4-8 pillars in a 40 m arena: some, not all, are in a 13 m sensor's reach.
+        assert!(l.shapes_in_reach > 0.5 && l.shapes_in_reach < 8.0, "{l:?}");
+        assert_eq!(l.rays, 15);
+        assert!((l.ray_shape_tests - 15.0 * l.shapes_in_reach).abs() < 1e-9);
+        assert_eq!(
+            sensor_load(&cfg, 2_000, 3).shapes_in_reach,
+            l.shapes_in_reach
+        );
     }
 }

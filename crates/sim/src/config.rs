@@ -589,7 +589,8 @@ mod tests {
 
     #[test]
     fn invalid_values_name_the_field() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut SimConfig)>)> = vec![
+        type Case = (&'static str, Box<dyn Fn(&mut SimConfig)>);
+        let cases: Vec<Case> = vec![
             ("sensor.rays", Box::new(|c| c.sensor.rays = 0)),
             ("sensor.length", Box::new(|c| c.sensor.length = -1.0)),
             ("arena.size", Box::new(|c| c.arena.size = f32::NAN)),

@@ -343,6 +343,12 @@ impl UavEnv {
     pub fn start(&self) -> Pose {
         self.start
     }
+    /// Obstacles the latest sensing gathered as within the sensor's reach (each of them is
+    /// tested against every ray; arena walls and the target are tested separately).
+    pub fn shapes_in_reach(&self) -> usize {
+        self.near.len()
+    }
+
     /// The current pose.
     pub fn pose(&self) -> Pose {
         self.pose

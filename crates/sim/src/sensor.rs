@@ -78,6 +78,7 @@ impl RaySensor {
     /// Casts every ray from `pos` with heading `heading` against the arena walls
     /// (`[-half_size, half_size]²`), the `obstacles` and the target disc, writing one
     /// [`RayHit`] per ray into `out`. An obstacle in front of the target hides it.
+    #[allow(clippy::too_many_arguments)] // the hot path: plain arguments, no bundling struct
     pub fn sense(
         &self,
         pos: Vec2,
