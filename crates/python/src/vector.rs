@@ -21,7 +21,8 @@ use numpy::{
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use rayon::prelude::*;
+use reppo_sim::spin_pool::SpinPool;
+use std::sync::Mutex;
 
 /// The keys of `info`, in the order `UavEnv` writes them.
 const INFO_KEYS: [&str; 7] = [
@@ -43,6 +44,19 @@ struct Out {
     info: InfoVals,
     fin: InfoVals,
 }
+
+/// One thread's share of a step: env cores, pending-reset flags, actions, observation
+/// rows, final-observation rows, per-env outputs.
+type ChunkRows<'a> = (
+    (
+        (
+            ((&'a mut [EnvCore], &'a mut [bool]), &'a [f32]),
+            &'a mut [f32],
+        ),
+        &'a mut [f32],
+    ),
+    &'a mut [Out],
+);
 
 fn step_env(
     core: &mut EnvCore,
@@ -97,7 +111,7 @@ pub struct VecCore {
     same_step: bool,
     nan: NanAction,
     obs_dim: usize,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<SpinPool>,
     /// `[n, obs_dim]` float32: current observations.
     #[pyo3(get)]
     obs: Py<PyArray2<f32>>,
@@ -155,17 +169,9 @@ impl VecCore {
         let nan = NanAction::parse(nan_action)?;
         let n = num_envs;
         let d = cfg.obs_dim();
-        let pool = if threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .thread_name(|i| format!("reppo-py-{i}"))
-                    .build()
-                    .map_err(|e| PyValueError::new_err(format!("thread pool: {e}")))?,
-            )
-        } else {
-            None
-        };
+        // The caller steps one chunk and `threads - 1` spinning workers the others
+        // (see reppo_sim::spin_pool: rayon's hand-off costs more than a step here).
+        let pool = (threads > 1).then(|| SpinPool::new(threads - 1, "reppo-py"));
         Ok(Self {
             cores: vec![EnvCore::new(&cfg, mode, record_path); n],
             pending: vec![false; n],
@@ -205,7 +211,7 @@ impl VecCore {
     /// Threads used for stepping.
     #[getter]
     fn threads(&self) -> usize {
-        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+        self.pool.as_ref().map_or(1, SpinPool::threads)
     }
     /// Whether each env's seed stream is set.
     fn seeded(&self) -> Vec<bool> {
@@ -291,28 +297,33 @@ impl VecCore {
                 }
             }
             Some(pool) => {
-                let chunk = n.div_ceil(pool.current_num_threads()).max(1);
-                pool.install(|| {
-                    cores
-                        .par_chunks_mut(chunk)
-                        .zip(pending.par_chunks_mut(chunk))
-                        .zip(acts.par_chunks(2 * chunk))
-                        .zip(obs.par_chunks_mut(chunk * d))
-                        .zip(fobs.par_chunks_mut(chunk * d))
-                        .zip(outs.par_chunks_mut(chunk))
-                        .for_each(|(((((c, p), a), o), f), u)| {
-                            for i in 0..c.len() {
-                                step_env(
-                                    &mut c[i],
-                                    &mut p[i],
-                                    &a[2 * i..2 * i + 2],
-                                    &mut o[i * d..(i + 1) * d],
-                                    &mut f[i * d..(i + 1) * d],
-                                    &mut u[i],
-                                    same,
-                                );
-                            }
-                        });
+                let chunk = n.div_ceil(pool.threads()).max(1);
+                let parts: Vec<Mutex<Option<ChunkRows<'_>>>> = cores
+                    .chunks_mut(chunk)
+                    .zip(pending.chunks_mut(chunk))
+                    .zip(acts.chunks(2 * chunk))
+                    .zip(obs.chunks_mut(chunk * d))
+                    .zip(fobs.chunks_mut(chunk * d))
+                    .zip(outs.chunks_mut(chunk))
+                    .map(|w| Mutex::new(Some(w)))
+                    .collect();
+                pool.run(&|k| {
+                    let Some((((((c, p), a), o), f), u)) =
+                        parts.get(k).and_then(|m| m.lock().ok()?.take())
+                    else {
+                        return;
+                    };
+                    for i in 0..c.len() {
+                        step_env(
+                            &mut c[i],
+                            &mut p[i],
+                            &a[2 * i..2 * i + 2],
+                            &mut o[i * d..(i + 1) * d],
+                            &mut f[i * d..(i + 1) * d],
+                            &mut u[i],
+                            same,
+                        );
+                    }
                 });
             }
         });

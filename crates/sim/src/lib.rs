@@ -19,6 +19,7 @@ pub mod geometry;
 pub mod layout;
 pub mod rng;
 pub mod sensor;
+pub mod spin_pool;
 pub mod trace;
 pub mod vec_env;
 

@@ -23,8 +23,9 @@
 use crate::config::SimConfig;
 use crate::env::{ObsMode, Outcome, RewardComponents, UavEnv};
 use crate::rng::{derive_seed, SimRng};
+use crate::spin_pool::SpinPool;
 use rand::{RngCore, SeedableRng};
-use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// Every episode seed a [`VecEnv`] draws is below this; evaluation seeds are not.
 pub const TRAIN_SEED_LIMIT: u64 = 1 << 63;
@@ -57,7 +58,7 @@ pub struct VecEnv {
     components: Vec<RewardComponents>,
     episode_return: Vec<f32>,
     episode_length: Vec<u32>,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<SpinPool>,
 }
 
 /// Per-env output slices handed to one worker.
@@ -89,13 +90,9 @@ impl VecEnv {
                 }
             })
             .collect();
-        let pool = (threads > 1).then(|| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .thread_name(|i| format!("reppo-sim-{i}"))
-                .build()
-                .expect("could not start the simulator's thread pool")
-        });
+        // The caller steps one chunk and `threads - 1` spinning workers the others: a
+        // step is tens of microseconds, too short for rayon's sleep/wake hand-off on a VM.
+        let pool = (threads > 1).then(|| SpinPool::new(threads - 1, "reppo-sim"));
         let mut v = Self {
             slots,
             mode,
@@ -140,15 +137,19 @@ impl VecEnv {
         match &self.pool {
             None => step_rows(&mut self.slots, actions, rows, mode, d),
             Some(pool) => {
-                let threads = pool.current_num_threads();
-                let chunk = n.div_ceil(threads).max(1);
-                let slots = &mut self.slots;
-                pool.install(|| {
-                    // Contiguous chunks, one per thread: each env's work is independent
-                    // and lands in its own rows, so the split does not change results.
-                    split_rows(slots, actions, rows, chunk)
-                        .into_par_iter()
-                        .for_each(|(s, a, r)| step_rows(s, a, r, mode, d));
+                let chunk = n.div_ceil(pool.threads()).max(1);
+                // Contiguous chunks, one per thread: each env's work is independent and
+                // lands in its own rows, so the split does not change results.
+                let parts: Vec<Mutex<Option<Work<'_>>>> =
+                    split_rows(&mut self.slots, actions, rows, chunk)
+                        .into_iter()
+                        .map(|w| Mutex::new(Some(w)))
+                        .collect();
+                pool.run(&|i| {
+                    let part = parts.get(i).and_then(|p| p.lock().ok()?.take());
+                    if let Some((s, a, r)) = part {
+                        step_rows(s, a, r, mode, d);
+                    }
                 });
             }
         }
@@ -216,7 +217,7 @@ impl VecEnv {
     }
     /// Threads used for stepping.
     pub fn threads(&self) -> usize {
-        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+        self.pool.as_ref().map_or(1, SpinPool::threads)
     }
 
     /// The state that, with the config and thread count, determines the future: each
