@@ -282,49 +282,42 @@ impl VecCore {
         let pending = &mut self.pending;
         let outs = &mut self.outs;
         let pool = &self.pool;
-        py.detach(|| match pool {
-            None => {
-                for i in 0..n {
+        py.detach(|| {
+            // One chunk per thread (the whole batch without a pool); each env touches only
+            // its own rows, so the split does not change results.
+            let chunk = n
+                .div_ceil(pool.as_ref().map_or(1, SpinPool::threads))
+                .max(1);
+            let parts: Vec<Mutex<Option<ChunkRows<'_>>>> = cores
+                .chunks_mut(chunk)
+                .zip(pending.chunks_mut(chunk))
+                .zip(acts.chunks(2 * chunk))
+                .zip(obs.chunks_mut(chunk * d))
+                .zip(fobs.chunks_mut(chunk * d))
+                .zip(outs.chunks_mut(chunk))
+                .map(|w| Mutex::new(Some(w)))
+                .collect();
+            let run = |k: usize| {
+                let Some((((((c, p), a), o), f), u)) =
+                    parts.get(k).and_then(|m| m.lock().ok()?.take())
+                else {
+                    return;
+                };
+                for i in 0..c.len() {
                     step_env(
-                        &mut cores[i],
-                        &mut pending[i],
-                        &acts[2 * i..2 * i + 2],
-                        &mut obs[i * d..(i + 1) * d],
-                        &mut fobs[i * d..(i + 1) * d],
-                        &mut outs[i],
+                        &mut c[i],
+                        &mut p[i],
+                        &a[2 * i..2 * i + 2],
+                        &mut o[i * d..(i + 1) * d],
+                        &mut f[i * d..(i + 1) * d],
+                        &mut u[i],
                         same,
                     );
                 }
-            }
-            Some(pool) => {
-                let chunk = n.div_ceil(pool.threads()).max(1);
-                let parts: Vec<Mutex<Option<ChunkRows<'_>>>> = cores
-                    .chunks_mut(chunk)
-                    .zip(pending.chunks_mut(chunk))
-                    .zip(acts.chunks(2 * chunk))
-                    .zip(obs.chunks_mut(chunk * d))
-                    .zip(fobs.chunks_mut(chunk * d))
-                    .zip(outs.chunks_mut(chunk))
-                    .map(|w| Mutex::new(Some(w)))
-                    .collect();
-                pool.run(&|k| {
-                    let Some((((((c, p), a), o), f), u)) =
-                        parts.get(k).and_then(|m| m.lock().ok()?.take())
-                    else {
-                        return;
-                    };
-                    for i in 0..c.len() {
-                        step_env(
-                            &mut c[i],
-                            &mut p[i],
-                            &a[2 * i..2 * i + 2],
-                            &mut o[i * d..(i + 1) * d],
-                            &mut f[i * d..(i + 1) * d],
-                            &mut u[i],
-                            same,
-                        );
-                    }
-                });
+            };
+            match pool {
+                None => run(0),
+                Some(pool) => pool.run(&run),
             }
         });
         let mut rew = rw!(py, self.reward);
