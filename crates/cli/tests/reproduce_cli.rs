@@ -71,7 +71,14 @@ fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
                 && sr["mean"].as_f64().unwrap() <= sr["hi"].as_f64().unwrap()
         );
         assert_eq!(sr["seeds"], 2);
+        for k in ["sampled_success_rate", "sampled_timeout_rate"] {
+            let e = &v["table6"][m][k];
+            assert!((0.0..=1.0).contains(&e["mean"].as_f64().unwrap()), "{m} {k}: {e}");
+        }
     }
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert!(report.contains("| SR, sampled actions |"));
+    assert!(report.contains("With sampled actions the success rates in B are"));
     assert!(v["claims"].as_array().unwrap().len() >= 20);
     // 30 runs = (4 methods + 3 reward sets) x 2 scenarios x 2 seeds + 2 city runs.
     assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 30);

@@ -197,6 +197,10 @@ pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> Train
     }
 }
 
+/// File of the final model's evaluation with sampled actions (the default one,
+/// `eval.json`, flies the mean action).
+pub const SAMPLED_EVAL_FILE: &str = "eval_sampled.json";
+
 /// File of the evaluation at reward-study point `step`.
 pub fn study_eval_file(step: u64) -> String {
     format!("eval_step_{step:09}.json")
@@ -234,6 +238,12 @@ pub fn run_one(
             eval_seed,
             false,
         ),
+    )?;
+    // Sampled actions too: a mean-action policy can loop until the step limit where
+    // sampling escapes (docs/LEARNER.md), and the paper does not say which it flew.
+    write(
+        SAMPLED_EVAL_FILE,
+        &evaluate(model, r.method, &tc.sim, cfg.eval_episodes, eval_seed, true),
     )?;
     if r.zero_shot_city {
         let mut city = SimConfig::for_scenario(ScenarioKind::City);

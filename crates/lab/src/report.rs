@@ -2,7 +2,7 @@
 //! paper's numbers, Figures 7-8 (mean +- std over seeds), Figures 9, 10 and 12 (flown
 //! episodes), `results.json`, and a reading of which claims reproduced.
 
-use crate::grid::{run_dir, study_eval_file, ReproduceConfig, RunSpec};
+use crate::grid::{run_dir, study_eval_file, ReproduceConfig, RunSpec, SAMPLED_EVAL_FILE};
 use crate::paper;
 use crate::stats::{bootstrap, mean_std, Estimate};
 use reppo_ppo::eval::EvalReport;
@@ -182,16 +182,28 @@ pub fn write_report(
         md.push("| rate | RE-PPO | OMI-PPO | DRPAR-PPO | PPO |".into());
         md.push("|---|---|---|---|---|".into());
         let mut table = json!({});
-        let mut cells: Vec<Vec<String>> =
-            vec![vec!["SR".into()], vec!["TR".into()], vec!["CR".into()]];
+        let mut cells: Vec<Vec<String>> = vec![
+            vec!["SR".into()],
+            vec!["TR".into()],
+            vec!["CR".into()],
+            vec!["SR, sampled actions".into()],
+            vec!["TR, sampled actions".into()],
+        ];
         for (mi, m) in Method::ALL.iter().enumerate() {
             let ev = ctx.evals(*m, scenario, RewardSet::Asn, "eval.json")?;
+            let sampled = ctx.evals(*m, scenario, RewardSet::Asn, SAMPLED_EVAL_FILE)?;
             let mut mj = json!({});
             for (k, o) in RATES.iter().enumerate() {
                 let e = bootstrap(&indicators(&ev, *o), 11 + (mi * 3 + k) as u64);
                 cells[k].push(format!("{} ({:.0}%)", pct(&e), paper_t[mi][k]));
                 mj[["success_rate", "timeout_rate", "collision_rate"][k]] = est_json(&e);
                 sr.insert((scenario, *m, k), e);
+            }
+            for (k, o) in RATES[..2].iter().enumerate() {
+                let e = bootstrap(&indicators(&sampled, *o), 61 + (mi * 3 + k) as u64);
+                cells[3 + k].push(pct(&e));
+                mj[["sampled_success_rate", "sampled_timeout_rate"][k]] = est_json(&e);
+                sr.insert((scenario, *m, 3 + k), e);
             }
             table[m.name()] = mj;
         }
@@ -203,6 +215,12 @@ pub fn write_report(
         } else {
             "table7"
         }] = table;
+        md.push(String::new());
+        md.push(
+            "SR/TR/CR fly the mean action (the paper's numbers in parentheses); the sampled rows \
+             fly the same models on the same episodes with actions drawn from the policy."
+                .into(),
+        );
         md.push(String::new());
     }
 
@@ -517,6 +535,25 @@ fn reading(
         ctx.cfg.budget(ScenarioKind::A),
         ctx.cfg.budget(ScenarioKind::B),
         ctx.cfg.seeds
+    ));
+    let row = |m: Method, s: ScenarioKind| {
+        format!(
+            "{} {} (mean action {})",
+            m.label(),
+            pct(&sr[&(s, m, 3)]),
+            pct(&sr[&(s, m, 0)])
+        )
+    };
+    lines.push(String::new());
+    lines.push(format!(
+        "With sampled actions the success rates in B are: {}. Where sampling is far ahead, \
+         the mean-action policy loops until the step limit (its timeouts), so part of the \
+         gap between methods and seeds is the evaluation protocol rather than learning.",
+        Method::ALL
+            .iter()
+            .map(|m| row(*m, ScenarioKind::B))
+            .collect::<Vec<_>>()
+            .join("; ")
     ));
     (lines, Value::Array(claims))
 }
