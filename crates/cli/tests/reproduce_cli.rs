@@ -73,7 +73,10 @@ fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
         assert_eq!(sr["seeds"], 2);
         for k in ["sampled_success_rate", "sampled_timeout_rate"] {
             let e = &v["table6"][m][k];
-            assert!((0.0..=1.0).contains(&e["mean"].as_f64().unwrap()), "{m} {k}: {e}");
+            assert!(
+                (0.0..=1.0).contains(&e["mean"].as_f64().unwrap()),
+                "{m} {k}: {e}"
+            );
         }
     }
     let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
