@@ -70,12 +70,7 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
             let set = cfg.sim.reward.set;
             cfg.sim = SimConfig::for_scenario(kind);
             cfg.sim.reward.set = set;
-            // The paper trains 200k steps in A and 300k in B (and we do in the City).
-            cfg.total_steps = if kind == ScenarioKind::A {
-                200_000
-            } else {
-                300_000
-            };
+            cfg.total_steps = reppo_ppo::config::paper_budget(kind);
         } else {
             cfg.sim.scenario = kind;
         }

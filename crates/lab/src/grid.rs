@@ -43,11 +43,7 @@ impl Default for ReproduceConfig {
 impl ReproduceConfig {
     /// Training budget of a scenario, env steps.
     pub fn budget(&self, s: ScenarioKind) -> u64 {
-        let base = match s {
-            ScenarioKind::A => 200_000.0,
-            ScenarioKind::B | ScenarioKind::City => 300_000.0,
-        };
-        ((base * self.scale).round() as u64).max(1)
+        ((reppo_ppo::config::paper_budget(s) as f64 * self.scale).round() as u64).max(1)
     }
     /// Spacing of the reward study's evaluation points (the paper: 50k).
     pub fn study_interval(&self) -> u64 {

@@ -3,7 +3,7 @@
 //! that is saved as `config.toml` next to every run.
 
 use reppo_nn::{Body, NetConfig};
-use reppo_sim::{ObsMode, SimConfig};
+use reppo_sim::{ObsMode, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 
 /// The four methods of the paper's ablation (section 4.3).
@@ -142,6 +142,15 @@ impl Default for PpoConfig {
     }
 }
 
+/// The paper's training budget for a scenario, env steps: 200k in A, 300k in B (section
+/// 4.2); the City, which the paper trains without saying how long, gets B's.
+pub fn paper_budget(scenario: ScenarioKind) -> u64 {
+    match scenario {
+        ScenarioKind::A => 200_000,
+        ScenarioKind::B | ScenarioKind::City => 300_000,
+    }
+}
+
 /// Everything that determines a training run; saved as `config.toml` in the run folder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -173,7 +182,7 @@ impl Default for TrainConfig {
     fn default() -> Self {
         Self {
             method: Method::RePpo,
-            total_steps: 200_000,
+            total_steps: paper_budget(ScenarioKind::A),
             seed: 1,
             threads: 2,
             checkpoint_every: 10,
