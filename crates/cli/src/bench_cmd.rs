@@ -1,8 +1,9 @@
 //! `reppo bench ...`: measurements, never assertions.
 
+use crate::util::check_range;
 use anyhow::{bail, Result};
 use clap::Subcommand;
-use reppo_ppo::{Method, TrainConfig, Trainer};
+use reppo_ppo::{Learner, Method, TrainConfig};
 use reppo_sim::{ScenarioKind, SimConfig};
 
 /// Benchmark subcommands.
@@ -80,14 +81,12 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
             json,
         } => {
             let methods = match method {
-                Some(m) => vec![Method::parse(&m).map_err(anyhow::Error::msg)?],
+                Some(m) => vec![Method::parse(&m)?],
                 None => Method::ALL.to_vec(),
             };
             let kind = ScenarioKind::parse(&scenario)?;
+            check_range("--threads", threads, 1, 1024)?;
             for m in methods {
-                let dir =
-                    std::env::temp_dir().join(format!("reppo-bench-{}-{}", std::process::id(), m));
-                let _ = std::fs::remove_dir_all(&dir);
                 let cfg = TrainConfig {
                     method: m,
                     total_steps: steps,
@@ -96,12 +95,14 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
                     sim: SimConfig::for_scenario(kind),
                     ..TrainConfig::default()
                 };
-                let mut t = Trainer::new(cfg, &dir)?;
+                // The learner alone: what training costs without the run folder's files.
+                let mut t = Learner::new(cfg)?;
                 let t0 = std::time::Instant::now();
-                t.run(|_| {})?;
+                while !t.finished() {
+                    t.update()?;
+                }
                 let secs = t0.elapsed().as_secs_f64();
                 let sps = t.global_step() as f64 / secs;
-                let _ = std::fs::remove_dir_all(&dir);
                 if json {
                     println!(
                         "{}",

@@ -1,10 +1,11 @@
 //! `reppo env ...`: the simulator on its own.
 
-use crate::util::{check_parent, load_sim_config};
+use crate::util::{check_range, load_sim_config};
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 use rand::{Rng, SeedableRng};
 use reppo_ppo::io::write_atomic;
+use reppo_run::check_output_path;
 use reppo_sim::{ObsMode, SceneDesc, SimRng, Trace, UavEnv};
 use std::path::PathBuf;
 
@@ -86,7 +87,7 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             out,
         } => {
             let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
-            check_parent(&out)?;
+            check_output_path(&out)?;
             let env = UavEnv::new(&cfg, seed);
             let scene = SceneDesc::of(&env);
             let title = format!("Scenario {} - seed {seed}", cfg.scenario);
@@ -102,16 +103,16 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             out,
         } => {
             let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
-            check_parent(&out)?;
+            check_output_path(&out)?;
             if policy != "random" {
                 bail!("unknown --policy `{policy}`: expected `random`");
             }
             let mut rng = SimRng::seed_from_u64(seed ^ 0x7ace);
-            let trace = Trace::record(&cfg, seed, "random", ObsMode::Absolute, |_| {
-                [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
+            let trace = Trace::record(&cfg, seed, "random", ObsMode::Absolute, |_, _| {
+                vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
             });
             let json = serde_json::to_vec_pretty(&trace).context("serialising the trace")?;
-            write_atomic(&out, &json).map_err(anyhow::Error::msg)?;
+            write_atomic(&out, &json)?;
             eprintln!(
                 "wrote {} ({} steps, {})",
                 out.display(),
@@ -126,17 +127,13 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             seconds,
             json,
         } => {
-            if envs == 0 {
-                bail!("--envs must be >= 1");
-            }
-            if threads == 0 {
-                bail!("--threads must be >= 1");
-            }
-            if !(seconds.is_finite() && seconds > 0.0) {
-                bail!("--seconds must be > 0");
+            check_range("--envs", envs, 1, reppo_sim::MAX_ENVS)?;
+            check_range("--threads", threads, 1, 1024)?;
+            if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
+                bail!("invalid --seconds {seconds}: must be in (0, 3600]");
             }
             let cfg = load_sim_config(None, Some(&scenario))?;
-            let r = reppo_sim::bench::bench_env(&cfg, envs, threads, seconds, 0);
+            let r = reppo_sim::bench::bench_env(&cfg, envs, threads, seconds, 0)?;
             let casts = reppo_sim::bench::bench_casts(2_000_000);
             let load = reppo_sim::bench::sensor_load(&cfg, 20_000, 0);
             if json {

@@ -48,7 +48,18 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     if let Some(n) = a.num_steps {
         cfg.ppo.num_steps = n;
     }
-    cfg.validate().map_err(anyhow::Error::msg)?;
+    cfg.validate().map_err(|e| {
+        crate::util::flag_error(
+            e,
+            &[
+                ("seeds", "--seeds"),
+                ("jobs", "--jobs"),
+                ("scale", "--scale"),
+                ("eval_episodes", "--eval-episodes"),
+                ("ppo.num_steps", "--num-steps"),
+            ],
+        )
+    })?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     // The grid's settings are fixed per folder: mixing budgets would corrupt the tables.
@@ -66,7 +77,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             );
         }
     } else {
-        write_atomic(&saved, text.as_bytes()).map_err(anyhow::Error::msg)?;
+        write_atomic(&saved, text.as_bytes())?;
     }
     let runs = grid(&cfg);
     eprintln!(
@@ -78,14 +89,14 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         cfg.jobs,
         a.out.display()
     );
-    run_all(&cfg, &runs, &a.out, |line| eprintln!("{line}")).map_err(anyhow::Error::msg)?;
+    run_all(&cfg, &runs, &a.out, |line| eprintln!("{line}"))?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let info = RunInfo {
         command,
         cores,
         wall_seconds: t0.elapsed().as_secs_f64(),
     };
-    write_report(&a.out, &cfg, &runs, &info).map_err(anyhow::Error::msg)?;
+    write_report(&a.out, &cfg, &runs, &info)?;
     eprintln!(
         "wrote {} in {}",
         a.out.join("REPORT.md").display(),

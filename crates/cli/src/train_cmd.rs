@@ -1,16 +1,27 @@
 //! `reppo train`, `reppo eval` and `reppo render`: the learner from the command line.
 
-use crate::util::check_parent;
+use crate::util::{check_range, flag_error, stop_flag};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use reppo_ppo::checkpoint;
+use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::train::read_episodes;
-use reppo_ppo::{evaluate, EvalReport, Method, TrainConfig, Trainer};
+use reppo_ppo::{evaluate, EvalReport, Method, NetPilot, TrainConfig};
+use reppo_run::{check_output_path, run_name, write_json, Run, TrainEnd};
 use reppo_sim::{RewardSet, ScenarioKind, SimConfig};
-use reppo_viz::{CurvePanel, Series};
 use std::path::{Path, PathBuf};
+
+/// Config fields and the `reppo train` flags that set them.
+const TRAIN_FLAGS: &[(&str, &str)] = &[
+    ("total_steps", "--steps"),
+    ("seed", "--seed"),
+    ("eval_seed", "--eval-seed"),
+    ("threads", "--threads"),
+    ("eval_episodes", "--eval-episodes"),
+    ("method", "--method"),
+    ("scenario", "--scenario"),
+    ("reward.set", "--rewards"),
+];
 
 /// Options of `reppo train`.
 #[derive(Args)]
@@ -18,22 +29,26 @@ pub struct TrainArgs {
     /// A training config TOML (see `reppo train --print-config`); flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Scenario: a, b or city.
+    /// Scenario: a, b or city (sets the scenario's defaults and the paper's budget).
     #[arg(long)]
     scenario: Option<String>,
-    /// Method: re-ppo, omi-ppo, drpar-ppo or ppo.
+    /// Method: re-ppo, omi-ppo, drpar-ppo or ppo (sets its network, dropping a [net]
+    /// table of --config).
     #[arg(long)]
     method: Option<String>,
     /// Reward combination: ASN, AS, AN or SN.
     #[arg(long)]
     rewards: Option<String>,
-    /// Environment steps.
+    /// Environment steps (rounded up to whole updates of num_envs x num_steps).
     #[arg(long)]
     steps: Option<u64>,
-    /// Seed.
+    /// Seed of training (network, environments, sampling).
     #[arg(long)]
     seed: Option<u64>,
-    /// Threads (results do not depend on it).
+    /// Seed of the final evaluation's episodes (default 1; never training episodes).
+    #[arg(long)]
+    eval_seed: Option<u64>,
+    /// Threads (results do not depend on it; more than the cores are not started).
     #[arg(long)]
     threads: Option<usize>,
     /// Evaluation episodes at the end (0 = none).
@@ -42,8 +57,9 @@ pub struct TrainArgs {
     /// Run folder (default runs/<method>-<scenario>-<rewards>-s<seed>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Continue the run in this folder from its last checkpoint.
-    #[arg(long, conflicts_with_all = ["config", "scenario", "method", "rewards", "steps", "seed", "out"])]
+    /// Continue the run in this folder from its last checkpoint, with its own config.
+    /// (--threads may be given: it changes no result.)
+    #[arg(long, conflicts_with_all = ["config", "scenario", "method", "rewards", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
     resume: Option<PathBuf>,
     /// Print the resolved config and exit.
     #[arg(long)]
@@ -65,27 +81,30 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         None => TrainConfig::default(),
     };
     if let Some(s) = &a.scenario {
-        let kind = ScenarioKind::parse(s)?;
+        let kind = ScenarioKind::parse(s).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
         if a.config.is_none() {
             let set = cfg.sim.reward.set;
             cfg.sim = SimConfig::for_scenario(kind);
             cfg.sim.reward.set = set;
-            cfg.total_steps = reppo_ppo::config::paper_budget(kind);
+            cfg.total_steps = reppo_ppo::paper_budget(kind);
         } else {
             cfg.sim.scenario = kind;
         }
     }
     if let Some(m) = &a.method {
-        cfg.method = Method::parse(m).map_err(anyhow::Error::msg)?;
+        cfg.method = Method::parse(m).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
+        cfg.net = None;
     }
     if let Some(r) = &a.rewards {
-        cfg.sim.reward.set = RewardSet::parse(r)?;
+        cfg.sim.reward.set = RewardSet::parse(r).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
     }
     if let Some(s) = a.steps {
         cfg.total_steps = s;
     }
     if let Some(s) = a.seed {
         cfg.seed = s;
+    }
+    if let Some(s) = a.eval_seed {
         cfg.eval_seed = s;
     }
     if let Some(t) = a.threads {
@@ -94,21 +113,22 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
     if let Some(e) = a.eval_episodes {
         cfg.eval_episodes = e;
     }
-    let checked = cfg.validate();
-    match (&a.config, checked) {
-        (_, Ok(())) => Ok(cfg),
-        (Some(p), Err(e)) => bail!("{}: {e}", p.display()),
-        (None, Err(e)) => bail!("{e}"),
+    match (cfg.validate(), &a.config) {
+        (Ok(()), _) => Ok(cfg),
+        (Err(e), Some(p)) if !TRAIN_FLAGS.iter().any(|(f, _)| *f == e.field) => {
+            Err(anyhow::Error::new(e).context(format!("in {}", p.display())))
+        }
+        (Err(e), _) => Err(flag_error(e, TRAIN_FLAGS)),
     }
 }
 
 /// Runs `reppo train`.
 pub fn train(a: TrainArgs) -> Result<()> {
-    let mut trainer = match &a.resume {
+    let run = match &a.resume {
         Some(dir) => {
-            let t = Trainer::resume(dir)?;
-            eprintln!("resuming {} at step {}", dir.display(), t.global_step());
-            t
+            let r = Run::resume_with_threads(dir, a.threads)?;
+            eprintln!("resuming {} at step {}", dir.display(), r.global_step());
+            r
         }
         None => {
             let cfg = resolve(&a)?;
@@ -116,31 +136,36 @@ pub fn train(a: TrainArgs) -> Result<()> {
                 print!("{}", cfg.to_toml());
                 return Ok(());
             }
-            let dir = a.out.clone().unwrap_or_else(|| {
-                PathBuf::from("runs").join(format!(
-                    "{}-{}-{}-s{}",
-                    cfg.method, cfg.sim.scenario, cfg.sim.reward.set, cfg.seed
-                ))
-            });
-            Trainer::new(cfg, &dir)?
+            let dir = a
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("runs").join(run_name(&cfg)));
+            Run::create(cfg, &dir).map_err(|e| match e {
+                reppo_run::RunError::Exists { .. } => anyhow::Error::new(e).context(format!(
+                    "resume it with --resume {} or choose another --out",
+                    dir.display()
+                )),
+                e => e.into(),
+            })?
         }
     };
-    let cfg = trainer.config().clone();
-    let dir = trainer.dir().to_path_buf();
+    let mut run = run.with_stop_flag(stop_flag());
+    let cfg = run.config().clone();
+    let dir = run.dir().to_path_buf();
     if !a.quiet {
         eprintln!(
             "training {} on scenario {} ({} rewards) for {} steps, seed {}, {} threads -> {}",
             cfg.method.label(),
             cfg.sim.scenario,
             cfg.sim.reward.set,
-            cfg.total_steps,
+            cfg.planned_steps(),
             cfg.seed,
-            cfg.threads,
+            run.learner().threads(),
             dir.display()
         );
+        eprintln!("this run {}", run.write_plan());
     }
-    let total = trainer.total_updates();
-    let steps_total = total * (cfg.ppo.num_envs * cfg.ppo.num_steps) as u64;
+    let steps_total = cfg.planned_steps();
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
@@ -152,79 +177,46 @@ pub fn train(a: TrainArgs) -> Result<()> {
         )
         .expect("valid template"),
     );
-    bar.set_position(trainer.global_step());
+    bar.set_position(run.global_step());
     let mut next_report = 0.1;
     let quiet = a.quiet;
-    trainer.run(|s| {
+    let end = run.train(|p| {
+        let s = &p.metrics;
         bar.set_position(s.global_step);
         bar.set_message(format!(
             "success {:>3.0}%  return {:>6.3}",
-            100.0 * s.recent_success,
-            s.recent_return
+            100.0 * p.recent_success,
+            p.recent_return
         ));
-        let frac = s.update as f64 / s.total_updates as f64;
+        let frac = s.update as f64 / p.total_updates as f64;
         if quiet && frac + 1e-9 >= next_report {
             eprintln!(
                 "step {:>8}/{}  success(last 100) {:.2}  return {:.3}  SPS {:.0}",
-                s.global_step, steps_total, s.recent_success, s.recent_return, s.sps
+                s.global_step, steps_total, p.recent_success, p.recent_return, s.sps
             );
             next_report += 0.1;
         }
+        true
     })?;
     bar.finish_and_clear();
-    finish_run(trainer.model(), &cfg, &dir, a.quiet)
-}
-
-/// The end of a run: curves, evaluation and report.
-fn finish_run(
-    model: &reppo_nn::ActorCritic<f32>,
-    cfg: &TrainConfig,
-    dir: &Path,
-    quiet: bool,
-) -> Result<()> {
-    plot_run_curves(dir, cfg)?;
-    let mut lines = vec![
-        format!("# {} on scenario {} ({} rewards), seed {}", cfg.method.label(), cfg.sim.scenario, cfg.sim.reward.set, cfg.seed),
-        String::new(),
-        format!("Trained for {} environment steps. Files: `config.toml`, `metrics.csv`, `episodes.csv`, `curves.png`, `checkpoints/latest.safetensors`.", cfg.total_steps),
-        String::new(),
-    ];
-    if cfg.eval_episodes > 0 {
-        let r = evaluate(
-            model,
-            cfg.method,
-            &cfg.sim,
-            cfg.eval_episodes,
-            cfg.eval_seed,
-            false,
+    if end == TrainEnd::Stopped {
+        eprintln!(
+            "stopped at step {} with a checkpoint; continue with: reppo train --resume {}",
+            run.global_step(),
+            dir.display()
         );
-        write_eval(&dir.join("eval.json"), &r)?;
-        lines.push(format!(
-            "Evaluation (`eval.json`): {} held-out episodes, mean action.",
-            r.episodes
-        ));
-        lines.push(String::new());
-        lines.push("| success | timeout | collision | mean return | mean length |".into());
-        lines.push("|---|---|---|---|---|".into());
-        lines.push(format!(
-            "| {:.0}% | {:.0}% | {:.0}% | {:.3} | {:.1} |",
-            100.0 * r.success_rate,
-            100.0 * r.timeout_rate,
-            100.0 * r.collision_rate,
-            r.mean_return,
-            r.mean_length
-        ));
-        print_eval(&r, quiet);
+        std::process::exit(130);
     }
-    write_atomic(&dir.join("report.md"), (lines.join("\n") + "\n").as_bytes())
-        .map_err(anyhow::Error::msg)?;
-    if !quiet {
+    if let Some(r) = run.finish()? {
+        print_eval(&r);
+    }
+    if !a.quiet {
         eprintln!("run folder: {}", dir.display());
     }
     Ok(())
 }
 
-fn print_eval(r: &EvalReport, _quiet: bool) {
+fn print_eval(r: &EvalReport) {
     println!(
         "{} episodes in scenario {}: success {:.1}%  timeout {:.1}%  collision {:.1}%  mean return {:.3}  mean length {:.1}",
         r.episodes,
@@ -235,46 +227,6 @@ fn print_eval(r: &EvalReport, _quiet: bool) {
         r.mean_return,
         r.mean_length
     );
-}
-
-fn write_eval(path: &Path, r: &EvalReport) -> Result<()> {
-    let json = serde_json::to_vec_pretty(r)?;
-    write_atomic(path, &json).map_err(anyhow::Error::msg)
-}
-
-/// `curves.png`: episode return and length against steps (moving average of 50 episodes).
-pub fn plot_run_curves(dir: &Path, cfg: &TrainConfig) -> Result<()> {
-    let rows = read_episodes(dir).map_err(anyhow::Error::msg)?;
-    let x: Vec<f64> = rows.iter().map(|r| r.global_step as f64).collect();
-    let ret: Vec<f64> = rows.iter().map(|r| r.ret).collect();
-    let len: Vec<f64> = rows.iter().map(|r| r.length as f64).collect();
-    let succ: Vec<f64> = rows
-        .iter()
-        .map(|r| if r.outcome == "success" { 1.0 } else { 0.0 })
-        .collect();
-    let w = 50;
-    let label = cfg.method.label().to_string();
-    let panel = |title: &str, y: &str, v: &[f64]| CurvePanel {
-        title: title.into(),
-        x_label: "training step".into(),
-        y_label: y.into(),
-        series: vec![Series {
-            label: label.clone(),
-            x: x.clone(),
-            mean: reppo_viz::smooth(v, w),
-            std: None,
-        }],
-    };
-    let panels = [
-        panel("Per-episode cumulative reward", "return", &ret),
-        panel("Per-episode step length", "steps", &len),
-        panel("Success rate (last 50 episodes)", "success", &succ),
-    ];
-    if rows.is_empty() {
-        return Ok(());
-    }
-    reppo_viz::plot_curves(&panels, &dir.join("curves.png"))?;
-    Ok(())
 }
 
 /// Options of `reppo eval`.
@@ -289,7 +241,7 @@ pub struct EvalArgs {
     /// Scenario to evaluate in (default: the run's; its other settings are kept).
     #[arg(long)]
     scenario: Option<String>,
-    /// Episodes.
+    /// Episodes (1 to 100000).
     #[arg(long, default_value_t = 100)]
     episodes: usize,
     /// Evaluation seed (episode seeds never used in training are derived from it).
@@ -298,25 +250,27 @@ pub struct EvalArgs {
     /// Sample actions instead of taking the mean.
     #[arg(long)]
     stochastic: bool,
-    /// Output JSON (default: <run>/eval.json).
+    /// Output JSON (default: <run>/eval/<scenario>-s<seed>-n<episodes>[-sampled].json;
+    /// never the run's own eval.json, a checkpoint or a log).
     #[arg(long)]
     out: Option<PathBuf>,
 }
 
-fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<checkpoint::Checkpoint> {
+fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {
     if !run.is_dir() {
         bail!("run folder {} does not exist", run.display());
     }
-    let path = ck
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| run.join("checkpoints").join("latest.safetensors"));
-    checkpoint::load(&path).map_err(anyhow::Error::msg)
+    let path = ck.map(Path::to_path_buf).unwrap_or_else(|| {
+        run.join(reppo_run::CHECKPOINTS_DIR)
+            .join(reppo_run::LATEST_FILE)
+    });
+    Ok(checkpoint::load(&path)?)
 }
 
 fn scenario_config(base: &SimConfig, scenario: Option<&str>) -> Result<SimConfig> {
     let mut sim = base.clone();
     if let Some(s) = scenario {
-        sim.scenario = ScenarioKind::parse(s)?;
+        sim.scenario = ScenarioKind::parse(s).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
         sim.validate()?;
     }
     Ok(sim)
@@ -324,16 +278,37 @@ fn scenario_config(base: &SimConfig, scenario: Option<&str>) -> Result<SimConfig
 
 /// Runs `reppo eval`.
 pub fn eval(a: EvalArgs) -> Result<()> {
-    if a.episodes == 0 {
-        bail!("--episodes must be >= 1");
-    }
+    check_range("--episodes", a.episodes, 1, 100_000)?;
     let ck = load_run_checkpoint(&a.run, a.checkpoint.as_deref())?;
     let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
-    let out = a.out.unwrap_or_else(|| a.run.join("eval.json"));
-    check_parent(&out)?;
-    let r = evaluate(&ck.model, ck.method, &sim, a.episodes, a.seed, a.stochastic);
-    print_eval(&r, false);
-    write_eval(&out, &r)?;
+    let out = match a.out {
+        Some(o) => o,
+        None => {
+            let d = a.run.join("eval");
+            std::fs::create_dir_all(&d)
+                .with_context(|| format!("cannot create {}", d.display()))?;
+            d.join(format!(
+                "{}-s{}-n{}{}.json",
+                sim.scenario,
+                a.seed,
+                a.episodes,
+                if a.stochastic { "-sampled" } else { "" }
+            ))
+        }
+    };
+    check_output_path(&out)?;
+    let net = ck.config.net_spec();
+    let r = evaluate(
+        &ck.model,
+        ck.method.name(),
+        net.obs_mode,
+        &sim,
+        a.episodes,
+        a.seed,
+        a.stochastic,
+    );
+    print_eval(&r);
+    write_json(&out, &r)?;
     eprintln!("wrote {}", out.display());
     Ok(())
 }
@@ -350,10 +325,10 @@ pub struct RenderArgs {
     /// Scenario to fly in (default: the run's).
     #[arg(long)]
     scenario: Option<String>,
-    /// Seed of the first episode (episode k uses the k-th held-out seed).
+    /// Seed of the episodes (episode k uses the k-th held-out seed).
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Episodes to draw.
+    /// Episodes to draw (1 to 100).
     #[arg(long, default_value_t = 2)]
     episodes: usize,
     /// Output folder (created).
@@ -363,11 +338,14 @@ pub struct RenderArgs {
 
 /// Runs `reppo render`.
 pub fn render(a: RenderArgs) -> Result<()> {
+    check_range("--episodes", a.episodes, 1, 100)?;
     let ck = load_run_checkpoint(&a.run, a.checkpoint.as_deref())?;
     let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
-    let traces = reppo_ppo::eval::fly(&ck.model, ck.method, &sim, a.seed, a.episodes.max(1));
+    let net = ck.config.net_spec();
+    let mut pilot = NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode);
+    let traces = reppo_ppo::eval::fly(&mut pilot, &sim, a.seed, a.episodes);
     for (k, t) in traces.iter().enumerate() {
         reppo_viz::render_episode_frames(
             t,
@@ -378,8 +356,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         write_atomic(
             &a.out.join(format!("trace_{k}.json")),
             &serde_json::to_vec(t)?,
-        )
-        .map_err(anyhow::Error::msg)?;
+        )?;
         eprintln!(
             "episode {k}: {} after {} steps",
             t.summary.outcome.name(),

@@ -1,8 +1,11 @@
-//! Shared CLI helpers: config loading with flag overrides, output paths.
+//! Shared CLI helpers: config loading with flag overrides, mapping library errors to the
+//! flags that caused them, the stop-on-signal flag.
 
-use anyhow::{bail, Context, Result};
-use reppo_sim::{ScenarioKind, SimConfig};
+use anyhow::{Context, Result};
+use reppo_sim::{ConfigError, ScenarioKind, SimConfig};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 
 /// Loads the simulator config: the defaults of `scenario` (or of Scenario A), or the
 /// TOML file `config` (strict: unknown fields are errors) with `scenario` overriding
@@ -19,7 +22,8 @@ pub fn load_sim_config(config: Option<&Path>, scenario: Option<&str>) -> Result<
         None => SimConfig::for_scenario(ScenarioKind::A),
     };
     if let Some(s) = scenario {
-        let kind = ScenarioKind::parse(s)?;
+        let kind =
+            ScenarioKind::parse(s).map_err(|e| flag_error(e, &[("scenario", "--scenario")]))?;
         if config.is_none() {
             cfg = SimConfig::for_scenario(kind);
         } else {
@@ -35,13 +39,43 @@ pub fn load_sim_config(config: Option<&Path>, scenario: Option<&str>) -> Result<
     Ok(cfg)
 }
 
-/// Fails unless the directory that will hold `out` exists (so a typo does not write
-/// somewhere unexpected); creates nothing.
-pub fn check_parent(out: &Path) -> Result<()> {
-    if let Some(p) = out.parent() {
-        if !p.as_os_str().is_empty() && !p.is_dir() {
-            bail!("output directory {} does not exist", p.display());
-        }
+/// A config error whose field was set by a flag, told in terms of that flag:
+/// `flags` maps config fields to the flags that set them.
+pub fn flag_error(e: ConfigError, flags: &[(&str, &str)]) -> anyhow::Error {
+    match flags.iter().find(|(field, _)| *field == e.field) {
+        Some((_, flag)) => anyhow::anyhow!("invalid {flag} {}: {}", e.value, e.reason),
+        None => anyhow::Error::new(e),
+    }
+}
+
+/// Checks a numeric flag against a range, naming it.
+pub fn check_range<T: PartialOrd + std::fmt::Display>(
+    flag: &str,
+    v: T,
+    lo: T,
+    hi: T,
+) -> Result<()> {
+    if v < lo || v > hi {
+        anyhow::bail!("invalid {flag} {v}: must be in {lo}..={hi}");
     }
     Ok(())
+}
+
+static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+
+/// The flag set by the first Ctrl-C / SIGTERM / SIGHUP (installed once); a second
+/// signal exits at once with status 130.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    STOP.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = Arc::clone(&flag);
+        let _ = ctrlc::set_handler(move || {
+            if f.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\nstopping after the current update (again to quit at once) ...");
+        });
+        flag
+    })
+    .clone()
 }

@@ -24,8 +24,7 @@ fn text(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// The tensors of a checkpoint (names, shapes, bytes), ignoring the order of the
-/// metadata map in the header, which safetensors writes in hash order.
+/// The tensors of a checkpoint (names, shapes, bytes).
 fn tensors(p: &Path) -> Vec<(String, Vec<usize>, Vec<u8>)> {
     let bytes = std::fs::read(p).unwrap();
     let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
@@ -193,6 +192,29 @@ fn same_seed_gives_identical_metrics_and_weights_for_any_thread_count() {
     );
 }
 
+/// Issue 8: checkpoints of identical runs differed in bytes (metadata in hash order),
+/// so `sha256sum` could not confirm a rerun. Same seed, same thread count: same files.
+#[test]
+fn regression_identical_runs_write_byte_identical_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    run_ok(&mut small(&a, &["--threads", "2"]));
+    run_ok(&mut small(&b, &["--threads", "1"]));
+    for f in [
+        "checkpoints/latest.safetensors",
+        "checkpoints/step_000001024.safetensors",
+        "episodes.csv",
+        "eval.json",
+        "report.md",
+    ] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between two runs of one config"
+        );
+    }
+}
+
 #[test]
 fn killed_and_resumed_run_ends_identical_to_uninterrupted() {
     let tmp = tempfile::tempdir().unwrap();
@@ -206,11 +228,10 @@ fn killed_and_resumed_run_ends_identical_to_uninterrupted() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // Kill -9 as soon as the first checkpoint exists (mid-run).
+    // Kill -9 as soon as the first update is logged (mid-run).
     let t0 = Instant::now();
-    while !cut.join("checkpoints/latest.safetensors").exists()
-        && t0.elapsed() < Duration::from_secs(60)
-    {
+    let rows = |p: &Path| std::fs::read_to_string(p).map_or(0, |t| t.lines().count());
+    while rows(&cut.join("metrics.csv")) < 2 && t0.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(2));
     }
     let _ = child.kill(); // SIGKILL
@@ -226,13 +247,10 @@ fn killed_and_resumed_run_ends_identical_to_uninterrupted() {
         text(&whole.join("episodes.csv")) == text(&cut.join("episodes.csv")),
         "episodes.csv differs"
     );
-    let (tw, tc) = (
-        tensors(&whole.join("checkpoints/latest.safetensors")),
-        tensors(&cut.join("checkpoints/latest.safetensors")),
-    );
     assert!(
-        tw.len() > 30 && tw == tc,
-        "weights or optimiser state differ after resume"
+        std::fs::read(whole.join("checkpoints/latest.safetensors")).unwrap()
+            == std::fs::read(cut.join("checkpoints/latest.safetensors")).unwrap(),
+        "the checkpoint differs after resume"
     );
 }
 

@@ -1,10 +1,12 @@
 //! The reproduction grid (the paper's section 4) as a list of independent runs, and a
 //! parallel, resumable runner for them.
 
+use crate::error::LabError;
 use reppo_ppo::eval::{evaluate, EvalReport};
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::{checkpoint, Method, PpoConfig, TrainConfig, Trainer};
-use reppo_sim::{RewardSet, ScenarioKind, SimConfig};
+use reppo_ppo::{checkpoint, Method, PpoConfig, TrainConfig};
+use reppo_run::Run;
+use reppo_sim::{ConfigError, RewardSet, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -54,25 +56,40 @@ impl ReproduceConfig {
         let k = if s == ScenarioKind::A { 4 } else { 6 };
         (1..=k).map(|i| i * self.study_interval()).collect()
     }
-    /// Checks the values, naming the field.
-    pub fn validate(&self) -> Result<(), String> {
-        if self.seeds == 0 {
-            return Err("--seeds must be >= 1".into());
+    /// Checks the values, naming the setting (`seeds`, `jobs`, `scale`, `eval_episodes`,
+    /// `ppo.*`). Every run of the grid is validated again when it is built.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(1..=1000).contains(&self.seeds) {
+            return Err(ConfigError::new("seeds", self.seeds, "must be in 1..=1000"));
         }
-        if self.jobs == 0 {
-            return Err("--jobs must be >= 1".into());
+        if !(1..=1024).contains(&self.jobs) {
+            return Err(ConfigError::new("jobs", self.jobs, "must be in 1..=1024"));
         }
-        if !(self.scale.is_finite() && self.scale > 0.0) {
-            return Err(format!("--scale must be > 0, got {}", self.scale));
+        // At least one update per run and at most 100x the paper's budgets: a smaller
+        // scale makes the reward study's snapshot spacing collapse (a file per update).
+        if !(self.scale.is_finite() && (1e-3..=100.0).contains(&self.scale)) {
+            return Err(ConfigError::new(
+                "scale",
+                self.scale,
+                "must be in [0.001, 100]",
+            ));
         }
-        if self.eval_episodes == 0 {
-            return Err("--eval-episodes must be >= 1".into());
+        if !(1..=10_000).contains(&self.eval_episodes) {
+            return Err(ConfigError::new(
+                "eval_episodes",
+                self.eval_episodes,
+                "must be in 1..=10000",
+            ));
         }
         let probe = TrainConfig {
             ppo: self.ppo.clone(),
             ..TrainConfig::default()
         };
-        probe.validate()
+        probe.validate()?;
+        for r in grid(self) {
+            train_config(self, &r, 1).validate()?;
+        }
+        Ok(())
     }
 }
 
@@ -104,7 +121,7 @@ pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
     for scenario in [ScenarioKind::B, ScenarioKind::A] {
         for seed in 1..=cfg.seeds as u64 {
             for method in Method::ALL {
-                let study = method == Method::RePpo;
+                let study = method == Method::RE_PPO;
                 runs.push(spec(
                     cfg,
                     method,
@@ -118,7 +135,7 @@ pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
             for rewards in [RewardSet::As, RewardSet::An, RewardSet::Sn] {
                 runs.push(spec(
                     cfg,
-                    Method::RePpo,
+                    Method::RE_PPO,
                     scenario,
                     rewards,
                     seed,
@@ -131,7 +148,7 @@ pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
     for seed in 1..=cfg.seeds as u64 {
         runs.push(spec(
             cfg,
-            Method::RePpo,
+            Method::RE_PPO,
             ScenarioKind::City,
             RewardSet::Asn,
             seed,
@@ -153,8 +170,8 @@ fn spec(
     study: bool,
     zero_shot_city: bool,
 ) -> RunSpec {
-    RunSpec {
-        name: format!("{}-{}-{}-s{}", scenario, method, rewards, seed),
+    let mut r = RunSpec {
+        name: String::new(),
         method,
         scenario,
         rewards,
@@ -162,16 +179,16 @@ fn spec(
         steps: cfg.budget(scenario),
         snapshot_every: if study { cfg.study_interval() } else { 0 },
         zero_shot_city,
-    }
+    };
+    // One rule names run folders, the CLI's.
+    r.name = reppo_run::run_name(&train_config(cfg, &r, 1));
+    r
 }
 
 /// Relative cost of a run, for ordering and the ETA.
 pub fn cost(r: &RunSpec) -> u64 {
-    let per_step = if matches!(r.method, Method::RePpo | Method::OmiPpo) {
-        3
-    } else {
-        1
-    };
+    // A memory network costs about three times a memoryless one per step.
+    let per_step = if r.method.body().kind == "omi" { 3 } else { 1 };
     r.steps * per_step
 }
 
@@ -181,12 +198,13 @@ pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> Train
     sim.reward.set = r.rewards;
     TrainConfig {
         method: r.method,
+        net: None,
         total_steps: r.steps,
         seed: r.seed,
         threads,
         checkpoint_every: 10,
         snapshot_every_steps: r.snapshot_every,
-        eval_episodes: 0,
+        eval_episodes: cfg.eval_episodes,
         eval_seed: 1000 + r.seed,
         ppo: cfg.ppo.clone(),
         sim,
@@ -203,63 +221,55 @@ pub fn study_eval_file(step: u64) -> String {
 }
 
 /// Trains (or resumes) one run and makes its evaluations; writes `DONE` at the end.
+///
+/// `eval.json` (mean action) comes from [`Run::finish`]; this adds the sampled-action
+/// evaluation, the City zero-shot one and the reward study's snapshot evaluations.
 pub fn run_one(
     cfg: &ReproduceConfig,
     r: &RunSpec,
     dir: &Path,
     threads: usize,
-) -> Result<(), String> {
+) -> Result<(), LabError> {
     let tc = train_config(cfg, r, threads);
-    let mut trainer = if dir.join("config.toml").exists() {
-        Trainer::resume(dir).map_err(|e| e.to_string())?
-    } else {
-        Trainer::new(tc.clone(), dir).map_err(|e| e.to_string())?
-    };
-    trainer.run(|_| {}).map_err(|e| e.to_string())?;
+    // A folder the grid made but that never got its config (killed while creating it)
+    // holds nothing worth keeping: start it again.
+    if dir.is_dir() && !dir.join(reppo_run::CONFIG_FILE).exists() {
+        std::fs::remove_dir_all(dir).map_err(LabError::io("cannot remove", dir))?;
+    }
+    let mut run = Run::open(tc.clone(), dir)?;
+    run.train(|_| true)?;
+    run.finish()?;
     let eval_seed = tc.eval_seed;
-    let write = |name: &str, rep: &EvalReport| -> Result<(), String> {
+    let write = |name: &str, rep: &EvalReport| -> Result<(), LabError> {
         write_atomic(
             &dir.join(name),
-            &serde_json::to_vec(rep).map_err(|e| e.to_string())?,
-        )
+            &serde_json::to_vec(rep).expect("serialises"),
+        )?;
+        Ok(())
     };
-    let model = trainer.model();
-    write(
-        "eval.json",
-        &evaluate(
-            model,
-            r.method,
-            &tc.sim,
-            cfg.eval_episodes,
-            eval_seed,
-            false,
-        ),
-    )?;
     // Sampled actions too: a mean-action policy can loop until the step limit where
     // sampling escapes (docs/LEARNER.md), and the paper does not say which it flew.
     write(
         SAMPLED_EVAL_FILE,
-        &evaluate(model, r.method, &tc.sim, cfg.eval_episodes, eval_seed, true),
+        &run.evaluate(&tc.sim, cfg.eval_episodes, eval_seed, true),
     )?;
     if r.zero_shot_city {
         let mut city = SimConfig::for_scenario(ScenarioKind::City);
         city.reward = tc.sim.reward.clone();
         write(
             "eval_zeroshot_city.json",
-            &evaluate(model, r.method, &city, cfg.eval_episodes, eval_seed, false),
+            &run.evaluate(&city, cfg.eval_episodes, eval_seed, false),
         )?;
     }
     if r.snapshot_every > 0 {
         for step in cfg.study_points(r.scenario) {
-            let path = dir
-                .join("checkpoints")
-                .join(format!("step_{step:09}.safetensors"));
-            let ck = checkpoint::load(&path)?;
+            let ck = checkpoint::load(&run.snapshot_path(step))?;
             write(
                 &study_eval_file(step),
                 &evaluate(
                     &ck.model,
-                    r.method,
+                    r.method.name(),
+                    tc.net_spec().obs_mode,
                     &tc.sim,
                     cfg.eval_episodes,
                     eval_seed,
@@ -268,8 +278,12 @@ pub fn run_one(
             )?;
         }
     }
-    write_atomic(&dir.join("DONE"), b"done\n")
+    write_atomic(&dir.join(DONE_FILE), b"done\n")?;
+    Ok(())
 }
+
+/// The marker of a finished run of a grid.
+pub const DONE_FILE: &str = "DONE";
 
 /// Runs every run of `runs` not yet `DONE` under `root/runs/` on `cfg.jobs` workers,
 /// printing a progress line per finished run. Returns the first error, if any, after
@@ -279,13 +293,12 @@ pub fn run_all(
     runs: &[RunSpec],
     root: &Path,
     mut progress: impl FnMut(&str) + Send,
-) -> Result<(), String> {
+) -> Result<(), LabError> {
     let runs_dir = root.join("runs");
-    std::fs::create_dir_all(&runs_dir)
-        .map_err(|e| format!("cannot create {}: {e}", runs_dir.display()))?;
+    std::fs::create_dir_all(&runs_dir).map_err(LabError::io("cannot create", &runs_dir))?;
     let todo: VecDeque<RunSpec> = runs
         .iter()
-        .filter(|r| !runs_dir.join(&r.name).join("DONE").exists())
+        .filter(|r| !runs_dir.join(&r.name).join(DONE_FILE).exists())
         .cloned()
         .collect();
     let total_cost: u64 = todo.iter().map(cost).sum();
@@ -305,7 +318,7 @@ pub fn run_all(
             .min(2)
     };
     let queue = Arc::new(Mutex::new(todo));
-    let state = Arc::new(Mutex::new((0u64, skipped, None::<String>)));
+    let state = Arc::new(Mutex::new((0u64, skipped, None::<LabError>)));
     let t0 = Instant::now();
     let (tx, rx) = std::sync::mpsc::channel::<String>();
     std::thread::scope(|s| {
@@ -342,7 +355,10 @@ pub fn run_all(
                     }
                     Err(e) => {
                         let _ = tx.send(format!("run {} failed: {e}", r.name));
-                        st.2.get_or_insert(format!("run {} failed: {e}", r.name));
+                        st.2.get_or_insert(LabError::RunFailed {
+                            name: r.name.clone(),
+                            source: Box::new(e),
+                        });
                     }
                 }
             });
@@ -352,7 +368,7 @@ pub fn run_all(
             progress(&line);
         }
     });
-    let err = state.lock().expect("state").2.clone();
+    let err = state.lock().expect("state").2.take();
     match err {
         Some(e) => Err(e),
         None => Ok(()),
@@ -388,12 +404,12 @@ mod tests {
         assert_eq!(g.len(), 7 * 2 * 3 + 3);
         let names: std::collections::HashSet<_> = g.iter().map(|r| r.name.clone()).collect();
         assert_eq!(names.len(), g.len(), "folder names are unique");
-        assert!(g.iter().any(|r| r.name == "b-re-ppo-ASN-s1"
+        assert!(g.iter().any(|r| r.name == "re-ppo-b-ASN-s1"
             && r.zero_shot_city
             && r.snapshot_every == 50_000));
         assert!(g
             .iter()
-            .any(|r| r.name == "a-re-ppo-SN-s3" && r.steps == 200_000));
+            .any(|r| r.name == "re-ppo-a-SN-s3" && r.steps == 200_000));
         assert_eq!(
             cfg.study_points(ScenarioKind::B),
             vec![50_000, 100_000, 150_000, 200_000, 250_000, 300_000]

@@ -2,13 +2,14 @@
 //! paper's numbers, Figures 7-8 (mean +- std over seeds), Figures 9, 10 and 12 (flown
 //! episodes), `results.json`, and a reading of which claims reproduced.
 
+use crate::error::LabError;
 use crate::grid::{run_dir, study_eval_file, ReproduceConfig, RunSpec, SAMPLED_EVAL_FILE};
 use crate::paper;
 use crate::stats::{bootstrap, mean_std, Estimate};
 use reppo_ppo::eval::EvalReport;
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::train::read_episodes;
-use reppo_ppo::{checkpoint, Method};
+use reppo_ppo::{checkpoint, Method, NetPilot};
+use reppo_run::read_episodes;
 use reppo_sim::{Outcome, RewardSet, ScenarioKind, SimConfig};
 use reppo_viz::{CurvePanel, Series};
 use serde::Serialize;
@@ -28,9 +29,12 @@ pub struct RunInfo {
 
 const RATES: [Outcome; 3] = [Outcome::Success, Outcome::Timeout, Outcome::Collision];
 
-fn load_eval(path: &Path) -> Result<EvalReport, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+fn load_eval(path: &Path) -> Result<EvalReport, LabError> {
+    let bytes = std::fs::read(path).map_err(LabError::io("cannot read", path))?;
+    serde_json::from_slice(&bytes).map_err(|source| LabError::BadResult {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Per-seed indicator vectors of one outcome over the evaluations `reports`.
@@ -81,7 +85,7 @@ impl Ctx<'_> {
         s: ScenarioKind,
         r: RewardSet,
         file: &str,
-    ) -> Result<Vec<EvalReport>, String> {
+    ) -> Result<Vec<EvalReport>, LabError> {
         self.find(m, s, r)
             .into_iter()
             .map(|x| load_eval(&run_dir(self.root, x).join(file)))
@@ -95,7 +99,7 @@ pub fn write_report(
     cfg: &ReproduceConfig,
     runs: &[RunSpec],
     info: &RunInfo,
-) -> Result<(), String> {
+) -> Result<(), LabError> {
     let ctx = Ctx { root, cfg, runs };
     let mut md = Vec::new();
     let mut results = json!({"info": info, "config": cfg});
@@ -143,7 +147,7 @@ pub fn write_report(
             let mut cells = vec![format!("{}k", step as f64 / 1000.0)];
             let mut row = json!({"step": step});
             for (j, set) in sets.iter().enumerate() {
-                let ev = ctx.evals(Method::RePpo, scenario, *set, &study_eval_file(step))?;
+                let ev = ctx.evals(Method::RE_PPO, scenario, *set, &study_eval_file(step))?;
                 let e = bootstrap(&indicators(&ev, Outcome::Success), 7 + step + j as u64);
                 let paper_val = paper_rows
                     .get(i)
@@ -230,13 +234,13 @@ pub fn write_report(
     md.push("| policy | SR | TR | CR |".into());
     md.push("|---|---|---|---|".into());
     let city_trained = ctx.evals(
-        Method::RePpo,
+        Method::RE_PPO,
         ScenarioKind::City,
         RewardSet::Asn,
         "eval.json",
     )?;
     let zero = ctx.evals(
-        Method::RePpo,
+        Method::RE_PPO,
         ScenarioKind::B,
         RewardSet::Asn,
         "eval_zeroshot_city.json",
@@ -282,7 +286,7 @@ pub fn write_report(
         ("figure12", ScenarioKind::City, ScenarioKind::City),
     ] {
         let Some(r) = ctx
-            .find(Method::RePpo, model_scenario, RewardSet::Asn)
+            .find(Method::RE_PPO, model_scenario, RewardSet::Asn)
             .into_iter()
             .min_by_key(|r| r.seed)
         else {
@@ -294,9 +298,12 @@ pub fn write_report(
                 .join("latest.safetensors"),
         )?;
         let sim = SimConfig::for_scenario(scenario);
-        let traces = reppo_ppo::eval::fly(&ck.model, Method::RePpo, &sim, 4242, 2);
-        reppo_viz::render_episodes_figure(&traces, 4, &root.join(format!("{fig}.png")))
-            .map_err(|e| e.to_string())?;
+        let m = Method::RE_PPO;
+        let mut pilot = NetPilot::mean(&ck.model, m.name(), m.obs_mode());
+        let traces = reppo_ppo::eval::fly(&mut pilot, &sim, 4242, 2);
+        let path = root.join(format!("{fig}.png"));
+        reppo_viz::render_episodes_figure(&traces, 4, &path)
+            .map_err(|source| LabError::Picture { path, source })?;
         md.push(format!(
             "{}: two RE-PPO episodes in {}, four frames each (model {}).",
             fig.replace("figure", "Figure "),
@@ -318,10 +325,11 @@ pub fn write_report(
     write_atomic(
         &root.join("results.json"),
         serde_json::to_string_pretty(&results)
-            .map_err(|e| e.to_string())?
+            .expect("results serialise")
             .as_bytes(),
     )?;
-    write_atomic(&root.join("REPORT.md"), (md.join("\n") + "\n").as_bytes())
+    write_atomic(&root.join("REPORT.md"), (md.join("\n") + "\n").as_bytes())?;
+    Ok(())
 }
 
 fn scenario_name(s: ScenarioKind) -> &'static str {
@@ -333,7 +341,7 @@ fn scenario_name(s: ScenarioKind) -> &'static str {
 }
 
 /// Figures 7 and 8: per-method curves over seeds, A and B side by side.
-fn figures_7_8(ctx: &Ctx<'_>) -> Result<(), String> {
+fn figures_7_8(ctx: &Ctx<'_>) -> Result<(), LabError> {
     let bins = 40usize;
     let mut ret_panels = Vec::new();
     let mut len_panels = Vec::new();
@@ -407,9 +415,12 @@ fn figures_7_8(ctx: &Ctx<'_>) -> Result<(), String> {
             series: len_series,
         });
     }
-    reppo_viz::plot_curves(&ret_panels, &ctx.root.join("figure7.png"))
-        .map_err(|e| e.to_string())?;
-    reppo_viz::plot_curves(&len_panels, &ctx.root.join("figure8.png")).map_err(|e| e.to_string())
+    for (panels, name) in [(&ret_panels, "figure7.png"), (&len_panels, "figure8.png")] {
+        let path = ctx.root.join(name);
+        reppo_viz::plot_curves(panels, &path)
+            .map_err(|source| LabError::Picture { path, source })?;
+    }
+    Ok(())
 }
 
 fn verdict(a: &Estimate, b: &Estimate) -> &'static str {
@@ -467,10 +478,10 @@ fn reading(
             if s == ScenarioKind::A { 6 } else { 7 }
         ));
         for (a, b) in [
-            (Method::RePpo, Method::OmiPpo),
-            (Method::RePpo, Method::DrparPpo),
-            (Method::OmiPpo, Method::Ppo),
-            (Method::DrparPpo, Method::Ppo),
+            (Method::RE_PPO, Method::OMI_PPO),
+            (Method::RE_PPO, Method::DRPAR_PPO),
+            (Method::OMI_PPO, Method::PPO),
+            (Method::DRPAR_PPO, Method::PPO),
         ] {
             claim(
                 format!("{} > {} in {}", a.label(), b.label(), scenario_name(s)),
@@ -481,14 +492,14 @@ fn reading(
             );
         }
         lines.push(format!("\n**{}, collision rate:**\n", scenario_name(s)));
-        for b in [Method::OmiPpo, Method::DrparPpo, Method::Ppo] {
+        for b in [Method::OMI_PPO, Method::DRPAR_PPO, Method::PPO] {
             claim(
                 format!(
                     "RE-PPO collides less than {} in {}",
                     b.label(),
                     scenario_name(s)
                 ),
-                &g(Method::RePpo, 2),
+                &g(Method::RE_PPO, 2),
                 &g(b, 2),
                 Better::Lower,
                 &mut lines,
@@ -525,8 +536,8 @@ fn reading(
             );
         }
     }
-    let a = sr[&(ScenarioKind::A, Method::RePpo, 0)];
-    let b = sr[&(ScenarioKind::B, Method::RePpo, 0)];
+    let a = sr[&(ScenarioKind::A, Method::RE_PPO, 0)];
+    let b = sr[&(ScenarioKind::B, Method::RE_PPO, 0)];
     lines.push(String::new());
     lines.push(format!(
         "Absolute level: RE-PPO reaches {} in A (paper 82%) and {} in B (paper 79%) after {} and {} steps. Intervals with only {} seeds are wide; a claim marked 'not significant' needs more seeds (`--seeds`) to decide.",

@@ -48,7 +48,7 @@ impl Activation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
+    use crate::gradcheck::{assert_grad_close, fd_grad, rand_vec};
 
     #[test]
     fn activation_gradients_match_finite_differences() {

@@ -75,7 +75,7 @@ impl DiagGaussian {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
+    use crate::gradcheck::{assert_grad_close, fd_grad, rand_vec};
     use rand::SeedableRng;
 
     #[test]

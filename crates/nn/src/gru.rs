@@ -66,13 +66,13 @@ impl GruCell {
         params: &[T],
         gi: &[T],
         h_prev: &[T],
+        b: usize,
         gh: &mut [T],
         gates: &mut [T],
         h_out: &mut [T],
-        b: usize,
     ) {
         let hs = self.hidden;
-        self.hidden_linear().forward(params, h_prev, gh, b);
+        self.hidden_linear().forward(params, h_prev, b, gh);
         // Row by row, with the gate blocks split into equal-length slices so the loop has no
         // bounds checks and vectorises.
         let rows = gi
@@ -120,10 +120,10 @@ impl GruCell {
         gates: &[T],
         h_prev: &[T],
         dh: &[T],
+        b: usize,
         dgi: &mut [T],
         dgh: &mut [T],
         dh_prev: &mut [T],
-        b: usize,
     ) {
         let hs = self.hidden;
         for row in 0..b {
@@ -151,7 +151,7 @@ impl GruCell {
         }
         // dh_prev = dgh W_hh, then the direct path through `z * h`.
         self.hidden_linear()
-            .backward_input(params, &dgh[..b * 3 * hs], dh_prev, b);
+            .backward_input(params, b, &dgh[..b * 3 * hs], dh_prev);
         for row in 0..b {
             for j in 0..hs {
                 dh_prev[row * hs + j] += dh[row * hs + j] * gates[row * 3 * hs + hs + j];
@@ -163,7 +163,7 @@ impl GruCell {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
+    use crate::gradcheck::{assert_grad_close, fd_grad, rand_vec};
 
     fn cell(input: usize, hidden: usize) -> GruCell {
         let w_ih = 0;
@@ -187,13 +187,13 @@ mod tests {
         for t in 0..steps {
             let x = &xs[t * b * c.input..(t + 1) * b * c.input];
             let mut gi = vec![0.0; b * 3 * hs];
-            c.input_linear().forward(p, x, &mut gi, b);
+            c.input_linear().forward(p, x, b, &mut gi);
             let (mut gh, mut g, mut out) = (
                 vec![0.0; b * 3 * hs],
                 vec![0.0; b * 3 * hs],
                 vec![0.0; b * hs],
             );
-            c.step(p, &gi, &h, &mut gh, &mut g, &mut out, b);
+            c.step(p, &gi, &h, b, &mut gh, &mut g, &mut out);
             h = out;
         }
         h
@@ -239,9 +239,9 @@ mod tests {
         for t in 0..steps {
             let mut gi = vec![0.0; n3];
             c.input_linear()
-                .forward(&p, &xs[t * b * input..(t + 1) * b * input], &mut gi, b);
+                .forward(&p, &xs[t * b * input..(t + 1) * b * input], b, &mut gi);
             let (mut gh, mut g, mut out) = (vec![0.0; n3], vec![0.0; n3], vec![0.0; b * hs]);
-            c.step(&p, &gi, &hsv[t], &mut gh, &mut g, &mut out, b);
+            c.step(&p, &gi, &hsv[t], b, &mut gh, &mut g, &mut out);
             gis.push(gi);
             ghs.push(gh);
             gts.push(g);
@@ -253,18 +253,18 @@ mod tests {
         for t in (0..steps).rev() {
             let (mut dgi, mut dgh, mut dhp) = (vec![0.0; n3], vec![0.0; n3], vec![0.0; b * hs]);
             c.step_backward(
-                &p, &ghs[t], &gts[t], &hsv[t], &dh, &mut dgi, &mut dgh, &mut dhp, b,
+                &p, &ghs[t], &gts[t], &hsv[t], &dh, b, &mut dgi, &mut dgh, &mut dhp,
             );
             c.hidden_linear()
-                .backward_params(&hsv[t], &dgh, &mut grads, b);
+                .backward_params(&hsv[t], b, &dgh, &mut grads);
             let x = &xs[t * b * input..(t + 1) * b * input];
             c.input_linear().backward(
                 &p,
                 x,
+                b,
                 &dgi,
                 Some(&mut dxs[t * b * input..(t + 1) * b * input]),
                 &mut grads,
-                b,
             );
             dh = dhp;
         }

@@ -42,9 +42,11 @@
 pub mod activation;
 pub mod adam;
 pub mod bench;
+pub mod body;
 pub mod config;
 pub mod distribution;
 pub mod gemm;
+pub mod gradcheck;
 pub mod gru;
 pub mod init;
 pub mod linear;
@@ -52,24 +54,62 @@ pub mod mlp;
 pub mod model;
 pub mod params;
 pub mod real;
-#[cfg(test)]
-mod testutil;
 
 pub use activation::Activation;
 pub use adam::{clip_grad_norm, Adam};
-pub use config::{Body, NetConfig};
+pub use body::{
+    body_entries, body_kinds, find_body, register_body, AnyBody, Body, BodyCache, BodyConfig,
+    BodyEntry, BodyInput, BodyOptions, BodyPlan,
+};
+pub use config::NetConfig;
 pub use distribution::DiagGaussian;
 pub use gru::GruCell;
 pub use linear::Linear;
 pub use mlp::{Mlp, MlpCache};
-pub use model::{ActorCritic, SeqCache, StepWorkspace};
+pub use model::{param_count, ActorCritic, SeqCache, StepWorkspace};
 pub use params::TensorInfo;
 pub use real::Real;
 
+/// Widest layer a config may ask for (a bound on what an untrusted file can allocate).
+pub const MAX_WIDTH: usize = 4096;
+/// Most hidden layers in one MLP.
+pub const MAX_LAYERS: usize = 16;
+/// Most action numbers.
+pub const MAX_ACTION_DIM: usize = 64;
+/// Most parameters of one network (16M: 64 MB as `f32`).
+pub const MAX_PARAMS: usize = 16 << 20;
+
 /// Errors from building a network.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum NetError {
     /// The configuration cannot describe a network.
     #[error("invalid network config: {0}")]
     InvalidConfig(String),
+    /// No body of that kind is registered.
+    #[error("unknown network body `{kind}` (known: {known})")]
+    UnknownBody {
+        /// The kind asked for.
+        kind: String,
+        /// The registered kinds.
+        known: String,
+    },
+    /// A body's options are invalid.
+    #[error("invalid options of the `{kind}` body: {reason}")]
+    BodyOptions {
+        /// The body kind.
+        kind: String,
+        /// What is wrong, naming the option.
+        reason: String,
+    },
+    /// A second registration of a kind.
+    #[error("a network body `{0}` is already registered")]
+    DuplicateBody(String),
+    /// More parameters than allowed.
+    #[error("the network would have {params} parameters, more than the limit of {max}")]
+    TooLarge {
+        /// Parameters asked for.
+        params: usize,
+        /// [`MAX_PARAMS`].
+        max: usize,
+    },
 }

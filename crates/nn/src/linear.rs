@@ -1,4 +1,8 @@
 //! A fully connected layer `y = x W^T + b` over a batch of rows.
+//!
+//! Every layer of the engine takes its arguments in one order: parameters, the input,
+//! the row count, then what is written (`forward(params, x, n, y)`,
+//! `backward(params, x, n, dy, dx, grads)`).
 
 use crate::gemm::{gemm, MatRef};
 use crate::real::Real;
@@ -26,7 +30,7 @@ impl Linear {
     }
 
     /// `y[n, out] = x[n, in] W^T + b`; `y` is overwritten.
-    pub fn forward<T: Real>(&self, params: &[T], x: &[T], y: &mut [T], n: usize) {
+    pub fn forward<T: Real>(&self, params: &[T], x: &[T], n: usize, y: &mut [T]) {
         let w = &params[self.weight..self.weight + self.weight_len()];
         let b = &params[self.bias..self.bias + self.out_dim];
         gemm(
@@ -52,19 +56,19 @@ impl Linear {
         &self,
         params: &[T],
         x: &[T],
+        n: usize,
         dy: &[T],
         dx: Option<&mut [T]>,
         grads: &mut [T],
-        n: usize,
     ) {
-        self.backward_params(x, dy, grads, n);
+        self.backward_params(x, n, dy, grads);
         if let Some(dx) = dx {
-            self.backward_input(params, dy, dx, n);
+            self.backward_input(params, n, dy, dx);
         }
     }
 
     /// The parameter half of [`backward`](Self::backward): `dW += dy^T x`, `db += sum_rows dy`.
-    pub fn backward_params<T: Real>(&self, x: &[T], dy: &[T], grads: &mut [T], n: usize) {
+    pub fn backward_params<T: Real>(&self, x: &[T], n: usize, dy: &[T], grads: &mut [T]) {
         let (i, o) = (self.in_dim, self.out_dim);
         gemm(
             o,
@@ -84,7 +88,7 @@ impl Linear {
     }
 
     /// The input half of [`backward`](Self::backward): overwrites `dx` with `dy W`.
-    pub fn backward_input<T: Real>(&self, params: &[T], dy: &[T], dx: &mut [T], n: usize) {
+    pub fn backward_input<T: Real>(&self, params: &[T], n: usize, dy: &[T], dx: &mut [T]) {
         let (i, o) = (self.in_dim, self.out_dim);
         let w = &params[self.weight..self.weight + o * i];
         gemm(
@@ -103,7 +107,7 @@ impl Linear {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
+    use crate::gradcheck::{assert_grad_close, fd_grad, rand_vec};
 
     #[test]
     fn linear_gradients_match_finite_differences() {
@@ -120,12 +124,12 @@ mod tests {
         // Scalar loss L = sum(c * y); dL/dy = c.
         let loss = |p: &[f64], x: &[f64]| {
             let mut y = vec![0.0; n * o];
-            lin.forward(p, x, &mut y, n);
+            lin.forward(p, x, n, &mut y);
             y.iter().zip(&c).map(|(a, b)| a * b).sum::<f64>()
         };
         let mut grads = vec![0.0; params.len()];
         let mut dx = vec![0.0; n * i];
-        lin.backward(&params, &x, &c, Some(&mut dx), &mut grads, n);
+        lin.backward(&params, &x, n, &c, Some(&mut dx), &mut grads);
         assert_grad_close(&grads, &fd_grad(&params, |p| loss(p, &x)), 1e-7);
         assert_grad_close(&dx, &fd_grad(&x, |x| loss(&params, x)), 1e-7);
         // Parameters outside the layer get no gradient.

@@ -1,8 +1,11 @@
 //! A stack of Linear layers, each followed by an activation.
 
 use crate::activation::Activation;
+use crate::init::orthogonal;
 use crate::linear::Linear;
+use crate::params::LayoutBuilder;
 use crate::real::Real;
+use rand_pcg::Pcg64Mcg;
 
 /// A multi-layer perceptron: `layers[i]` followed by `acts[i]`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -37,6 +40,51 @@ pub(crate) fn fit<T: Real>(v: &mut Vec<T>, len: usize) {
 }
 
 impl Mlp {
+    /// Appends an MLP named `prefix.{0,2,4,..}` (PyTorch `nn.Sequential` indices, the
+    /// activations in between) to the layout: `widths[i]` outputs, `acts[i]` after each.
+    pub fn push(
+        lb: &mut LayoutBuilder,
+        prefix: &str,
+        input: usize,
+        widths: &[usize],
+        acts: &[Activation],
+    ) -> Mlp {
+        let mut layers = Vec::with_capacity(widths.len());
+        let mut in_dim = input;
+        for (i, &out_dim) in widths.iter().enumerate() {
+            let weight = lb.push(format!("{prefix}.{}.weight", 2 * i), &[out_dim, in_dim]);
+            let bias = lb.push(format!("{prefix}.{}.bias", 2 * i), &[out_dim]);
+            layers.push(Linear {
+                in_dim,
+                out_dim,
+                weight,
+                bias,
+            });
+            in_dim = out_dim;
+        }
+        Mlp {
+            layers,
+            acts: acts.to_vec(),
+        }
+    }
+
+    /// CleanRL's initialisation: orthogonal weights with `gains[i]`, zero biases (the
+    /// buffer's zeros are left in place).
+    pub fn init(&self, params: &mut [f64], gains: &[f64], rng: &mut Pcg64Mcg) {
+        for (l, &g) in self.layers.iter().zip(gains) {
+            let w = orthogonal(l.out_dim, l.in_dim, g, rng);
+            params[l.weight..l.weight + w.len()].copy_from_slice(&w);
+        }
+    }
+
+    /// Floating-point operations of the matrix products of a forward pass, per row.
+    pub fn flops(&self) -> u64 {
+        self.layers
+            .iter()
+            .map(|l| 2 * (l.in_dim * l.out_dim) as u64)
+            .sum()
+    }
+
     /// Input width.
     pub fn in_dim(&self) -> usize {
         self.layers[0].in_dim
@@ -55,7 +103,7 @@ impl Mlp {
             let input: &[T] = if i == 0 { x } else { &done[i - 1] };
             let out = &mut rest[0];
             fit(out, n * layer.out_dim);
-            layer.forward(params, input, out, n);
+            layer.forward(params, input, n, out);
             act.forward(out);
         }
     }
@@ -87,9 +135,9 @@ impl Mlp {
             if i > 0 {
                 let prev = &mut gdone[i - 1];
                 fit(prev, n * layer.in_dim);
-                layer.backward(params, input, g, Some(prev), grads, n);
+                layer.backward(params, input, n, g, Some(prev), grads);
             } else {
-                layer.backward(params, input, g, dx.as_deref_mut(), grads, n);
+                layer.backward(params, input, n, g, dx.as_deref_mut(), grads);
             }
         }
     }
@@ -98,7 +146,7 @@ impl Mlp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testutil::{assert_grad_close, fd_grad, rand_vec};
+    use crate::gradcheck::{assert_grad_close, fd_grad, rand_vec};
 
     #[test]
     fn mlp_gradients_match_finite_differences() {

@@ -88,7 +88,7 @@ fn check<T: Real>(tol: f64) {
     );
     assert_close(
         "final_hidden",
-        cache.final_hidden(),
+        net.final_hidden(&cache),
         &vec_of::<f64>(&g.v["final_hidden"]),
         tol,
     );

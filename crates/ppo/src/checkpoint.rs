@@ -1,4 +1,5 @@
-//! Checkpoints as `safetensors` files.
+//! Checkpoints as `safetensors` files, written byte-for-byte reproducibly and read as
+//! untrusted input.
 //!
 //! Tensors (all `F32`, row-major):
 //! * every network tensor under its PyTorch name (see `reppo_nn`'s crate docs:
@@ -7,44 +8,43 @@
 //! * `adam.m.<name>` and `adam.v.<name>`: Adam's first and second moments (training
 //!   checkpoints only);
 //! * `trainer.hidden`: the policy's GRU state per env, `[num_envs, hidden]` (training
-//!   checkpoints only, OMI methods).
+//!   checkpoints only, memory networks).
 //!
 //! Metadata (`__metadata__`, strings): `format` = `reppo-checkpoint/1`, `method`,
 //! `net_config` (JSON), `train_config` (TOML of the run), and for training checkpoints
 //! `adam` (JSON: lr, betas, eps, step) and `trainer` (JSON: counters, RNG state, every
 //! env's state), which together make a resumed run bit-identical to an uninterrupted one.
+//!
+//! # Reproducible bytes
+//! The `safetensors` crate writes its header from a `HashMap`, in an order that changes
+//! from one map to the next; [`save`] rewrites the header with every key sorted, so two
+//! runs of one config give files with one `sha256sum`.
+//!
+//! # Untrusted input
+//! A checkpoint may come from anyone. [`load`] bounds the file size before reading it,
+//! validates `train_config` like a config file, requires `net_config` to be exactly the
+//! network that config describes (whose size is bounded) before allocating anything,
+//! checks every tensor's dtype and shape, and every number for finiteness. A learner
+//! state is checked against the config when it is restored (`Learner::restore`).
 
 use crate::config::{Method, TrainConfig};
-use crate::io::write_atomic;
+use crate::io::{write_atomic, WriteError};
+use crate::learner::LearnerState;
 use reppo_nn::{ActorCritic, Adam, NetConfig};
-use reppo_sim::{SimRng, VecEnvSnapshot};
+use reppo_sim::ConfigError;
 use safetensors::tensor::{Dtype, TensorView};
 use safetensors::SafeTensors;
 use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Format tag written into every checkpoint.
 pub const CHECKPOINT_FORMAT: &str = "reppo-checkpoint/1";
 
-/// Trainer state needed to resume exactly.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrainerState {
-    /// Env steps taken.
-    pub global_step: u64,
-    /// Updates done.
-    pub update: u64,
-    /// The trainer's generator (action sampling, minibatch order).
-    pub rng: SimRng,
-    /// Every env's state.
-    pub envs: VecEnvSnapshot,
-    /// Whether each env's next observation starts an episode.
-    pub starts: Vec<bool>,
-    /// Running reward-component sums of each env's current episode.
-    pub components: Vec<[f64; 3]>,
-    /// Episodes finished so far.
-    pub episodes: u64,
-}
+/// Largest checkpoint file [`load`] reads (the largest network with its optimiser state
+/// is about 200 MB).
+pub const MAX_CHECKPOINT_BYTES: u64 = 512 << 20;
 
 /// What a checkpoint holds.
 pub struct Checkpoint {
@@ -56,10 +56,60 @@ pub struct Checkpoint {
     pub model: ActorCritic<f32>,
     /// Optimiser state (training checkpoints).
     pub adam: Option<Adam<f32>>,
-    /// Trainer state (training checkpoints).
-    pub trainer: Option<TrainerState>,
-    /// GRU state per env (training checkpoints, OMI methods).
+    /// Learner state (training checkpoints).
+    pub learner: Option<LearnerState>,
+    /// GRU state per env (training checkpoints of memory networks).
     pub hidden: Vec<f32>,
+}
+
+/// Why a checkpoint could not be read or written; every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// The file cannot be read.
+    #[error("cannot read checkpoint {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is larger than [`MAX_CHECKPOINT_BYTES`].
+    #[error("{} is {bytes} bytes, more than a checkpoint can be ({MAX_CHECKPOINT_BYTES})", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+    },
+    /// Not a safetensors file, or truncated.
+    #[error("{} is not a valid checkpoint (truncated or corrupt?): {reason}", path.display())]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What the parser said.
+        reason: String,
+    },
+    /// A safetensors file, but not one of ours or not a consistent one.
+    #[error("{}: {reason}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Its `train_config` is not a valid config.
+    #[error("{}: its train_config is invalid: {source}", path.display())]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// The config error, naming the field.
+        #[source]
+        source: ConfigError,
+    },
+    /// The checkpoint could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
 }
 
 #[derive(Serialize, Deserialize)]
@@ -81,14 +131,13 @@ fn floats_of(b: &[u8]) -> Vec<f32> {
         .collect()
 }
 
-/// Writes a checkpoint atomically (temp file + rename).
-pub fn save(
-    path: &Path,
+/// The checkpoint's bytes (see [`save`]).
+pub fn to_bytes(
     config: &TrainConfig,
     model: &ActorCritic<f32>,
     adam: Option<&Adam<f32>>,
-    trainer: Option<(&TrainerState, &[f32])>,
-) -> Result<(), String> {
+    learner: Option<(&LearnerState, &[f32])>,
+) -> Vec<u8> {
     let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
     for t in model.tensors() {
         owned.push((
@@ -112,10 +161,7 @@ pub fn save(
     let mut meta = HashMap::new();
     meta.insert("format".to_string(), CHECKPOINT_FORMAT.to_string());
     meta.insert("method".to_string(), config.method.name().to_string());
-    meta.insert(
-        "net_config".to_string(),
-        serde_json::to_string(model.config()).map_err(|e| e.to_string())?,
-    );
+    meta.insert("net_config".to_string(), json(model.config()));
     meta.insert("train_config".to_string(), config.to_toml());
     if let Some(a) = adam {
         let m = AdamMeta {
@@ -125,16 +171,10 @@ pub fn save(
             eps: a.eps,
             step: a.step,
         };
-        meta.insert(
-            "adam".to_string(),
-            serde_json::to_string(&m).map_err(|e| e.to_string())?,
-        );
+        meta.insert("adam".to_string(), json(&m));
     }
-    if let Some((state, hidden)) = trainer {
-        meta.insert(
-            "trainer".to_string(),
-            serde_json::to_string(state).map_err(|e| e.to_string())?,
-        );
+    if let Some((state, hidden)) = learner {
+        meta.insert("trainer".to_string(), json(state));
         if !hidden.is_empty() {
             let h = model.hidden_size();
             owned.push((
@@ -153,76 +193,173 @@ pub fn save(
             )
         })
         .collect();
-    let bytes = safetensors::serialize(views, Some(meta))
-        .map_err(|e| format!("serialising checkpoint: {e}"))?;
-    write_atomic(path, &bytes)
+    let bytes = safetensors::serialize(views, Some(meta)).expect("a checkpoint always serialises");
+    canonical_header(&bytes)
 }
 
-/// Reads and checks a checkpoint; every problem is an error naming the file.
-pub fn load(path: &Path) -> Result<Checkpoint, String> {
-    let p = path.display();
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read checkpoint {p}: {e}"))?;
-    let st = SafeTensors::deserialize(&bytes)
-        .map_err(|e| format!("{p} is not a valid checkpoint (truncated or corrupt?): {e}"))?;
-    let (_, header) =
-        SafeTensors::read_metadata(&bytes).map_err(|e| format!("{p}: corrupt header: {e}"))?;
+/// Metadata as JSON text.
+fn json<T: Serialize>(v: &T) -> String {
+    serde_json::to_string(v).expect("metadata serialises")
+}
+
+/// `bytes` (a safetensors file) with its JSON header rewritten with sorted keys and
+/// padded to 8 bytes as the format requires; the tensor data is unchanged (its offsets
+/// are relative to the end of the header).
+fn canonical_header(bytes: &[u8]) -> Vec<u8> {
+    let n = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes")) as usize;
+    let header: Value = serde_json::from_slice(&bytes[8..8 + n]).expect("our own header parses");
+    let mut text = serde_json::to_string(&sorted(&header)).expect("serialises");
+    while !text.len().is_multiple_of(8) {
+        text.push(' ');
+    }
+    let mut out = Vec::with_capacity(bytes.len());
+    out.extend_from_slice(&(text.len() as u64).to_le_bytes());
+    out.extend_from_slice(text.as_bytes());
+    out.extend_from_slice(&bytes[8 + n..]);
+    out
+}
+
+/// A JSON value whose objects are built in sorted key order, whatever map type
+/// `serde_json` uses (sorted or insertion-ordered), so it serialises sorted.
+fn sorted(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => {
+            let mut keys: Vec<&String> = m.keys().collect();
+            keys.sort();
+            let mut out = Map::new();
+            for k in keys {
+                out.insert(k.clone(), sorted(&m[k]));
+            }
+            Value::Object(out)
+        }
+        Value::Array(a) => Value::Array(a.iter().map(sorted).collect()),
+        other => other.clone(),
+    }
+}
+
+/// Writes a checkpoint atomically (see [`crate::io::write_atomic`]); identical inputs
+/// give identical bytes.
+pub fn save(
+    path: &Path,
+    config: &TrainConfig,
+    model: &ActorCritic<f32>,
+    adam: Option<&Adam<f32>>,
+    learner: Option<(&LearnerState, &[f32])>,
+) -> Result<(), CheckpointError> {
+    write_atomic(path, &to_bytes(config, model, adam, learner))?;
+    Ok(())
+}
+
+/// Reads and checks a checkpoint (see the module docs); every problem is an error naming
+/// the file.
+pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
+    let read_err = |source| CheckpointError::Read {
+        path: path.to_path_buf(),
+        source,
+    };
+    let size = std::fs::metadata(path).map_err(read_err)?.len();
+    if size > MAX_CHECKPOINT_BYTES {
+        return Err(CheckpointError::TooLarge {
+            path: path.to_path_buf(),
+            bytes: size,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(read_err)?;
+    from_bytes(&bytes, path)
+}
+
+/// [`load`] from bytes already in memory; `path` only names the file in errors.
+pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointError> {
+    let invalid = |reason: String| CheckpointError::Invalid {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let st = SafeTensors::deserialize(bytes).map_err(|e| CheckpointError::Corrupt {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| CheckpointError::Corrupt {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
     let meta = header
         .metadata()
         .clone()
-        .ok_or_else(|| format!("{p}: no reppo metadata (not a reppo checkpoint)"))?;
+        .ok_or_else(|| invalid("no reppo metadata (not a reppo checkpoint)".into()))?;
     let get = |k: &str| {
         meta.get(k)
-            .ok_or_else(|| format!("{p}: metadata `{k}` missing (not a reppo checkpoint?)"))
+            .ok_or_else(|| invalid(format!("metadata `{k}` missing (not a reppo checkpoint?)")))
     };
     if get("format")? != CHECKPOINT_FORMAT {
-        return Err(format!(
-            "{p}: format `{}` is not {CHECKPOINT_FORMAT}",
+        return Err(invalid(format!(
+            "format `{}` is not {CHECKPOINT_FORMAT}",
             get("format")?
-        ));
+        )));
     }
-    let method = Method::parse(get("method")?).map_err(|e| format!("{p}: {e}"))?;
-    let net: NetConfig = serde_json::from_str(get("net_config")?)
-        .map_err(|e| format!("{p}: bad net_config: {e}"))?;
-    let config: TrainConfig =
-        toml::from_str(get("train_config")?).map_err(|e| format!("{p}: bad train_config: {e}"))?;
+    let method = Method::parse(get("method")?).map_err(|e| invalid(e.to_string()))?;
+    let config =
+        TrainConfig::from_toml(get("train_config")?).map_err(|source| CheckpointError::Config {
+            path: path.to_path_buf(),
+            source,
+        })?;
     if config.method != method {
-        return Err(format!(
-            "{p}: metadata says method {method} but its config says {}",
+        return Err(invalid(format!(
+            "metadata says method {method} but its config says {}",
             config.method
+        )));
+    }
+    let net: NetConfig = serde_json::from_str(get("net_config")?)
+        .map_err(|e| invalid(format!("bad net_config: {e}")))?;
+    // The network must be the one the (validated, size-bounded) config describes: this
+    // also checks its widths against the world's, before anything is allocated.
+    if net != config.net_config() {
+        return Err(invalid(
+            "its net_config is not the network its train_config describes (widths, body or heads differ)".into(),
         ));
     }
-    let mut model = ActorCritic::<f32>::new(&net, 0).map_err(|e| format!("{p}: {e}"))?;
-    let read = |name: &str, shape: &[usize]| -> Result<Vec<f32>, String> {
+    let mut model = ActorCritic::<f32>::new(&net, 0).map_err(|e| invalid(e.to_string()))?;
+    let read = |name: &str, shape: &[usize]| -> Result<Vec<f32>, CheckpointError> {
         let t = st
             .tensor(name)
-            .map_err(|_| format!("{p}: tensor `{name}` missing"))?;
+            .map_err(|_| invalid(format!("tensor `{name}` missing")))?;
         if t.dtype() != Dtype::F32 {
-            return Err(format!(
-                "{p}: tensor `{name}` is {:?}, expected F32",
+            return Err(invalid(format!(
+                "tensor `{name}` is {:?}, expected F32",
                 t.dtype()
-            ));
+            )));
         }
         if t.shape() != shape {
-            return Err(format!(
-                "{p}: tensor `{name}` has shape {:?}, expected {shape:?}",
+            return Err(invalid(format!(
+                "tensor `{name}` has shape {:?}, expected {shape:?}",
                 t.shape()
-            ));
+            )));
         }
-        Ok(floats_of(t.data()))
+        let v = floats_of(t.data());
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(invalid(format!(
+                "tensor `{name}` has a non-finite value at {i}"
+            )));
+        }
+        Ok(v)
     };
     let tensors = model.tensors().to_vec();
     for t in &tensors {
         let v = read(&t.name, &t.shape)?;
         model.params_mut()[t.range()].copy_from_slice(&v);
     }
-    if let Some(bad) = model.params().iter().position(|x| !x.is_finite()) {
-        return Err(format!("{p}: parameter {bad} is not finite"));
-    }
     let adam = match meta.get("adam") {
         None => None,
         Some(js) => {
             let m: AdamMeta =
-                serde_json::from_str(js).map_err(|e| format!("{p}: bad adam metadata: {e}"))?;
+                serde_json::from_str(js).map_err(|e| invalid(format!("bad adam metadata: {e}")))?;
+            let ok = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
+            if !(ok(m.lr, 0.0, 1.0)
+                && ok(m.beta1, 0.0, 1.0)
+                && ok(m.beta2, 0.0, 1.0)
+                && ok(m.eps, 0.0, 1.0))
+            {
+                return Err(invalid("adam metadata has values outside [0, 1]".into()));
+            }
             let mut a = Adam::<f32>::new(model.num_params(), m.lr);
             a.beta1 = m.beta1;
             a.beta2 = m.beta2;
@@ -235,14 +372,14 @@ pub fn load(path: &Path) -> Result<Checkpoint, String> {
             Some(a)
         }
     };
-    let trainer: Option<TrainerState> = match meta.get("trainer") {
+    let learner: Option<LearnerState> = match meta.get("trainer") {
         None => None,
-        Some(js) => {
-            Some(serde_json::from_str(js).map_err(|e| format!("{p}: bad trainer metadata: {e}"))?)
-        }
+        Some(js) => Some(
+            serde_json::from_str(js).map_err(|e| invalid(format!("bad trainer metadata: {e}")))?,
+        ),
     };
-    let hidden = match (&trainer, model.hidden_size()) {
-        (Some(s), h) if h > 0 => read("trainer.hidden", &[s.starts.len(), h])?,
+    let hidden = match (&learner, model.hidden_size()) {
+        (Some(_), h) if h > 0 => read("trainer.hidden", &[config.ppo.num_envs, h])?,
         _ => Vec::new(),
     };
     Ok(Checkpoint {
@@ -250,7 +387,7 @@ pub fn load(path: &Path) -> Result<Checkpoint, String> {
         config,
         model,
         adam,
-        trainer,
+        learner,
         hidden,
     })
 }
@@ -259,10 +396,10 @@ pub fn load(path: &Path) -> Result<Checkpoint, String> {
 mod tests {
     use super::*;
 
-    fn tmp(name: &str) -> std::path::PathBuf {
-        let d = std::env::temp_dir().join(format!("reppo-ckpt-{}-{name}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        d.join("c.safetensors")
+    fn tmp() -> (tempfile::TempDir, PathBuf) {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.safetensors");
+        (d, p)
     }
 
     #[test]
@@ -275,25 +412,42 @@ mod tests {
             .iter_mut()
             .enumerate()
             .for_each(|(i, m)| *m = i as f32 * 1e-3);
-        let path = tmp("rt");
+        let (_d, path) = tmp();
         save(&path, &cfg, &model, Some(&adam), None).unwrap();
         let c = load(&path).unwrap();
         assert_eq!(c.model.params(), model.params());
         let a = c.adam.unwrap();
         assert_eq!(a.m, adam.m);
         assert_eq!(a.step, 7);
-        assert_eq!(c.method, Method::RePpo);
+        assert_eq!(c.method, Method::RE_PPO);
+    }
+
+    /// Issue 8: the metadata map was written in hash order, so two saves of one state
+    /// differed in bytes.
+    #[test]
+    fn regression_identical_states_give_identical_bytes() {
+        let cfg = TrainConfig::default();
+        let model = ActorCritic::<f32>::new(&cfg.net_config(), 4).unwrap();
+        let adam = Adam::<f32>::new(model.num_params(), 1e-4);
+        let first = to_bytes(&cfg, &model, Some(&adam), None);
+        for _ in 0..8 {
+            assert_eq!(to_bytes(&cfg, &model, Some(&adam), None), first);
+        }
+        // Still a valid safetensors file with the same content.
+        let (_d, path) = tmp();
+        std::fs::write(&path, &first).unwrap();
+        assert_eq!(load(&path).unwrap().model.params(), model.params());
     }
 
     #[test]
     fn truncated_and_foreign_files_are_clear_errors() {
         let cfg = TrainConfig::default();
         let model = ActorCritic::<f32>::new(&cfg.net_config(), 4).unwrap();
-        let path = tmp("bad");
+        let (_d, path) = tmp();
         save(&path, &cfg, &model, None, None).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
-        let err = load(&path).err().unwrap();
+        let err = load(&path).err().unwrap().to_string();
         assert!(
             err.contains("c.safetensors") && err.contains("truncated or corrupt"),
             "{err}"
@@ -302,12 +456,14 @@ mod tests {
         assert!(load(&path)
             .err()
             .unwrap()
+            .to_string()
             .contains("not a valid checkpoint"));
         let err = load(&path.with_file_name("missing.safetensors"))
             .err()
-            .unwrap();
+            .unwrap()
+            .to_string();
         assert!(err.contains("missing.safetensors"), "{err}");
-        // A tensor of the wrong shape (a different network) is named.
+        // A tensor missing (a different network) is named.
         let other = safetensors::serialize(
             vec![(
                 "log_std".to_string(),
@@ -329,7 +485,7 @@ mod tests {
         )
         .unwrap();
         std::fs::write(&path, other).unwrap();
-        let err = load(&path).err().unwrap();
+        let err = load(&path).err().unwrap().to_string();
         assert!(
             err.contains("perception.0.weight") && err.contains("missing"),
             "{err}"

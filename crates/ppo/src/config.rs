@@ -2,71 +2,131 @@
 //! one documented struct (as CleanRL's `Args`), and the whole training configuration
 //! that is saved as `config.toml` next to every run.
 
-use reppo_nn::{Body, NetConfig};
-use reppo_sim::{ObsMode, ScenarioKind, SimConfig};
+use reppo_nn::{BodyConfig, NetConfig};
+use reppo_sim::{ConfigError, EnvSpec, ObsMode, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 
-/// The four methods of the paper's ablation (section 4.3).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// OMI (separate ray and state embeddings into a GRU) + DRPAR (start-relative state).
-    RePpo,
-    /// OMI with the absolute state.
-    OmiPpo,
-    /// One MLP over the whole observation (no GRU) with the start-relative state.
-    DrparPpo,
-    /// One MLP over the whole observation with the absolute state.
-    Ppo,
+/// One row of the method table: what a method name stands for.
+#[derive(Debug)]
+pub struct MethodInfo {
+    /// The command-line and config name.
+    pub name: &'static str,
+    /// The paper's label.
+    pub label: &'static str,
+    /// Which state the observation carries (DRPAR or not).
+    pub obs_mode: ObsMode,
+    /// The network body (Table 1's sizes).
+    pub body: fn() -> BodyConfig,
+    /// One line for help texts.
+    pub summary: &'static str,
 }
 
-impl Method {
-    /// All four, in the paper's table order.
-    pub const ALL: [Method; 4] = [Method::RePpo, Method::OmiPpo, Method::DrparPpo, Method::Ppo];
+/// The methods: the paper's four ablations (section 4.3). A method is data, a body and
+/// an observation mode; adding one is a row here (and its body, if new, a file in
+/// `reppo_nn::body`). A run's `[net]` table can override everything a row sets.
+pub static METHODS: &[MethodInfo] = &[
+    MethodInfo {
+        name: "re-ppo",
+        label: "RE-PPO",
+        obs_mode: ObsMode::Relative,
+        body: BodyConfig::omi_default,
+        summary: "OMI (ray and state embeddings into a GRU) + DRPAR (start-relative state)",
+    },
+    MethodInfo {
+        name: "omi-ppo",
+        label: "OMI-PPO",
+        obs_mode: ObsMode::Absolute,
+        body: BodyConfig::omi_default,
+        summary: "OMI with the absolute state",
+    },
+    MethodInfo {
+        name: "drpar-ppo",
+        label: "DRPAR-PPO",
+        obs_mode: ObsMode::Relative,
+        body: BodyConfig::mlp_default,
+        summary: "one MLP over the whole observation (no GRU) with the start-relative state",
+    },
+    MethodInfo {
+        name: "ppo",
+        label: "PPO",
+        obs_mode: ObsMode::Absolute,
+        body: BodyConfig::mlp_default,
+        summary: "one MLP over the whole observation with the absolute state",
+    },
+];
 
-    /// Parses `re-ppo`, `omi-ppo`, `drpar-ppo` or `ppo`.
-    pub fn parse(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "re-ppo" | "reppo" => Ok(Self::RePpo),
-            "omi-ppo" => Ok(Self::OmiPpo),
-            "drpar-ppo" => Ok(Self::DrparPpo),
-            "ppo" => Ok(Self::Ppo),
-            _ => Err(format!(
-                "unknown method `{s}`: expected one of re-ppo, omi-ppo, drpar-ppo, ppo"
-            )),
-        }
+/// A method of [`METHODS`], by position (cheap to copy and compare; written by name).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Method(u8);
+
+impl Method {
+    /// OMI + DRPAR.
+    pub const RE_PPO: Method = Method(0);
+    /// OMI only.
+    pub const OMI_PPO: Method = Method(1);
+    /// DRPAR only.
+    pub const DRPAR_PPO: Method = Method(2);
+    /// Neither.
+    pub const PPO: Method = Method(3);
+    /// The paper's four, in its table order.
+    pub const ALL: [Method; 4] = [
+        Method::RE_PPO,
+        Method::OMI_PPO,
+        Method::DRPAR_PPO,
+        Method::PPO,
+    ];
+
+    /// Every method of the table.
+    pub fn every() -> impl Iterator<Item = Method> {
+        (0..METHODS.len() as u8).map(Method)
+    }
+    /// Its row.
+    pub fn info(self) -> &'static MethodInfo {
+        &METHODS[self.0 as usize]
+    }
+    /// Parses a method name (case-insensitive; `reppo` is accepted for `re-ppo`).
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        let want = s.to_ascii_lowercase();
+        let want = if want == "reppo" {
+            "re-ppo".to_string()
+        } else {
+            want
+        };
+        Method::every().find(|m| m.name() == want).ok_or_else(|| {
+            let names: Vec<&str> = METHODS.iter().map(|m| m.name).collect();
+            ConfigError::new("method", s, format!("expected one of {}", names.join(", ")))
+        })
     }
     /// The command-line name.
     pub fn name(self) -> &'static str {
-        match self {
-            Self::RePpo => "re-ppo",
-            Self::OmiPpo => "omi-ppo",
-            Self::DrparPpo => "drpar-ppo",
-            Self::Ppo => "ppo",
-        }
+        self.info().name
     }
     /// The paper's label.
     pub fn label(self) -> &'static str {
-        match self {
-            Self::RePpo => "RE-PPO",
-            Self::OmiPpo => "OMI-PPO",
-            Self::DrparPpo => "DRPAR-PPO",
-            Self::Ppo => "PPO",
-        }
+        self.info().label
     }
     /// Which state the observation carries (DRPAR or not).
     pub fn obs_mode(self) -> ObsMode {
-        match self {
-            Self::RePpo | Self::DrparPpo => ObsMode::Relative,
-            Self::OmiPpo | Self::Ppo => ObsMode::Absolute,
+        self.info().obs_mode
+    }
+    /// The network body.
+    pub fn body(self) -> BodyConfig {
+        (self.info().body)()
+    }
+    /// The method's network: its body and observation mode, Table 1's heads.
+    pub fn net(self) -> NetSpec {
+        NetSpec {
+            obs_mode: self.obs_mode(),
+            body: self.body(),
+            actor: vec![64, 64],
+            critic: vec![64, 64],
         }
     }
-    /// The network body (OMI or not), Table 1's sizes.
-    pub fn body(self) -> Body {
-        match self {
-            Self::RePpo | Self::OmiPpo => Body::omi_default(),
-            Self::DrparPpo | Self::Ppo => Body::mlp_default(),
-        }
+}
+
+impl std::fmt::Debug for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -74,6 +134,40 @@ impl std::fmt::Display for Method {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
     }
+}
+
+impl Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Method {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        Method::parse(&s).map_err(|e| serde::de::Error::custom(e.reason))
+    }
+}
+
+/// The network of a run: what the method stands for unless a config says otherwise
+/// (`[net]` in the TOML). The widths of its input and output come from the world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetSpec {
+    /// Which state the observation carries.
+    pub obs_mode: ObsMode,
+    /// The body, by registered kind and options.
+    pub body: BodyConfig,
+    /// Actor hidden widths (Tanh after each).
+    #[serde(default = "default_head")]
+    pub actor: Vec<usize>,
+    /// Critic hidden widths (Tanh after each).
+    #[serde(default = "default_head")]
+    pub critic: Vec<usize>,
+}
+
+fn default_head() -> Vec<usize> {
+    vec![64, 64]
 }
 
 /// PPO's hyperparameters. Table 2's values where the paper gives them; the rest follow
@@ -151,22 +245,41 @@ pub fn paper_budget(scenario: ScenarioKind) -> u64 {
     }
 }
 
+/// Most snapshots one run may write (`total_steps / snapshot_every_steps`): a bound on
+/// the disk a config can ask for.
+pub const MAX_SNAPSHOTS: u64 = 100;
+/// Most transitions one rollout may hold (`num_envs * num_steps`).
+pub const MAX_ROLLOUT_ROWS: usize = 1 << 20;
+/// Most environment steps one run may ask for.
+pub const MAX_TOTAL_STEPS: u64 = 10_000_000_000;
+
 /// Everything that determines a training run; saved as `config.toml` in the run folder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainConfig {
-    /// The method.
+    /// The method (a preset of [`METHODS`]); it names the run and gives the network
+    /// unless `net` is set.
     pub method: Method,
-    /// Environment steps to train for.
+    /// The network, when it differs from the method's (bodies, widths, observation mode).
+    /// Written out in full in every run's `config.toml`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub net: Option<NetSpec>,
+    /// Environment steps to train for (rounded up to whole updates).
     pub total_steps: u64,
-    /// Seed of everything (network init, env seeds, action sampling, minibatch order).
+    /// Seed of everything in training (network init, env seeds, action sampling,
+    /// minibatch order).
     pub seed: u64,
-    /// Threads for env stepping and gradient shards (results do not depend on it).
+    /// Threads for env stepping and gradient shards (results do not depend on it; more
+    /// than the machine's cores are not started). An execution setting, not part of the
+    /// run's identity: it is read from a config file but not written to `config.toml` or
+    /// checkpoints, so runs on any thread count give byte-identical files.
+    #[serde(skip_serializing)]
     pub threads: usize,
     /// Write `checkpoints/latest.safetensors` every this many updates (and at the end).
     pub checkpoint_every: usize,
     /// Also keep a snapshot `checkpoints/step_<N>.safetensors` whenever the step count
-    /// crosses a multiple of this (0 = none); the reward study evaluates them.
+    /// crosses a multiple of this (0 = none); the reward study evaluates them. At most
+    /// [`MAX_SNAPSHOTS`] per run.
     pub snapshot_every_steps: u64,
     /// Evaluation episodes run at the end of training (0 = skip).
     pub eval_episodes: usize,
@@ -181,7 +294,8 @@ pub struct TrainConfig {
 impl Default for TrainConfig {
     fn default() -> Self {
         Self {
-            method: Method::RePpo,
+            method: Method::RE_PPO,
+            net: None,
             total_steps: paper_budget(ScenarioKind::A),
             seed: 1,
             threads: 2,
@@ -196,108 +310,152 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The network of this method and simulator.
+    /// The network of the run: `net` if set, else the method's.
+    pub fn net_spec(&self) -> NetSpec {
+        self.net.clone().unwrap_or_else(|| self.method.net())
+    }
+
+    /// The observation and action contract of the run's world, in the network's
+    /// observation mode.
+    pub fn env_spec(&self) -> EnvSpec {
+        self.sim.spec(self.net_spec().obs_mode)
+    }
+
+    /// The network config: the run's network with the widths of its world.
     pub fn net_config(&self) -> NetConfig {
+        let spec = self.env_spec();
+        let net = self.net_spec();
         NetConfig {
-            ray_dim: 4 * self.sim.sensor.rays as usize,
-            state_dim: 4,
-            action_dim: 2,
-            body: self.method.body(),
+            ray_dim: spec.ray_dim(),
+            state_dim: spec.state_dim,
+            action_dim: spec.action_dim,
+            body: net.body,
+            actor: net.actor,
+            critic: net.critic,
             init_log_std: self.ppo.init_log_std,
-            ..NetConfig::default()
         }
     }
 
+    /// Env steps of one update (`num_envs * num_steps`).
+    pub fn steps_per_update(&self) -> u64 {
+        (self.ppo.num_envs * self.ppo.num_steps) as u64
+    }
+
+    /// Updates of the whole run (`total_steps` rounded up to whole updates).
+    pub fn total_updates(&self) -> u64 {
+        self.total_steps.div_ceil(self.steps_per_update().max(1))
+    }
+
+    /// Env steps the run really takes (whole updates).
+    pub fn planned_steps(&self) -> u64 {
+        self.total_updates() * self.steps_per_update()
+    }
+
     /// Parses TOML (unknown fields rejected) and validates.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        let cfg: TrainConfig =
-            toml::from_str(text).map_err(|e| e.to_string().trim().to_string())?;
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        let cfg: TrainConfig = toml::from_str(text)
+            .map_err(|e| ConfigError::new("(toml)", "", e.to_string().trim().to_string()))?;
         cfg.validate()?;
         Ok(cfg)
     }
 
-    /// The fully resolved configuration as TOML.
+    /// The fully resolved configuration as TOML (`net` written out).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("TrainConfig always serialises")
+        let mut full = self.clone();
+        full.net = Some(self.net_spec());
+        toml::to_string(&full).expect("TrainConfig always serialises")
     }
 
-    /// Checks every value, naming the field.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks every value against its documented range (`docs/LIMITS.md`), naming the
+    /// field; the simulator's fields are named `sim.<field>`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let p = &self.ppo;
-        let bad = |f: &str, v: &dyn std::fmt::Display, why: &str| {
-            Err(format!("invalid config field `{f}` = {v}: {why}"))
+        let int = |f: &str, v: u64, lo: u64, hi: u64| -> Result<(), ConfigError> {
+            if v < lo || v > hi {
+                Err(ConfigError::new(f, v, format!("must be in {lo}..={hi}")))
+            } else {
+                Ok(())
+            }
         };
-        if self.total_steps == 0 {
-            return bad("total_steps", &self.total_steps, "must be >= 1");
-        }
-        if self.threads == 0 {
-            return bad("threads", &self.threads, "must be >= 1");
-        }
-        if self.checkpoint_every == 0 {
-            return bad("checkpoint_every", &self.checkpoint_every, "must be >= 1");
-        }
-        if p.num_envs == 0 {
-            return bad("ppo.num_envs", &p.num_envs, "must be >= 1");
-        }
-        if p.seq_len == 0 {
-            return bad("ppo.seq_len", &p.seq_len, "must be >= 1");
-        }
-        if p.num_steps == 0 || !p.num_steps.is_multiple_of(p.seq_len) {
-            return bad(
+        int("total_steps", self.total_steps, 1, MAX_TOTAL_STEPS)?;
+        int("threads", self.threads as u64, 1, 1024)?;
+        int(
+            "checkpoint_every",
+            self.checkpoint_every as u64,
+            1,
+            1_000_000,
+        )?;
+        int("eval_episodes", self.eval_episodes as u64, 0, 100_000)?;
+        int("ppo.num_envs", p.num_envs as u64, 1, 4096)?;
+        int("ppo.seq_len", p.seq_len as u64, 1, 1024)?;
+        int("ppo.num_steps", p.num_steps as u64, 1, 65_536)?;
+        if !p.num_steps.is_multiple_of(p.seq_len) {
+            return Err(ConfigError::new(
                 "ppo.num_steps",
-                &p.num_steps,
-                &format!("must be a positive multiple of ppo.seq_len ({})", p.seq_len),
-            );
+                p.num_steps,
+                format!("must be a multiple of ppo.seq_len ({})", p.seq_len),
+            ));
         }
-        if p.seqs_per_minibatch == 0 {
-            return bad(
-                "ppo.seqs_per_minibatch",
-                &p.seqs_per_minibatch,
-                "must be >= 1",
-            );
+        if p.num_envs * p.num_steps > MAX_ROLLOUT_ROWS {
+            return Err(ConfigError::new(
+                "ppo.num_steps",
+                p.num_steps,
+                format!(
+                    "ppo.num_envs * ppo.num_steps = {} is above {MAX_ROLLOUT_ROWS}",
+                    p.num_envs * p.num_steps
+                ),
+            ));
         }
-        if p.update_epochs == 0 {
-            return bad("ppo.update_epochs", &p.update_epochs, "must be >= 1");
-        }
-        if p.grad_shards == 0 || p.grad_shards > p.seqs_per_minibatch {
-            return bad(
-                "ppo.grad_shards",
-                &p.grad_shards,
-                "must be in 1..=ppo.seqs_per_minibatch",
-            );
-        }
-        for (f, v, lo, hi) in [
-            ("ppo.gamma", p.gamma, 0.0, 1.0),
-            ("ppo.gae_lambda", p.gae_lambda, 0.0, 1.0),
-            ("ppo.clip_coef", p.clip_coef, 0.0, 10.0),
-        ] {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                return bad(f, &v, &format!("must be in [{lo}, {hi}]"));
+        int(
+            "ppo.seqs_per_minibatch",
+            p.seqs_per_minibatch as u64,
+            1,
+            65_536,
+        )?;
+        int("ppo.update_epochs", p.update_epochs as u64, 1, 1000)?;
+        int(
+            "ppo.grad_shards",
+            p.grad_shards as u64,
+            1,
+            p.seqs_per_minibatch as u64,
+        )?;
+        let real = |f: &str, v: f64, lo: f64, lo_open: bool, hi: f64| -> Result<(), ConfigError> {
+            let above_lo = if lo_open { v > lo } else { v >= lo };
+            if v.is_finite() && above_lo && v <= hi {
+                Ok(())
+            } else {
+                let open = if lo_open { "(" } else { "[" };
+                Err(ConfigError::new(
+                    f,
+                    v,
+                    format!("must be in {open}{lo}, {hi}]"),
+                ))
+            }
+        };
+        real("ppo.learning_rate", p.learning_rate, 0.0, true, 1.0)?;
+        real("ppo.gamma", p.gamma, 0.0, false, 1.0)?;
+        real("ppo.gae_lambda", p.gae_lambda, 0.0, false, 1.0)?;
+        real("ppo.clip_coef", p.clip_coef, 0.0, true, 10.0)?;
+        real("ppo.vf_coef", p.vf_coef, 0.0, false, 1000.0)?;
+        real("ppo.ent_coef", p.ent_coef, 0.0, false, 10.0)?;
+        real("ppo.max_grad_norm", p.max_grad_norm, 0.0, true, 1e6)?;
+        real("ppo.init_log_std", p.init_log_std, -10.0, false, 2.0)?;
+        if let Some(count) = self.planned_steps().checked_div(self.snapshot_every_steps) {
+            if count > MAX_SNAPSHOTS {
+                return Err(ConfigError::new(
+                    "snapshot_every_steps",
+                    self.snapshot_every_steps,
+                    format!(
+                        "would write {count} snapshots over {} steps; at most {MAX_SNAPSHOTS} per run",
+                        self.planned_steps()
+                    ),
+                ));
             }
         }
-        for (f, v) in [
-            ("ppo.learning_rate", p.learning_rate),
-            ("ppo.max_grad_norm", p.max_grad_norm),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(f, &v, "must be a finite number > 0");
-            }
-        }
-        for (f, v) in [
-            ("ppo.vf_coef", p.vf_coef),
-            ("ppo.ent_coef", p.ent_coef),
-            ("ppo.init_log_std", p.init_log_std),
-        ] {
-            if !v.is_finite() {
-                return bad(f, &v, "must be finite");
-            }
-        }
-        self.sim.validate().map_err(|e| {
-            format!(
-                "invalid config field `sim.{}` = {}: {}",
-                e.field, e.value, e.reason
-            )
-        })?;
+        self.sim.validate().map_err(|e| e.within("sim"))?;
+        let net = self.net_config();
+        reppo_nn::param_count(&net)
+            .map_err(|e| ConfigError::new("net", "(the network)", e.to_string()))?;
         Ok(())
     }
 }
@@ -309,31 +467,56 @@ mod tests {
     #[test]
     fn default_round_trips_and_unknown_fields_are_rejected() {
         let cfg = TrainConfig::default();
-        assert_eq!(TrainConfig::from_toml(&cfg.to_toml()).unwrap(), cfg);
+        let back = TrainConfig::from_toml(&cfg.to_toml()).unwrap();
+        assert_eq!(back.net_spec(), cfg.net_spec());
+        assert_eq!(back.net_config(), cfg.net_config());
         let err = TrainConfig::from_toml("[ppo]\nlearning_rat = 1.0\n").unwrap_err();
-        assert!(err.contains("learning_rat"), "{err}");
+        assert!(err.to_string().contains("learning_rat"), "{err}");
+    }
+
+    #[test]
+    fn a_net_table_sets_body_widths_and_observation_mode() {
+        let text = "method = \"ppo\"\n[net]\nobs_mode = \"relative\"\nbody = { kind = \"mlp\", hidden = [32] }\nactor = [16]\n";
+        let cfg = TrainConfig::from_toml(text).unwrap();
+        let net = cfg.net_config();
+        assert_eq!(net.body.kind, "mlp");
+        assert_eq!(net.actor, vec![16]);
+        assert_eq!(net.critic, vec![64, 64]);
+        assert_eq!(cfg.env_spec().obs_mode, ObsMode::Relative);
+        let err = TrainConfig::from_toml(
+            "[net]\nobs_mode = \"relative\"\nbody = { kind = \"mlp\", hiden = [3] }\n",
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("hiden"), "{err}");
     }
 
     #[test]
     fn invalid_values_name_the_field() {
         let mut cfg = TrainConfig::default();
         cfg.ppo.num_steps = 100; // not a multiple of 16
-        assert!(cfg.validate().unwrap_err().contains("ppo.num_steps"));
+        assert_eq!(cfg.validate().unwrap_err().field, "ppo.num_steps");
         let mut cfg = TrainConfig::default();
         cfg.ppo.gamma = 1.5;
-        assert!(cfg.validate().unwrap_err().contains("ppo.gamma"));
+        assert_eq!(cfg.validate().unwrap_err().field, "ppo.gamma");
         let mut cfg = TrainConfig::default();
         cfg.sim.sensor.rays = 0;
-        assert!(cfg.validate().unwrap_err().contains("sim.sensor.rays"));
+        assert_eq!(cfg.validate().unwrap_err().field, "sim.sensor.rays");
     }
 
     #[test]
     fn methods_select_body_and_state() {
-        assert_eq!(Method::RePpo.obs_mode(), ObsMode::Relative);
-        assert_eq!(Method::Ppo.obs_mode(), ObsMode::Absolute);
-        assert!(matches!(Method::OmiPpo.body(), Body::Omi { .. }));
-        assert!(matches!(Method::DrparPpo.body(), Body::Mlp { .. }));
-        assert_eq!(Method::parse("DRPAR-PPO").unwrap(), Method::DrparPpo);
+        assert_eq!(Method::RE_PPO.obs_mode(), ObsMode::Relative);
+        assert_eq!(Method::PPO.obs_mode(), ObsMode::Absolute);
+        assert_eq!(Method::OMI_PPO.body().kind, "omi");
+        assert_eq!(Method::DRPAR_PPO.body().kind, "mlp");
+        assert_eq!(Method::parse("DRPAR-PPO").unwrap(), Method::DRPAR_PPO);
         assert!(Method::parse("sac").is_err());
+        for (m, name) in Method::ALL
+            .iter()
+            .zip(["re-ppo", "omi-ppo", "drpar-ppo", "ppo"])
+        {
+            assert_eq!(m.name(), name);
+            assert_eq!(Method::parse(name).unwrap(), *m);
+        }
     }
 }

@@ -1,16 +1,124 @@
-//! Evaluation: a policy flown for a number of episodes on seeds never used in training.
+//! Evaluation: a pilot (a trained network, or any other [`Pilot`]) flown for a number of
+//! episodes on seeds never used in training, all at once, stepped through the same
+//! episode core ([`reppo_sim::Slot`]) as training.
 
-use crate::config::Method;
-use crate::policy::PolicyRunner;
 use rand::SeedableRng;
-use reppo_nn::ActorCritic;
-use reppo_sim::{derive_seed, Outcome, SimConfig, SimRng, Trace, UavEnv, TRAIN_SEED_LIMIT};
+use reppo_nn::{ActorCritic, DiagGaussian, StepWorkspace};
+use reppo_sim::{
+    derive_seed, AutoReset, ObsMode, Outcome, SimConfig, SimRng, Slot, Trace, UavEnv,
+    TRAIN_SEED_LIMIT,
+};
 use serde::{Deserialize, Serialize};
 
 /// The seed of evaluation episode `k` under `eval_seed`: always >= 2^63, where training
 /// seeds never are.
 pub fn eval_episode_seed(eval_seed: u64, k: u64) -> u64 {
     derive_seed(eval_seed ^ 0xe7a1_5eed, k) | TRAIN_SEED_LIMIT
+}
+
+/// What flies the UAV: the learned policy or a hand-written one.
+///
+/// An evaluation runs `n` episodes in slots `0..n`; each step it asks for the actions of
+/// the slots still flying (`active`, in increasing order) given their observations in
+/// [`Pilot::obs_mode`], packed in the same order.
+pub trait Pilot {
+    /// Name written into reports (`re-ppo`, `astar-oracle`, ...).
+    fn name(&self) -> String;
+    /// The observation the pilot reads.
+    fn obs_mode(&self) -> ObsMode;
+    /// Prepares for `n` episodes (slot `k` flies `envs[k]`), e.g. zeroes memory.
+    fn begin(&mut self, envs: &[&UavEnv]);
+    /// Writes the actions of the `active` slots (`[active.len(), action_dim]`), given
+    /// their observations (`[active.len(), obs_dim]`) and worlds.
+    fn act(&mut self, active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]);
+}
+
+/// A trained network as a [`Pilot`]: the mean action, or a sample of the Gaussian
+/// policy when built with [`NetPilot::sampled`]; one GRU state per slot.
+pub struct NetPilot<'m> {
+    model: &'m ActorCritic<f32>,
+    name: String,
+    mode: ObsMode,
+    rng: Option<SimRng>,
+    hidden: Vec<f32>,
+    h: Vec<f32>,
+    mean: Vec<f32>,
+    value: Vec<f32>,
+    ws: StepWorkspace<f32>,
+}
+
+impl<'m> NetPilot<'m> {
+    /// The network flying its mean action.
+    pub fn mean(model: &'m ActorCritic<f32>, name: &str, mode: ObsMode) -> Self {
+        Self {
+            model,
+            name: name.into(),
+            mode,
+            rng: None,
+            hidden: Vec::new(),
+            h: Vec::new(),
+            mean: Vec::new(),
+            value: Vec::new(),
+            ws: StepWorkspace::default(),
+        }
+    }
+    /// The network sampling its actions from a generator seeded by `seed`.
+    pub fn sampled(model: &'m ActorCritic<f32>, name: &str, mode: ObsMode, seed: u64) -> Self {
+        let mut p = Self::mean(model, name, mode);
+        p.rng = Some(SimRng::seed_from_u64(seed));
+        p
+    }
+}
+
+impl Pilot for NetPilot<'_> {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn obs_mode(&self) -> ObsMode {
+        self.mode
+    }
+    fn begin(&mut self, envs: &[&UavEnv]) {
+        self.hidden = vec![0.0; envs.len() * self.model.hidden_size()];
+    }
+    fn act(&mut self, active: &[usize], _envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]) {
+        let (n, hs, a) = (
+            active.len(),
+            self.model.hidden_size(),
+            self.model.action_dim(),
+        );
+        // Active slots are packed into the first rows; hidden states move with them.
+        self.h.resize(n * hs, 0.0);
+        for (row, &k) in active.iter().enumerate() {
+            self.h[row * hs..(row + 1) * hs].copy_from_slice(&self.hidden[k * hs..(k + 1) * hs]);
+        }
+        self.mean.resize(n * a, 0.0);
+        self.value.resize(n, 0.0);
+        self.model.step(
+            obs,
+            &mut self.h,
+            n,
+            &mut self.mean,
+            &mut self.value,
+            &mut self.ws,
+        );
+        for (row, &k) in active.iter().enumerate() {
+            self.hidden[k * hs..(k + 1) * hs].copy_from_slice(&self.h[row * hs..(row + 1) * hs]);
+        }
+        match &mut self.rng {
+            None => actions.copy_from_slice(&self.mean),
+            Some(rng) => {
+                let log_std = self.model.log_std();
+                for i in 0..n {
+                    DiagGaussian::sample(
+                        &self.mean[i * a..(i + 1) * a],
+                        log_std,
+                        rng,
+                        &mut actions[i * a..(i + 1) * a],
+                    );
+                }
+            }
+        }
+    }
 }
 
 /// One evaluation episode.
@@ -44,7 +152,7 @@ pub struct EvalReport {
     pub mean_length: f64,
     /// Scenario evaluated in.
     pub scenario: String,
-    /// Method of the policy.
+    /// The pilot (method name of a trained policy).
     pub method: String,
     /// Evaluation seed.
     pub seed: u64,
@@ -54,62 +162,59 @@ pub struct EvalReport {
     pub results: Vec<EpisodeResult>,
 }
 
-/// Flies `episodes` episodes of `sim` with the policy (all at once, batched inference)
-/// and summarises them.
-pub fn evaluate(
-    model: &ActorCritic<f32>,
-    method: Method,
+/// Flies episodes `0..episodes` of `seed` in `sim` with `pilot`, all at once, and
+/// summarises them (`stochastic` is recorded as given).
+pub fn evaluate_pilot(
+    pilot: &mut dyn Pilot,
     sim: &SimConfig,
     episodes: usize,
     seed: u64,
     stochastic: bool,
 ) -> EvalReport {
-    let d = sim.obs_dim();
-    let mode = method.obs_mode();
-    let mut envs: Vec<UavEnv> = (0..episodes)
-        .map(|k| UavEnv::new(sim, eval_episode_seed(seed, k as u64)))
+    let spec = sim.spec(pilot.obs_mode());
+    let (d, a, mode) = (spec.obs_dim(), spec.action_dim, spec.obs_mode);
+    let mut slots: Vec<Slot> = (0..episodes)
+        .map(|k| Slot::with_episode(sim, eval_episode_seed(seed, k as u64)))
         .collect();
     let mut results: Vec<Option<EpisodeResult>> = vec![None; episodes];
-    let mut returns = vec![0.0f32; episodes];
-    let mut rng = SimRng::seed_from_u64(derive_seed(seed, 0xac7));
-    // Active envs are packed into the first rows each step; hidden states move with them.
+    {
+        let envs: Vec<&UavEnv> = slots.iter().map(Slot::env).collect();
+        pilot.begin(&envs);
+    }
     let mut active: Vec<usize> = (0..episodes).collect();
-    let h = model.hidden_size();
-    let mut hidden = vec![0.0f32; episodes * h];
+    let (mut obs, mut actions, mut unused) = (Vec::new(), Vec::new(), vec![0.0f32; d]);
     while !active.is_empty() {
         let n = active.len();
-        let mut runner = PolicyRunner::new(model, method, n);
-        let mut obs = vec![0.0f32; n * d];
-        for (row, &e) in active.iter().enumerate() {
-            envs[e].observe(mode, &mut obs[row * d..(row + 1) * d]);
+        obs.resize(n * d, 0.0);
+        actions.resize(n * a, 0.0);
+        for (row, &k) in active.iter().enumerate() {
+            slots[k]
+                .env()
+                .observe(mode, &mut obs[row * d..(row + 1) * d]);
         }
-        runner.set_hidden(
-            &active
-                .iter()
-                .flat_map(|&e| hidden[e * h..(e + 1) * h].to_vec())
-                .collect::<Vec<_>>(),
-        );
-        let mut actions = vec![0.0f32; n * 2];
-        runner.act(
-            &obs,
-            &mut actions,
-            if stochastic { Some(&mut rng) } else { None },
-        );
-        let new_h = runner.hidden().to_vec();
+        {
+            let envs: Vec<&UavEnv> = active.iter().map(|&k| slots[k].env()).collect();
+            pilot.act(&active, &envs, &obs, &mut actions);
+        }
         let mut still = Vec::with_capacity(n);
-        for (row, &e) in active.iter().enumerate() {
-            hidden[e * h..(e + 1) * h].copy_from_slice(&new_h[row * h..(row + 1) * h]);
-            let info = envs[e].step([actions[2 * row], actions[2 * row + 1]]);
-            returns[e] += info.reward;
-            if info.terminated || info.truncated {
-                results[e] = Some(EpisodeResult {
-                    seed: envs[e].episode_seed(),
-                    outcome: info.outcome,
-                    length: envs[e].steps(),
-                    ret: returns[e],
+        for (row, &k) in active.iter().enumerate() {
+            let o = &mut obs[row * d..(row + 1) * d];
+            let st = slots[k].step(
+                &actions[row * a..(row + 1) * a],
+                AutoReset::Never,
+                mode,
+                o,
+                &mut unused,
+            );
+            if st.ended() {
+                results[k] = Some(EpisodeResult {
+                    seed: st.episode_seed,
+                    outcome: st.outcome,
+                    length: st.episode_steps,
+                    ret: st.episode_return,
                 });
             } else {
-                still.push(e);
+                still.push(k);
             }
         }
         active = still;
@@ -120,32 +225,51 @@ pub fn evaluate(
             .map(|r| r.expect("every episode ends"))
             .collect(),
         sim,
-        method,
+        &pilot.name(),
         seed,
         stochastic,
     )
 }
 
-/// Flies held-out episodes `0..episodes` of `seed` with the mean action and records
-/// each as a [`Trace`] (for pictures).
-pub fn fly(
+/// Flies `episodes` held-out episodes of `sim` with a trained network (its mean action,
+/// or sampled actions when `stochastic`) and summarises them.
+pub fn evaluate(
     model: &ActorCritic<f32>,
-    method: Method,
+    name: &str,
+    mode: ObsMode,
     sim: &SimConfig,
-    seed: u64,
     episodes: usize,
-) -> Vec<Trace> {
+    seed: u64,
+    stochastic: bool,
+) -> EvalReport {
+    let mut pilot = if stochastic {
+        NetPilot::sampled(model, name, mode, derive_seed(seed, 0xac7))
+    } else {
+        NetPilot::mean(model, name, mode)
+    };
+    evaluate_pilot(&mut pilot, sim, episodes, seed, stochastic)
+}
+
+/// Flies held-out episodes `0..episodes` of `seed` with `pilot` (one at a time) and
+/// records each as a [`Trace`] (for pictures).
+pub fn fly(pilot: &mut dyn Pilot, sim: &SimConfig, seed: u64, episodes: usize) -> Vec<Trace> {
     (0..episodes)
         .map(|k| {
-            let mut runner = PolicyRunner::new(model, method, 1);
-            let mut act = [0.0f32; 2];
+            let name = pilot.name();
+            let mode = pilot.obs_mode();
+            let mut started = false;
             Trace::record(
                 sim,
                 eval_episode_seed(seed, k as u64),
-                method.name(),
-                method.obs_mode(),
-                |obs| {
-                    runner.act(obs, &mut act, None);
+                &name,
+                mode,
+                |env, obs| {
+                    if !started {
+                        pilot.begin(&[env]);
+                        started = true;
+                    }
+                    let mut act = vec![0.0f32; sim.spec(mode).action_dim];
+                    pilot.act(&[0], &[env], obs, &mut act);
                     act
                 },
             )
@@ -157,7 +281,7 @@ pub fn fly(
 pub fn summarise(
     results: Vec<EpisodeResult>,
     sim: &SimConfig,
-    method: Method,
+    pilot: &str,
     seed: u64,
     stochastic: bool,
 ) -> EvalReport {
@@ -171,7 +295,7 @@ pub fn summarise(
         mean_return: results.iter().map(|r| r.ret as f64).sum::<f64>() / n,
         mean_length: results.iter().map(|r| r.length as f64).sum::<f64>() / n,
         scenario: sim.scenario.name().into(),
-        method: method.name().into(),
+        method: pilot.into(),
         seed,
         stochastic,
         results,
@@ -181,6 +305,7 @@ pub fn summarise(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Method;
 
     #[test]
     fn eval_seeds_are_disjoint_from_training_seeds() {
@@ -194,12 +319,32 @@ mod tests {
     fn rates_sum_to_one_and_runs_are_reproducible() {
         let cfg = crate::TrainConfig::default();
         let model = ActorCritic::<f32>::new(&cfg.net_config(), 1).unwrap();
-        let a = evaluate(&model, Method::RePpo, &cfg.sim, 12, 5, false);
-        let b = evaluate(&model, Method::RePpo, &cfg.sim, 12, 5, false);
+        let m = Method::RE_PPO;
+        let a = evaluate(&model, m.name(), m.obs_mode(), &cfg.sim, 12, 5, false);
+        let b = evaluate(&model, m.name(), m.obs_mode(), &cfg.sim, 12, 5, false);
         assert_eq!(a, b);
         assert_eq!(a.episodes, 12);
         assert!((a.success_rate + a.timeout_rate + a.collision_rate - 1.0).abs() < 1e-12);
-        let s = evaluate(&model, Method::RePpo, &cfg.sim, 12, 5, true);
+        let s = evaluate(&model, m.name(), m.obs_mode(), &cfg.sim, 12, 5, true);
         assert_eq!(s.episodes, 12);
+    }
+
+    #[test]
+    fn a_flown_trace_is_the_evaluated_episode() {
+        let cfg = crate::TrainConfig::default();
+        let model = ActorCritic::<f32>::new(&cfg.net_config(), 2).unwrap();
+        let m = Method::RE_PPO;
+        let r = evaluate(&model, m.name(), m.obs_mode(), &cfg.sim, 2, 9, false);
+        let traces = fly(
+            &mut NetPilot::mean(&model, m.name(), m.obs_mode()),
+            &cfg.sim,
+            9,
+            2,
+        );
+        for (t, e) in traces.iter().zip(&r.results) {
+            assert_eq!(t.episode_seed, e.seed);
+            assert_eq!(t.summary.length, e.length);
+            assert_eq!(t.summary.outcome, e.outcome);
+        }
     }
 }

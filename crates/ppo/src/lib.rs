@@ -1,18 +1,27 @@
-//! The RE-PPO learner (paper sections 2.4 and 3): methods as networks over `reppo-nn`,
-//! rollouts on `reppo-sim`'s vectorised env, GAE, the recurrent PPO update,
-//! checkpoints, training and evaluation.
+//! The RE-PPO learner (paper sections 2.4 and 3): methods as data over `reppo-nn`'s
+//! network bodies, rollouts on `reppo-sim`'s vectorised env, GAE, the recurrent PPO
+//! update, checkpoints and evaluation.
+//!
+//! * [`TrainConfig`] (with [`PpoConfig`], [`Method`], [`NetSpec`]): everything that
+//!   determines a run, validated field by field.
+//! * [`Learner`]: rollout + update, its state in and out; no files.
+//! * [`checkpoint`]: reproducible, validated `safetensors` checkpoints.
+//! * [`eval`]: held-out evaluation of any [`eval::Pilot`].
+//!
+//! The run folder (CSV files, checkpoints on schedule, resume, report) is `reppo-run`'s.
 #![warn(missing_docs)]
 
+pub mod checkpoint;
 pub mod config;
+pub mod eval;
 pub mod io;
+pub mod learner;
 pub mod loss;
+pub mod metrics;
 pub mod rollout;
 
-pub use config::{Method, PpoConfig, TrainConfig};
-pub mod checkpoint;
-pub mod eval;
-pub mod policy;
-pub mod train;
-
-pub use eval::{evaluate, EvalReport};
-pub use train::{Trainer, UpdateStats};
+pub use checkpoint::{Checkpoint, CheckpointError};
+pub use config::{paper_budget, Method, MethodInfo, NetSpec, PpoConfig, TrainConfig, METHODS};
+pub use eval::{evaluate, evaluate_pilot, EvalReport, NetPilot, Pilot};
+pub use learner::{Learner, LearnerError, LearnerState, Update};
+pub use metrics::{EpisodeRecord, MetricValue, UpdateMetrics};

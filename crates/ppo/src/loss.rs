@@ -159,10 +159,11 @@ pub fn total_loss(sums: &LossSums, coefs: LossCoefs, denom: usize, entropy: f64)
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
-    use reppo_nn::{Body, NetConfig};
+    use reppo_nn::body::{mlp::MlpOptions, omi::OmiOptions};
+    use reppo_nn::{BodyConfig, NetConfig};
     use reppo_sim::SimRng;
 
-    fn tiny(body: Body) -> NetConfig {
+    fn tiny(body: BodyConfig) -> NetConfig {
         NetConfig {
             ray_dim: 6,
             state_dim: 2,
@@ -228,12 +229,13 @@ mod tests {
     #[test]
     fn ppo_loss_gradient_matches_finite_differences() {
         for body in [
-            Body::Omi {
+            OmiOptions {
                 perception: vec![5],
                 state: vec![3],
                 gru: 4,
-            },
-            Body::Mlp { hidden: vec![6] },
+            }
+            .to_config(),
+            MlpOptions { hidden: vec![6] }.to_config(),
         ] {
             let model = ActorCritic::<f64>::new(&tiny(body.clone()), 3).unwrap();
             let mut rng = SimRng::seed_from_u64(8);
@@ -270,11 +272,14 @@ mod tests {
     #[test]
     fn shards_add_up_to_the_whole_minibatch() {
         let model = ActorCritic::<f64>::new(
-            &tiny(Body::Omi {
-                perception: vec![5],
-                state: vec![3],
-                gru: 4,
-            }),
+            &tiny(
+                OmiOptions {
+                    perception: vec![5],
+                    state: vec![3],
+                    gru: 4,
+                }
+                .to_config(),
+            ),
             1,
         )
         .unwrap();

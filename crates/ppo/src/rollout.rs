@@ -14,6 +14,8 @@ pub struct RolloutBuffer {
     pub n: usize,
     /// Observation width.
     pub obs_dim: usize,
+    /// Action width.
+    pub action_dim: usize,
     /// Hidden width (0 without a GRU).
     pub hidden: usize,
     /// Chunk length.
@@ -22,7 +24,7 @@ pub struct RolloutBuffer {
     pub obs: Vec<f32>,
     /// 1 where the observation is the first of an episode.
     pub starts: Vec<f32>,
-    /// Sampled (unclipped) actions, `T x N x 2`.
+    /// Sampled (unclipped) actions, `T x N x action_dim`.
     pub actions: Vec<f32>,
     /// Log-probabilities of the actions under the rollout policy.
     pub logp: Vec<f32>,
@@ -43,8 +45,15 @@ pub struct RolloutBuffer {
 }
 
 impl RolloutBuffer {
-    /// An empty buffer for `t` steps of `n` envs.
-    pub fn new(t: usize, n: usize, obs_dim: usize, hidden: usize, seq_len: usize) -> Self {
+    /// An empty buffer for `t` steps of `n` envs of a world with contract `spec`.
+    pub fn new(
+        t: usize,
+        n: usize,
+        spec: reppo_sim::EnvSpec,
+        hidden: usize,
+        seq_len: usize,
+    ) -> Self {
+        let (obs_dim, action_dim) = (spec.obs_dim(), spec.action_dim);
         assert!(
             t.is_multiple_of(seq_len),
             "rollout length must be a multiple of the chunk length"
@@ -54,11 +63,12 @@ impl RolloutBuffer {
             t,
             n,
             obs_dim,
+            action_dim,
             hidden,
             seq_len,
             obs: vec![0.0; rows * obs_dim],
             starts: vec![0.0; rows],
-            actions: vec![0.0; rows * 2],
+            actions: vec![0.0; rows * action_dim],
             logp: vec![0.0; rows],
             values: vec![0.0; rows],
             rewards: vec![0.0; rows],

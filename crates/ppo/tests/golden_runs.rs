@@ -4,7 +4,7 @@
 //! each method in each scenario, for 1 and 2 threads.
 
 use reppo_ppo::eval::evaluate;
-use reppo_ppo::{Method, TrainConfig, Trainer};
+use reppo_ppo::{EpisodeRecord, Learner, Method, TrainConfig};
 use reppo_sim::{ScenarioKind, SimConfig};
 
 /// FNV-1a, 64 bit: a stable hash with no dependency (the values below are pinned).
@@ -20,7 +20,6 @@ fn floats(v: &[f32]) -> Vec<u8> {
 
 /// (weights, episodes.csv rows without nothing time-dependent, evaluation) hashes.
 fn run(method: Method, scenario: ScenarioKind, threads: usize) -> (u64, u64, u64) {
-    let dir = tempfile::tempdir().unwrap();
     let mut cfg = TrainConfig {
         method,
         total_steps: 3 * 4 * 32,
@@ -35,12 +34,20 @@ fn run(method: Method, scenario: ScenarioKind, threads: usize) -> (u64, u64, u64
     cfg.ppo.seqs_per_minibatch = 4;
     cfg.ppo.update_epochs = 2;
     cfg.sim.episode.max_steps = 40; // some timeouts, so truncation bootstraps are covered
-    let mut t = Trainer::new(cfg.clone(), dir.path()).unwrap();
-    t.run(|_| {}).unwrap();
+    let mut t = Learner::new(cfg.clone()).unwrap();
+    // The bytes `episodes.csv` had before the redesign: header, then one line per episode.
+    let mut csv = format!("{}\n", EpisodeRecord::CSV_HEADER);
+    while !t.finished() {
+        for e in t.update().unwrap().episodes {
+            csv.push_str(&e.csv_row());
+            csv.push('\n');
+        }
+    }
     let weights = fnv(&floats(t.model().params()));
-    let episodes = fnv(&std::fs::read(dir.path().join("episodes.csv")).unwrap());
-    let r = evaluate(t.model(), method, &cfg.sim, 6, 3, false);
-    let s = evaluate(t.model(), method, &cfg.sim, 6, 3, true);
+    let episodes = fnv(csv.as_bytes());
+    let (name, mode) = (method.name(), method.obs_mode());
+    let r = evaluate(t.model(), name, mode, &cfg.sim, 6, 3, false);
+    let s = evaluate(t.model(), name, mode, &cfg.sim, 6, 3, true);
     let mut ev = Vec::new();
     for e in r.results.iter().chain(&s.results) {
         ev.extend_from_slice(&e.seed.to_le_bytes());
@@ -58,24 +65,60 @@ fn short_runs_match_their_pinned_hashes() {
         for method in Method::ALL {
             let one = run(method, scenario, 1);
             let two = run(method, scenario, 2);
-            assert_eq!(one, two, "{method} {scenario}: thread count changed the result");
+            assert_eq!(
+                one, two,
+                "{method} {scenario}: thread count changed the result"
+            );
             got.push((format!("{scenario}-{method}"), one));
         }
     }
-    got.push(("city-re-ppo".into(), run(Method::RePpo, ScenarioKind::City, 2)));
+    got.push((
+        "city-re-ppo".into(),
+        run(Method::RE_PPO, ScenarioKind::City, 2),
+    ));
     for (name, h) in &got {
-        eprintln!("(\"{name}\", ({:#018x}, {:#018x}, {:#018x})),", h.0, h.1, h.2);
+        eprintln!(
+            "(\"{name}\", ({:#018x}, {:#018x}, {:#018x})),",
+            h.0, h.1, h.2
+        );
     }
     let want: &[(&str, (u64, u64, u64))] = &[
-        ("a-re-ppo", (0x8e863bddf19fb1fb, 0x322edcc44e5344c6, 0x43bda9a30451dcd9)),
-        ("a-omi-ppo", (0x24d19077aa49673e, 0x42aab6a2548fab8b, 0x94022d33a84dc418)),
-        ("a-drpar-ppo", (0x40556de3dd2200ec, 0x4e62c0f1b62f5dbf, 0x0aabc9a5a0ac7a8c)),
-        ("a-ppo", (0x1ce04ffe7d34913a, 0xdd38cf03b5779825, 0xa3be84aebd9c145b)),
-        ("b-re-ppo", (0xf026376d52dda46d, 0x5cc390a13cc8e088, 0xda5dbac228b6a25b)),
-        ("b-omi-ppo", (0x4c1716a89a061453, 0xb0b728ab2dcdd017, 0x9e7d2af3347bd997)),
-        ("b-drpar-ppo", (0x61e3b586fb000667, 0xc2126d11a7d0f259, 0x216efa489c448437)),
-        ("b-ppo", (0x91077ffd94dbcdda, 0xbf60f5d8d34f4c16, 0x0b28ecb6c21db57a)),
-        ("city-re-ppo", (0x04af33f30a5cf789, 0x10b206c74eac02bd, 0x2b92cd9481ff96f6)),
+        (
+            "a-re-ppo",
+            (0x8e863bddf19fb1fb, 0x322edcc44e5344c6, 0x43bda9a30451dcd9),
+        ),
+        (
+            "a-omi-ppo",
+            (0x24d19077aa49673e, 0x42aab6a2548fab8b, 0x94022d33a84dc418),
+        ),
+        (
+            "a-drpar-ppo",
+            (0x40556de3dd2200ec, 0x4e62c0f1b62f5dbf, 0x0aabc9a5a0ac7a8c),
+        ),
+        (
+            "a-ppo",
+            (0x1ce04ffe7d34913a, 0xdd38cf03b5779825, 0xa3be84aebd9c145b),
+        ),
+        (
+            "b-re-ppo",
+            (0xf026376d52dda46d, 0x5cc390a13cc8e088, 0xda5dbac228b6a25b),
+        ),
+        (
+            "b-omi-ppo",
+            (0x4c1716a89a061453, 0xb0b728ab2dcdd017, 0x9e7d2af3347bd997),
+        ),
+        (
+            "b-drpar-ppo",
+            (0x61e3b586fb000667, 0xc2126d11a7d0f259, 0x216efa489c448437),
+        ),
+        (
+            "b-ppo",
+            (0x91077ffd94dbcdda, 0xbf60f5d8d34f4c16, 0x0b28ecb6c21db57a),
+        ),
+        (
+            "city-re-ppo",
+            (0x04af33f30a5cf789, 0x10b206c74eac02bd, 0x2b92cd9481ff96f6),
+        ),
     ];
     assert_eq!(got.len(), want.len());
     for ((name, h), (wname, w)) in got.iter().zip(want) {

@@ -3,7 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 use reppo_ppo::eval::{eval_episode_seed, evaluate};
-use reppo_ppo::{Method, TrainConfig, Trainer};
+use reppo_ppo::{Learner, Method, TrainConfig};
 use reppo_sim::{ScenarioKind, SimConfig, SimRng, UavEnv};
 
 fn easy_task() -> SimConfig {
@@ -19,7 +19,7 @@ fn random_success(sim: &SimConfig, episodes: usize) -> f64 {
     for k in 0..episodes {
         let mut env = UavEnv::new(sim, eval_episode_seed(7, k as u64));
         loop {
-            let info = env.step([rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]);
+            let info = env.step(&[rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]);
             if info.terminated || info.truncated {
                 wins += (info.outcome == reppo_sim::Outcome::Success) as usize;
                 break;
@@ -33,8 +33,7 @@ fn random_success(sim: &SimConfig, episodes: usize) -> f64 {
 fn ppo_learns_an_easy_arena_in_seconds() {
     let sim = easy_task();
     let random = random_success(&sim, 200);
-    for method in [Method::RePpo, Method::Ppo] {
-        let dir = tempfile::tempdir().unwrap();
+    for method in [Method::RE_PPO, Method::PPO] {
         let cfg = TrainConfig {
             method,
             total_steps: 24_576,
@@ -43,9 +42,19 @@ fn ppo_learns_an_easy_arena_in_seconds() {
             sim: sim.clone(),
             ..TrainConfig::default()
         };
-        let mut t = Trainer::new(cfg, dir.path()).unwrap();
-        t.run(|_| {}).unwrap();
-        let r = evaluate(t.model(), method, &sim, 200, 7, false);
+        let mut t = Learner::new(cfg).unwrap();
+        while !t.finished() {
+            t.update().unwrap();
+        }
+        let r = evaluate(
+            t.model(),
+            method.name(),
+            method.obs_mode(),
+            &sim,
+            200,
+            7,
+            false,
+        );
         eprintln!(
             "{method}: success {:.2} (random policy {:.2})",
             r.success_rate, random

@@ -5,12 +5,15 @@
 //! `reseed(s)` sets the stream to `SimRng::seed_from_u64(derive_seed(s, 0))`, the
 //! stream of env 0 of `reppo_sim::VecEnv::new(cfg, n, s, ..)`; every episode start then
 //! draws its episode seed as `next_u64() >> 1` (below `TRAIN_SEED_LIMIT`, as training
-//! does). Gymnasium's `reset(seed=s)` is `reseed(s)` followed by an episode start.
+//! does), through the same [`Slot`] the learner steps. Gymnasium's `reset(seed=s)` is
+//! `reseed(s)` followed by an episode start.
 
 use pyo3::exceptions::PyValueError;
 use pyo3::PyResult;
-use rand::{RngCore, SeedableRng};
-use reppo_sim::{derive_seed, ObsMode, Outcome, SimConfig, SimRng, StepInfo, UavEnv, Vec2};
+use rand::SeedableRng;
+use reppo_sim::{
+    derive_seed, AutoReset, ObsMode, Outcome, SimConfig, SimRng, Slot, SlotStep, UavEnv, Vec2,
+};
 use reppo_viz::SceneView;
 
 /// What a NaN action component does.
@@ -59,55 +62,54 @@ pub struct InfoVals {
     pub steps: u32,
 }
 
-/// One env with its seed stream.
+/// One env with its seed stream: a [`Slot`], the episode core every reppo loop uses.
 #[derive(Clone, Debug)]
 pub struct EnvCore {
-    /// The world.
-    pub env: UavEnv,
+    /// The world and its stream.
+    pub slot: Slot,
     /// Observation mode.
     pub mode: ObsMode,
-    seeds: Option<SimRng>,
+    seeded: bool,
     /// Positions flown in this episode, when recording for pictures.
     pub path: Option<Vec<Vec2>>,
+    obs: Vec<f32>,
 }
 
 impl EnvCore {
     /// A core for a validated config (the episode is a placeholder until a reset).
     pub fn new(cfg: &SimConfig, mode: ObsMode, record_path: bool) -> Self {
         Self {
-            env: UavEnv::new(cfg, 0),
+            slot: Slot::with_episode(cfg, 0),
             mode,
-            seeds: None,
+            seeded: false,
             path: record_path.then(Vec::new),
+            obs: vec![0.0; cfg.spec(mode).obs_dim()],
         }
+    }
+
+    /// The world.
+    pub fn env(&self) -> &UavEnv {
+        self.slot.env()
     }
 
     /// Whether a seed stream has been set.
     pub fn seeded(&self) -> bool {
-        self.seeds.is_some()
+        self.seeded
     }
 
     /// Restarts the episode-seed stream from `seed`.
     pub fn reseed(&mut self, seed: u64) {
-        self.seeds = Some(SimRng::seed_from_u64(derive_seed(seed, 0)));
+        self.slot.reseed(stream_of(seed));
+        self.seeded = true;
     }
 
     /// Starts the next episode of the stream (or `episode_seed`), returning its info.
     pub fn start(&mut self, episode_seed: Option<u64>) -> InfoVals {
-        let s = match episode_seed {
-            Some(s) => s,
-            None => {
-                self.seeds
-                    .as_mut()
-                    .expect("the stream is seeded before the first episode")
-                    .next_u64()
-                    >> 1
-            }
-        };
-        self.env.reset(s);
+        let s = self.slot.start_next(episode_seed);
+        let start = self.slot.env().pose().pos;
         if let Some(p) = &mut self.path {
             p.clear();
-            p.push(self.env.pose().pos);
+            p.push(start);
         }
         InfoVals {
             outcome: Outcome::Running as u8,
@@ -117,55 +119,80 @@ impl EnvCore {
         }
     }
 
-    /// One step.
-    pub fn step(&mut self, a: [f32; 2]) -> (StepInfo, InfoVals) {
-        let info = self.env.step(a);
+    /// One step (no auto-reset: the Python env resets).
+    pub fn step(&mut self, a: &[f32]) -> (SlotStep, InfoVals) {
+        let mut unused = Vec::new();
+        let st = self
+            .slot
+            .step(a, AutoReset::Never, self.mode, &mut self.obs, &mut unused);
         if let Some(p) = &mut self.path {
-            p.push(self.env.pose().pos);
+            p.push(self.slot.env().pose().pos);
         }
-        let c = info.components;
-        let vals = InfoVals {
-            outcome: info.outcome as u8,
-            comps: [c.avoidance, c.step, c.navigation],
-            episode_seed: self.env.episode_seed(),
-            steps: self.env.steps(),
-        };
-        (info, vals)
+        (st, InfoVals::of(&st))
     }
 
     /// Writes the observation.
     pub fn observe(&self, out: &mut [f32]) {
-        self.env.observe(self.mode, out);
+        self.env().observe(self.mode, out);
     }
 
     /// The top-down picture of the current state, RGB8 rows from the top-left.
     pub fn render(&self, width: u32, height: u32, title: &str) -> PyResult<Vec<u8>> {
-        if width < 64 || height < 64 || width > 4096 || height > 4096 {
-            return Err(PyValueError::new_err(format!(
-                "render size {width}x{height} must be within 64..=4096 pixels per side"
-            )));
-        }
-        let scene = reppo_sim::SceneDesc::of(&self.env);
-        let view = SceneView {
-            uav: Some((self.env.pose(), self.env.hits().to_vec())),
-            path: self.path.clone().unwrap_or_default(),
-            title: title.to_string(),
-            width,
-            height,
-        };
-        reppo_viz::render_scene_rgb(&scene, &view)
-            .map_err(|e| PyValueError::new_err(format!("render failed: {e}")))
+        render(self.env(), self.path.as_deref(), width, height, title)
     }
 }
 
+/// The stream `reseed(s)` gives: that of env 0 of `VecEnv::new(cfg, n, s, ..)`.
+pub fn stream_of(seed: u64) -> SimRng {
+    SimRng::seed_from_u64(derive_seed(seed, 0))
+}
+
+impl InfoVals {
+    /// The info of a step.
+    pub fn of(st: &SlotStep) -> Self {
+        let c = st.components;
+        InfoVals {
+            outcome: st.outcome as u8,
+            comps: [c.avoidance, c.step, c.navigation],
+            episode_seed: st.episode_seed,
+            steps: st.episode_steps,
+        }
+    }
+}
+
+/// The top-down picture of `env` with the flown `path`, RGB8 rows from the top-left.
+pub fn render(
+    env: &UavEnv,
+    path: Option<&[Vec2]>,
+    width: u32,
+    height: u32,
+    title: &str,
+) -> PyResult<Vec<u8>> {
+    if !(64..=4096).contains(&width) || !(64..=4096).contains(&height) {
+        return Err(PyValueError::new_err(format!(
+            "render size {width}x{height} must be within 64..=4096 pixels per side"
+        )));
+    }
+    let scene = reppo_sim::SceneDesc::of(env);
+    let view = SceneView {
+        uav: Some((env.pose(), env.hits().to_vec())),
+        path: path.map(<[Vec2]>::to_vec).unwrap_or_default(),
+        title: title.to_string(),
+        width,
+        height,
+    };
+    reppo_viz::render_scene_rgb(&scene, &view)
+        .map_err(|e| PyValueError::new_err(format!("render failed: {e}")))
+}
+
 /// Checks an action batch for NaN under [`NanAction::Raise`].
-pub fn check_nan(actions: &[f32], policy: NanAction) -> PyResult<()> {
+pub fn check_nan(actions: &[f32], width: usize, policy: NanAction) -> PyResult<()> {
     if policy == NanAction::Raise {
         if let Some(i) = actions.iter().position(|a| a.is_nan()) {
             return Err(PyValueError::new_err(format!(
                 "action of env {} has a NaN component (index {}); nan_action=\"raise\"",
-                i / 2,
-                i % 2
+                i / width,
+                i % width
             )));
         }
     }

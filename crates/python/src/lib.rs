@@ -50,7 +50,7 @@ impl Env {
         let mode = crate::core::obs_mode(obs_mode)?;
         let nan = NanAction::parse(nan_action)?;
         Ok(Self {
-            obs_dim: cfg.obs_dim(),
+            obs_dim: cfg.spec(mode).obs_dim(),
             config_json: serde_json::to_string(&cfg).expect("config serialises"),
             core: EnvCore::new(&cfg, mode, record_path),
             nan,
@@ -102,8 +102,8 @@ impl Env {
         f64,
         u32,
     )> {
-        check_nan(&[a0, a1], self.nan)?;
-        let (info, v) = self.core.step([a0, a1]);
+        check_nan(&[a0, a1], 2, self.nan)?;
+        let (info, v) = self.core.step(&[a0, a1]);
         Ok((
             self.obs(py),
             info.reward as f64,
@@ -151,29 +151,29 @@ impl Env {
     /// Steps taken in the running episode.
     #[getter]
     fn steps(&self) -> u32 {
-        self.core.env.steps()
+        self.core.env().steps()
     }
     /// The running episode's seed.
     #[getter]
     fn episode_seed(&self) -> u64 {
-        self.core.env.episode_seed()
+        self.core.env().episode_seed()
     }
     /// `(x, y, heading, speed)` of the UAV, world units.
     #[getter]
     fn pose(&self) -> (f32, f32, f32, f32) {
-        let p = self.core.env.pose();
+        let p = self.core.env().pose();
         (p.pos.x, p.pos.y, p.heading, p.speed)
     }
     /// `(x, y, heading)` of the episode's start.
     #[getter]
     fn start(&self) -> (f32, f32, f32) {
-        let p = self.core.env.start();
+        let p = self.core.env().start();
         (p.pos.x, p.pos.y, p.heading)
     }
     /// `(x, y)` of the target.
     #[getter]
     fn target(&self) -> (f32, f32) {
-        let t = self.core.env.target();
+        let t = self.core.env().target();
         (t.x, t.y)
     }
 }

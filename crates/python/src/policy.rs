@@ -13,6 +13,7 @@ use std::path::PathBuf;
 pub struct Policy {
     model: ActorCritic<f32>,
     method: Method,
+    obs_mode: ObsMode,
     net_json: String,
     sim_json: String,
     scenario: String,
@@ -23,13 +24,16 @@ impl Policy {
     /// Loads a `.safetensors` checkpoint written by `reppo train`.
     #[new]
     fn new(path: PathBuf) -> PyResult<Self> {
-        let ck = reppo_ppo::checkpoint::load(&path).map_err(PyIOError::new_err)?;
+        let ck =
+            reppo_ppo::checkpoint::load(&path).map_err(|e| PyIOError::new_err(e.to_string()))?;
+        let obs_mode = ck.config.net_spec().obs_mode;
         Ok(Self {
             net_json: serde_json::to_string(ck.model.config()).expect("net config serialises"),
             sim_json: serde_json::to_string(&ck.config.sim).expect("sim config serialises"),
             scenario: ck.config.sim.scenario.name().to_string(),
             model: ck.model,
             method: ck.method,
+            obs_mode,
         })
     }
 
@@ -60,6 +64,11 @@ impl Policy {
             )));
         }
         let obs = obs.as_slice()?.to_vec();
+        if ad == 0 || obs.len() != n * od {
+            return Err(PyValueError::new_err(
+                "obs must be a C-contiguous (n, obs_dim) array",
+            ));
+        }
         let mut h = match &hidden {
             None => vec![0.0f32; n * hs],
             Some(h) => {
@@ -96,7 +105,7 @@ impl Policy {
     /// The observation mode the method was trained with (`relative` or `absolute`).
     #[getter]
     fn obs_mode(&self) -> &'static str {
-        match self.method.obs_mode() {
+        match self.obs_mode {
             ObsMode::Relative => "relative",
             ObsMode::Absolute => "absolute",
         }
@@ -149,7 +158,7 @@ pub fn write_init_checkpoint(
     scenario: &str,
 ) -> PyResult<()> {
     let mut cfg = TrainConfig {
-        method: Method::parse(method).map_err(PyValueError::new_err)?,
+        method: Method::parse(method).map_err(|e| PyValueError::new_err(e.to_string()))?,
         seed,
         ..TrainConfig::default()
     };
@@ -163,5 +172,6 @@ pub fn write_init_checkpoint(
         s = reppo_sim::derive_seed(s, 1);
         *p += ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 0.2;
     }
-    reppo_ppo::checkpoint::save(&path, &cfg, &model, None, None).map_err(PyIOError::new_err)
+    reppo_ppo::checkpoint::save(&path, &cfg, &model, None, None)
+        .map_err(|e| PyIOError::new_err(e.to_string()))
 }

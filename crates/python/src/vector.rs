@@ -1,4 +1,5 @@
-//! N environments stepped natively (the engine of `reppo.UavVectorEnv`).
+//! N environments stepped natively (the engine of `reppo.UavVectorEnv`): a
+//! [`reppo_sim::VecEnv`], the vector env the learner trains on, in either auto-reset mode.
 //!
 //! The core owns its output arrays as NumPy arrays; `step` writes into them in place on
 //! a thread pool with the GIL released, then the Python side reads them (and copies
@@ -14,15 +15,14 @@
 //!   episode's first observation, `final_obs`/`final_*` hold the ended episode's last
 //!   observation and step info, and `flag[i]` marks the envs whose episode ended.
 
-use crate::core::{check_nan, EnvCore, InfoVals, NanAction};
+use crate::core::{check_nan, InfoVals, NanAction};
 use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use reppo_sim::spin_pool::SpinPool;
-use std::sync::Mutex;
+use reppo_sim::{derive_seed, AutoReset, Vec2, VecEnv};
 
 /// The keys of `info`, in the order `UavEnv` writes them.
 const INFO_KEYS: [&str; 7] = [
@@ -35,83 +35,28 @@ const INFO_KEYS: [&str; 7] = [
     "steps",
 ];
 
+/// The info values of each env after the latest call.
 #[derive(Clone, Copy, Debug, Default)]
 struct Out {
-    reward: f32,
-    terminated: bool,
-    truncated: bool,
+    /// NEXT_STEP: reset on this call; SAME_STEP: episode ended on this call.
     flag: bool,
+    /// The `info` of the env's current state.
     info: InfoVals,
+    /// SAME_STEP: the `final_info` of the episode that ended.
     fin: InfoVals,
-}
-
-/// One thread's share of a step: env cores, pending-reset flags, actions, observation
-/// rows, final-observation rows, per-env outputs.
-type ChunkRows<'a> = (
-    (
-        (
-            ((&'a mut [EnvCore], &'a mut [bool]), &'a [f32]),
-            &'a mut [f32],
-        ),
-        &'a mut [f32],
-    ),
-    &'a mut [Out],
-);
-
-fn step_env(
-    core: &mut EnvCore,
-    pending: &mut bool,
-    a: &[f32],
-    obs: &mut [f32],
-    fobs: &mut [f32],
-    out: &mut Out,
-    same_step: bool,
-) {
-    if *pending {
-        // NEXT_STEP: this call resets; the action is ignored.
-        *pending = false;
-        let info = core.start(None);
-        core.observe(obs);
-        *out = Out {
-            flag: true,
-            info,
-            ..Out::default()
-        };
-        return;
-    }
-    let (s, info) = core.step([a[0], a[1]]);
-    let done = s.terminated || s.truncated;
-    *out = Out {
-        reward: s.reward,
-        terminated: s.terminated,
-        truncated: s.truncated,
-        flag: false,
-        info,
-        fin: InfoVals::default(),
-    };
-    if done {
-        if same_step {
-            core.observe(fobs);
-            out.fin = info;
-            out.info = core.start(None);
-            out.flag = true;
-        } else {
-            *pending = true;
-        }
-    }
-    core.observe(obs);
 }
 
 /// N environments with NumPy output buffers (see the module docs).
 #[pyclass(module = "reppo._reppo")]
 pub struct VecCore {
-    cores: Vec<EnvCore>,
-    pending: Vec<bool>,
+    venv: VecEnv,
+    seeded: Vec<bool>,
+    paths: Option<Vec<Vec<Vec2>>>,
     outs: Vec<Out>,
     same_step: bool,
     nan: NanAction,
     obs_dim: usize,
-    pool: Option<SpinPool>,
+    action_dim: usize,
     /// `[n, obs_dim]` float32: current observations.
     #[pyo3(get)]
     obs: Py<PyArray2<f32>>,
@@ -158,8 +103,11 @@ impl VecCore {
         same_step: bool,
         record_path: bool,
     ) -> PyResult<Self> {
-        if num_envs == 0 {
-            return Err(PyValueError::new_err("num_envs must be >= 1"));
+        if num_envs == 0 || num_envs > reppo_sim::MAX_ENVS {
+            return Err(PyValueError::new_err(format!(
+                "num_envs must be in 1..={}, got {num_envs}",
+                reppo_sim::MAX_ENVS
+            )));
         }
         if threads == 0 || threads > 1024 {
             return Err(PyValueError::new_err("threads must be in 1..=1024"));
@@ -168,18 +116,25 @@ impl VecCore {
         let mode = crate::core::obs_mode(obs_mode)?;
         let nan = NanAction::parse(nan_action)?;
         let n = num_envs;
-        let d = cfg.obs_dim();
-        // The caller steps one chunk and `threads - 1` spinning workers the others
-        // (see reppo_sim::spin_pool: rayon's hand-off costs more than a step here).
-        let pool = (threads > 1).then(|| SpinPool::new(threads - 1, "reppo-py"));
+        let spec = cfg.spec(mode);
+        let d = spec.obs_dim();
+        let autoreset = if same_step {
+            AutoReset::SameStep
+        } else {
+            AutoReset::NextStep
+        };
+        let venv = VecEnv::new(&cfg, n, 0, mode, threads)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .with_autoreset(autoreset);
         Ok(Self {
-            cores: vec![EnvCore::new(&cfg, mode, record_path); n],
-            pending: vec![false; n],
+            venv,
+            seeded: vec![false; n],
+            paths: record_path.then(|| vec![Vec::new(); n]),
             outs: vec![Out::default(); n],
             same_step,
             nan,
             obs_dim: d,
-            pool,
+            action_dim: spec.action_dim,
             obs: PyArray2::zeros(py, [n, d], false).unbind(),
             final_obs: PyArray2::zeros(py, [n, d], false).unbind(),
             reward: PyArray1::zeros(py, n, false).unbind(),
@@ -201,7 +156,7 @@ impl VecCore {
     /// Number of envs.
     #[getter]
     fn num_envs(&self) -> usize {
-        self.cores.len()
+        self.venv.len()
     }
     /// Numbers per observation.
     #[getter]
@@ -211,47 +166,52 @@ impl VecCore {
     /// Threads used for stepping.
     #[getter]
     fn threads(&self) -> usize {
-        self.pool.as_ref().map_or(1, SpinPool::threads)
+        self.venv.threads()
     }
     /// Whether each env's seed stream is set.
     fn seeded(&self) -> Vec<bool> {
-        self.cores.iter().map(|c| c.seeded()).collect()
+        self.seeded.clone()
     }
 
     /// Resets every env: env `i` is reseeded from `seeds[i]` when that is not None
     /// (every env must have been seeded once), then starts its stream's next episode.
     /// Writes `obs`; `infos()` then gives the reset infos.
     fn reset(&mut self, py: Python<'_>, seeds: Vec<Option<u64>>) -> PyResult<()> {
-        let n = self.cores.len();
+        let n = self.venv.len();
         if seeds.len() != n {
             return Err(PyValueError::new_err(format!(
                 "reset needs {n} seeds, got {}",
                 seeds.len()
             )));
         }
-        for (c, s) in self.cores.iter_mut().zip(&seeds) {
-            match s {
-                Some(s) => c.reseed(*s),
-                None if !c.seeded() => {
-                    return Err(PyValueError::new_err(
-                        "every env needs a seed at its first reset",
-                    ))
-                }
-                None => {}
+        if (0..n).any(|i| seeds[i].is_none() && !self.seeded[i]) {
+            return Err(PyValueError::new_err(
+                "every env needs a seed at its first reset",
+            ));
+        }
+        for (i, s) in seeds.iter().enumerate() {
+            if let Some(s) = s {
+                self.venv.reseed(i, derive_seed(*s, 0));
+                self.seeded[i] = true;
             }
         }
-        let d = self.obs_dim;
-        let mut obs = rw!(py, self.obs);
-        let obs = obs.as_slice_mut()?;
-        for (i, c) in self.cores.iter_mut().enumerate() {
-            let info = c.start(None);
-            c.observe(&mut obs[i * d..(i + 1) * d]);
+        for i in 0..n {
+            let seed = self.venv.start_next(i);
             self.outs[i] = Out {
-                info,
+                info: InfoVals {
+                    episode_seed: seed,
+                    ..InfoVals::default()
+                },
                 ..Out::default()
             };
+            if let Some(p) = &mut self.paths {
+                p[i].clear();
+                p[i].push(self.venv.env(i).pose().pos);
+            }
         }
-        self.pending.iter_mut().for_each(|p| *p = false);
+        rw!(py, self.obs)
+            .as_slice_mut()?
+            .copy_from_slice(self.venv.obs());
         for a in [&self.terminated, &self.truncated, &self.flag] {
             a.bind(py).readwrite().as_slice_mut()?.fill(false);
         }
@@ -259,67 +219,26 @@ impl VecCore {
         Ok(())
     }
 
-    /// Steps every env with `actions` (`[n, 2]` float32, C-contiguous), GIL released.
-    /// Returns whether any episode ended under SAME_STEP (then `final_obs_objects` and
-    /// `infos(final_info=True)` describe them).
+    /// Steps every env with `actions` (`[n, action_dim]` float32, C-contiguous), GIL
+    /// released. Returns whether any episode ended under SAME_STEP (then
+    /// `final_obs_objects` and `infos(final_info=True)` describe them).
     fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<bool> {
-        let n = self.cores.len();
-        let d = self.obs_dim;
-        if actions.shape() != [n, 2] {
+        let (n, d, a) = (self.venv.len(), self.obs_dim, self.action_dim);
+        if actions.shape() != [n, a] {
             return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n}, 2), got {:?}",
+                "actions must have shape ({n}, {a}), got {:?}",
                 actions.shape()
             )));
         }
         let acts = actions.as_slice()?;
-        check_nan(acts, self.nan)?;
-        let mut obs_g = rw!(py, self.obs);
+        check_nan(acts, a, self.nan)?;
+        let venv = &mut self.venv;
+        py.detach(|| venv.step(acts));
+        rw!(py, self.obs)
+            .as_slice_mut()?
+            .copy_from_slice(self.venv.obs());
         let mut fobs_g = rw!(py, self.final_obs);
-        let obs = obs_g.as_slice_mut()?;
         let fobs = fobs_g.as_slice_mut()?;
-        let same = self.same_step;
-        let cores = &mut self.cores;
-        let pending = &mut self.pending;
-        let outs = &mut self.outs;
-        let pool = &self.pool;
-        py.detach(|| {
-            // One chunk per thread (the whole batch without a pool); each env touches only
-            // its own rows, so the split does not change results.
-            let chunk = n
-                .div_ceil(pool.as_ref().map_or(1, SpinPool::threads))
-                .max(1);
-            let parts: Vec<Mutex<Option<ChunkRows<'_>>>> = cores
-                .chunks_mut(chunk)
-                .zip(pending.chunks_mut(chunk))
-                .zip(acts.chunks(2 * chunk))
-                .zip(obs.chunks_mut(chunk * d))
-                .zip(fobs.chunks_mut(chunk * d))
-                .zip(outs.chunks_mut(chunk))
-                .map(|w| Mutex::new(Some(w)))
-                .collect();
-            let run = |k: usize| {
-                let Some((((((c, p), a), o), f), u)) =
-                    parts.get(k).and_then(|m| m.lock().ok()?.take())
-                else {
-                    return;
-                };
-                for i in 0..c.len() {
-                    step_env(
-                        &mut c[i],
-                        &mut p[i],
-                        &a[2 * i..2 * i + 2],
-                        &mut o[i * d..(i + 1) * d],
-                        &mut f[i * d..(i + 1) * d],
-                        &mut u[i],
-                        same,
-                    );
-                }
-            };
-            match pool {
-                None => run(0),
-                Some(pool) => pool.run(&run),
-            }
-        });
         let mut rew = rw!(py, self.reward);
         let mut term = rw!(py, self.terminated);
         let mut trunc = rw!(py, self.truncated);
@@ -331,12 +250,39 @@ impl VecCore {
             flag.as_slice_mut()?,
         );
         let mut any_final = false;
-        for (i, u) in self.outs.iter().enumerate() {
-            rew[i] = u.reward as f64;
-            term[i] = u.terminated;
-            trunc[i] = u.truncated;
-            flag[i] = u.flag;
-            any_final |= same && u.flag;
+        for (i, st) in self.venv.steps().iter().enumerate() {
+            rew[i] = st.reward as f64;
+            term[i] = st.terminated;
+            trunc[i] = st.truncated;
+            let info = InfoVals::of(st);
+            let out = if self.same_step && st.reset {
+                // The ending step started the next episode: its reset info is current.
+                fobs[i * d..(i + 1) * d]
+                    .copy_from_slice(&self.venv.final_obs()[i * d..(i + 1) * d]);
+                any_final = true;
+                Out {
+                    flag: true,
+                    info: InfoVals {
+                        episode_seed: self.venv.env(i).episode_seed(),
+                        ..InfoVals::default()
+                    },
+                    fin: info,
+                }
+            } else {
+                Out {
+                    flag: st.reset,
+                    info,
+                    fin: InfoVals::default(),
+                }
+            };
+            self.outs[i] = out;
+            if let Some(p) = &mut self.paths {
+                if st.reset {
+                    p[i].clear();
+                }
+                p[i].push(self.venv.env(i).pose().pos);
+            }
+            flag[i] = out.flag;
         }
         Ok(any_final)
     }
@@ -430,19 +376,20 @@ impl VecCore {
         height: u32,
         title: &str,
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        let c = self
-            .cores
-            .get(i)
-            .ok_or_else(|| PyIndexError::new_err(format!("env {i} out of range")))?;
-        let buf = py.detach(|| c.render(width, height, title))?;
+        if i >= self.venv.len() {
+            return Err(PyIndexError::new_err(format!("env {i} out of range")));
+        }
+        let env = self.venv.env(i);
+        let path = self.paths.as_ref().map(|p| p[i].as_slice());
+        let buf = py.detach(|| crate::core::render(env, path, width, height, title))?;
         PyArray1::from_vec(py, buf).reshape([height as usize, width as usize, 3])
     }
 
     /// Seed of env `i`'s running episode.
     fn episode_seed(&self, i: usize) -> PyResult<u64> {
-        self.cores
-            .get(i)
-            .map(|c| c.env.episode_seed())
-            .ok_or_else(|| PyIndexError::new_err(format!("env {i} out of range")))
+        if i >= self.venv.len() {
+            return Err(PyIndexError::new_err(format!("env {i} out of range")));
+        }
+        Ok(self.venv.env(i).episode_seed())
     }
 }

@@ -63,7 +63,7 @@ def test_results_do_not_depend_on_threads():
     outs = []
     for threads in (1, 2, 3):
         env = reppo.UavVectorEnv(7, "city", threads=threads, **KW)
-        assert env.threads == threads
+        assert 1 <= env.threads <= threads  # never more than the cores
         rng = np.random.default_rng(2)
         obs, _ = env.reset(seed=3)
         acc = [obs]

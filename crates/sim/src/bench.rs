@@ -39,10 +39,10 @@ pub fn bench_env(
     threads: usize,
     seconds: f64,
     seed: u64,
-) -> EnvBench {
-    let mut v = VecEnv::new(cfg, envs, seed, ObsMode::Relative, threads);
+) -> Result<EnvBench, crate::VecEnvError> {
+    let mut v = VecEnv::new(cfg, envs, seed, ObsMode::Relative, threads)?;
     let mut rng = SimRng::seed_from_u64(seed ^ 0xbe7c);
-    let mut actions = vec![0.0f32; 2 * envs];
+    let mut actions = vec![0.0f32; v.spec().action_dim * envs];
     let mut draw = |a: &mut [f32]| a.iter_mut().for_each(|x| *x = uniform(&mut rng, -1.0, 1.0));
     for _ in 0..200 {
         draw(&mut actions);
@@ -58,7 +58,7 @@ pub fn bench_env(
             for i in 0..envs {
                 if v.done(i) {
                     episodes += 1;
-                    len_sum += v.episode_length()[i] as u64;
+                    len_sum += v.steps()[i].episode_steps as u64;
                 }
             }
         }
@@ -66,7 +66,7 @@ pub fn bench_env(
     }
     let secs = t0.elapsed().as_secs_f64();
     let steps = vsteps * envs as u64;
-    EnvBench {
+    Ok(EnvBench {
         scenario: cfg.scenario.name().into(),
         envs,
         threads: v.threads(),
@@ -79,7 +79,7 @@ pub fn bench_env(
         } else {
             0.0
         },
-    }
+    })
 }
 
 /// Cost of the primitive queries, nanoseconds per call, for the cost-floor estimate.
@@ -113,7 +113,7 @@ pub fn sensor_load(cfg: &SimConfig, steps: usize, seed: u64) -> SensorLoad {
     let mut total = 0usize;
     for _ in 0..steps {
         let a = [uniform(&mut rng, -1.0, 1.0), uniform(&mut rng, -1.0, 1.0)];
-        if env.step(a).outcome != Outcome::Running {
+        if env.step(&a).outcome != Outcome::Running {
             env.reset(seeds.random());
         }
         total += env.shapes_in_reach();

@@ -366,6 +366,13 @@ pub struct ConfigError {
 }
 
 impl ConfigError {
+    /// The same error with its field placed inside section `prefix` (`sim` makes
+    /// `sensor.rays` into `sim.sensor.rays`).
+    pub fn within(mut self, prefix: &str) -> Self {
+        self.field = format!("{prefix}.{}", self.field);
+        self
+    }
+
     /// A new error for `field` holding `value`.
     pub fn new(field: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
         Self {
@@ -444,9 +451,15 @@ impl SimConfig {
         0.5 * self.world_size()
     }
 
-    /// Number of numbers in an observation: 4 per ray plus the 4 state values.
-    pub fn obs_dim(&self) -> usize {
-        4 * self.sensor.rays as usize + 4
+    /// The observation and action contract of this world when observed in `mode`.
+    pub fn spec(&self, mode: crate::env::ObsMode) -> crate::spec::EnvSpec {
+        crate::spec::EnvSpec {
+            rays: self.sensor.rays as usize,
+            ray_features: crate::spec::RAY_FEATURES,
+            state_dim: crate::spec::PLANAR_STATE_DIM,
+            action_dim: crate::spec::PLANAR_ACTION_DIM,
+            obs_mode: mode,
+        }
     }
 
     /// Checks every value, naming the first invalid field. Also checks that the

@@ -6,16 +6,18 @@ use crate::geometry::{cast_arena_walls, cast_circle, wrap_angle, PreparedShape, 
 use crate::layout::Layout;
 use crate::rng::{derive_seed, uniform, SimRng};
 use crate::sensor::{HitKind, RayHit, RaySensor};
+use crate::spec::{EnvSpec, PLANAR_ACTION_DIM, PLANAR_STATE_DIM, RAY_FEATURES};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::f32::consts::PI;
 
 /// How an episode stands after a step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[repr(u8)]
 pub enum Outcome {
     /// Still flying.
+    #[default]
     Running = 0,
     /// Reached the target (terminal).
     Success = 1,
@@ -34,6 +36,17 @@ impl Outcome {
             Outcome::Collision => "collision",
             Outcome::Timeout => "timeout",
         }
+    }
+    /// The outcome of a [`Outcome::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        [
+            Outcome::Running,
+            Outcome::Success,
+            Outcome::Collision,
+            Outcome::Timeout,
+        ]
+        .into_iter()
+        .find(|o| o.name() == name)
     }
 }
 
@@ -83,7 +96,7 @@ pub struct StepInfo {
 }
 
 /// Which state part the observation carries (eq. 6 or DRPAR's eqs. 19-20).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ObsMode {
     /// `(x, y, v, theta)` in world coordinates (eq. 6).
@@ -217,7 +230,16 @@ impl UavEnv {
     /// collision and arrival along the whole swept segment, senses, and scores the step.
     /// Calling it after the episode ended is allowed and keeps scoring the final pose;
     /// callers normally reset first.
-    pub fn step(&mut self, action: [f32; 2]) -> StepInfo {
+    ///
+    /// # Panics
+    /// If `action` does not hold [`PLANAR_ACTION_DIM`] numbers (a caller's bug: the
+    /// vector env and the learner check widths against [`UavEnv::spec`] up front).
+    pub fn step(&mut self, action: &[f32]) -> StepInfo {
+        assert_eq!(
+            action.len(),
+            PLANAR_ACTION_DIM,
+            "UavEnv::step takes {PLANAR_ACTION_DIM} action numbers"
+        );
         let a0 = clip_action(action[0]);
         let a1 = clip_action(action[1]);
         let eta = 0.5 * (a0 + 1.0);
@@ -300,16 +322,29 @@ impl UavEnv {
         }
     }
 
+    /// The observation and action contract of this world in `mode`.
+    pub fn spec(&self, mode: ObsMode) -> EnvSpec {
+        self.cfg.spec(mode)
+    }
+
     /// Writes the observation (eq. 6, or DRPAR's relative state) into `out`, which holds
-    /// [`SimConfig::obs_dim`] numbers:
+    /// exactly [`EnvSpec::obs_dim`] numbers:
     ///
     /// * `out[4k..4k+4]` for ray `k` (see [`RaySensor`] for the order): eq. 2's
     ///   `(void, obstacle, target, d)` with `d` the distance over the ray length;
     /// * `out[4n..4n+4]`: `(x / H, y / H, v / C, theta / pi)` with `H` half the world's
     ///   side and `C` the top speed; in [`ObsMode::Relative`] `x, y, theta` are replaced
     ///   by `x - x0`, `y - y0`, `wrap(theta - theta0)` of the episode's start.
+    ///
+    /// # Panics
+    /// If `out` is not [`EnvSpec::obs_dim`] long.
     pub fn observe(&self, mode: ObsMode, out: &mut [f32]) {
         let n = self.hits.len();
+        assert_eq!(
+            out.len(),
+            RAY_FEATURES * n + PLANAR_STATE_DIM,
+            "UavEnv::observe writes one whole observation"
+        );
         self.sensor.encode(&self.hits, &mut out[..4 * n]);
         let h = self.layout.half_size;
         let p = self.pose;
@@ -413,13 +448,13 @@ mod tests {
             Vec2::new(15.0, 15.0),
         );
         // Full speed, full left turn (+60 degrees): moves 2.8 m along 60 degrees.
-        env.step([1.0, 1.0]);
+        env.step(&[1.0, 1.0]);
         let p = env.pose();
         assert!((p.heading - PI / 3.0).abs() < 1e-6);
         assert!((p.speed - 2.8).abs() < 1e-6);
         assert!((p.pos.x - 1.4).abs() < 1e-5 && (p.pos.y - 2.8 * (PI / 3.0).sin()).abs() < 1e-5);
         // Hover: a0 = -1 gives speed 0; out-of-range actions are clipped.
-        env.step([-5.0, 0.0]);
+        env.step(&[-5.0, 0.0]);
         assert_eq!(env.pose().speed, 0.0);
         assert!((env.pose().pos.x - 1.4).abs() < 1e-5);
     }
@@ -437,7 +472,7 @@ mod tests {
             },
             Vec2::new(-15.0, -15.0),
         );
-        let info = env.step([1.0, 0.0]); // moves 2.8 m to x = 19.2
+        let info = env.step(&[1.0, 0.0]); // moves 2.8 m to x = 19.2
         assert_eq!(info.outcome, Outcome::Running);
         let d = 20.0 - 0.5 - 19.2; // 0.3 m
         assert!(
@@ -449,7 +484,7 @@ mod tests {
         assert_eq!(info.components.navigation, 0.0);
         assert!((info.reward - (d - 1.0 - 0.001)).abs() < 1e-5);
         // Next full-speed step hits the wall: collision, -lambda1 * L.
-        let info = env.step([1.0, 0.0]);
+        let info = env.step(&[1.0, 0.0]);
         assert_eq!(info.outcome, Outcome::Collision);
         assert!(info.terminated && !info.truncated);
         assert_eq!(info.components.avoidance, -1.0);
@@ -472,7 +507,7 @@ mod tests {
             Vec2::new(3.5, 0.0),
         );
         // Reach = 0.3 + 0.5 + 0.1 = 0.9; passes through the target disc within 2.8 m.
-        let info = env.step([1.0, 0.0]);
+        let info = env.step(&[1.0, 0.0]);
         assert_eq!(info.outcome, Outcome::Success);
         assert!(info.terminated);
         assert_eq!(info.components.navigation, 1.0);
@@ -499,7 +534,7 @@ mod tests {
                 },
                 Vec2::new(-15.0, 0.0),
             );
-            let info = env.step([0.0, 0.0]);
+            let info = env.step(&[0.0, 0.0]);
             assert_eq!(info.outcome, Outcome::Running);
             assert_eq!(info.components.avoidance < 0.0, a, "{set:?}");
             assert_eq!(info.components.step == -0.001, s, "{set:?}");
@@ -512,7 +547,7 @@ mod tests {
                 },
                 Vec2::new(2.0, 0.0),
             );
-            let info = env.step([1.0, 0.0]);
+            let info = env.step(&[1.0, 0.0]);
             assert_eq!(info.outcome, Outcome::Success);
             assert_eq!(info.components.navigation == 1.0, n, "{set:?}");
             assert!((info.reward - info.components.total()).abs() < 1e-9);
@@ -523,7 +558,7 @@ mod tests {
     fn truncates_at_exactly_max_steps() {
         let mut env = env_a();
         for i in 1..=1000 {
-            let info = env.step([-1.0, 0.0]); // hover forever
+            let info = env.step(&[-1.0, 0.0]); // hover forever
             assert_eq!(info.truncated, i == 1000, "step {i}");
             assert!(!info.terminated);
             if i == 1000 {
@@ -547,7 +582,7 @@ mod tests {
         let mut abs = vec![0.0; 64];
         env.observe(ObsMode::Relative, &mut rel);
         assert_eq!(&rel[60..], &[0.0, 0.0, 0.0, 0.0]);
-        env.step([0.0, 0.5]); // turn +30 deg (wraps past pi), 1.4 m
+        env.step(&[0.0, 0.5]); // turn +30 deg (wraps past pi), 1.4 m
         env.observe(ObsMode::Relative, &mut rel);
         env.observe(ObsMode::Absolute, &mut abs);
         let p = env.pose();
@@ -563,7 +598,7 @@ mod tests {
     fn regression_nan_action_is_treated_as_zero() {
         let mut env = env_a();
         let p0 = env.pose();
-        env.step([f32::NAN, f32::NAN]);
+        env.step(&[f32::NAN, f32::NAN]);
         let p = env.pose();
         assert!(p.pos.x.is_finite() && p.heading.is_finite());
         assert!((p.speed - 1.4).abs() < 1e-6 && (p.heading - p0.heading).abs() < 1e-6);

@@ -15,19 +15,23 @@
 pub mod bench;
 pub mod config;
 pub mod env;
+pub mod episode;
 pub mod geometry;
 pub mod layout;
 pub mod rng;
 pub mod sensor;
-pub mod spin_pool;
+pub mod spec;
 pub mod trace;
 pub mod vec_env;
 
 pub use config::{ConfigError, RewardSet, ScenarioKind, SimConfig};
 pub use env::{clip_action, ObsMode, Outcome, Pose, RewardComponents, StepInfo, UavEnv};
+pub use episode::{AutoReset, Slot, SlotSnapshot, SlotStep, TRAIN_SEED_LIMIT};
 pub use geometry::{Shape, Vec2};
 pub use layout::{Layout, LayoutError};
+pub use reppo_pool::{available_cores, Pool};
 pub use rng::{derive_seed, SimRng};
 pub use sensor::{HitKind, RayHit, RaySensor};
+pub use spec::{EnvSpec, SpecMismatch};
 pub use trace::{SceneDesc, Trace};
-pub use vec_env::{VecEnv, VecEnvSnapshot, TRAIN_SEED_LIMIT};
+pub use vec_env::{VecEnv, VecEnvError, VecEnvSnapshot, MAX_ENVS};

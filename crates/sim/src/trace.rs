@@ -39,6 +39,7 @@
 
 use crate::config::{ScenarioKind, SimConfig};
 use crate::env::{ObsMode, Outcome, Pose, RewardComponents, UavEnv};
+use crate::episode::{AutoReset, Slot};
 use crate::geometry::{Shape, Vec2};
 use crate::sensor::RayHit;
 use serde::{Deserialize, Serialize};
@@ -155,7 +156,7 @@ pub struct StepRecord {
     /// 1-based step index.
     pub t: u32,
     /// Action as the policy gave it (the world clips it to `[-1, 1]`).
-    pub action: [f32; 2],
+    pub action: Vec<f32>,
     /// Pose after the step.
     pub pose: Pose,
     /// Ray readings after the step.
@@ -210,41 +211,41 @@ pub struct Trace {
 }
 
 impl Trace {
-    /// Flies the episode of `episode_seed` with `policy` (called with the observation in
-    /// `mode`, returning an action) until it ends, recording every step.
+    /// Flies the episode of `episode_seed` with `policy` (called with the world and the
+    /// observation in `mode`, returning an action) until it ends, recording every step.
     pub fn record(
         cfg: &SimConfig,
         episode_seed: u64,
         policy_name: &str,
         mode: ObsMode,
-        mut policy: impl FnMut(&[f32]) -> [f32; 2],
+        mut policy: impl FnMut(&UavEnv, &[f32]) -> Vec<f32>,
     ) -> Trace {
-        let mut env = UavEnv::new(cfg, episode_seed);
-        let d = cfg.obs_dim();
-        let n = env.sensor().rays();
+        let mut slot = Slot::with_episode(cfg, episode_seed);
+        let spec = cfg.spec(ObsMode::Absolute);
+        let (d, ray_dim) = (spec.obs_dim(), spec.ray_dim());
         let mut obs = vec![0.0; d];
         let mut abs_obs = vec![0.0; d];
-        env.observe(ObsMode::Absolute, &mut abs_obs);
+        let mut unused = vec![0.0; d];
+        slot.env().observe(ObsMode::Absolute, &mut abs_obs);
         let initial = Snapshot {
-            pose: env.pose(),
-            hits: env.hits().to_vec(),
+            pose: slot.env().pose(),
+            hits: slot.env().hits().to_vec(),
             obs: abs_obs.clone(),
         };
-        let scene = SceneDesc::of(&env);
+        let scene = SceneDesc::of(slot.env());
+        slot.env().observe(mode, &mut obs);
         let mut steps = Vec::new();
-        let mut ret = 0.0;
         loop {
-            env.observe(mode, &mut obs);
-            let action = policy(&obs);
-            let info = env.step(action);
-            ret += info.reward;
+            let action = policy(slot.env(), &obs);
+            let info = slot.step(&action, AutoReset::Never, mode, &mut obs, &mut unused);
+            let env = slot.env();
             env.observe(ObsMode::Absolute, &mut abs_obs);
             steps.push(StepRecord {
                 t: env.steps(),
                 action,
                 pose: env.pose(),
                 hits: env.hits().to_vec(),
-                rays: abs_obs[..4 * n].to_vec(),
+                rays: abs_obs[..ray_dim].to_vec(),
                 obs: abs_obs.clone(),
                 reward: info.reward,
                 components: info.components,
@@ -252,7 +253,7 @@ impl Trace {
                 truncated: info.truncated,
                 outcome: info.outcome,
             });
-            if info.terminated || info.truncated {
+            if info.ended() {
                 return Trace {
                     schema: TRACE_SCHEMA.into(),
                     config: cfg.clone(),
@@ -263,7 +264,7 @@ impl Trace {
                     summary: TraceSummary {
                         outcome: info.outcome,
                         length: env.steps(),
-                        ret,
+                        ret: info.episode_return,
                     },
                     steps,
                 };

@@ -26,7 +26,7 @@ fn no_tunnelling_at_top_speed() {
         while done_here < total {
             let p0 = env.pose().pos;
             let target = env.target();
-            let info = env.step([1.0, rng.random_range(-1.0..1.0)]);
+            let info = env.step(&[1.0, rng.random_range(-1.0..1.0)]);
             let p1 = env.pose().pos;
             steps += 1;
             done_here += 1;
@@ -82,7 +82,7 @@ fn regression_step_through_target_is_arrival() {
         Vec2::new(1.4, 0.0),
     );
     // Start inside the reach? No: reach 0.9 < 1.4.
-    assert_eq!(env.step([1.0, 0.0]).outcome, Outcome::Success);
+    assert_eq!(env.step(&[1.0, 0.0]).outcome, Outcome::Success);
 }
 
 /// Full-speed steps at a pillar collide instead of passing through it.
@@ -111,7 +111,7 @@ fn regression_pillar_corner_is_not_skipped() {
         );
         let mut out = Outcome::Running;
         for _ in 0..3 {
-            out = env.step([1.0, 0.0]).outcome;
+            out = env.step(&[1.0, 0.0]).outcome;
             if out != Outcome::Running {
                 break;
             }
@@ -184,8 +184,8 @@ fn fixed_layout_seed_keeps_the_layout_and_varies_spawns() {
 fn golden_seeded_episode_b() {
     let cfg = SimConfig::for_scenario(ScenarioKind::B);
     let mut rng = SimRng::seed_from_u64(42);
-    let trace = Trace::record(&cfg, 7, "random", ObsMode::Relative, |_| {
-        [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
+    let trace = Trace::record(&cfg, 7, "random", ObsMode::Relative, |_, _| {
+        vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
     });
     let last = trace.steps.last().unwrap();
     let checksum: f64 = trace

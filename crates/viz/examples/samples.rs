@@ -5,16 +5,16 @@ use reppo_sim::{ObsMode, ScenarioKind, SceneDesc, SimConfig, Trace, UavEnv};
 use reppo_viz::*;
 use std::path::PathBuf;
 
-fn policy(seed: u64) -> impl FnMut(&[f32]) -> [f32; 2] {
+fn policy(seed: u64) -> impl FnMut(&reppo_sim::UavEnv, &[f32]) -> Vec<f32> {
     let mut s = seed ^ 0x9e37_79b9_7f4a_7c15;
-    move |_| {
+    move |_, _| {
         let mut next = || {
             s = s
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
         };
-        [next().abs(), 0.4 * next()]
+        vec![next().abs(), 0.4 * next()]
     }
 }
 

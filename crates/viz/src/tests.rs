@@ -11,18 +11,18 @@ fn env(kind: ScenarioKind, seed: u64) -> UavEnv {
 }
 
 /// A deterministic pseudo-random policy (the viz crate has no rand dependency).
-fn random_policy(seed: u64) -> impl FnMut(&[f32]) -> [f32; 2] {
+fn random_policy(seed: u64) -> impl FnMut(&UavEnv, &[f32]) -> Vec<f32> {
     let mut s = seed
         .wrapping_mul(6364136223846793005)
         .wrapping_add(1442695040888963407);
-    move |_| {
+    move |_, _| {
         let mut next = || {
             s = s
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
         };
-        [next(), 0.5 * next()]
+        vec![next(), 0.5 * next()]
     }
 }
 

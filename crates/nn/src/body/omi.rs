@@ -1,0 +1,369 @@
+//! The OMI body (paper section 3.2, Table 1): the ray readings through a perception MLP,
+//! the state through a state MLP (ReLU after every layer of both), the two feature
+//! vectors concatenated (perception first) and fed to a GRU whose state is the feature.
+//!
+//! Tensors: `perception.{0,2,..}`, `state.{0,2,..}` (PyTorch `nn.Sequential` indices),
+//! `gru.weight_ih_l0` `[3H, P + S]`, `gru.weight_hh_l0` `[3H, H]`, `gru.bias_ih_l0`,
+//! `gru.bias_hh_l0` (`nn.GRU`'s names and gate order `r, z, n`).
+
+use super::{
+    check_widths, parse_options, AnyBody, Body, BodyCache, BodyConfig, BodyEntry, BodyInput,
+    BodyOptions, BodyPlan,
+};
+use crate::activation::Activation;
+use crate::gru::GruCell;
+use crate::init::orthogonal;
+use crate::mlp::{fit, Mlp, MlpCache};
+use crate::params::LayoutBuilder;
+use crate::real::Real;
+use crate::NetError;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+/// Options of `kind = "omi"`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OmiOptions {
+    /// Perception MLP widths (paper: 60 -> 128 -> 64).
+    pub perception: Vec<usize>,
+    /// State MLP widths (paper: 4 -> 128 -> 64).
+    pub state: Vec<usize>,
+    /// GRU hidden size (paper: 128).
+    pub gru: usize,
+}
+
+impl Default for OmiOptions {
+    fn default() -> Self {
+        Self {
+            perception: vec![128, 64],
+            state: vec![128, 64],
+            gru: 128,
+        }
+    }
+}
+
+impl OmiOptions {
+    /// As a [`BodyConfig`].
+    pub fn to_config(&self) -> BodyConfig {
+        let Ok(serde_json::Value::Object(options)) = serde_json::to_value(self) else {
+            unreachable!("options serialise to a map")
+        };
+        BodyConfig {
+            kind: "omi".into(),
+            options,
+        }
+    }
+}
+
+/// The registry entry.
+pub static ENTRY: BodyEntry = BodyEntry {
+    kind: "omi",
+    summary: "OMI: perception MLP on the rays, state MLP on the state, GRU over both (the paper's)",
+    build,
+    example: || {
+        OmiOptions {
+            perception: vec![6, 4],
+            state: vec![5, 3],
+            gru: 4,
+        }
+        .to_config()
+        .options
+    },
+};
+
+fn build(
+    options: &BodyOptions,
+    input: BodyInput,
+    lb: &mut LayoutBuilder,
+) -> Result<Box<dyn AnyBody>, NetError> {
+    let o: OmiOptions = parse_options("omi", options)?;
+    check_widths("omi", "perception", &o.perception, false)?;
+    check_widths("omi", "state", &o.state, false)?;
+    check_widths("omi", "gru", &[o.gru], false)?;
+    if input.ray_dim == 0 || input.state_dim == 0 {
+        return Err(NetError::BodyOptions {
+            kind: "omi".into(),
+            reason: "needs ray readings and a state (ray_dim > 0 and state_dim > 0)".into(),
+        });
+    }
+    let relu = |n: usize| vec![Activation::Relu; n];
+    let perception = Mlp::push(
+        lb,
+        "perception",
+        input.ray_dim,
+        &o.perception,
+        &relu(o.perception.len()),
+    );
+    let state = Mlp::push(lb, "state", input.state_dim, &o.state, &relu(o.state.len()));
+    let (h, gru_in) = (o.gru, perception.out_dim() + state.out_dim());
+    let gru = GruCell {
+        input: gru_in,
+        hidden: h,
+        w_ih: lb.push("gru.weight_ih_l0", &[3 * h, gru_in]),
+        w_hh: lb.push("gru.weight_hh_l0", &[3 * h, h]),
+        b_ih: lb.push("gru.bias_ih_l0", &[3 * h]),
+        b_hh: lb.push("gru.bias_hh_l0", &[3 * h]),
+    };
+    Ok(Box::new(Omi {
+        ray_dim: input.ray_dim,
+        perception,
+        state,
+        gru,
+    }))
+}
+
+/// The OMI body's plan.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Omi {
+    ray_dim: usize,
+    perception: Mlp,
+    state: Mlp,
+    gru: GruCell,
+}
+
+/// Buffers of the OMI body.
+#[derive(Debug, Default)]
+struct OmiCache<T> {
+    t: usize,
+    b: usize,
+    rays: Vec<T>,
+    state_in: Vec<T>,
+    perception: MlpCache<T>,
+    state: MlpCache<T>,
+    /// Concatenated MLP features, the GRU input `[rows, P + S]`.
+    feat: Vec<T>,
+    /// GRU input projections `[rows, 3H]`.
+    gi: Vec<T>,
+    /// GRU recurrent projections per step `[rows, 3H]`.
+    gh: Vec<T>,
+    /// GRU gates `[r|z|n]` per step `[rows, 3H]`.
+    gates: Vec<T>,
+    /// State entering each step (after reset masking) `[rows, H]`.
+    h_prev: Vec<T>,
+    /// GRU outputs `[rows, H]`: the features.
+    hs: Vec<T>,
+    starts: Vec<T>,
+    d_feat: Vec<T>,
+    d_perception: Vec<T>,
+    d_state: Vec<T>,
+    dgi: Vec<T>,
+    dgh: Vec<T>,
+    dh: Vec<T>,
+    dh_prev: Vec<T>,
+}
+
+impl Omi {
+    /// Splits `n` observations, runs both MLPs and concatenates (perception first) into
+    /// `c.feat` (`[n, P + S]`).
+    fn features_in<T: Real>(&self, p: &[T], obs: &[T], n: usize, c: &mut OmiCache<T>) {
+        let (rd, sd) = (self.ray_dim, self.state.in_dim());
+        let od = rd + sd;
+        fit(&mut c.rays, n * rd);
+        fit(&mut c.state_in, n * sd);
+        for (row, o) in obs.chunks_exact(od).enumerate().take(n) {
+            c.rays[row * rd..(row + 1) * rd].copy_from_slice(&o[..rd]);
+            c.state_in[row * sd..(row + 1) * sd].copy_from_slice(&o[rd..]);
+        }
+        self.perception.forward(p, &c.rays, n, &mut c.perception);
+        self.state.forward(p, &c.state_in, n, &mut c.state);
+        let (po, so) = (self.perception.out_dim(), self.state.out_dim());
+        fit(&mut c.feat, n * (po + so));
+        for row in 0..n {
+            let f = &mut c.feat[row * (po + so)..(row + 1) * (po + so)];
+            f[..po].copy_from_slice(&c.perception.output()[row * po..(row + 1) * po]);
+            f[po..].copy_from_slice(&c.state.output()[row * so..(row + 1) * so]);
+        }
+    }
+}
+
+impl BodyPlan for Omi {
+    fn out_dim(&self) -> usize {
+        self.gru.hidden
+    }
+
+    fn hidden_size(&self) -> usize {
+        self.gru.hidden
+    }
+
+    fn init(&self, p: &mut [f64], rng: &mut Pcg64Mcg) {
+        let s2 = std::f64::consts::SQRT_2;
+        self.perception
+            .init(p, &vec![s2; self.perception.layers.len()], rng);
+        self.state.init(p, &vec![s2; self.state.layers.len()], rng);
+        let (h, gru) = (self.gru.hidden, &self.gru);
+        for (off, cols) in [(gru.w_ih, gru.input), (gru.w_hh, h)] {
+            for gate in 0..3 {
+                let w = orthogonal(h, cols, 1.0, rng);
+                let start = off + gate * h * cols;
+                p[start..start + w.len()].copy_from_slice(&w);
+            }
+        }
+    }
+
+    fn forward_flops(&self) -> u64 {
+        let lin = |l: &crate::Linear| 2 * (l.in_dim * l.out_dim) as u64;
+        self.perception.flops()
+            + self.state.flops()
+            + lin(&self.gru.input_linear())
+            + lin(&self.gru.hidden_linear())
+    }
+
+    fn backward_flops(&self) -> u64 {
+        // Weight and input gradients of every product but the two reading the observation.
+        let lin = |l: &crate::Linear| 2 * (l.in_dim * l.out_dim) as u64;
+        2 * self.forward_flops() - lin(&self.perception.layers[0]) - lin(&self.state.layers[0])
+    }
+}
+
+impl<T: Real> Body<T> for Omi {
+    fn step(&self, p: &[T], obs: &[T], h: &mut [T], n: usize, cache: &mut BodyCache) {
+        let c = cache.get::<OmiCache<T>>();
+        let hs = self.gru.hidden;
+        let g3 = 3 * hs;
+        self.features_in(p, obs, n, c);
+        fit(&mut c.gi, n * g3);
+        self.gru.input_linear().forward(p, &c.feat, n, &mut c.gi);
+        fit(&mut c.h_prev, n * hs);
+        c.h_prev.copy_from_slice(&h[..n * hs]);
+        fit(&mut c.gh, n * g3);
+        fit(&mut c.gates, n * g3);
+        fit(&mut c.hs, n * hs);
+        self.gru
+            .step(p, &c.gi, &c.h_prev, n, &mut c.gh, &mut c.gates, &mut c.hs);
+        h[..n * hs].copy_from_slice(&c.hs);
+        (c.t, c.b) = (1, n);
+    }
+
+    fn forward_seq(
+        &self,
+        p: &[T],
+        obs: &[T],
+        h0: &[T],
+        starts: &[T],
+        t: usize,
+        b: usize,
+        cache: &mut BodyCache,
+    ) {
+        let c = cache.get::<OmiCache<T>>();
+        let hs = self.gru.hidden;
+        let (n, g3) = (t * b, 3 * hs);
+        assert!(
+            h0.len() >= b * hs && starts.len() >= n,
+            "Omi::forward_seq: h0 or starts too short"
+        );
+        (c.t, c.b) = (t, b);
+        self.features_in(p, obs, n, c);
+        fit(&mut c.gi, n * g3);
+        self.gru.input_linear().forward(p, &c.feat, n, &mut c.gi);
+        fit(&mut c.starts, n);
+        c.starts.copy_from_slice(&starts[..n]);
+        for buf in [&mut c.gh, &mut c.gates] {
+            fit(buf, n * g3);
+        }
+        fit(&mut c.h_prev, n * hs);
+        fit(&mut c.hs, n * hs);
+        for s in 0..t {
+            let rows = s * b..(s + 1) * b;
+            // The state entering step s: h0 or the previous output, zeroed on a start.
+            let hp = &mut c.h_prev[rows.start * hs..rows.end * hs];
+            hp.copy_from_slice(if s == 0 {
+                &h0[..b * hs]
+            } else {
+                &c.hs[(rows.start - b) * hs..rows.start * hs]
+            });
+            for (row, hrow) in hp.chunks_exact_mut(hs).enumerate() {
+                if starts[s * b + row] != T::ZERO {
+                    hrow.fill(T::ZERO);
+                }
+            }
+            self.gru.step(
+                p,
+                &c.gi[rows.start * g3..rows.end * g3],
+                &c.h_prev[rows.start * hs..rows.end * hs],
+                b,
+                &mut c.gh[rows.start * g3..rows.end * g3],
+                &mut c.gates[rows.start * g3..rows.end * g3],
+                &mut c.hs[rows.start * hs..rows.end * hs],
+            );
+        }
+    }
+
+    fn features<'c>(&self, cache: &'c BodyCache) -> &'c [T] {
+        cache.peek::<OmiCache<T>>().map_or(&[], |c| &c.hs)
+    }
+
+    fn final_hidden<'c>(&self, cache: &'c BodyCache) -> &'c [T] {
+        let Some(c) = cache.peek::<OmiCache<T>>() else {
+            return &[];
+        };
+        let (t, b, hs) = (c.t, c.b, self.gru.hidden);
+        if t == 0 {
+            return &[];
+        }
+        &c.hs[(t - 1) * b * hs..t * b * hs]
+    }
+
+    fn backward_seq(&self, p: &[T], cache: &mut BodyCache, d_feat: &[T], grads: &mut [T]) {
+        let c = cache.get::<OmiCache<T>>();
+        let (t, b, hs) = (c.t, c.b, self.gru.hidden);
+        let (n, g3) = (t * b, 3 * hs);
+        fit(&mut c.dgi, n * g3);
+        fit(&mut c.dgh, n * g3);
+        fit(&mut c.dh, b * hs);
+        fit(&mut c.dh_prev, b * hs);
+        // dh_prev holds the gradient carried into the step being processed.
+        c.dh_prev.fill(T::ZERO);
+        for s in (0..t).rev() {
+            let r1 = s * b * hs..(s + 1) * b * hs;
+            let r3 = s * b * g3..(s + 1) * b * g3;
+            c.dh.iter_mut()
+                .zip(&d_feat[r1.clone()])
+                .zip(c.dh_prev.iter())
+                .for_each(|((d, f), h)| *d = *f + *h);
+            self.gru.step_backward(
+                p,
+                &c.gh[r3.clone()],
+                &c.gates[r3.clone()],
+                &c.h_prev[r1],
+                &c.dh,
+                b,
+                &mut c.dgi[r3.clone()],
+                &mut c.dgh[r3],
+                &mut c.dh_prev,
+            );
+            // The state entering a start step was a constant zero: nothing flows back.
+            for (row, drow) in c.dh_prev.chunks_exact_mut(hs).enumerate() {
+                if c.starts[s * b + row] != T::ZERO {
+                    drow.fill(T::ZERO);
+                }
+            }
+        }
+        // Weight gradients of both GRU projections as one GEMM each over all rows.
+        self.gru
+            .hidden_linear()
+            .backward_params(&c.h_prev, n, &c.dgh, grads);
+        fit(&mut c.d_feat, n * self.gru.input);
+        self.gru
+            .input_linear()
+            .backward(p, &c.feat, n, &c.dgi, Some(&mut c.d_feat), grads);
+        let (po, so) = (self.perception.out_dim(), self.state.out_dim());
+        fit(&mut c.d_perception, n * po);
+        fit(&mut c.d_state, n * so);
+        for row in 0..n {
+            let f = &c.d_feat[row * (po + so)..(row + 1) * (po + so)];
+            c.d_perception[row * po..(row + 1) * po].copy_from_slice(&f[..po]);
+            c.d_state[row * so..(row + 1) * so].copy_from_slice(&f[po..]);
+        }
+        self.perception.backward(
+            p,
+            &c.rays,
+            n,
+            &mut c.perception,
+            &c.d_perception,
+            None,
+            grads,
+        );
+        self.state
+            .backward(p, &c.state_in, n, &mut c.state, &c.d_state, None, grads);
+    }
+}

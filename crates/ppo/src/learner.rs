@@ -1,0 +1,632 @@
+//! The learner, top to bottom as CleanRL writes it: collect a rollout, compute GAE, run
+//! epochs of minibatch updates over recurrent sequence chunks. It owns the network, the
+//! optimiser, the environments and the generators, and nothing else: no files (the run
+//! lifecycle, `reppo_run::Run`, writes what an update returns), no pictures.
+//!
+//! Its whole state is [`Learner::state`] plus the network and the optimiser, so a
+//! learner rebuilt with [`Learner::restore`] continues bit-identically.
+
+use crate::config::TrainConfig;
+use crate::loss::{loss_and_grad, LossCoefs, LossSums, Minibatch};
+use crate::metrics::{EpisodeRecord, UpdateMetrics};
+use crate::rollout::RolloutBuffer;
+use rand::{Rng, SeedableRng};
+use reppo_nn::{
+    clip_grad_norm, ActorCritic, Adam, DiagGaussian, NetError, SeqCache, StepWorkspace,
+};
+use reppo_sim::{
+    derive_seed, ConfigError, EnvSpec, Pool, SimRng, SpecMismatch, VecEnv, VecEnvError,
+    VecEnvSnapshot,
+};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The learner's state besides the network and the optimiser (checkpointed as JSON).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LearnerState {
+    /// Env steps taken.
+    pub global_step: u64,
+    /// Updates done.
+    pub update: u64,
+    /// The learner's generator (action sampling, minibatch order).
+    pub rng: SimRng,
+    /// Every env's state.
+    pub envs: VecEnvSnapshot,
+    /// Whether each env's next observation starts an episode.
+    pub starts: Vec<bool>,
+    /// Running reward-component sums of each env's current episode.
+    pub components: Vec<[f64; 3]>,
+    /// Episodes finished so far.
+    pub episodes: u64,
+}
+
+/// Why a learner could not be built, restored or updated.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnerError {
+    /// An invalid configuration value.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The network cannot be built.
+    #[error("building the network: {0}")]
+    Net(#[from] NetError),
+    /// The network or a state does not fit the world's contract.
+    #[error(transparent)]
+    Spec(#[from] SpecMismatch),
+    /// The environments cannot be built or restored.
+    #[error("environments: {0}")]
+    Envs(#[from] VecEnvError),
+    /// A saved state that cannot belong to this configuration.
+    #[error("saved learner state does not fit the config: {0}")]
+    State(String),
+    /// A NaN or infinity in the loss, gradients, weights or optimiser.
+    #[error("non-finite {what} at update {update} (step {step}); training stopped")]
+    NonFinite {
+        /// What was not finite.
+        what: &'static str,
+        /// The update that failed (1-based).
+        update: u64,
+        /// Env steps taken.
+        step: u64,
+    },
+}
+
+/// What one [`Learner::update`] produced.
+#[derive(Clone, Debug)]
+pub struct Update {
+    /// The `metrics.csv` row.
+    pub metrics: UpdateMetrics,
+    /// The training episodes that finished during its rollout, in order.
+    pub episodes: Vec<EpisodeRecord>,
+}
+
+/// A PPO learner in progress.
+pub struct Learner {
+    cfg: TrainConfig,
+    spec: EnvSpec,
+    model: ActorCritic<f32>,
+    adam: Adam<f32>,
+    envs: VecEnv,
+    pool: Pool,
+    rng: SimRng,
+    h: Vec<f32>,
+    starts: Vec<bool>,
+    components: Vec<[f64; 3]>,
+    buf: RolloutBuffer,
+    global_step: u64,
+    update: u64,
+    episodes: u64,
+    shards: Vec<Shard>,
+}
+
+impl Learner {
+    /// A fresh learner: the network initialised from the seed, the environments at the
+    /// start of their first episodes.
+    pub fn new(cfg: TrainConfig) -> Result<Self, LearnerError> {
+        cfg.validate()?;
+        let model = ActorCritic::<f32>::new(&cfg.net_config(), derive_seed(cfg.seed, 100))?;
+        let adam = Adam::<f32>::new(model.num_params(), cfg.ppo.learning_rate);
+        Self::assemble(cfg, model, adam)
+    }
+
+    fn assemble(
+        cfg: TrainConfig,
+        model: ActorCritic<f32>,
+        adam: Adam<f32>,
+    ) -> Result<Self, LearnerError> {
+        let spec = cfg.env_spec();
+        check_net_fits(&spec, model.config())?;
+        if adam.m.len() != model.num_params() || adam.v.len() != model.num_params() {
+            return Err(LearnerError::State(format!(
+                "the optimiser holds {} moments for {} parameters",
+                adam.m.len(),
+                model.num_params()
+            )));
+        }
+        let p = &cfg.ppo;
+        let n = p.num_envs;
+        let envs = VecEnv::new(
+            &cfg.sim,
+            n,
+            derive_seed(cfg.seed, 200),
+            spec.obs_mode,
+            cfg.threads,
+        )?;
+        let hsz = model.hidden_size();
+        let buf = RolloutBuffer::new(p.num_steps, n, spec, hsz, p.seq_len);
+        let np = model.num_params();
+        Ok(Self {
+            rng: SimRng::seed_from_u64(derive_seed(cfg.seed, 300)),
+            h: vec![0.0; n * hsz],
+            starts: vec![true; n],
+            components: vec![[0.0; 3]; n],
+            buf,
+            global_step: 0,
+            update: 0,
+            episodes: 0,
+            pool: Pool::new(cfg.threads, "reppo-learn"),
+            shards: (0..p.grad_shards).map(|_| Shard::new(np)).collect(),
+            spec,
+            model,
+            adam,
+            envs,
+            cfg,
+        })
+    }
+
+    /// A learner continuing from a saved state: `model`, `adam`, `state` and the GRU
+    /// states `hidden` (`[num_envs, hidden]`, empty for a memoryless network) as
+    /// [`Learner::state`] and friends returned them. Everything is checked against `cfg`.
+    pub fn restore(
+        cfg: TrainConfig,
+        model: ActorCritic<f32>,
+        adam: Adam<f32>,
+        state: LearnerState,
+        hidden: Vec<f32>,
+    ) -> Result<Self, LearnerError> {
+        cfg.validate()?;
+        let n = cfg.ppo.num_envs;
+        let bad = |what: String| Err(LearnerError::State(what));
+        if model.config() != &cfg.net_config() {
+            return bad("the network differs from the one the config describes".into());
+        }
+        if state.starts.len() != n || state.components.len() != n {
+            return bad(format!(
+                "it holds {} envs' episode flags and {} envs' reward sums, the config {n} envs",
+                state.starts.len(),
+                state.components.len()
+            ));
+        }
+        if hidden.len() != n * model.hidden_size() {
+            return bad(format!(
+                "it holds {} GRU state numbers, the config needs {n} x {}",
+                hidden.len(),
+                model.hidden_size()
+            ));
+        }
+        let per = cfg.steps_per_update();
+        if state.update > cfg.total_updates() || state.global_step != state.update * per {
+            return bad(format!(
+                "step {} at update {} is not a point of a {}-update run of {per} steps each",
+                state.global_step,
+                state.update,
+                cfg.total_updates()
+            ));
+        }
+        if !hidden.iter().all(|x| x.is_finite())
+            || !state.components.iter().flatten().all(|x| x.is_finite())
+        {
+            return bad("a GRU state or reward sum is not finite".into());
+        }
+        let mut l = Self::assemble(cfg, model, adam)?;
+        l.envs.restore(&state.envs)?;
+        l.rng = state.rng;
+        l.starts = state.starts;
+        l.components = state.components;
+        l.global_step = state.global_step;
+        l.update = state.update;
+        l.episodes = state.episodes;
+        if !hidden.is_empty() {
+            l.h = hidden;
+        }
+        Ok(l)
+    }
+
+    /// The state to save besides [`Learner::model`], [`Learner::adam`] and
+    /// [`Learner::hidden`].
+    pub fn state(&self) -> LearnerState {
+        LearnerState {
+            global_step: self.global_step,
+            update: self.update,
+            rng: self.rng.clone(),
+            envs: self.envs.snapshot(),
+            starts: self.starts.clone(),
+            components: self.components.clone(),
+            episodes: self.episodes,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+    /// The world's contract the network was checked against.
+    pub fn spec(&self) -> EnvSpec {
+        self.spec
+    }
+    /// The network.
+    pub fn model(&self) -> &ActorCritic<f32> {
+        &self.model
+    }
+    /// The optimiser.
+    pub fn adam(&self) -> &Adam<f32> {
+        &self.adam
+    }
+    /// The policy's GRU state per env (`[num_envs, hidden]`).
+    pub fn hidden(&self) -> &[f32] {
+        &self.h
+    }
+    /// Env steps so far.
+    pub fn global_step(&self) -> u64 {
+        self.global_step
+    }
+    /// Threads actually used (the config's, at most the machine's cores).
+    pub fn threads(&self) -> usize {
+        self.envs.threads().max(self.pool.threads())
+    }
+    /// Updates so far.
+    pub fn updates_done(&self) -> u64 {
+        self.update
+    }
+    /// Updates in the whole run.
+    pub fn total_updates(&self) -> u64 {
+        self.cfg.total_updates()
+    }
+    /// Whether every update of the run is done.
+    pub fn finished(&self) -> bool {
+        self.update >= self.total_updates()
+    }
+
+    /// Runs one update: a rollout, GAE, and the PPO epochs.
+    pub fn update(&mut self) -> Result<Update, LearnerError> {
+        let t0 = Instant::now();
+        let start_step = self.global_step;
+        let episodes = self.collect_rollout()?;
+        let p = self.cfg.ppo.clone();
+        self.buf.compute_gae(p.gamma as f32, p.gae_lambda as f32);
+        let lr = if p.anneal_lr {
+            p.learning_rate * (1.0 - self.update as f64 / self.total_updates() as f64)
+        } else {
+            p.learning_rate
+        };
+        let mut metrics = self.learn(lr)?;
+        self.update += 1;
+        metrics.update = self.update;
+        metrics.global_step = self.global_step;
+        metrics.learning_rate = lr;
+        metrics.sps = (self.global_step - start_step) as f64 / t0.elapsed().as_secs_f64();
+        metrics.explained_variance = explained_variance(&self.buf.values, &self.buf.returns);
+        metrics.summarise_episodes(&episodes);
+        Ok(Update { metrics, episodes })
+    }
+
+    fn non_finite(&self, what: &'static str) -> LearnerError {
+        LearnerError::NonFinite {
+            what,
+            update: self.update + 1,
+            step: self.global_step,
+        }
+    }
+
+    /// Steps the envs for one rollout; returns the episodes that finished.
+    fn collect_rollout(&mut self) -> Result<Vec<EpisodeRecord>, LearnerError> {
+        let n = self.cfg.ppo.num_envs;
+        let d = self.spec.obs_dim();
+        let hs = self.model.hidden_size();
+        let a = self.spec.action_dim;
+        let gamma = self.cfg.ppo.gamma as f32;
+        let (l, t_len) = (self.buf.seq_len, self.buf.t);
+        let mut ws = StepWorkspace::default();
+        let mut mean = vec![0.0f32; n * a];
+        let mut value = vec![0.0f32; n];
+        let mut actions = vec![0.0f32; n * a];
+        let mut finished = Vec::new();
+        let log_std: Vec<f32> = self.model.log_std().to_vec();
+        let (mut h1, mut m1, mut v1) = (vec![0.0f32; hs], vec![0.0f32; a], [0.0f32]);
+        for s in 0..t_len {
+            for i in 0..n {
+                if self.starts[i] {
+                    self.h[i * hs..(i + 1) * hs].fill(0.0);
+                }
+            }
+            if s % l == 0 {
+                let c = s / l;
+                self.buf.chunk_h[c * n * hs..(c + 1) * n * hs].copy_from_slice(&self.h);
+            }
+            let row = s * n;
+            self.buf.obs[row * d..(row + n) * d].copy_from_slice(self.envs.obs());
+            for i in 0..n {
+                self.buf.starts[row + i] = if self.starts[i] { 1.0 } else { 0.0 };
+            }
+            self.model.step(
+                self.envs.obs(),
+                &mut self.h,
+                n,
+                &mut mean,
+                &mut value,
+                &mut ws,
+            );
+            for i in 0..n {
+                let m = &mean[i * a..(i + 1) * a];
+                let act = &mut actions[i * a..(i + 1) * a];
+                DiagGaussian::sample(m, &log_std, &mut self.rng, act);
+                self.buf.logp[row + i] = DiagGaussian::log_prob(m, &log_std, act);
+                self.buf.values[row + i] = value[i];
+            }
+            self.buf.actions[row * a..(row + n) * a].copy_from_slice(&actions);
+            self.envs.step(&actions);
+            self.global_step += n as u64;
+            for i in 0..n {
+                let st = self.envs.steps()[i];
+                let mut r = st.reward;
+                let c = st.components;
+                let acc = &mut self.components[i];
+                acc[0] += c.avoidance as f64;
+                acc[1] += c.step as f64;
+                acc[2] += c.navigation as f64;
+                if st.truncated {
+                    // Bootstrap the cut-off future from the final observation's value,
+                    // with the hidden state that follows this step.
+                    h1.copy_from_slice(&self.h[i * hs..(i + 1) * hs]);
+                    self.model.step(
+                        &self.envs.final_obs()[i * d..(i + 1) * d],
+                        &mut h1,
+                        1,
+                        &mut m1,
+                        &mut v1,
+                        &mut ws,
+                    );
+                    r += gamma * v1[0];
+                }
+                let done = st.ended();
+                self.buf.rewards[row + i] = r;
+                self.buf.dones[row + i] = if done { 1.0 } else { 0.0 };
+                if done {
+                    finished.push(EpisodeRecord {
+                        global_step: self.global_step,
+                        env: i,
+                        ret: st.episode_return as f64,
+                        length: st.episode_steps,
+                        outcome: st.outcome,
+                        components: *acc,
+                    });
+                    *acc = [0.0; 3];
+                    self.episodes += 1;
+                }
+                self.starts[i] = done;
+            }
+            if !value.iter().all(|v| v.is_finite()) {
+                return Err(self.non_finite("value estimate"));
+            }
+        }
+        // Value of the observation after the rollout, for GAE's last step.
+        for i in 0..n {
+            if self.starts[i] {
+                self.h[i * hs..(i + 1) * hs].fill(0.0);
+            }
+        }
+        let mut h_next = self.h.clone();
+        self.model.step(
+            self.envs.obs(),
+            &mut h_next,
+            n,
+            &mut mean,
+            &mut value,
+            &mut ws,
+        );
+        self.buf.last_value.copy_from_slice(&value);
+        Ok(finished)
+    }
+
+    /// Epochs of minibatch updates over the rollout's sequence chunks.
+    fn learn(&mut self, lr: f64) -> Result<UpdateMetrics, LearnerError> {
+        let p = self.cfg.ppo.clone();
+        let n = p.num_envs;
+        let chunks = self.buf.chunks();
+        let mut seqs: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (0..chunks).map(move |c| (i, c)))
+            .collect();
+        let coefs = LossCoefs {
+            clip: p.clip_coef,
+            vf: p.vf_coef,
+            ent: p.ent_coef,
+        };
+        let np = self.model.num_params();
+        let mut grads = vec![0.0f32; np];
+        let mut total = LossSums::default();
+        let (mut norm_sum, mut steps) = (0.0f64, 0usize);
+        self.adam.lr = lr;
+        for _ in 0..p.update_epochs {
+            shuffle(&mut seqs, &mut self.rng);
+            for mb in seqs.chunks(p.seqs_per_minibatch) {
+                let (adv_mean, adv_std) = if p.norm_adv {
+                    adv_moments(&self.buf, mb)
+                } else {
+                    (0.0, 1.0)
+                };
+                let k = p.grad_shards.min(mb.len());
+                let per = mb.len().div_ceil(k);
+                let denom = mb.len() * self.buf.seq_len;
+                for (j, part) in mb.chunks(per).enumerate() {
+                    gather(&self.buf, part, adv_mean, adv_std, &mut self.shards[j].mb);
+                }
+                let used = mb.chunks(per).count();
+                let model = &self.model;
+                let work = |j: usize, s: &mut Shard| {
+                    s.grads.fill(0.0);
+                    s.sums = loss_and_grad(
+                        model,
+                        &s.mb,
+                        coefs,
+                        denom,
+                        j == 0,
+                        &mut s.cache,
+                        &mut s.grads,
+                    );
+                };
+                let parts: Vec<&mut Shard> = self.shards[..used].iter_mut().collect();
+                self.pool.for_each(parts, work);
+                // Fixed-order reduction: the result does not depend on the thread count.
+                grads.copy_from_slice(&self.shards[0].grads);
+                for s in &self.shards[1..used] {
+                    grads.iter_mut().zip(&s.grads).for_each(|(g, x)| *g += x);
+                }
+                for s in &self.shards[..used] {
+                    total.add(&s.sums);
+                }
+                let norm = clip_grad_norm(&mut grads, p.max_grad_norm);
+                if !norm.is_finite() || !total.policy.is_finite() || !total.value.is_finite() {
+                    return Err(self.non_finite("loss or gradient"));
+                }
+                norm_sum += norm;
+                steps += 1;
+                self.adam.step(self.model.params_mut(), &grads);
+            }
+        }
+        if !self.model.params().iter().all(|x| x.is_finite()) {
+            return Err(self.non_finite("network weight"));
+        }
+        if !self
+            .adam
+            .m
+            .iter()
+            .chain(&self.adam.v)
+            .all(|x| x.is_finite())
+        {
+            return Err(self.non_finite("optimiser moment"));
+        }
+        Ok(UpdateMetrics {
+            policy_loss: total.policy / total.rows,
+            value_loss: total.value / total.rows,
+            entropy: DiagGaussian::entropy(self.model.log_std()) as f64,
+            approx_kl: total.approx_kl / total.rows,
+            clipfrac: total.clipped / total.rows,
+            grad_norm: norm_sum / steps.max(1) as f64,
+            ..Default::default()
+        })
+    }
+}
+
+/// One gradient shard's minibatch, scratch and result.
+struct Shard {
+    mb: Minibatch<f32>,
+    cache: SeqCache<f32>,
+    grads: Vec<f32>,
+    sums: LossSums,
+}
+
+impl Shard {
+    fn new(np: usize) -> Self {
+        Self {
+            mb: Minibatch::default(),
+            cache: SeqCache::default(),
+            grads: vec![0.0; np],
+            sums: LossSums::default(),
+        }
+    }
+}
+
+/// Fisher-Yates with the learner's generator.
+fn shuffle<T>(v: &mut [T], rng: &mut SimRng) {
+    for i in (1..v.len()).rev() {
+        let j = rng.random_range(0..=i);
+        v.swap(i, j);
+    }
+}
+
+/// Mean and standard deviation (Bessel-corrected, as `torch.std`) of the advantages of
+/// a minibatch of chunks.
+fn adv_moments(buf: &RolloutBuffer, seqs: &[(usize, usize)]) -> (f32, f32) {
+    let mut vals = Vec::with_capacity(seqs.len() * buf.seq_len);
+    for &(i, c) in seqs {
+        for tt in 0..buf.seq_len {
+            vals.push(buf.advantages[(c * buf.seq_len + tt) * buf.n + i] as f64);
+        }
+    }
+    let m = vals.iter().sum::<f64>() / vals.len() as f64;
+    let var = vals.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (vals.len().max(2) - 1) as f64;
+    (m as f32, (var.sqrt() + 1e-8) as f32)
+}
+
+/// Copies the chunks `seqs` (env, chunk) out of the rollout into a time-major minibatch.
+fn gather(
+    buf: &RolloutBuffer,
+    seqs: &[(usize, usize)],
+    adv_mean: f32,
+    adv_std: f32,
+    mb: &mut Minibatch<f32>,
+) {
+    let (l, b, d, a, hs, n) = (
+        buf.seq_len,
+        seqs.len(),
+        buf.obs_dim,
+        buf.action_dim,
+        buf.hidden,
+        buf.n,
+    );
+    mb.t = l;
+    mb.b = b;
+    mb.obs.clear();
+    mb.starts.clear();
+    mb.actions.clear();
+    mb.old_logp.clear();
+    mb.advantages.clear();
+    mb.returns.clear();
+    mb.h0.clear();
+    for &(i, c) in seqs {
+        mb.h0
+            .extend_from_slice(&buf.chunk_h[(c * n + i) * hs..(c * n + i + 1) * hs]);
+    }
+    for tt in 0..l {
+        for &(i, c) in seqs {
+            let row = (c * l + tt) * n + i;
+            mb.obs.extend_from_slice(&buf.obs[row * d..(row + 1) * d]);
+            mb.starts.push(buf.starts[row]);
+            mb.actions
+                .extend_from_slice(&buf.actions[row * a..(row + 1) * a]);
+            mb.old_logp.push(buf.logp[row]);
+            mb.advantages
+                .push((buf.advantages[row] - adv_mean) / adv_std);
+            mb.returns.push(buf.returns[row]);
+        }
+    }
+}
+
+/// `1 - Var(R - V) / Var(R)` (NaN when the returns do not vary).
+pub fn explained_variance(values: &[f32], returns: &[f32]) -> f64 {
+    let n = values.len() as f64;
+    let mr = returns.iter().map(|&r| r as f64).sum::<f64>() / n;
+    let var_r = returns
+        .iter()
+        .map(|&r| (r as f64 - mr).powi(2))
+        .sum::<f64>()
+        / n;
+    let diff: Vec<f64> = returns
+        .iter()
+        .zip(values)
+        .map(|(&r, &v)| r as f64 - v as f64)
+        .collect();
+    let md = diff.iter().sum::<f64>() / n;
+    let var_d = diff.iter().map(|d| (d - md).powi(2)).sum::<f64>() / n;
+    if var_r == 0.0 {
+        f64::NAN
+    } else {
+        1.0 - var_d / var_r
+    }
+}
+
+/// Checks that a network reads and writes what the world observes and accepts.
+pub fn check_net_fits(spec: &EnvSpec, net: &reppo_nn::NetConfig) -> Result<(), SpecMismatch> {
+    let pairs = [
+        (
+            "ray readings width of the network",
+            spec.ray_dim(),
+            net.ray_dim,
+        ),
+        ("state width of the network", spec.state_dim, net.state_dim),
+        (
+            "action width of the network",
+            spec.action_dim,
+            net.action_dim,
+        ),
+    ];
+    for (what, want, got) in pairs {
+        if want != got {
+            return Err(SpecMismatch {
+                what: what.into(),
+                expected: want.to_string(),
+                got: got.to_string(),
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,236 @@
+//! What one update measured, as one named struct that writes both the `metrics.csv`
+//! header and its rows (CleanRL's metric names), and what one finished training episode
+//! was (an `episodes.csv` row).
+
+use reppo_sim::Outcome;
+
+/// A metric value as it is written: counts as integers, `charts/SPS` with one decimal,
+/// everything else in full (`NaN` where undefined, e.g. no episode finished).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MetricValue {
+    /// A count.
+    Count(u64),
+    /// A rate, rounded to one decimal when written.
+    Rate(f64),
+    /// A real number, written in full.
+    Real(f64),
+}
+
+impl MetricValue {
+    /// The value as a float.
+    pub fn as_f64(self) -> f64 {
+        match self {
+            MetricValue::Count(c) => c as f64,
+            MetricValue::Rate(x) | MetricValue::Real(x) => x,
+        }
+    }
+}
+
+impl std::fmt::Display for MetricValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MetricValue::Count(c) => write!(f, "{c}"),
+            MetricValue::Rate(x) => write!(f, "{x:.1}"),
+            MetricValue::Real(x) => write!(f, "{x}"),
+        }
+    }
+}
+
+/// What one update (rollout + learning) measured: a `metrics.csv` row.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct UpdateMetrics {
+    /// Env steps so far.
+    pub global_step: u64,
+    /// Updates so far.
+    pub update: u64,
+    /// Env steps per second over this update (rollout + learning). The one column that
+    /// depends on the machine: two runs of one config differ only here.
+    pub sps: f64,
+    /// Learning rate used.
+    pub learning_rate: f64,
+    /// Mean clipped policy loss.
+    pub policy_loss: f64,
+    /// Mean value loss `0.5 (V - R)^2`.
+    pub value_loss: f64,
+    /// Entropy of the Gaussian policy.
+    pub entropy: f64,
+    /// Mean approximate KL (the "k3" estimator).
+    pub approx_kl: f64,
+    /// Fraction of clipped ratios.
+    pub clipfrac: f64,
+    /// `1 - Var(R - V) / Var(R)` over the rollout.
+    pub explained_variance: f64,
+    /// Mean gradient norm before clipping.
+    pub grad_norm: f64,
+    /// Episodes finished in this update.
+    pub episodes: u64,
+    /// Their mean return (NaN if none).
+    pub episodic_return: f64,
+    /// Their mean length.
+    pub episodic_length: f64,
+    /// Their success fraction.
+    pub success_rate: f64,
+    /// Their timeout fraction.
+    pub timeout_rate: f64,
+    /// Their collision fraction.
+    pub collision_rate: f64,
+}
+
+impl UpdateMetrics {
+    /// Every column as `(name, value)`, in `metrics.csv` order: the one list the header,
+    /// the rows, TensorBoard and Python read.
+    pub fn columns(&self) -> [(&'static str, MetricValue); 17] {
+        use MetricValue::{Count, Rate, Real};
+        [
+            ("global_step", Count(self.global_step)),
+            ("update", Count(self.update)),
+            ("charts/SPS", Rate(self.sps)),
+            ("charts/learning_rate", Real(self.learning_rate)),
+            ("losses/policy_loss", Real(self.policy_loss)),
+            ("losses/value_loss", Real(self.value_loss)),
+            ("losses/entropy", Real(self.entropy)),
+            ("losses/approx_kl", Real(self.approx_kl)),
+            ("losses/clipfrac", Real(self.clipfrac)),
+            ("losses/explained_variance", Real(self.explained_variance)),
+            ("losses/grad_norm", Real(self.grad_norm)),
+            ("charts/episodes", Count(self.episodes)),
+            ("charts/episodic_return", Real(self.episodic_return)),
+            ("charts/episodic_length", Real(self.episodic_length)),
+            ("charts/success_rate", Real(self.success_rate)),
+            ("charts/timeout_rate", Real(self.timeout_rate)),
+            ("charts/collision_rate", Real(self.collision_rate)),
+        ]
+    }
+
+    /// The `metrics.csv` header line.
+    pub fn csv_header() -> String {
+        UpdateMetrics::default()
+            .columns()
+            .iter()
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+
+    /// This update as a `metrics.csv` line.
+    pub fn csv_row(&self) -> String {
+        self.columns()
+            .iter()
+            .map(|(_, v)| v.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+
+    /// Fills the episode columns from the episodes that finished in this update.
+    pub fn summarise_episodes(&mut self, eps: &[EpisodeRecord]) {
+        let k = eps.len() as f64;
+        self.episodes = eps.len() as u64;
+        if eps.is_empty() {
+            self.episodic_return = f64::NAN;
+            self.episodic_length = f64::NAN;
+            self.success_rate = f64::NAN;
+            self.timeout_rate = f64::NAN;
+            self.collision_rate = f64::NAN;
+            return;
+        }
+        self.episodic_return = eps.iter().map(|e| e.ret).sum::<f64>() / k;
+        self.episodic_length = eps.iter().map(|e| e.length as f64).sum::<f64>() / k;
+        let frac = |o: Outcome| eps.iter().filter(|e| e.outcome == o).count() as f64 / k;
+        self.success_rate = frac(Outcome::Success);
+        self.timeout_rate = frac(Outcome::Timeout);
+        self.collision_rate = frac(Outcome::Collision);
+    }
+}
+
+/// A finished training episode: an `episodes.csv` row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeRecord {
+    /// Global step at the episode's end.
+    pub global_step: u64,
+    /// Env index.
+    pub env: usize,
+    /// Return.
+    pub ret: f64,
+    /// Steps.
+    pub length: u32,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Sums of the avoidance, step and navigation rewards.
+    pub components: [f64; 3],
+}
+
+impl EpisodeRecord {
+    /// The `episodes.csv` header line.
+    pub const CSV_HEADER: &'static str =
+        "global_step,env,return,length,outcome,avoidance,step,navigation";
+
+    /// This episode as an `episodes.csv` line.
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{}",
+            self.global_step,
+            self.env,
+            self.ret,
+            self.length,
+            self.outcome.name(),
+            self.components[0],
+            self.components[1],
+            self.components[2]
+        )
+    }
+
+    /// Parses an `episodes.csv` line (`None` for a line cut short or malformed).
+    pub fn parse_csv(line: &str) -> Option<Self> {
+        let c: Vec<&str> = line.split(',').collect();
+        if c.len() != 8 {
+            return None;
+        }
+        Some(Self {
+            global_step: c[0].parse().ok()?,
+            env: c[1].parse().ok()?,
+            ret: c[2].parse().ok()?,
+            length: c[3].parse().ok()?,
+            outcome: Outcome::parse(c[4])?,
+            components: [c[5].parse().ok()?, c[6].parse().ok()?, c[7].parse().ok()?],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_and_row_come_from_one_list() {
+        assert_eq!(
+            UpdateMetrics::csv_header(),
+            "global_step,update,charts/SPS,charts/learning_rate,losses/policy_loss,losses/value_loss,losses/entropy,losses/approx_kl,losses/clipfrac,losses/explained_variance,losses/grad_norm,charts/episodes,charts/episodic_return,charts/episodic_length,charts/success_rate,charts/timeout_rate,charts/collision_rate"
+        );
+        let m = UpdateMetrics {
+            global_step: 2048,
+            update: 1,
+            sps: 12345.678,
+            ..Default::default()
+        };
+        let row = m.csv_row();
+        assert!(row.starts_with("2048,1,12345.7,0,"), "{row}");
+        assert_eq!(
+            row.split(',').count(),
+            UpdateMetrics::csv_header().split(',').count()
+        );
+    }
+
+    #[test]
+    fn episode_rows_round_trip() {
+        let e = EpisodeRecord {
+            global_step: 96,
+            env: 3,
+            ret: -0.123,
+            length: 17,
+            outcome: Outcome::Collision,
+            components: [-1.0, -0.017, 0.0],
+        };
+        assert_eq!(EpisodeRecord::parse_csv(&e.csv_row()), Some(e));
+        assert_eq!(EpisodeRecord::parse_csv("96,3,-0.1"), None);
+    }
+}

@@ -1,0 +1,157 @@
+//! The run lifecycle: create, interrupt, resume, lock, refuse to overwrite.
+
+use reppo_ppo::TrainConfig;
+use reppo_run::{Run, RunError, TrainEnd};
+use reppo_sim::{ScenarioKind, SimConfig};
+use std::path::Path;
+use std::sync::atomic::Ordering;
+
+fn small() -> TrainConfig {
+    let mut cfg = TrainConfig {
+        total_steps: 4 * 4 * 32,
+        seed: 3,
+        threads: 1,
+        checkpoint_every: 1,
+        eval_episodes: 4,
+        sim: SimConfig::for_scenario(ScenarioKind::B),
+        ..TrainConfig::default()
+    };
+    cfg.ppo.num_envs = 4;
+    cfg.ppo.num_steps = 32;
+    cfg.ppo.seqs_per_minibatch = 4;
+    cfg.ppo.update_epochs = 1;
+    cfg
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    for name in [
+        "config.toml",
+        "episodes.csv",
+        "eval.json",
+        "checkpoints/latest.safetensors",
+    ] {
+        out.push((name.to_string(), std::fs::read(dir.join(name)).unwrap()));
+    }
+    out
+}
+
+fn complete(dir: &Path, cfg: TrainConfig) {
+    let mut run = Run::create(cfg, dir).unwrap();
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+}
+
+#[test]
+fn a_stopped_and_resumed_run_ends_byte_identical() {
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), small());
+    let b = tempfile::tempdir().unwrap();
+    let mut run = Run::create(small(), b.path()).unwrap();
+    // Stop after the second update, as a callback returning false (Python, signals).
+    let mut seen = 0;
+    assert_eq!(
+        run.train(|_| {
+            seen += 1;
+            seen < 2
+        })
+        .unwrap(),
+        TrainEnd::Stopped
+    );
+    drop(run);
+    let mut run = Run::resume(b.path()).unwrap();
+    assert_eq!(run.global_step(), 2 * 4 * 32);
+    run.stop_handle().store(false, Ordering::SeqCst);
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    assert_eq!(files(a.path()), files(b.path()));
+}
+
+#[test]
+fn two_runs_with_one_seed_write_identical_checkpoints() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    complete(a.path(), small());
+    complete(b.path(), small());
+    assert_eq!(files(a.path()), files(b.path()));
+}
+
+/// Issue 9, item 4: two runs into one folder raced and mixed their files.
+#[test]
+fn regression_a_second_process_on_one_folder_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let run = Run::create(small(), d.path()).unwrap();
+    assert!(matches!(
+        Run::resume(d.path()),
+        Err(RunError::Locked { .. })
+    ));
+    assert!(matches!(
+        Run::create(small(), d.path()),
+        Err(RunError::Locked { .. })
+    ));
+    drop(run);
+    assert!(matches!(
+        Run::create(small(), d.path()),
+        Err(RunError::Exists { .. })
+    ));
+    assert!(Run::resume(d.path()).is_ok());
+}
+
+/// Issue 9, item 5: a folder with a user's own files was overwritten by a new run.
+#[test]
+fn regression_a_folder_with_other_files_is_not_overwritten() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("metrics.csv"), b"mine").unwrap();
+    let err = Run::create(small(), d.path()).err().unwrap();
+    assert!(matches!(err, RunError::NotEmpty { .. }), "{err}");
+    assert!(err.to_string().contains("metrics.csv"), "{err}");
+    assert_eq!(
+        std::fs::read(d.path().join("metrics.csv")).unwrap(),
+        b"mine"
+    );
+}
+
+/// Issue 9, item 5: resuming without a checkpoint deleted the run and retrained.
+#[test]
+fn regression_resume_without_a_checkpoint_is_an_error_that_deletes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let mut run = Run::create(small(), d.path()).unwrap();
+    run.step().unwrap();
+    drop(run);
+    let ck = d.path().join("checkpoints/latest.safetensors");
+    std::fs::remove_file(&ck).unwrap();
+    let before = std::fs::read(d.path().join("metrics.csv")).unwrap();
+    let err = Run::resume(d.path()).err().unwrap();
+    assert!(err.to_string().contains("latest.safetensors"), "{err}");
+    assert_eq!(std::fs::read(d.path().join("metrics.csv")).unwrap(), before);
+    assert!(d.path().join("config.toml").exists());
+}
+
+#[test]
+fn the_write_plan_bounds_what_the_run_writes() {
+    let d = tempfile::tempdir().unwrap();
+    let mut cfg = small();
+    cfg.snapshot_every_steps = 128;
+    let mut run = Run::create(cfg, d.path()).unwrap();
+    let plan = run.write_plan();
+    assert_eq!(plan.snapshots, 4);
+    run.train(|_| true).unwrap();
+    run.finish().unwrap();
+    let mut total = 0;
+    for e in walk(d.path()) {
+        total += std::fs::metadata(e).unwrap().len();
+    }
+    assert!(total <= plan.total_max_bytes(), "{total} > {plan}");
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}

@@ -1,0 +1,288 @@
+//! The one episode-stepping core: an environment with its stream of episode seeds, its
+//! running return, and the rule for starting the next episode. The vector env, the
+//! learner's rollouts, evaluation, traces and the Python vector env all step through
+//! [`Slot::step`], so an episode is scored and restarted the same way everywhere.
+//!
+//! # Auto-reset modes (Gymnasium's names)
+//! * [`AutoReset::SameStep`]: the step that ends an episode also starts the next one;
+//!   the observation written is the new episode's first, and the ended episode's last
+//!   observation goes to `final_obs`. The learner uses this: one stored transition per
+//!   env per step.
+//! * [`AutoReset::NextStep`]: the ending step writes the episode's last observation; the
+//!   slot's *next* call ignores its action, starts the next episode and reports a step
+//!   with reward 0, both flags false and [`SlotStep::reset`] set. Gymnasium's default.
+//! * [`AutoReset::Never`]: the episode just ends (evaluation, traces). Stepping a slot
+//!   whose episode ended keeps scoring its final pose, as [`UavEnv::step`] does.
+//!
+//! # Seeds
+//! A slot draws each new episode's seed from its own generator as `next_u64() >> 1`, so
+//! training seeds are below [`TRAIN_SEED_LIMIT`]; evaluation uses seeds at or above it.
+
+use crate::config::SimConfig;
+use crate::env::{ObsMode, Outcome, Pose, RewardComponents, UavEnv};
+use crate::rng::SimRng;
+use rand::{RngCore, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+/// Every episode seed a [`Slot`] draws is below this; evaluation seeds are not.
+pub const TRAIN_SEED_LIMIT: u64 = 1 << 63;
+
+/// What happens when an episode ends (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AutoReset {
+    /// The ending step starts the next episode (final observation kept aside).
+    #[default]
+    SameStep,
+    /// The call after the ending step starts the next episode.
+    NextStep,
+    /// Episodes are not restarted.
+    Never,
+}
+
+/// What one [`Slot::step`] call did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SlotStep {
+    /// Eq. 25's reward (0 for a NEXT_STEP reset call).
+    pub reward: f32,
+    /// Its components.
+    pub components: RewardComponents,
+    /// Success or collision on this step.
+    pub terminated: bool,
+    /// Step limit reached on this step.
+    pub truncated: bool,
+    /// How the episode stands after this step.
+    pub outcome: Outcome,
+    /// Seed of the episode this step belonged to.
+    pub episode_seed: u64,
+    /// Steps taken in that episode, this one included.
+    pub episode_steps: u32,
+    /// Sum of that episode's rewards so far: its return when it ended on this step.
+    pub episode_return: f32,
+    /// A new episode started in this call: under SAME_STEP after an ending step (the
+    /// other fields describe the ended step), under NEXT_STEP instead of a step (the
+    /// action was ignored and the other fields describe the new episode's start).
+    pub reset: bool,
+}
+
+impl SlotStep {
+    /// Whether the episode ended on this step.
+    pub fn ended(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// An environment, its episode-seed stream and its running totals.
+#[derive(Clone, Debug)]
+pub struct Slot {
+    env: UavEnv,
+    seeds: SimRng,
+    ret: f32,
+    /// NEXT_STEP: the episode ended and the next call starts a new one.
+    pending_reset: bool,
+}
+
+/// The state of a [`Slot`] that, with its config, determines its future (checkpoints).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SlotSnapshot {
+    /// The episode-seed generator.
+    pub seeds: SimRng,
+    /// Seed of the running episode.
+    pub episode_seed: u64,
+    /// Steps taken in it.
+    pub steps: u32,
+    /// Current pose.
+    pub pose: Pose,
+    /// Return so far.
+    pub ret: f32,
+    /// Whether a NEXT_STEP reset is pending.
+    #[serde(default)]
+    pub pending_reset: bool,
+}
+
+impl Slot {
+    /// A slot of a validated `cfg` whose seed stream is `seeds`, in the first episode
+    /// the stream draws.
+    pub fn new(cfg: &SimConfig, mut seeds: SimRng) -> Self {
+        let first = seeds.next_u64() >> 1;
+        Self {
+            env: UavEnv::new(cfg, first),
+            seeds,
+            ret: 0.0,
+            pending_reset: false,
+        }
+    }
+
+    /// A slot in the episode of `episode_seed` (evaluation, traces); its stream, used only
+    /// if it auto-resets, is seeded from the same number.
+    pub fn with_episode(cfg: &SimConfig, episode_seed: u64) -> Self {
+        Self {
+            env: UavEnv::new(cfg, episode_seed),
+            seeds: SimRng::seed_from_u64(episode_seed),
+            ret: 0.0,
+            pending_reset: false,
+        }
+    }
+
+    /// The environment.
+    pub fn env(&self) -> &UavEnv {
+        &self.env
+    }
+
+    /// Replaces the seed stream (Gymnasium's `reset(seed=...)`); the running episode is
+    /// kept until the next [`Slot::start_next`].
+    pub fn reseed(&mut self, seeds: SimRng) {
+        self.seeds = seeds;
+    }
+
+    /// Starts the stream's next episode (or `episode_seed`) now; returns its seed.
+    pub fn start_next(&mut self, episode_seed: Option<u64>) -> u64 {
+        let seed = episode_seed.unwrap_or_else(|| self.seeds.next_u64() >> 1);
+        self.env.reset(seed);
+        self.ret = 0.0;
+        self.pending_reset = false;
+        seed
+    }
+
+    /// Steps the episode with `action`, writing the observation in `mode` to `obs` and,
+    /// when a SAME_STEP reset happens, the ended episode's last observation to
+    /// `final_obs` (untouched otherwise). Both hold one observation.
+    pub fn step(
+        &mut self,
+        action: &[f32],
+        autoreset: AutoReset,
+        mode: ObsMode,
+        obs: &mut [f32],
+        final_obs: &mut [f32],
+    ) -> SlotStep {
+        if self.pending_reset {
+            let seed = self.start_next(None);
+            self.env.observe(mode, obs);
+            return SlotStep {
+                episode_seed: seed,
+                reset: true,
+                ..SlotStep::default()
+            };
+        }
+        let info = self.env.step(action);
+        self.ret += info.reward;
+        let mut out = SlotStep {
+            reward: info.reward,
+            components: info.components,
+            terminated: info.terminated,
+            truncated: info.truncated,
+            outcome: info.outcome,
+            episode_seed: self.env.episode_seed(),
+            episode_steps: self.env.steps(),
+            episode_return: self.ret,
+            reset: false,
+        };
+        if out.ended() {
+            match autoreset {
+                AutoReset::SameStep => {
+                    self.env.observe(mode, final_obs);
+                    self.start_next(None);
+                    out.reset = true;
+                }
+                AutoReset::NextStep => self.pending_reset = true,
+                AutoReset::Never => {}
+            }
+        }
+        self.env.observe(mode, obs);
+        out
+    }
+
+    /// The state that determines this slot's future (see [`Slot::restore`]).
+    pub fn snapshot(&self) -> SlotSnapshot {
+        SlotSnapshot {
+            seeds: self.seeds.clone(),
+            episode_seed: self.env.episode_seed(),
+            steps: self.env.steps(),
+            pose: self.env.pose(),
+            ret: self.ret,
+            pending_reset: self.pending_reset,
+        }
+    }
+
+    /// Puts the slot back in the state of `snap` (taken from a slot of the same config).
+    pub fn restore(&mut self, snap: &SlotSnapshot) {
+        self.seeds = snap.seeds.clone();
+        self.ret = snap.ret;
+        self.pending_reset = snap.pending_reset;
+        self.env.reset(snap.episode_seed);
+        self.env.restore_progress(snap.pose, snap.steps);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ScenarioKind;
+
+    fn straight_until_end(mode: AutoReset) -> (Slot, Vec<SlotStep>) {
+        let cfg = SimConfig::for_scenario(ScenarioKind::A);
+        let mut slot = Slot::new(&cfg, SimRng::seed_from_u64(3));
+        let (mut obs, mut fin) = (vec![0.0; 64], vec![7.0; 64]);
+        let mut steps = Vec::new();
+        loop {
+            let s = slot.step(&[1.0, 0.0], mode, ObsMode::Relative, &mut obs, &mut fin);
+            steps.push(s);
+            if s.ended() {
+                break;
+            }
+        }
+        (slot, steps)
+    }
+
+    #[test]
+    fn same_step_restarts_at_once_and_keeps_the_final_observation() {
+        let (slot, steps) = straight_until_end(AutoReset::SameStep);
+        let last = steps.last().unwrap();
+        assert!(last.reset && last.ended());
+        assert_eq!(slot.env().steps(), 0);
+        assert_ne!(slot.env().episode_seed(), last.episode_seed);
+        let total: f32 = steps.iter().map(|s| s.reward).sum();
+        assert!((last.episode_return - total).abs() < 1e-6);
+    }
+
+    #[test]
+    fn next_step_restarts_on_the_following_call_ignoring_its_action() {
+        let (mut slot, steps) = straight_until_end(AutoReset::NextStep);
+        let last = steps.last().unwrap();
+        assert!(!last.reset && slot.env().steps() == last.episode_steps);
+        let (mut obs, mut fin) = (vec![0.0; 64], vec![0.0; 64]);
+        let s = slot.step(
+            &[f32::NAN, 9.0],
+            AutoReset::NextStep,
+            ObsMode::Relative,
+            &mut obs,
+            &mut fin,
+        );
+        assert!(s.reset && !s.ended() && s.reward == 0.0);
+        assert_eq!(
+            (slot.env().steps(), s.episode_seed),
+            (0, slot.env().episode_seed())
+        );
+        assert_eq!(
+            &obs[60..],
+            &[0.0, 0.0, 0.0, 0.0],
+            "DRPAR starts at its own origin"
+        );
+    }
+
+    #[test]
+    fn never_leaves_the_episode_ended() {
+        let (slot, steps) = straight_until_end(AutoReset::Never);
+        assert!(!steps.last().unwrap().reset);
+        assert_eq!(slot.env().steps(), steps.last().unwrap().episode_steps);
+    }
+
+    #[test]
+    fn training_seeds_stay_below_the_limit() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::A);
+        let mut slot = Slot::new(&cfg, SimRng::seed_from_u64(1));
+        for _ in 0..100 {
+            assert!(slot.start_next(None) < TRAIN_SEED_LIMIT);
+        }
+    }
+}

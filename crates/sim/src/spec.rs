@@ -1,0 +1,79 @@
+//! The observation and action contract between the world and whatever acts in it.
+//!
+//! The simulator produces an [`EnvSpec`]; the network and the learner are built from it
+//! and check it, so every width in the system comes from one place and a mismatch is an
+//! error when things are put together, never a silent misalignment of rows.
+
+use crate::env::ObsMode;
+use serde::{Deserialize, Serialize};
+
+/// Numbers per ray reading (eq. 2): the one-hot `(void, obstacle, target)` and the
+/// distance over the ray length.
+pub const RAY_FEATURES: usize = 4;
+
+/// Numbers in the planar UAV state (eq. 6): `(x, y, v, theta)`.
+pub const PLANAR_STATE_DIM: usize = 4;
+
+/// Numbers in a planar action (eq. 5): speed and turn, each in `[-1, 1]`.
+pub const PLANAR_ACTION_DIM: usize = 2;
+
+/// Shapes of what a world observes and accepts.
+///
+/// An observation is `[rays * ray_features | state_dim]`: the ray readings first (ray
+/// order in [`crate::RaySensor`]), then the UAV state. An action is `action_dim` numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct EnvSpec {
+    /// Rays of the sensor.
+    pub rays: usize,
+    /// Numbers per ray.
+    pub ray_features: usize,
+    /// Numbers in the state part.
+    pub state_dim: usize,
+    /// Numbers per action.
+    pub action_dim: usize,
+    /// Which state the observation carries (eq. 6 or DRPAR's start-relative state).
+    pub obs_mode: ObsMode,
+}
+
+/// Two contracts that should agree do not.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{what}: expected {expected}, got {got}")]
+pub struct SpecMismatch {
+    /// Which width, e.g. `observation width of the network`.
+    pub what: String,
+    /// The value the world's spec gives.
+    pub expected: String,
+    /// The value found.
+    pub got: String,
+}
+
+impl EnvSpec {
+    /// Numbers of the ray part of an observation.
+    pub fn ray_dim(&self) -> usize {
+        self.rays * self.ray_features
+    }
+    /// Numbers per observation.
+    pub fn obs_dim(&self) -> usize {
+        self.ray_dim() + self.state_dim
+    }
+
+    /// Checks that `other` (e.g. what a network or checkpoint was built for) has the same
+    /// widths, naming the first that differs; `whose` says whose spec `other` is.
+    pub fn check_widths(&self, other: &EnvSpec, whose: &str) -> Result<(), SpecMismatch> {
+        let pairs = [
+            ("ray readings", self.ray_dim(), other.ray_dim()),
+            ("state", self.state_dim, other.state_dim),
+            ("action", self.action_dim, other.action_dim),
+        ];
+        for (what, want, got) in pairs {
+            if want != got {
+                return Err(SpecMismatch {
+                    what: format!("{what} width of {whose}"),
+                    expected: want.to_string(),
+                    got: got.to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
