@@ -67,6 +67,7 @@ pub use gru::GruCell;
 pub use linear::Linear;
 pub use mlp::{Mlp, MlpCache};
 pub use model::{param_count, ActorCritic, SeqCache, StepWorkspace};
+pub use params::LayoutBuilder;
 pub use params::TensorInfo;
 pub use real::Real;
 

@@ -35,7 +35,7 @@ impl<T: Real> MlpCache<T> {
 }
 
 /// Resizes `v` to exactly `len` (keeping capacity), so slices over it have the right length.
-pub(crate) fn fit<T: Real>(v: &mut Vec<T>, len: usize) {
+pub fn fit<T: Real>(v: &mut Vec<T>, len: usize) {
     v.resize(len, T::ZERO);
 }
 

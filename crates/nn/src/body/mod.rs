@@ -80,15 +80,20 @@ impl BodyCache {
 pub trait BodyPlan: Send + Sync + std::fmt::Debug {
     /// Width of the features the heads read.
     fn out_dim(&self) -> usize;
-    /// Width of the recurrent state per env; 0 for a memoryless body.
-    fn hidden_size(&self) -> usize;
+    /// Width of the recurrent state per env; 0 (the default) for a memoryless body.
+    fn hidden_size(&self) -> usize {
+        0
+    }
     /// Writes the initial weights into `params` (its own tensors only), drawing from
     /// `rng` in a fixed order.
     fn init(&self, params: &mut [f64], rng: &mut Pcg64Mcg);
     /// Floating-point operations of the matrix products of a forward pass, per row.
     fn forward_flops(&self) -> u64;
-    /// Of the matrix products of a backward pass, per row.
-    fn backward_flops(&self) -> u64;
+    /// Of the matrix products of a backward pass, per row (default: twice the forward,
+    /// a weight and an input gradient per product).
+    fn backward_flops(&self) -> u64 {
+        2 * self.forward_flops()
+    }
 }
 
 /// A body's forward and backward passes over a flat parameter buffer `params`.
@@ -99,8 +104,17 @@ pub trait BodyPlan: Send + Sync + std::fmt::Debug {
 /// there).
 pub trait Body<T: Real>: BodyPlan {
     /// One inference step for `n` rows of `obs` (`[n, obs_dim]`); `h` (`[n, hidden]`)
-    /// is replaced by the new state. The features are then [`Body::features`].
-    fn step(&self, params: &[T], obs: &[T], h: &mut [T], n: usize, cache: &mut BodyCache);
+    /// is replaced by the new state. The features are then [`Body::features`]. The
+    /// default runs [`Body::forward_seq`] for one step (memory bodies override it to
+    /// keep inference lean).
+    fn step(&self, params: &[T], obs: &[T], h: &mut [T], n: usize, cache: &mut BodyCache) {
+        let starts = vec![T::ZERO; if self.hidden_size() > 0 { n } else { 0 }];
+        self.forward_seq(params, obs, h, &starts, 1, n, cache);
+        let next = self.final_hidden(cache);
+        if !next.is_empty() {
+            h.copy_from_slice(next);
+        }
+    }
     /// Forward over a sequence batch (`obs` `[t * b, obs_dim]`, `h0` `[b, hidden]`,
     /// `starts` `[t * b]`), keeping what [`Body::backward_seq`] needs in `cache`.
     #[allow(clippy::too_many_arguments)]
@@ -117,8 +131,10 @@ pub trait Body<T: Real>: BodyPlan {
     /// The features of the last forward pass run with `cache` (`[rows, out_dim]`).
     fn features<'c>(&self, cache: &'c BodyCache) -> &'c [T];
     /// The state after the last step of the last [`Body::forward_seq`] (`[b, hidden]`;
-    /// empty for a memoryless body).
-    fn final_hidden<'c>(&self, cache: &'c BodyCache) -> &'c [T];
+    /// empty, the default, for a memoryless body).
+    fn final_hidden<'c>(&self, _cache: &'c BodyCache) -> &'c [T] {
+        &[]
+    }
     /// Backpropagation through the last [`Body::forward_seq`] given the gradient of the
     /// features `d_feat`; parameter gradients are accumulated into `grads`. No gradient
     /// flows into `h0`, into the state before an episode start, or into the observation.
