@@ -89,6 +89,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         cfg.jobs,
         a.out.display()
     );
+    let (typical, most) = reppo_lab::grid::write_estimate(&cfg, &runs);
+    eprintln!(
+        "the grid writes about {:.0} MB under {} (at most {:.0} MB)",
+        typical as f64 / 1e6,
+        a.out.display(),
+        most as f64 / 1e6
+    );
     run_all(&cfg, &runs, &a.out, |line| eprintln!("{line}"))?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let info = RunInfo {

@@ -185,6 +185,27 @@ fn spec(
     r
 }
 
+/// Bytes a grid writes: `(typical, at most)`. A run keeps its resumable checkpoint
+/// (weights and two optimiser moments), its weights-only snapshots, its logs and its
+/// evaluations; episodes.csv is at most 64 bytes per step (one-step episodes).
+pub fn write_estimate(cfg: &ReproduceConfig, runs: &[RunSpec]) -> (u64, u64) {
+    let (mut typical, mut most) = (0u64, 0u64);
+    for r in runs {
+        let tc = train_config(cfg, r, 1);
+        let params = reppo_nn::param_count(&tc.net_config()).unwrap_or(0) as u64;
+        let snapshots = tc.snapshot_every_steps.max(1);
+        let snapshots = if tc.snapshot_every_steps == 0 {
+            0
+        } else {
+            tc.planned_steps() / snapshots
+        };
+        let fixed = 12 * params + snapshots * 4 * params + 600_000;
+        typical += fixed + tc.planned_steps() * 2;
+        most += fixed + tc.planned_steps() * 64;
+    }
+    (typical, most)
+}
+
 /// Relative cost of a run, for ordering and the ETA.
 pub fn cost(r: &RunSpec) -> u64 {
     // A memory network costs about three times a memoryless one per step.
@@ -230,6 +251,7 @@ pub fn run_one(
     dir: &Path,
     threads: usize,
 ) -> Result<(), LabError> {
+    let started = Instant::now();
     let tc = train_config(cfg, r, threads);
     // A folder the grid made but that never got its config (killed while creating it)
     // holds nothing worth keeping: start it again.
@@ -278,9 +300,23 @@ pub fn run_one(
             )?;
         }
     }
+    // What this invocation spent on the run (a resumed run adds to what it had).
+    let before = run_seconds(dir).unwrap_or(0.0);
+    let timing = serde_json::json!({"seconds": before + started.elapsed().as_secs_f64(), "threads": threads});
+    write_atomic(&dir.join(TIMING_FILE), timing.to_string().as_bytes())?;
     write_atomic(&dir.join(DONE_FILE), b"done\n")?;
     Ok(())
 }
+
+/// Seconds a run of a grid took to train and evaluate, summed over the invocations that
+/// worked on it (`timing.json`), if recorded.
+pub fn run_seconds(dir: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join(TIMING_FILE)).ok()?;
+    serde_json::from_str::<serde_json::Value>(&text).ok()?["seconds"].as_f64()
+}
+
+/// The file recording a run's compute time.
+pub const TIMING_FILE: &str = "timing.json";
 
 /// The marker of a finished run of a grid.
 pub const DONE_FILE: &str = "DONE";

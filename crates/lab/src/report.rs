@@ -103,12 +103,22 @@ pub fn write_report(
     let ctx = Ctx { root, cfg, runs };
     let mut md = Vec::new();
     let mut results = json!({"info": info, "config": cfg});
+    results["info"]["compute_seconds"] = json!(runs
+        .iter()
+        .filter_map(|r| crate::grid::run_seconds(&run_dir(root, r)))
+        .sum::<f64>());
     md.push("# Reproduction of the paper's section 4".to_string());
     md.push(String::new());
     md.push(format!("- Command: `{}`", info.command));
+    let compute: f64 = runs
+        .iter()
+        .filter_map(|r| crate::grid::run_seconds(&run_dir(root, r)))
+        .sum();
     md.push(format!(
-        "- Machine: {} CPU cores; wall time of this invocation {}",
+        "- Machine: {} CPU cores; compute time of the runs {} (summed over runs, as measured when each ran; they run {} at a time); wall time of this invocation {}",
         info.cores,
+        crate::grid::fmt_duration(compute),
+        cfg.jobs.max(1),
         crate::grid::fmt_duration(info.wall_seconds)
     ));
     md.push(format!(

@@ -129,6 +129,17 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
     let kind = scenario(scenario_name)?;
     let mut cfg = serde_json::to_value(SimConfig::for_scenario(kind))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    // Which keyword set each field: a field given twice (`sensor={"rays": ..}` and
+    // `sensor_rays=..`) is an error, not a silent preference.
+    let mut set_by: std::collections::BTreeMap<String, String> = Default::default();
+    let mut claim = |field: String, keyword: &str| -> PyResult<()> {
+        if let Some(first) = set_by.insert(field.clone(), keyword.to_string()) {
+            return Err(PyTypeError::new_err(format!(
+                "config field `{field}` is given twice: by keyword `{first}` and by keyword `{keyword}`"
+            )));
+        }
+        Ok(())
+    };
     if let Some(kw) = overrides {
         for (k, v) in kw.iter() {
             let name: String = k
@@ -159,11 +170,13 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
                             )));
                         }
                         sec.insert(f.clone(), fv);
+                        claim(format!("{name}.{f}"), &name)?;
                         check_type(&cfg, &name, &format!("{name}.{f}"))?;
                     }
                 }
                 Some(false) => {
                     cfg[&name] = value;
+                    claim(name.clone(), &name)?;
                     check_type(&cfg, &name, &name)?;
                 }
                 None => {
@@ -181,6 +194,7 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
                         return Err(unknown(&name, &base));
                     };
                     cfg[&s][&f] = value;
+                    claim(format!("{s}.{f}"), &name)?;
                     check_type(&cfg, &name, &format!("{s}.{f}"))?;
                 }
             }

@@ -17,7 +17,7 @@ use reppo_sim::{
 use reppo_viz::SceneView;
 
 /// What a NaN action component does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum NanAction {
     /// Counts as 0, as `reppo_sim::clip_action` does (the default).
     Zero,
@@ -139,6 +139,48 @@ impl EnvCore {
     /// The top-down picture of the current state, RGB8 rows from the top-left.
     pub fn render(&self, width: u32, height: u32, title: &str) -> PyResult<Vec<u8>> {
         render(self.env(), self.path.as_deref(), width, height, title)
+    }
+}
+
+/// Everything an [`EnvCore`] is, for pickling: with the config, the slot's state
+/// determines the future exactly.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct CoreState {
+    /// The simulator config.
+    pub config: SimConfig,
+    /// Observation mode.
+    pub mode: ObsMode,
+    /// Whether the stream was seeded.
+    pub seeded: bool,
+    /// The slot.
+    pub slot: reppo_sim::SlotSnapshot,
+    /// The recorded path, if recording.
+    pub path: Option<Vec<Vec2>>,
+}
+
+impl EnvCore {
+    /// The state to pickle.
+    pub fn state(&self) -> CoreState {
+        CoreState {
+            config: self.env().config().clone(),
+            mode: self.mode,
+            seeded: self.seeded,
+            slot: self.slot.snapshot(),
+            path: self.path.clone(),
+        }
+    }
+
+    /// A core in `state` (a validated config is re-checked first).
+    pub fn from_state(state: CoreState) -> PyResult<Self> {
+        state
+            .config
+            .validate()
+            .map_err(|e| PyValueError::new_err(format!("pickled env: {e}")))?;
+        let mut core = EnvCore::new(&state.config, state.mode, state.path.is_some());
+        core.slot.restore(&state.slot);
+        core.seeded = state.seeded;
+        core.path = state.path;
+        Ok(core)
     }
 }
 

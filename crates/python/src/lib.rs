@@ -26,6 +26,7 @@ use pyo3::types::PyDict;
 
 /// One UAV environment (the native part of `reppo.UavEnv`).
 #[pyclass(module = "reppo._reppo")]
+#[derive(Clone)]
 pub struct Env {
     core: EnvCore,
     nan: NanAction,
@@ -55,6 +56,28 @@ impl Env {
             core: EnvCore::new(&cfg, mode, record_path),
             nan,
         })
+    }
+
+    /// A copy with the same state (`copy.deepcopy`; Gymnasium and SB3 wrappers use it).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
+    }
+
+    /// A copy with the same state (`copy.copy`).
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    /// Pickling: the config and the episode's exact state as JSON.
+    fn __reduce__(&self, py: Python<'_>) -> PyResult<(Py<PyAny>, (String, String))> {
+        let state = serde_json::to_string(&self.core.state())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let nan = serde_json::to_string(&self.nan).expect("serialises");
+        let f = py
+            .import("reppo._reppo")?
+            .getattr("_env_from_state")?
+            .unbind();
+        Ok((f, (state, nan)))
     }
 
     /// Restarts the episode-seed stream from `seed` (Gymnasium's `reset(seed=...)`).
@@ -178,6 +201,23 @@ impl Env {
     }
 }
 
+/// Rebuilds a pickled [`Env`].
+#[pyfunction]
+fn _env_from_state(state: &str, nan: &str) -> PyResult<Env> {
+    let state: crate::core::CoreState = serde_json::from_str(state)
+        .map_err(|e| PyValueError::new_err(format!("pickled env state: {e}")))?;
+    let nan: NanAction = serde_json::from_str(nan)
+        .map_err(|e| PyValueError::new_err(format!("pickled env state: {e}")))?;
+    let obs_dim = state.config.spec(state.mode).obs_dim();
+    let config_json = serde_json::to_string(&state.config).expect("config serialises");
+    Ok(Env {
+        core: EnvCore::from_state(state)?,
+        nan,
+        obs_dim,
+        config_json,
+    })
+}
+
 /// The validated config of `scenario` with `overrides`, as JSON (raises like `Env`).
 #[pyfunction]
 #[pyo3(signature = (scenario, overrides=None))]
@@ -199,6 +239,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::VecCore>()?;
     m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
+    m.add_function(wrap_pyfunction!(_env_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(check_obs_mode, m)?)?;
     m.add_function(wrap_pyfunction!(policy::write_init_checkpoint, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -153,6 +153,21 @@ impl VecCore {
         })
     }
 
+    /// Vector envs hold threads and shared NumPy buffers: not copied (a clear error
+    /// instead of a broken copy). Make a new one with the same arguments instead.
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<()> {
+        Err(pyo3::exceptions::PyTypeError::new_err(
+            "a UavVectorEnv cannot be deep-copied; create another with the same arguments (single UavEnvs can be copied and pickled)",
+        ))
+    }
+
+    /// Not picklable (see `__deepcopy__`).
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(pyo3::exceptions::PyTypeError::new_err(
+            "a UavVectorEnv cannot be pickled; create another with the same arguments (single UavEnvs can be copied and pickled)",
+        ))
+    }
+
     /// Number of envs.
     #[getter]
     fn num_envs(&self) -> usize {

@@ -1,4 +1,5 @@
-//! The simulator's configuration: every number of `SPEC.md` as a field with that default.
+//! The simulator's configuration: every number of the world (`docs/ENVIRONMENT.md`) as a
+//! field with its default.
 //!
 //! Parsed from TOML with unknown fields rejected; [`SimConfig::validate`] turns every
 //! invalid value into a [`ConfigError`] that names the field and the value, so no user
@@ -319,7 +320,7 @@ impl Default for EpisodeConfig {
     }
 }
 
-/// Everything the simulator needs, with `SPEC.md`'s values as defaults.
+/// Everything the simulator needs, with the defaults of `docs/ENVIRONMENT.md`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
@@ -383,27 +384,47 @@ impl ConfigError {
     }
 }
 
-fn positive(field: &str, v: f32) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
+/// Most obstacles one layout may hold (a bound on memory and time per episode).
+pub const MAX_SHAPES: usize = 50_000;
+
+/// Checks `lo <= v <= hi` (or `lo < v` when `open_lo`), naming the field.
+fn within(field: &str, v: f32, lo: f32, open_lo: bool, hi: f32) -> Result<(), ConfigError> {
+    let above = if open_lo { v > lo } else { v >= lo };
+    if v.is_finite() && above && v <= hi {
         Ok(())
     } else {
-        Err(ConfigError::new(field, v, "must be a finite number > 0"))
+        let bracket = if open_lo { "(" } else { "[" };
+        Err(ConfigError::new(
+            field,
+            v,
+            format!("must be in {bracket}{lo}, {hi}]"),
+        ))
     }
 }
 
-fn non_negative(field: &str, v: f32) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= 0.0 {
+/// Checks an integer range, naming the field.
+fn count(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), ConfigError> {
+    if (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(ConfigError::new(field, v, "must be a finite number >= 0"))
+        Err(ConfigError::new(
+            field,
+            v,
+            format!("must be in {lo}..={hi}"),
+        ))
     }
 }
 
-fn finite(field: &str, v: f32) -> Result<(), ConfigError> {
-    if v.is_finite() {
+/// A field that must not exceed another.
+fn ordered(field: &str, v: f32, other: &str, w: f32) -> Result<(), ConfigError> {
+    if v <= w {
         Ok(())
     } else {
-        Err(ConfigError::new(field, v, "must be finite"))
+        Err(ConfigError::new(
+            field,
+            v,
+            format!("must be <= {other} ({w})"),
+        ))
     }
 }
 
@@ -464,54 +485,77 @@ impl SimConfig {
 
     /// Checks every value, naming the first invalid field. Also checks that the
     /// scenario can actually place a start and a target (by generating a few layouts).
+    ///
+    /// Every field has a physically meaningful range (documented in `docs/LIMITS.md`),
+    /// and fields that constrain each other are checked together: the spawn clearance
+    /// must keep the UAV's disc off obstacles, and a target must not be reachable
+    /// without flying. Sizes are bounded so that no config can exhaust memory or time.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("arena.size", self.arena.size)?;
-        positive("uav.radius", self.uav.radius)?;
-        positive("uav.max_speed", self.uav.max_speed)?;
-        non_negative("uav.max_turn_deg", self.uav.max_turn_deg)?;
-        if self.uav.max_turn_deg > 180.0 {
+        within("arena.size", self.arena.size, 5.0, false, 1000.0)?;
+        within("uav.radius", self.uav.radius, 0.01, false, 10.0)?;
+        within("uav.max_speed", self.uav.max_speed, 0.0, true, 100.0)?;
+        within("uav.max_turn_deg", self.uav.max_turn_deg, 0.0, false, 180.0)?;
+        within("uav.dt", self.uav.dt, 0.01, false, 10.0)?;
+        within("target.radius", self.target.radius, 0.01, false, 10.0)?;
+        within("spawn.clearance", self.spawn.clearance, 0.0, false, 100.0)?;
+        within(
+            "spawn.min_distance",
+            self.spawn.min_distance,
+            0.0,
+            false,
+            10_000.0,
+        )?;
+        count("spawn.max_attempts", self.spawn.max_attempts, 1, 100_000)?;
+        count("sensor.rays", self.sensor.rays, 1, 256)?;
+        within(
+            "sensor.half_fov_deg",
+            self.sensor.half_fov_deg,
+            0.0,
+            false,
+            180.0,
+        )?;
+        within("sensor.length", self.sensor.length, 0.0, true, 1000.0)?;
+        within(
+            "sensor.cast_radius",
+            self.sensor.cast_radius,
+            0.0,
+            false,
+            10.0,
+        )?;
+        within(
+            "reward.safe_distance",
+            self.reward.safe_distance,
+            0.0,
+            false,
+            100.0,
+        )?;
+        within("reward.lambda1", self.reward.lambda1, 0.0, false, 1000.0)?;
+        within("reward.lambda2", self.reward.lambda2, 0.0, false, 1000.0)?;
+        within("reward.lambda3", self.reward.lambda3, 0.0, false, 1000.0)?;
+        within("reward.d_min", self.reward.d_min, 0.0, false, 10.0)?;
+        count("episode.max_steps", self.episode.max_steps, 1, 1_000_000)?;
+        if self.spawn.clearance < self.uav.radius {
             return Err(ConfigError::new(
-                "uav.max_turn_deg",
-                self.uav.max_turn_deg,
-                "must be <= 180",
+                "spawn.clearance",
+                self.spawn.clearance,
+                format!(
+                    "must be >= uav.radius ({}): a start closer to an obstacle overlaps it",
+                    self.uav.radius
+                ),
             ));
         }
-        positive("uav.dt", self.uav.dt)?;
-        positive("target.radius", self.target.radius)?;
-        non_negative("spawn.clearance", self.spawn.clearance)?;
-        non_negative("spawn.min_distance", self.spawn.min_distance)?;
-        if self.spawn.max_attempts == 0 {
-            return Err(ConfigError::new("spawn.max_attempts", 0, "must be >= 1"));
-        }
-        if self.sensor.rays == 0 {
-            return Err(ConfigError::new("sensor.rays", 0, "must be >= 1"));
-        }
-        if self.sensor.rays > 256 {
+        let arrival = self.uav.radius + self.target.radius + self.reward.d_min;
+        if self.spawn.min_distance <= arrival {
             return Err(ConfigError::new(
-                "sensor.rays",
-                self.sensor.rays,
-                "must be <= 256",
+                "spawn.min_distance",
+                self.spawn.min_distance,
+                format!(
+                    "must be > uav.radius + target.radius + reward.d_min ({arrival}): a target that close is reached without flying"
+                ),
             ));
-        }
-        non_negative("sensor.half_fov_deg", self.sensor.half_fov_deg)?;
-        if self.sensor.half_fov_deg > 180.0 {
-            return Err(ConfigError::new(
-                "sensor.half_fov_deg",
-                self.sensor.half_fov_deg,
-                "must be <= 180",
-            ));
-        }
-        positive("sensor.length", self.sensor.length)?;
-        non_negative("sensor.cast_radius", self.sensor.cast_radius)?;
-        non_negative("reward.safe_distance", self.reward.safe_distance)?;
-        finite("reward.lambda1", self.reward.lambda1)?;
-        finite("reward.lambda2", self.reward.lambda2)?;
-        finite("reward.lambda3", self.reward.lambda3)?;
-        non_negative("reward.d_min", self.reward.d_min)?;
-        if self.episode.max_steps == 0 {
-            return Err(ConfigError::new("episode.max_steps", 0, "must be >= 1"));
         }
         let p = &self.pillars;
+        count("pillars.max_count", p.max_count, 0, 1000)?;
         if p.min_count > p.max_count {
             return Err(ConfigError::new(
                 "pillars.min_count",
@@ -519,53 +563,62 @@ impl SimConfig {
                 format!("must be <= pillars.max_count ({})", p.max_count),
             ));
         }
-        if p.max_count > 1000 {
-            return Err(ConfigError::new(
-                "pillars.max_count",
-                p.max_count,
-                "must be <= 1000",
-            ));
-        }
-        positive("pillars.min_side", p.min_side)?;
-        positive("pillars.max_side", p.max_side)?;
-        if p.min_side > p.max_side {
-            return Err(ConfigError::new(
-                "pillars.min_side",
-                p.min_side,
-                format!("must be <= pillars.max_side ({})", p.max_side),
-            ));
-        }
+        within("pillars.min_side", p.min_side, 0.0, true, 500.0)?;
+        within("pillars.max_side", p.max_side, 0.0, true, 500.0)?;
+        ordered(
+            "pillars.min_side",
+            p.min_side,
+            "pillars.max_side",
+            p.max_side,
+        )?;
         let c = &self.city;
-        positive("city.size", c.size)?;
-        positive("city.street_width", c.street_width)?;
-        positive("city.min_building", c.min_building)?;
-        positive("city.max_building", c.max_building)?;
-        if c.min_building > c.max_building {
+        within("city.size", c.size, 20.0, false, 2000.0)?;
+        within("city.street_width", c.street_width, 1.0, false, 100.0)?;
+        within("city.min_building", c.min_building, 1.0, false, 500.0)?;
+        within("city.max_building", c.max_building, 1.0, false, 500.0)?;
+        ordered(
+            "city.min_building",
+            c.min_building,
+            "city.max_building",
+            c.max_building,
+        )?;
+        within("city.tree_spacing", c.tree_spacing, 0.5, false, 1000.0)?;
+        within("city.tree_probability", c.tree_probability, 0.0, false, 1.0)?;
+        within("city.tree_setback", c.tree_setback, 0.0, false, 50.0)?;
+        within("city.min_tree_radius", c.min_tree_radius, 0.05, false, 10.0)?;
+        within("city.max_tree_radius", c.max_tree_radius, 0.05, false, 10.0)?;
+        ordered(
+            "city.min_tree_radius",
+            c.min_tree_radius,
+            "city.max_tree_radius",
+            c.max_tree_radius,
+        )?;
+        within(
+            "city.max_target_distance",
+            c.max_target_distance,
+            0.0,
+            true,
+            10_000.0,
+        )?;
+        // Bound the shapes a city can hold (each episode generates its layout).
+        let per_axis = (c.size / (c.street_width + c.min_building)).floor() as f64;
+        let buildings = per_axis * per_axis;
+        let trees_per_face = (2.0 * c.max_building / c.tree_spacing).ceil() as f64;
+        let trees = if c.tree_probability > 0.0 {
+            buildings * 4.0 * trees_per_face
+        } else {
+            0.0
+        };
+        if buildings + trees > MAX_SHAPES as f64 {
             return Err(ConfigError::new(
-                "city.min_building",
-                c.min_building,
-                format!("must be <= city.max_building ({})", c.max_building),
+                "city.size",
+                c.size,
+                format!(
+                    "the city could hold about {} buildings and trees, more than {MAX_SHAPES} (see also city.street_width, city.min_building, city.tree_spacing)",
+                    (buildings + trees) as u64
+                ),
             ));
         }
-        positive("city.tree_spacing", c.tree_spacing)?;
-        if !(0.0..=1.0).contains(&c.tree_probability) {
-            return Err(ConfigError::new(
-                "city.tree_probability",
-                c.tree_probability,
-                "must be in [0, 1]",
-            ));
-        }
-        non_negative("city.tree_setback", c.tree_setback)?;
-        positive("city.min_tree_radius", c.min_tree_radius)?;
-        positive("city.max_tree_radius", c.max_tree_radius)?;
-        if c.min_tree_radius > c.max_tree_radius {
-            return Err(ConfigError::new(
-                "city.min_tree_radius",
-                c.min_tree_radius,
-                format!("must be <= city.max_tree_radius ({})", c.max_tree_radius),
-            ));
-        }
-        positive("city.max_target_distance", c.max_target_distance)?;
         if self.scenario == ScenarioKind::City && c.max_target_distance < self.spawn.min_distance {
             return Err(ConfigError::new(
                 "city.max_target_distance",
@@ -615,6 +668,51 @@ mod tests {
         ];
         for (field, mutate) in cases {
             let mut cfg = SimConfig::for_scenario(ScenarioKind::B);
+            mutate(&mut cfg);
+            let err = cfg.validate().unwrap_err();
+            assert_eq!(err.field, field, "{err}");
+        }
+    }
+
+    /// Issue 9, items 6 and 9: values that exhausted memory, never moved the UAV or
+    /// made every episode a success at step 1 were accepted.
+    #[test]
+    fn regression_resource_bombs_and_nonsense_are_rejected_naming_the_field() {
+        type Case = (&'static str, Box<dyn Fn(&mut SimConfig)>);
+        let cases: Vec<Case> = vec![
+            ("city.size", Box::new(|c| c.city.size = 1e6)),
+            (
+                "city.tree_spacing",
+                Box::new(|c| c.city.tree_spacing = 1e-30),
+            ),
+            (
+                "city.size",
+                Box::new(|c| {
+                    c.city.size = 2000.0;
+                    c.city.min_building = 1.0;
+                    c.city.street_width = 1.0;
+                }),
+            ),
+            ("reward.lambda1", Box::new(|c| c.reward.lambda1 = 3e38)),
+            ("reward.lambda2", Box::new(|c| c.reward.lambda2 = 3e38)),
+            (
+                "reward.safe_distance",
+                Box::new(|c| c.reward.safe_distance = 3e38),
+            ),
+            ("uav.radius", Box::new(|c| c.uav.radius = 30.0)),
+            ("arena.size", Box::new(|c| c.arena.size = 3e38)),
+            ("uav.dt", Box::new(|c| c.uav.dt = 1e-30)),
+            ("uav.dt", Box::new(|c| c.uav.dt = f32::NAN)),
+            ("spawn.clearance", Box::new(|c| c.uav.radius = 2.0)),
+            (
+                "spawn.min_distance",
+                Box::new(|c| c.spawn.min_distance = 0.5),
+            ),
+            ("episode.max_steps", Box::new(|c| c.episode.max_steps = 0)),
+            ("sensor.rays", Box::new(|c| c.sensor.rays = 100_000)),
+        ];
+        for (field, mutate) in cases {
+            let mut cfg = SimConfig::for_scenario(ScenarioKind::City);
             mutate(&mut cfg);
             let err = cfg.validate().unwrap_err();
             assert_eq!(err.field, field, "{err}");

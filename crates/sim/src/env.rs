@@ -106,7 +106,7 @@ pub enum ObsMode {
     Relative,
 }
 
-/// Clips an action component to `[-1, 1]`; NaN counts as 0 (hover / keep heading), so
+/// Clips an action component to `[-1, 1]`; NaN counts as 0 (half speed / keep heading), so
 /// a broken policy cannot put NaN into the world.
 #[inline]
 pub fn clip_action(a: f32) -> f32 {

@@ -1,10 +1,11 @@
-//! The RE-PPO UAV world (paper sections 2.1-2.3, 3.3, 4.1; project `SPEC.md`).
+//! The RE-PPO UAV world (paper sections 2.1-2.3, 3.3, 4.1; every rule, default and
+//! equation is in `docs/ENVIRONMENT.md`).
 //!
 //! A UAV at fixed altitude is a disc in the plane. Each step it turns and moves under
 //! eq. 5, senses with a fan of sphere-cast rays (eq. 2) and is scored by eqs. 22-25.
 //! Layouts (Scenario A, B, City) and spawns are pure functions of an episode seed.
 //!
-//! * [`SimConfig`]: every number, with the spec's defaults, strict TOML.
+//! * [`SimConfig`]: every number, with the documented defaults, strict TOML.
 //! * [`UavEnv`]: one episode; [`VecEnv`]: N of them into contiguous buffers on threads.
 //! * [`RaySensor`], [`Layout`], [`geometry`]: the world's parts.
 //! * [`Trace`]: a flown episode as data.
