@@ -41,6 +41,7 @@
 
 pub mod activation;
 pub mod adam;
+pub mod attention;
 pub mod bench;
 pub mod body;
 pub mod config;

@@ -404,6 +404,36 @@ mod tests {
     }
 
     #[test]
+    fn attention_fused_omi_gradients_match_finite_differences_through_time() {
+        crate::gradcheck::check_model_gradients(&small_config(
+            crate::body::omi::OmiOptions {
+                perception: vec![6, 4],
+                state: vec![5, 4],
+                gru: 4,
+                fusion: crate::body::omi::Fusion::Attention,
+                attention_width: 3,
+            }
+            .to_config(),
+        ));
+    }
+
+    #[test]
+    fn attention_needs_tokens_of_one_width() {
+        let cfg = small_config(
+            crate::body::omi::OmiOptions {
+                perception: vec![6, 4],
+                state: vec![5, 3],
+                gru: 4,
+                fusion: crate::body::omi::Fusion::Attention,
+                attention_width: 3,
+            }
+            .to_config(),
+        );
+        let err = ActorCritic::<f64>::new(&cfg, 0).unwrap_err().to_string();
+        assert!(err.contains("perception") && err.contains("state"), "{err}");
+    }
+
+    #[test]
     fn every_registered_body_passes_the_finite_difference_check() {
         let kinds = crate::gradcheck::check_registered_bodies();
         assert!(
@@ -421,6 +451,7 @@ mod tests {
                 perception: vec![4],
                 state: vec![3],
                 gru: 3,
+                ..Default::default()
             }
             .to_config(),
         );

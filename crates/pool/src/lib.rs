@@ -121,20 +121,26 @@ enum Mode {
 /// cores busy, a worker can be descheduled in the middle of a part, and the caller then
 /// waits for it for a whole time slice (milliseconds, for a job of microseconds). So the
 /// pool measures the wall time per part of both modes, in windows of at least [`WINDOW`]
-/// and [`WINDOW_RUNS`] jobs (longer than a scheduler's time slice), and uses the faster:
-/// it runs in the chosen mode, tries the other for one window every [`PROBE_EVERY`]
-/// windows, and switches at once when the chosen mode's latest window is much slower
-/// ([`SWITCH_RATIO`]) than the other's latest. Uncontended, the trials cost about 1% (a
-/// serial window per second); which thread runs which part never changes a result, so
-/// all of this affects speed only. One pool should serve one kind of job (the vector env
-/// and the learner each have theirs), since the times per part are compared.
+/// and [`WINDOW_RUNS`] jobs (longer than a scheduler's time slice), and uses the faster.
+/// Sharing is the default: the caller alone must be clearly faster
+/// ([`SERIAL_MARGIN`]) to be chosen, and the first windows (thread start-up, first page
+/// faults) are not measured. While sharing, the caller alone is tried for one window
+/// every [`PROBE_EVERY`] windows (about 1% of the time uncontended); while alone, sharing
+/// is tried again after a spell that starts at [`SPELL_MIN`] windows and doubles after
+/// each failed trial up to [`PROBE_EVERY`]. Which thread runs which part never changes a
+/// result, so all of this affects speed only. One pool should serve one kind of job (the
+/// vector env and the learner each have theirs), since times per part are compared.
 #[derive(Clone, Debug)]
 struct Tuner {
     mode: Mode,
-    /// Whether the current window is a trial of the mode not chosen.
+    /// Whether the current window is a trial of the other mode.
     probing: bool,
-    /// Windows since the last trial.
+    /// Windows to skip before measuring (start-up).
+    warmup: u32,
+    /// Windows since the mode was chosen.
     windows: u32,
+    /// Windows the caller stays alone before sharing is tried again.
+    spell: u32,
     /// Start of the current window.
     since: Instant,
     /// Jobs, parts and wall nanoseconds in the current window.
@@ -149,10 +155,15 @@ struct Tuner {
 const WINDOW: Duration = Duration::from_millis(20);
 /// Fewest jobs in a window.
 const WINDOW_RUNS: u32 = 16;
-/// Windows in the chosen mode between two trials of the other.
+/// Windows sharing between two trials of the caller alone.
 const PROBE_EVERY: u32 = 100;
-/// A chosen mode this much slower than the other's latest window is dropped at once.
-const SWITCH_RATIO: f64 = 1.3;
+/// Shortest spell of the caller alone, in windows.
+const SPELL_MIN: u32 = 5;
+/// The caller alone is chosen only when it takes less than this fraction of the time
+/// sharing takes.
+const SERIAL_MARGIN: f64 = 0.9;
+/// Windows not measured at the start.
+const WARMUP_WINDOWS: u32 = 2;
 
 fn slot(mode: Mode) -> usize {
     match mode {
@@ -173,12 +184,22 @@ impl Tuner {
         Self {
             mode: Mode::Parallel,
             probing: false,
+            warmup: WARMUP_WINDOWS,
             windows: 0,
+            spell: SPELL_MIN,
             since: Instant::now(),
             runs: 0,
             parts: 0.0,
             wall: 0.0,
             mean: [None, None],
+        }
+    }
+
+    /// Whether serial beats parallel by the margin, given both means.
+    fn serial_wins(&self) -> Option<bool> {
+        match (self.mean[0], self.mean[1]) {
+            (Some(p), Some(s)) => Some(s < SERIAL_MARGIN * p),
+            _ => None,
         }
     }
 
@@ -194,30 +215,45 @@ impl Tuner {
             return;
         }
         let mine = self.wall / self.parts;
-        self.mean[slot(self.mode)] = Some(mine);
-        let theirs = self.mean[slot(other(self.mode))];
-        if self.probing {
-            // A trial just ended: keep whichever mode was faster.
-            self.probing = false;
-            if theirs.is_some_and(|t| t < mine) {
-                self.mode = other(self.mode);
-            }
-            self.windows = 0;
-        } else {
-            self.windows += 1;
-            let much_slower = theirs.is_some_and(|t| mine > SWITCH_RATIO * t);
-            if much_slower {
-                self.mode = other(self.mode);
-                self.windows = 0;
-            } else if theirs.is_none() || self.windows >= PROBE_EVERY {
-                self.mode = other(self.mode);
-                self.probing = true;
-            }
-        }
         self.since = Instant::now();
-        self.runs = 0;
-        self.parts = 0.0;
-        self.wall = 0.0;
+        (self.runs, self.parts, self.wall) = (0, 0.0, 0.0);
+        if self.warmup > 0 {
+            self.warmup -= 1;
+            return;
+        }
+        self.mean[slot(self.mode)] = Some(mine);
+        let was = self.mode;
+        let best = match self.serial_wins() {
+            Some(true) => Mode::Serial,
+            Some(false) => Mode::Parallel,
+            None => was,
+        };
+        if self.probing {
+            // A trial just ended: keep whichever mode won.
+            self.probing = false;
+            if best == Mode::Serial && was == Mode::Parallel {
+                // Sharing failed its trial: stay alone longer before the next one.
+                self.spell = (self.spell * 2).min(PROBE_EVERY);
+            }
+            if best == Mode::Parallel && was == Mode::Parallel {
+                self.spell = SPELL_MIN;
+            }
+            self.mode = best;
+            self.windows = 0;
+            return;
+        }
+        self.windows += 1;
+        let due = match self.mode {
+            Mode::Parallel => PROBE_EVERY,
+            Mode::Serial => self.spell,
+        };
+        if best != self.mode {
+            self.mode = best; // the other mode's latest window was better
+            self.windows = 0;
+        } else if self.mean[slot(other(self.mode))].is_none() || self.windows >= due {
+            self.mode = other(self.mode);
+            self.probing = true;
+        }
     }
 }
 
@@ -520,6 +556,52 @@ mod tests {
                 });
             }
         });
+    }
+
+    /// Feeds the tuner windows of given mean times per part (the logic only: windows are
+    /// closed by faking their start time, nothing is timed).
+    fn feed(t: &mut Tuner, parallel_ns: f64, serial_ns: f64, windows: usize) -> Vec<Mode> {
+        let mut modes = Vec::new();
+        for _ in 0..windows {
+            let m = t.mode;
+            modes.push(m);
+            let ns = if m == Mode::Parallel {
+                parallel_ns
+            } else {
+                serial_ns
+            };
+            for _ in 0..WINDOW_RUNS {
+                t.since = Instant::now() - WINDOW;
+                t.record(m, 1, ns);
+            }
+        }
+        modes
+    }
+
+    #[test]
+    fn the_tuner_shares_when_sharing_pays_and_stops_when_it_does_not() {
+        let mut t = Tuner::new();
+        // Free cores: sharing takes half the time; the caller alone is tried about 1%.
+        let modes = feed(&mut t, 1.0, 2.0, 1000);
+        let serial = modes[100..].iter().filter(|m| **m == Mode::Serial).count();
+        assert!(serial <= 12, "{serial} serial windows out of 900");
+        assert_eq!(t.mode, Mode::Parallel);
+        // Busy cores: sharing takes 1.6x longer; within a couple of windows the caller
+        // works alone, and sharing trials become rare.
+        let modes = feed(&mut t, 1.6, 1.0, 1000);
+        let parallel = modes[10..].iter().filter(|m| **m == Mode::Parallel).count();
+        assert!(parallel <= 25, "{parallel} parallel windows out of 990");
+        // The cores free up again: sharing comes back after at most one spell.
+        let modes = feed(&mut t, 1.0, 2.0, 300);
+        let late = &modes[PROBE_EVERY as usize + 2..];
+        assert!(
+            late.iter().filter(|m| **m == Mode::Serial).count() <= 2,
+            "{late:?}"
+        );
+        // A small advantage of the caller alone is not enough to stop sharing.
+        let mut t = Tuner::new();
+        feed(&mut t, 1.0, 0.95, 500);
+        assert_eq!(t.mode, Mode::Parallel);
     }
 
     #[test]

@@ -53,6 +53,13 @@ pub static METHODS: &[MethodInfo] = &[
         body: BodyConfig::mlp_default,
         summary: "one MLP over the whole observation with the absolute state",
     },
+    MethodInfo {
+        name: "re-ppo-attn",
+        label: "RE-PPO-Attn",
+        obs_mode: ObsMode::Relative,
+        body: reppo_nn::body::omi::attention_default,
+        summary: "RE-PPO with attention-weighted fusion of the perception and state features (the paper's section 5)",
+    },
 ];
 
 /// A method of [`METHODS`], by position (cheap to copy and compare; written by name).

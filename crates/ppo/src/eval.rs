@@ -133,6 +133,26 @@ pub struct EpisodeResult {
     /// Sum of rewards.
     #[serde(rename = "return")]
     pub ret: f32,
+    /// Distance flown, metres.
+    #[serde(default)]
+    pub path_length: f32,
+    /// Length of the shortest collision-free path from the start to the arrival disc
+    /// (`L*`, [`reppo_sim::planner`]); `None` when the target cannot be reached.
+    #[serde(default)]
+    pub shortest: Option<f32>,
+}
+
+impl EpisodeResult {
+    /// Success weighted by path length (Anderson et al. 2018): `L* / max(path, L*)` for
+    /// a success, 0 otherwise; `None` for an unreachable target.
+    pub fn spl(&self) -> Option<f64> {
+        let best = self.shortest? as f64;
+        Some(if self.outcome == Outcome::Success {
+            best / (self.path_length as f64).max(best).max(1e-9)
+        } else {
+            0.0
+        })
+    }
 }
 
 /// What `eval.json` holds.
@@ -150,6 +170,16 @@ pub struct EvalReport {
     pub mean_return: f64,
     /// Mean episode length.
     pub mean_length: f64,
+    /// Success weighted by path length: the mean of [`EpisodeResult::spl`] over the
+    /// episodes whose target can be reached.
+    #[serde(default)]
+    pub spl: f64,
+    /// Mean distance flown in the successful episodes, metres (none without one).
+    #[serde(default)]
+    pub mean_success_path_length: Option<f64>,
+    /// Episodes whose target cannot be reached at all (left out of `spl`).
+    #[serde(default)]
+    pub unreachable: usize,
     /// Scenario evaluated in.
     pub scenario: String,
     /// The pilot (method name of a trained policy).
@@ -177,6 +207,7 @@ pub fn evaluate_pilot(
         .map(|k| Slot::with_episode(sim, eval_episode_seed(seed, k as u64)))
         .collect();
     let mut results: Vec<Option<EpisodeResult>> = vec![None; episodes];
+    let shortest: Vec<Option<f32>> = slots.iter().map(|s| shortest_of(s.env())).collect();
     {
         let envs: Vec<&UavEnv> = slots.iter().map(Slot::env).collect();
         pilot.begin(&envs);
@@ -212,6 +243,8 @@ pub fn evaluate_pilot(
                     outcome: st.outcome,
                     length: st.episode_steps,
                     ret: st.episode_return,
+                    path_length: st.episode_path,
+                    shortest: shortest[k],
                 });
             } else {
                 still.push(k);
@@ -229,6 +262,21 @@ pub fn evaluate_pilot(
         seed,
         stochastic,
     )
+}
+
+/// `L*` of the episode `env` is at the start of: the shortest path of the UAV's disc from
+/// its start to the arrival disc.
+pub fn shortest_of(env: &UavEnv) -> Option<f32> {
+    let cfg = env.config();
+    let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
+    reppo_sim::planner::shortest_path(
+        env.layout(),
+        env.start().pos,
+        env.target(),
+        reach,
+        cfg.uav.radius,
+    )
+    .map(|p| p.length as f32)
 }
 
 /// Flies `episodes` held-out episodes of `sim` with a trained network (its mean action,
@@ -287,6 +335,19 @@ pub fn summarise(
 ) -> EvalReport {
     let n = results.len().max(1) as f64;
     let rate = |o: Outcome| results.iter().filter(|r| r.outcome == o).count() as f64 / n;
+    let spls: Vec<f64> = results.iter().filter_map(EpisodeResult::spl).collect();
+    let success_paths: Vec<f64> = results
+        .iter()
+        .filter(|r| r.outcome == Outcome::Success)
+        .map(|r| r.path_length as f64)
+        .collect();
+    let mean = |v: &[f64]| {
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
     EvalReport {
         episodes: results.len(),
         success_rate: rate(Outcome::Success),
@@ -294,6 +355,10 @@ pub fn summarise(
         collision_rate: rate(Outcome::Collision),
         mean_return: results.iter().map(|r| r.ret as f64).sum::<f64>() / n,
         mean_length: results.iter().map(|r| r.length as f64).sum::<f64>() / n,
+        // No reachable target at all: 0 (and `unreachable` says why).
+        spl: if spls.is_empty() { 0.0 } else { mean(&spls) },
+        mean_success_path_length: (!success_paths.is_empty()).then(|| mean(&success_paths)),
+        unreachable: results.len() - spls.len(),
         scenario: sim.scenario.name().into(),
         method: pilot.into(),
         seed,

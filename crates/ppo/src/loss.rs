@@ -233,6 +233,7 @@ mod tests {
                 perception: vec![5],
                 state: vec![3],
                 gru: 4,
+                ..Default::default()
             }
             .to_config(),
             MlpOptions { hidden: vec![6] }.to_config(),
@@ -277,6 +278,7 @@ mod tests {
                     perception: vec![5],
                     state: vec![3],
                     gru: 4,
+                    ..Default::default()
                 }
                 .to_config(),
             ),

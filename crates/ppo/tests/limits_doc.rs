@@ -15,10 +15,7 @@ fn rows() -> Vec<(String, f64, bool, f64)> {
         let range = cols[2].split_whitespace().collect::<Vec<_>>().join(" ");
         let parse = |s: &str| s.trim().trim_end_matches(',').parse::<f64>().ok();
         if let Some((lo, rest)) = range.split_once("..=") {
-            let hi = rest
-                .split(|c: char| c == ' ' || c == ',')
-                .next()
-                .unwrap_or("");
+            let hi = rest.split([' ', ',']).next().unwrap_or("");
             if let (Some(lo), Some(hi)) = (parse(lo), parse(hi)) {
                 out.push((field, lo, false, hi));
             }

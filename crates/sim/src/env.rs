@@ -93,6 +93,8 @@ pub struct StepInfo {
     pub truncated: bool,
     /// How the episode stands.
     pub outcome: Outcome,
+    /// Distance the UAV's centre moved in this step, metres.
+    pub moved: f32,
 }
 
 /// Which state part the observation carries (eq. 6 or DRPAR's eqs. 19-20).
@@ -319,6 +321,7 @@ impl UavEnv {
             terminated,
             truncated,
             outcome: if truncated { Outcome::Timeout } else { outcome },
+            moved: (self.pose.pos - p0).length(),
         }
     }
 

@@ -59,6 +59,8 @@ pub struct SlotStep {
     pub episode_steps: u32,
     /// Sum of that episode's rewards so far: its return when it ended on this step.
     pub episode_return: f32,
+    /// Distance flown in that episode so far, metres: its path length when it ended.
+    pub episode_path: f32,
     /// A new episode started in this call: under SAME_STEP after an ending step (the
     /// other fields describe the ended step), under NEXT_STEP instead of a step (the
     /// action was ignored and the other fields describe the new episode's start).
@@ -78,6 +80,7 @@ pub struct Slot {
     env: UavEnv,
     seeds: SimRng,
     ret: f32,
+    path: f32,
     /// NEXT_STEP: the episode ended and the next call starts a new one.
     pending_reset: bool,
 }
@@ -95,6 +98,9 @@ pub struct SlotSnapshot {
     pub pose: Pose,
     /// Return so far.
     pub ret: f32,
+    /// Distance flown so far.
+    #[serde(default)]
+    pub path: f32,
     /// Whether a NEXT_STEP reset is pending.
     #[serde(default)]
     pub pending_reset: bool,
@@ -109,6 +115,7 @@ impl Slot {
             env: UavEnv::new(cfg, first),
             seeds,
             ret: 0.0,
+            path: 0.0,
             pending_reset: false,
         }
     }
@@ -120,6 +127,7 @@ impl Slot {
             env: UavEnv::new(cfg, episode_seed),
             seeds: SimRng::seed_from_u64(episode_seed),
             ret: 0.0,
+            path: 0.0,
             pending_reset: false,
         }
     }
@@ -140,6 +148,7 @@ impl Slot {
         let seed = episode_seed.unwrap_or_else(|| self.seeds.next_u64() >> 1);
         self.env.reset(seed);
         self.ret = 0.0;
+        self.path = 0.0;
         self.pending_reset = false;
         seed
     }
@@ -166,6 +175,7 @@ impl Slot {
         }
         let info = self.env.step(action);
         self.ret += info.reward;
+        self.path += info.moved;
         let mut out = SlotStep {
             reward: info.reward,
             components: info.components,
@@ -175,6 +185,7 @@ impl Slot {
             episode_seed: self.env.episode_seed(),
             episode_steps: self.env.steps(),
             episode_return: self.ret,
+            episode_path: self.path,
             reset: false,
         };
         if out.ended() {
@@ -200,6 +211,7 @@ impl Slot {
             steps: self.env.steps(),
             pose: self.env.pose(),
             ret: self.ret,
+            path: self.path,
             pending_reset: self.pending_reset,
         }
     }
@@ -208,6 +220,7 @@ impl Slot {
     pub fn restore(&mut self, snap: &SlotSnapshot) {
         self.seeds = snap.seeds.clone();
         self.ret = snap.ret;
+        self.path = snap.path;
         self.pending_reset = snap.pending_reset;
         self.env.reset(snap.episode_seed);
         self.env.restore_progress(snap.pose, snap.steps);

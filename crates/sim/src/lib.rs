@@ -19,6 +19,7 @@ pub mod env;
 pub mod episode;
 pub mod geometry;
 pub mod layout;
+pub mod planner;
 pub mod rng;
 pub mod sensor;
 pub mod spec;

@@ -11,6 +11,7 @@ use super::{
     BodyOptions, BodyPlan,
 };
 use crate::activation::Activation;
+use crate::attention::{AttentionCache, AttentionFusion};
 use crate::gru::GruCell;
 use crate::init::orthogonal;
 use crate::mlp::{fit, Mlp, MlpCache};
@@ -19,6 +20,32 @@ use crate::real::Real;
 use crate::NetError;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
+
+/// How the perception and state features are joined before the GRU.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fusion {
+    /// Concatenated as they are (the paper's OMI).
+    #[default]
+    Concat,
+    /// Weighted by additive attention, still concatenated ([`crate::attention`]; the
+    /// paper's proposed improvement). Needs equal last widths of both MLPs.
+    Attention,
+}
+
+impl Fusion {
+    fn is_concat(&self) -> bool {
+        *self == Fusion::Concat
+    }
+}
+
+fn default_attention_width() -> usize {
+    64
+}
+
+fn is_default_attention_width(w: &usize) -> bool {
+    *w == default_attention_width()
+}
 
 /// Options of `kind = "omi"`.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -30,6 +57,12 @@ pub struct OmiOptions {
     pub state: Vec<usize>,
     /// GRU hidden size (paper: 128).
     pub gru: usize,
+    /// How the two feature vectors are joined (default: concatenated, as the paper).
+    #[serde(skip_serializing_if = "Fusion::is_concat")]
+    pub fusion: Fusion,
+    /// Width of the attention's projection (with `fusion = "attention"`).
+    #[serde(skip_serializing_if = "is_default_attention_width")]
+    pub attention_width: usize,
 }
 
 impl Default for OmiOptions {
@@ -38,6 +71,8 @@ impl Default for OmiOptions {
             perception: vec![128, 64],
             state: vec![128, 64],
             gru: 128,
+            fusion: Fusion::Concat,
+            attention_width: default_attention_width(),
         }
     }
 }
@@ -65,11 +100,21 @@ pub static ENTRY: BodyEntry = BodyEntry {
             perception: vec![6, 4],
             state: vec![5, 3],
             gru: 4,
+            ..OmiOptions::default()
         }
         .to_config()
         .options
     },
 };
+
+/// The attention-fused OMI of `re-ppo-attn`, as a body config.
+pub fn attention_default() -> BodyConfig {
+    OmiOptions {
+        fusion: Fusion::Attention,
+        ..OmiOptions::default()
+    }
+    .to_config()
+}
 
 fn build(
     options: &BodyOptions,
@@ -95,6 +140,29 @@ fn build(
         &relu(o.perception.len()),
     );
     let state = Mlp::push(lb, "state", input.state_dim, &o.state, &relu(o.state.len()));
+    let fusion = match o.fusion {
+        Fusion::Concat => None,
+        Fusion::Attention => {
+            check_widths("omi", "attention_width", &[o.attention_width], false)?;
+            if perception.out_dim() != state.out_dim() {
+                return Err(NetError::BodyOptions {
+                    kind: "omi".into(),
+                    reason: format!(
+                        "fusion = \"attention\" weighs two tokens of one width: the last widths of `perception` ({}) and `state` ({}) must be equal",
+                        perception.out_dim(),
+                        state.out_dim()
+                    ),
+                });
+            }
+            Some(AttentionFusion::push(
+                lb,
+                "fusion",
+                2,
+                state.out_dim(),
+                o.attention_width,
+            ))
+        }
+    };
     let (h, gru_in) = (o.gru, perception.out_dim() + state.out_dim());
     let gru = GruCell {
         input: gru_in,
@@ -108,6 +176,7 @@ fn build(
         ray_dim: input.ray_dim,
         perception,
         state,
+        fusion,
         gru,
     }))
 }
@@ -118,6 +187,7 @@ pub struct Omi {
     ray_dim: usize,
     perception: Mlp,
     state: Mlp,
+    fusion: Option<AttentionFusion>,
     gru: GruCell,
 }
 
@@ -130,8 +200,12 @@ struct OmiCache<T> {
     state_in: Vec<T>,
     perception: MlpCache<T>,
     state: MlpCache<T>,
-    /// Concatenated MLP features, the GRU input `[rows, P + S]`.
+    /// Concatenated MLP features `[rows, P + S]`.
     feat: Vec<T>,
+    /// The attention fusion of `feat` (its output is the GRU input when fused).
+    att: AttentionCache<T>,
+    /// Gradient w.r.t. `feat` when fused.
+    d_concat: Vec<T>,
     /// GRU input projections `[rows, 3H]`.
     gi: Vec<T>,
     /// GRU recurrent projections per step `[rows, 3H]`.
@@ -173,6 +247,20 @@ impl Omi {
             f[..po].copy_from_slice(&c.perception.output()[row * po..(row + 1) * po]);
             f[po..].copy_from_slice(&c.state.output()[row * so..(row + 1) * so]);
         }
+        if let Some(f) = &self.fusion {
+            f.forward(p, &c.feat, n, &mut c.att);
+        }
+    }
+}
+
+impl<T: Real> OmiCache<T> {
+    /// What the GRU reads: the fused or the plain concatenated features.
+    fn gru_input(&self, fused: bool) -> &[T] {
+        if fused {
+            self.att.output()
+        } else {
+            &self.feat
+        }
     }
 }
 
@@ -190,6 +278,9 @@ impl BodyPlan for Omi {
         self.perception
             .init(p, &vec![s2; self.perception.layers.len()], rng);
         self.state.init(p, &vec![s2; self.state.layers.len()], rng);
+        if let Some(f) = &self.fusion {
+            f.init(p, rng);
+        }
         let (h, gru) = (self.gru.hidden, &self.gru);
         for (off, cols) in [(gru.w_ih, gru.input), (gru.w_hh, h)] {
             for gate in 0..3 {
@@ -204,6 +295,7 @@ impl BodyPlan for Omi {
         let lin = |l: &crate::Linear| 2 * (l.in_dim * l.out_dim) as u64;
         self.perception.flops()
             + self.state.flops()
+            + self.fusion.as_ref().map_or(0, AttentionFusion::flops)
             + lin(&self.gru.input_linear())
             + lin(&self.gru.hidden_linear())
     }
@@ -222,7 +314,12 @@ impl<T: Real> Body<T> for Omi {
         let g3 = 3 * hs;
         self.features_in(p, obs, n, c);
         fit(&mut c.gi, n * g3);
-        self.gru.input_linear().forward(p, &c.feat, n, &mut c.gi);
+        let fused = self.fusion.is_some();
+        let mut gi_buf = std::mem::take(&mut c.gi);
+        self.gru
+            .input_linear()
+            .forward(p, c.gru_input(fused), n, &mut gi_buf);
+        c.gi = gi_buf;
         fit(&mut c.h_prev, n * hs);
         c.h_prev.copy_from_slice(&h[..n * hs]);
         fit(&mut c.gh, n * g3);
@@ -254,7 +351,12 @@ impl<T: Real> Body<T> for Omi {
         (c.t, c.b) = (t, b);
         self.features_in(p, obs, n, c);
         fit(&mut c.gi, n * g3);
-        self.gru.input_linear().forward(p, &c.feat, n, &mut c.gi);
+        let fused = self.fusion.is_some();
+        let mut gi_buf = std::mem::take(&mut c.gi);
+        self.gru
+            .input_linear()
+            .forward(p, c.gru_input(fused), n, &mut gi_buf);
+        c.gi = gi_buf;
         fit(&mut c.starts, n);
         c.starts.copy_from_slice(&starts[..n]);
         for buf in [&mut c.gh, &mut c.gates] {
@@ -343,9 +445,22 @@ impl<T: Real> Body<T> for Omi {
             .hidden_linear()
             .backward_params(&c.h_prev, n, &c.dgh, grads);
         fit(&mut c.d_feat, n * self.gru.input);
-        self.gru
-            .input_linear()
-            .backward(p, &c.feat, n, &c.dgi, Some(&mut c.d_feat), grads);
+        let fused = self.fusion.is_some();
+        let mut d_feat_buf = std::mem::take(&mut c.d_feat);
+        self.gru.input_linear().backward(
+            p,
+            c.gru_input(fused),
+            n,
+            &c.dgi,
+            Some(&mut d_feat_buf),
+            grads,
+        );
+        c.d_feat = d_feat_buf;
+        if let Some(f) = &self.fusion {
+            fit(&mut c.d_concat, n * f.dim());
+            f.backward(p, n, &mut c.att, &c.d_feat, &mut c.d_concat, grads);
+            std::mem::swap(&mut c.d_feat, &mut c.d_concat);
+        }
         let (po, so) = (self.perception.out_dim(), self.state.out_dim());
         fit(&mut c.d_perception, n * po);
         fit(&mut c.d_state, n * so);
