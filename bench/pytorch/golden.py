@@ -17,14 +17,27 @@ from model import ActorCritic  # noqa: E402
 torch.set_default_dtype(torch.float64)
 torch.manual_seed(1234)
 
-CFG = {
+BASE = {
     "ray_dim": 5,
     "state_dim": 3,
     "action_dim": 2,
-    "body": {"kind": "omi", "perception": [6, 4], "state": [5, 3], "gru": 5},
     "actor": [4, 4],
     "critic": [4, 3],
     "init_log_std": 0.0,
+}
+#: One golden file per body configuration; tests/torch_golden.rs requires one for every
+#: built-in body kind.
+BODIES = {
+    "omi": {"kind": "omi", "perception": [6, 4], "state": [5, 3], "gru": 5},
+    "omi-attention": {
+        "kind": "omi",
+        "perception": [6, 4],
+        "state": [5, 4],
+        "gru": 5,
+        "fusion": "attention",
+        "attention_width": 3,
+    },
+    "mlp": {"kind": "mlp", "hidden": [6, 5]},
 }
 T, B, LR, STEPS = 4, 3, 0.01, 3
 
@@ -33,13 +46,15 @@ def flat(x):
     return [float(v) for v in x.detach().reshape(-1).tolist()]
 
 
-def main():
+def golden(name, body):
+    torch.manual_seed(1234)
+    CFG = dict(BASE, body=body)
     net = ActorCritic(CFG)
     with torch.no_grad():
         for p in net.parameters():  # everything non-trivial, biases included
             p.copy_(torch.randn_like(p) * 0.5)
     obs_dim = CFG["ray_dim"] + CFG["state_dim"]
-    H = CFG["body"]["gru"]
+    H = CFG["body"].get("gru", 0)
     obs = torch.randn(T, B, obs_dim)
     h0 = torch.randn(B, H) * 0.5
     starts = torch.zeros(T, B)
@@ -81,15 +96,22 @@ def main():
         "loss": float(loss.detach()),
         "means": flat(means),
         "values": flat(values),
-        "final_hidden": flat(h_t),
+        "final_hidden": flat(h_t) if h_t is not None else [],
         "grads": grads,
         "adam": {"lr": LR, "steps": STEPS, "params": adam_params},
     }
-    path = os.path.join(os.path.dirname(__file__), "..", "..", "crates", "nn", "tests", "data", "torch_golden.json")
+    path = os.path.join(
+        os.path.dirname(__file__), "..", "..", "crates", "nn", "tests", "data", f"torch_golden_{name}.json"
+    )
     with open(path, "w") as f:
         json.dump(out, f)
         f.write("\n")
     print("wrote", os.path.normpath(path))
+
+
+def main():
+    for name, body in BODIES.items():
+        golden(name, body)
 
 
 if __name__ == "__main__":

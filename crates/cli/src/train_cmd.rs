@@ -218,27 +218,41 @@ pub fn train(a: TrainArgs) -> Result<()> {
 
 fn print_eval(r: &EvalReport) {
     println!(
-        "{} episodes in scenario {}: success {:.1}%  timeout {:.1}%  collision {:.1}%  mean return {:.3}  mean length {:.1}",
+        "{} episodes in scenario {}: success {:.1}%  timeout {:.1}%  collision {:.1}%  SPL {:.3}  mean return {:.3}  mean length {:.1}{}",
         r.episodes,
         r.scenario,
         100.0 * r.success_rate,
         100.0 * r.timeout_rate,
         100.0 * r.collision_rate,
+        r.spl,
         r.mean_return,
-        r.mean_length
+        r.mean_length,
+        if r.unreachable > 0 {
+            format!("  ({} unreachable targets)", r.unreachable)
+        } else {
+            String::new()
+        }
     );
 }
 
 /// Options of `reppo eval`.
 #[derive(Args)]
 pub struct EvalArgs {
-    /// Run folder.
+    /// Run folder of a trained policy.
+    #[arg(long, required_unless_present = "policy", conflicts_with = "policy")]
+    run: Option<PathBuf>,
+    /// A hand-written pilot instead of a run: astar-oracle (knows the map: the ceiling)
+    /// or reactive (the observation only, no learning: the floor).
     #[arg(long)]
-    run: PathBuf,
+    policy: Option<String>,
+    /// With --policy: a simulator config TOML (see `reppo env config`).
+    #[arg(long, requires = "policy")]
+    config: Option<PathBuf>,
     /// Checkpoint (default: the run's checkpoints/latest.safetensors).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// Scenario to evaluate in (default: the run's; its other settings are kept).
+    /// Scenario to evaluate in (default: the run's, its other settings kept; with
+    /// --policy: a, b or city, default a).
     #[arg(long)]
     scenario: Option<String>,
     /// Episodes (1 to 100000).
@@ -250,10 +264,21 @@ pub struct EvalArgs {
     /// Sample actions instead of taking the mean.
     #[arg(long)]
     stochastic: bool,
-    /// Output JSON (default: <run>/eval/<scenario>-s<seed>-n<episodes>[-sampled].json;
-    /// never the run's own eval.json, a checkpoint or a log).
+    /// Output JSON (default: <run>/eval/<scenario>-s<seed>-n<episodes>[-sampled].json,
+    /// never the run's own eval.json, a checkpoint or a log; with --policy:
+    /// eval-<policy>-<scenario>-s<seed>.json here).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// A hand-written pilot by name, or an error listing them.
+fn pilot(name: &str) -> Result<Box<dyn reppo_ppo::Pilot>> {
+    reppo_pilots::pilot_by_name(name).ok_or_else(|| {
+        anyhow::anyhow!(
+            "unknown --policy `{name}`: expected one of {}",
+            reppo_pilots::PILOTS.join(", ")
+        )
+    })
 }
 
 fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {
@@ -279,34 +304,53 @@ fn scenario_config(base: &SimConfig, scenario: Option<&str>) -> Result<SimConfig
 /// Runs `reppo eval`.
 pub fn eval(a: EvalArgs) -> Result<()> {
     check_range("--episodes", a.episodes, 1, 100_000)?;
-    let ck = load_run_checkpoint(&a.run, a.checkpoint.as_deref())?;
-    let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
-    let out = match a.out {
-        Some(o) => o,
-        None => {
-            let d = a.run.join("eval");
-            std::fs::create_dir_all(&d)
-                .with_context(|| format!("cannot create {}", d.display()))?;
-            d.join(format!(
-                "{}-s{}-n{}{}.json",
-                sim.scenario,
-                a.seed,
+    let (r, out) = match (&a.run, &a.policy) {
+        (Some(run), _) => {
+            let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
+            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
+            let out = match &a.out {
+                Some(o) => o.clone(),
+                None => {
+                    let d = run.join("eval");
+                    std::fs::create_dir_all(&d)
+                        .with_context(|| format!("cannot create {}", d.display()))?;
+                    d.join(format!(
+                        "{}-s{}-n{}{}.json",
+                        sim.scenario,
+                        a.seed,
+                        a.episodes,
+                        if a.stochastic { "-sampled" } else { "" }
+                    ))
+                }
+            };
+            check_output_path(&out)?;
+            let net = ck.config.net_spec();
+            let r = evaluate(
+                &ck.model,
+                ck.method.name(),
+                net.obs_mode,
+                &sim,
                 a.episodes,
-                if a.stochastic { "-sampled" } else { "" }
-            ))
+                a.seed,
+                a.stochastic,
+            );
+            (r, out)
         }
+        (None, Some(name)) => {
+            let mut p = pilot(name)?;
+            if a.stochastic {
+                bail!("--stochastic applies to trained policies; {name} is deterministic");
+            }
+            let sim = crate::util::load_sim_config(a.config.as_deref(), a.scenario.as_deref())?;
+            let out = a.out.clone().unwrap_or_else(|| {
+                PathBuf::from(format!("eval-{name}-{}-s{}.json", sim.scenario, a.seed))
+            });
+            check_output_path(&out)?;
+            let r = reppo_ppo::evaluate_pilot(p.as_mut(), &sim, a.episodes, a.seed, false);
+            (r, out)
+        }
+        (None, None) => bail!("give --run DIR or --policy NAME"),
     };
-    check_output_path(&out)?;
-    let net = ck.config.net_spec();
-    let r = evaluate(
-        &ck.model,
-        ck.method.name(),
-        net.obs_mode,
-        &sim,
-        a.episodes,
-        a.seed,
-        a.stochastic,
-    );
     print_eval(&r);
     write_json(&out, &r)?;
     eprintln!("wrote {}", out.display());
@@ -316,13 +360,16 @@ pub fn eval(a: EvalArgs) -> Result<()> {
 /// Options of `reppo render`.
 #[derive(Args)]
 pub struct RenderArgs {
-    /// Run folder.
+    /// Run folder of a trained policy.
+    #[arg(long, required_unless_present = "policy", conflicts_with = "policy")]
+    run: Option<PathBuf>,
+    /// A hand-written pilot instead: astar-oracle or reactive.
     #[arg(long)]
-    run: PathBuf,
+    policy: Option<String>,
     /// Checkpoint (default: the run's latest).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// Scenario to fly in (default: the run's).
+    /// Scenario to fly in (default: the run's; with --policy default a).
     #[arg(long)]
     scenario: Option<String>,
     /// Seed of the episodes (episode k uses the k-th held-out seed).
@@ -339,13 +386,25 @@ pub struct RenderArgs {
 /// Runs `reppo render`.
 pub fn render(a: RenderArgs) -> Result<()> {
     check_range("--episodes", a.episodes, 1, 100)?;
-    let ck = load_run_checkpoint(&a.run, a.checkpoint.as_deref())?;
-    let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
-    let net = ck.config.net_spec();
-    let mut pilot = NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode);
-    let traces = reppo_ppo::eval::fly(&mut pilot, &sim, a.seed, a.episodes);
+    let traces = match (&a.run, &a.policy) {
+        (Some(run), _) => {
+            let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
+            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
+            let net = ck.config.net_spec();
+            let mut p = NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode);
+            std::fs::create_dir_all(&a.out)
+                .with_context(|| format!("cannot create {}", a.out.display()))?;
+            reppo_ppo::eval::fly(&mut p, &sim, a.seed, a.episodes)
+        }
+        (None, Some(name)) => {
+            let mut p = pilot(name)?;
+            let sim = crate::util::load_sim_config(None, a.scenario.as_deref())?;
+            std::fs::create_dir_all(&a.out)
+                .with_context(|| format!("cannot create {}", a.out.display()))?;
+            reppo_ppo::eval::fly(p.as_mut(), &sim, a.seed, a.episodes)
+        }
+        (None, None) => bail!("give --run DIR or --policy NAME"),
+    };
     for (k, t) in traces.iter().enumerate() {
         reppo_viz::render_episode_frames(
             t,

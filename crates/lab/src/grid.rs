@@ -126,13 +126,13 @@ pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
                     cfg,
                     method,
                     scenario,
-                    RewardSet::Asn,
+                    RewardSet::ASN,
                     seed,
                     study,
                     study && scenario == ScenarioKind::B,
                 ));
             }
-            for rewards in [RewardSet::As, RewardSet::An, RewardSet::Sn] {
+            for rewards in [RewardSet::AS, RewardSet::AN, RewardSet::SN] {
                 runs.push(spec(
                     cfg,
                     Method::RE_PPO,
@@ -150,7 +150,7 @@ pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
             cfg,
             Method::RE_PPO,
             ScenarioKind::City,
-            RewardSet::Asn,
+            RewardSet::ASN,
             seed,
             false,
             false,

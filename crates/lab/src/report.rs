@@ -135,7 +135,7 @@ pub fn write_report(
     md.push(String::new());
 
     // Tables 4 and 5: the reward study.
-    let sets = [RewardSet::Asn, RewardSet::As, RewardSet::An, RewardSet::Sn];
+    let sets = [RewardSet::ASN, RewardSet::AS, RewardSet::AN, RewardSet::SN];
     for (label, scenario, paper_rows) in [
         (
             "Table 4: success rate in Scenario A by reward combination",
@@ -204,8 +204,8 @@ pub fn write_report(
             vec!["TR, sampled actions".into()],
         ];
         for (mi, m) in Method::ALL.iter().enumerate() {
-            let ev = ctx.evals(*m, scenario, RewardSet::Asn, "eval.json")?;
-            let sampled = ctx.evals(*m, scenario, RewardSet::Asn, SAMPLED_EVAL_FILE)?;
+            let ev = ctx.evals(*m, scenario, RewardSet::ASN, "eval.json")?;
+            let sampled = ctx.evals(*m, scenario, RewardSet::ASN, SAMPLED_EVAL_FILE)?;
             let mut mj = json!({});
             for (k, o) in RATES.iter().enumerate() {
                 let e = bootstrap(&indicators(&ev, *o), 11 + (mi * 3 + k) as u64);
@@ -246,13 +246,13 @@ pub fn write_report(
     let city_trained = ctx.evals(
         Method::RE_PPO,
         ScenarioKind::City,
-        RewardSet::Asn,
+        RewardSet::ASN,
         "eval.json",
     )?;
     let zero = ctx.evals(
         Method::RE_PPO,
         ScenarioKind::B,
-        RewardSet::Asn,
+        RewardSet::ASN,
         "eval_zeroshot_city.json",
     )?;
     let mut city = json!({});
@@ -296,7 +296,7 @@ pub fn write_report(
         ("figure12", ScenarioKind::City, ScenarioKind::City),
     ] {
         let Some(r) = ctx
-            .find(Method::RE_PPO, model_scenario, RewardSet::Asn)
+            .find(Method::RE_PPO, model_scenario, RewardSet::ASN)
             .into_iter()
             .min_by_key(|r| r.seed)
         else {
@@ -362,7 +362,7 @@ fn figures_7_8(ctx: &Ctx<'_>) -> Result<(), LabError> {
         for m in Method::ALL {
             let mut per_seed_ret: Vec<Vec<f64>> = Vec::new();
             let mut per_seed_len: Vec<Vec<f64>> = Vec::new();
-            for r in ctx.find(m, scenario, RewardSet::Asn) {
+            for r in ctx.find(m, scenario, RewardSet::ASN) {
                 let rows = read_episodes(&run_dir(ctx.root, r))?;
                 let mut sum = vec![(0.0, 0.0, 0usize); bins];
                 for e in rows {

@@ -13,8 +13,17 @@ struct Golden {
     v: Value,
 }
 
-fn golden() -> Golden {
-    let text = include_str!("data/torch_golden.json");
+/// The golden files `bench/pytorch/golden.py` writes, one per body configuration.
+const GOLDENS: [(&str, &str); 3] = [
+    ("omi", include_str!("data/torch_golden_omi.json")),
+    (
+        "omi-attention",
+        include_str!("data/torch_golden_omi-attention.json"),
+    ),
+    ("mlp", include_str!("data/torch_golden_mlp.json")),
+];
+
+fn golden(text: &str) -> Golden {
     let v: Value = serde_json::from_str(text).expect("golden JSON");
     let config: NetConfig = serde_json::from_value(v["config"].clone()).expect("config");
     let t = v["t"].as_u64().unwrap() as usize;
@@ -66,8 +75,8 @@ fn assert_close<T: Real>(what: &str, got: &[T], want: &[f64], tol: f64) {
 }
 
 /// Forward, loss gradient and Adam steps in precision `T`, compared at tolerance `tol`.
-fn check<T: Real>(tol: f64) {
-    let g = golden();
+fn check<T: Real>(name: &str, text: &str, tol: f64) {
+    let g = golden(text);
     let (t, b) = (g.t, g.b);
     let mut net = ActorCritic::<T>::new(&g.config, 0).unwrap();
     load(&mut net, &named(&g.v["params"]));
@@ -79,6 +88,7 @@ fn check<T: Real>(tol: f64) {
 
     let mut cache = SeqCache::default();
     net.forward_seq(&obs, &h0, &starts, t, b, &mut cache);
+    eprintln!("{name}");
     assert_close("means", cache.means(), &vec_of::<f64>(&g.v["means"]), tol);
     assert_close(
         "values",
@@ -126,10 +136,29 @@ fn check<T: Real>(tol: f64) {
 
 #[test]
 fn torch_golden_matches_in_f64() {
-    check::<f64>(1e-10);
+    for (name, text) in GOLDENS {
+        check::<f64>(name, text, 1e-10);
+    }
 }
 
 #[test]
 fn torch_golden_matches_in_f32() {
-    check::<f32>(2e-5);
+    for (name, text) in GOLDENS {
+        check::<f32>(name, text, 2e-5);
+    }
+}
+
+/// Listing a body in `bench/pytorch/golden.py` is part of adding it: every built-in
+/// kind has a golden file.
+#[test]
+fn every_built_in_body_has_a_torch_golden() {
+    for e in reppo_nn::body::builtin_entries() {
+        assert!(
+            GOLDENS
+                .iter()
+                .any(|(_, t)| golden(t).config.body.kind == e.kind),
+            "no PyTorch golden for body `{}`",
+            e.kind
+        );
+    }
 }

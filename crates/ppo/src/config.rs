@@ -460,6 +460,17 @@ impl TrainConfig {
             }
         }
         self.sim.validate().map_err(|e| e.within("sim"))?;
+        let rw = &self.sim.reward;
+        if rw.set.progress && (rw.progress_gamma as f64 - p.gamma).abs() > 1e-6 {
+            return Err(ConfigError::new(
+                "sim.reward.progress_gamma",
+                rw.progress_gamma,
+                format!(
+                    "must equal ppo.gamma ({}) when the reward set has P: potential-based shaping keeps the optimal policy only with the learner's discount",
+                    p.gamma
+                ),
+            ));
+        }
         let net = self.net_config();
         reppo_nn::param_count(&net)
             .map_err(|e| ConfigError::new("net", "(the network)", e.to_string()))?;

@@ -15,6 +15,7 @@
 
 mod config;
 mod core;
+mod pilots;
 mod policy;
 mod vector;
 
@@ -238,6 +239,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Env>()?;
     m.add_class::<vector::VecCore>()?;
     m.add_class::<policy::Policy>()?;
+    m.add_class::<pilots::Pilot>()?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add_function(wrap_pyfunction!(_env_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(check_obs_mode, m)?)?;

@@ -17,7 +17,7 @@ from reppo.torch_policy import load_torch_policy  # noqa: E402
 
 def _checkpoints(tmp_path):
     out = []
-    for method in ("re-ppo", "omi-ppo", "ppo", "drpar-ppo"):
+    for method in ("re-ppo", "omi-ppo", "ppo", "drpar-ppo", "re-ppo-attn"):
         p = tmp_path / f"{method}.safetensors"
         reppo.write_init_checkpoint(p, method=method, seed=11)
         out.append(p)

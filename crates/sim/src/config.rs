@@ -49,61 +49,106 @@ impl std::fmt::Display for ScenarioKind {
     }
 }
 
-/// Which of the paper's three step-wise rewards (eqs. 22-24) are summed (Tables 4-5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "UPPERCASE")]
-pub enum RewardSet {
-    /// Avoidance + step + navigation (the paper's default).
-    Asn,
-    /// Avoidance + step.
-    As,
-    /// Avoidance + navigation.
-    An,
-    /// Step + navigation.
-    Sn,
+/// Which reward terms are summed: the paper's three step-wise rewards (eqs. 22-24, its
+/// Tables 4-5 compare ASN, AS, AN and SN) and, beyond the paper, the progressive
+/// navigation term `P` (potential-based shaping, see [`RewardConfig::lambda4`]).
+///
+/// Written as the letters of its terms in the order `A`, `S`, `N`, `P` (`"ASN"`,
+/// `"ASNP"`, ...); parsing accepts any order and case.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct RewardSet {
+    /// Avoidance (eq. 22).
+    pub avoidance: bool,
+    /// The per-step penalty (eq. 23).
+    pub step: bool,
+    /// Navigation (eq. 24).
+    pub navigation: bool,
+    /// Progressive navigation (potential-based shaping on the distance to the target).
+    pub progress: bool,
 }
 
 impl RewardSet {
-    /// Parses `ASN`, `AS`, `AN` or `SN` (case-insensitive).
+    /// Avoidance + step + navigation (the paper's default).
+    pub const ASN: RewardSet = RewardSet::of(true, true, true, false);
+    /// Avoidance + step.
+    pub const AS: RewardSet = RewardSet::of(true, true, false, false);
+    /// Avoidance + navigation.
+    pub const AN: RewardSet = RewardSet::of(true, false, true, false);
+    /// Step + navigation.
+    pub const SN: RewardSet = RewardSet::of(false, true, true, false);
+    /// ASN plus the progressive navigation term.
+    pub const ASNP: RewardSet = RewardSet::of(true, true, true, true);
+
+    const fn of(avoidance: bool, step: bool, navigation: bool, progress: bool) -> Self {
+        Self {
+            avoidance,
+            step,
+            navigation,
+            progress,
+        }
+    }
+
+    /// Parses a set of the letters A, S, N, P (case-insensitive, each at most once, at
+    /// least one).
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
-        match s.to_ascii_uppercase().as_str() {
-            "ASN" => Ok(Self::Asn),
-            "AS" => Ok(Self::As),
-            "AN" => Ok(Self::An),
-            "SN" => Ok(Self::Sn),
-            _ => Err(ConfigError::new(
-                "reward.set",
-                s,
-                "expected one of ASN, AS, AN, SN",
-            )),
+        let bad = |why: &str| ConfigError::new("reward.set", s, why.to_string());
+        let mut set = RewardSet::of(false, false, false, false);
+        if s.is_empty() {
+            return Err(bad("expected letters of A (avoidance), S (step), N (navigation), P (progress), e.g. ASN or ASNP"));
         }
-    }
-    /// The uppercase name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Asn => "ASN",
-            Self::As => "AS",
-            Self::An => "AN",
-            Self::Sn => "SN",
+        for c in s.chars() {
+            let slot = match c.to_ascii_uppercase() {
+                'A' => &mut set.avoidance,
+                'S' => &mut set.step,
+                'N' => &mut set.navigation,
+                'P' => &mut set.progress,
+                _ => return Err(bad("expected letters of A (avoidance), S (step), N (navigation), P (progress), e.g. ASN or ASNP")),
+            };
+            if *slot {
+                return Err(bad("a letter is given twice"));
+            }
+            *slot = true;
         }
+        Ok(set)
     }
-    /// Whether the avoidance reward (eq. 22) counts.
-    pub fn avoidance(self) -> bool {
-        matches!(self, Self::Asn | Self::As | Self::An)
+
+    /// The letters, in the order A, S, N, P.
+    pub fn name(self) -> String {
+        [
+            (self.avoidance, 'A'),
+            (self.step, 'S'),
+            (self.navigation, 'N'),
+            (self.progress, 'P'),
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, c)| *c)
+        .collect()
     }
-    /// Whether the per-step reward (eq. 23) counts.
-    pub fn step(self) -> bool {
-        matches!(self, Self::Asn | Self::As | Self::Sn)
-    }
-    /// Whether the navigation reward (eq. 24) counts.
-    pub fn navigation(self) -> bool {
-        matches!(self, Self::Asn | Self::An | Self::Sn)
+}
+
+impl Default for RewardSet {
+    fn default() -> Self {
+        RewardSet::ASN
     }
 }
 
 impl std::fmt::Display for RewardSet {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+        f.write_str(&self.name())
+    }
+}
+
+impl Serialize for RewardSet {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for RewardSet {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        RewardSet::parse(&s).map_err(|e| serde::de::Error::custom(e.reason))
     }
 }
 
@@ -291,17 +336,28 @@ pub struct RewardConfig {
     pub lambda3: f32,
     /// Arrival threshold d_min on the UAV-target surface gap, metres.
     pub d_min: f32,
+    /// Factor of the progressive navigation term `P` (beyond the paper): the shaping
+    /// `F = gamma * Phi(s') - Phi(s)` with `Phi(s) = -lambda4 * |target - uav|` (metres),
+    /// and `Phi = 0` after success or collision, which keeps the optimal policy (Ng, Harada
+    /// and Russell 1999). It uses the true target position during training only: the
+    /// policy still sees rays and its own state.
+    pub lambda4: f32,
+    /// The discount `gamma` of the shaping; it must equal the learner's `ppo.gamma` for
+    /// the optimal policy to be kept (the training config checks it).
+    pub progress_gamma: f32,
 }
 
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
-            set: RewardSet::Asn,
+            set: RewardSet::ASN,
             safe_distance: 1.0,
             lambda1: 1.0,
             lambda2: 0.001,
             lambda3: 1.0,
             d_min: 0.1,
+            lambda4: 0.1,
+            progress_gamma: 0.9,
         }
     }
 }
@@ -533,6 +589,14 @@ impl SimConfig {
         within("reward.lambda2", self.reward.lambda2, 0.0, false, 1000.0)?;
         within("reward.lambda3", self.reward.lambda3, 0.0, false, 1000.0)?;
         within("reward.d_min", self.reward.d_min, 0.0, false, 10.0)?;
+        within("reward.lambda4", self.reward.lambda4, 0.0, false, 100.0)?;
+        within(
+            "reward.progress_gamma",
+            self.reward.progress_gamma,
+            0.0,
+            false,
+            1.0,
+        )?;
         count("episode.max_steps", self.episode.max_steps, 1, 1_000_000)?;
         if self.spawn.clearance < self.uav.radius {
             return Err(ConfigError::new(
@@ -732,10 +796,15 @@ mod tests {
 
     #[test]
     fn reward_sets_parse_and_select() {
-        assert_eq!(RewardSet::parse("as").unwrap(), RewardSet::As);
-        assert!(!RewardSet::As.navigation() && RewardSet::As.avoidance() && RewardSet::As.step());
-        assert!(!RewardSet::Sn.avoidance());
-        assert!(!RewardSet::An.step());
+        assert_eq!(RewardSet::parse("as").unwrap(), RewardSet::AS);
+        assert!(!RewardSet::AS.navigation && RewardSet::AS.avoidance && RewardSet::AS.step);
+        assert!(!RewardSet::SN.avoidance);
+        assert!(!RewardSet::AN.step);
         assert!(RewardSet::parse("X").is_err());
+        assert!(RewardSet::parse("AA").is_err());
+        assert_eq!(RewardSet::parse("pnsa").unwrap(), RewardSet::ASNP);
+        for s in ["ASN", "AS", "AN", "SN", "ASNP", "SNP", "P"] {
+            assert_eq!(RewardSet::parse(s).unwrap().name(), s);
+        }
     }
 }

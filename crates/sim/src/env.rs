@@ -60,12 +60,22 @@ pub struct RewardComponents {
     pub step: f32,
     /// Eq. 24: `lambda3` on arrival.
     pub navigation: f32,
+    /// Beyond the paper: the progressive term `gamma * Phi(s') - Phi(s)` (zero unless
+    /// the reward set has `P`; see `RewardConfig::lambda4`).
+    #[serde(default)]
+    pub progress: f32,
 }
 
 impl RewardComponents {
-    /// Eq. 25: the sum.
+    /// Eq. 25: the sum (with the progressive term when it is on).
     pub fn total(&self) -> f32 {
-        self.avoidance + self.step + self.navigation
+        let paper = self.avoidance + self.step + self.navigation;
+        // Added only when present, so the paper's sums stay bit-identical.
+        if self.progress != 0.0 {
+            paper + self.progress
+        } else {
+            paper
+        }
     }
 }
 
@@ -304,14 +314,26 @@ impl UavEnv {
                 0.0
             }
         };
+        let progress = if set.progress {
+            // Potential-based shaping: Phi = -lambda4 * distance, 0 after the episode ends.
+            let phi = |p: Vec2| -rw.lambda4 * (self.target - p).length();
+            let next = match outcome {
+                Outcome::Success | Outcome::Collision => 0.0,
+                _ => phi(self.pose.pos),
+            };
+            rw.progress_gamma * next - phi(p0)
+        } else {
+            0.0
+        };
         let components = RewardComponents {
-            avoidance: if set.avoidance() { avoidance } else { 0.0 },
-            step: if set.step() { -rw.lambda2 } else { 0.0 },
-            navigation: if set.navigation() && outcome == Outcome::Success {
+            avoidance: if set.avoidance { avoidance } else { 0.0 },
+            step: if set.step { -rw.lambda2 } else { 0.0 },
+            navigation: if set.navigation && outcome == Outcome::Success {
                 rw.lambda3
             } else {
                 0.0
             },
+            progress,
         };
         let terminated = matches!(outcome, Outcome::Success | Outcome::Collision);
         let truncated = !terminated && self.steps >= self.cfg.episode.max_steps;
@@ -520,10 +542,10 @@ mod tests {
     #[test]
     fn reward_sets_drop_components() {
         for (set, a, s, n) in [
-            (RewardSet::Asn, true, true, true),
-            (RewardSet::As, true, true, false),
-            (RewardSet::An, true, false, true),
-            (RewardSet::Sn, false, true, true),
+            (RewardSet::ASN, true, true, true),
+            (RewardSet::AS, true, true, false),
+            (RewardSet::AN, true, false, true),
+            (RewardSet::SN, false, true, true),
         ] {
             let mut cfg = SimConfig::for_scenario(ScenarioKind::A);
             cfg.reward.set = set;
@@ -555,6 +577,44 @@ mod tests {
             assert_eq!(info.components.navigation == 1.0, n, "{set:?}");
             assert!((info.reward - info.components.total()).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn the_progressive_term_is_potential_based_shaping() {
+        let mut cfg = SimConfig::for_scenario(ScenarioKind::A);
+        cfg.reward.set = RewardSet::ASNP;
+        let mut env = UavEnv::new(&cfg, 3);
+        env.set_state(
+            Pose {
+                pos: Vec2::new(0.0, 0.0),
+                heading: 0.0,
+                speed: 0.0,
+            },
+            Vec2::new(10.0, 0.0),
+        );
+        // 2.8 m straight at the target: F = 0.9 * (-0.1 * 7.2) + 0.1 * 10.
+        let info = env.step(&[1.0, 0.0]);
+        let want = 0.9 * (-0.1 * 7.2) + 0.1 * 10.0;
+        assert!(
+            (info.components.progress - want).abs() < 1e-5,
+            "{:?}",
+            info.components
+        );
+        let paper = info.components.avoidance + info.components.step + info.components.navigation;
+        assert!((info.reward - paper - want).abs() < 1e-5);
+        // Arrival: Phi(s') = 0, so F = 0.1 * distance before the step.
+        let before = (env.target() - env.pose().pos).length();
+        let mut last = env.step(&[1.0, 0.0]);
+        while last.outcome == Outcome::Running {
+            last = env.step(&[1.0, 0.0]);
+        }
+        assert_eq!(last.outcome, Outcome::Success);
+        assert!(last.components.progress > 0.0 && last.components.progress <= 0.1 * before + 1e-5);
+        // Without P the term is exactly zero and the reward the paper's sum.
+        cfg.reward.set = RewardSet::ASN;
+        let mut env = UavEnv::new(&cfg, 3);
+        let info = env.step(&[1.0, 0.0]);
+        assert_eq!(info.components.progress, 0.0);
     }
 
     #[test]

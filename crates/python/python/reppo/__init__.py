@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import gymnasium
 
-from . import _reppo
+from . import _reppo, policies
 from .env import OUTCOMES, UavEnv
 from .policy import Policy, write_init_checkpoint
 from .vector import UavVectorEnv
@@ -45,5 +45,6 @@ __all__ = [
     "Policy",
     "UavEnv",
     "UavVectorEnv",
+    "policies",
     "write_init_checkpoint",
 ]

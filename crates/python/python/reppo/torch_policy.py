@@ -20,6 +20,11 @@ safetensors name                shape         PyTorch module
 ``log_std``                     [2]           ``Parameter``: the Gaussian's log std
 ==============================  ============  ==========================================
 
+``re-ppo-attn`` (OMI with ``"fusion": "attention"``) adds ``fusion.proj.weight/.bias``
+([64, 64] / [64]) and ``fusion.score.weight`` ([1, 64]): the perception and state
+features are stacked as two tokens, weighted by ``softmax(score(tanh(proj(tokens))))``
+and concatenated again before the GRU.
+
 Methods without OMI (``ppo``, ``drpar-ppo``) have ``mlp.{0,2}.weight/.bias``
 (``Sequential(Linear, ReLU, Linear, ReLU)`` on the whole observation) instead of
 perception/state/gru, and no hidden state. Training checkpoints also hold
@@ -76,6 +81,21 @@ def _mlp(sizes: list, act: type, last_act: bool = True) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+class AttentionFusion(nn.Module):
+    """Additive attention over feature tokens of one width (``reppo_nn::attention``):
+    ``a = softmax(score(tanh(proj(tokens))))``, output ``a * tokens``, concatenated."""
+
+    def __init__(self, width: int, attn: int) -> None:
+        super().__init__()
+        self.proj = nn.Linear(width, attn)
+        self.score = nn.Linear(attn, 1, bias=False)
+
+    def forward(self, *features: torch.Tensor) -> torch.Tensor:
+        tokens = torch.stack(features, dim=-2)
+        a = torch.softmax(self.score(torch.tanh(self.proj(tokens))).squeeze(-1), dim=-1)
+        return (a.unsqueeze(-1) * tokens).flatten(-2)
+
+
 class ActorCritic(nn.Module):
     """The reppo actor-critic (module names = checkpoint tensor names).
 
@@ -93,6 +113,9 @@ class ActorCritic(nn.Module):
         if self.omi:
             self.perception = _mlp([cfg["ray_dim"]] + body["perception"], nn.ReLU)
             self.state = _mlp([cfg["state_dim"]] + body["state"], nn.ReLU)
+            self.fused = body.get("fusion", "concat") == "attention"
+            if self.fused:
+                self.fusion = AttentionFusion(body["state"][-1], int(body.get("attention_width", 64)))
             self.gru = nn.GRU(body["perception"][-1] + body["state"][-1], body["gru"])
             feat = body["gru"]
             self.hidden_size = int(body["gru"])
@@ -105,6 +128,12 @@ class ActorCritic(nn.Module):
         self.log_std = nn.Parameter(
             torch.full((cfg["action_dim"],), float(cfg.get("init_log_std", 0.0)))
         )
+
+    def _features(self, obs: torch.Tensor) -> torch.Tensor:
+        """The GRU input: perception and state features, concatenated (or fused)."""
+        r = self.ray_dim
+        p, s = self.perception(obs[..., :r]), self.state(obs[..., r:])
+        return self.fusion(p, s) if self.fused else torch.cat([p, s], dim=-1)
 
     def initial_hidden(self, n: int) -> torch.Tensor:
         """Zero GRU state for ``n`` envs (``[n, 0]`` without a GRU)."""
@@ -121,8 +150,7 @@ class ActorCritic(nn.Module):
         if not self.omi:
             f = self.mlp(obs)
             return self.actor(f), self.critic(f).squeeze(-1), h
-        r = self.ray_dim
-        feat = torch.cat([self.perception(obs[:, :r]), self.state(obs[:, r:])], dim=-1)
+        feat = self._features(obs)
         out, h2 = self.gru(feat[None], h[None])
         return self.actor(out[0]), self.critic(out[0]).squeeze(-1), h2[0]
 
@@ -134,8 +162,7 @@ class ActorCritic(nn.Module):
         if not self.omi:
             f = self.mlp(obs)
             return self.actor(f), self.critic(f).squeeze(-1), None
-        r = self.ray_dim
-        feat = torch.cat([self.perception(obs[..., :r]), self.state(obs[..., r:])], dim=-1)
+        feat = self._features(obs)
         h = h0.unsqueeze(0)
         outs = []
         for t in range(obs.shape[0]):

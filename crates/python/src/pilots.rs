@@ -1,0 +1,56 @@
+//! The hand-written pilots (`reppo.policies`): the shortest-path oracle and the reactive
+//! rule, acting on one `reppo.UavEnv`.
+
+use crate::Env;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// A hand-written pilot by name (`astar-oracle` or `reactive`).
+#[pyclass(module = "reppo._reppo", unsendable)]
+pub struct Pilot {
+    pilot: Box<dyn reppo_ppo::Pilot>,
+    name: String,
+    /// The episode the pilot prepared for (seed and step count at its start).
+    episode: Option<u64>,
+}
+
+#[pymethods]
+impl Pilot {
+    /// `Pilot(name)`.
+    #[new]
+    fn new(name: &str) -> PyResult<Self> {
+        let pilot = reppo_pilots::pilot_by_name(name).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "unknown pilot `{name}`: expected one of {}",
+                reppo_pilots::PILOTS.join(", ")
+            ))
+        })?;
+        Ok(Self {
+            pilot,
+            name: name.into(),
+            episode: None,
+        })
+    }
+
+    /// The action `(a0, a1)` for the env's current state (the pilot plans again when a
+    /// new episode has started).
+    fn act(&mut self, env: PyRef<'_, Env>) -> (f32, f32) {
+        let world = env.core.env();
+        if world.steps() == 0 || self.episode != Some(world.episode_seed()) {
+            self.pilot.begin(&[world]);
+            self.episode = Some(world.episode_seed());
+        }
+        let spec = world.spec(self.pilot.obs_mode());
+        let mut obs = vec![0.0f32; spec.obs_dim()];
+        world.observe(spec.obs_mode, &mut obs);
+        let mut a = vec![0.0f32; spec.action_dim];
+        self.pilot.act(&[0], &[world], &obs, &mut a);
+        (a[0], a[1])
+    }
+
+    /// The pilot's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.name
+    }
+}

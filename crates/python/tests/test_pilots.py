@@ -1,0 +1,40 @@
+"""The hand-written pilots from Python."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import reppo
+
+
+def _fly(env, pilot, seed):
+    obs, info = env.reset(seed=seed)
+    path = 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(pilot(obs))
+        if terminated or truncated:
+            return info
+
+
+@pytest.mark.parametrize("scenario", ["a", "b", "city"])
+def test_the_oracle_reaches_every_target(scenario):
+    env = gym.make(f"reppo/UAV-{ {'a': 'A', 'b': 'B', 'city': 'City'}[scenario] }-v0")
+    pilot = reppo.policies.AStarOracle(env)
+    for seed in range(10):
+        assert _fly(env, pilot, seed)["outcome"] == "success"
+
+
+def test_the_reactive_rule_flies_and_never_needs_the_map():
+    env = reppo.UavEnv("a")
+    pilot = reppo.policies.Reactive(env)
+    outcomes = [_fly(env, pilot, s)["outcome"] for s in range(20)]
+    assert outcomes.count("success") >= 5
+    a = pilot(np.zeros(64, np.float32))
+    assert a.shape == (2,) and np.all(np.abs(a) <= 1)
+
+
+def test_pilots_refuse_other_envs():
+    with pytest.raises(TypeError):
+        reppo.policies.AStarOracle(gym.make("CartPole-v1"))
+    with pytest.raises(ValueError):
+        reppo._reppo.Pilot("wizard")
