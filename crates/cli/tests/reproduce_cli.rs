@@ -79,16 +79,31 @@ fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
             );
         }
     }
+    // The baselines and the methods beyond the paper, with SPL, in all three worlds.
+    for t in ["table6", "table7", "city"] {
+        for k in ["astar-oracle", "reactive", "re-ppo-attn", "re-ppo-ASNP"] {
+            let spl = v[t][k]["spl"]["mean"].as_f64().unwrap_or(f64::NAN);
+            assert!((0.0..=1.0).contains(&spl), "{t} {k}: {}", v[t][k]);
+        }
+    }
+    assert_eq!(v["table7"]["astar-oracle"]["collision_rate"]["mean"], 0.0);
+    assert!(v["city"]["re-ppo-zero-shot-from-b"]["success_rate"].is_object());
     let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
-    assert!(report.contains("| SR, sampled actions |"));
+    assert!(report.contains("| SR, sampled actions |") && report.contains("| SPL |"));
+    assert!(report.contains("RE-PPO-Attn > RE-PPO in Scenario B"));
     assert!(report.contains("With sampled actions the success rates in B are"));
     assert!(v["claims"].as_array().unwrap().len() >= 20);
-    // 30 runs = (4 methods + 3 reward sets) x 2 scenarios x 2 seeds + 2 city runs.
-    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 30);
+    // 48 runs = (4 methods + 3 reward sets + attention + ASNP) x 2 scenarios x 2 seeds
+    // + (4 methods + attention + ASNP) x 2 City seeds.
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 48);
+    assert_eq!(
+        std::fs::read_dir(out.join("baselines")).unwrap().count(),
+        2 * 3 * 2
+    );
     let o = run();
     assert!(o.status.success());
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("30 of 30 runs already done"),
+        String::from_utf8_lossy(&o.stderr).contains("48 of 48 runs already done"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );

@@ -114,14 +114,17 @@ pub struct RunSpec {
     pub zero_shot_city: bool,
 }
 
-/// Every run of the grid: four methods x A and B x seeds; the reward study (RE-PPO with
-/// AS, AN, SN; ASN is the RE-PPO run itself); RE-PPO trained in the City. Longest first.
+/// Every run of the grid: the four methods x A, B and the City x seeds; the reward study
+/// (RE-PPO with AS, AN, SN in A and B; ASN is the RE-PPO run itself); and, beyond the
+/// paper, RE-PPO with attention fusion and RE-PPO with the progressive reward (ASNP) in
+/// all three worlds. Longest first.
 pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
     let mut runs = Vec::new();
-    for scenario in [ScenarioKind::B, ScenarioKind::A] {
+    for scenario in [ScenarioKind::B, ScenarioKind::A, ScenarioKind::City] {
+        let paper_world = scenario != ScenarioKind::City;
         for seed in 1..=cfg.seeds as u64 {
             for method in Method::ALL {
-                let study = method == Method::RE_PPO;
+                let study = method == Method::RE_PPO && paper_world;
                 runs.push(spec(
                     cfg,
                     method,
@@ -129,36 +132,106 @@ pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
                     RewardSet::ASN,
                     seed,
                     study,
-                    study && scenario == ScenarioKind::B,
+                    method == Method::RE_PPO && scenario == ScenarioKind::B,
                 ));
             }
-            for rewards in [RewardSet::AS, RewardSet::AN, RewardSet::SN] {
-                runs.push(spec(
-                    cfg,
-                    Method::RE_PPO,
+            if paper_world {
+                for rewards in [RewardSet::AS, RewardSet::AN, RewardSet::SN] {
+                    runs.push(spec(
+                        cfg,
+                        Method::RE_PPO,
+                        scenario,
+                        rewards,
+                        seed,
+                        true,
+                        false,
+                    ));
+                }
+            }
+            runs.push(spec(
+                cfg,
+                Method::RE_PPO_ATTN,
+                scenario,
+                RewardSet::ASN,
+                seed,
+                false,
+                false,
+            ));
+            runs.push(spec(
+                cfg,
+                Method::RE_PPO,
+                scenario,
+                RewardSet::ASNP,
+                seed,
+                false,
+                false,
+            ));
+        }
+    }
+    // Memory networks cost about three times a memoryless one: start them first.
+    runs.sort_by_key(|r| std::cmp::Reverse(cost(r)));
+    runs
+}
+
+/// A hand-written pilot's evaluation in the grid: the same held-out episodes as the
+/// models of seed `seed` (`eval_seed = 1000 + seed`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaselineSpec {
+    /// `astar-oracle` or `reactive`.
+    pub pilot: &'static str,
+    /// World.
+    pub scenario: ScenarioKind,
+    /// The seed whose evaluation episodes it flies.
+    pub seed: u64,
+}
+
+impl BaselineSpec {
+    /// Its file under `baselines/`.
+    pub fn file(&self) -> String {
+        format!("{}-{}-s{}.json", self.pilot, self.scenario, self.seed)
+    }
+}
+
+/// The ceiling and floor of every world: the oracle and the reactive rule on each seed's
+/// evaluation episodes.
+pub fn baselines(cfg: &ReproduceConfig) -> Vec<BaselineSpec> {
+    let mut out = Vec::new();
+    for scenario in [ScenarioKind::A, ScenarioKind::B, ScenarioKind::City] {
+        for pilot in reppo_pilots::PILOTS {
+            for seed in 1..=cfg.seeds as u64 {
+                out.push(BaselineSpec {
+                    pilot,
                     scenario,
-                    rewards,
                     seed,
-                    true,
-                    false,
-                ));
+                });
             }
         }
     }
-    for seed in 1..=cfg.seeds as u64 {
-        runs.push(spec(
-            cfg,
-            Method::RE_PPO,
-            ScenarioKind::City,
-            RewardSet::ASN,
-            seed,
+    out
+}
+
+/// Evaluates every baseline not yet written under `root/baselines/`.
+pub fn run_baselines(cfg: &ReproduceConfig, root: &Path) -> Result<(), LabError> {
+    let dir = root.join("baselines");
+    std::fs::create_dir_all(&dir).map_err(LabError::io("cannot create", &dir))?;
+    for b in baselines(cfg) {
+        let path = dir.join(b.file());
+        if path.exists() {
+            continue;
+        }
+        let mut pilot = reppo_pilots::pilot_by_name(b.pilot).expect("a known pilot");
+        let mut sim = SimConfig::for_scenario(b.scenario);
+        sim.reward.set = RewardSet::ASN;
+        let r = reppo_ppo::evaluate_pilot(
+            pilot.as_mut(),
+            &sim,
+            cfg.eval_episodes,
+            1000 + b.seed,
             false,
-            false,
-        ));
+        );
+        write_atomic(&path, &serde_json::to_vec(&r).expect("serialises"))?;
     }
-    // OMI runs cost about three times an MLP run: start them first.
-    runs.sort_by_key(|r| std::cmp::Reverse(cost(r)));
-    runs
+    Ok(())
 }
 
 fn spec(
@@ -407,7 +480,10 @@ pub fn run_all(
     let err = state.lock().expect("state").2.take();
     match err {
         Some(e) => Err(e),
-        None => Ok(()),
+        None => {
+            progress("evaluating the oracle and reactive baselines");
+            run_baselines(cfg, root)
+        }
     }
 }
 
@@ -436,8 +512,9 @@ mod tests {
     fn grid_has_every_cell_of_the_paper() {
         let cfg = ReproduceConfig::default();
         let g = grid(&cfg);
-        // (4 methods + 3 extra reward sets) x 2 scenarios x 3 seeds + 3 city runs.
-        assert_eq!(g.len(), 7 * 2 * 3 + 3);
+        // (4 methods + 3 extra reward sets + attention + ASNP) x 2 scenarios x 3 seeds
+        // + (4 methods + attention + ASNP) x 3 City seeds.
+        assert_eq!(g.len(), 9 * 2 * 3 + 6 * 3);
         let names: std::collections::HashSet<_> = g.iter().map(|r| r.name.clone()).collect();
         assert_eq!(names.len(), g.len(), "folder names are unique");
         assert!(g.iter().any(|r| r.name == "re-ppo-b-ASN-s1"

@@ -93,6 +93,121 @@ impl Ctx<'_> {
     }
 }
 
+/// Index of SPL in the estimates of a policy (after SR, TR, CR and the two sampled rates).
+const SPL: usize = 5;
+
+/// Estimates by (world, policy key, rate index: 0 SR, 1 TR, 2 CR, 3 sampled SR,
+/// 4 sampled TR, 5 SPL).
+type Sr = std::collections::HashMap<(ScenarioKind, String, usize), Estimate>;
+
+/// A row of the inference tables.
+enum PolicyRow {
+    /// Models of a method trained in the table's world with a reward set.
+    Trained(Method, RewardSet),
+    /// RE-PPO trained in B, flown zero-shot in the City.
+    ZeroShotFromB,
+    /// A hand-written pilot.
+    Pilot(&'static str),
+}
+
+fn policy_rows(scenario: ScenarioKind) -> Vec<PolicyRow> {
+    let mut rows: Vec<PolicyRow> = Method::ALL
+        .iter()
+        .map(|m| PolicyRow::Trained(*m, RewardSet::ASN))
+        .collect();
+    rows.push(PolicyRow::Trained(Method::RE_PPO_ATTN, RewardSet::ASN));
+    rows.push(PolicyRow::Trained(Method::RE_PPO, RewardSet::ASNP));
+    if scenario == ScenarioKind::City {
+        rows.push(PolicyRow::ZeroShotFromB);
+    }
+    rows.extend(reppo_pilots::PILOTS.iter().map(|p| PolicyRow::Pilot(p)));
+    rows
+}
+
+impl PolicyRow {
+    fn label(&self) -> String {
+        match self {
+            PolicyRow::Trained(m, r) if *r == RewardSet::ASN => m.label().to_string(),
+            PolicyRow::Trained(m, r) => format!("{} ({r} rewards)", m.label()),
+            PolicyRow::ZeroShotFromB => "RE-PPO trained in B, zero-shot".into(),
+            PolicyRow::Pilot(p) => format!("`{p}`"),
+        }
+    }
+    /// The key in `results.json` and in the estimates.
+    fn key(&self) -> String {
+        match self {
+            PolicyRow::Trained(m, r) if *r == RewardSet::ASN => m.name().to_string(),
+            PolicyRow::Trained(m, r) => format!("{}-{r}", m.name()),
+            PolicyRow::ZeroShotFromB => "re-ppo-zero-shot-from-b".into(),
+            PolicyRow::Pilot(p) => p.to_string(),
+        }
+    }
+    /// The paper's column of Tables 6-7, if it has one.
+    fn paper_column(&self) -> Option<usize> {
+        match self {
+            PolicyRow::Trained(m, r) if *r == RewardSet::ASN => {
+                Method::ALL.iter().position(|x| x == m)
+            }
+            _ => None,
+        }
+    }
+    /// The per-seed evaluations of this row in `scenario` (`None` when the grid has none,
+    /// or for sampled actions of a deterministic pilot).
+    fn evals(
+        &self,
+        ctx: &Ctx<'_>,
+        scenario: ScenarioKind,
+        sampled: bool,
+    ) -> Result<Option<Vec<EvalReport>>, LabError> {
+        let file = if sampled {
+            SAMPLED_EVAL_FILE
+        } else {
+            "eval.json"
+        };
+        let found = match self {
+            PolicyRow::Trained(m, r) => ctx.evals(*m, scenario, *r, file)?,
+            PolicyRow::ZeroShotFromB if !sampled => ctx.evals(
+                Method::RE_PPO,
+                ScenarioKind::B,
+                RewardSet::ASN,
+                "eval_zeroshot_city.json",
+            )?,
+            PolicyRow::ZeroShotFromB => Vec::new(),
+            PolicyRow::Pilot(_) if sampled => Vec::new(),
+            PolicyRow::Pilot(p) => crate::grid::baselines(ctx.cfg)
+                .into_iter()
+                .filter(|b| b.pilot == *p && b.scenario == scenario)
+                .map(|b| load_eval(&ctx.root.join("baselines").join(b.file())))
+                .collect::<Result<_, _>>()?,
+        };
+        Ok((!found.is_empty()).then_some(found))
+    }
+}
+
+fn scenario_index(s: ScenarioKind) -> u64 {
+    match s {
+        ScenarioKind::A => 0,
+        ScenarioKind::B => 1,
+        ScenarioKind::City => 2,
+    }
+}
+
+/// Per-seed per-episode SPL values (unreachable targets left out).
+fn spl_values(reports: &[EvalReport]) -> Vec<Vec<f64>> {
+    reports
+        .iter()
+        .map(|r| r.results.iter().filter_map(|e| e.spl()).collect())
+        .collect()
+}
+
+/// An estimate of a number in [0, 1] that is not a rate: `0.93 [0.90, 0.95]`.
+fn num(e: &Estimate) -> String {
+    if e.mean.is_nan() {
+        return "n/a".into();
+    }
+    format!("{:.2} [{:.2}, {:.2}]", e.mean, e.lo, e.hi)
+}
+
 /// Writes `REPORT.md`, `results.json` and the figures into `root`.
 pub fn write_report(
     root: &Path,
@@ -177,106 +292,87 @@ pub fn write_report(
         md.push(String::new());
     }
 
-    // Tables 6 and 7: inference of the four methods.
-    let mut sr = std::collections::HashMap::new();
+    // Tables 6 and 7 (and the City): every policy, one row each.
+    let mut sr = Sr::default();
     for (label, scenario, paper_t) in [
         (
             "Table 6: inference statistics in Scenario A",
             ScenarioKind::A,
-            &paper::TABLE6,
+            Some(&paper::TABLE6),
         ),
         (
             "Table 7: inference statistics in Scenario B",
             ScenarioKind::B,
-            &paper::TABLE7,
+            Some(&paper::TABLE7),
         ),
+        ("The City (section 4.4)", ScenarioKind::City, None),
     ] {
         md.push(format!("## {label}"));
         md.push(String::new());
-        md.push("| rate | RE-PPO | OMI-PPO | DRPAR-PPO | PPO |".into());
-        md.push("|---|---|---|---|---|".into());
+        md.push(
+            "| policy | SR | TR | CR | SPL | SR, sampled actions | TR, sampled actions |".into(),
+        );
+        md.push("|---|---|---|---|---|---|---|".into());
         let mut table = json!({});
-        let mut cells: Vec<Vec<String>> = vec![
-            vec!["SR".into()],
-            vec!["TR".into()],
-            vec!["CR".into()],
-            vec!["SR, sampled actions".into()],
-            vec!["TR, sampled actions".into()],
-        ];
-        for (mi, m) in Method::ALL.iter().enumerate() {
-            let ev = ctx.evals(*m, scenario, RewardSet::ASN, "eval.json")?;
-            let sampled = ctx.evals(*m, scenario, RewardSet::ASN, SAMPLED_EVAL_FILE)?;
+        for (ri, row) in policy_rows(scenario).iter().enumerate() {
+            let Some(ev) = row.evals(&ctx, scenario, false)? else {
+                continue;
+            };
+            let sampled = row.evals(&ctx, scenario, true)?;
+            let salt = 11 + 16 * ri as u64 + 256 * scenario_index(scenario);
+            let mut cells = vec![row.label()];
             let mut mj = json!({});
             for (k, o) in RATES.iter().enumerate() {
-                let e = bootstrap(&indicators(&ev, *o), 11 + (mi * 3 + k) as u64);
-                cells[k].push(format!("{} ({:.0}%)", pct(&e), paper_t[mi][k]));
+                let e = bootstrap(&indicators(&ev, *o), salt + k as u64);
+                let paper_cell = match (paper_t, row.paper_column()) {
+                    (Some(t), Some(mi)) => format!(" ({:.0}%)", t[mi][k]),
+                    _ => String::new(),
+                };
+                cells.push(format!("{}{}", pct(&e), paper_cell));
                 mj[["success_rate", "timeout_rate", "collision_rate"][k]] = est_json(&e);
-                sr.insert((scenario, *m, k), e);
+                sr.insert((scenario, row.key(), k), e);
             }
-            for (k, o) in RATES[..2].iter().enumerate() {
-                let e = bootstrap(&indicators(&sampled, *o), 61 + (mi * 3 + k) as u64);
-                cells[3 + k].push(pct(&e));
-                mj[["sampled_success_rate", "sampled_timeout_rate"][k]] = est_json(&e);
-                sr.insert((scenario, *m, 3 + k), e);
+            let spl = bootstrap(&spl_values(&ev), salt + 5);
+            cells.push(num(&spl));
+            mj["spl"] = est_json(&spl);
+            sr.insert((scenario, row.key(), SPL), spl);
+            mj["unreachable"] = json!(ev.iter().map(|r| r.unreachable).sum::<usize>());
+            match &sampled {
+                Some(sv) => {
+                    for (k, o) in RATES[..2].iter().enumerate() {
+                        let e = bootstrap(&indicators(sv, *o), salt + 8 + k as u64);
+                        cells.push(pct(&e));
+                        mj[["sampled_success_rate", "sampled_timeout_rate"][k]] = est_json(&e);
+                        sr.insert((scenario, row.key(), 3 + k), e);
+                    }
+                }
+                None => cells.extend(["-".to_string(), "-".to_string()]),
             }
-            table[m.name()] = mj;
+            md.push(format!("| {} |", cells.join(" | ")));
+            table[row.key()] = mj;
         }
-        for c in cells {
-            md.push(format!("| {} |", c.join(" | ")));
-        }
-        results[if scenario == ScenarioKind::A {
-            "table6"
-        } else {
-            "table7"
+        results[match scenario {
+            ScenarioKind::A => "table6",
+            ScenarioKind::B => "table7",
+            ScenarioKind::City => "city",
         }] = table;
         md.push(String::new());
         md.push(
-            "SR/TR/CR fly the mean action (the paper's numbers in parentheses); the sampled rows \
-             fly the same models on the same episodes with actions drawn from the policy."
+            "SR/TR/CR fly the mean action (the paper's numbers in parentheses where it gives them); \
+             SPL is success weighted by path length (Anderson et al. 2018: per episode \
+             success x L* / max(path, L*), L* the exact shortest collision-free path); the \
+             sampled columns fly the same models on the same episodes with actions drawn from \
+             the policy. `astar-oracle` knows the map and flies the shortest path (the \
+             ceiling); `reactive` is a hand-written rule on the same observation, without \
+             learning or memory (the floor)."
                 .into(),
         );
+        if scenario == ScenarioKind::City {
+            md.push(String::new());
+            md.push("The paper shows two City episodes (Figure 12) and gives no rates.".into());
+        }
         md.push(String::new());
     }
-
-    // The City (section 4.4).
-    md.push("## The City (section 4.4)".into());
-    md.push(String::new());
-    md.push("| policy | SR | TR | CR |".into());
-    md.push("|---|---|---|---|".into());
-    let city_trained = ctx.evals(
-        Method::RE_PPO,
-        ScenarioKind::City,
-        RewardSet::ASN,
-        "eval.json",
-    )?;
-    let zero = ctx.evals(
-        Method::RE_PPO,
-        ScenarioKind::B,
-        RewardSet::ASN,
-        "eval_zeroshot_city.json",
-    )?;
-    let mut city = json!({});
-    for (name, key, ev) in [
-        ("RE-PPO trained in the City", "trained", &city_trained),
-        ("RE-PPO trained in B, zero-shot", "zero_shot_from_b", &zero),
-    ] {
-        let es: Vec<Estimate> = RATES
-            .iter()
-            .enumerate()
-            .map(|(k, o)| bootstrap(&indicators(ev, *o), 101 + k as u64))
-            .collect();
-        md.push(format!(
-            "| {name} | {} | {} | {} |",
-            pct(&es[0]),
-            pct(&es[1]),
-            pct(&es[2])
-        ));
-        city[key] = json!({"success_rate": est_json(&es[0]), "timeout_rate": est_json(&es[1]), "collision_rate": est_json(&es[2])});
-    }
-    results["city"] = city;
-    md.push(String::new());
-    md.push("The paper shows two City episodes (Figure 12) and gives no rates.".into());
-    md.push(String::new());
 
     // Figures.
     md.push("## Figures".into());
@@ -468,11 +564,7 @@ fn claim_line(text: String, a: &Estimate, b: &Estimate, better: Better) -> (Stri
     (line, json)
 }
 
-fn reading(
-    ctx: &Ctx<'_>,
-    sr: &std::collections::HashMap<(ScenarioKind, Method, usize), Estimate>,
-    results: &Value,
-) -> (Vec<String>, Value) {
+fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, Value) {
     let mut lines = Vec::new();
     let mut claims = Vec::new();
     let mut claim = |text: String, a: &Estimate, b: &Estimate, better, lines: &mut Vec<String>| {
@@ -481,7 +573,7 @@ fn reading(
         claims.push(json);
     };
     for s in [ScenarioKind::A, ScenarioKind::B] {
-        let g = |m, k| sr[&(s, m, k)];
+        let g = |m: Method, k| sr[&(s, m.name().to_string(), k)];
         lines.push(format!(
             "\n**{}, success rate (Table {}):**\n",
             scenario_name(s),
@@ -546,8 +638,8 @@ fn reading(
             );
         }
     }
-    let a = sr[&(ScenarioKind::A, Method::RE_PPO, 0)];
-    let b = sr[&(ScenarioKind::B, Method::RE_PPO, 0)];
+    let a = sr[&(ScenarioKind::A, "re-ppo".to_string(), 0)];
+    let b = sr[&(ScenarioKind::B, "re-ppo".to_string(), 0)];
     lines.push(String::new());
     lines.push(format!(
         "Absolute level: RE-PPO reaches {} in A (paper 82%) and {} in B (paper 79%) after {} and {} steps. Intervals with only {} seeds are wide; a claim marked 'not significant' needs more seeds (`--seeds`) to decide.",
@@ -558,11 +650,12 @@ fn reading(
         ctx.cfg.seeds
     ));
     let row = |m: Method, s: ScenarioKind| {
+        let k = m.name().to_string();
         format!(
             "{} {} (mean action {})",
             m.label(),
-            pct(&sr[&(s, m, 3)]),
-            pct(&sr[&(s, m, 0)])
+            pct(&sr[&(s, k.clone(), 3)]),
+            pct(&sr[&(s, k, 0)])
         )
     };
     lines.push(String::new());
@@ -576,6 +669,55 @@ fn reading(
             .collect::<Vec<_>>()
             .join("; ")
     ));
+    // Beyond the paper: what attention and the progressive reward change, and where the
+    // ceiling and floor lie.
+    lines.push("\n**Beyond the paper (success rate and SPL, mean action):**\n".into());
+    for s in [ScenarioKind::A, ScenarioKind::B, ScenarioKind::City] {
+        let get = |k: &str, i: usize| sr.get(&(s, k.to_string(), i)).copied();
+        if let (Some(a), Some(b)) = (get("re-ppo-attn", 0), get("re-ppo", 0)) {
+            claim(
+                format!("RE-PPO-Attn > RE-PPO in {}", scenario_name(s)),
+                &a,
+                &b,
+                Better::Higher,
+                &mut lines,
+            );
+        }
+        if let (Some(a), Some(b)) = (get("re-ppo-ASNP", 0), get("re-ppo", 0)) {
+            claim(
+                format!("RE-PPO with ASNP > with ASN in {}", scenario_name(s)),
+                &a,
+                &b,
+                Better::Higher,
+                &mut lines,
+            );
+        }
+        if let (Some(a), Some(b)) = (get("re-ppo-ASNP", SPL), get("re-ppo", SPL)) {
+            claim(
+                format!(
+                    "RE-PPO with ASNP flies shorter paths (SPL) than with ASN in {}",
+                    scenario_name(s)
+                ),
+                &a,
+                &b,
+                Better::Higher,
+                &mut lines,
+            );
+        }
+        if let (Some(o), Some(r), Some(m)) = (
+            get("astar-oracle", SPL),
+            get("reactive", 0),
+            get("re-ppo", 0),
+        ) {
+            lines.push(format!(
+                "- {}: the oracle's SPL is {} (its ceiling); the reactive rule succeeds in {} and RE-PPO in {}.",
+                scenario_name(s),
+                num(&o),
+                pct(&r),
+                pct(&m)
+            ));
+        }
+    }
     (lines, Value::Array(claims))
 }
 

@@ -26,7 +26,7 @@ pub const PILOTS: [&str; 2] = ["astar-oracle", "reactive"];
 pub fn pilot_by_name(name: &str) -> Option<Box<dyn Pilot>> {
     match name {
         "astar-oracle" => Some(Box::new(AStarOracle::default())),
-        "reactive" => Some(Box::new(Reactive::default())),
+        "reactive" => Some(Box::new(Reactive)),
         _ => None,
     }
 }

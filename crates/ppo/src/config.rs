@@ -75,6 +75,8 @@ impl Method {
     pub const DRPAR_PPO: Method = Method(2);
     /// Neither.
     pub const PPO: Method = Method(3);
+    /// RE-PPO with attention fusion (beyond the paper).
+    pub const RE_PPO_ATTN: Method = Method(4);
     /// The paper's four, in its table order.
     pub const ALL: [Method; 4] = [
         Method::RE_PPO,

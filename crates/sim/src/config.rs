@@ -797,9 +797,10 @@ mod tests {
     #[test]
     fn reward_sets_parse_and_select() {
         assert_eq!(RewardSet::parse("as").unwrap(), RewardSet::AS);
-        assert!(!RewardSet::AS.navigation && RewardSet::AS.avoidance && RewardSet::AS.step);
-        assert!(!RewardSet::SN.avoidance);
-        assert!(!RewardSet::AN.step);
+        let parsed = |s: &str| RewardSet::parse(s).unwrap();
+        assert!(!parsed("AS").navigation && parsed("AS").avoidance && parsed("AS").step);
+        assert!(!parsed("SN").avoidance);
+        assert!(!parsed("AN").step);
         assert!(RewardSet::parse("X").is_err());
         assert!(RewardSet::parse("AA").is_err());
         assert_eq!(RewardSet::parse("pnsa").unwrap(), RewardSet::ASNP);
