@@ -6,6 +6,7 @@
 mod bench_cmd;
 mod env_cmd;
 mod reproduce_cmd;
+mod study_cmd;
 mod train_cmd;
 mod util;
 
@@ -34,6 +35,9 @@ enum Command {
     /// Regenerate the paper's section 4 (Tables 4-7, Figures 7-10 and 12) with
     /// statistics over seeds; parallel and resumable.
     Reproduce(reproduce_cmd::ReproduceArgs),
+    /// Where does representation enhancement matter? The difficulty ladder with the
+    /// statistics of Agarwal et al. 2021 (IQM, probability of improvement, profiles).
+    Study(study_cmd::StudyArgs),
     /// Benchmarks: the network engine (W1, W2) and end-to-end training throughput.
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
@@ -48,6 +52,7 @@ fn main() {
         Command::Render(a) => train_cmd::render(a),
         Command::Bench(c) => bench_cmd::run(c),
         Command::Reproduce(a) => reproduce_cmd::run(a),
+        Command::Study(a) => study_cmd::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

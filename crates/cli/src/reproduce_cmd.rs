@@ -97,6 +97,8 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         most as f64 / 1e6
     );
     run_all(&cfg, &runs, &a.out, |line| eprintln!("{line}"))?;
+    eprintln!("evaluating the oracle and reactive baselines");
+    reppo_lab::grid::run_baselines(&cfg, &a.out)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let info = RunInfo {
         command,

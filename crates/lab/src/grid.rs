@@ -96,12 +96,17 @@ impl ReproduceConfig {
 /// One training run of the grid and the evaluations made of it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
-    /// Folder name under `runs/`.
+    /// Folder under `runs/`: the grid cell's prefix (if any) and the run's name
+    /// (`reppo_run::run_name`).
     pub name: String,
     /// Method.
     pub method: Method,
-    /// Scenario trained in.
+    /// Scenario trained in (the kind of `sim`).
     pub scenario: ScenarioKind,
+    /// The world: a scenario's defaults, or a rung of the study's ladder.
+    pub world: String,
+    /// Its simulator config (the reward set is `rewards`).
+    pub sim: SimConfig,
     /// Reward combination.
     pub rewards: RewardSet,
     /// Seed.
@@ -245,6 +250,8 @@ fn spec(
 ) -> RunSpec {
     let mut r = RunSpec {
         name: String::new(),
+        world: scenario.name().into(),
+        sim: SimConfig::for_scenario(scenario),
         method,
         scenario,
         rewards,
@@ -288,7 +295,7 @@ pub fn cost(r: &RunSpec) -> u64 {
 
 /// The training config of a run.
 pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> TrainConfig {
-    let mut sim = SimConfig::for_scenario(r.scenario);
+    let mut sim = r.sim.clone();
     sim.reward.set = r.rewards;
     TrainConfig {
         method: r.method,
@@ -480,10 +487,7 @@ pub fn run_all(
     let err = state.lock().expect("state").2.take();
     match err {
         Some(e) => Err(e),
-        None => {
-            progress("evaluating the oracle and reactive baselines");
-            run_baselines(cfg, root)
-        }
+        None => Ok(()),
     }
 }
 

@@ -7,8 +7,13 @@ mod error;
 pub mod grid;
 pub mod paper;
 pub mod report;
+pub mod rliable;
 pub mod stats;
+pub mod study;
+pub mod study_report;
 
 pub use error::LabError;
 pub use grid::{grid, run_all, ReproduceConfig, RunSpec};
 pub use report::{write_report, RunInfo};
+pub use study::{run_study, StudyConfig};
+pub use study_report::write_study_report;

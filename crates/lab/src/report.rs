@@ -505,6 +505,7 @@ fn figures_7_8(ctx: &Ctx<'_>) -> Result<(), LabError> {
                     x: keep.iter().map(|&b| x[b]).collect(),
                     mean: keep.iter().map(|&b| mean[b]).collect(),
                     std: Some(keep.iter().map(|&b| std[b]).collect()),
+                    band: None,
                 });
             }
         }

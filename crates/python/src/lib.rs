@@ -17,6 +17,7 @@ mod config;
 mod core;
 mod pilots;
 mod policy;
+mod stats;
 mod vector;
 
 use crate::core::{check_nan, obs_mode, EnvCore, NanAction};
@@ -242,6 +243,10 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pilots::Pilot>()?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add_function(wrap_pyfunction!(_env_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::stats_iqm, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::stats_poi, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::stats_profile, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::stats_percentile_interval, m)?)?;
     m.add_function(wrap_pyfunction!(check_obs_mode, m)?)?;
     m.add_function(wrap_pyfunction!(policy::write_init_checkpoint, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -31,6 +31,7 @@ pub fn plot_run_curves(dir: &Path, cfg: &TrainConfig) -> Result<(), RunError> {
             x: x.clone(),
             mean: reppo_viz::smooth(v, w),
             std: None,
+            band: None,
         }],
     };
     let panels = [

@@ -69,6 +69,7 @@ fn main() -> Result<(), VizError> {
         x: x.clone(),
         mean: smooth(&noisy(k, ph), 5),
         std: Some(x.iter().map(|v| 0.05 + 0.1 * (1.0 - v / 1e6)).collect()),
+        band: None,
     };
     let len = |label: &str, k: f64| Series {
         label: label.into(),
@@ -78,6 +79,7 @@ fn main() -> Result<(), VizError> {
             .map(|v| 1000.0 * (-v / (k * 2e5)).exp() + 60.0)
             .collect(),
         std: Some(x.iter().map(|v| 80.0 * (-v / 4e5).exp() + 10.0).collect()),
+        band: None,
     };
     plot_curves(
         &[

@@ -17,6 +17,9 @@ pub struct Series {
     pub mean: Vec<f64>,
     /// Standard deviation at each abscissa, drawn as a band `mean +- std`.
     pub std: Option<Vec<f64>>,
+    /// An explicit band `(lower, upper)` at each abscissa (e.g. a confidence interval),
+    /// drawn instead of the `std` band.
+    pub band: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// One chart of curves.
@@ -68,7 +71,11 @@ pub fn plot_curves(panels: &[CurvePanel], out: &Path) -> Result<(), VizError> {
     for p in panels {
         for s in &p.series {
             let std_ok = s.std.as_ref().is_none_or(|v| v.len() == s.x.len());
-            if s.mean.len() != s.x.len() || !std_ok {
+            let band_ok = s
+                .band
+                .as_ref()
+                .is_none_or(|(l, h)| l.len() == s.x.len() && h.len() == s.x.len());
+            if s.mean.len() != s.x.len() || !std_ok || !band_ok {
                 return Err(VizError::Invalid(format!(
                     "series {:?} of panel {:?}: x, mean and std lengths differ",
                     s.label, p.title
@@ -92,6 +99,11 @@ fn points(s: &Series) -> Vec<(f64, f64, f64, f64)> {
     (0..s.x.len())
         .filter_map(|i| {
             let (x, m) = (s.x[i], s.mean[i]);
+            if let Some((lo, hi)) = &s.band {
+                let (l, h) = (lo[i], hi[i]);
+                let ok = x.is_finite() && m.is_finite() && l.is_finite() && h.is_finite();
+                return ok.then_some((x, l.min(m), m, h.max(m)));
+            }
             let sd = s.std.as_ref().map_or(0.0, |v| v[i]);
             let sd = if sd.is_finite() { sd.abs() } else { 0.0 };
             (x.is_finite() && m.is_finite()).then_some((x, m - sd, m, m + sd))
@@ -156,7 +168,7 @@ fn draw_panel(area: &Area<'_>, panel: &CurvePanel) -> DrawResult<()> {
 
     // Bands under all lines.
     for (i, (s, p)) in panel.series.iter().zip(&pts).enumerate() {
-        if s.std.is_some() && p.len() >= 2 {
+        if (s.std.is_some() || s.band.is_some()) && p.len() >= 2 {
             let band: Vec<(f64, f64)> = p
                 .iter()
                 .map(|q| (q.0, q.3))

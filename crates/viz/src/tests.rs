@@ -290,6 +290,7 @@ fn curves_with_std_bands_render() {
         x: x.clone(),
         mean: x.iter().map(|v| k * (1.0 - (-v / 3e5).exp())).collect(),
         std: Some(x.iter().map(|v| 0.1 + 0.1 * (v / 1e6)).collect()),
+        band: None,
     };
     let panels = vec![
         CurvePanel {
@@ -307,6 +308,7 @@ fn curves_with_std_bands_render() {
                 x: x.clone(),
                 mean: smooth(&x.iter().map(|v| 1000.0 - v / 2e3).collect::<Vec<_>>(), 5),
                 std: None,
+                band: None,
             }],
         },
     ];

@@ -1,0 +1,76 @@
+//! `reppo study` on a tiny ladder: the report, its figures and statistics are produced
+//! and a rerun skips finished runs.
+
+use std::process::Command;
+
+#[test]
+fn tiny_study_produces_the_report_and_reruns_skip() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("study");
+    let args = [
+        "study",
+        "--quick",
+        "--scale",
+        "0.005",
+        "--eval-episodes",
+        "3",
+        "--paper-seeds",
+        "2",
+        "--seeds",
+        "2",
+        "--long-factor",
+        "2",
+        "--jobs",
+        "2",
+        "--num-steps",
+        "32",
+        "--out",
+    ];
+    let run = || {
+        Command::new(env!("CARGO_BIN_EXE_reppo"))
+            .args(args)
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let o = run();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("STUDY.md")).unwrap();
+    for heading in [
+        "## The ladder",
+        "## Success along the ladder",
+        "## Probability of improvement",
+        "## Reward combinations",
+        "## Performance profiles",
+        "## Sample efficiency",
+        "## Learning curves",
+        "## Verdict",
+    ] {
+        assert!(report.contains(heading), "missing {heading}");
+    }
+    for f in [
+        "study_success.png",
+        "study_profiles.png",
+        "study_curves.png",
+        "study.json",
+        "study_fly_a_ppo.png",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("study.json")).unwrap()).unwrap();
+    let p = &v["probability_of_improvement"]["b"]["RE-PPO > PPO"];
+    let (lo, pt, hi) = (
+        p["lo"].as_f64().unwrap(),
+        p["point"].as_f64().unwrap(),
+        p["hi"].as_f64().unwrap(),
+    );
+    assert!((0.0..=1.0).contains(&pt) && lo <= pt && pt <= hi, "{p}");
+    assert_eq!(v["long_rungs"][0], "b");
+    assert!(v["verdict"]["RE-PPO > OMI-PPO"].is_object());
+    // Rerun: nothing is trained again.
+    let o = run();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("runs already done, skipped"), "{err}");
+}

@@ -1,0 +1,28 @@
+//! The study's statistics (`reppo_lab::rliable`) for Python, so the test suite can
+//! check them against `rliable` itself.
+
+use pyo3::prelude::*;
+
+/// Interquartile mean (`scipy.stats.trim_mean(x, 0.25)`).
+#[pyfunction]
+pub fn stats_iqm(scores: Vec<f64>) -> f64 {
+    reppo_lab::rliable::iqm(&scores)
+}
+
+/// `P(X > Y)` averaged over tasks; `x[t]`, `y[t]` are the runs of task `t`.
+#[pyfunction]
+pub fn stats_poi(x: Vec<Vec<f64>>, y: Vec<Vec<f64>>) -> f64 {
+    reppo_lab::rliable::probability_of_improvement(&x, &y)
+}
+
+/// The fraction of `scores` above `tau`.
+#[pyfunction]
+pub fn stats_profile(scores: Vec<f64>, tau: f64) -> f64 {
+    reppo_lab::rliable::performance_profile(&scores, tau)
+}
+
+/// The percentile interval of bootstrap statistics.
+#[pyfunction]
+pub fn stats_percentile_interval(stats: Vec<f64>, size: f64) -> (f64, f64) {
+    reppo_lab::rliable::percentile_interval(stats, size)
+}
