@@ -325,7 +325,7 @@ pub fn write_study_report(
         let mut cells = Vec::new();
         for (k, s) in sc.iter().enumerate() {
             salt += 1;
-            let i = iqm_interval(&[s.clone()], salt);
+            let i = iqm_interval(std::slice::from_ref(s), salt);
             cells.push(iv(&i));
             reward_json[r.name][sets[k].name()] = ij(&i);
         }
@@ -422,7 +422,7 @@ pub fn write_study_report(
         let mut cells = Vec::new();
         for (k, v) in by_method.iter().enumerate() {
             salt += 1;
-            let i = iqm_interval(&[v.clone()], salt);
+            let i = iqm_interval(std::slice::from_ref(v), salt);
             cells.push(iv(&i));
             auc_json[r.name][STUDY_METHODS[k].name()] = ij(&i);
         }
@@ -559,8 +559,8 @@ pub fn write_study_report(
                 )?);
                 salt += 3;
                 let (a, b) = (
-                    iqm_interval(&[short.clone()], salt),
-                    iqm_interval(&[lng.clone()], salt + 1),
+                    iqm_interval(std::slice::from_ref(&short), salt),
+                    iqm_interval(std::slice::from_ref(&lng), salt + 1),
                 );
                 let p = poi_interval(&[lng], &[short], salt + 2);
                 md.push(format!(
