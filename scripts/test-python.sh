@@ -20,4 +20,7 @@ fi
 source "$venv/bin/activate"
 python -m pip install --quiet --disable-pip-version-check -r crates/python/requirements-dev.txt
 (cd crates/python && maturin develop --release --quiet)
+# The CLI for the tests that train a run (cargo test --release built it already).
+cargo build --release -q -p reppo-cli
+export REPPO_BIN="$root/target/release/reppo"
 python -m pytest crates/python/tests -q -p no:cacheprovider "$@"

@@ -5,6 +5,7 @@
 
 mod bench_cmd;
 mod env_cmd;
+mod export_cmd;
 mod reproduce_cmd;
 mod study_cmd;
 mod train_cmd;
@@ -30,6 +31,9 @@ enum Command {
     Train(train_cmd::TrainArgs),
     /// Evaluate a trained policy on held-out episodes; writes eval.json.
     Eval(train_cmd::EvalArgs),
+    /// Export a trained policy's actor as an ONNX model (for onnxruntime, game engines,
+    /// robots).
+    Export(export_cmd::ExportArgs),
     /// Draw flown episodes of a trained policy (4-frame figures and GIFs).
     Render(train_cmd::RenderArgs),
     /// Regenerate the paper's section 4 (Tables 4-7, Figures 7-10 and 12) with
@@ -50,6 +54,7 @@ fn main() {
         Command::Train(a) => train_cmd::train(a),
         Command::Eval(a) => train_cmd::eval(a),
         Command::Render(a) => train_cmd::render(a),
+        Command::Export(a) => export_cmd::run(a),
         Command::Bench(c) => bench_cmd::run(c),
         Command::Reproduce(a) => reproduce_cmd::run(a),
         Command::Study(a) => study_cmd::run(a),

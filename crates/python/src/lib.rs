@@ -249,6 +249,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stats::stats_percentile_interval, m)?)?;
     m.add_function(wrap_pyfunction!(check_obs_mode, m)?)?;
     m.add_function(wrap_pyfunction!(policy::write_init_checkpoint, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::export_onnx, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

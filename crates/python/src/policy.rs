@@ -147,6 +147,13 @@ impl Policy {
     }
 }
 
+/// Writes the ONNX model of the checkpoint at `path` to `out` (`reppo.export_onnx`).
+#[pyfunction]
+pub fn export_onnx(path: PathBuf, out: PathBuf) -> PyResult<()> {
+    let ck = reppo_ppo::checkpoint::load(&path).map_err(|e| PyIOError::new_err(e.to_string()))?;
+    reppo_export::export_onnx(&ck, &out).map_err(|e| PyIOError::new_err(e.to_string()))
+}
+
 /// Writes an untrained (freshly initialised) checkpoint of `method` for `scenario`,
 /// network seeded with `seed`, in the exact format `reppo train` writes (tests).
 #[pyfunction]

@@ -10,6 +10,7 @@
 //! | `checkpoints/latest.safetensors` | weights, optimiser and learner state; written at step 0, every `checkpoint_every` updates, on a stop and at the end |
 //! | `checkpoints/step_<N>.safetensors` | weights-only snapshots when `snapshot_every_steps > 0` |
 //! | `eval.json`, `curves.png`, `report.md` | written by [`Run::finish`] |
+//! | `tb/events.out.tfevents.0.reppo` | TensorBoard: every `metrics.csv` scalar at step = env steps, and the final evaluation (`tensorboard --logdir runs`) |
 //! | `.reppo.lock` | the advisory lock held while a process works on the folder |
 //!
 //! [`Run::resume`] continues from `latest.safetensors`, dropping log rows written after
@@ -21,6 +22,7 @@
 mod error;
 pub mod logs;
 pub mod report;
+pub mod tensorboard;
 
 pub use error::RunError;
 pub use logs::{read_episodes, read_metrics};
@@ -154,6 +156,7 @@ pub struct Run {
     learner: Learner,
     metrics: File,
     episodes: File,
+    events: tensorboard::EventWriter,
     recent: VecDeque<(bool, f64)>,
     stop: Arc<AtomicBool>,
     _lock: File,
@@ -214,11 +217,13 @@ impl Run {
         std::fs::create_dir_all(&ckdir).map_err(RunError::io("cannot create", &ckdir))?;
         let metrics = logs::create_csv(&dir.join(METRICS_FILE), &UpdateMetrics::csv_header())?;
         let episodes = logs::create_csv(&dir.join(EPISODES_FILE), EpisodeRecord::CSV_HEADER)?;
+        let events = tensorboard::EventWriter::open(dir, None)?;
         let run = Run {
             dir: dir.to_path_buf(),
             learner,
             metrics,
             episodes,
+            events,
             recent: VecDeque::new(),
             stop: Arc::new(AtomicBool::new(false)),
             _lock: lock,
@@ -312,6 +317,7 @@ impl Run {
         Ok(Run {
             metrics: logs::append_csv(&dir.join(METRICS_FILE))?,
             episodes: logs::append_csv(&dir.join(EPISODES_FILE))?,
+            events: tensorboard::EventWriter::open(dir, Some(step))?,
             dir: dir.to_path_buf(),
             learner,
             recent,
@@ -436,6 +442,13 @@ impl Run {
         self.episodes
             .flush()
             .map_err(RunError::io("cannot write", &episodes_path))?;
+        let cols = update.metrics.columns();
+        let scalars: Vec<(&str, f64)> = cols
+            .iter()
+            .filter(|(n, _)| *n != "global_step")
+            .map(|(n, v)| (*n, v.as_f64()))
+            .collect();
+        self.events.scalars(update.metrics.global_step, &scalars)?;
         let cfg = self.learner.config().clone();
         let done = self.learner.updates_done();
         if done.is_multiple_of(cfg.checkpoint_every as u64) || self.learner.finished() {
@@ -511,13 +524,25 @@ impl Run {
 
     /// The end of a finished run: `curves.png`, the evaluation `eval.json` (when
     /// `eval_episodes > 0`) and `report.md`. Returns the evaluation.
-    pub fn finish(&self) -> Result<Option<EvalReport>, RunError> {
-        let cfg = self.config();
+    pub fn finish(&mut self) -> Result<Option<EvalReport>, RunError> {
+        let cfg = self.config().clone();
+        let cfg = &cfg;
         report::plot_run_curves(&self.dir, cfg)?;
         let eval = (cfg.eval_episodes > 0)
             .then(|| self.evaluate(&cfg.sim, cfg.eval_episodes, cfg.eval_seed, false));
         if let Some(r) = &eval {
             write_json(&self.dir.join(EVAL_FILE), r)?;
+            self.events.scalars(
+                self.learner.global_step(),
+                &[
+                    ("eval/success_rate", r.success_rate),
+                    ("eval/timeout_rate", r.timeout_rate),
+                    ("eval/collision_rate", r.collision_rate),
+                    ("eval/spl", r.spl),
+                    ("eval/mean_return", r.mean_return),
+                    ("eval/mean_length", r.mean_length),
+                ],
+            )?;
         }
         write_atomic(
             &self.dir.join(REPORT_FILE),

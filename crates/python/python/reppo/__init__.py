@@ -17,6 +17,13 @@ import gymnasium
 from . import _reppo, policies
 from .env import OUTCOMES, UavEnv
 from .policy import Policy, write_init_checkpoint
+
+
+def export_onnx(path, out) -> None:
+    """Writes the actor of the checkpoint at ``path`` as an ONNX model to ``out``
+    (inputs ``obs`` and, for memory methods, ``h``; outputs ``mean``, ``log_std`` and
+    ``h_out``; opset 17; see ``reppo export``)."""
+    _reppo.export_onnx(str(path), str(out))
 from .vector import UavVectorEnv
 
 __version__ = _reppo.__version__
@@ -45,6 +52,7 @@ __all__ = [
     "Policy",
     "UavEnv",
     "UavVectorEnv",
+    "export_onnx",
     "policies",
     "write_init_checkpoint",
 ]

@@ -1,0 +1,77 @@
+"""ONNX export checked with the real consumer: onnxruntime runs the exported actor and
+agrees with the Rust policy to 1e-5 over 1,000 random observations and GRU states, and
+an episode flown by onnxruntime makes the same decisions as one flown by Rust."""
+
+import numpy as np
+import pytest
+
+ort = pytest.importorskip("onnxruntime")
+onnx = pytest.importorskip("onnx")
+
+import reppo  # noqa: E402
+
+
+def _session(tmp_path, method):
+    ck = tmp_path / f"{method}.safetensors"
+    reppo.write_init_checkpoint(ck, method=method, seed=5)
+    out = tmp_path / f"{method}.onnx"
+    reppo.export_onnx(ck, out)
+    model = onnx.load(str(out))
+    onnx.checker.check_model(model, full_check=True)
+    meta = {p.key: p.value for p in model.metadata_props}
+    assert meta["method"] == method and meta["obs_mode"] in ("relative", "absolute")
+    assert model.opset_import[0].version == 17
+    return ort.InferenceSession(str(out), providers=["CPUExecutionProvider"]), reppo.Policy(ck)
+
+
+@pytest.mark.parametrize("method", ["re-ppo", "omi-ppo", "ppo", "re-ppo-attn"])
+def test_onnxruntime_matches_the_rust_policy(tmp_path, method):
+    sess, pol = _session(tmp_path, method)
+    names = [i.name for i in sess.get_inputs()]
+    rng = np.random.default_rng(0)
+    n = 1000
+    obs = rng.uniform(-1, 1, (n, pol.obs_dim)).astype(np.float32)
+    feed = {"obs": obs}
+    if pol.hidden_size:
+        assert names == ["obs", "h"]
+        h = rng.uniform(-1, 1, (n, pol.hidden_size)).astype(np.float32)
+        feed["h"] = h
+    else:
+        assert names == ["obs"]
+        h = None
+    outs = dict(zip([o.name for o in sess.get_outputs()], sess.run(None, feed)))
+    mean, _, h2 = pol.act(obs, h)
+    np.testing.assert_allclose(outs["mean"], mean, atol=1e-5, rtol=0)
+    np.testing.assert_allclose(outs["log_std"], pol.log_std, atol=1e-7)
+    if pol.hidden_size:
+        np.testing.assert_allclose(outs["h_out"], h2, atol=1e-5, rtol=0)
+
+
+@pytest.mark.parametrize("method", ["re-ppo", "ppo"])
+def test_an_episode_flown_by_onnxruntime_makes_the_same_decisions(tmp_path, method):
+    sess, pol = _session(tmp_path, method)
+    runs = []
+    for engine in ("rust", "onnx"):
+        env = reppo.UavEnv("b", obs_mode=pol.obs_mode)
+        obs, _ = env.reset(seed=3)
+        h = np.zeros((1, pol.hidden_size), np.float32)
+        actions = []
+        while True:
+            if engine == "rust":
+                a, _, h = pol.act(obs[None], h if pol.hidden_size else None)
+            else:
+                feed = {"obs": obs[None]}
+                if pol.hidden_size:
+                    feed["h"] = h
+                out = dict(zip([o.name for o in sess.get_outputs()], sess.run(None, feed)))
+                a = out["mean"]
+                if pol.hidden_size:
+                    h = out["h_out"]
+            actions.append(a[0])
+            obs, r, term, trunc, info = env.step(a[0])
+            if term or trunc:
+                break
+        runs.append((np.array(actions), info["outcome"], info["steps"]))
+    (a1, o1, n1), (a2, o2, n2) = runs
+    assert (o1, n1) == (o2, n2)
+    np.testing.assert_allclose(a1, a2, atol=1e-5)
