@@ -10,6 +10,7 @@ mod reproduce_cmd;
 mod study_cmd;
 mod train_cmd;
 mod util;
+mod view_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -36,6 +37,8 @@ enum Command {
     Export(export_cmd::ExportArgs),
     /// Draw flown episodes of a trained policy (4-frame figures and GIFs).
     Render(train_cmd::RenderArgs),
+    /// Write one self-contained HTML page that replays episodes in a browser.
+    View(view_cmd::ViewArgs),
     /// Regenerate the paper's section 4 (Tables 4-7, Figures 7-10 and 12) with
     /// statistics over seeds; parallel and resumable.
     Reproduce(reproduce_cmd::ReproduceArgs),
@@ -55,6 +58,7 @@ fn main() {
         Command::Eval(a) => train_cmd::eval(a),
         Command::Render(a) => train_cmd::render(a),
         Command::Export(a) => export_cmd::run(a),
+        Command::View(a) => view_cmd::run(a),
         Command::Bench(c) => bench_cmd::run(c),
         Command::Reproduce(a) => reproduce_cmd::run(a),
         Command::Study(a) => study_cmd::run(a),

@@ -383,28 +383,46 @@ pub struct RenderArgs {
     out: PathBuf,
 }
 
-/// Runs `reppo render`.
-pub fn render(a: RenderArgs) -> Result<()> {
-    check_range("--episodes", a.episodes, 1, 100)?;
-    let traces = match (&a.run, &a.policy) {
+/// Flies `episodes` episodes (the k-th uses the k-th held-out seed from `seed`) with a
+/// trained run's mean action or with the named hand-written pilot, recording each.
+pub fn fly_traces(
+    run: Option<&std::path::Path>,
+    policy: Option<&str>,
+    checkpoint: Option<&std::path::Path>,
+    scenario: Option<&str>,
+    seed: u64,
+    episodes: usize,
+) -> Result<Vec<reppo_sim::Trace>> {
+    Ok(match (run, policy) {
         (Some(run), _) => {
-            let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
-            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
+            let ck = load_run_checkpoint(run, checkpoint)?;
+            let sim = scenario_config(&ck.config.sim, scenario)?;
             let net = ck.config.net_spec();
             let mut p = NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode);
-            std::fs::create_dir_all(&a.out)
-                .with_context(|| format!("cannot create {}", a.out.display()))?;
-            reppo_ppo::eval::fly(&mut p, &sim, a.seed, a.episodes)
+            reppo_ppo::eval::fly(&mut p, &sim, seed, episodes)
         }
         (None, Some(name)) => {
             let mut p = pilot(name)?;
-            let sim = crate::util::load_sim_config(None, a.scenario.as_deref())?;
-            std::fs::create_dir_all(&a.out)
-                .with_context(|| format!("cannot create {}", a.out.display()))?;
-            reppo_ppo::eval::fly(p.as_mut(), &sim, a.seed, a.episodes)
+            let sim = crate::util::load_sim_config(None, scenario)?;
+            reppo_ppo::eval::fly(p.as_mut(), &sim, seed, episodes)
         }
         (None, None) => bail!("give --run DIR or --policy NAME"),
-    };
+    })
+}
+
+/// Runs `reppo render`.
+pub fn render(a: RenderArgs) -> Result<()> {
+    check_range("--episodes", a.episodes, 1, 100)?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let traces = fly_traces(
+        a.run.as_deref(),
+        a.policy.as_deref(),
+        a.checkpoint.as_deref(),
+        a.scenario.as_deref(),
+        a.seed,
+        a.episodes,
+    )?;
     for (k, t) in traces.iter().enumerate() {
         reppo_viz::render_episode_frames(
             t,
@@ -427,6 +445,10 @@ pub fn render(a: RenderArgs) -> Result<()> {
         reppo_viz::DEFAULT_FRAMES,
         &a.out.join("figure.png"),
     )?;
-    eprintln!("wrote {}", a.out.display());
+    write_atomic(&a.out.join("viewer.html"), reppo_viz::viewer_html(&traces)?.as_bytes())?;
+    eprintln!(
+        "wrote {} (open viewer.html in a browser to replay the episodes)",
+        a.out.display()
+    );
     Ok(())
 }

@@ -10,6 +10,7 @@
 //! * [`render_episode_frames`], [`render_episodes_figure`]: panels at evenly spaced times.
 //! * [`render_episode_gif`]: an animation of one episode.
 //! * [`plot_curves`], [`smooth`]: learning curves.
+//! * [`viewer_html`]: a self-contained HTML page that replays episodes in a browser.
 //!
 //! This crate knows nothing of neural networks.
 #![warn(missing_docs)]
@@ -21,12 +22,14 @@ mod error;
 mod font;
 pub mod palette;
 pub mod scene;
+pub mod viewer;
 
 pub use curves::{plot_curves, smooth, CurvePanel, Series};
 pub use episode::{
     frame_times, render_episode_frames, render_episode_gif, render_episodes_figure, DEFAULT_FRAMES,
 };
 pub use error::VizError;
+pub use viewer::{viewer_html, MAX_VIEWER_EPISODES};
 pub use scene::{render_scene, render_scene_rgb, render_scene_rgb_mapped, PixelMap, SceneView};
 
 #[cfg(test)]

@@ -356,3 +356,42 @@ fn errors_name_the_output_path() {
         Err(VizError::Invalid(_))
     ));
 }
+
+/// The inlined data block of a viewer page, parsed back.
+fn viewer_data(html: &str) -> serde_json::Value {
+    let start = html.find("application/json\">").unwrap() + "application/json\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    serde_json::from_str(&html[start..end]).unwrap()
+}
+
+#[test]
+fn viewer_inlines_every_step_of_every_episode() {
+    let traces = vec![trace(ScenarioKind::A, 3), trace(ScenarioKind::City, 4)];
+    let html = viewer_html(&traces).unwrap();
+    assert!(!html.contains("/*REPPO_DATA*/"), "placeholder left in the page");
+    assert!(!html.contains("http://") && !html.contains("https://"), "the page must not fetch anything");
+    let data = viewer_data(&html);
+    let eps = data["episodes"].as_array().unwrap();
+    assert_eq!(eps.len(), 2);
+    for (e, t) in eps.iter().zip(&traces) {
+        assert_eq!(e["steps"].as_array().unwrap().len(), t.steps.len());
+        let last = t.steps.last().unwrap();
+        let x = e["steps"][t.steps.len() - 1]["pose"]["pos"]["x"].as_f64().unwrap();
+        assert_eq!(x as f32, last.pose.pos.x);
+        assert_eq!(e["scene"]["obstacles"].as_array().unwrap().len(), t.scene.obstacles.len());
+    }
+}
+
+#[test]
+fn viewer_policy_name_with_script_end_tag_stays_inside_the_data_block() {
+    let mut t = trace(ScenarioKind::A, 5);
+    t.policy = "</script><script>alert(1)</script>".into();
+    let html = viewer_html(&[t]).unwrap();
+    let data = viewer_data(&html);
+    assert_eq!(data["episodes"][0]["policy"], "</script><script>alert(1)</script>");
+}
+
+#[test]
+fn viewer_refuses_no_episodes() {
+    assert!(matches!(viewer_html(&[]), Err(VizError::Invalid(_))));
+}
