@@ -445,7 +445,10 @@ pub fn render(a: RenderArgs) -> Result<()> {
         reppo_viz::DEFAULT_FRAMES,
         &a.out.join("figure.png"),
     )?;
-    write_atomic(&a.out.join("viewer.html"), reppo_viz::viewer_html(&traces)?.as_bytes())?;
+    write_atomic(
+        &a.out.join("viewer.html"),
+        reppo_viz::viewer_html(&traces)?.as_bytes(),
+    )?;
     eprintln!(
         "wrote {} (open viewer.html in a browser to replay the episodes)",
         a.out.display()

@@ -129,7 +129,11 @@ impl<'a> Builder<'a> {
 
     /// A network tensor as an initializer under its PyTorch name.
     fn tensor(&mut self, name: &str) -> String {
-        let t = self.model.tensor(name).expect("a tensor of the network").clone();
+        let t = self
+            .model
+            .tensor(name)
+            .expect("a tensor of the network")
+            .clone();
         let dims: Vec<i64> = t.shape.iter().map(|&d| d as i64).collect();
         let v = self.model.params()[t.range()].to_vec();
         self.floats(name, &dims, &v)
@@ -157,7 +161,11 @@ impl<'a> Builder<'a> {
     }
 
     fn slice(&mut self, x: &str, lo: i64, hi: i64) -> String {
-        let (s, e, a) = (self.ints("starts", &[lo]), self.ints("ends", &[hi]), self.ints("axes", &[1]));
+        let (s, e, a) = (
+            self.ints("starts", &[lo]),
+            self.ints("ends", &[hi]),
+            self.ints("axes", &[1]),
+        );
         self.node("Slice", &[x, &s, &e, &a], vec![])
     }
 
@@ -172,7 +180,11 @@ impl<'a> Builder<'a> {
             let u = self.node("Tanh", &[&z], vec![]);
             scores.push(self.node("Gemm", &[&u, &v], vec![attr_int("transB", 1)]));
         }
-        let logits = self.node("Concat", &[&scores[0], &scores[1]], vec![attr_int("axis", 1)]);
+        let logits = self.node(
+            "Concat",
+            &[&scores[0], &scores[1]],
+            vec![attr_int("axis", 1)],
+        );
         let a = self.node("Softmax", &[&logits], vec![attr_int("axis", 1)]);
         let ap = self.slice(&a, 0, 1);
         let as_ = self.slice(&a, 1, 2);
@@ -184,12 +196,20 @@ impl<'a> Builder<'a> {
     /// ONNX's GRU on one step: `feat [N, in]`, `h [N, H]` -> the new state `[N, H]`.
     fn gru(&mut self, feat: &str, h: &str) -> String {
         let t = |n: &str| self.model.tensor(n).expect("gru tensor").clone();
-        let (wi, wh, bi, bh) = (t("gru.weight_ih_l0"), t("gru.weight_hh_l0"), t("gru.bias_ih_l0"), t("gru.bias_hh_l0"));
+        let (wi, wh, bi, bh) = (
+            t("gru.weight_ih_l0"),
+            t("gru.weight_hh_l0"),
+            t("gru.bias_ih_l0"),
+            t("gru.bias_hh_l0"),
+        );
         let hs = wh.shape[1];
         let p = self.model.params();
         // PyTorch stacks r, z, n; ONNX z, r, h.
         let zrh = |v: &[f32], block: usize| -> Vec<f32> {
-            [1usize, 0, 2].iter().flat_map(|&g| v[g * block..(g + 1) * block].to_vec()).collect()
+            [1usize, 0, 2]
+                .iter()
+                .flat_map(|&g| v[g * block..(g + 1) * block].to_vec())
+                .collect()
         };
         let inp = wi.shape[1];
         let w = zrh(&p[wi.range()], hs * inp);
@@ -209,7 +229,10 @@ impl<'a> Builder<'a> {
             output: vec![y, yh.clone()],
             name: "GRU".into(),
             op_type: "GRU".into(),
-            attribute: vec![attr_int("hidden_size", hs_i), attr_int("linear_before_reset", 1)],
+            attribute: vec![
+                attr_int("hidden_size", hs_i),
+                attr_int("linear_before_reset", 1),
+            ],
             domain: String::new(),
         });
         self.node("Squeeze", &[&yh, &zero], vec![])
@@ -224,7 +247,11 @@ pub fn to_onnx(ck: &Checkpoint) -> Result<Vec<u8>, ExportError> {
     if kind != "omi" && kind != "mlp" {
         return Err(ExportError::UnsupportedBody(kind.into()));
     }
-    let (od, hs, a) = (model.obs_dim() as i64, model.hidden_size() as i64, model.action_dim() as i64);
+    let (od, hs, a) = (
+        model.obs_dim() as i64,
+        model.hidden_size() as i64,
+        model.action_dim() as i64,
+    );
     let mut b = Builder {
         model,
         nodes: Vec::new(),
@@ -252,16 +279,36 @@ pub fn to_onnx(ck: &Checkpoint) -> Result<Vec<u8>, ExportError> {
     b.node_to("Identity", &[&mean], vec![], "mean");
     // The parameter under another name: `log_std` is the output's.
     let t = model.tensor("log_std").expect("log_std").clone();
-    let ls = b.floats("log_std.param", &[t.len() as i64], &model.params()[t.range()].to_vec());
+    let ls = b.floats(
+        "log_std.param",
+        &[t.len() as i64],
+        &model.params()[t.range()],
+    );
     b.node_to("Identity", &[&ls], vec![], "log_std");
-    let mut inputs = vec![value_info("obs", &[None, Some(od)], "the observation in the method's mode, [N, obs_dim]")];
+    let mut inputs = vec![value_info(
+        "obs",
+        &[None, Some(od)],
+        "the observation in the method's mode, [N, obs_dim]",
+    )];
     let mut outputs = vec![
         value_info("mean", &[None, Some(a)], "the action mean, [N, action_dim]"),
-        value_info("log_std", &[Some(a)], "the Gaussian's log standard deviation, [action_dim]"),
+        value_info(
+            "log_std",
+            &[Some(a)],
+            "the Gaussian's log standard deviation, [action_dim]",
+        ),
     ];
     if hs > 0 {
-        inputs.push(value_info("h", &[None, Some(hs)], "the GRU state, [N, hidden]; zeros at an episode's start"));
-        outputs.push(value_info("h_out", &[None, Some(hs)], "the next GRU state, [N, hidden]"));
+        inputs.push(value_info(
+            "h",
+            &[None, Some(hs)],
+            "the GRU state, [N, hidden]; zeros at an episode's start",
+        ));
+        outputs.push(value_info(
+            "h_out",
+            &[None, Some(hs)],
+            "the next GRU state, [N, hidden]",
+        ));
     }
     let cfg = &ck.config;
     let meta = [
@@ -273,7 +320,10 @@ pub fn to_onnx(ck: &Checkpoint) -> Result<Vec<u8>, ExportError> {
                 reppo_sim::ObsMode::Absolute => "absolute".to_string(),
             },
         ),
-        ("net_config", serde_json::to_string(net).expect("serialises")),
+        (
+            "net_config",
+            serde_json::to_string(net).expect("serialises"),
+        ),
         ("train_config", cfg.to_toml()),
         ("reppo_version", env!("CARGO_PKG_VERSION").to_string()),
     ];

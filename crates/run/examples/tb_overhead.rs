@@ -14,7 +14,9 @@ const SCALARS: usize = 24;
 fn main() {
     let dir = tempfile::tempdir().expect("temp dir");
     let mut w = EventWriter::open(dir.path(), None).expect("open");
-    let tags: Vec<String> = (0..SCALARS).map(|k| format!("charts/metric_{k:02}")).collect();
+    let tags: Vec<String> = (0..SCALARS)
+        .map(|k| format!("charts/metric_{k:02}"))
+        .collect();
     let t0 = Instant::now();
     for u in 0..UPDATES {
         let scalars: Vec<(&str, f64)> = tags
@@ -25,5 +27,8 @@ fn main() {
         w.scalars((u as u64 + 1) * 4096, &scalars).expect("write");
     }
     let per = t0.elapsed().as_secs_f64() / UPDATES as f64;
-    println!("{UPDATES} events of {SCALARS} scalars: {:.1} us per event", per * 1e6);
+    println!(
+        "{UPDATES} events of {SCALARS} scalars: {:.1} us per event",
+        per * 1e6
+    );
 }

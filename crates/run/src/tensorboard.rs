@@ -121,7 +121,8 @@ impl EventWriter {
             (Some(step), Ok(bytes)) => records(&bytes)
                 .into_iter()
                 .filter(|r| {
-                    Event::decode(*r).is_ok_and(|e| e.file_version.is_some() || e.step as u64 <= step)
+                    Event::decode(*r)
+                        .is_ok_and(|e| e.file_version.is_some() || e.step as u64 <= step)
                 })
                 .flat_map(record)
                 .collect(),
@@ -188,19 +189,27 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let mut w = EventWriter::open(d.path(), None).unwrap();
         for step in [100, 200, 300] {
-            w.scalars(step, &[("losses/value_loss", step as f64), ("x", f64::NAN)]).unwrap();
+            w.scalars(step, &[("losses/value_loss", step as f64), ("x", f64::NAN)])
+                .unwrap();
         }
         drop(w);
         let mut w = EventWriter::open(d.path(), Some(200)).unwrap();
         w.scalars(300, &[("losses/value_loss", 3.0)]).unwrap();
         let bytes = std::fs::read(d.path().join(TB_DIR).join(EVENT_FILE)).unwrap();
-        let events: Vec<Event> = records(&bytes).into_iter().map(|r| Event::decode(r).unwrap()).collect();
+        let events: Vec<Event> = records(&bytes)
+            .into_iter()
+            .map(|r| Event::decode(r).unwrap())
+            .collect();
         let steps: Vec<i64> = events.iter().map(|e| e.step).collect();
         assert_eq!(steps, vec![0, 100, 200, 300]);
         assert_eq!(events[0].file_version.as_deref(), Some("brain.Event:2"));
         let last = events[3].summary.as_ref().unwrap();
         assert_eq!(last.value.len(), 1);
         assert_eq!(last.value[0].simple_value, Some(3.0));
-        assert_eq!(events[1].summary.as_ref().unwrap().value.len(), 1, "NaN left out");
+        assert_eq!(
+            events[1].summary.as_ref().unwrap().value.len(),
+            1,
+            "NaN left out"
+        );
     }
 }

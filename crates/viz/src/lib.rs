@@ -29,8 +29,8 @@ pub use episode::{
     frame_times, render_episode_frames, render_episode_gif, render_episodes_figure, DEFAULT_FRAMES,
 };
 pub use error::VizError;
-pub use viewer::{viewer_html, MAX_VIEWER_EPISODES};
 pub use scene::{render_scene, render_scene_rgb, render_scene_rgb_mapped, PixelMap, SceneView};
+pub use viewer::{viewer_html, MAX_VIEWER_EPISODES};
 
 #[cfg(test)]
 mod tests;

@@ -368,17 +368,28 @@ fn viewer_data(html: &str) -> serde_json::Value {
 fn viewer_inlines_every_step_of_every_episode() {
     let traces = vec![trace(ScenarioKind::A, 3), trace(ScenarioKind::City, 4)];
     let html = viewer_html(&traces).unwrap();
-    assert!(!html.contains("/*REPPO_DATA*/"), "placeholder left in the page");
-    assert!(!html.contains("http://") && !html.contains("https://"), "the page must not fetch anything");
+    assert!(
+        !html.contains("/*REPPO_DATA*/"),
+        "placeholder left in the page"
+    );
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "the page must not fetch anything"
+    );
     let data = viewer_data(&html);
     let eps = data["episodes"].as_array().unwrap();
     assert_eq!(eps.len(), 2);
     for (e, t) in eps.iter().zip(&traces) {
         assert_eq!(e["steps"].as_array().unwrap().len(), t.steps.len());
         let last = t.steps.last().unwrap();
-        let x = e["steps"][t.steps.len() - 1]["pose"]["pos"]["x"].as_f64().unwrap();
+        let x = e["steps"][t.steps.len() - 1]["pose"]["pos"]["x"]
+            .as_f64()
+            .unwrap();
         assert_eq!(x as f32, last.pose.pos.x);
-        assert_eq!(e["scene"]["obstacles"].as_array().unwrap().len(), t.scene.obstacles.len());
+        assert_eq!(
+            e["scene"]["obstacles"].as_array().unwrap().len(),
+            t.scene.obstacles.len()
+        );
     }
 }
 
@@ -388,7 +399,10 @@ fn viewer_policy_name_with_script_end_tag_stays_inside_the_data_block() {
     t.policy = "</script><script>alert(1)</script>".into();
     let html = viewer_html(&[t]).unwrap();
     let data = viewer_data(&html);
-    assert_eq!(data["episodes"][0]["policy"], "</script><script>alert(1)</script>");
+    assert_eq!(
+        data["episodes"][0]["policy"],
+        "</script><script>alert(1)</script>"
+    );
 }
 
 #[test]
