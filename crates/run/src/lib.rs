@@ -84,6 +84,8 @@ pub struct WritePlan {
     pub metrics_bytes: u64,
     /// Most bytes `episodes.csv` can reach (one-step episodes; usually far less).
     pub episodes_max_bytes: u64,
+    /// Bytes of the TensorBoard event file (about: one event of the metrics per update).
+    pub tensorboard_bytes: u64,
 }
 
 impl WritePlan {
@@ -93,6 +95,7 @@ impl WritePlan {
             + self.snapshots * self.snapshot_bytes
             + self.metrics_bytes
             + self.episodes_max_bytes
+            + self.tensorboard_bytes
             + 400_000 // eval.json, curves.png, report.md
     }
 }
@@ -117,8 +120,9 @@ impl std::fmt::Display for WritePlan {
         }
         write!(
             f,
-            ", metrics.csv {:.2} MB, episodes.csv at most {:.1} MB",
+            ", metrics.csv {:.2} MB, tb/ {:.2} MB, episodes.csv at most {:.1} MB",
             mb(self.metrics_bytes),
+            mb(self.tensorboard_bytes),
             mb(self.episodes_max_bytes)
         )
     }
@@ -394,6 +398,9 @@ impl Run {
             snapshot_bytes: 4 * params + 8192,
             metrics_bytes: updates * 320,
             episodes_max_bytes: cfg.planned_steps() * 64,
+            // An event of ~16 tagged floats is ~600 bytes with its framing; plus the
+            // version event and the evaluation summary.
+            tensorboard_bytes: updates * 700 + 4096,
         }
     }
 
