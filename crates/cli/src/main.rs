@@ -35,7 +35,7 @@ enum Command {
     /// Export a trained policy's actor as an ONNX model (for onnxruntime, game engines,
     /// robots).
     Export(export_cmd::ExportArgs),
-    /// Draw flown episodes of a trained policy (4-frame figures and GIFs).
+    /// Draw flown episodes of a trained policy or a pilot (4-frame figures, GIFs, traces, viewer.html).
     Render(train_cmd::RenderArgs),
     /// Write one self-contained HTML page that replays episodes in a browser.
     View(view_cmd::ViewArgs),

@@ -357,16 +357,16 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     Ok(())
 }
 
-/// Options of `reppo render`.
+/// Which policy flies which episodes: shared by `reppo render` and `reppo view`.
 #[derive(Args)]
-pub struct RenderArgs {
-    /// Run folder of a trained policy.
-    #[arg(long, required_unless_present = "policy", conflicts_with = "policy")]
+pub struct FlyArgs {
+    /// Run folder of a trained policy (flies its mean action).
+    #[arg(long, conflicts_with = "policy")]
     run: Option<PathBuf>,
     /// A hand-written pilot instead: astar-oracle or reactive.
     #[arg(long)]
     policy: Option<String>,
-    /// Checkpoint (default: the run's latest).
+    /// Checkpoint of --run (default: the run's latest).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
     /// Scenario to fly in (default: the run's; with --policy default a).
@@ -375,6 +375,20 @@ pub struct RenderArgs {
     /// Seed of the episodes (episode k uses the k-th held-out seed).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+impl FlyArgs {
+    /// Whether a policy was named at all.
+    pub fn given(&self) -> bool {
+        self.run.is_some() || self.policy.is_some()
+    }
+}
+
+/// Options of `reppo render`.
+#[derive(Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    fly: FlyArgs,
     /// Episodes to draw (1 to 100).
     #[arg(long, default_value_t = 2)]
     episodes: usize,
@@ -383,28 +397,21 @@ pub struct RenderArgs {
     out: PathBuf,
 }
 
-/// Flies `episodes` episodes (the k-th uses the k-th held-out seed from `seed`) with a
+/// Flies `episodes` episodes (the k-th uses the k-th held-out seed from `--seed`) with a
 /// trained run's mean action or with the named hand-written pilot, recording each.
-pub fn fly_traces(
-    run: Option<&std::path::Path>,
-    policy: Option<&str>,
-    checkpoint: Option<&std::path::Path>,
-    scenario: Option<&str>,
-    seed: u64,
-    episodes: usize,
-) -> Result<Vec<reppo_sim::Trace>> {
-    Ok(match (run, policy) {
+pub fn fly_traces(a: &FlyArgs, episodes: usize) -> Result<Vec<reppo_sim::Trace>> {
+    Ok(match (&a.run, &a.policy) {
         (Some(run), _) => {
-            let ck = load_run_checkpoint(run, checkpoint)?;
-            let sim = scenario_config(&ck.config.sim, scenario)?;
+            let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
+            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
             let net = ck.config.net_spec();
             let mut p = NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode);
-            reppo_ppo::eval::fly(&mut p, &sim, seed, episodes)
+            reppo_ppo::eval::fly(&mut p, &sim, a.seed, episodes)
         }
         (None, Some(name)) => {
             let mut p = pilot(name)?;
-            let sim = crate::util::load_sim_config(None, scenario)?;
-            reppo_ppo::eval::fly(p.as_mut(), &sim, seed, episodes)
+            let sim = crate::util::load_sim_config(None, a.scenario.as_deref())?;
+            reppo_ppo::eval::fly(p.as_mut(), &sim, a.seed, episodes)
         }
         (None, None) => bail!("give --run DIR or --policy NAME"),
     })
@@ -413,16 +420,12 @@ pub fn fly_traces(
 /// Runs `reppo render`.
 pub fn render(a: RenderArgs) -> Result<()> {
     check_range("--episodes", a.episodes, 1, 100)?;
+    if !a.fly.given() {
+        bail!("give --run DIR or --policy NAME");
+    }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
-    let traces = fly_traces(
-        a.run.as_deref(),
-        a.policy.as_deref(),
-        a.checkpoint.as_deref(),
-        a.scenario.as_deref(),
-        a.seed,
-        a.episodes,
-    )?;
+    let traces = fly_traces(&a.fly, a.episodes)?;
     for (k, t) in traces.iter().enumerate() {
         reppo_viz::render_episode_frames(
             t,

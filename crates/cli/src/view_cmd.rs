@@ -14,21 +14,9 @@ pub struct ViewArgs {
     /// Trace files to replay (`reppo env trace` or `reppo render` wrote them); repeatable.
     #[arg(long, conflicts_with_all = ["run", "policy"])]
     trace: Vec<PathBuf>,
-    /// Or a run folder: fly its latest (or --checkpoint) policy's mean action.
-    #[arg(long, conflicts_with = "policy")]
-    run: Option<PathBuf>,
-    /// Or a hand-written pilot: astar-oracle or reactive.
-    #[arg(long)]
-    policy: Option<String>,
-    /// Checkpoint of --run (default: the run's latest).
-    #[arg(long)]
-    checkpoint: Option<PathBuf>,
-    /// Scenario to fly in (default: the run's; with --policy default a).
-    #[arg(long)]
-    scenario: Option<String>,
-    /// Seed of the flown episodes (episode k uses the k-th held-out seed).
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// Or a run (--run) or a hand-written pilot (--policy) flies fresh episodes.
+    #[command(flatten)]
+    fly: crate::train_cmd::FlyArgs,
     /// Episodes to fly with --run or --policy (1 to 100).
     #[arg(long, default_value_t = 4)]
     episodes: usize,
@@ -62,17 +50,10 @@ pub fn run(a: ViewArgs) -> Result<()> {
         a.trace.iter().map(read_trace).collect::<Result<Vec<_>>>()?
     } else {
         check_range("--episodes", a.episodes, 1, reppo_viz::MAX_VIEWER_EPISODES)?;
-        if a.run.is_none() && a.policy.is_none() {
+        if !a.fly.given() {
             bail!("give --trace FILE, --run DIR or --policy NAME");
         }
-        crate::train_cmd::fly_traces(
-            a.run.as_deref(),
-            a.policy.as_deref(),
-            a.checkpoint.as_deref(),
-            a.scenario.as_deref(),
-            a.seed,
-            a.episodes,
-        )?
+        crate::train_cmd::fly_traces(&a.fly, a.episodes)?
     };
     let html = reppo_viz::viewer_html(&traces)?;
     write_atomic(&a.out, html.as_bytes())?;
