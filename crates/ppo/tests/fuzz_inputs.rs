@@ -5,28 +5,10 @@
 use proptest::prelude::*;
 use reppo_ppo::checkpoint;
 use reppo_ppo::{Learner, TrainConfig};
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
 
-struct Counting;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let now = LIVE.fetch_add(l.size(), SeqCst) + l.size();
-        PEAK.fetch_max(now, SeqCst);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        LIVE.fetch_sub(l.size(), SeqCst);
-        unsafe { System.dealloc(p, l) }
-    }
-}
-
-#[global_allocator]
-static A: Counting = Counting;
+mod common;
+use common::peak_of;
 
 /// Values that broke promises before: zero, negative, huge, not finite, wrong type.
 const NASTY: &[&str] = &[
@@ -52,14 +34,6 @@ const NASTY: &[&str] = &[
     "0.5",
     "1e9",
 ];
-
-/// Peak bytes allocated while running `f` (on top of what was live before).
-fn peak_of(f: impl FnOnce()) -> usize {
-    let base = LIVE.load(SeqCst);
-    PEAK.store(base, SeqCst);
-    f();
-    PEAK.load(SeqCst).saturating_sub(base)
-}
 
 /// What a valid input may allocate at most (the biggest accepted config's learner is
 /// bounded by the documented limits; these tests build nothing that large).
@@ -87,7 +61,7 @@ proptest! {
             lines[i] = format!("{key} = {}", NASTY[*v]);
         }
         let text = lines.join("\n");
-        let peak = peak_of(|| {
+        let ((), peak) = peak_of(|| {
             if let Ok(cfg) = TrainConfig::from_toml(&text) {
                 // An accepted config builds its world and network without panicking.
                 let _ = reppo_nn::param_count(&cfg.net_config()).unwrap();
@@ -106,7 +80,7 @@ proptest! {
             let i = if pos % 4 == 0 { *pos as usize % bytes.len() } else { *pos as usize % (8 + n) };
             bytes[i] = *b;
         }
-        let peak = peak_of(|| {
+        let ((), peak) = peak_of(|| {
             let _ = checkpoint::from_bytes(&bytes, Path::new("fuzz.safetensors"));
         });
         prop_assert!(peak < BOUND, "{peak} bytes");
@@ -135,7 +109,7 @@ proptest! {
         let mut out = (text.len() as u64).to_le_bytes().to_vec();
         out.extend_from_slice(text.as_bytes());
         out.extend_from_slice(&bytes[8 + n..]);
-        let peak = peak_of(|| {
+        let ((), peak) = peak_of(|| {
             if let Ok(ck) = checkpoint::from_bytes(&out, Path::new("fuzz.safetensors")) {
                 if let (Some(adam), Some(state)) = (ck.adam, ck.learner) {
                     let _ = Learner::restore(ck.config, ck.model, adam, state, ck.hidden);

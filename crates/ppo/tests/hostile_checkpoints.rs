@@ -6,28 +6,10 @@ use reppo_nn::{ActorCritic, Adam};
 use reppo_ppo::checkpoint::{self, CheckpointError};
 use reppo_ppo::{Learner, LearnerState, TrainConfig};
 use serde_json::Value;
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
 
-struct Counting;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let now = LIVE.fetch_add(l.size(), SeqCst) + l.size();
-        PEAK.fetch_max(now, SeqCst);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        LIVE.fetch_sub(l.size(), SeqCst);
-        unsafe { System.dealloc(p, l) }
-    }
-}
-
-#[global_allocator]
-static A: Counting = Counting;
+mod common;
+use common::peak_of;
 
 /// A small valid training checkpoint (4 envs) as bytes.
 fn valid() -> (TrainConfig, Vec<u8>) {
@@ -62,10 +44,7 @@ fn edit(bytes: &[u8], key: &str, f: impl Fn(&str) -> String) -> Vec<u8> {
 
 /// Loads `bytes`, expecting an error; returns its text and the peak extra allocation.
 fn load_err(bytes: &[u8]) -> (String, usize) {
-    let base = LIVE.load(SeqCst);
-    PEAK.store(base, SeqCst);
-    let r = checkpoint::from_bytes(bytes, Path::new("shared.safetensors"));
-    let peak = PEAK.load(SeqCst) - base;
+    let (r, peak) = peak_of(|| checkpoint::from_bytes(bytes, Path::new("shared.safetensors")));
     match r {
         Ok(_) => panic!("a hostile checkpoint was accepted"),
         Err(e) => {
