@@ -1,9 +1,8 @@
 //! `reppo reproduce`: the paper's section 4 with one command.
 
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
 use clap::Args;
 use reppo_lab::{grid, run_all, write_report, ReproduceConfig, RunInfo};
-use reppo_ppo::io::write_atomic;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -60,25 +59,9 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             ],
         )
     })?;
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
-    // The grid's settings are fixed per folder: mixing budgets would corrupt the tables.
-    let saved = a.out.join("reproduce.toml");
     let mut fixed = cfg.clone();
     fixed.jobs = 0; // the worker count does not change results
-    let text = toml::to_string(&fixed)?;
-    if saved.exists() {
-        let old = std::fs::read_to_string(&saved)?;
-        if old != text {
-            bail!(
-                "{} holds a grid with other settings ({}); use another --out",
-                a.out.display(),
-                saved.display()
-            );
-        }
-    } else {
-        write_atomic(&saved, text.as_bytes())?;
-    }
+    crate::util::pin_settings(&a.out, "reproduce.toml", "grid", &toml::to_string(&fixed)?)?;
     let runs = grid(&cfg);
     eprintln!(
         "reproduce: {} runs (A {} steps, B/City {} steps, {} seeds) on {} workers -> {}",

@@ -1,9 +1,8 @@
 //! `reppo study`: where does representation enhancement matter?
 
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
 use clap::Args;
 use reppo_lab::{run_study, write_study_report, RunInfo, StudyConfig};
-use reppo_ppo::io::write_atomic;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -82,23 +81,9 @@ pub fn run(a: StudyArgs) -> Result<()> {
             ],
         )
     })?;
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
-    let saved = a.out.join("study.toml");
     let mut fixed = cfg.clone();
     fixed.jobs = 0; // the worker count does not change results
-    let text = toml::to_string(&fixed)?;
-    if saved.exists() {
-        if std::fs::read_to_string(&saved)? != text {
-            bail!(
-                "{} holds a study with other settings ({}); use another --out",
-                a.out.display(),
-                saved.display()
-            );
-        }
-    } else {
-        write_atomic(&saved, text.as_bytes())?;
-    }
+    crate::util::pin_settings(&a.out, "study.toml", "study", &toml::to_string(&fixed)?)?;
     let main = reppo_lab::study::main_grid(&cfg);
     let (typical, most) = reppo_lab::grid::write_estimate(&cfg.runner(), &main);
     eprintln!(

@@ -73,4 +73,18 @@ fn tiny_study_produces_the_report_and_reruns_skip() {
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("runs already done, skipped"), "{err}");
+    // Other settings in the same folder are refused, naming the pinned file.
+    let mut other: Vec<&str> = args.to_vec();
+    other[7] = "3"; // --paper-seeds
+    let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
+        .args(&other)
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("other settings") && err.contains("study.toml"),
+        "{err}"
+    );
 }
