@@ -75,3 +75,17 @@ def test_an_episode_flown_by_onnxruntime_makes_the_same_decisions(tmp_path, meth
     (a1, o1, n1), (a2, o2, n2) = runs
     assert (o1, n1) == (o2, n2)
     np.testing.assert_allclose(a1, a2, atol=1e-5)
+
+
+def test_a_run_folder_exports_its_latest_checkpoint(tmp_path):
+    ck = tmp_path / "run" / "checkpoints" / "latest.safetensors"
+    ck.parent.mkdir(parents=True)
+    reppo.write_init_checkpoint(ck, method="ppo", seed=2)
+    reppo.export_onnx(tmp_path / "run", tmp_path / "from_run.onnx")
+    reppo.export_onnx(ck, tmp_path / "from_file.onnx")
+    assert (tmp_path / "from_run.onnx").read_bytes() == (tmp_path / "from_file.onnx").read_bytes()
+
+
+def test_a_missing_checkpoint_names_the_file(tmp_path):
+    with pytest.raises(OSError, match="nothing.safetensors"):
+        reppo.export_onnx(tmp_path / "nothing.safetensors", tmp_path / "x.onnx")

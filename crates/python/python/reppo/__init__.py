@@ -20,10 +20,16 @@ from .policy import Policy, write_init_checkpoint
 
 
 def export_onnx(path, out) -> None:
-    """Writes the actor of the checkpoint at ``path`` as an ONNX model to ``out``
-    (inputs ``obs`` and, for memory methods, ``h``; outputs ``mean``, ``log_std`` and
-    ``h_out``; opset 17; see ``reppo export``)."""
-    _reppo.export_onnx(str(path), str(out))
+    """Writes the actor of the checkpoint at ``path`` (a checkpoint file, or a run folder
+    for its latest checkpoint) as an ONNX model to ``out`` (inputs ``obs`` and, for
+    memory methods, ``h``; outputs ``mean``, ``log_std`` and ``h_out``; opset 17; see
+    ``reppo export``)."""
+    import os
+
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        path = os.path.join(path, "checkpoints", "latest.safetensors")
+    _reppo.export_onnx(path, os.fspath(out))
 from .vector import UavVectorEnv
 
 __version__ = _reppo.__version__
