@@ -17,7 +17,7 @@ const PLACEHOLDER: &str = "/*REPPO_DATA*/";
 pub const MAX_VIEWER_EPISODES: usize = 100;
 
 /// The data one episode contributes to the page.
-fn episode_value(t: &Trace) -> Result<Value, VizError> {
+fn episode_value(t: &Trace) -> Value {
     let steps: Vec<Value> = t
         .steps
         .iter()
@@ -32,14 +32,14 @@ fn episode_value(t: &Trace) -> Result<Value, VizError> {
             })
         })
         .collect();
-    Ok(json!({
+    json!({
         "policy": t.policy,
         "episode_seed": t.episode_seed,
         "scene": t.scene,
         "initial": {"pose": t.initial.pose, "hits": t.initial.hits},
         "steps": steps,
         "summary": t.summary,
-    }))
+    })
 }
 
 /// The viewer page for `traces` as one HTML string.
@@ -52,10 +52,7 @@ pub fn viewer_html(traces: &[Trace]) -> Result<String, VizError> {
             traces.len()
         )));
     }
-    let episodes = traces
-        .iter()
-        .map(episode_value)
-        .collect::<Result<Vec<_>, _>>()?;
+    let episodes: Vec<Value> = traces.iter().map(episode_value).collect();
     let data = json!({"schema": "reppo-viewer/1", "episodes": episodes});
     // `<` never needs to appear in JSON text: escaping it keeps `</script>` or `<!--` in
     // a policy name from ending the data block early.

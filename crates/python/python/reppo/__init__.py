@@ -12,6 +12,8 @@ The package does not require PyTorch.
 
 from __future__ import annotations
 
+import os
+
 import gymnasium
 
 from . import _reppo, policies
@@ -24,8 +26,6 @@ def export_onnx(path, out) -> None:
     for its latest checkpoint) as an ONNX model to ``out`` (inputs ``obs`` and, for
     memory methods, ``h``; outputs ``mean``, ``log_std`` and ``h_out``; opset 17; see
     ``reppo export``)."""
-    import os
-
     path = os.fspath(path)
     if os.path.isdir(path):
         path = os.path.join(path, "checkpoints", "latest.safetensors")
