@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use reppo_lab::{grid, run_all, write_report, ReproduceConfig, RunInfo};
+use reppo_lab::{grid, run_all, write_report, GridOptions, RunInfo};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -37,31 +37,18 @@ pub struct ReproduceArgs {
 pub fn run(a: ReproduceArgs) -> Result<()> {
     let t0 = Instant::now();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut cfg = ReproduceConfig {
-        seeds: a.seeds,
-        jobs: a.jobs.unwrap_or(cores),
-        scale: a.scale.unwrap_or(if a.quick { 0.1 } else { 1.0 }),
-        eval_episodes: a.eval_episodes.unwrap_or(if a.quick { 50 } else { 100 }),
-        ..ReproduceConfig::default()
-    };
-    if let Some(n) = a.num_steps {
-        cfg.ppo.num_steps = n;
+    let cfg = GridOptions {
+        seeds: Some(a.seeds),
+        jobs: a.jobs,
+        quick: a.quick,
+        scale: a.scale,
+        eval_episodes: a.eval_episodes,
+        num_steps: a.num_steps,
+        ..GridOptions::default()
     }
-    cfg.validate().map_err(|e| {
-        crate::util::flag_error(
-            e,
-            &[
-                ("seeds", "--seeds"),
-                ("jobs", "--jobs"),
-                ("scale", "--scale"),
-                ("eval_episodes", "--eval-episodes"),
-                ("ppo.num_steps", "--num-steps"),
-            ],
-        )
-    })?;
-    let mut fixed = cfg.clone();
-    fixed.jobs = 0; // the worker count does not change results
-    crate::util::pin_settings(&a.out, "reproduce.toml", "grid", &toml::to_string(&fixed)?)?;
+    .reproduce()
+    .map_err(crate::util::grid_flag_error)?;
+    reppo_lab::options::pin_reproduce(&a.out, &cfg)?;
     let runs = grid(&cfg);
     eprintln!(
         "reproduce: {} runs (A {} steps, B/City {} steps, {} seeds) on {} workers -> {}",

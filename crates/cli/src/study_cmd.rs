@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use reppo_lab::{run_study, write_study_report, RunInfo, StudyConfig};
+use reppo_lab::{run_study, write_study_report, GridOptions, RunInfo};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -43,47 +43,19 @@ pub struct StudyArgs {
 pub fn run(a: StudyArgs) -> Result<()> {
     let t0 = Instant::now();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut cfg = if a.quick {
-        StudyConfig::quick()
-    } else {
-        StudyConfig::default()
-    };
-    cfg.jobs = a.jobs.unwrap_or(cores);
-    if let Some(s) = a.seeds {
-        cfg.seeds = s;
+    let cfg = GridOptions {
+        seeds: a.seeds,
+        paper_seeds: a.paper_seeds,
+        jobs: a.jobs,
+        quick: a.quick,
+        scale: a.scale,
+        eval_episodes: a.eval_episodes,
+        long_factor: a.long_factor,
+        num_steps: a.num_steps,
     }
-    if let Some(s) = a.paper_seeds {
-        cfg.paper_seeds = s;
-    }
-    if let Some(s) = a.scale {
-        cfg.scale = s;
-    }
-    if let Some(e) = a.eval_episodes {
-        cfg.eval_episodes = e;
-    }
-    if let Some(f) = a.long_factor {
-        cfg.long_factor = f;
-    }
-    if let Some(n) = a.num_steps {
-        cfg.ppo.num_steps = n;
-    }
-    cfg.validate().map_err(|e| {
-        crate::util::flag_error(
-            e,
-            &[
-                ("seeds", "--seeds"),
-                ("paper_seeds", "--paper-seeds"),
-                ("jobs", "--jobs"),
-                ("scale", "--scale"),
-                ("eval_episodes", "--eval-episodes"),
-                ("long_factor", "--long-factor"),
-                ("ppo.num_steps", "--num-steps"),
-            ],
-        )
-    })?;
-    let mut fixed = cfg.clone();
-    fixed.jobs = 0; // the worker count does not change results
-    crate::util::pin_settings(&a.out, "study.toml", "study", &toml::to_string(&fixed)?)?;
+    .study()
+    .map_err(crate::util::grid_flag_error)?;
+    reppo_lab::options::pin_study(&a.out, &cfg)?;
     let main = reppo_lab::study::main_grid(&cfg);
     let (typical, most) = reppo_lab::grid::write_estimate(&cfg.runner(), &main);
     eprintln!(

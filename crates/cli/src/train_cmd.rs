@@ -1,27 +1,28 @@
 //! `reppo train`, `reppo eval` and `reppo render`: the learner from the command line.
 
-use crate::util::{check_range, flag_error, stop_flag};
+use crate::util::{check_range, stop_flag};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::{evaluate, EvalReport, Method, NetPilot, TrainConfig};
-use reppo_run::{check_output_path, run_name, write_json, Run, TrainEnd};
-use reppo_sim::{RewardSet, ScenarioKind, SimConfig};
+use reppo_ppo::{evaluate, EvalReport, NetPilot, TrainConfig};
+use reppo_run::{check_output_path, run_name, write_json, Run, TrainEnd, TrainOptions};
+use reppo_sim::{ScenarioKind, SimConfig};
 use std::path::{Path, PathBuf};
 
-/// Config fields and the `reppo train` flags that set them.
-const TRAIN_FLAGS: &[(&str, &str)] = &[
-    ("total_steps", "--steps"),
-    ("seed", "--seed"),
-    ("eval_seed", "--eval-seed"),
-    ("threads", "--threads"),
-    ("eval_episodes", "--eval-episodes"),
-    ("method", "--method"),
-    ("scenario", "--scenario"),
-    ("reward.set", "--rewards"),
-];
+/// A config error in terms of the `reppo train` flag that set its field, if one did.
+fn train_flag_error(e: reppo_sim::ConfigError) -> anyhow::Error {
+    match reppo_run::option_of(&e.field) {
+        Some(o) => anyhow::anyhow!(
+            "invalid --{} {}: {}",
+            o.replace('_', "-"),
+            e.value,
+            e.reason
+        ),
+        None => anyhow::Error::new(e),
+    }
+}
 
 /// Options of `reppo train`.
 #[derive(Args)]
@@ -71,55 +72,33 @@ pub struct TrainArgs {
 
 /// Resolves the training config from a file and flags.
 fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
-    let mut cfg = match &a.config {
+    let base = match &a.config {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read config file {}", p.display()))?;
-            toml::from_str::<TrainConfig>(&text)
-                .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim()))?
+            Some(
+                toml::from_str::<TrainConfig>(&text)
+                    .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim()))?,
+            )
         }
-        None => TrainConfig::default(),
+        None => None,
     };
-    if let Some(s) = &a.scenario {
-        let kind = ScenarioKind::parse(s).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
-        if a.config.is_none() {
-            let set = cfg.sim.reward.set;
-            cfg.sim = SimConfig::for_scenario(kind);
-            cfg.sim.reward.set = set;
-            cfg.total_steps = reppo_ppo::paper_budget(kind);
-        } else {
-            cfg.sim.scenario = kind;
+    let options = TrainOptions {
+        scenario: a.scenario.clone(),
+        method: a.method.clone(),
+        rewards: a.rewards.clone(),
+        steps: a.steps,
+        seed: a.seed,
+        eval_seed: a.eval_seed,
+        threads: a.threads,
+        eval_episodes: a.eval_episodes,
+    };
+    options.resolve(base).map_err(|e| match &a.config {
+        Some(p) if reppo_run::option_of(&e.field).is_none() => {
+            anyhow::Error::new(e).context(format!("in {}", p.display()))
         }
-    }
-    if let Some(m) = &a.method {
-        cfg.method = Method::parse(m).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
-        cfg.net = None;
-    }
-    if let Some(r) = &a.rewards {
-        cfg.sim.reward.set = RewardSet::parse(r).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
-    }
-    if let Some(s) = a.steps {
-        cfg.total_steps = s;
-    }
-    if let Some(s) = a.seed {
-        cfg.seed = s;
-    }
-    if let Some(s) = a.eval_seed {
-        cfg.eval_seed = s;
-    }
-    if let Some(t) = a.threads {
-        cfg.threads = t;
-    }
-    if let Some(e) = a.eval_episodes {
-        cfg.eval_episodes = e;
-    }
-    match (cfg.validate(), &a.config) {
-        (Ok(()), _) => Ok(cfg),
-        (Err(e), Some(p)) if !TRAIN_FLAGS.iter().any(|(f, _)| *f == e.field) => {
-            Err(anyhow::Error::new(e).context(format!("in {}", p.display())))
-        }
-        (Err(e), _) => Err(flag_error(e, TRAIN_FLAGS)),
-    }
+        _ => train_flag_error(e),
+    })
 }
 
 /// Runs `reppo train`.
@@ -295,7 +274,7 @@ fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {
 fn scenario_config(base: &SimConfig, scenario: Option<&str>) -> Result<SimConfig> {
     let mut sim = base.clone();
     if let Some(s) = scenario {
-        sim.scenario = ScenarioKind::parse(s).map_err(|e| flag_error(e, TRAIN_FLAGS))?;
+        sim.scenario = ScenarioKind::parse(s).map_err(train_flag_error)?;
         sim.validate()?;
     }
     Ok(sim)

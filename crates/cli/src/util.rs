@@ -80,31 +80,16 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-/// Pins an experiment's settings to its folder: writes `settings` to `<out>/<file>` the
-/// first time and refuses a later invocation with other settings, since mixing budgets
-/// or seeds in one folder would corrupt its tables. `what` names the experiment.
-pub fn pin_settings(
-    out: &std::path::Path,
-    file: &str,
-    what: &str,
-    settings: &str,
-) -> anyhow::Result<()> {
-    use anyhow::Context;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let saved = out.join(file);
-    if saved.exists() {
-        let old = std::fs::read_to_string(&saved)
-            .with_context(|| format!("cannot read {}", saved.display()))?;
-        if old != settings {
-            anyhow::bail!(
-                "{} holds a {what} with other settings ({}); use another --out",
-                out.display(),
-                saved.display()
-            );
-        }
-        Ok(())
-    } else {
-        reppo_ppo::io::write_atomic(&saved, settings.as_bytes())?;
-        Ok(())
+/// A grid setting's error in terms of the flag that set it (`paper_seeds` is
+/// `--paper-seeds`).
+pub fn grid_flag_error(e: ConfigError) -> anyhow::Error {
+    match reppo_lab::options::grid_option_of(&e.field) {
+        Some(o) => anyhow::anyhow!(
+            "invalid --{} {}: {}",
+            o.replace('_', "-"),
+            e.value,
+            e.reason
+        ),
+        None => anyhow::Error::new(e),
     }
 }

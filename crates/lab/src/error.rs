@@ -19,6 +19,12 @@ pub enum LabError {
         /// Its settings file.
         file: PathBuf,
     },
+    /// A driver asked for a run the grid does not have.
+    #[error("the grid has no run named {name}")]
+    UnknownRun {
+        /// The name asked for.
+        name: String,
+    },
     /// One run of the grid failed.
     #[error("run {name} failed: {source}")]
     RunFailed {

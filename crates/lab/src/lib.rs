@@ -5,7 +5,9 @@
 
 mod error;
 pub mod grid;
+pub mod options;
 pub mod paper;
+pub mod plan;
 pub mod report;
 pub mod rliable;
 pub mod stats;
@@ -14,6 +16,8 @@ pub mod study_report;
 
 pub use error::LabError;
 pub use grid::{grid, run_all, ReproduceConfig, RunSpec};
+pub use options::GridOptions;
+pub use plan::Grid;
 pub use report::{write_report, RunInfo};
 pub use study::{run_study, StudyConfig};
 pub use study_report::write_study_report;

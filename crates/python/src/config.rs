@@ -41,7 +41,7 @@ pub fn scenario(name: &str) -> PyResult<ScenarioKind> {
 
 /// A Python value as JSON (bool, int, float, str, None, dict); `name` is the keyword
 /// used in error messages.
-fn to_json(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+pub(crate) fn to_json(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     if v.is_none() {
         return Ok(Value::Null);
     }

@@ -9,15 +9,20 @@
 //! * [`VecCore`]: N environments stepped on a thread pool with the GIL released,
 //!   writing into NumPy arrays it owns (no per-step allocation on the Rust side).
 //! * [`Policy`]: a trained network from a `reppo train` checkpoint.
+//! * [`train::Trainer`]: a run folder trained one update at a time, GIL released
+//!   (`reppo.train`, `reppo.Run`, `reppo.ray.Trainable`).
+//! * `grid_*`: the reproduce/study grids as steps for the Ray sweep (`reppo.sweep`).
 //!
 //! This crate is not in the workspace's `default-members`: `cargo test` at the root
 //! never builds it, so the core crates need no Python.
 
 mod config;
 mod core;
+mod grid;
 mod pilots;
 mod policy;
 mod stats;
+mod train;
 mod vector;
 
 use crate::core::{check_nan, obs_mode, EnvCore, NanAction};
@@ -241,6 +246,17 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::VecCore>()?;
     m.add_class::<policy::Policy>()?;
     m.add_class::<pilots::Pilot>()?;
+    m.add_class::<train::Trainer>()?;
+    m.add_function(wrap_pyfunction!(train::resolve_train_config, m)?)?;
+    m.add_function(wrap_pyfunction!(train::evaluate_checkpoint, m)?)?;
+    m.add_function(wrap_pyfunction!(train::run_summary, m)?)?;
+    m.add_function(wrap_pyfunction!(train::train_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::grid_prepare, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::grid_done, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::grid_run, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::grid_baselines, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::grid_long_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::grid_report, m)?)?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add_function(wrap_pyfunction!(_env_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_iqm, m)?)?;

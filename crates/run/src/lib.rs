@@ -21,11 +21,13 @@
 
 mod error;
 pub mod logs;
+pub mod overrides;
 pub mod report;
 pub mod tensorboard;
 
 pub use error::RunError;
 pub use logs::{read_episodes, read_metrics};
+pub use overrides::{option_of, TrainOptions, TRAIN_OPTIONS};
 
 use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;

@@ -6,6 +6,10 @@
   ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("reppo/UAV-B-v0", num_envs=64)``).
 * :class:`Policy`: a ``reppo train`` checkpoint acting from Python (Rust inference);
   :mod:`reppo.torch_policy` loads the same checkpoint into ``torch.nn`` modules.
+* :func:`train` / :class:`Run`: the trainer of ``reppo train`` (Rust, GIL released),
+  its run folder, metrics, evaluation and policy.
+* :mod:`reppo.ray` (a Ray Tune ``Trainable``) and ``python -m reppo.sweep`` (the
+  reproduce / study grids as Ray tasks) need ``ray`` installed.
 
 The package does not require PyTorch.
 """
@@ -19,6 +23,7 @@ import gymnasium
 from . import _reppo, policies
 from .env import OUTCOMES, UavEnv
 from .policy import Policy, write_init_checkpoint
+from .run import Run, train
 
 
 def export_onnx(path, out) -> None:
@@ -56,9 +61,11 @@ __all__ = [
     "ENV_IDS",
     "OUTCOMES",
     "Policy",
+    "Run",
     "UavEnv",
     "UavVectorEnv",
     "export_onnx",
     "policies",
+    "train",
     "write_init_checkpoint",
 ]

@@ -1,0 +1,146 @@
+//! The training options every front end offers (`reppo train`'s flags, `reppo.train`'s
+//! keywords) applied to a config: one rule, so a run made from Python and one made from
+//! the command line with the same options have the same config, byte for byte.
+
+use reppo_ppo::{Method, TrainConfig};
+use reppo_sim::{ConfigError, RewardSet, ScenarioKind, SimConfig};
+
+/// Config fields and the option names that set them (`--steps` on the command line,
+/// `steps=` in Python): an error in one of these fields is told in terms of its option.
+pub const TRAIN_OPTIONS: &[(&str, &str)] = &[
+    ("total_steps", "steps"),
+    ("seed", "seed"),
+    ("eval_seed", "eval_seed"),
+    ("threads", "threads"),
+    ("eval_episodes", "eval_episodes"),
+    ("method", "method"),
+    ("scenario", "scenario"),
+    ("reward.set", "rewards"),
+];
+
+/// The option that sets config field `field`, if one does.
+pub fn option_of(field: &str) -> Option<&'static str> {
+    TRAIN_OPTIONS
+        .iter()
+        .find(|(f, _)| *f == field)
+        .map(|(_, o)| *o)
+}
+
+/// Options over a base config; `None` leaves the base's value.
+#[derive(Clone, Debug, Default)]
+pub struct TrainOptions {
+    /// `a`, `b` or `city`. Without a base config it also sets the scenario's defaults and
+    /// the paper's budget; with one, only the scenario.
+    pub scenario: Option<String>,
+    /// `re-ppo`, `omi-ppo`, `drpar-ppo`, `ppo`, ... (sets its network, dropping the
+    /// base's `[net]`).
+    pub method: Option<String>,
+    /// `ASN`, `AS`, `AN`, `SN` or `ASNP`.
+    pub rewards: Option<String>,
+    /// Environment steps.
+    pub steps: Option<u64>,
+    /// Training seed.
+    pub seed: Option<u64>,
+    /// Seed of the final evaluation.
+    pub eval_seed: Option<u64>,
+    /// Threads (change no result).
+    pub threads: Option<usize>,
+    /// Evaluation episodes at the end.
+    pub eval_episodes: Option<usize>,
+}
+
+impl TrainOptions {
+    /// The config: `base` (or the defaults) with these options applied, validated.
+    /// The error's field is the config field; [`option_of`] names the option.
+    pub fn resolve(&self, base: Option<TrainConfig>) -> Result<TrainConfig, ConfigError> {
+        let from_file = base.is_some();
+        let mut cfg = base.unwrap_or_default();
+        if let Some(s) = &self.scenario {
+            let kind = ScenarioKind::parse(s)?;
+            if from_file {
+                cfg.sim.scenario = kind;
+            } else {
+                let set = cfg.sim.reward.set;
+                cfg.sim = SimConfig::for_scenario(kind);
+                cfg.sim.reward.set = set;
+                cfg.total_steps = reppo_ppo::paper_budget(kind);
+            }
+        }
+        if let Some(m) = &self.method {
+            cfg.method = Method::parse(m)?;
+            cfg.net = None;
+        }
+        if let Some(r) = &self.rewards {
+            cfg.sim.reward.set = RewardSet::parse(r)?;
+        }
+        if let Some(s) = self.steps {
+            cfg.total_steps = s;
+        }
+        if let Some(s) = self.seed {
+            cfg.seed = s;
+        }
+        if let Some(s) = self.eval_seed {
+            cfg.eval_seed = s;
+        }
+        if let Some(t) = self.threads {
+            cfg.threads = t;
+        }
+        if let Some(e) = self.eval_episodes {
+            cfg.eval_episodes = e;
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scenario_without_a_file_sets_its_defaults_and_budget() {
+        let o = TrainOptions {
+            scenario: Some("city".into()),
+            rewards: Some("AS".into()),
+            ..Default::default()
+        };
+        let cfg = o.resolve(None).unwrap();
+        assert_eq!(cfg.sim.scenario, ScenarioKind::City);
+        assert_eq!(cfg.total_steps, reppo_ppo::paper_budget(ScenarioKind::City));
+        assert_eq!(cfg.sim.reward.set, RewardSet::parse("AS").unwrap());
+    }
+
+    #[test]
+    fn scenario_over_a_file_keeps_the_file_values() {
+        let mut base = TrainConfig {
+            total_steps: 4096,
+            ..Default::default()
+        };
+        base.sim.sensor.rays = 9;
+        let o = TrainOptions {
+            scenario: Some("b".into()),
+            ..Default::default()
+        };
+        let cfg = o.resolve(Some(base)).unwrap();
+        assert_eq!((cfg.total_steps, cfg.sim.sensor.rays), (4096, 9));
+        assert_eq!(cfg.sim.scenario, ScenarioKind::B);
+    }
+
+    #[test]
+    fn a_bad_option_names_its_field() {
+        let o = TrainOptions {
+            steps: Some(0),
+            ..Default::default()
+        };
+        let e = o.resolve(None).unwrap_err();
+        assert_eq!(option_of(&e.field), Some("steps"));
+        let o = TrainOptions {
+            method: Some("nope".into()),
+            ..Default::default()
+        };
+        assert_eq!(
+            option_of(&o.resolve(None).unwrap_err().field),
+            Some("method")
+        );
+    }
+}
