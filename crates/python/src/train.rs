@@ -171,6 +171,23 @@ impl Trainer {
         })
     }
 
+    /// Continues the run in `src` in the new folder `out` under `config_toml`, which may
+    /// change only the PPO settings a fork may (`reppo_run::FORKABLE`; PBT's exploit).
+    #[staticmethod]
+    fn fork(py: Python<'_>, src: PathBuf, config_toml: &str, out: PathBuf) -> PyResult<Self> {
+        let cfg = TrainConfig::from_toml(config_toml).map_err(|e| train_error(&e, "the config"))?;
+        let run = py
+            .detach(|| Run::fork(&src, cfg, &out))
+            .map_err(|e| match e {
+                RunError::Mismatch { .. } => PyValueError::new_err(e.to_string()),
+                e => run_error(e),
+            })?;
+        Ok(Self {
+            run: Mutex::new(Some(run)),
+            path: out,
+        })
+    }
+
     /// Continues the run in `path` from its latest checkpoint (threads change no result).
     #[staticmethod]
     #[pyo3(signature = (path, threads=None))]

@@ -133,11 +133,16 @@ def test_a_trainable_saved_and_restored_ends_with_the_same_weights(local_ray, tm
     assert results["a_ck"] == results["b_ck"]
     assert results["a"]["eval/success_rate"] == results["b"]["eval/success_rate"]
     assert results["b"]["global_step"] == 2048
-    # A checkpoint of another config is refused (PBT's mutation is not supported).
-    c = Trainable(config=dict(TRIAL, seed=5))
-    with pytest.raises(ValueError, match="another config"):
-        c.restore(saved)
-    for t in (a, b, c):
+    # PBT's exploit: another trial's checkpoint under a mutated learning rate continues
+    # that run (same step) with the new rate; a mutated seed or world is refused.
+    c = Trainable(config=dict(TRIAL, seed=4, config={"ppo": {"num_steps": 16, "learning_rate": 1e-3}}))
+    c.restore(saved)
+    assert c._trainer.global_step == 2 * 2 * 256
+    assert c.train()["charts/learning_rate"] == 1e-3
+    d = Trainable(config=dict(TRIAL, seed=5))
+    with pytest.raises(ValueError, match="`seed`"):
+        d.restore(saved)
+    for t in (a, b, c, d):
         t.stop()
 
 
@@ -159,6 +164,28 @@ def test_a_tune_run_of_two_trials_checkpoints_and_reports(local_ray, tmp_path):
         with r.checkpoint.as_directory() as d:
             assert reppo.Run(os.path.join(d, "run")).finished
     assert grid.get_best_result().config["seed"] in (1, 2)
+
+
+def test_population_based_training_runs_its_exploit_steps(local_ray, tmp_path):
+    from ray.tune.schedulers import PopulationBasedTraining
+
+    pbt = PopulationBasedTraining(
+        time_attr="training_iteration",
+        perturbation_interval=2,
+        hyperparam_mutations={"config": {"ppo": {"learning_rate": [1e-4, 3e-4, 1e-3]}}},
+        quantile_fraction=0.5,
+        synch=True,
+    )
+    space = dict(TRIAL, steps=2048, seed=3, updates_per_step=2)
+    space["config"] = {"ppo": {"num_steps": 16, "learning_rate": tune.grid_search([1e-4, 1e-3])}}
+    grid = tune.Tuner(
+        Trainable,
+        param_space=space,
+        tune_config=tune.TuneConfig(metric="recent_return", mode="max", scheduler=pbt),
+        run_config=tune.RunConfig(name="pbt", storage_path=str(tmp_path), verbose=0),
+    ).fit()
+    assert len(grid) == 2 and not grid.errors
+    assert all(r.metrics["global_step"] == 2048 for r in grid)
 
 
 def test_bad_trial_keys_raise_naming_them():

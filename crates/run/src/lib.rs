@@ -20,12 +20,14 @@
 #![warn(missing_docs)]
 
 mod error;
+mod fork;
 pub mod logs;
 pub mod overrides;
 pub mod report;
 pub mod tensorboard;
 
 pub use error::RunError;
+pub use fork::{fixed_field_changed, FORKABLE};
 pub use logs::{read_episodes, read_metrics};
 pub use overrides::{option_of, TrainOptions, TRAIN_OPTIONS};
 

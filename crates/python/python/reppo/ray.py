@@ -22,8 +22,13 @@ last update's ``metrics.csv`` columns plus ``recent_success`` / ``recent_return`
 ``eval.json`` figures. Checkpoints are the run's own (``latest.safetensors`` with the
 logs cut to it), so a restored trial continues exactly where it was saved: ASHA's
 pausing, fault recovery and Tune's restore all resume the same run. PBT's exploit step
-(restoring another trial's checkpoint under mutated hyperparameters) is refused with a
-clear error: a run's config is fixed for its life (see ``docs/CLUSTER.md``).
+(another trial's checkpoint restored under this trial's mutated hyperparameters) forks
+the run: weights, optimiser, environments and step carry over, and the PPO settings
+that a fork may change (``learning_rate``, ``ent_coef``, ``clip_coef``, ``gamma``,
+``gae_lambda``, ``vf_coef``, ``max_grad_norm``, ``update_epochs``, ``seq_len``,
+``seqs_per_minibatch``, ``norm_adv``, ``anneal_lr``) take effect from the next update;
+mutating anything else (the network, the world, ``num_envs``, the seed) is refused with
+an error naming the field.
 """
 
 from __future__ import annotations
@@ -77,18 +82,23 @@ class Trainable(tune.Trainable):
     def setup(self, config: dict) -> None:
         self._toml, self._updates = resolve(config)
         self._dir = os.path.join(self.logdir, _RUN)
+        # Made at the first step unless a checkpoint is restored first: Tune restarts a
+        # trial's actor in the same folder to restore it (PBT, fault recovery).
         self._trainer: Optional[Any] = None
-        self._open(create=True)
 
     def _open(self, create: bool) -> None:
         if self._trainer is not None:
             self._trainer.close()
         if create:
+            # A fresh start: whatever an earlier actor of this trial left is not resumed.
+            shutil.rmtree(self._dir, ignore_errors=True)
             self._trainer = _reppo.Trainer.create(self._toml, self._dir)
         else:
             self._trainer = _reppo.Trainer.resume(self._dir)
 
     def step(self) -> dict:
+        if self._trainer is None:
+            self._open(create=True)
         t = self._trainer
         rows = t.step(self._updates)
         result = dict(rows[-1]) if rows else {"global_step": t.global_step}
@@ -103,24 +113,26 @@ class Trainable(tune.Trainable):
         return result
 
     def save_checkpoint(self, checkpoint_dir: str) -> None:
+        if self._trainer is None:
+            self._open(create=True)
         self._trainer.save_checkpoint()
         dst = os.path.join(checkpoint_dir, _RUN)
         shutil.copytree(self._dir, dst, ignore=shutil.ignore_patterns(_LOCK))
 
     def load_checkpoint(self, checkpoint: Any) -> None:
         src = os.path.join(os.fspath(checkpoint), _RUN)
-        if Run(src).config != json.loads(_reppo.train_config_json(self._toml)):
-            raise ValueError(
-                f"the checkpoint {src} holds a run of another config than this trial's: "
-                "a run's config is fixed for its life (PBT's hyperparameter mutation is "
-                "not supported; ASHA, restore and fault recovery are)"
-            )
         if self._trainer is not None:
             self._trainer.close()
             self._trainer = None
         shutil.rmtree(self._dir, ignore_errors=True)
-        shutil.copytree(src, self._dir)
-        self._open(create=False)
+        if Run(src).config == json.loads(_reppo.train_config_json(self._toml)):
+            # This trial's own run (Tune's restore, ASHA's resume, fault recovery).
+            shutil.copytree(src, self._dir)
+            self._open(create=False)
+        else:
+            # Another trial's run under this trial's hyperparameters (PBT's exploit):
+            # weights, optimiser and environments carry over, the PPO settings change.
+            self._trainer = _reppo.Trainer.fork(src, self._toml, self._dir)
 
     def cleanup(self) -> None:
         if self._trainer is not None:
