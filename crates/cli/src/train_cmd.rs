@@ -13,15 +13,8 @@ use std::path::{Path, PathBuf};
 
 /// A config error in terms of the `reppo train` flag that set its field, if one did.
 fn train_flag_error(e: reppo_sim::ConfigError) -> anyhow::Error {
-    match reppo_run::option_of(&e.field) {
-        Some(o) => anyhow::anyhow!(
-            "invalid --{} {}: {}",
-            o.replace('_', "-"),
-            e.value,
-            e.reason
-        ),
-        None => anyhow::Error::new(e),
-    }
+    let option = reppo_run::option_of(&e.field);
+    crate::util::option_flag_error(e, option)
 }
 
 /// Options of `reppo train`.

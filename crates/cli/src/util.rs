@@ -80,10 +80,10 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-/// A grid setting's error in terms of the flag that set it (`paper_seeds` is
-/// `--paper-seeds`).
-pub fn grid_flag_error(e: ConfigError) -> anyhow::Error {
-    match reppo_lab::options::grid_option_of(&e.field) {
+/// A config error told in terms of the flag `--<option>` that set its field, when
+/// `option` names one (`paper_seeds` is `--paper-seeds`).
+pub fn option_flag_error(e: ConfigError, option: Option<&str>) -> anyhow::Error {
+    match option {
         Some(o) => anyhow::anyhow!(
             "invalid --{} {}: {}",
             o.replace('_', "-"),
@@ -92,4 +92,10 @@ pub fn grid_flag_error(e: ConfigError) -> anyhow::Error {
         ),
         None => anyhow::Error::new(e),
     }
+}
+
+/// A grid setting's error in terms of its flag.
+pub fn grid_flag_error(e: ConfigError) -> anyhow::Error {
+    let option = reppo_lab::options::grid_option_of(&e.field);
+    option_flag_error(e, option)
 }
