@@ -137,6 +137,13 @@ pub struct Trainer {
 }
 
 impl Trainer {
+    fn holding(run: Run, path: PathBuf) -> Self {
+        Self {
+            run: Mutex::new(Some(run)),
+            path,
+        }
+    }
+
     fn with_run<T>(&self, f: impl FnOnce(&mut Run) -> PyResult<T>) -> PyResult<T> {
         let mut guard = self
             .run
@@ -165,10 +172,7 @@ impl Trainer {
             }
             e => run_error(e),
         })?;
-        Ok(Self {
-            run: Mutex::new(Some(run)),
-            path: out,
-        })
+        Ok(Self::holding(run, out))
     }
 
     /// Continues the run in `src` in the new folder `out` under `config_toml`, which may
@@ -182,10 +186,7 @@ impl Trainer {
                 RunError::Mismatch { .. } => PyValueError::new_err(e.to_string()),
                 e => run_error(e),
             })?;
-        Ok(Self {
-            run: Mutex::new(Some(run)),
-            path: out,
-        })
+        Ok(Self::holding(run, out))
     }
 
     /// Continues the run in `path` from its latest checkpoint (threads change no result).
@@ -195,10 +196,7 @@ impl Trainer {
         let run = py
             .detach(|| Run::resume_with_threads(&path, threads))
             .map_err(run_error)?;
-        Ok(Self {
-            run: Mutex::new(Some(run)),
-            path,
-        })
+        Ok(Self::holding(run, path))
     }
 
     /// Runs up to `updates` updates (fewer if the run ends) with the GIL released;

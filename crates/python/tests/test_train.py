@@ -63,6 +63,9 @@ def test_a_callback_returning_false_stops_with_a_checkpoint_and_resume_finishes_
 
 
 def test_ctrl_c_stops_after_an_update_with_a_checkpoint_and_resumes_identically(tmp_path):
+    # Python's own Ctrl-C handler: Ray Tune leaves its own installed after Tuner.fit()
+    # (ray/tune/tune.py, _setup_signal_catching), and test_ray.py runs first.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     full = reppo.train(scenario="a", steps=4096, seed=5, config=SMALL, out=tmp_path / "full",
                        eval_episodes=0, progress=False)
 
@@ -71,9 +74,12 @@ def test_ctrl_c_stops_after_an_update_with_a_checkpoint_and_resumes_identically(
             # Delivered while the next update runs in Rust with the GIL released.
             threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGINT)).start()
 
-    with pytest.raises(KeyboardInterrupt):
-        reppo.train(scenario="a", steps=4096, seed=5, config=SMALL, out=tmp_path / "part",
-                    eval_episodes=0, progress=False, callback=interrupt_soon)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            reppo.train(scenario="a", steps=4096, seed=5, config=SMALL, out=tmp_path / "part",
+                        eval_episodes=0, progress=False, callback=interrupt_soon)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     part = reppo.Run(tmp_path / "part")
     assert 3 * 256 <= part.global_step < 4096
     # The checkpoint was written at the update the interrupt followed: nothing is lost.
