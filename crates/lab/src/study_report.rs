@@ -84,6 +84,33 @@ fn verdict(p: &Interval) -> &'static str {
     }
 }
 
+/// The file summing the wall time of every invocation that worked on a study folder.
+pub const WALL_FILE: &str = "wall.json";
+
+/// Adds `seconds` to the folder's wall-time record; returns the total and the number of
+/// invocations (a rerun that only rewrites the report adds its few seconds and counts).
+fn add_wall_time(root: &Path, seconds: f64) -> Result<(f64, u64), LabError> {
+    let path = root.join(WALL_FILE);
+    let (before, k) = match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            let v: serde_json::Value =
+                serde_json::from_str(&text).map_err(|source| LabError::BadResult {
+                    path: path.clone(),
+                    source,
+                })?;
+            (
+                v["seconds"].as_f64().unwrap_or(0.0),
+                v["invocations"].as_u64().unwrap_or(0),
+            )
+        }
+        Err(_) => (0.0, 0),
+    };
+    let total = before + seconds;
+    let v = serde_json::json!({"seconds": total, "invocations": k + 1});
+    write_atomic(&path, v.to_string().as_bytes())?;
+    Ok((total, k + 1))
+}
+
 /// Writes `STUDY.md`, `study.json` and the figures into `root`; `long` are the rungs of
 /// the long-budget column.
 pub fn write_study_report(
@@ -101,16 +128,20 @@ pub fn write_study_report(
         .iter()
         .filter_map(|r| run_seconds(&run_dir(root, r)))
         .sum();
+    let (wall_total, invocations) = add_wall_time(root, info.wall_seconds)?;
     let mut md = vec![
         "# Where does representation enhancement matter?".to_string(),
         String::new(),
         format!("- Command: `{}`", info.command),
         format!(
-            "- Machine: {} CPU cores{}; compute time of the runs {} (summed over runs, {} at a time); wall time of this invocation {}",
+            "- Machine: {} CPU cores{}; compute time of the runs {} (summed over runs, {} at a time); wall time {} summed over the {} invocations that wrote this report (`{}`; this one {})",
             info.cores,
             cpu_model().map(|m| format!(" ({m})")).unwrap_or_default(),
             fmt_duration(compute),
             cfg.jobs.max(1),
+            fmt_duration(wall_total),
+            invocations,
+            WALL_FILE,
             fmt_duration(info.wall_seconds)
         ),
         format!(
