@@ -73,6 +73,14 @@ fn tiny_study_produces_the_report_and_reruns_skip() {
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("runs already done, skipped"), "{err}");
+    // Regression: a rerun that only rewrites the report used to put its own 0 s in the
+    // header as the study's wall time; the header sums the invocations (wall.json).
+    let report = std::fs::read_to_string(out.join("STUDY.md")).unwrap();
+    assert!(
+        report.contains("summed over the 2 invocations that wrote this report"),
+        "{}",
+        report.lines().nth(3).unwrap_or("")
+    );
     // Other settings in the same folder are refused, naming the pinned file.
     let mut other: Vec<&str> = args.to_vec();
     other[7] = "3"; // --paper-seeds
