@@ -189,6 +189,7 @@ fn scenario_index(s: ScenarioKind) -> u64 {
         ScenarioKind::A => 0,
         ScenarioKind::B => 1,
         ScenarioKind::City => 2,
+        ScenarioKind::Scene => 3,
     }
 }
 
@@ -354,7 +355,7 @@ pub fn write_report(
         results[match scenario {
             ScenarioKind::A => "table6",
             ScenarioKind::B => "table7",
-            ScenarioKind::City => "city",
+            ScenarioKind::City | ScenarioKind::Scene => "city",
         }] = table;
         md.push(String::new());
         md.push(
@@ -443,6 +444,7 @@ fn scenario_name(s: ScenarioKind) -> &'static str {
         ScenarioKind::A => "Scenario A",
         ScenarioKind::B => "Scenario B",
         ScenarioKind::City => "the City",
+        ScenarioKind::Scene => "a scene",
     }
 }
 

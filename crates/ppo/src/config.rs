@@ -250,7 +250,7 @@ impl Default for PpoConfig {
 pub fn paper_budget(scenario: ScenarioKind) -> u64 {
     match scenario {
         ScenarioKind::A => 200_000,
-        ScenarioKind::B | ScenarioKind::City => 300_000,
+        ScenarioKind::B | ScenarioKind::City | ScenarioKind::Scene => 300_000,
     }
 }
 

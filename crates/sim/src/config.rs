@@ -17,6 +17,8 @@ pub enum ScenarioKind {
     B,
     /// Streets between box buildings, with trees (paper's section 4.4).
     City,
+    /// A user's world from a scene file (`[scene]`, `docs/SCENES.md`).
+    Scene,
 }
 
 impl ScenarioKind {
@@ -26,10 +28,11 @@ impl ScenarioKind {
             "a" => Ok(Self::A),
             "b" => Ok(Self::B),
             "city" => Ok(Self::City),
+            "scene" => Ok(Self::Scene),
             _ => Err(ConfigError::new(
                 "scenario",
                 s,
-                "expected one of a, b, city",
+                "expected one of a, b, city, scene",
             )),
         }
     }
@@ -39,6 +42,7 @@ impl ScenarioKind {
             Self::A => "a",
             Self::B => "b",
             Self::City => "city",
+            Self::Scene => "scene",
         }
     }
 }
@@ -402,6 +406,10 @@ pub struct SimConfig {
     pub reward: RewardConfig,
     /// Episode rules.
     pub episode: EpisodeConfig,
+    /// The world of `scenario = "scene"`: `file = "..."` (read when the config is
+    /// loaded) or the scene's content.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scene: Option<crate::scene::Scene>,
 }
 
 impl Default for SimConfig {
@@ -499,15 +507,43 @@ impl SimConfig {
             sensor: SensorConfig::default(),
             reward: RewardConfig::default(),
             episode: EpisodeConfig::default(),
+            scene: None,
         }
     }
 
-    /// Parses TOML, rejecting unknown fields, and validates the result.
+    /// The defaults with the world of `scene` (`scenario = "scene"`).
+    pub fn for_scene(scene: crate::scene::Scene) -> Self {
+        Self {
+            scene: Some(scene),
+            ..Self::for_scenario(ScenarioKind::Scene)
+        }
+    }
+
+    /// Parses TOML, rejecting unknown fields, reads `scene.file` (relative to the
+    /// working folder) and validates the result.
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        let cfg: SimConfig = toml::from_str(text)
+        Self::from_toml_in(text, None)
+    }
+
+    /// As [`SimConfig::from_toml`], reading a relative `scene.file` from folder `base`
+    /// (the folder of the config file).
+    pub fn from_toml_in(text: &str, base: Option<&std::path::Path>) -> Result<Self, ConfigError> {
+        let mut cfg: SimConfig = toml::from_str(text)
             .map_err(|e| ConfigError::new("(toml)", "", e.to_string().trim().to_string()))?;
+        cfg.resolve_scene_file(base)?;
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// Replaces `scene.file` by the file's content (see [`crate::scene::Scene::resolve_file`]).
+    pub fn resolve_scene_file(
+        &mut self,
+        base: Option<&std::path::Path>,
+    ) -> Result<(), ConfigError> {
+        match &mut self.scene {
+            Some(s) => s.resolve_file(base),
+            None => Ok(()),
+        }
     }
 
     /// The configuration as TOML (every field, so it can be edited).
@@ -520,6 +556,7 @@ impl SimConfig {
         match self.scenario {
             ScenarioKind::A | ScenarioKind::B => self.arena.size,
             ScenarioKind::City => self.city.size,
+            ScenarioKind::Scene => 2.0 * self.scene.as_ref().map_or(0.0, |s| s.half_size()),
         }
     }
 
@@ -692,6 +729,20 @@ impl SimConfig {
                     self.spawn.min_distance
                 ),
             ));
+        }
+        match (&self.scene, self.scenario) {
+            (None, ScenarioKind::Scene) => {
+                return Err(ConfigError::new(
+                    "scene",
+                    "(missing)",
+                    "scenario = \"scene\" needs a [scene] section: file = \"my-scene.toml\" or the scene's content (docs/SCENES.md)",
+                ))
+            }
+            (Some(scene), _) => scene.check()?,
+            (None, _) => {}
+        }
+        if self.scenario == ScenarioKind::Scene {
+            crate::layout::check_scene_spawns(self)?;
         }
         // The spawn rules must be satisfiable: try a few layouts for real.
         crate::layout::check_spawnable(self)

@@ -92,7 +92,8 @@ pub fn wrap_angle(a: f32) -> f32 {
     }
 }
 
-/// An obstacle: an oriented box (walls of buildings, pillars) or a circle (trees).
+/// An obstacle: an oriented box (walls of buildings, pillars), a circle (trees) or a
+/// segment (an edge of a scene's polygon obstacle or of its arena wall).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Shape {
@@ -112,6 +113,14 @@ pub enum Shape {
         /// Radius in metres.
         radius: f32,
     },
+    /// A wall of no thickness from `a` to `b` (cast as a box of zero height, so a disc
+    /// cast against it is a point cast against a capsule).
+    Segment {
+        /// One end.
+        a: Vec2,
+        /// The other end.
+        b: Vec2,
+    },
 }
 
 impl Shape {
@@ -119,6 +128,7 @@ impl Shape {
     pub fn center(&self) -> Vec2 {
         match *self {
             Shape::Box { center, .. } | Shape::Circle { center, .. } => center,
+            Shape::Segment { a, b } => (a + b).scale(0.5),
         }
     }
 
@@ -127,6 +137,7 @@ impl Shape {
         match *self {
             Shape::Box { half, .. } => half.length(),
             Shape::Circle { radius, .. } => radius,
+            Shape::Segment { a, b } => 0.5 * (b - a).length(),
         }
     }
 
@@ -146,6 +157,10 @@ impl Shape {
                 Vec2::new(center.x - radius, center.y - radius),
                 Vec2::new(center.x + radius, center.y + radius),
             ),
+            Shape::Segment { a, b } => (
+                Vec2::new(a.x.min(b.x), a.y.min(b.y)),
+                Vec2::new(a.x.max(b.x), a.y.max(b.y)),
+            ),
         }
     }
 
@@ -158,6 +173,7 @@ impl Shape {
                 box_sdf(local, half)
             }
             Shape::Circle { center, radius } => (p - center).length() - radius,
+            Shape::Segment { a, b } => segment_distance(p, a, b),
         }
     }
 
@@ -183,8 +199,54 @@ impl Shape {
                 is_box: false,
                 bound: radius,
             },
+            Shape::Segment { a, b } => {
+                let d = b - a;
+                let len = d.length();
+                let (c, s) = if len > 0.0 {
+                    (d.x / len, d.y / len)
+                } else {
+                    (1.0, 0.0)
+                };
+                PreparedShape {
+                    center: (a + b).scale(0.5),
+                    half: Vec2::new(0.5 * len, 0.0),
+                    cos: c,
+                    sin: s,
+                    is_box: true,
+                    bound: 0.5 * len,
+                }
+            }
         }
     }
+}
+
+/// Distance from `p` to the segment `[a, b]`.
+#[inline]
+pub fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let l2 = ab.length_sq();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab.scale(t))).length()
+}
+
+/// Whether `p` lies inside the simple polygon `poly` (crossing number; points exactly
+/// on the boundary may go either way).
+pub fn point_in_polygon(p: Vec2, poly: &[Vec2]) -> bool {
+    let mut inside = false;
+    let n = poly.len();
+    let mut j = n.wrapping_sub(1);
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[j]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
+            inside = !inside;
+        }
+        j = i;
+    }
+    inside
 }
 
 /// Signed distance to an axis-aligned box of half extents `h` centred at the origin.

@@ -2,7 +2,7 @@
 //! the spawn rules for starts and targets.
 
 use crate::config::{ConfigError, ScenarioKind, SimConfig};
-use crate::geometry::{PreparedShape, Shape, Vec2};
+use crate::geometry::{point_in_polygon, PreparedShape, Shape, Vec2};
 use crate::rng::{uniform, SimRng};
 use rand::SeedableRng;
 use std::f32::consts::PI;
@@ -17,8 +17,15 @@ const GRID_CELL: f32 = 8.0;
 pub struct Layout {
     /// Half the side of the square world, metres.
     pub half_size: f32,
-    /// Obstacles inside the walls (pillars, buildings, trees).
+    /// Obstacles inside the walls (pillars, buildings, trees; in a scene also the
+    /// segments of its polygons and of its arena): what the caster and the planner see.
     pub shapes: Vec<Shape>,
+    /// A scene's polygon obstacles (outer rings; their edges are in `shapes`): solid,
+    /// so no start or target lies inside one.
+    pub polygons: Vec<Vec<Vec2>>,
+    /// A scene's arena polygon when it is not the world square itself (its edges are in
+    /// `shapes`); empty otherwise.
+    pub arena: Vec<Vec2>,
     prepared: Vec<PreparedShape>,
     grid: Option<Grid>,
 }
@@ -39,6 +46,9 @@ pub enum LayoutError {
     /// A pillar cannot fit inside the arena.
     #[error("a pillar of bounding radius {0:.2} m does not fit in the arena")]
     PillarTooLarge(f32),
+    /// The scenario is `scene` but the config holds no scene.
+    #[error("scenario = \"scene\" but the config has no [scene]")]
+    NoScene,
     /// Rejection sampling found no valid start or target.
     #[error("no valid {what} found in {attempts} attempts")]
     NoSpawn {
@@ -63,10 +73,19 @@ impl Layout {
         let mut rng = SimRng::seed_from_u64(seed);
         self.half_size = cfg.half_size();
         self.shapes.clear();
+        self.polygons.clear();
+        self.arena.clear();
         match cfg.scenario {
             ScenarioKind::A => {}
             ScenarioKind::B => self.draw_pillars(cfg, &mut rng)?,
             ScenarioKind::City => self.draw_city(cfg, &mut rng),
+            ScenarioKind::Scene => {
+                let scene = cfg.scene.as_ref().ok_or(LayoutError::NoScene)?;
+                let drawn = scene.draw(&mut rng);
+                self.shapes = drawn.shapes;
+                self.polygons = drawn.polygons;
+                self.arena = drawn.arena;
+            }
         }
         self.prepared.clear();
         self.prepared.extend(self.shapes.iter().map(Shape::prepare));
@@ -230,12 +249,21 @@ impl Layout {
         }
     }
 
-    /// Signed distance from `p` to the nearest obstacle surface, walls included.
+    /// Signed distance from `p` to the nearest obstacle surface, walls included
+    /// (negative inside an obstacle, a scene's polygon included, or outside the arena).
     pub fn clearance(&self, p: Vec2) -> f32 {
         let wall = self.half_size - p.x.abs().max(p.y.abs());
-        self.prepared
+        let d = self
+            .prepared
             .iter()
-            .fold(wall, |d, s| d.min(s.signed_distance(p)))
+            .fold(wall, |d, s| d.min(s.signed_distance(p)));
+        // Segments give unsigned distances: the sign comes from the polygons they bound.
+        let outside_arena = !self.arena.is_empty() && !point_in_polygon(p, &self.arena);
+        if d > 0.0 && (outside_arena || self.polygons.iter().any(|r| point_in_polygon(p, r))) {
+            -d
+        } else {
+            d
+        }
     }
 
     /// Draws a start and a target by rejection sampling under `cfg.spawn` (and, in the
@@ -245,6 +273,9 @@ impl Layout {
         cfg: &SimConfig,
         rng: &mut SimRng,
     ) -> Result<(Vec2, Vec2), LayoutError> {
+        if cfg.scenario == ScenarioKind::Scene {
+            return self.sample_scene_spawn(cfg, rng);
+        }
         let sp = &cfg.spawn;
         let lim = self.half_size - sp.clearance;
         if lim <= 0.0 {
@@ -282,6 +313,85 @@ impl Layout {
             what: "target",
             attempts: sp.max_attempts,
         })
+    }
+}
+
+impl Layout {
+    /// A scene's spawn: a fixed pair, or a start in the start regions and a target in the
+    /// target regions (the arena's bounding box when none) under `cfg.spawn`.
+    fn sample_scene_spawn(
+        &self,
+        cfg: &SimConfig,
+        rng: &mut SimRng,
+    ) -> Result<(Vec2, Vec2), LayoutError> {
+        let scene = cfg.scene.as_ref().ok_or(LayoutError::NoScene)?;
+        let sp = &cfg.spawn;
+        let pairs = &scene.spawn.pairs;
+        if !pairs.is_empty() {
+            use rand::Rng;
+            let p = pairs[rng.random_range(0..pairs.len())];
+            let (s, t) = (
+                Vec2::new(p.start[0], p.start[1]),
+                Vec2::new(p.target[0], p.target[1]),
+            );
+            // A randomised layout may cover a fixed point: the caller redraws the layout.
+            if self.clearance(s) < sp.clearance {
+                return Err(LayoutError::NoSpawn {
+                    what: "start",
+                    attempts: 1,
+                });
+            }
+            if self.clearance(t) < sp.clearance {
+                return Err(LayoutError::NoSpawn {
+                    what: "target",
+                    attempts: 1,
+                });
+            }
+            return Ok((s, t));
+        }
+        let (lo, hi) = self.spawn_box();
+        let mut start = None;
+        for _ in 0..sp.max_attempts {
+            let p = crate::scene::sample_in(&scene.spawn.start_regions, lo, hi, rng);
+            if self.clearance(p) >= sp.clearance {
+                start = Some(p);
+                break;
+            }
+        }
+        let start = start.ok_or(LayoutError::NoSpawn {
+            what: "start",
+            attempts: sp.max_attempts,
+        })?;
+        for _ in 0..sp.max_attempts {
+            let t = crate::scene::sample_in(&scene.spawn.target_regions, lo, hi, rng);
+            if (t - start).length() >= sp.min_distance && self.clearance(t) >= sp.clearance {
+                return Ok((start, t));
+            }
+        }
+        Err(LayoutError::NoSpawn {
+            what: "target",
+            attempts: sp.max_attempts,
+        })
+    }
+
+    /// The box spawns are drawn in when a scene gives no regions: the arena's bounds.
+    fn spawn_box(&self) -> (Vec2, Vec2) {
+        if self.arena.is_empty() {
+            let h = self.half_size;
+            return (Vec2::new(-h, -h), Vec2::new(h, h));
+        }
+        self.arena.iter().fold(
+            (
+                Vec2::new(f32::INFINITY, f32::INFINITY),
+                Vec2::new(f32::NEG_INFINITY, f32::NEG_INFINITY),
+            ),
+            |(lo, hi), p| {
+                (
+                    Vec2::new(lo.x.min(p.x), lo.y.min(p.y)),
+                    Vec2::new(hi.x.max(p.x), hi.y.max(p.y)),
+                )
+            },
+        )
     }
 }
 
@@ -386,6 +496,14 @@ pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
                 cfg.city.street_width,
                 "the city cannot place a start and a target on its streets under the spawn rules (see also spawn.clearance, city.max_target_distance)",
             ),
+            ScenarioKind::Scene => ConfigError::new(
+                "scene",
+                scene_name(cfg),
+                format!(
+                    "no start and target {} m apart with {} m clearance could be placed in its layouts (see scene.spawn, scene.randomize, spawn.*)",
+                    cfg.spawn.min_distance, cfg.spawn.clearance
+                ),
+            ),
         }
     };
     if cfg.scenario == ScenarioKind::B {
@@ -412,6 +530,99 @@ pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
         let mut rng = SimRng::seed_from_u64(seed ^ 0x5eed);
         if layout.sample_spawn(cfg, &mut rng).is_err() {
             return Err(blame(cfg));
+        }
+    }
+    Ok(())
+}
+
+fn scene_name(cfg: &SimConfig) -> String {
+    match &cfg.scene {
+        Some(s) if !s.name.is_empty() => s.name.clone(),
+        Some(s) => s.source.clone().unwrap_or_else(|| "(inline)".into()),
+        None => "(none)".into(),
+    }
+}
+
+/// Largest number of grid points tried when looking for free room in a spawn region.
+const REGION_PROBES: usize = 40_000;
+
+/// The scene's spawn rules on its file layout: every start and target region holds a
+/// point with `spawn.clearance`, and every fixed pair has clearance at both ends, is
+/// not reached without flying, and has a collision-free path for the UAV's disc
+/// (the planner's answer).
+pub(crate) fn check_scene_spawns(cfg: &SimConfig) -> Result<(), ConfigError> {
+    let Some(scene) = &cfg.scene else {
+        return Ok(());
+    };
+    let mut plain = cfg.clone();
+    if let Some(s) = &mut plain.scene {
+        s.randomize = crate::scene::Randomize::default();
+    }
+    let layout = Layout::generate(&plain, 0)
+        .map_err(|e| ConfigError::new("scene", scene_name(cfg), e.to_string()))?;
+    let c = cfg.spawn.clearance;
+    let in_file = |f: String| match &scene.source {
+        Some(src) => format!("{f} (in scene file {src})"),
+        None => f,
+    };
+    for (name, list) in [
+        ("start_regions", &scene.spawn.start_regions),
+        ("target_regions", &scene.spawn.target_regions),
+    ] {
+        for (i, r) in list.iter().enumerate() {
+            let (w, h) = (r.max[0] - r.min[0], r.max[1] - r.min[1]);
+            let step = ((w * h) / REGION_PROBES as f32).sqrt().max(0.05);
+            let (nx, ny) = (
+                (w / step).ceil() as usize + 1,
+                (h / step).ceil() as usize + 1,
+            );
+            let free = (0..nx * ny).any(|k| {
+                let p = Vec2::new(
+                    (r.min[0] + (k % nx) as f32 * step).min(r.max[0]),
+                    (r.min[1] + (k / nx) as f32 * step).min(r.max[1]),
+                );
+                layout.clearance(p) >= c
+            });
+            if !free {
+                return Err(ConfigError::new(
+                    &format!("scene.spawn.{name}[{i}]"),
+                    format!("min {:?} max {:?}", r.min, r.max),
+                    in_file(format!("no point of this region keeps spawn.clearance = {c} m from every obstacle and wall")),
+                ));
+            }
+        }
+    }
+    let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
+    for (i, p) in scene.spawn.pairs.iter().enumerate() {
+        let (s, t) = (
+            Vec2::new(p.start[0], p.start[1]),
+            Vec2::new(p.target[0], p.target[1]),
+        );
+        for (what, q) in [("start", s), ("target", t)] {
+            let d = layout.clearance(q);
+            if d < c {
+                return Err(ConfigError::new(
+                    &format!("scene.spawn.pairs[{i}].{what}"),
+                    format!("[{}, {}]", q.x, q.y),
+                    in_file(format!(
+                        "is {d:.2} m from the nearest obstacle or wall; spawn.clearance asks {c} m"
+                    )),
+                ));
+            }
+        }
+        if (t - s).length() <= reach {
+            return Err(ConfigError::new(
+                &format!("scene.spawn.pairs[{i}]"),
+                format!("{:.2} m apart", (t - s).length()),
+                in_file(format!("the target is reached without flying (within uav.radius + target.radius + reward.d_min = {reach} m)")),
+            ));
+        }
+        if crate::planner::shortest_path(&layout, s, t, reach, cfg.uav.radius).is_none() {
+            return Err(ConfigError::new(
+                &format!("scene.spawn.pairs[{i}]"),
+                format!("start [{}, {}] target [{}, {}]", s.x, s.y, t.x, t.y),
+                in_file(format!("the target cannot be reached from the start: no collision-free path for the UAV's disc (radius {} m)", cfg.uav.radius)),
+            ));
         }
     }
     Ok(())
@@ -475,6 +686,7 @@ mod tests {
                         trees += 1;
                         assert!((0.4..=1.2).contains(&radius));
                     }
+                    Shape::Segment { .. } => panic!("the city has no segments"),
                 }
             }
             assert!(boxes >= 9, "seed {seed}: {boxes} buildings");

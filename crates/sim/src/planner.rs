@@ -114,6 +114,24 @@ impl Obs {
                 c: P::of(center),
                 r: radius as f64,
             },
+            // A segment is a box of zero height: its grown form is a capsule.
+            Shape::Segment { a, b } => {
+                let (a, b) = (P::of(a), P::of(b));
+                let d = b.sub(a);
+                let len = d.len();
+                let (cos, sin) = if len > 0.0 {
+                    (d.x / len, d.y / len)
+                } else {
+                    (1.0, 0.0)
+                };
+                Obs::Box {
+                    c: a.add(b).scale(0.5),
+                    hx: 0.5 * len,
+                    hy: 0.0,
+                    cos,
+                    sin,
+                }
+            }
         }
     }
 
@@ -175,7 +193,7 @@ impl Obs {
                 hy,
                 cos,
                 sin,
-            } => [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
+            } => [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)][..if hy == 0.0 { 2 } else { 4 }]
                 .iter()
                 .map(|&(x, y)| (c.add(P::new(cos * x - sin * y, sin * x + cos * y)), r))
                 .collect(),

@@ -11,11 +11,14 @@
 //!   "episode_seed": u64,
 //!   "policy": "random" | ...,
 //!   "scene": {
-//!     "scenario": "a" | "b" | "city",
+//!     "scenario": "a" | "b" | "city" | "scene",
 //!     "half_size": f32,                      // the world is [-half_size, half_size]^2
 //!     "walls": [shape, ...],                 // the four border walls as 1 m thick boxes
 //!     "obstacles": [shape, ...],             // {"kind":"box","center","half","yaw"}
 //!                                            // or {"kind":"circle","center","radius"}
+//!                                            // or {"kind":"segment","a","b"} (scenes)
+//!     "polygons": [[point, ...], ...],       // scenes only: solid polygon obstacles
+//!     "arena": [point, ...],                 // scenes only: a non-square arena's walls
 //!     "target": {"center": point, "radius": f32},
 //!     "uav_radius": f32,
 //!     "sensor": {"rays": n, "offsets": [f32; n], "length": f32, "cast_radius": f32},
@@ -78,8 +81,14 @@ pub struct SceneDesc {
     pub half_size: f32,
     /// Border walls as boxes 1 m thick just outside the world square.
     pub walls: Vec<Shape>,
-    /// Obstacles inside.
+    /// Obstacles inside (in a scene also the segments of its polygons and arena).
     pub obstacles: Vec<Shape>,
+    /// A scene's polygon obstacles (outer rings, solid; absent elsewhere).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub polygons: Vec<Vec<Vec2>>,
+    /// A scene's arena polygon when it is not the world square (absent elsewhere).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub arena: Vec<Vec2>,
     /// The target.
     pub target: TargetDesc,
     /// UAV disc radius.
@@ -123,6 +132,8 @@ impl SceneDesc {
             half_size: h,
             walls,
             obstacles: env.layout().shapes.clone(),
+            polygons: env.layout().polygons.clone(),
+            arena: env.layout().arena.clone(),
             target: TargetDesc {
                 center: env.target(),
                 radius: cfg.target.radius,

@@ -79,6 +79,18 @@ fn parry_cast(shape: &Shape, o: Vec2, d: Vec2, r: f32, max_t: f32) -> Option<f32
             let pose = PPose::new(PVec::new(center.x, center.y), 0.0);
             cast_shapes(&ball_pose, vel, &ball, &pose, PVec::ZERO, &b, opts)
         }
+        Shape::Segment { a, b } => {
+            let seg = parry2d::shape::Segment::new(PVec::new(a.x, a.y), PVec::new(b.x, b.y));
+            cast_shapes(
+                &ball_pose,
+                vel,
+                &ball,
+                &PPose::IDENTITY,
+                PVec::ZERO,
+                &seg,
+                opts,
+            )
+        }
     };
     hit.expect("supported shapes").map(|h| h.time_of_impact)
 }

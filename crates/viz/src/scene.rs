@@ -192,11 +192,27 @@ pub(crate) fn draw_scene_panel(
     let ppm = map.pixels_per_metre();
     let stroke = st.stroke;
 
-    // Obstacles, then walls on top.
+    // A scene's polygons filled, obstacles, segments (polygon edges, arena walls) as
+    // lines, then the border walls on top.
+    for ring in &scene.polygons {
+        chart.draw_series(std::iter::once(Polygon::new(
+            ring.iter()
+                .map(|p| (p.x as f64, p.y as f64))
+                .collect::<Vec<_>>(),
+            palette::OBSTACLE.filled(),
+        )))?;
+    }
     for s in &scene.obstacles {
         let color = match s {
             Shape::Box { .. } => palette::OBSTACLE,
             Shape::Circle { .. } => palette::TREE,
+            Shape::Segment { a, b } => {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(a.x as f64, a.y as f64), (b.x as f64, b.y as f64)],
+                    palette::WALL.stroke_width(stroke + 1),
+                )))?;
+                continue;
+            }
         };
         chart.draw_series(std::iter::once(Polygon::new(
             shape_outline(s),
@@ -309,6 +325,7 @@ pub(crate) fn scenario_label(kind: reppo_sim::ScenarioKind) -> &'static str {
         reppo_sim::ScenarioKind::A => "A",
         reppo_sim::ScenarioKind::B => "B",
         reppo_sim::ScenarioKind::City => "City",
+        reppo_sim::ScenarioKind::Scene => "scene",
     }
 }
 
@@ -374,5 +391,6 @@ fn shape_outline(s: &Shape) -> Vec<(f64, f64)> {
                 .collect()
         }
         Shape::Circle { center, radius } => circle_points(center, radius, false),
+        Shape::Segment { a, b } => vec![(a.x as f64, a.y as f64), (b.x as f64, b.y as f64)],
     }
 }
