@@ -2,6 +2,8 @@
 
 * forest.toml: a 60 m x 60 m arena with 200 trees (discs of 0.3-0.8 m) at least 3.4 m
   apart (centre to centre), jittered by 0.5 m per episode;
+* grove.toml: 200 trees at least 6 m apart in a 120 m x 120 m arena (the City's size and
+  about its obstacle count), the env benchmark's 200-obstacle scene;
 * footprints.geojson: a made-up city block as building footprints in WGS84 (an L-shaped
   building, a courtyard building with a hole, a MultiPolygon of two wings, turned and
   plain rectangles), around 47.3769 N 8.5417 E. It is invented here, not downloaded;
@@ -19,39 +21,44 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def forest():
-    rng = random.Random(20261215)
-    half, trees, min_gap = 30.0, [], 3.4
+def forest(file="forest.toml", name="forest", half=30.0, min_gap=3.4, jitter=0.5, seed=20261215):
+    rng = random.Random(seed)
+    trees = []
     while len(trees) < 200:
-        x, y = rng.uniform(-28.5, 28.5), rng.uniform(-28.5, 28.5)
+        x, y = rng.uniform(-half + 1.5, half - 1.5), rng.uniform(-half + 1.5, half - 1.5)
         if all((x - a) ** 2 + (y - b) ** 2 >= min_gap**2 for a, b, _ in trees):
             trees.append((round(x, 2), round(y, 2), round(rng.uniform(0.3, 0.8), 2)))
     lines = [
-        "# A dense forest: 200 trees in a 60 m x 60 m arena, each moved by up to 0.5 m",
+        f"# {name}: 200 trees in a {2 * half:.0f} m x {2 * half:.0f} m arena, each moved by up to {jitter} m",
         "# per episode. Written by make_examples.py (seeded); see docs/SCENES.md.",
-        'name = "forest"',
+        f'name = "{name}"',
         "",
         "[arena]",
         f"size = [{2 * half}, {2 * half}]",
         "",
         "[randomize]",
-        "jitter = 0.5",
+        f"jitter = {jitter}",
         "",
     ]
     for x, y, r in trees:
         lines += ["[[obstacles]]", 'kind = "circle"', f"center = [{x}, {y}]", f"radius = {r}", ""]
-    (HERE / "forest.toml").write_text("\n".join(lines))
+    (HERE / file).write_text("\n".join(lines))
 
 
-# Local metres -> WGS84 around this origin (the inverse of the importer's projection,
-# so the sample's shapes are the intended ones to well under a millimetre).
+# Local metres -> WGS84 around this origin: the inverse of the importer's tangent-plane
+# projection (meridian radius M, prime-vertical radius N of the WGS84 ellipsoid), so the
+# sample's buildings have their designed sizes to a few millimetres.
 LAT0, LON0 = 47.3769, 8.5417
-R = 6_371_008.8
+A, F = 6_378_137.0, 1 / 298.257223563
+E2 = F * (2 - F)
+_W = math.sqrt(1 - E2 * math.sin(math.radians(LAT0)) ** 2)
+N = A / _W
+M = A * (1 - E2) / _W**3
 
 
 def to_lonlat(x, y):
-    lat = LAT0 + math.degrees(y / R)
-    lon = LON0 + math.degrees(x / (R * math.cos(math.radians(LAT0))))
+    lat = LAT0 + math.degrees(y / M)
+    lon = LON0 + math.degrees(x / (N * math.cos(math.radians(LAT0))))
     return [round(lon, 8), round(lat, 8)]
 
 
@@ -96,4 +103,6 @@ def footprints():
 
 if __name__ == "__main__":
     forest()
+    # The same count at the City's size (120 m): the broadphase benchmark's scene.
+    forest("grove.toml", "grove", half=60.0, min_gap=6.0, seed=7)
     footprints()

@@ -27,6 +27,9 @@ pub enum EnvCommand {
         /// A config TOML (see `reppo env config`); --scenario overrides its scenario.
         #[arg(long)]
         config: Option<PathBuf>,
+        /// A scene file (docs/SCENES.md) to draw.
+        #[arg(long)]
+        scene: Option<PathBuf>,
         /// Episode seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -43,6 +46,9 @@ pub enum EnvCommand {
         /// A config TOML; --scenario overrides its scenario.
         #[arg(long)]
         config: Option<PathBuf>,
+        /// A scene file (docs/SCENES.md) to fly in.
+        #[arg(long)]
+        scene: Option<PathBuf>,
         /// Episode seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -58,6 +64,9 @@ pub enum EnvCommand {
         /// a, b or city.
         #[arg(long, default_value = "b")]
         scenario: String,
+        /// A scene file (docs/SCENES.md) to measure instead of --scenario.
+        #[arg(long)]
+        scene: Option<PathBuf>,
         /// Environments stepped together.
         #[arg(long, default_value_t = 64)]
         envs: usize,
@@ -77,20 +86,31 @@ pub enum EnvCommand {
 pub fn run(cmd: EnvCommand) -> Result<()> {
     match cmd {
         EnvCommand::Config { scenario } => {
-            let cfg = load_sim_config(None, Some(&scenario))?;
+            let cfg = load_sim_config(None, Some(&scenario), None)?;
             print!("# reppo simulator config, scenario {}; every field shown is the default.\n# Edit and pass with --config FILE.toml. `layout_seed = N` fixes one layout.\n{}", cfg.scenario, cfg.to_toml());
         }
         EnvCommand::Render {
             scenario,
             config,
+            scene,
             seed,
             out,
         } => {
-            let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
+            let cfg = load_sim_config(config.as_deref(), scenario.as_deref(), scene.as_deref())?;
             check_output_path(&out)?;
             let env = UavEnv::new(&cfg, seed);
             let scene = SceneDesc::of(&env);
-            let title = format!("Scenario {} - seed {seed}", cfg.scenario);
+            let title = match &cfg.scene {
+                Some(s) if cfg.scenario == reppo_sim::ScenarioKind::Scene => {
+                    let name = if s.name.is_empty() {
+                        "scene"
+                    } else {
+                        s.name.as_str()
+                    };
+                    format!("Scene {name} - seed {seed}")
+                }
+                _ => format!("Scenario {} - seed {seed}", cfg.scenario),
+            };
             let view = reppo_viz::SceneView::at_start(&scene, env.hits().to_vec(), title);
             reppo_viz::render_scene(&scene, &view, &out)?;
             eprintln!("wrote {}", out.display());
@@ -98,11 +118,12 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
         EnvCommand::Trace {
             scenario,
             config,
+            scene,
             seed,
             policy,
             out,
         } => {
-            let cfg = load_sim_config(config.as_deref(), scenario.as_deref())?;
+            let cfg = load_sim_config(config.as_deref(), scenario.as_deref(), scene.as_deref())?;
             check_output_path(&out)?;
             if policy != "random" {
                 bail!("unknown --policy `{policy}`: expected `random`");
@@ -122,6 +143,7 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
         }
         EnvCommand::Bench {
             scenario,
+            scene,
             envs,
             threads,
             seconds,
@@ -132,7 +154,10 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
                 bail!("invalid --seconds {seconds}: must be in (0, 3600]");
             }
-            let cfg = load_sim_config(None, Some(&scenario))?;
+            let cfg = match &scene {
+                Some(path) => load_sim_config(None, None, Some(path))?,
+                None => load_sim_config(None, Some(&scenario), None)?,
+            };
             let r = reppo_sim::bench::bench_env(&cfg, envs, threads, seconds, 0)?;
             let casts = reppo_sim::bench::bench_casts(2_000_000);
             let load = reppo_sim::bench::sensor_load(&cfg, 20_000, 0);

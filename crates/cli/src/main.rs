@@ -7,6 +7,7 @@ mod bench_cmd;
 mod env_cmd;
 mod export_cmd;
 mod reproduce_cmd;
+mod scene_cmd;
 mod study_cmd;
 mod train_cmd;
 mod util;
@@ -27,6 +28,10 @@ enum Command {
     /// Inspect the simulator: print configs, render scenes, trace episodes, benchmark.
     #[command(subcommand)]
     Env(env_cmd::EnvCommand),
+    /// Scene files (your own worlds, docs/SCENES.md): check one, or import real building
+    /// footprints from GeoJSON.
+    #[command(subcommand)]
+    Scene(scene_cmd::SceneCommand),
     /// Train a policy; writes a run folder (config, metrics, episodes, checkpoints,
     /// curves, evaluation, report).
     Train(train_cmd::TrainArgs),
@@ -54,6 +59,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Env(c) => env_cmd::run(c),
+        Command::Scene(c) => scene_cmd::run(c),
         Command::Train(a) => train_cmd::train(a),
         Command::Eval(a) => train_cmd::eval(a),
         Command::Render(a) => train_cmd::render(a),

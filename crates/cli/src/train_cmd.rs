@@ -26,6 +26,10 @@ pub struct TrainArgs {
     /// Scenario: a, b or city (sets the scenario's defaults and the paper's budget).
     #[arg(long)]
     scenario: Option<String>,
+    /// A scene file (TOML or JSON, docs/SCENES.md): train in that world (scenario
+    /// `scene`; its content is copied into the run's config.toml).
+    #[arg(long)]
+    scene: Option<PathBuf>,
     /// Method: re-ppo, omi-ppo, drpar-ppo or ppo (sets its network, dropping a [net]
     /// table of --config).
     #[arg(long)]
@@ -53,7 +57,7 @@ pub struct TrainArgs {
     out: Option<PathBuf>,
     /// Continue the run in this folder from its last checkpoint, with its own config.
     /// (--threads may be given: it changes no result.)
-    #[arg(long, conflicts_with_all = ["config", "scenario", "method", "rewards", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
+    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "method", "rewards", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
     resume: Option<PathBuf>,
     /// Print the resolved config and exit.
     #[arg(long)]
@@ -69,15 +73,19 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read config file {}", p.display()))?;
-            Some(
-                toml::from_str::<TrainConfig>(&text)
-                    .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim()))?,
-            )
+            let mut cfg = toml::from_str::<TrainConfig>(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim()))?;
+            // A relative scene.file is read from the config's folder.
+            cfg.sim
+                .resolve_scene_file(p.parent())
+                .with_context(|| format!("in {}", p.display()))?;
+            Some(cfg)
         }
         None => None,
     };
     let options = TrainOptions {
         scenario: a.scenario.clone(),
+        scene: a.scene.clone(),
         method: a.method.clone(),
         rewards: a.rewards.clone(),
         steps: a.steps,
@@ -225,8 +233,12 @@ pub struct EvalArgs {
     checkpoint: Option<PathBuf>,
     /// Scenario to evaluate in (default: the run's, its other settings kept; with
     /// --policy: a, b or city, default a).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "scene")]
     scenario: Option<String>,
+    /// A scene file to evaluate in (zero-shot for a run trained elsewhere; the run's
+    /// sensor, UAV and reward settings are kept).
+    #[arg(long)]
+    scene: Option<PathBuf>,
     /// Episodes (1 to 100000).
     #[arg(long, default_value_t = 100)]
     episodes: usize,
@@ -264,11 +276,20 @@ fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {
     Ok(checkpoint::load(&path)?)
 }
 
-fn scenario_config(base: &SimConfig, scenario: Option<&str>) -> Result<SimConfig> {
+/// The run's simulator config flying in `scenario` or in the `scene` file (its other
+/// settings kept).
+fn scenario_config(
+    base: &SimConfig,
+    scenario: Option<&str>,
+    scene: Option<&Path>,
+) -> Result<SimConfig> {
     let mut sim = base.clone();
     if let Some(s) = scenario {
         sim.scenario = ScenarioKind::parse(s).map_err(train_flag_error)?;
         sim.validate()?;
+    }
+    if let Some(path) = scene {
+        crate::util::set_scene_file(&mut sim, path)?;
     }
     Ok(sim)
 }
@@ -279,7 +300,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let (r, out) = match (&a.run, &a.policy) {
         (Some(run), _) => {
             let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
-            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
+            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref(), a.scene.as_deref())?;
             let out = match &a.out {
                 Some(o) => o.clone(),
                 None => {
@@ -288,7 +309,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
                         .with_context(|| format!("cannot create {}", d.display()))?;
                     d.join(format!(
                         "{}-s{}-n{}{}.json",
-                        sim.scenario,
+                        sim.world_label(),
                         a.seed,
                         a.episodes,
                         if a.stochastic { "-sampled" } else { "" }
@@ -313,9 +334,17 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             if a.stochastic {
                 bail!("--stochastic applies to trained policies; {name} is deterministic");
             }
-            let sim = crate::util::load_sim_config(a.config.as_deref(), a.scenario.as_deref())?;
+            let sim = crate::util::load_sim_config(
+                a.config.as_deref(),
+                a.scenario.as_deref(),
+                a.scene.as_deref(),
+            )?;
             let out = a.out.clone().unwrap_or_else(|| {
-                PathBuf::from(format!("eval-{name}-{}-s{}.json", sim.scenario, a.seed))
+                PathBuf::from(format!(
+                    "eval-{name}-{}-s{}.json",
+                    sim.world_label(),
+                    a.seed
+                ))
             });
             check_output_path(&out)?;
             let r = reppo_ppo::evaluate_pilot(p.as_mut(), &sim, a.episodes, a.seed, false);
@@ -342,8 +371,11 @@ pub struct FlyArgs {
     #[arg(long)]
     checkpoint: Option<PathBuf>,
     /// Scenario to fly in (default: the run's; with --policy default a).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "scene")]
     scenario: Option<String>,
+    /// A scene file to fly in (docs/SCENES.md).
+    #[arg(long)]
+    scene: Option<PathBuf>,
     /// Seed of the episodes (episode k uses the k-th held-out seed).
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -375,14 +407,15 @@ pub fn fly_traces(a: &FlyArgs, episodes: usize) -> Result<Vec<reppo_sim::Trace>>
     Ok(match (&a.run, &a.policy) {
         (Some(run), _) => {
             let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
-            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref())?;
+            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref(), a.scene.as_deref())?;
             let net = ck.config.net_spec();
             let mut p = NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode);
             reppo_ppo::eval::fly(&mut p, &sim, a.seed, episodes)
         }
         (None, Some(name)) => {
             let mut p = pilot(name)?;
-            let sim = crate::util::load_sim_config(None, a.scenario.as_deref())?;
+            let sim =
+                crate::util::load_sim_config(None, a.scenario.as_deref(), a.scene.as_deref())?;
             reppo_ppo::eval::fly(p.as_mut(), &sim, a.seed, episodes)
         }
         (None, None) => bail!("give --run DIR or --policy NAME"),

@@ -8,15 +8,29 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 /// Loads the simulator config: the defaults of `scenario` (or of Scenario A), or the
-/// TOML file `config` (strict: unknown fields are errors) with `scenario` overriding
-/// its `scenario` field. The result is validated.
-pub fn load_sim_config(config: Option<&Path>, scenario: Option<&str>) -> Result<SimConfig> {
+/// TOML file `config` (strict: unknown fields are errors; a relative `scene.file` is read
+/// from its folder) with `scenario` overriding its `scenario` field, then the `scene`
+/// file (`--scene`) over either. The result is validated.
+pub fn load_sim_config(
+    config: Option<&Path>,
+    scenario: Option<&str>,
+    scene: Option<&Path>,
+) -> Result<SimConfig> {
+    if let (Some(s), Some(_)) = (scenario, scene) {
+        if !s.eq_ignore_ascii_case("scene") {
+            anyhow::bail!(
+                "give either --scenario or --scene (a scene file sets the scenario to `scene`)"
+            );
+        }
+    }
     let mut cfg = match config {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read config file {}", path.display()))?;
-            let cfg: SimConfig = toml::from_str(&text)
+            let mut cfg: SimConfig = toml::from_str(&text)
                 .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim()))?;
+            cfg.resolve_scene_file(path.parent())
+                .with_context(|| format!("in {}", path.display()))?;
             cfg
         }
         None => SimConfig::for_scenario(ScenarioKind::A),
@@ -30,6 +44,10 @@ pub fn load_sim_config(config: Option<&Path>, scenario: Option<&str>) -> Result<
             cfg.scenario = kind;
         }
     }
+    if let Some(path) = scene {
+        let scene = reppo_sim::Scene::load(path).map_err(scene_flag_error)?;
+        cfg.set_scene(scene);
+    }
     match config {
         Some(path) => cfg
             .validate()
@@ -37,6 +55,21 @@ pub fn load_sim_config(config: Option<&Path>, scenario: Option<&str>) -> Result<
         None => cfg.validate()?,
     }
     Ok(cfg)
+}
+
+/// A scene-file error told in terms of `--scene` when it is about the file itself.
+fn scene_flag_error(e: ConfigError) -> anyhow::Error {
+    let option = reppo_run::option_of(&e.field).filter(|o| *o == "scene");
+    option_flag_error(e, option)
+}
+
+/// Puts the world of scene file `path` into `sim` (its other settings kept) and
+/// validates the result.
+pub fn set_scene_file(sim: &mut SimConfig, path: &Path) -> Result<()> {
+    let scene = reppo_sim::Scene::load(path).map_err(scene_flag_error)?;
+    sim.set_scene(scene);
+    sim.validate()?;
+    Ok(())
 }
 
 /// A config error whose field was set by a flag, told in terms of that flag:

@@ -69,7 +69,10 @@ const RECENT: usize = 100;
 pub fn run_name(cfg: &TrainConfig) -> String {
     format!(
         "{}-{}-{}-s{}",
-        cfg.method, cfg.sim.scenario, cfg.sim.reward.set, cfg.seed
+        cfg.method,
+        cfg.sim.world_label(),
+        cfg.sim.reward.set,
+        cfg.seed
     )
 }
 

@@ -15,6 +15,7 @@ pub const TRAIN_OPTIONS: &[(&str, &str)] = &[
     ("eval_episodes", "eval_episodes"),
     ("method", "method"),
     ("scenario", "scenario"),
+    ("scene.file", "scene"),
     ("reward.set", "rewards"),
 ];
 
@@ -32,6 +33,9 @@ pub struct TrainOptions {
     /// `a`, `b` or `city`. Without a base config it also sets the scenario's defaults and
     /// the paper's budget; with one, only the scenario.
     pub scenario: Option<String>,
+    /// A scene file (`docs/SCENES.md`): sets `scenario = "scene"` and copies the scene
+    /// into the config (without a base config also the defaults and B's budget).
+    pub scene: Option<std::path::PathBuf>,
     /// `re-ppo`, `omi-ppo`, `drpar-ppo`, `ppo`, ... (sets its network, dropping the
     /// base's `[net]`).
     pub method: Option<String>,
@@ -64,6 +68,26 @@ impl TrainOptions {
                 cfg.sim = SimConfig::for_scenario(kind);
                 cfg.sim.reward.set = set;
                 cfg.total_steps = reppo_ppo::paper_budget(kind);
+            }
+        }
+        if let Some(path) = &self.scene {
+            if let Some(s) = &self.scenario {
+                if ScenarioKind::parse(s)? != ScenarioKind::Scene {
+                    return Err(ConfigError::new(
+                        "scenario",
+                        s,
+                        "a scene file sets the scenario to `scene`; give one of the two",
+                    ));
+                }
+            }
+            let scene = reppo_sim::Scene::load(path)?;
+            if !from_file && self.scenario.is_none() {
+                let set = cfg.sim.reward.set;
+                cfg.sim = SimConfig::for_scene(scene);
+                cfg.sim.reward.set = set;
+                cfg.total_steps = reppo_ppo::paper_budget(ScenarioKind::Scene);
+            } else {
+                cfg.sim.set_scene(scene);
             }
         }
         if let Some(m) = &self.method {

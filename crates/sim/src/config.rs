@@ -519,6 +519,35 @@ impl SimConfig {
         }
     }
 
+    /// This config flying in `scene` (`scenario = "scene"`), its other settings kept.
+    pub fn set_scene(&mut self, scene: crate::scene::Scene) {
+        self.scenario = ScenarioKind::Scene;
+        self.scene = Some(scene);
+    }
+
+    /// The world's name for file and run names: the scenario (`a`, `b`, `city`), or
+    /// `scene-<name>` for a named scene (the name's characters other than letters,
+    /// digits, `-` and `_` become `_`).
+    pub fn world_label(&self) -> String {
+        match (&self.scene, self.scenario) {
+            (Some(s), ScenarioKind::Scene) if !s.name.is_empty() => {
+                let name: String = s
+                    .name
+                    .chars()
+                    .map(|c| {
+                        if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                            c
+                        } else {
+                            '_'
+                        }
+                    })
+                    .collect();
+                format!("scene-{name}")
+            }
+            _ => self.scenario.name().to_string(),
+        }
+    }
+
     /// Parses TOML, rejecting unknown fields, reads `scene.file` (relative to the
     /// working folder) and validates the result.
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {

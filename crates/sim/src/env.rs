@@ -206,7 +206,20 @@ impl UavEnv {
         }
         let (start, target) =
             placed.expect("validated config could not place a spawn in 64 layouts");
-        let heading = uniform(&mut spawn_rng, -PI, PI);
+        let mut heading = uniform(&mut spawn_rng, -PI, PI);
+        // A scene's fixed pair may fix the heading too.
+        if let (ScenarioKind::Scene, Some(scene)) = (self.cfg.scenario, &self.cfg.scene) {
+            let same = |p: [f32; 2], q: Vec2| p[0] == q.x && p[1] == q.y;
+            if let Some(h) = scene
+                .spawn
+                .pairs
+                .iter()
+                .find(|p| same(p.start, start) && same(p.target, target))
+                .and_then(|p| p.heading_deg)
+            {
+                heading = wrap_angle(h.to_radians());
+            }
+        }
         self.target = target;
         self.start = Pose {
             pos: start,
@@ -227,6 +240,8 @@ impl UavEnv {
             &mut self.marks,
             &mut self.epoch,
         );
+        self.sensor
+            .retain_in_fan(self.pose.pos, self.pose.heading, &mut self.near);
         self.sensor.sense(
             self.pose.pos,
             self.pose.heading,
@@ -403,8 +418,9 @@ impl UavEnv {
     pub fn start(&self) -> Pose {
         self.start
     }
-    /// Obstacles the latest sensing gathered as within the sensor's reach (each of them is
-    /// tested against every ray; arena walls and the target are tested separately).
+    /// Obstacles the latest sensing found within the sensor's reach and its fan's wedge
+    /// (each of them is tested against every ray; arena walls and the target are tested
+    /// separately).
     pub fn shapes_in_reach(&self) -> usize {
         self.near.len()
     }

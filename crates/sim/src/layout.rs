@@ -28,6 +28,10 @@ pub struct Layout {
     pub arena: Vec<Vec2>,
     prepared: Vec<PreparedShape>,
     grid: Option<Grid>,
+    /// The scene this layout was built from when that scene has no randomisation (every
+    /// episode then has the same layout, which is kept instead of rebuilt), with the
+    /// grid's inflation.
+    fixed_scene: Option<(crate::scene::Scene, f32)>,
 }
 
 /// A uniform grid over the world; each cell lists the shapes whose inflated bounding
@@ -70,6 +74,17 @@ impl Layout {
 
     /// As [`Layout::generate`], reusing this layout's allocations.
     pub fn regenerate(&mut self, cfg: &SimConfig, seed: u64) -> Result<(), LayoutError> {
+        let inflate = cfg.sensor.cast_radius.max(cfg.uav.radius);
+        let fixed = match (&cfg.scene, cfg.scenario) {
+            (Some(s), ScenarioKind::Scene) if s.randomize.is_off() => Some(s),
+            _ => None,
+        };
+        if let (Some(s), Some((built, inf))) = (fixed, &self.fixed_scene) {
+            if s == built && *inf == inflate && self.half_size == cfg.half_size() {
+                return Ok(());
+            }
+        }
+        self.fixed_scene = None;
         let mut rng = SimRng::seed_from_u64(seed);
         self.half_size = cfg.half_size();
         self.shapes.clear();
@@ -91,9 +106,9 @@ impl Layout {
         self.prepared.extend(self.shapes.iter().map(Shape::prepare));
         self.grid = None;
         if self.shapes.len() > 16 {
-            let inflate = cfg.sensor.cast_radius.max(cfg.uav.radius);
             self.grid = Some(Grid::build(&self.shapes, self.half_size, inflate));
         }
+        self.fixed_scene = fixed.map(|s| (s.clone(), inflate));
         Ok(())
     }
 
@@ -266,6 +281,35 @@ impl Layout {
         }
     }
 
+    /// Whether `p` keeps at least `c` (> 0) from every obstacle surface and wall, inside
+    /// the arena and outside every polygon: `clearance(p) >= c`, decided from the shapes
+    /// near `p` only (through the grid when the layout has one).
+    pub fn is_clear(&self, p: Vec2, c: f32) -> bool {
+        if self.half_size - p.x.abs().max(p.y.abs()) < c {
+            return false;
+        }
+        if (!self.arena.is_empty() && !point_in_polygon(p, &self.arena))
+            || self.polygons.iter().any(|r| point_in_polygon(p, r))
+        {
+            return false;
+        }
+        let Some(g) = &self.grid else {
+            return self.prepared.iter().all(|s| s.signed_distance(p) >= c);
+        };
+        // A shape nearer than `c` has its box within `c` of `p`, and is listed in every
+        // cell its box overlaps; repeats across cells are harmless here.
+        let (c0x, c1x) = g.span(p.x - c, p.x + c);
+        let (c0y, c1y) = g.span(p.y - c, p.y + c);
+        (c0y..=c1y).all(|cy| {
+            (c0x..=c1x).all(|cx| {
+                let cell = cy * g.n + cx;
+                g.items[g.start[cell] as usize..g.start[cell + 1] as usize]
+                    .iter()
+                    .all(|&i| self.prepared[i as usize].signed_distance(p) >= c)
+            })
+        })
+    }
+
     /// Draws a start and a target by rejection sampling under `cfg.spawn` (and, in the
     /// City, within `city.max_target_distance` of the start).
     pub fn sample_spawn(
@@ -287,7 +331,7 @@ impl Layout {
         let mut start = None;
         for _ in 0..sp.max_attempts {
             let p = Vec2::new(uniform(rng, -lim, lim), uniform(rng, -lim, lim));
-            if self.clearance(p) >= sp.clearance {
+            if self.is_clear(p, sp.clearance) {
                 start = Some(p);
                 break;
             }
@@ -305,7 +349,7 @@ impl Layout {
         for _ in 0..sp.max_attempts {
             let t = Vec2::new(uniform(rng, lo_x, hi_x), uniform(rng, lo_y, hi_y));
             let d = (t - start).length();
-            if d >= sp.min_distance && d <= max_d && self.clearance(t) >= sp.clearance {
+            if d >= sp.min_distance && d <= max_d && self.is_clear(t, sp.clearance) {
                 return Ok((start, t));
             }
         }
@@ -353,7 +397,7 @@ impl Layout {
         let mut start = None;
         for _ in 0..sp.max_attempts {
             let p = crate::scene::sample_in(&scene.spawn.start_regions, lo, hi, rng);
-            if self.clearance(p) >= sp.clearance {
+            if self.is_clear(p, sp.clearance) {
                 start = Some(p);
                 break;
             }
@@ -364,7 +408,7 @@ impl Layout {
         })?;
         for _ in 0..sp.max_attempts {
             let t = crate::scene::sample_in(&scene.spawn.target_regions, lo, hi, rng);
-            if (t - start).length() >= sp.min_distance && self.clearance(t) >= sp.clearance {
+            if (t - start).length() >= sp.min_distance && self.is_clear(t, sp.clearance) {
                 return Ok((start, t));
             }
         }

@@ -324,10 +324,15 @@ impl Scene {
             (Some([w, h]), None) => {
                 for (k, s) in [w, h].into_iter().enumerate() {
                     if !(s.is_finite() && *s >= 5.0 && *s <= 2.0 * MAX_EXTENT) {
+                        let why = if s.is_finite() && *s > 2.0 * MAX_EXTENT {
+                            " (too large: positions are observed divided by half the world's side)"
+                        } else {
+                            ""
+                        };
                         return Err(err(
                             format!("arena.size[{k}]"),
                             s,
-                            format!("must be in [5, {}] metres", 2.0 * MAX_EXTENT),
+                            format!("must be in [5, {}] metres{why}", 2.0 * MAX_EXTENT),
                         ));
                     }
                 }

@@ -65,6 +65,35 @@ impl RaySensor {
         }
     }
 
+    /// Keeps, of `shapes`, those that some ray of the fan from `pos` at `heading` can
+    /// hit: those whose inflated bounding circle meets the wedge between the outermost
+    /// rays (with a millimetre of margin, so no shape a ray would hit is dropped and the
+    /// readings are unchanged to the bit). In a dense scene this skips the shapes behind
+    /// the UAV, which would otherwise be tested against every ray.
+    pub fn retain_in_fan(&self, pos: Vec2, heading: f32, shapes: &mut Vec<PreparedShape>) {
+        let (Some(&(c0, s0)), Some(&(c1, s1))) = (self.rot.first(), self.rot.last()) else {
+            return;
+        };
+        let fwd = Vec2::from_angle(heading);
+        let (u0, u1) = (fwd.rotate_cs(c0, s0), fwd.rotate_cs(c1, s1));
+        let reflex = self.offsets[self.offsets.len() - 1] - self.offsets[0] > std::f32::consts::PI;
+        let r = self.cast_radius + 1e-3;
+        shapes.retain(|sh| {
+            let q = sh.center - pos;
+            let reach = sh.bound + r;
+            let reach2 = reach * reach;
+            if q.length_sq() <= reach2 {
+                return true;
+            }
+            let (a, b) = (u0.cross(q) >= 0.0, q.cross(u1) >= 0.0);
+            let inside = if reflex { a || b } else { a && b };
+            // Distance to a boundary ray: to its line when ahead of the apex (behind it,
+            // the distance is |q|, already known to exceed the reach).
+            let near_ray = |u: Vec2| q.dot(u) > 0.0 && u.cross(q) * u.cross(q) <= reach2;
+            inside || near_ray(u0) || near_ray(u1)
+        });
+    }
+
     /// Number of rays.
     pub fn rays(&self) -> usize {
         self.offsets.len()
@@ -145,6 +174,80 @@ mod tests {
 
     fn sensor() -> RaySensor {
         RaySensor::new(&SensorConfig::default())
+    }
+
+    /// The fan's wedge filter drops only shapes no ray can hit: readings with and
+    /// without it are equal to the bit, for narrow, wide and reflex fans.
+    #[test]
+    fn the_fan_filter_changes_no_reading() {
+        use crate::rng::{uniform, SimRng};
+        use rand::SeedableRng;
+        let mut rng = SimRng::seed_from_u64(9);
+        let (mut dropped, mut kept) = (0usize, 0usize);
+        for &(rays, fov) in &[
+            (15u32, 70.0f32),
+            (1, 0.0),
+            (7, 120.0),
+            (30, 180.0),
+            (4, 20.0),
+        ] {
+            let s = RaySensor::new(&SensorConfig {
+                rays,
+                half_fov_deg: fov,
+                ..SensorConfig::default()
+            });
+            for _ in 0..3000 {
+                let shapes: Vec<PreparedShape> = (0..12)
+                    .map(|_| {
+                        let center = Vec2::new(
+                            uniform(&mut rng, -15.0, 15.0),
+                            uniform(&mut rng, -15.0, 15.0),
+                        );
+                        if uniform(&mut rng, 0.0, 1.0) < 0.5 {
+                            Shape::Circle {
+                                center,
+                                radius: uniform(&mut rng, 0.2, 2.0),
+                            }
+                        } else {
+                            Shape::Segment {
+                                a: center,
+                                b: center
+                                    + Vec2::new(
+                                        uniform(&mut rng, -6.0, 6.0),
+                                        uniform(&mut rng, -6.0, 6.0),
+                                    ),
+                            }
+                        }
+                        .prepare()
+                    })
+                    .collect();
+                let pos = Vec2::new(uniform(&mut rng, -5.0, 5.0), uniform(&mut rng, -5.0, 5.0));
+                let heading = uniform(&mut rng, -3.2, 3.2);
+                let target = Vec2::new(
+                    uniform(&mut rng, -15.0, 15.0),
+                    uniform(&mut rng, -15.0, 15.0),
+                );
+                let blank = RayHit {
+                    kind: HitKind::Void,
+                    distance: 0.0,
+                };
+                let (mut a, mut b) = (vec![blank; rays as usize], vec![blank; rays as usize]);
+                s.sense(pos, heading, 20.0, &shapes, target, 0.5, &mut a);
+                let mut some = shapes.clone();
+                s.retain_in_fan(pos, heading, &mut some);
+                dropped += shapes.len() - some.len();
+                kept += some.len();
+                s.sense(pos, heading, 20.0, &some, target, 0.5, &mut b);
+                for (x, y) in a.iter().zip(&b) {
+                    assert_eq!(x.kind, y.kind);
+                    assert_eq!(x.distance.to_bits(), y.distance.to_bits());
+                }
+            }
+        }
+        assert!(
+            dropped > 10_000 && kept > 10_000,
+            "{dropped} dropped, {kept} kept"
+        );
     }
 
     #[test]

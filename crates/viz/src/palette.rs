@@ -6,6 +6,8 @@ use plotters::style::RGBColor;
 pub const BACKGROUND: RGBColor = RGBColor(255, 255, 255);
 /// Border walls.
 pub const WALL: RGBColor = RGBColor(0, 0, 0);
+/// Outside a scene's arena (unreachable ground).
+pub const OUTSIDE: RGBColor = RGBColor(225, 225, 225);
 /// Box obstacles: pillars and buildings.
 pub const OBSTACLE: RGBColor = RGBColor(85, 85, 85);
 /// Circle obstacles: trees.

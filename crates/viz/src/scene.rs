@@ -192,6 +192,21 @@ pub(crate) fn draw_scene_panel(
     let ppm = map.pixels_per_metre();
     let stroke = st.stroke;
 
+    // Outside a scene's non-square arena: shaded, the arena itself left white.
+    if !scene.arena.is_empty() {
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(-hs, -hs), (hs, hs)],
+            palette::OUTSIDE.filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            scene
+                .arena
+                .iter()
+                .map(|p| (p.x as f64, p.y as f64))
+                .collect::<Vec<_>>(),
+            WHITE.filled(),
+        )))?;
+    }
     // A scene's polygons filled, obstacles, segments (polygon edges, arena walls) as
     // lines, then the border walls on top.
     for ring in &scene.polygons {

@@ -1,0 +1,353 @@
+//! Building footprints from GeoJSON (RFC 7946, WGS84 longitude/latitude) into a reppo
+//! [`Scene`] in local metres.
+//!
+//! Every `Polygon` and `MultiPolygon` (outer ring and holes) of the input becomes a
+//! polygon obstacle; other geometries are counted and skipped. The arena is a rectangle
+//! centred on the origin that holds every footprint with `arena_margin` metres to spare.
+//!
+//! **Projection.** A local tangent-plane approximation on the WGS84 ellipsoid about the
+//! origin `(lat0, lon0)`:
+//!
+//! ```text
+//! x = N(lat0) cos(lat0) (lon - lon0)      (east, metres; angles in radians)
+//! y = M(lat0) (lat - lat0)                (north)
+//! ```
+//!
+//! with `M` and `N` the meridian and prime-vertical radii of curvature at `lat0`. Its
+//! error grows with the square of the distance from the origin (about `d^2 tan(lat0) /
+//! (2 R)`: 1 mm at 100 m, 0.1 m at 1 km at mid latitudes). [`import_geojson`] measures it
+//! for every vertex against the exact geodesic (Karney's algorithm, `geographiclib-rs`):
+//! the distance and azimuth from the origin give each vertex's true position in the
+//! azimuthal-equidistant frame, and the largest gap is reported.
+
+use geographiclib_rs::{Geodesic, InverseGeodesic};
+use geojson::{GeoJson, Geometry, GeometryValue};
+use reppo_sim::scene::{Obstacle, Scene, SceneArena};
+
+/// WGS84 semi-major axis, metres.
+const WGS84_A: f64 = 6_378_137.0;
+/// WGS84 flattening.
+const WGS84_F: f64 = 1.0 / 298.257_223_563;
+
+/// How to import.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportOptions {
+    /// The local origin `(lat, lon)` in degrees; the centre of the footprints' bounding
+    /// box when `None`.
+    pub origin: Option<(f64, f64)>,
+    /// Free room between the footprints' bounding box and the arena walls, metres.
+    pub arena_margin: f64,
+    /// The scene's name.
+    pub name: String,
+    /// Vertices are rounded to this many metres (0 for none).
+    pub round_to: f64,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        Self {
+            origin: None,
+            arena_margin: 10.0,
+            name: String::new(),
+            round_to: 0.001,
+        }
+    }
+}
+
+/// What an import produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Imported {
+    /// The scene (checked).
+    pub scene: Scene,
+    /// The origin used, `(lat, lon)` degrees.
+    pub origin: (f64, f64),
+    /// Footprints imported (a MultiPolygon counts its parts).
+    pub polygons: usize,
+    /// Holes kept.
+    pub holes: usize,
+    /// Features or geometries that are not polygons, skipped.
+    pub skipped: usize,
+    /// Largest distance between a vertex's projected position and its true position
+    /// (geodesic distance and azimuth from the origin), metres.
+    pub max_projection_error: f64,
+    /// Largest distance of a vertex from the origin, metres.
+    pub extent: f64,
+}
+
+/// Why an import failed; each names the feature.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    /// The text is not GeoJSON.
+    #[error("not valid GeoJSON: {0}")]
+    Parse(String),
+    /// There is nothing to import.
+    #[error("the GeoJSON holds no Polygon or MultiPolygon ({skipped} other geometries skipped)")]
+    NoPolygons {
+        /// Geometries skipped.
+        skipped: usize,
+    },
+    /// A coordinate is not a longitude/latitude pair in range.
+    #[error("feature {feature}: position {position:?} is not [longitude, latitude] in degrees (longitude in [-180, 180], latitude in [-90, 90])")]
+    BadPosition {
+        /// The feature's index (and name when it has one).
+        feature: String,
+        /// The position.
+        position: Vec<f64>,
+    },
+    /// A ring is not a simple polygon, or the scene is refused.
+    #[error("feature {feature}: {source}")]
+    Scene {
+        /// The feature's index (and name).
+        feature: String,
+        /// Why.
+        #[source]
+        source: reppo_sim::ConfigError,
+    },
+    /// The origin is not a latitude/longitude pair in range.
+    #[error("origin {0}, {1} is not a latitude in [-90, 90] and a longitude in [-180, 180]")]
+    BadOrigin(f64, f64),
+}
+
+/// The local projection about an origin (see the crate docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalProjection {
+    lat0: f64,
+    lon0: f64,
+    east_per_rad: f64,
+    north_per_rad: f64,
+}
+
+impl LocalProjection {
+    /// The projection about `(lat0, lon0)` in degrees.
+    pub fn new(lat0: f64, lon0: f64) -> Self {
+        let e2 = WGS84_F * (2.0 - WGS84_F);
+        let phi = lat0.to_radians();
+        let w = (1.0 - e2 * phi.sin().powi(2)).sqrt();
+        let n = WGS84_A / w;
+        let m = WGS84_A * (1.0 - e2) / (w * w * w);
+        Self {
+            lat0,
+            lon0,
+            east_per_rad: n * phi.cos(),
+            north_per_rad: m,
+        }
+    }
+
+    /// `(x, y)` metres east and north of the origin of `(lat, lon)` degrees.
+    pub fn project(&self, lat: f64, lon: f64) -> (f64, f64) {
+        let mut dlon = lon - self.lon0;
+        if dlon > 180.0 {
+            dlon -= 360.0;
+        } else if dlon < -180.0 {
+            dlon += 360.0;
+        }
+        (
+            self.east_per_rad * dlon.to_radians(),
+            self.north_per_rad * (lat - self.lat0).to_radians(),
+        )
+    }
+
+    /// The true position of `(lat, lon)` in the origin's azimuthal-equidistant frame
+    /// (geodesic distance along the geodesic azimuth), metres.
+    pub fn geodesic(&self, lat: f64, lon: f64) -> (f64, f64) {
+        let (s12, azi1, _azi2, _a12): (f64, f64, f64, f64) =
+            Geodesic::wgs84().inverse(self.lat0, self.lon0, lat, lon);
+        let a = azi1.to_radians();
+        (s12 * a.sin(), s12 * a.cos())
+    }
+}
+
+/// One polygon: outer ring and holes, each a list of `(lat, lon)`.
+type LatLonPolygon = Vec<Vec<(f64, f64)>>;
+
+fn label(index: usize, name: Option<&str>) -> String {
+    match name {
+        Some(n) => format!("{index} ({n})"),
+        None => index.to_string(),
+    }
+}
+
+/// Collects the polygons of `g` into `out` (tagged with `feature`), counting others.
+fn collect(
+    g: &Geometry,
+    feature: &str,
+    out: &mut Vec<(String, LatLonPolygon)>,
+    skipped: &mut usize,
+) -> Result<(), ImportError> {
+    let ring = |r: &Vec<geojson::Position>| -> Result<Vec<(f64, f64)>, ImportError> {
+        r.iter()
+            .map(|p| {
+                let s = p.as_slice();
+                let ok = s.len() >= 2
+                    && s[0].is_finite()
+                    && s[1].is_finite()
+                    && s[0].abs() <= 180.0
+                    && s[1].abs() <= 90.0;
+                if ok {
+                    Ok((s[1], s[0]))
+                } else {
+                    Err(ImportError::BadPosition {
+                        feature: feature.to_string(),
+                        position: s.to_vec(),
+                    })
+                }
+            })
+            .collect()
+    };
+    let polygon = |rings: &Vec<Vec<geojson::Position>>| -> Result<LatLonPolygon, ImportError> {
+        rings.iter().map(ring).collect()
+    };
+    match &g.value {
+        GeometryValue::Polygon { coordinates } => {
+            if !coordinates.is_empty() {
+                out.push((feature.to_string(), polygon(coordinates)?));
+            }
+        }
+        GeometryValue::MultiPolygon { coordinates } => {
+            for (k, p) in coordinates.iter().enumerate() {
+                if !p.is_empty() {
+                    out.push((format!("{feature} part {k}"), polygon(p)?));
+                }
+            }
+        }
+        GeometryValue::GeometryCollection { geometries } => {
+            for (k, g) in geometries.iter().enumerate() {
+                collect(g, &format!("{feature} geometry {k}"), out, skipped)?;
+            }
+        }
+        _ => *skipped += 1,
+    }
+    Ok(())
+}
+
+/// Imports the footprints of a GeoJSON text (a FeatureCollection, a Feature or a bare
+/// Geometry) as a checked scene; see the crate docs.
+pub fn import_geojson(text: &str, opts: &ImportOptions) -> Result<Imported, ImportError> {
+    let gj: GeoJson = text
+        .parse()
+        .map_err(|e: geojson::Error| ImportError::Parse(e.to_string()))?;
+    let mut polys = Vec::new();
+    let mut skipped = 0;
+    match &gj {
+        GeoJson::FeatureCollection(fc) => {
+            for (i, f) in fc.features.iter().enumerate() {
+                let name = f
+                    .properties
+                    .as_ref()
+                    .and_then(|p| p.get("name"))
+                    .and_then(|v| v.as_str());
+                match &f.geometry {
+                    Some(g) => collect(g, &label(i, name), &mut polys, &mut skipped)?,
+                    None => skipped += 1,
+                }
+            }
+        }
+        GeoJson::Feature(f) => match &f.geometry {
+            Some(g) => collect(g, "0", &mut polys, &mut skipped)?,
+            None => skipped += 1,
+        },
+        GeoJson::Geometry(g) => collect(g, "0", &mut polys, &mut skipped)?,
+    }
+    if polys.is_empty() {
+        return Err(ImportError::NoPolygons { skipped });
+    }
+    let origin = match opts.origin {
+        Some((lat, lon)) => {
+            if !(lat.is_finite() && lon.is_finite() && lat.abs() <= 90.0 && lon.abs() <= 180.0) {
+                return Err(ImportError::BadOrigin(lat, lon));
+            }
+            (lat, lon)
+        }
+        None => {
+            let all = polys.iter().flat_map(|(_, p)| p.iter().flatten());
+            let (mut lo, mut hi) = ((f64::MAX, f64::MAX), (f64::MIN, f64::MIN));
+            for &(lat, lon) in all {
+                lo = (lo.0.min(lat), lo.1.min(lon));
+                hi = (hi.0.max(lat), hi.1.max(lon));
+            }
+            (0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1))
+        }
+    };
+    let proj = LocalProjection::new(origin.0, origin.1);
+    let round = |v: f64| {
+        if opts.round_to > 0.0 {
+            (v / opts.round_to).round() * opts.round_to
+        } else {
+            v
+        }
+    };
+    let (mut max_err, mut extent, mut holes) = (0.0f64, 0.0f64, 0usize);
+    let (mut half_x, mut half_y) = (0.0f64, 0.0f64);
+    let mut obstacles = Vec::with_capacity(polys.len());
+    for (feature, rings) in &polys {
+        let mut local: Vec<Vec<[f32; 2]>> = Vec::with_capacity(rings.len());
+        for ring in rings {
+            let mut pts = Vec::with_capacity(ring.len());
+            for &(lat, lon) in ring {
+                let (x, y) = proj.project(lat, lon);
+                let (gx, gy) = proj.geodesic(lat, lon);
+                max_err = max_err.max((x - gx).hypot(y - gy));
+                extent = extent.max(x.hypot(y));
+                half_x = half_x.max(x.abs());
+                half_y = half_y.max(y.abs());
+                pts.push([round(x) as f32, round(y) as f32]);
+            }
+            local.push(pts);
+        }
+        let mut rings = local.into_iter();
+        let points = rings.next().unwrap_or_default();
+        let inner: Vec<_> = rings.collect();
+        holes += inner.len();
+        let o = Obstacle::Polygon {
+            points,
+            holes: inner,
+        };
+        // Each footprint's rings on their own first, so an error names its feature.
+        if let Obstacle::Polygon { points, holes } = &o {
+            let named = |source| ImportError::Scene {
+                feature: feature.clone(),
+                source,
+            };
+            reppo_sim::scene::check_polygon("obstacle.points", points).map_err(named)?;
+            for (k, h) in holes.iter().enumerate() {
+                reppo_sim::scene::check_polygon(&format!("obstacle.holes[{k}]"), h)
+                    .map_err(named)?;
+            }
+        }
+        obstacles.push(o);
+    }
+    let m = opts.arena_margin.max(0.0);
+    let size = |h: f64| (round(2.0 * (h + m)).max(5.0)) as f32;
+    let scene = Scene {
+        name: opts.name.clone(),
+        arena: SceneArena {
+            size: Some([size(half_x), size(half_y)]),
+            polygon: None,
+        },
+        obstacles,
+        ..Scene::default()
+    };
+    scene.check().map_err(|source| {
+        // `scene.obstacles[i]...` is the i-th footprint.
+        let index = source
+            .field
+            .strip_prefix("scene.obstacles[")
+            .and_then(|r| r.split(']').next())
+            .and_then(|i| i.parse::<usize>().ok());
+        ImportError::Scene {
+            feature: index
+                .and_then(|i| polys.get(i))
+                .map_or_else(|| "(the whole scene)".into(), |(f, _)| f.clone()),
+            source,
+        }
+    })?;
+    Ok(Imported {
+        polygons: polys.len(),
+        holes,
+        skipped,
+        origin,
+        max_projection_error: max_err,
+        extent,
+        scene,
+    })
+}
