@@ -9,12 +9,15 @@
 
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use reppo_sim::{ConfigError, ScenarioKind, SimConfig};
 use serde_json::{Map, Value};
 
 /// The keyword of a dotted config field (`sensor.rays` -> `sensor_rays`).
 pub fn keyword_of(field: &str) -> String {
+    if field == "scene" || field.starts_with("scene.") {
+        return "scene".to_string();
+    }
     field.replacen('.', "_", 1)
 }
 
@@ -61,6 +64,13 @@ pub(crate) fn to_json(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
             m.insert(k, to_json(&sub, &x)?);
         }
         return Ok(Value::Object(m));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let mut out = Vec::new();
+        for (i, x) in v.try_iter()?.enumerate() {
+            out.push(to_json(&format!("{name}[{i}]"), &x?)?);
+        }
+        return Ok(Value::Array(out));
     }
     // Python ints and NumPy integers (anything with __index__), then floats.
     if v.is_instance_of::<PyInt>() || v.hasattr("__index__")? {
@@ -123,10 +133,45 @@ fn check_type(cfg: &Value, keyword: &str, field: &str) -> PyResult<()> {
         })
 }
 
+/// The scene of keyword `scene`: a path to a scene file (str or `os.PathLike`) or the
+/// scene itself as a dict (the file's schema, `docs/SCENES.md`).
+fn scene_of(v: &Bound<'_, PyAny>) -> PyResult<reppo_sim::Scene> {
+    if let Ok(d) = v.cast::<PyDict>() {
+        let json = to_json("scene", d.as_any())?;
+        let scene: reppo_sim::Scene = serde_json::from_value(json)
+            .map_err(|e| PyValueError::new_err(format!("invalid scene (keyword `scene`): {e}")))?;
+        if scene.file.is_some() {
+            return Err(PyValueError::new_err(
+                "invalid scene (keyword `scene`): give a path as scene=\"file.toml\", not a dict with `file`",
+            ));
+        }
+        scene.check().map_err(|e| config_error(&e))?;
+        return Ok(scene);
+    }
+    let path: std::path::PathBuf = v.extract().map_err(|_| {
+        PyTypeError::new_err("keyword `scene` takes a scene file path or a dict")
+    })?;
+    reppo_sim::Scene::load(&path).map_err(|e| config_error(&e))
+}
+
 /// The validated [`SimConfig`] of `scenario` with `overrides` (the keyword arguments
-/// that are config fields) applied.
+/// that are config fields, and `scene` for scenario `scene`) applied.
 pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SimConfig> {
     let kind = scenario(scenario_name)?;
+    let scene = match overrides.map(|kw| kw.get_item("scene")).transpose()?.flatten() {
+        Some(v) if kind == ScenarioKind::Scene => Some(scene_of(&v)?),
+        Some(_) => {
+            return Err(PyTypeError::new_err(format!(
+                "keyword `scene` applies to scenario `scene` (env id reppo/UAV-Scene-v0), not `{scenario_name}`"
+            )))
+        }
+        None if kind == ScenarioKind::Scene => {
+            return Err(PyTypeError::new_err(
+                "scenario `scene` needs scene=\"file.toml\" or scene={...} (the scene as a dict, docs/SCENES.md)",
+            ))
+        }
+        None => None,
+    };
     let mut cfg = serde_json::to_value(SimConfig::for_scenario(kind))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     // Which keyword set each field: a field given twice (`sensor={"rays": ..}` and
@@ -145,6 +190,9 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
             let name: String = k
                 .extract()
                 .map_err(|_| PyTypeError::new_err("keyword names must be str"))?;
+            if name == "scene" {
+                continue;
+            }
             let value = to_json(&name, &v)?;
             let root = cfg.as_object_mut().expect("config is an object");
             if name == "scenario" {
@@ -200,8 +248,9 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
             }
         }
     }
-    let cfg: SimConfig =
+    let mut cfg: SimConfig =
         serde_json::from_value(cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    cfg.scene = scene;
     cfg.validate().map_err(|e| config_error(&e))?;
     Ok(cfg)
 }

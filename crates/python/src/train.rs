@@ -44,7 +44,7 @@ fn run_error(e: RunError) -> PyErr {
 /// F --scenario .. --steps ..` resolves them. Returns the run's full TOML and its
 /// default folder name. `config_label` names the config in errors (e.g. its file).
 #[pyfunction]
-#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`"))]
+#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`", scene=None, config_dir=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn resolve_train_config(
     config: Option<&Bound<'_, PyAny>>,
@@ -57,6 +57,8 @@ pub fn resolve_train_config(
     threads: Option<usize>,
     eval_episodes: Option<usize>,
     config_label: &str,
+    scene: Option<PathBuf>,
+    config_dir: Option<PathBuf>,
 ) -> PyResult<(String, String)> {
     let base = match config {
         None => None,
@@ -76,14 +78,19 @@ pub fn resolve_train_config(
                     "`config` takes a dict of the config's sections, TOML text or a path",
                 ));
             };
-            let cfg = toml::from_str::<TrainConfig>(&text).map_err(|e| {
+            let mut cfg = toml::from_str::<TrainConfig>(&text).map_err(|e| {
                 PyValueError::new_err(format!("in {config_label}: {}", e.to_string().trim()))
             })?;
+            // A relative `sim.scene.file` is read from the config file's folder.
+            cfg.sim
+                .resolve_scene_file(config_dir.as_deref())
+                .map_err(|e| train_error(&e, config_label))?;
             Some(cfg)
         }
     };
     let options = TrainOptions {
         scenario,
+        scene,
         method,
         rewards,
         steps,
@@ -302,9 +309,9 @@ impl Trainer {
 }
 
 /// Flies `episodes` held-out episodes with the checkpoint at `path` on its own world
-/// (or `scenario`); returns the `eval.json` report as JSON.
+/// (or `scenario`, or the scene file `scene`); returns the `eval.json` report as JSON.
 #[pyfunction]
-#[pyo3(signature = (path, episodes=100, seed=1, stochastic=false, scenario=None))]
+#[pyo3(signature = (path, episodes=100, seed=1, stochastic=false, scenario=None, scene=None))]
 pub fn evaluate_checkpoint(
     py: Python<'_>,
     path: PathBuf,
@@ -312,6 +319,7 @@ pub fn evaluate_checkpoint(
     seed: u64,
     stochastic: bool,
     scenario: Option<&str>,
+    scene: Option<PathBuf>,
 ) -> PyResult<String> {
     if !(1..=100_000).contains(&episodes) {
         return Err(PyValueError::new_err(format!(
@@ -323,6 +331,11 @@ pub fn evaluate_checkpoint(
     if let Some(s) = scenario {
         sim.scenario = crate::config::scenario(s)?;
     }
+    if let Some(file) = scene {
+        let scene = reppo_sim::Scene::load(&file).map_err(|e| crate::config::config_error(&e))?;
+        sim.set_scene(scene);
+    }
+    sim.validate().map_err(|e| crate::config::config_error(&e))?;
     let report = py.detach(|| {
         reppo_ppo::evaluate(
             &ck.model,

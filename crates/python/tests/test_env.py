@@ -1,5 +1,6 @@
 """The single env: Gymnasium's checker, spaces, seeding, info, rendering, NaN actions."""
 
+from pathlib import Path
 import warnings
 
 import gymnasium as gym
@@ -20,9 +21,13 @@ def test_check_env_passes(env_id):
     assert not [str(x.message) for x in w], [str(x.message) for x in w]
 
 
+EXAMPLES = Path(__file__).resolve().parents[3] / "examples" / "scenes"
+
+
 def test_make_ids_and_spaces():
     for env_id, scenario in reppo.ENV_IDS.items():
-        env = gym.make(env_id)
+        kw = {"scene": EXAMPLES / "maze.toml"} if scenario == "scene" else {}
+        env = gym.make(env_id, **kw)
         assert env.unwrapped.scenario == scenario
         assert env.observation_space.shape == (64,)
         assert env.observation_space.dtype == np.float32

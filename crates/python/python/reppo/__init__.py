@@ -1,7 +1,8 @@
 """reppo: the RE-PPO UAV navigation simulator for Python.
 
 * :class:`UavEnv`: one world as a ``gymnasium.Env``
-  (``gymnasium.make("reppo/UAV-B-v0")``; ids for A, B and City).
+  (``gymnasium.make("reppo/UAV-B-v0")``; ids for A, B and City, and
+  ``gymnasium.make("reppo/UAV-Scene-v0", scene="my-scene.toml")`` for your own world).
 * :class:`UavVectorEnv`: N worlds stepped natively in Rust, a
   ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("reppo/UAV-B-v0", num_envs=64)``).
 * :class:`Policy`: a ``reppo train`` checkpoint acting from Python (Rust inference);
@@ -40,7 +41,13 @@ from .vector import UavVectorEnv
 __version__ = _reppo.__version__
 
 #: Registered env ids and their scenarios.
-ENV_IDS = {"reppo/UAV-A-v0": "a", "reppo/UAV-B-v0": "b", "reppo/UAV-City-v0": "city"}
+ENV_IDS = {
+    "reppo/UAV-A-v0": "a",
+    "reppo/UAV-B-v0": "b",
+    "reppo/UAV-City-v0": "city",
+    # Your own world: gymnasium.make("reppo/UAV-Scene-v0", scene="my.toml" or a dict).
+    "reppo/UAV-Scene-v0": "scene",
+}
 
 
 def _register() -> None:

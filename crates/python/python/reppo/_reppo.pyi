@@ -115,11 +115,18 @@ def resolve_train_config(
     threads: Optional[int] = None,
     eval_episodes: Optional[int] = None,
     config_label: str = "`config`",
+    scene: Optional[str] = None,
+    config_dir: Optional[str] = None,
 ) -> tuple[str, str]: ...
 def train_config_json(config_toml: str) -> str: ...
 def run_summary(path: Union[str, PathLike[str]]) -> str: ...
 def evaluate_checkpoint(
-    path: Union[str, PathLike[str]], episodes: int = 100, seed: int = 1, stochastic: bool = False, scenario: Optional[str] = None
+    path: Union[str, PathLike[str]],
+    episodes: int = 100,
+    seed: int = 1,
+    stochastic: bool = False,
+    scenario: Optional[str] = None,
+    scene: Optional[str] = None,
 ) -> str: ...
 
 class Trainer:

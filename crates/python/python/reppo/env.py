@@ -7,6 +7,7 @@ NaN actions and the observation layout.
 from __future__ import annotations
 
 import json
+import os
 from typing import Any, Optional, SupportsFloat
 
 import gymnasium as gym
@@ -67,11 +68,24 @@ def _info(outcome: int, av: float, st: float, nav: float, episode_seed: int, ste
     }
 
 
+def _scenario(scenario: Optional[str], config: dict) -> str:
+    """The scenario: as given, else ``"scene"`` when a ``scene`` keyword is given, else
+    ``"b"``; a ``scene`` path-like is passed on as ``str``."""
+    if "scene" in config and isinstance(config["scene"], os.PathLike):
+        config["scene"] = os.fspath(config["scene"])
+    if scenario is None:
+        return "scene" if "scene" in config else "b"
+    return str(scenario)
+
+
 class UavEnv(gym.Env):
     """One UAV with 15 ray sensors looking for a target (paper: RE-PPO).
 
     Args:
-        scenario: ``"a"`` (empty arena), ``"b"`` (pillars) or ``"city"``.
+        scenario: ``"a"`` (empty arena), ``"b"`` (pillars, the default), ``"city"`` or
+            ``"scene"`` (the default when ``scene`` is given).
+        scene: for scenario ``"scene"``: a scene file path (TOML or JSON) or the scene
+            as a dict (the file's schema, ``docs/SCENES.md``).
         obs_mode: ``"relative"`` (DRPAR, the default and the paper's method) or
             ``"absolute"`` (eq. 6).
         nan_action: ``"zero"`` (default: a NaN action component counts as 0, as the
@@ -91,7 +105,7 @@ class UavEnv(gym.Env):
 
     def __init__(
         self,
-        scenario: str = "b",
+        scenario: Optional[str] = None,
         *,
         obs_mode: str = "relative",
         nan_action: str = "zero",
@@ -102,6 +116,7 @@ class UavEnv(gym.Env):
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        scenario = _scenario(scenario, config)
         self._core = _reppo.Env(str(scenario), config, obs_mode, nan_action, render_mode is not None)
         self.scenario = str(scenario).lower()
         self.obs_mode = obs_mode
@@ -146,7 +161,13 @@ class UavEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
             return None
-        title = f"Scenario {self.scenario.upper() if self.scenario != 'city' else 'City'}  step {self._core.steps}"
+        if self.scenario == "scene":
+            label = f"Scene {self.config.get('scene', {}).get('name', '')}".rstrip()
+        elif self.scenario == "city":
+            label = "Scenario City"
+        else:
+            label = f"Scenario {self.scenario.upper()}"
+        title = f"{label}  step {self._core.steps}"
         return self._core.render(self.render_width, self.render_height, title)
 
     # Read-only views of the world, for scripts and plots.

@@ -46,6 +46,7 @@ from .run import Run, _config_arg
 #: Keys of a trial's config other than ``config``.
 OPTION_KEYS = (
     "scenario",
+    "scene",
     "method",
     "rewards",
     "steps",
@@ -66,13 +67,17 @@ def resolve(config: dict) -> tuple[str, int]:
     if not isinstance(updates, int) or isinstance(updates, bool) or updates < 1:
         raise ValueError(f"invalid `updates_per_step` = {updates!r}: must be an int >= 1")
     options = {k: rest.pop(k) for k in OPTION_KEYS if k in rest}
-    train_config, label = _config_arg(rest.pop("config", None))
+    train_config, label, config_dir = _config_arg(rest.pop("config", None))
     if rest:
         raise TypeError(
             f"unknown key(s) in the trial config: {', '.join(sorted(rest))} "
             f"(keys: {', '.join(OPTION_KEYS)}, config, updates_per_step)"
         )
-    toml_text, _ = _reppo.resolve_train_config(train_config, config_label=label, **options)
+    if options.get("scene") is not None:
+        options["scene"] = os.fspath(options["scene"])
+    toml_text, _ = _reppo.resolve_train_config(
+        train_config, config_label=label, config_dir=config_dir, **options
+    )
     return toml_text, updates
 
 

@@ -23,14 +23,15 @@ Callback = Callable[[dict], Optional[bool]]
 _EVAL_KEYS = ("success_rate", "timeout_rate", "collision_rate", "spl", "mean_return")
 
 
-def _config_arg(config: Any) -> tuple[Any, str]:
-    """The ``config`` argument as what the native resolver takes, and its name for errors."""
+def _config_arg(config: Any) -> tuple[Any, str, Optional[str]]:
+    """The ``config`` argument as what the native resolver takes, its name for errors,
+    and the folder a relative ``sim.scene.file`` is read from (a file's own folder)."""
     if config is None or isinstance(config, Mapping):
-        return (dict(config) if config is not None else None), "`config`"
+        return (dict(config) if config is not None else None), "`config`", None
     if isinstance(config, (str, os.PathLike)):
         path = Path(config)
         try:
-            return path.read_text(encoding="utf-8"), str(path)
+            return path.read_text(encoding="utf-8"), str(path), os.fspath(path.parent)
         except OSError as e:
             raise FileNotFoundError(f"cannot read config file {path}: {e.strerror}") from None
     raise TypeError(
@@ -160,15 +161,22 @@ class Run:
         seed: Optional[int] = None,
         stochastic: bool = False,
         scenario: Optional[str] = None,
+        scene: Optional[PathLike] = None,
     ) -> dict:
         """Flies ``episodes`` held-out episodes with the latest model (mean actions unless
-        ``stochastic``) on the run's world or ``scenario``; ``seed`` defaults to the
-        run's ``eval_seed``. Returns the ``eval.json`` dict (nothing is written)."""
+        ``stochastic``) on the run's world, on ``scenario``, or zero-shot in the scene
+        file ``scene``; ``seed`` defaults to the run's ``eval_seed``. Returns the
+        ``eval.json`` dict (nothing is written)."""
         if seed is None:
             seed = int(self.config["eval_seed"])
         return json.loads(
             _reppo.evaluate_checkpoint(
-                os.fspath(self.checkpoint), episodes, seed, stochastic, scenario
+                os.fspath(self.checkpoint),
+                episodes,
+                seed,
+                stochastic,
+                scenario,
+                os.fspath(scene) if scene is not None else None,
             )
         )
 
@@ -217,6 +225,7 @@ def train(
     out: Optional[PathLike] = None,
     config: Union[None, Mapping[str, Any], PathLike] = None,
     *,
+    scene: Optional[PathLike] = None,
     eval_seed: Optional[int] = None,
     eval_episodes: Optional[int] = None,
     callback: Optional[Callback] = None,
@@ -227,7 +236,8 @@ def train(
     ``config`` is a dict of the TOML config's sections (``{"ppo": {"learning_rate":
     3e-4}, "sim": {"sensor": {"rays": 9}}}``) or a TOML file's path; the other
     arguments are ``reppo train``'s flags and override it (``scenario`` without a
-    config also sets the paper's budget). An unknown key or a value out of range raises
+    config also sets the paper's budget; ``scene`` is a scene file, ``--scene``). An
+    unknown key or a value out of range raises
     naming it. The run folder is ``out`` (default ``runs/<method>-<scenario>-<rewards>-
     s<seed>``, refused if it holds anything).
 
@@ -237,10 +247,12 @@ def train(
     :meth:`Run.resume`). Ctrl-C stops after the current update with a checkpoint and
     re-raises KeyboardInterrupt. ``progress`` shows a bar (tqdm where installed).
     """
-    cfg, label = _config_arg(config)
+    cfg, label, config_dir = _config_arg(config)
     toml_text, name = _reppo.resolve_train_config(
         cfg,
         scenario=scenario,
+        scene=os.fspath(scene) if scene is not None else None,
+        config_dir=config_dir,
         method=method,
         rewards=rewards,
         steps=steps,

@@ -16,7 +16,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _reppo
-from .env import RESET_OPTIONS, _check_seed, action_space, observation_space
+from .env import RESET_OPTIONS, _check_seed, _scenario, action_space, observation_space
 
 _MODES = {
     "next_step": AutoresetMode.NEXT_STEP,
@@ -65,7 +65,7 @@ class UavVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int,
-        scenario: str = "b",
+        scenario: Optional[str] = None,
         *,
         obs_mode: str = "relative",
         nan_action: str = "zero",
@@ -79,6 +79,7 @@ class UavVectorEnv(VectorEnv):
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        scenario = _scenario(scenario, config)
         mode = _autoreset_mode(autoreset_mode)
         self._same_step = mode == AutoresetMode.SAME_STEP
         c = _reppo.VecCore(
