@@ -27,9 +27,9 @@ pub struct RunInfo {
     pub wall_seconds: f64,
 }
 
-const RATES: [Outcome; 3] = [Outcome::Success, Outcome::Timeout, Outcome::Collision];
+pub(crate) const RATES: [Outcome; 3] = [Outcome::Success, Outcome::Timeout, Outcome::Collision];
 
-fn load_eval(path: &Path) -> Result<EvalReport, LabError> {
+pub(crate) fn load_eval(path: &Path) -> Result<EvalReport, LabError> {
     let bytes = std::fs::read(path).map_err(LabError::io("cannot read", path))?;
     serde_json::from_slice(&bytes).map_err(|source| LabError::BadResult {
         path: path.to_path_buf(),
@@ -38,7 +38,7 @@ fn load_eval(path: &Path) -> Result<EvalReport, LabError> {
 }
 
 /// Per-seed indicator vectors of one outcome over the evaluations `reports`.
-fn indicators(reports: &[EvalReport], o: Outcome) -> Vec<Vec<f64>> {
+pub(crate) fn indicators(reports: &[EvalReport], o: Outcome) -> Vec<Vec<f64>> {
     reports
         .iter()
         .map(|r| {
@@ -50,7 +50,7 @@ fn indicators(reports: &[EvalReport], o: Outcome) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn pct(e: &Estimate) -> String {
+pub(crate) fn pct(e: &Estimate) -> String {
     if e.mean.is_nan() {
         return "n/a".into();
     }
@@ -62,7 +62,7 @@ fn pct(e: &Estimate) -> String {
     )
 }
 
-fn est_json(e: &Estimate) -> Value {
+pub(crate) fn est_json(e: &Estimate) -> Value {
     json!({"mean": e.mean, "lo": e.lo, "hi": e.hi, "seeds": e.seeds})
 }
 
@@ -217,6 +217,8 @@ pub fn write_report(
     info: &RunInfo,
 ) -> Result<(), LabError> {
     let ctx = Ctx { root, cfg, runs };
+    // Evaluations the report reads that are not training runs of their own.
+    crate::zero_shot::run_evals(cfg, root, runs)?;
     let mut md = Vec::new();
     let mut results = json!({"info": info, "config": cfg});
     results["info"]["compute_seconds"] = json!(runs
@@ -373,6 +375,11 @@ pub fn write_report(
             md.push("The paper shows two City episodes (Figure 12) and gives no rates.".into());
         }
         md.push(String::new());
+    }
+
+    if let Some((lines, part)) = crate::zero_shot::section(cfg, root, runs)? {
+        md.extend(lines);
+        results["zero_shot_scenes"] = part;
     }
 
     // Figures.
