@@ -69,6 +69,8 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     run_all(&cfg, &runs, &a.out, |line| eprintln!("{line}"))?;
     eprintln!("evaluating the oracle and reactive baselines");
     reppo_lab::grid::run_baselines(&cfg, &a.out)?;
+    eprintln!("flying the Scenario-B models zero-shot in the example scenes");
+    reppo_lab::zero_shot::run_evals(&cfg, &a.out, &runs)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let info = RunInfo {
         command,

@@ -232,11 +232,15 @@ pub fn write_report(
         .iter()
         .filter_map(|r| crate::grid::run_seconds(&run_dir(root, r)))
         .sum();
+    let (wall_total, invocations) = crate::study_report::add_wall_time(root, info.wall_seconds)?;
     md.push(format!(
-        "- Machine: {} CPU cores; compute time of the runs {} (summed over runs, as measured when each ran; they run {} at a time); wall time of this invocation {}",
+        "- Machine: {} CPU cores; compute time of the runs {} (summed over runs, as measured when each ran; they run {} at a time); wall time {} summed over the {} invocations that wrote this report (`{}`; this one {})",
         info.cores,
         crate::grid::fmt_duration(compute),
         cfg.jobs.max(1),
+        crate::grid::fmt_duration(wall_total),
+        invocations,
+        crate::study_report::WALL_FILE,
         crate::grid::fmt_duration(info.wall_seconds)
     ));
     md.push(format!(

@@ -89,7 +89,7 @@ pub const WALL_FILE: &str = "wall.json";
 
 /// Adds `seconds` to the folder's wall-time record; returns the total and the number of
 /// invocations (a rerun that only rewrites the report adds its few seconds and counts).
-fn add_wall_time(root: &Path, seconds: f64) -> Result<(f64, u64), LabError> {
+pub(crate) fn add_wall_time(root: &Path, seconds: f64) -> Result<(f64, u64), LabError> {
     let path = root.join(WALL_FILE);
     let (before, k) = match std::fs::read_to_string(&path) {
         Ok(text) => {
