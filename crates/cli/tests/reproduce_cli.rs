@@ -96,10 +96,35 @@ fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
     // 48 runs = (4 methods + 3 reward sets + attention + ASNP) x 2 scenarios x 2 seeds
     // + (4 methods + attention + ASNP) x 2 City seeds.
     assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 48);
+    // Pilots x worlds x seeds, and pilots x example scenes x seeds.
     assert_eq!(
         std::fs::read_dir(out.join("baselines")).unwrap().count(),
-        2 * 3 * 2
+        2 * 3 * 2 + 2 * 3 * 2
     );
+    // The B models flown zero-shot in every example scene, beside the pilots.
+    for scene in ["maze", "forest", "footprints"] {
+        for k in [
+            "re-ppo",
+            "omi-ppo",
+            "drpar-ppo",
+            "ppo",
+            "astar-oracle",
+            "reactive",
+        ] {
+            let sr = &v["zero_shot_scenes"][scene][k]["success_rate"];
+            assert!(
+                sr["mean"]
+                    .as_f64()
+                    .is_some_and(|m| (0.0..=1.0).contains(&m)),
+                "{scene} {k}: {sr}"
+            );
+        }
+        assert!(out
+            .join("runs/re-ppo-b-ASN-s1")
+            .join(format!("eval_scene_{scene}.json"))
+            .exists());
+    }
+    assert!(report.contains("## Zero-shot in user scenes"));
     let o = run();
     assert!(o.status.success());
     assert!(

@@ -24,7 +24,10 @@ use std::path::Path;
 /// The committed example scenes, by name.
 pub const EXAMPLE_SCENES: [(&str, &str); 3] = [
     ("maze", include_str!("../../../examples/scenes/maze.toml")),
-    ("forest", include_str!("../../../examples/scenes/forest.toml")),
+    (
+        "forest",
+        include_str!("../../../examples/scenes/forest.toml"),
+    ),
     (
         "footprints",
         include_str!("../../../examples/scenes/footprints.toml"),
@@ -147,7 +150,12 @@ pub fn section(
                 .map(|r| run_dir(root, r).join(scene_eval_file(name)))
                 .filter(|p| p.exists())
                 .collect();
-            per_scene.push(files.iter().map(|p| load_eval(p)).collect::<Result<Vec<_>, _>>()?);
+            per_scene.push(
+                files
+                    .iter()
+                    .map(|p| load_eval(p))
+                    .collect::<Result<Vec<_>, _>>()?,
+            );
         }
         rows.push((m.label().to_string(), m.name().to_string(), per_scene));
     }
@@ -158,7 +166,12 @@ pub fn section(
                 .map(|s| root.join("baselines").join(baseline_file(pilot, name, s)))
                 .filter(|p| p.exists())
                 .collect();
-            per_scene.push(files.iter().map(|p| load_eval(p)).collect::<Result<Vec<_>, _>>()?);
+            per_scene.push(
+                files
+                    .iter()
+                    .map(|p| load_eval(p))
+                    .collect::<Result<Vec<_>, _>>()?,
+            );
         }
         rows.push((format!("`{pilot}`"), pilot.to_string(), per_scene));
     }

@@ -148,9 +148,9 @@ fn scene_of(v: &Bound<'_, PyAny>) -> PyResult<reppo_sim::Scene> {
         scene.check().map_err(|e| config_error(&e))?;
         return Ok(scene);
     }
-    let path: std::path::PathBuf = v.extract().map_err(|_| {
-        PyTypeError::new_err("keyword `scene` takes a scene file path or a dict")
-    })?;
+    let path: std::path::PathBuf = v
+        .extract()
+        .map_err(|_| PyTypeError::new_err("keyword `scene` takes a scene file path or a dict"))?;
     reppo_sim::Scene::load(&path).map_err(|e| config_error(&e))
 }
 
