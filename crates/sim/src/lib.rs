@@ -18,6 +18,7 @@ pub mod config;
 pub mod env;
 pub mod episode;
 pub mod geometry;
+pub mod geometry3;
 pub mod layout;
 pub mod planner;
 pub mod rng;

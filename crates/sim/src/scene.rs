@@ -413,7 +413,8 @@ impl Scene {
             }
         }
         let sp = &self.spawn;
-        if !sp.pairs.is_empty() && !(sp.start_regions.is_empty() && sp.target_regions.is_empty()) {
+        let has_regions = !(sp.start_regions.is_empty() && sp.target_regions.is_empty());
+        if !sp.pairs.is_empty() && has_regions {
             return Err(err(
                 "spawn.pairs".into(),
                 format!("{} pairs", sp.pairs.len()),
@@ -461,7 +462,8 @@ impl Scene {
         for (i, p) in sp.pairs.iter().enumerate() {
             for (what, q) in [("start", p.start), ("target", p.target)] {
                 let q = v(q);
-                if !(q.x.is_finite() && q.y.is_finite()) || !point_in_polygon(q, &arena) {
+                let inside = q.x.is_finite() && q.y.is_finite() && point_in_polygon(q, &arena);
+                if !inside {
                     return Err(err(
                         format!("spawn.pairs[{i}].{what}"),
                         fmt_point(q),
