@@ -256,7 +256,15 @@ pub struct EvalArgs {
 }
 
 /// A hand-written pilot by name, or an error listing them.
-fn pilot(name: &str) -> Result<Box<dyn reppo_ppo::Pilot>> {
+/// A hand-written pilot by name for `sim`, or an error listing them (the pilots fly the
+/// plane only).
+fn pilot(name: &str, sim: &SimConfig) -> Result<Box<dyn reppo_ppo::Pilot>> {
+    if sim.scenario.is_space() {
+        bail!(
+            "--policy {name} flies the plane only: {} is a space world, which has no 3D planner or reactive rule yet",
+            sim.scenario
+        );
+    }
     reppo_pilots::pilot_by_name(name).ok_or_else(|| {
         anyhow::anyhow!(
             "unknown --policy `{name}`: expected one of {}",
@@ -330,7 +338,6 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             (r, out)
         }
         (None, Some(name)) => {
-            let mut p = pilot(name)?;
             if a.stochastic {
                 bail!("--stochastic applies to trained policies; {name} is deterministic");
             }
@@ -339,6 +346,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
                 a.scenario.as_deref(),
                 a.scene.as_deref(),
             )?;
+            let mut p = pilot(name, &sim)?;
             let out = a.out.clone().unwrap_or_else(|| {
                 PathBuf::from(format!(
                     "eval-{name}-{}-s{}.json",
@@ -413,9 +421,9 @@ pub fn fly_traces(a: &FlyArgs, episodes: usize) -> Result<Vec<reppo_sim::Trace>>
             reppo_ppo::eval::fly(&mut p, &sim, a.seed, episodes)
         }
         (None, Some(name)) => {
-            let mut p = pilot(name)?;
             let sim =
                 crate::util::load_sim_config(None, a.scenario.as_deref(), a.scene.as_deref())?;
+            let mut p = pilot(name, &sim)?;
             reppo_ppo::eval::fly(p.as_mut(), &sim, a.seed, episodes)
         }
         (None, None) => bail!("give --run DIR or --policy NAME"),

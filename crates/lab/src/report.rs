@@ -190,6 +190,8 @@ fn scenario_index(s: ScenarioKind) -> u64 {
         ScenarioKind::B => 1,
         ScenarioKind::City => 2,
         ScenarioKind::Scene => 3,
+        ScenarioKind::B3d => 4,
+        ScenarioKind::City3d => 5,
     }
 }
 
@@ -361,7 +363,7 @@ pub fn write_report(
         results[match scenario {
             ScenarioKind::A => "table6",
             ScenarioKind::B => "table7",
-            ScenarioKind::City | ScenarioKind::Scene => "city",
+            _ => "city",
         }] = table;
         md.push(String::new());
         md.push(
@@ -456,6 +458,8 @@ fn scenario_name(s: ScenarioKind) -> &'static str {
         ScenarioKind::B => "Scenario B",
         ScenarioKind::City => "the City",
         ScenarioKind::Scene => "a scene",
+        ScenarioKind::B3d => "Scenario B in 3D",
+        ScenarioKind::City3d => "the City in 3D",
     }
 }
 

@@ -250,7 +250,11 @@ impl Default for PpoConfig {
 pub fn paper_budget(scenario: ScenarioKind) -> u64 {
     match scenario {
         ScenarioKind::A => 200_000,
-        ScenarioKind::B | ScenarioKind::City | ScenarioKind::Scene => 300_000,
+        ScenarioKind::B
+        | ScenarioKind::City
+        | ScenarioKind::Scene
+        | ScenarioKind::B3d
+        | ScenarioKind::City3d => 300_000,
     }
 }
 

@@ -265,9 +265,13 @@ pub fn evaluate_pilot(
 }
 
 /// `L*` of the episode `env` is at the start of: the shortest path of the UAV's disc from
-/// its start to the arrival disc.
+/// its start to the arrival disc (`None` in a space world, which has no planner yet).
 pub fn shortest_of(env: &UavEnv) -> Option<f32> {
     let cfg = env.config();
+    if cfg.scenario.is_space() {
+        // The planner is planar; a space world has no L* yet (SPL is not computed).
+        return None;
+    }
     let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
     reppo_sim::planner::shortest_path(
         env.layout(),

@@ -34,8 +34,15 @@ impl Pilot {
 
     /// The action `(a0, a1)` for the env's current state (the pilot plans again when a
     /// new episode has started).
-    fn act(&mut self, env: PyRef<'_, Env>) -> (f32, f32) {
+    fn act(&mut self, env: PyRef<'_, Env>) -> PyResult<(f32, f32)> {
         let world = env.core.env();
+        if world.scenario().is_space() {
+            return Err(PyValueError::new_err(format!(
+                "the pilot `{}` flies the plane only: a space world ({}) has no 3D planner or reactive rule yet",
+                self.name,
+                world.scenario()
+            )));
+        }
         if world.steps() == 0 || self.episode != Some(world.episode_seed()) {
             self.pilot.begin(&[world]);
             self.episode = Some(world.episode_seed());
@@ -45,7 +52,7 @@ impl Pilot {
         world.observe(spec.obs_mode, &mut obs);
         let mut a = vec![0.0f32; spec.action_dim];
         self.pilot.act(&[0], &[world], &obs, &mut a);
-        (a[0], a[1])
+        Ok((a[0], a[1]))
     }
 
     /// The pilot's name.

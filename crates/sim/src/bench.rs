@@ -111,8 +111,10 @@ pub fn sensor_load(cfg: &SimConfig, steps: usize, seed: u64) -> SensorLoad {
     let mut rng = SimRng::seed_from_u64(seed ^ 0x5e75);
     let mut env = UavEnv::new(cfg, seeds.random());
     let mut total = 0usize;
+    let spec = cfg.spec(crate::ObsMode::Absolute);
+    let mut a = vec![0.0f32; spec.action_dim];
     for _ in 0..steps {
-        let a = [uniform(&mut rng, -1.0, 1.0), uniform(&mut rng, -1.0, 1.0)];
+        a.iter_mut().for_each(|x| *x = uniform(&mut rng, -1.0, 1.0));
         if env.step(&a).outcome != Outcome::Running {
             env.reset(seeds.random());
         }
@@ -120,9 +122,9 @@ pub fn sensor_load(cfg: &SimConfig, steps: usize, seed: u64) -> SensorLoad {
     }
     let shapes = total as f64 / steps.max(1) as f64;
     SensorLoad {
-        rays: cfg.sensor.rays as usize,
+        rays: spec.rays,
         shapes_in_reach: shapes,
-        ray_shape_tests: shapes * cfg.sensor.rays as f64,
+        ray_shape_tests: shapes * spec.rays as f64,
     }
 }
 

@@ -19,6 +19,11 @@ pub enum ScenarioKind {
     City,
     /// A user's world from a scene file (`[scene]`, `docs/SCENES.md`).
     Scene,
+    /// Scenario B in space: pillars of random heights under a ceiling, free altitude
+    /// (`[space]`, the paper's first future work).
+    B3d,
+    /// The City in space: buildings of random heights, trees as trunk and canopy.
+    City3d,
 }
 
 impl ScenarioKind {
@@ -29,10 +34,12 @@ impl ScenarioKind {
             "b" => Ok(Self::B),
             "city" => Ok(Self::City),
             "scene" => Ok(Self::Scene),
+            "b3d" => Ok(Self::B3d),
+            "city3d" => Ok(Self::City3d),
             _ => Err(ConfigError::new(
                 "scenario",
                 s,
-                "expected one of a, b, city, scene",
+                "expected one of a, b, city, scene, b3d, city3d",
             )),
         }
     }
@@ -43,6 +50,23 @@ impl ScenarioKind {
             Self::B => "b",
             Self::City => "city",
             Self::Scene => "scene",
+            Self::B3d => "b3d",
+            Self::City3d => "city3d",
+        }
+    }
+
+    /// Whether the UAV flies at free altitude (`b3d`, `city3d`).
+    pub fn is_space(self) -> bool {
+        matches!(self, Self::B3d | Self::City3d)
+    }
+
+    /// The planar world whose footprints a space world stands on (`b3d` -> `b`,
+    /// `city3d` -> `city`); itself otherwise.
+    pub fn footprint(self) -> Self {
+        match self {
+            Self::B3d => Self::B,
+            Self::City3d => Self::City,
+            s => s,
         }
     }
 }
@@ -366,6 +390,70 @@ impl Default for RewardConfig {
     }
 }
 
+/// Free altitude (`b3d`, `city3d`): heights of the solids, the ceiling, the climb action
+/// and the sensor's elevations. The footprints are Scenario B's and the City's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpaceConfig {
+    /// Height of the ceiling, metres (the ground is z = 0; both are obstacles).
+    pub ceiling: f32,
+    /// Largest climb or descent speed `C_z`, metres per second: `v_z = a2 * C_z`.
+    pub climb_speed: f32,
+    /// Elevations of the sensor's fans, degrees above the horizontal (each fan is the
+    /// planar sensor's `sensor.rays` rays).
+    pub elevations_deg: Vec<f32>,
+    /// Shortest pillar (`b3d`), metres.
+    pub pillar_min_height: f32,
+    /// Tallest pillar (`b3d`), metres.
+    pub pillar_max_height: f32,
+    /// Lowest building (`city3d`), metres.
+    pub building_min_height: f32,
+    /// Tallest building (`city3d`), metres.
+    pub building_max_height: f32,
+    /// Radius of a tree's trunk (`city3d`), metres; its canopy is a ball of the planar
+    /// tree's radius on top.
+    pub trunk_radius: f32,
+    /// Shortest trunk, metres.
+    pub trunk_min_height: f32,
+    /// Tallest trunk, metres.
+    pub trunk_max_height: f32,
+    /// Lowest start altitude, metres.
+    pub start_min_altitude: f32,
+    /// Highest start altitude, metres.
+    pub start_max_altitude: f32,
+    /// Lowest target altitude, metres.
+    pub target_min_altitude: f32,
+    /// Highest target altitude, metres.
+    pub target_max_altitude: f32,
+}
+
+impl Default for SpaceConfig {
+    fn default() -> Self {
+        Self {
+            ceiling: 30.0,
+            climb_speed: 1.5,
+            elevations_deg: vec![-30.0, 0.0, 30.0],
+            pillar_min_height: 3.0,
+            pillar_max_height: 20.0,
+            building_min_height: 5.0,
+            building_max_height: 60.0,
+            trunk_radius: 0.25,
+            trunk_min_height: 2.5,
+            trunk_max_height: 4.0,
+            start_min_altitude: 1.5,
+            start_max_altitude: 6.0,
+            target_min_altitude: 1.0,
+            target_max_altitude: 12.0,
+        }
+    }
+}
+
+impl SpaceConfig {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// Episode rules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -406,6 +494,9 @@ pub struct SimConfig {
     pub reward: RewardConfig,
     /// Episode rules.
     pub episode: EpisodeConfig,
+    /// Free altitude (`b3d`, `city3d`); written only when it differs from the defaults.
+    #[serde(skip_serializing_if = "SpaceConfig::is_default")]
+    pub space: SpaceConfig,
     /// The world of `scenario = "scene"`: `file = "..."` (read when the config is
     /// loaded) or the scene's content.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -493,6 +584,63 @@ fn ordered(field: &str, v: f32, other: &str, w: f32) -> Result<(), ConfigError> 
 }
 
 impl SimConfig {
+    /// Checks `[space]` (free altitude), naming the field.
+    fn validate_space(&self) -> Result<(), ConfigError> {
+        let sp = &self.space;
+        within("space.ceiling", sp.ceiling, 2.0, false, 1000.0)?;
+        within("space.climb_speed", sp.climb_speed, 0.0, true, 100.0)?;
+        if sp.elevations_deg.is_empty() || sp.elevations_deg.len() > 16 {
+            return Err(ConfigError::new(
+                "space.elevations_deg",
+                format!("{:?}", sp.elevations_deg),
+                "must list 1 to 16 elevations",
+            ));
+        }
+        for e in &sp.elevations_deg {
+            within("space.elevations_deg", *e, -90.0, false, 90.0)?;
+        }
+        count(
+            "sensor.rays",
+            self.sensor.rays * sp.elevations_deg.len() as u32,
+            1,
+            256,
+        )
+        .map_err(|e| ConfigError {
+            reason: "sensor.rays x the number of space.elevations_deg must be in 1..=256".into(),
+            ..e
+        })?;
+        let pairs = [
+            ("space.pillar_min_height", sp.pillar_min_height, "space.pillar_max_height", sp.pillar_max_height),
+            ("space.building_min_height", sp.building_min_height, "space.building_max_height", sp.building_max_height),
+            ("space.trunk_min_height", sp.trunk_min_height, "space.trunk_max_height", sp.trunk_max_height),
+            ("space.start_min_altitude", sp.start_min_altitude, "space.start_max_altitude", sp.start_max_altitude),
+            ("space.target_min_altitude", sp.target_min_altitude, "space.target_max_altitude", sp.target_max_altitude),
+        ];
+        for (lo_f, lo, hi_f, hi) in pairs {
+            within(lo_f, lo, 0.0, true, 1000.0)?;
+            within(hi_f, hi, 0.0, true, 1000.0)?;
+            ordered(lo_f, lo, hi_f, hi)?;
+        }
+        within("space.trunk_radius", sp.trunk_radius, 0.01, false, 10.0)?;
+        let r = self.uav.radius;
+        for (f, lo, hi, reach) in [
+            ("space.start_min_altitude", sp.start_min_altitude, sp.start_max_altitude, r),
+            ("space.target_min_altitude", sp.target_min_altitude, sp.target_max_altitude, self.target.radius),
+        ] {
+            if lo < reach || hi > sp.ceiling - reach {
+                return Err(ConfigError::new(
+                    f,
+                    lo,
+                    format!(
+                        "the altitudes [{lo}, {hi}] must keep the {} m ball off the ground and below space.ceiling ({})",
+                        reach, sp.ceiling
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The default configuration of a scenario.
     pub fn for_scenario(scenario: ScenarioKind) -> Self {
         Self {
@@ -507,6 +655,7 @@ impl SimConfig {
             sensor: SensorConfig::default(),
             reward: RewardConfig::default(),
             episode: EpisodeConfig::default(),
+            space: SpaceConfig::default(),
             scene: None,
         }
     }
@@ -583,8 +732,8 @@ impl SimConfig {
     /// Side length of the square world of this scenario, metres.
     pub fn world_size(&self) -> f32 {
         match self.scenario {
-            ScenarioKind::A | ScenarioKind::B => self.arena.size,
-            ScenarioKind::City => self.city.size,
+            ScenarioKind::A | ScenarioKind::B | ScenarioKind::B3d => self.arena.size,
+            ScenarioKind::City | ScenarioKind::City3d => self.city.size,
             ScenarioKind::Scene => 2.0 * self.scene.as_ref().map_or(0.0, |s| s.half_size()),
         }
     }
@@ -596,6 +745,15 @@ impl SimConfig {
 
     /// The observation and action contract of this world when observed in `mode`.
     pub fn spec(&self, mode: crate::env::ObsMode) -> crate::spec::EnvSpec {
+        if self.scenario.is_space() {
+            return crate::spec::EnvSpec {
+                rays: self.sensor.rays as usize * self.space.elevations_deg.len(),
+                ray_features: crate::spec::RAY_FEATURES,
+                state_dim: crate::spec::SPACE_STATE_DIM,
+                action_dim: crate::spec::SPACE_ACTION_DIM,
+                obs_mode: mode,
+            };
+        }
         crate::spec::EnvSpec {
             rays: self.sensor.rays as usize,
             ray_features: crate::spec::RAY_FEATURES,
@@ -772,6 +930,9 @@ impl SimConfig {
         }
         if self.scenario == ScenarioKind::Scene {
             crate::layout::check_scene_spawns(self)?;
+        }
+        if self.scenario.is_space() {
+            self.validate_space()?;
         }
         // The spawn rules must be satisfiable: try a few layouts for real.
         crate::layout::check_spawnable(self)

@@ -6,7 +6,9 @@ use crate::geometry::{cast_arena_walls, cast_circle, wrap_angle, PreparedShape, 
 use crate::layout::Layout;
 use crate::rng::{derive_seed, uniform, SimRng};
 use crate::sensor::{HitKind, RayHit, RaySensor};
-use crate::spec::{EnvSpec, PLANAR_ACTION_DIM, PLANAR_STATE_DIM, RAY_FEATURES};
+use crate::spec::{
+    EnvSpec, PLANAR_ACTION_DIM, PLANAR_STATE_DIM, RAY_FEATURES, SPACE_ACTION_DIM, SPACE_STATE_DIM,
+};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::f32::consts::PI;
@@ -146,6 +148,8 @@ pub struct UavEnv {
     marks: Vec<u32>,
     epoch: u32,
     max_turn: f32,
+    /// Free altitude (`b3d`, `city3d`): the solids, altitude, climb and 3D readings.
+    space: Option<Box<crate::space::Space>>,
 }
 
 /// Sub-stream indices for [`derive_seed`]: an episode seed drives its layout and spawn
@@ -177,7 +181,14 @@ impl UavEnv {
             marks: Vec::new(),
             epoch: 0,
             max_turn: cfg.uav.max_turn_deg.to_radians(),
+            space: None,
         };
+        if cfg.scenario.is_space() {
+            env.space = Some(Box::new(crate::space::Space::new(
+                cfg,
+                env.sensor.offsets(),
+            )));
+        }
         env.reset(episode_seed);
         env
     }
@@ -190,6 +201,7 @@ impl UavEnv {
         // A layout whose spawn fails (validation makes this rare) is redrawn from a
         // derived seed, so the episode stays a pure function of its seed.
         let mut placed = None;
+        let mut used_seed = 0;
         for attempt in 0..64u64 {
             let layout_seed = match self.cfg.layout_seed {
                 Some(s) if attempt == 0 => s,
@@ -201,6 +213,7 @@ impl UavEnv {
             }
             if let Ok(p) = self.layout.sample_spawn(&self.cfg, &mut spawn_rng) {
                 placed = Some(p);
+                used_seed = layout_seed;
                 break;
             }
         }
@@ -228,10 +241,25 @@ impl UavEnv {
         };
         self.pose = self.start;
         self.steps = 0;
+        if let Some(sp) = &mut self.space {
+            sp.build(&self.cfg, &self.layout, used_seed, &mut spawn_rng);
+        }
         self.sense();
     }
 
     fn sense(&mut self) {
+        if let Some(sp) = &mut self.space {
+            sp.sense(
+                &self.layout,
+                self.pose.pos,
+                self.pose.heading,
+                self.sensor.length,
+                self.sensor.cast_radius,
+                self.target,
+                self.cfg.target.radius,
+            );
+            return;
+        }
         let reach = self.sensor.length + self.sensor.cast_radius;
         self.layout.gather(
             self.pose.pos,
@@ -262,6 +290,9 @@ impl UavEnv {
     /// If `action` does not hold [`PLANAR_ACTION_DIM`] numbers (a caller's bug: the
     /// vector env and the learner check widths against [`UavEnv::spec`] up front).
     pub fn step(&mut self, action: &[f32]) -> StepInfo {
+        if self.space.is_some() {
+            return self.step_space(action);
+        }
         assert_eq!(
             action.len(),
             PLANAR_ACTION_DIM,
@@ -362,6 +393,108 @@ impl UavEnv {
         }
     }
 
+    /// [`UavEnv::step`] at free altitude: eq. 5 and the climb, the ball swept along the
+    /// whole displacement, the 3D readings, the same rewards.
+    fn step_space(&mut self, action: &[f32]) -> StepInfo {
+        assert_eq!(
+            action.len(),
+            SPACE_ACTION_DIM,
+            "UavEnv::step takes {SPACE_ACTION_DIM} action numbers in a space world"
+        );
+        let a0 = clip_action(action[0]);
+        let a1 = clip_action(action[1]);
+        let a2 = clip_action(action[2]);
+        let eta = 0.5 * (a0 + 1.0);
+        let heading = wrap_angle(self.pose.heading + a1 * self.max_turn);
+        let speed = eta * self.cfg.uav.max_speed;
+        let r = self.cfg.uav.radius;
+        let reach = r + self.cfg.target.radius + self.cfg.reward.d_min;
+        let (p0, z0) = (self.pose.pos, self.space.as_ref().map_or(0.0, |s| s.z));
+        let sp = self.space.as_mut().expect("a space world");
+        let sw = sp.sweep(
+            &self.layout,
+            p0,
+            heading,
+            speed,
+            a2,
+            self.cfg.uav.dt,
+            r,
+            self.target,
+            reach,
+        );
+        let (t, outcome) = match sw.t_arr {
+            Some(ta) if ta <= sw.t_col => (ta, Outcome::Success),
+            _ if sw.t_col <= sw.dist => (sw.t_col, Outcome::Collision),
+            _ => (sw.dist, Outcome::Running),
+        };
+        let q = sw.p0 + sw.dir.scale(t);
+        sp.z = q.z;
+        self.pose.pos = Vec2::new(q.x, q.y);
+        self.pose.heading = heading;
+        self.pose.speed = speed;
+        self.steps += 1;
+        self.sense();
+        let target = crate::geometry3::Vec3::new(
+            self.target.x,
+            self.target.y,
+            self.space.as_ref().map_or(0.0, |s| s.target_z),
+        );
+        let dist3 = |p: Vec2, z: f32| (target - crate::geometry3::Vec3::new(p.x, p.y, z)).length();
+        let before = dist3(p0, z0);
+        let after = dist3(self.pose.pos, q.z);
+        self.score(outcome, before, after, (self.pose.pos - p0).length().hypot(q.z - z0))
+    }
+
+    /// The rewards of a step (eqs. 22-25 and the progressive term) from its outcome, the
+    /// distances to the target before and after it, and how far the UAV moved.
+    fn score(&self, outcome: Outcome, before: f32, after: f32, moved: f32) -> StepInfo {
+        let rw = &self.cfg.reward;
+        let set = rw.set;
+        let avoidance = if outcome == Outcome::Collision {
+            -rw.lambda1 * rw.safe_distance
+        } else {
+            let nearest = self
+                .hits()
+                .iter()
+                .filter(|h| h.kind == HitKind::Obstacle)
+                .fold(f32::INFINITY, |m, h| m.min(h.distance));
+            if nearest.is_finite() {
+                rw.lambda1 * (nearest - rw.safe_distance).min(0.0)
+            } else {
+                0.0
+            }
+        };
+        let progress = if set.progress {
+            let next = match outcome {
+                Outcome::Success | Outcome::Collision => 0.0,
+                _ => -rw.lambda4 * after,
+            };
+            rw.progress_gamma * next + rw.lambda4 * before
+        } else {
+            0.0
+        };
+        let components = RewardComponents {
+            avoidance: if set.avoidance { avoidance } else { 0.0 },
+            step: if set.step { -rw.lambda2 } else { 0.0 },
+            navigation: if set.navigation && outcome == Outcome::Success {
+                rw.lambda3
+            } else {
+                0.0
+            },
+            progress,
+        };
+        let terminated = matches!(outcome, Outcome::Success | Outcome::Collision);
+        let truncated = !terminated && self.steps >= self.cfg.episode.max_steps;
+        StepInfo {
+            reward: components.total(),
+            components,
+            terminated,
+            truncated,
+            outcome: if truncated { Outcome::Timeout } else { outcome },
+            moved,
+        }
+    }
+
     /// The observation and action contract of this world in `mode`.
     pub fn spec(&self, mode: ObsMode) -> EnvSpec {
         self.cfg.spec(mode)
@@ -379,6 +512,9 @@ impl UavEnv {
     /// # Panics
     /// If `out` is not [`EnvSpec::obs_dim`] long.
     pub fn observe(&self, mode: ObsMode, out: &mut [f32]) {
+        if let Some(sp) = &self.space {
+            return self.observe_space(sp, mode, out);
+        }
         let n = self.hits.len();
         assert_eq!(
             out.len(),
@@ -402,6 +538,62 @@ impl UavEnv {
         out[4 * n + 3] = th / PI;
     }
 
+    /// The space observation: the readings of every fan, then `(x/H, y/H, z/Z, v/C,
+    /// theta/pi, v_z/C_z)` with `Z` the ceiling; relative to the start's `x, y, z, theta`
+    /// in [`ObsMode::Relative`].
+    fn observe_space(&self, sp: &crate::space::Space, mode: ObsMode, out: &mut [f32]) {
+        let n = sp.hits.len();
+        assert_eq!(
+            out.len(),
+            RAY_FEATURES * n + SPACE_STATE_DIM,
+            "UavEnv::observe writes one whole observation"
+        );
+        self.sensor.encode(&sp.hits, &mut out[..RAY_FEATURES * n]);
+        let h = self.layout.half_size;
+        let p = self.pose;
+        let (x, y, z, th) = match mode {
+            ObsMode::Absolute => (p.pos.x, p.pos.y, sp.z, p.heading),
+            ObsMode::Relative => (
+                p.pos.x - self.start.pos.x,
+                p.pos.y - self.start.pos.y,
+                sp.z - sp.start_z,
+                wrap_angle(p.heading - self.start.heading),
+            ),
+        };
+        let o = &mut out[RAY_FEATURES * n..];
+        o[0] = x / h;
+        o[1] = y / h;
+        o[2] = z / sp.ceiling;
+        o[3] = p.speed / self.cfg.uav.max_speed;
+        o[4] = th / PI;
+        o[5] = sp.climb_fraction();
+    }
+
+    /// Altitude and climb speed `(z, v_z)` in a space world.
+    pub fn altitude(&self) -> Option<(f32, f32)> {
+        self.space.as_ref().map(|s| (s.z, s.vz))
+    }
+
+    /// The target's altitude and the start's in a space world.
+    pub fn space_heights(&self) -> Option<(f32, f32)> {
+        self.space.as_ref().map(|s| (s.start_z, s.target_z))
+    }
+
+    /// The solids of a space world's layout.
+    pub fn solids(&self) -> &[crate::geometry3::Solid] {
+        self.space.as_ref().map_or(&[], |s| &s.solids)
+    }
+
+    /// Puts a space world's UAV back at altitude `z` climbing at `vz` (checkpoint
+    /// restore, after [`UavEnv::restore_progress`]).
+    pub fn restore_altitude(&mut self, z: f32, vz: f32) {
+        if let Some(sp) = &mut self.space {
+            sp.z = z;
+            sp.vz = vz;
+        }
+        self.sense();
+    }
+
     /// The configuration.
     pub fn config(&self) -> &SimConfig {
         &self.cfg
@@ -422,7 +614,10 @@ impl UavEnv {
     /// (each of them is tested against every ray; arena walls and the target are tested
     /// separately).
     pub fn shapes_in_reach(&self) -> usize {
-        self.near.len()
+        match &self.space {
+            Some(sp) => sp.near_count(),
+            None => self.near.len(),
+        }
     }
 
     /// The current pose.
@@ -437,9 +632,13 @@ impl UavEnv {
     pub fn episode_seed(&self) -> u64 {
         self.episode_seed
     }
-    /// The latest ray readings (after reset or the last step).
+    /// The latest ray readings (after reset or the last step; every fan's in a space
+    /// world).
     pub fn hits(&self) -> &[RayHit] {
-        &self.hits
+        match &self.space {
+            Some(sp) => &sp.hits,
+            None => &self.hits,
+        }
     }
     /// The sensor.
     pub fn sensor(&self) -> &RaySensor {

@@ -104,6 +104,9 @@ pub struct SlotSnapshot {
     /// Whether a NEXT_STEP reset is pending.
     #[serde(default)]
     pub pending_reset: bool,
+    /// Altitude and climb speed `[z, v_z]` in a space world (absent in the plane).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub altitude: Option<[f32; 2]>,
 }
 
 impl Slot {
@@ -213,6 +216,7 @@ impl Slot {
             ret: self.ret,
             path: self.path,
             pending_reset: self.pending_reset,
+            altitude: self.env.altitude().map(|(z, vz)| [z, vz]),
         }
     }
 
@@ -224,6 +228,9 @@ impl Slot {
         self.pending_reset = snap.pending_reset;
         self.env.reset(snap.episode_seed);
         self.env.restore_progress(snap.pose, snap.steps);
+        if let Some([z, vz]) = snap.altitude {
+            self.env.restore_altitude(z, vz);
+        }
     }
 }
 

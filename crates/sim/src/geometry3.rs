@@ -196,24 +196,67 @@ impl Solid {
     /// Distance along unit `d` from `o` at which a sphere of radius `r` first touches the
     /// solid, if within `max_t` (see the module docs for the rule at contact).
     pub fn cast_sphere(&self, o: Vec3, d: Vec3, r: f32, max_t: f32) -> Option<f32> {
-        // Bounding-ball rejection, as in the plane.
+        self.prepare().cast_sphere(o, d, r, max_t)
+    }
+
+    /// The form the hot loop casts against: bounding ball and rotation computed once.
+    pub fn prepare(&self) -> PreparedSolid {
         let (bc, br) = self.bounding_ball();
-        let rel = o - bc;
-        let reach = br + r;
+        let (sin, cos) = match *self {
+            Solid::Prism { yaw, .. } => yaw.sin_cos(),
+            _ => (0.0, 1.0),
+        };
+        let hb = match *self {
+            Solid::Prism { half, .. } => half.length(),
+            Solid::Cylinder { radius, .. } | Solid::Ball { radius, .. } => radius,
+        };
+        PreparedSolid {
+            solid: *self,
+            bc,
+            br,
+            hb,
+            cos,
+            sin,
+        }
+    }
+}
+
+/// A [`Solid`] with its bounding ball and rotation pre-computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedSolid {
+    /// The solid.
+    pub solid: Solid,
+    /// Centre of its bounding ball.
+    pub bc: Vec3,
+    /// Radius of its bounding ball.
+    pub br: f32,
+    /// Radius of its footprint's bounding circle about `bc`'s x and y.
+    pub hb: f32,
+    cos: f32,
+    sin: f32,
+}
+
+impl PreparedSolid {
+    /// [`Solid::cast_sphere`].
+    #[inline]
+    pub fn cast_sphere(&self, o: Vec3, d: Vec3, r: f32, max_t: f32) -> Option<f32> {
+        // Bounding-ball rejection, as in the plane.
+        let rel = o - self.bc;
+        let reach = self.br + r;
         let along = -rel.dot(d);
         let perp2 = (rel.length_sq() - along * along).max(0.0);
         if perp2 > reach * reach || along < -reach || along - reach > max_t {
             return None;
         }
-        match *self {
+        match self.solid {
             Solid::Prism {
                 center,
                 half,
-                yaw,
                 z0,
                 z1,
+                ..
             } => {
-                let (s, c) = yaw.sin_cos();
+                let (s, c) = (self.sin, self.cos);
                 let zc = 0.5 * (z0 + z1);
                 let l = (o.xy() - center).rotate_cs(c, -s);
                 let ld = d.xy().rotate_cs(c, -s);
@@ -346,10 +389,13 @@ fn cylinder_entry(ou: f32, ov: f32, du: f32, dv: f32, r: f32) -> Option<f32> {
 /// own frame): the point cast against `box ⊕ ball(r)`, the union of the box grown along
 /// each axis alone, twelve edge cylinders and eight corner balls.
 pub fn cast_rounded_box3(o: Vec3, d: Vec3, h: Vec3, r: f32, max_t: f32) -> Option<f32> {
-    if box3_sdf(o, h) <= r {
+    let grown = Vec3::new(h.x + r, h.y + r, h.z + r);
+    let inside_grown = o.x.abs() <= grown.x && o.y.abs() <= grown.y && o.z.abs() <= grown.z;
+    if inside_grown && box3_sdf(o, h) <= r {
         return (d.dot(box3_normal(o, h)) < 0.0).then_some(0.0);
     }
-    let t_outer = slab3(o, d, Vec3::new(h.x + r, h.y + r, h.z + r), max_t)?;
+    // A miss of the grown box (the cheap common case) is a miss of the rounded box.
+    let t_outer = slab3(o, d, grown, max_t)?;
     let p = o + d.scale(t_outer);
     let outside = (p.x.abs() > h.x) as u8 + (p.y.abs() > h.y) as u8 + (p.z.abs() > h.z) as u8;
     if outside <= 1 {

@@ -92,8 +92,8 @@ impl Layout {
         self.arena.clear();
         match cfg.scenario {
             ScenarioKind::A => {}
-            ScenarioKind::B => self.draw_pillars(cfg, &mut rng)?,
-            ScenarioKind::City => self.draw_city(cfg, &mut rng),
+            ScenarioKind::B | ScenarioKind::B3d => self.draw_pillars(cfg, &mut rng)?,
+            ScenarioKind::City | ScenarioKind::City3d => self.draw_city(cfg, &mut rng),
             ScenarioKind::Scene => {
                 let scene = cfg.scene.as_ref().ok_or(LayoutError::NoScene)?;
                 let drawn = scene.draw(&mut rng);
@@ -226,13 +226,45 @@ impl Layout {
         epoch: &mut u32,
     ) {
         out.clear();
+        self.for_each_near(p, radius, marks, epoch, |i| out.push(self.prepared[i]));
+    }
+
+    /// As [`Layout::gather`], giving the shapes' indices (in [`Layout::shapes`] order of
+    /// discovery) instead of copies.
+    pub fn gather_indices(
+        &self,
+        p: Vec2,
+        radius: f32,
+        out: &mut Vec<u32>,
+        marks: &mut Vec<u32>,
+        epoch: &mut u32,
+    ) {
+        out.clear();
+        self.for_each_near(p, radius, marks, epoch, |i| out.push(i as u32));
+    }
+
+    /// Calls `f` with the index of every shape whose bounding circle comes within
+    /// `radius` of `p`, each once.
+    #[inline]
+    fn for_each_near(
+        &self,
+        p: Vec2,
+        radius: f32,
+        marks: &mut Vec<u32>,
+        epoch: &mut u32,
+        mut f: impl FnMut(usize),
+    ) {
         // Only shapes whose bounding circle comes within `radius`: most pillars of a
         // 40 m arena are out of a 13 m sensor's reach, and the sweep's reach is 3 m.
         let near = |s: &PreparedShape| {
             (s.center - p).length_sq() <= (s.bound + radius) * (s.bound + radius)
         };
         let Some(g) = &self.grid else {
-            out.extend(self.prepared.iter().filter(|s| near(s)));
+            for (i, s) in self.prepared.iter().enumerate() {
+                if near(s) {
+                    f(i);
+                }
+            }
             return;
         };
         if marks.len() != self.prepared.len() {
@@ -254,9 +286,8 @@ impl Layout {
                     let m = &mut marks[i as usize];
                     if *m != *epoch {
                         *m = *epoch;
-                        let s = &self.prepared[i as usize];
-                        if near(s) {
-                            out.push(*s);
+                        if near(&self.prepared[i as usize]) {
+                            f(i as usize);
                         }
                     }
                 }
@@ -341,7 +372,7 @@ impl Layout {
             attempts: sp.max_attempts,
         })?;
         let max_d = match cfg.scenario {
-            ScenarioKind::City => cfg.city.max_target_distance,
+            ScenarioKind::City | ScenarioKind::City3d => cfg.city.max_target_distance,
             _ => f32::INFINITY,
         };
         let (lo_x, hi_x) = ((start.x - max_d).max(-lim), (start.x + max_d).min(lim));
@@ -530,12 +561,12 @@ pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
                     cfg.spawn.min_distance, cfg.spawn.clearance
                 ),
             ),
-            ScenarioKind::B => ConfigError::new(
+            ScenarioKind::B | ScenarioKind::B3d => ConfigError::new(
                 "pillars.max_count",
                 cfg.pillars.max_count,
                 "pillars leave no room for a start and a target under the spawn rules (see also pillars.max_side, spawn.clearance)",
             ),
-            ScenarioKind::City => ConfigError::new(
+            ScenarioKind::City | ScenarioKind::City3d => ConfigError::new(
                 "city.street_width",
                 cfg.city.street_width,
                 "the city cannot place a start and a target on its streets under the spawn rules (see also spawn.clearance, city.max_target_distance)",
@@ -550,7 +581,7 @@ pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
             ),
         }
     };
-    if cfg.scenario == ScenarioKind::B {
+    if cfg.scenario.footprint() == ScenarioKind::B {
         let mut a = cfg.clone();
         a.scenario = ScenarioKind::A;
         check_spawnable(&a)?;

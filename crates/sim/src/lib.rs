@@ -24,6 +24,7 @@ pub mod planner;
 pub mod rng;
 pub mod scene;
 pub mod sensor;
+pub mod space;
 pub mod spec;
 pub mod trace;
 pub mod vec_env;

@@ -17,6 +17,12 @@ pub const PLANAR_STATE_DIM: usize = 4;
 /// Numbers in a planar action (eq. 5): speed and turn, each in `[-1, 1]`.
 pub const PLANAR_ACTION_DIM: usize = 2;
 
+/// Numbers in the space UAV state (free altitude): `(x, y, z, v, theta, v_z)`.
+pub const SPACE_STATE_DIM: usize = 6;
+
+/// Numbers in a space action: speed, turn and climb, each in `[-1, 1]`.
+pub const SPACE_ACTION_DIM: usize = 3;
+
 /// Shapes of what a world observes and accepts.
 ///
 /// An observation is `[rays * ray_features | state_dim]`: the ray readings first (ray

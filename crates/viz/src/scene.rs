@@ -341,6 +341,8 @@ pub(crate) fn scenario_label(kind: reppo_sim::ScenarioKind) -> &'static str {
         reppo_sim::ScenarioKind::B => "B",
         reppo_sim::ScenarioKind::City => "City",
         reppo_sim::ScenarioKind::Scene => "scene",
+        reppo_sim::ScenarioKind::B3d => "B3D",
+        reppo_sim::ScenarioKind::City3d => "City3D",
     }
 }
 

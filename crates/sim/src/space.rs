@@ -1,0 +1,323 @@
+//! Free altitude (`b3d`, `city3d`; issue 12): the solids standing on a planar layout's
+//! footprints, the UAV's altitude and climb, the 3D ray sensor and the swept-sphere
+//! contact. [`crate::UavEnv`] holds one [`Space`] when its scenario is a space world and
+//! otherwise runs its planar code unchanged.
+//!
+//! * **Solids.** `b3d`: every pillar of Scenario B's layout is a prism from the ground to
+//!   a height drawn in `[space.pillar_min_height, space.pillar_max_height]`. `city3d`:
+//!   every building of the City's layout a prism up to a height in
+//!   `[space.building_min_height, space.building_max_height]`; every tree a trunk
+//!   (vertical cylinder of `space.trunk_radius`, height in `[space.trunk_min_height,
+//!   space.trunk_max_height]`) under a canopy (a ball of the planar tree's radius whose
+//!   bottom is at 80% of the trunk). Heights come from the layout seed's own stream.
+//! * **Spawns.** The planar spawn rules place the start and the target on the ground
+//!   plan (clear of every footprint); their altitudes are drawn in
+//!   `[space.start_min_altitude, space.start_max_altitude]` and
+//!   `[space.target_min_altitude, space.target_max_altitude]`.
+//! * **Sensor.** The planar fan (`sensor.rays` over `±sensor.half_fov_deg`) at each of
+//!   `space.elevations_deg`; ray `j * rays + k` is fan `j`'s ray `k`. The ground, the
+//!   ceiling, the walls and every solid are obstacles; the target is a ball.
+//! * **Motion.** Turn and speed as eq. 5, and `v_z = a2 * space.climb_speed`; the UAV's
+//!   ball is swept along the whole displacement against everything.
+
+use crate::config::{ScenarioKind, SimConfig};
+use crate::geometry::{cast_arena_walls, Shape, Vec2};
+use crate::geometry3::{cast_ball, cast_ground_ceiling, PreparedSolid, Solid, Vec3};
+use crate::layout::Layout;
+use crate::rng::{derive_seed, uniform, SimRng};
+use crate::sensor::{HitKind, RayHit};
+use rand::SeedableRng;
+
+/// Stream of the solids' heights, derived from the layout seed.
+const HEIGHT_STREAM: u64 = 0x4e16_47;
+
+/// The space part of an episode.
+#[derive(Clone, Debug)]
+pub struct Space {
+    /// The solids of the layout.
+    pub solids: Vec<Solid>,
+    /// Ceiling height.
+    pub ceiling: f32,
+    /// The UAV's altitude.
+    pub z: f32,
+    /// Its climb speed set by the last action.
+    pub vz: f32,
+    /// The start's altitude.
+    pub start_z: f32,
+    /// The target's altitude.
+    pub target_z: f32,
+    /// The latest readings, `elevations x rays`.
+    pub hits: Vec<RayHit>,
+    /// `(cos phi, sin phi, cos e, sin e)` of each ray relative to the heading.
+    rel: Vec<(f32, f32, f32, f32)>,
+    /// Outermost azimuth offsets of the fans (the wedge every ray lies in).
+    fan: (f32, f32),
+    /// The solids, prepared for casting.
+    prepared: Vec<PreparedSolid>,
+    /// Solids within reach of the latest query (scratch).
+    near: Vec<PreparedSolid>,
+    /// `prepared[first[i]..first[i + 1]]` are the solids standing on footprint `i`.
+    first: Vec<u32>,
+    /// Scratch of the footprint grid query.
+    idx: Vec<u32>,
+    marks: Vec<u32>,
+    epoch: u32,
+    climb_speed: f32,
+}
+
+impl Space {
+    /// The space state of a validated space-world `cfg`.
+    pub fn new(cfg: &SimConfig, offsets: &[f32]) -> Self {
+        let mut rel = Vec::new();
+        for e in &cfg.space.elevations_deg {
+            let (se, ce) = e.to_radians().sin_cos();
+            for phi in offsets {
+                let (s, c) = phi.sin_cos();
+                rel.push((c, s, ce, se));
+            }
+        }
+        let blank = RayHit {
+            kind: HitKind::Void,
+            distance: 0.0,
+        };
+        Self {
+            solids: Vec::new(),
+            ceiling: cfg.space.ceiling,
+            z: 0.0,
+            vz: 0.0,
+            start_z: 0.0,
+            target_z: 0.0,
+            hits: vec![blank; rel.len()],
+            rel,
+            fan: (
+                offsets.first().copied().unwrap_or(0.0),
+                offsets.last().copied().unwrap_or(0.0),
+            ),
+            prepared: Vec::new(),
+            near: Vec::new(),
+            first: Vec::new(),
+            idx: Vec::new(),
+            marks: Vec::new(),
+            epoch: 0,
+            climb_speed: cfg.space.climb_speed,
+        }
+    }
+
+    /// Raises the solids of `layout` (drawn from `layout_seed`) and draws the start and
+    /// target altitudes from `spawn_rng`.
+    pub fn build(&mut self, cfg: &SimConfig, layout: &Layout, layout_seed: u64, spawn_rng: &mut SimRng) {
+        let sp = &cfg.space;
+        let mut rng = SimRng::seed_from_u64(derive_seed(layout_seed, HEIGHT_STREAM));
+        self.solids.clear();
+        self.first.clear();
+        for s in &layout.shapes {
+            self.first.push(self.solids.len() as u32);
+            match (*s, cfg.scenario) {
+                (Shape::Box { center, half, yaw }, ScenarioKind::B3d) => {
+                    let h = uniform(&mut rng, sp.pillar_min_height, sp.pillar_max_height);
+                    self.solids.push(Solid::Prism { center, half, yaw, z0: 0.0, z1: h });
+                }
+                (Shape::Box { center, half, yaw }, _) => {
+                    let h = uniform(&mut rng, sp.building_min_height, sp.building_max_height);
+                    self.solids.push(Solid::Prism { center, half, yaw, z0: 0.0, z1: h });
+                }
+                (Shape::Circle { center, radius }, _) => {
+                    let h = uniform(&mut rng, sp.trunk_min_height, sp.trunk_max_height);
+                    self.solids.push(Solid::Cylinder {
+                        center,
+                        radius: sp.trunk_radius.min(radius),
+                        z0: 0.0,
+                        z1: h,
+                    });
+                    self.solids.push(Solid::Ball {
+                        center: Vec3::new(center.x, center.y, 0.8 * h + radius),
+                        radius,
+                    });
+                }
+                (Shape::Segment { .. }, _) => {}
+            }
+        }
+        self.first.push(self.solids.len() as u32);
+        self.prepared.clear();
+        self.prepared.extend(self.solids.iter().map(Solid::prepare));
+        self.start_z = uniform(spawn_rng, sp.start_min_altitude, sp.start_max_altitude);
+        self.target_z = uniform(spawn_rng, sp.target_min_altitude, sp.target_max_altitude);
+        self.z = self.start_z;
+        self.vz = 0.0;
+    }
+
+    /// Fills the scratch list with the solids whose bounding ball comes within `reach`
+    /// of `p`.
+    /// Footprints come from the layout's grid; their solids are kept when their
+    /// bounding ball is in reach.
+    fn gather(&mut self, layout: &Layout, p: Vec3, reach: f32) {
+        self.near.clear();
+        layout.gather_indices(p.xy(), reach, &mut self.idx, &mut self.marks, &mut self.epoch);
+        for &i in &self.idx {
+            let (a, b) = (self.first[i as usize] as usize, self.first[i as usize + 1] as usize);
+            for s in &self.prepared[a..b] {
+                let lim = s.br + reach;
+                if (s.bc - p).length_sq() <= lim * lim {
+                    self.near.push(*s);
+                }
+            }
+        }
+    }
+
+    /// Keeps the gathered solids whose footprint, grown by the cast radius, meets the
+    /// wedge between the outermost azimuths (every ray's horizontal part lies in it; see
+    /// [`crate::RaySensor::retain_in_fan`], whose test this is).
+    fn retain_in_fan(&mut self, pos: Vec2, heading: f32, cast_r: f32) {
+        let fwd = Vec2::from_angle(heading);
+        let (a0, a1) = self.fan;
+        let (u0, u1) = (
+            fwd.rotate_cs(a0.cos(), a0.sin()),
+            fwd.rotate_cs(a1.cos(), a1.sin()),
+        );
+        let reflex = a1 - a0 > std::f32::consts::PI;
+        let r = cast_r + 1e-3;
+        self.near.retain(|s| {
+            let q = s.bc.xy() - pos;
+            let reach = s.hb + r;
+            let reach2 = reach * reach;
+            if q.length_sq() <= reach2 {
+                return true;
+            }
+            let (a, b) = (u0.cross(q) >= 0.0, q.cross(u1) >= 0.0);
+            let inside = if reflex { a || b } else { a && b };
+            let near_ray = |u: Vec2| q.dot(u) > 0.0 && u.cross(q) * u.cross(q) <= reach2;
+            inside || near_ray(u0) || near_ray(u1)
+        });
+    }
+
+    /// First contact of the UAV's ball (radius `r`) moving from `p` along unit `d`:
+    /// walls, ground, ceiling and solids; infinity when none within `max_t`.
+    fn contact(&mut self, layout: &Layout, p: Vec3, d: Vec3, r: f32, max_t: f32) -> f32 {
+        let half = layout.half_size;
+        let mut t = wall_cast(p, d, half, r).min(cast_ground_ceiling(p.z, d.z, self.ceiling, r));
+        self.gather(layout, p, max_t + r);
+        for s in &self.near {
+            if let Some(u) = s.cast_sphere(p, d, r, t.min(max_t)) {
+                t = t.min(u);
+            }
+        }
+        t
+    }
+
+    /// Reads every ray from `pos` (with altitude `self.z`) at `heading`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sense(
+        &mut self,
+        layout: &Layout,
+        pos: Vec2,
+        heading: f32,
+        length: f32,
+        cast_r: f32,
+        target: Vec2,
+        target_r: f32,
+    ) {
+        let half = layout.half_size;
+        let p = Vec3::new(pos.x, pos.y, self.z);
+        self.gather(layout, p, length + cast_r);
+        self.retain_in_fan(pos, heading, cast_r);
+        let fwd = Vec2::from_angle(heading);
+        let tc = Vec3::new(target.x, target.y, self.target_z);
+        for (hit, &(c, s, ce, se)) in self.hits.iter_mut().zip(&self.rel) {
+            let u = fwd.rotate_cs(c, s);
+            let d = Vec3::new(ce * u.x, ce * u.y, se);
+            let mut best = length;
+            let mut kind = HitKind::Void;
+            let walls = if ce > 1e-6 {
+                cast_arena_walls(pos, u, half, cast_r) / ce
+            } else {
+                f32::INFINITY
+            };
+            let tw = walls.min(cast_ground_ceiling(p.z, d.z, self.ceiling, cast_r));
+            if tw <= best {
+                best = tw;
+                kind = HitKind::Obstacle;
+            }
+            for s in &self.near {
+                if let Some(t) = s.cast_sphere(p, d, cast_r, best) {
+                    if t < best || kind == HitKind::Void {
+                        best = t;
+                        kind = HitKind::Obstacle;
+                    }
+                }
+            }
+            if let Some(t) = cast_ball(p - tc, d, target_r + cast_r, best) {
+                if t < best || kind == HitKind::Void {
+                    best = t;
+                    kind = HitKind::Target;
+                }
+            }
+            *hit = RayHit { kind, distance: best };
+        }
+    }
+
+    /// Moves the UAV from `(pos, z)` by `speed` along `heading` and `a2 * climb_speed`
+    /// up for `dt`; returns `(new xy, time of first contact or None, time of arrival or
+    /// None, distance)` along the unit displacement.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sweep(
+        &mut self,
+        layout: &Layout,
+        pos: Vec2,
+        heading: f32,
+        speed: f32,
+        a2: f32,
+        dt: f32,
+        r: f32,
+        target: Vec2,
+        reach: f32,
+    ) -> Sweep {
+        self.vz = a2 * self.climb_speed;
+        let disp = Vec3::new(speed * heading.cos() * dt, speed * heading.sin() * dt, self.vz * dt);
+        let dist = disp.length();
+        let p0 = Vec3::new(pos.x, pos.y, self.z);
+        if dist <= 0.0 {
+            return Sweep { dir: Vec3::new(1.0, 0.0, 0.0), dist: 0.0, t_col: f32::INFINITY, t_arr: None, p0 };
+        }
+        let dir = disp.scale(1.0 / dist);
+        let t_col = self.contact(layout, p0, dir, r, dist);
+        let tc = Vec3::new(target.x, target.y, self.target_z);
+        let t_arr = cast_ball(p0 - tc, dir, reach, dist);
+        Sweep { dir, dist, t_col, t_arr, p0 }
+    }
+
+    /// Solids the latest query found within reach.
+    pub fn near_count(&self) -> usize {
+        self.near.len()
+    }
+
+    /// The climb speed over its largest value, `v_z / C_z`.
+    pub fn climb_fraction(&self) -> f32 {
+        self.vz / self.climb_speed
+    }
+}
+
+/// The result of [`Space::sweep`].
+#[derive(Clone, Copy, Debug)]
+pub struct Sweep {
+    /// Unit displacement.
+    pub dir: Vec3,
+    /// Length of the displacement.
+    pub dist: f32,
+    /// Distance to the first contact (may exceed `dist`).
+    pub t_col: f32,
+    /// Distance to arrival, if within `dist`.
+    pub t_arr: Option<f32>,
+    /// Start of the sweep.
+    pub p0: Vec3,
+}
+
+/// A ball of radius `r` at `p` moving along unit `d` inside the walls of the square
+/// `[-half, half]²` (infinitely tall): distance until it touches one.
+fn wall_cast(p: Vec3, d: Vec3, half: f32, r: f32) -> f32 {
+    let h = d.xy();
+    let l = h.length();
+    if l <= 1e-9 {
+        return f32::INFINITY;
+    }
+    cast_arena_walls(p.xy(), h.scale(1.0 / l), half, r) / l
+}
