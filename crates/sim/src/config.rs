@@ -610,11 +610,36 @@ impl SimConfig {
             ..e
         })?;
         let pairs = [
-            ("space.pillar_min_height", sp.pillar_min_height, "space.pillar_max_height", sp.pillar_max_height),
-            ("space.building_min_height", sp.building_min_height, "space.building_max_height", sp.building_max_height),
-            ("space.trunk_min_height", sp.trunk_min_height, "space.trunk_max_height", sp.trunk_max_height),
-            ("space.start_min_altitude", sp.start_min_altitude, "space.start_max_altitude", sp.start_max_altitude),
-            ("space.target_min_altitude", sp.target_min_altitude, "space.target_max_altitude", sp.target_max_altitude),
+            (
+                "space.pillar_min_height",
+                sp.pillar_min_height,
+                "space.pillar_max_height",
+                sp.pillar_max_height,
+            ),
+            (
+                "space.building_min_height",
+                sp.building_min_height,
+                "space.building_max_height",
+                sp.building_max_height,
+            ),
+            (
+                "space.trunk_min_height",
+                sp.trunk_min_height,
+                "space.trunk_max_height",
+                sp.trunk_max_height,
+            ),
+            (
+                "space.start_min_altitude",
+                sp.start_min_altitude,
+                "space.start_max_altitude",
+                sp.start_max_altitude,
+            ),
+            (
+                "space.target_min_altitude",
+                sp.target_min_altitude,
+                "space.target_max_altitude",
+                sp.target_max_altitude,
+            ),
         ];
         for (lo_f, lo, hi_f, hi) in pairs {
             within(lo_f, lo, 0.0, true, 1000.0)?;
@@ -624,8 +649,18 @@ impl SimConfig {
         within("space.trunk_radius", sp.trunk_radius, 0.01, false, 10.0)?;
         let r = self.uav.radius;
         for (f, lo, hi, reach) in [
-            ("space.start_min_altitude", sp.start_min_altitude, sp.start_max_altitude, r),
-            ("space.target_min_altitude", sp.target_min_altitude, sp.target_max_altitude, self.target.radius),
+            (
+                "space.start_min_altitude",
+                sp.start_min_altitude,
+                sp.start_max_altitude,
+                r,
+            ),
+            (
+                "space.target_min_altitude",
+                sp.target_min_altitude,
+                sp.target_max_altitude,
+                self.target.radius,
+            ),
         ] {
             if lo < reach || hi > sp.ceiling - reach {
                 return Err(ConfigError::new(

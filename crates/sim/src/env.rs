@@ -442,7 +442,12 @@ impl UavEnv {
         let dist3 = |p: Vec2, z: f32| (target - crate::geometry3::Vec3::new(p.x, p.y, z)).length();
         let before = dist3(p0, z0);
         let after = dist3(self.pose.pos, q.z);
-        self.score(outcome, before, after, (self.pose.pos - p0).length().hypot(q.z - z0))
+        self.score(
+            outcome,
+            before,
+            after,
+            (self.pose.pos - p0).length().hypot(q.z - z0),
+        )
     }
 
     /// The rewards of a step (eqs. 22-25 and the progressive term) from its outcome, the

@@ -105,7 +105,13 @@ impl Space {
 
     /// Raises the solids of `layout` (drawn from `layout_seed`) and draws the start and
     /// target altitudes from `spawn_rng`.
-    pub fn build(&mut self, cfg: &SimConfig, layout: &Layout, layout_seed: u64, spawn_rng: &mut SimRng) {
+    pub fn build(
+        &mut self,
+        cfg: &SimConfig,
+        layout: &Layout,
+        layout_seed: u64,
+        spawn_rng: &mut SimRng,
+    ) {
         let sp = &cfg.space;
         let mut rng = SimRng::seed_from_u64(derive_seed(layout_seed, HEIGHT_STREAM));
         self.solids.clear();
@@ -115,11 +121,23 @@ impl Space {
             match (*s, cfg.scenario) {
                 (Shape::Box { center, half, yaw }, ScenarioKind::B3d) => {
                     let h = uniform(&mut rng, sp.pillar_min_height, sp.pillar_max_height);
-                    self.solids.push(Solid::Prism { center, half, yaw, z0: 0.0, z1: h });
+                    self.solids.push(Solid::Prism {
+                        center,
+                        half,
+                        yaw,
+                        z0: 0.0,
+                        z1: h,
+                    });
                 }
                 (Shape::Box { center, half, yaw }, _) => {
                     let h = uniform(&mut rng, sp.building_min_height, sp.building_max_height);
-                    self.solids.push(Solid::Prism { center, half, yaw, z0: 0.0, z1: h });
+                    self.solids.push(Solid::Prism {
+                        center,
+                        half,
+                        yaw,
+                        z0: 0.0,
+                        z1: h,
+                    });
                 }
                 (Shape::Circle { center, radius }, _) => {
                     let h = uniform(&mut rng, sp.trunk_min_height, sp.trunk_max_height);
@@ -152,9 +170,18 @@ impl Space {
     /// bounding ball is in reach.
     fn gather(&mut self, layout: &Layout, p: Vec3, reach: f32) {
         self.near.clear();
-        layout.gather_indices(p.xy(), reach, &mut self.idx, &mut self.marks, &mut self.epoch);
+        layout.gather_indices(
+            p.xy(),
+            reach,
+            &mut self.idx,
+            &mut self.marks,
+            &mut self.epoch,
+        );
         for &i in &self.idx {
-            let (a, b) = (self.first[i as usize] as usize, self.first[i as usize + 1] as usize);
+            let (a, b) = (
+                self.first[i as usize] as usize,
+                self.first[i as usize + 1] as usize,
+            );
             for s in &self.prepared[a..b] {
                 let lim = s.br + reach;
                 if (s.bc - p).length_sq() <= lim * lim {
@@ -251,7 +278,10 @@ impl Space {
                     kind = HitKind::Target;
                 }
             }
-            *hit = RayHit { kind, distance: best };
+            *hit = RayHit {
+                kind,
+                distance: best,
+            };
         }
     }
 
@@ -272,17 +302,33 @@ impl Space {
         reach: f32,
     ) -> Sweep {
         self.vz = a2 * self.climb_speed;
-        let disp = Vec3::new(speed * heading.cos() * dt, speed * heading.sin() * dt, self.vz * dt);
+        let disp = Vec3::new(
+            speed * heading.cos() * dt,
+            speed * heading.sin() * dt,
+            self.vz * dt,
+        );
         let dist = disp.length();
         let p0 = Vec3::new(pos.x, pos.y, self.z);
         if dist <= 0.0 {
-            return Sweep { dir: Vec3::new(1.0, 0.0, 0.0), dist: 0.0, t_col: f32::INFINITY, t_arr: None, p0 };
+            return Sweep {
+                dir: Vec3::new(1.0, 0.0, 0.0),
+                dist: 0.0,
+                t_col: f32::INFINITY,
+                t_arr: None,
+                p0,
+            };
         }
         let dir = disp.scale(1.0 / dist);
         let t_col = self.contact(layout, p0, dir, r, dist);
         let tc = Vec3::new(target.x, target.y, self.target_z);
         let t_arr = cast_ball(p0 - tc, dir, reach, dist);
-        Sweep { dir, dist, t_col, t_arr, p0 }
+        Sweep {
+            dir,
+            dist,
+            t_col,
+            t_arr,
+            p0,
+        }
     }
 
     /// Solids the latest query found within reach.
