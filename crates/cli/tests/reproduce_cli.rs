@@ -93,9 +93,19 @@ fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
     assert!(report.contains("RE-PPO-Attn > RE-PPO in Scenario B"));
     assert!(report.contains("With sampled actions the success rates in B are"));
     assert!(v["claims"].as_array().unwrap().len() >= 20);
-    // 48 runs = (4 methods + 3 reward sets + attention + ASNP) x 2 scenarios x 2 seeds
-    // + (4 methods + attention + ASNP) x 2 City seeds.
-    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 48);
+    // 64 runs = (4 methods + 3 reward sets + attention + ASNP) x 2 scenarios x 2 seeds
+    // + (4 methods + attention + ASNP) x 2 City seeds + 4 methods x 2 space worlds x 2 seeds.
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 64);
+    for t in ["space_b3d", "space_city3d"] {
+        for k in ["re-ppo", "omi-ppo", "drpar-ppo", "ppo"] {
+            let sr = &v[t][k]["success_rate"]["mean"];
+            assert!(
+                sr.as_f64().is_some_and(|m| (0.0..=1.0).contains(&m)),
+                "{t} {k}: {sr}"
+            );
+        }
+    }
+    assert!(out.join("figure_space_reward.png").exists());
     // Pilots x worlds x seeds, and pilots x example scenes x seeds.
     assert_eq!(
         std::fs::read_dir(out.join("baselines")).unwrap().count(),
@@ -128,7 +138,7 @@ fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
     let o = run();
     assert!(o.status.success());
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("48 of 48 runs already done"),
+        String::from_utf8_lossy(&o.stderr).contains("64 of 64 runs already done"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );

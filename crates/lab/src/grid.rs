@@ -122,7 +122,8 @@ pub struct RunSpec {
 /// Every run of the grid: the four methods x A, B and the City x seeds; the reward study
 /// (RE-PPO with AS, AN, SN in A and B; ASN is the RE-PPO run itself); and, beyond the
 /// paper, RE-PPO with attention fusion and RE-PPO with the progressive reward (ASNP) in
-/// all three worlds. Longest first.
+/// all three worlds, and the four methods at free altitude (`b3d`, `city3d`). Longest
+/// first.
 pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
     let mut runs = Vec::new();
     for scenario in [ScenarioKind::B, ScenarioKind::A, ScenarioKind::City] {
@@ -171,6 +172,22 @@ pub fn grid(cfg: &ReproduceConfig) -> Vec<RunSpec> {
                 false,
                 false,
             ));
+        }
+    }
+    // Beyond the paper: free altitude, the four methods in both space worlds.
+    for scenario in [ScenarioKind::B3d, ScenarioKind::City3d] {
+        for seed in 1..=cfg.seeds as u64 {
+            for method in Method::ALL {
+                runs.push(spec(
+                    cfg,
+                    method,
+                    scenario,
+                    RewardSet::ASN,
+                    seed,
+                    false,
+                    false,
+                ));
+            }
         }
     }
     // Memory networks cost about three times a memoryless one: start them first.

@@ -315,6 +315,16 @@ pub fn write_report(
             Some(&paper::TABLE7),
         ),
         ("The City (section 4.4)", ScenarioKind::City, None),
+        (
+            "Free altitude: Scenario B in 3D (beyond the paper; the paper's first future work)",
+            ScenarioKind::B3d,
+            None,
+        ),
+        (
+            "Free altitude: the City in 3D (beyond the paper)",
+            ScenarioKind::City3d,
+            None,
+        ),
     ] {
         md.push(format!("## {label}"));
         md.push(String::new());
@@ -363,6 +373,8 @@ pub fn write_report(
         results[match scenario {
             ScenarioKind::A => "table6",
             ScenarioKind::B => "table7",
+            ScenarioKind::B3d => "space_b3d",
+            ScenarioKind::City3d => "space_city3d",
             _ => "city",
         }] = table;
         md.push(String::new());
@@ -379,6 +391,17 @@ pub fn write_report(
         if scenario == ScenarioKind::City {
             md.push(String::new());
             md.push("The paper shows two City episodes (Figure 12) and gives no rates.".into());
+        }
+        if scenario.is_space() {
+            md.push(String::new());
+            md.push(format!(
+                "Free altitude (`docs/ENVIRONMENT.md`, section 12): the same footprints with heights, a ceiling, a climb action and 45 rays (three fans at -30, 0 and +30 degrees); {} steps, the paper's B budget. SPL is not computed (there is no 3D shortest-path planner yet), and there are no pilots in 3D.",
+                ctx.cfg.budget(scenario)
+            ));
+            if scenario == ScenarioKind::City3d {
+                md.push(String::new());
+                md.push("Training curves in both space worlds: ![free altitude, reward](figure_space_reward.png) ![free altitude, episode length](figure_space_length.png)".into());
+            }
         }
         md.push(String::new());
     }
@@ -400,6 +423,12 @@ pub fn write_report(
     md.push(String::new());
     md.push("![Figure 8](figure8.png)".into());
     md.push(String::new());
+    episode_curves(
+        &ctx,
+        &[ScenarioKind::B3d, ScenarioKind::City3d],
+        "figure_space_reward.png",
+        "figure_space_length.png",
+    )?;
     for (fig, scenario, model_scenario) in [
         ("figure9", ScenarioKind::A, ScenarioKind::A),
         ("figure10", ScenarioKind::B, ScenarioKind::B),
@@ -465,10 +494,32 @@ fn scenario_name(s: ScenarioKind) -> &'static str {
 
 /// Figures 7 and 8: per-method curves over seeds, A and B side by side.
 fn figures_7_8(ctx: &Ctx<'_>) -> Result<(), LabError> {
+    episode_curves(
+        ctx,
+        &[ScenarioKind::A, ScenarioKind::B],
+        "figure7.png",
+        "figure8.png",
+    )
+}
+
+/// Per-episode reward and length against training step, mean +- std over seeds, one
+/// panel per world, into `reward_file` and `length_file` (worlds without runs skipped).
+fn episode_curves(
+    ctx: &Ctx<'_>,
+    worlds: &[ScenarioKind],
+    reward_file: &str,
+    length_file: &str,
+) -> Result<(), LabError> {
     let bins = 40usize;
     let mut ret_panels = Vec::new();
     let mut len_panels = Vec::new();
-    for scenario in [ScenarioKind::A, ScenarioKind::B] {
+    for &scenario in worlds {
+        if ctx
+            .find(Method::RE_PPO, scenario, RewardSet::ASN)
+            .is_empty()
+        {
+            continue;
+        }
         let budget = ctx.cfg.budget(scenario) as f64;
         let width = budget / bins as f64;
         let (mut ret_series, mut len_series) = (Vec::new(), Vec::new());
@@ -539,7 +590,10 @@ fn figures_7_8(ctx: &Ctx<'_>) -> Result<(), LabError> {
             series: len_series,
         });
     }
-    for (panels, name) in [(&ret_panels, "figure7.png"), (&len_panels, "figure8.png")] {
+    if ret_panels.is_empty() {
+        return Ok(());
+    }
+    for (panels, name) in [(&ret_panels, reward_file), (&len_panels, length_file)] {
         let path = ctx.root.join(name);
         reppo_viz::plot_curves(panels, &path)
             .map_err(|source| LabError::Picture { path, source })?;
