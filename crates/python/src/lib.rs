@@ -38,6 +38,8 @@ pub struct Env {
     core: EnvCore,
     nan: NanAction,
     obs_dim: usize,
+    state_dim: usize,
+    action_dim: usize,
     config_json: String,
 }
 
@@ -59,6 +61,8 @@ impl Env {
         let nan = NanAction::parse(nan_action)?;
         Ok(Self {
             obs_dim: cfg.spec(mode).obs_dim(),
+            state_dim: cfg.spec(mode).state_dim,
+            action_dim: cfg.spec(mode).action_dim,
             config_json: serde_json::to_string(&cfg).expect("config serialises"),
             core: EnvCore::new(&cfg, mode, record_path),
             nan,
@@ -116,11 +120,13 @@ impl Env {
     /// navigation, steps)`, `outcome` as a code (0 running, 1 success, 2 collision,
     /// 3 timeout).
     #[allow(clippy::type_complexity)]
+    #[pyo3(signature = (a0, a1, a2=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         a0: f32,
         a1: f32,
+        a2: Option<f32>,
     ) -> PyResult<(
         Bound<'py, PyArray1<f32>>,
         f64,
@@ -132,8 +138,16 @@ impl Env {
         f64,
         u32,
     )> {
-        check_nan(&[a0, a1], 2, self.nan)?;
-        let (info, v) = self.core.step(&[a0, a1]);
+        let a: Vec<f32> = [a0, a1].into_iter().chain(a2).collect();
+        if a.len() != self.action_dim {
+            return Err(PyValueError::new_err(format!(
+                "action must have {} components, got {}",
+                self.action_dim,
+                a.len()
+            )));
+        }
+        check_nan(&a, a.len(), self.nan)?;
+        let (info, v) = self.core.step(&a);
         Ok((
             self.obs(py),
             info.reward as f64,
@@ -168,10 +182,20 @@ impl Env {
         arr.reshape([height as usize, width as usize, 3])
     }
 
-    /// Numbers per observation (`4 * rays + 4`).
+    /// Numbers per observation (`4 * rays + state_dim`).
     #[getter]
     fn obs_dim(&self) -> usize {
         self.obs_dim
+    }
+    /// Numbers of the state part (4 in the plane, 6 at free altitude).
+    #[getter]
+    fn state_dim(&self) -> usize {
+        self.state_dim
+    }
+    /// Numbers per action (2 in the plane, 3 at free altitude).
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.action_dim
     }
     /// The resolved simulator config as JSON.
     #[getter]
@@ -215,12 +239,14 @@ fn _env_from_state(state: &str, nan: &str) -> PyResult<Env> {
         .map_err(|e| PyValueError::new_err(format!("pickled env state: {e}")))?;
     let nan: NanAction = serde_json::from_str(nan)
         .map_err(|e| PyValueError::new_err(format!("pickled env state: {e}")))?;
-    let obs_dim = state.config.spec(state.mode).obs_dim();
+    let spec = state.config.spec(state.mode);
     let config_json = serde_json::to_string(&state.config).expect("config serialises");
     Ok(Env {
         core: EnvCore::from_state(state)?,
         nan,
-        obs_dim,
+        obs_dim: spec.obs_dim(),
+        state_dim: spec.state_dim,
+        action_dim: spec.action_dim,
         config_json,
     })
 }

@@ -57,6 +57,7 @@ pub struct VecCore {
     nan: NanAction,
     obs_dim: usize,
     action_dim: usize,
+    rays_dim: usize,
     /// `[n, obs_dim]` float32: current observations.
     #[pyo3(get)]
     obs: Py<PyArray2<f32>>,
@@ -135,6 +136,7 @@ impl VecCore {
             nan,
             obs_dim: d,
             action_dim: spec.action_dim,
+            rays_dim: spec.ray_dim(),
             obs: PyArray2::zeros(py, [n, d], false).unbind(),
             final_obs: PyArray2::zeros(py, [n, d], false).unbind(),
             reward: PyArray1::zeros(py, n, false).unbind(),
@@ -177,6 +179,16 @@ impl VecCore {
     #[getter]
     fn obs_dim(&self) -> usize {
         self.obs_dim
+    }
+    /// Numbers per action (2 in the plane, 3 at free altitude).
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+    /// Numbers of the state part of an observation.
+    #[getter]
+    fn state_dim(&self) -> usize {
+        self.obs_dim - self.rays_dim
     }
     /// Threads used for stepping.
     #[getter]

@@ -29,11 +29,14 @@ def test_make_ids_and_spaces():
         kw = {"scene": EXAMPLES / "maze.toml"} if scenario == "scene" else {}
         env = gym.make(env_id, **kw)
         assert env.unwrapped.scenario == scenario
-        assert env.observation_space.shape == (64,)
+        space = scenario.endswith("3d")
+        # 15 rays x 4 + (x, y, v, theta); at free altitude 45 rays x 4 + 6 and a climb.
+        assert env.observation_space.shape == ((186,) if space else (64,))
         assert env.observation_space.dtype == np.float32
-        assert env.action_space.shape == (2,)
-        np.testing.assert_array_equal(env.action_space.low, [-1, -1])
-        np.testing.assert_array_equal(env.action_space.high, [1, 1])
+        a = 3 if space else 2
+        assert env.action_space.shape == (a,)
+        np.testing.assert_array_equal(env.action_space.low, [-1] * a)
+        np.testing.assert_array_equal(env.action_space.high, [1] * a)
     rel = reppo.UavEnv("b").observation_space
     ab = reppo.UavEnv("b", obs_mode="absolute").observation_space
     assert rel.high[60] == 2.0 and ab.high[60] == 1.0

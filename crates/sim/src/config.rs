@@ -448,11 +448,6 @@ impl Default for SpaceConfig {
     }
 }
 
-impl SpaceConfig {
-    fn is_default(&self) -> bool {
-        *self == Self::default()
-    }
-}
 
 /// Episode rules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -494,9 +489,10 @@ pub struct SimConfig {
     pub reward: RewardConfig,
     /// Episode rules.
     pub episode: EpisodeConfig,
-    /// Free altitude (`b3d`, `city3d`); written only when it differs from the defaults.
-    #[serde(skip_serializing_if = "SpaceConfig::is_default")]
-    pub space: SpaceConfig,
+    /// Free altitude (`b3d`, `city3d`; absent in the planar worlds, whose configs are
+    /// unchanged by it). [`SimConfig::space`] gives the defaults when absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub space: Option<SpaceConfig>,
     /// The world of `scenario = "scene"`: `file = "..."` (read when the config is
     /// loaded) or the scene's content.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -584,9 +580,22 @@ fn ordered(field: &str, v: f32, other: &str, w: f32) -> Result<(), ConfigError> 
 }
 
 impl SimConfig {
+    /// The free-altitude settings (`[space]`, or its defaults when the config has none).
+    pub fn space(&self) -> &SpaceConfig {
+        static DEFAULT: std::sync::OnceLock<SpaceConfig> = std::sync::OnceLock::new();
+        self.space
+            .as_ref()
+            .unwrap_or_else(|| DEFAULT.get_or_init(SpaceConfig::default))
+    }
+
+    /// The free-altitude settings to edit (made from the defaults when absent).
+    pub fn space_mut(&mut self) -> &mut SpaceConfig {
+        self.space.get_or_insert_with(SpaceConfig::default)
+    }
+
     /// Checks `[space]` (free altitude), naming the field.
     fn validate_space(&self) -> Result<(), ConfigError> {
-        let sp = &self.space;
+        let sp = self.space();
         within("space.ceiling", sp.ceiling, 2.0, false, 1000.0)?;
         within("space.climb_speed", sp.climb_speed, 0.0, true, 100.0)?;
         if sp.elevations_deg.is_empty() || sp.elevations_deg.len() > 16 {
@@ -690,7 +699,7 @@ impl SimConfig {
             sensor: SensorConfig::default(),
             reward: RewardConfig::default(),
             episode: EpisodeConfig::default(),
-            space: SpaceConfig::default(),
+            space: scenario.is_space().then(SpaceConfig::default),
             scene: None,
         }
     }
@@ -782,7 +791,7 @@ impl SimConfig {
     pub fn spec(&self, mode: crate::env::ObsMode) -> crate::spec::EnvSpec {
         if self.scenario.is_space() {
             return crate::spec::EnvSpec {
-                rays: self.sensor.rays as usize * self.space.elevations_deg.len(),
+                rays: self.sensor.rays as usize * self.space().elevations_deg.len(),
                 ray_features: crate::spec::RAY_FEATURES,
                 state_dim: crate::spec::SPACE_STATE_DIM,
                 action_dim: crate::spec::SPACE_ACTION_DIM,

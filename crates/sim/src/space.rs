@@ -69,7 +69,7 @@ impl Space {
     /// The space state of a validated space-world `cfg`.
     pub fn new(cfg: &SimConfig, offsets: &[f32]) -> Self {
         let mut rel = Vec::new();
-        for e in &cfg.space.elevations_deg {
+        for e in &cfg.space().elevations_deg {
             let (se, ce) = e.to_radians().sin_cos();
             for phi in offsets {
                 let (s, c) = phi.sin_cos();
@@ -82,7 +82,7 @@ impl Space {
         };
         Self {
             solids: Vec::new(),
-            ceiling: cfg.space.ceiling,
+            ceiling: cfg.space().ceiling,
             z: 0.0,
             vz: 0.0,
             start_z: 0.0,
@@ -99,7 +99,7 @@ impl Space {
             idx: Vec::new(),
             marks: Vec::new(),
             epoch: 0,
-            climb_speed: cfg.space.climb_speed,
+            climb_speed: cfg.space().climb_speed,
         }
     }
 
@@ -112,7 +112,7 @@ impl Space {
         layout_seed: u64,
         spawn_rng: &mut SimRng,
     ) {
-        let sp = &cfg.space;
+        let sp = cfg.space();
         let mut rng = SimRng::seed_from_u64(derive_seed(layout_seed, HEIGHT_STREAM));
         self.solids.clear();
         self.first.clear();

@@ -101,7 +101,7 @@ fn clearance(env: &UavEnv, p: Vec3) -> f32 {
     let cfg = env.config();
     let h = env.layout().half_size;
     let wall = h - p.x.abs().max(p.y.abs());
-    let floor = p.z.min(cfg.space.ceiling - p.z);
+    let floor = p.z.min(cfg.space().ceiling - p.z);
     env.solids()
         .iter()
         .fold(wall.min(floor), |m, s| m.min(s.signed_distance(p)))
@@ -122,7 +122,7 @@ fn the_3d_sensor_matches_parry3d_over_100k_casts() {
                 env.reset(rng.random());
             }
             let h = env.layout().half_size - 1.0;
-            let ceiling = cfg.space.ceiling;
+            let ceiling = cfg.space().ceiling;
             // A pose in free space (clear of everything by more than the cast radius).
             let (pos, z) = loop {
                 let p = Vec2::new(rng.random_range(-h..h), rng.random_range(-h..h));
@@ -153,7 +153,7 @@ fn the_3d_sensor_matches_parry3d_over_100k_casts() {
             let n = cfg.sensor.rays as usize;
             for (i, hit) in env.hits().iter().enumerate() {
                 let (j, kk) = (i / n, i % n);
-                let e = cfg.space.elevations_deg[j].to_radians();
+                let e = cfg.space().elevations_deg[j].to_radians();
                 let phi = env.sensor().offsets()[kk];
                 let d = Vec3::from_angles(heading + phi, e);
                 let len = cfg.sensor.length;
@@ -288,10 +288,10 @@ fn the_state_carries_altitude_and_drpar_is_relative_to_the_start() {
         assert!((z1 - z0 - 1.5).abs() < 1e-5, "{z0} -> {z1}");
         assert_eq!(vz, 1.5);
         env.observe(ObsMode::Relative, &mut obs);
-        assert!((obs[182] - 1.5 / cfg.space.ceiling).abs() < 1e-6);
+        assert!((obs[182] - 1.5 / cfg.space().ceiling).abs() < 1e-6);
         assert_eq!(obs[185], 1.0);
         env.observe(ObsMode::Absolute, &mut obs);
-        assert!((obs[182] - z1 / cfg.space.ceiling).abs() < 1e-6);
+        assert!((obs[182] - z1 / cfg.space().ceiling).abs() < 1e-6);
     }
 }
 
@@ -339,29 +339,29 @@ fn space_episodes_are_deterministic_and_restore_from_a_snapshot() {
 fn bad_space_settings_name_the_field() {
     type Case = (&'static str, Box<dyn Fn(&mut SimConfig)>);
     let cases: Vec<Case> = vec![
-        ("space.ceiling", Box::new(|c| c.space.ceiling = 0.5)),
-        ("space.climb_speed", Box::new(|c| c.space.climb_speed = 0.0)),
+        ("space.ceiling", Box::new(|c| c.space_mut().ceiling = 0.5)),
+        ("space.climb_speed", Box::new(|c| c.space_mut().climb_speed = 0.0)),
         (
             "space.elevations_deg",
-            Box::new(|c| c.space.elevations_deg.clear()),
+            Box::new(|c| c.space_mut().elevations_deg.clear()),
         ),
         (
             "space.elevations_deg",
-            Box::new(|c| c.space.elevations_deg = vec![100.0]),
+            Box::new(|c| c.space_mut().elevations_deg = vec![100.0]),
         ),
         (
             "space.pillar_min_height",
-            Box::new(|c| c.space.pillar_min_height = 30.0),
+            Box::new(|c| c.space_mut().pillar_min_height = 30.0),
         ),
         (
             "space.start_min_altitude",
-            Box::new(|c| c.space.start_max_altitude = 40.0),
+            Box::new(|c| c.space_mut().start_max_altitude = 40.0),
         ),
         (
             "sensor.rays",
             Box::new(|c| {
                 c.sensor.rays = 20;
-                c.space.elevations_deg = (0..16).map(|i| i as f32).collect();
+                c.space_mut().elevations_deg = (0..16).map(|i| i as f32).collect();
             }),
         ),
     ];

@@ -47,6 +47,9 @@ ENV_IDS = {
     "reppo/UAV-City-v0": "city",
     # Your own world: gymnasium.make("reppo/UAV-Scene-v0", scene="my.toml" or a dict).
     "reppo/UAV-Scene-v0": "scene",
+    # Free altitude (45 rays, state (x, y, z, v, theta, v_z), actions (speed, turn, climb)).
+    "reppo/UAV-B3D-v0": "b3d",
+    "reppo/UAV-City3D-v0": "city3d",
 }
 
 

@@ -38,21 +38,31 @@ def _check_seed(seed: Any, what: str = "seed") -> int:
     return seed
 
 
-def observation_space(obs_dim: int, obs_mode: str) -> spaces.Box:
+def observation_space(obs_dim: int, obs_mode: str, state_dim: int = 4) -> spaces.Box:
     """The observation space: per ray `(void, obstacle, target, d)` in [0, 1], then
     `(x/H, y/H, v/C, theta/pi)`; x and y lie in [-1, 1] (absolute) or [-2, 2] (relative
-    to the episode start), v in [0, 1], theta in [-1, 1]."""
-    rays = obs_dim - 4
+    to the episode start), v in [0, 1], theta in [-1, 1]. At free altitude the state is
+    `(x/H, y/H, z/Z, v/C, theta/pi, v_z/C_z)` with z in [0, 1] (absolute) or [-1, 1]
+    (relative) and v_z in [-1, 1]."""
+    rays = obs_dim - state_dim
     low = np.zeros(obs_dim, dtype=np.float32)
     high = np.ones(obs_dim, dtype=np.float32)
-    xy = 2.0 if obs_mode == "relative" else 1.0
-    low[rays:] = (-xy, -xy, 0.0, -1.0)
-    high[rays:] = (xy, xy, 1.0, 1.0)
+    rel = obs_mode == "relative"
+    xy = 2.0 if rel else 1.0
+    if state_dim == 6:
+        low[rays:] = (-xy, -xy, -1.0 if rel else 0.0, 0.0, -1.0, -1.0)
+        high[rays:] = (xy, xy, 1.0, 1.0, 1.0, 1.0)
+    else:
+        low[rays:] = (-xy, -xy, 0.0, -1.0)
+        high[rays:] = (xy, xy, 1.0, 1.0)
     return spaces.Box(low=low, high=high, dtype=np.float32)
 
 
-def action_space() -> spaces.Box:
-    """`(a0, a1)` in [-1, 1]: speed `C (a0 + 1) / 2` and turn `a1 * max_turn` (eq. 5)."""
+def action_space(action_dim: int = 2) -> spaces.Box:
+    """`(a0, a1)` in [-1, 1]: speed `C (a0 + 1) / 2` and turn `a1 * max_turn` (eq. 5);
+    at free altitude also `a2`, the climb `a2 * C_z`."""
+    if action_dim == 3:
+        return spaces.Box(low=-1.0, high=1.0, shape=(3,), dtype=np.float32)
     return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float32)
 
 
@@ -125,8 +135,10 @@ class UavEnv(gym.Env):
         self.render_height = int(render_height)
         #: The resolved simulator config (a dict of sections, as `reppo` TOML).
         self.config: dict = json.loads(self._core.config_json)
-        self.observation_space = observation_space(self._core.obs_dim, obs_mode)
-        self.action_space = action_space()
+        self.observation_space = observation_space(
+            self._core.obs_dim, obs_mode, self._core.state_dim
+        )
+        self.action_space = action_space(self._core.action_dim)
 
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[dict] = None
@@ -152,9 +164,10 @@ class UavEnv(gym.Env):
         self, action: Any
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict]:
         a = np.asarray(action, dtype=np.float32).reshape(-1)
-        if a.shape != (2,):
-            raise ValueError(f"action must have 2 components, got shape {np.shape(action)}")
-        obs, r, term, trunc, oc, av, st, nav, steps = self._core.step(float(a[0]), float(a[1]))
+        dim = self._core.action_dim
+        if a.shape != (dim,):
+            raise ValueError(f"action must have {dim} components, got shape {np.shape(action)}")
+        obs, r, term, trunc, oc, av, st, nav, steps = self._core.step(*(float(x) for x in a))
         return obs, r, term, trunc, _info(oc, av, st, nav, self._core.episode_seed, steps)
 
     def render(self) -> Optional[np.ndarray]:

@@ -106,8 +106,8 @@ class UavVectorEnv(VectorEnv):
         }
         self._cfg_kwargs = dict(config)
         self.config: dict = json.loads(_reppo.resolve_config(str(scenario), config))
-        self.single_observation_space = observation_space(c.obs_dim, obs_mode)
-        self.single_action_space = action_space()
+        self.single_observation_space = observation_space(c.obs_dim, obs_mode, c.state_dim)
+        self.single_action_space = action_space(c.action_dim)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         # The native buffers (the same arrays for the env's lifetime).
@@ -158,8 +158,8 @@ class UavVectorEnv(VectorEnv):
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         a = np.ascontiguousarray(actions, dtype=np.float32)
-        if a.shape != (self.num_envs, 2):
-            a = a.reshape(self.num_envs, 2)
+        if a.shape != (self.num_envs, self._core.action_dim):
+            a = a.reshape(self.num_envs, self._core.action_dim)
         any_final = self._core.step(a)
         infos = self._core.infos()
         if any_final:
