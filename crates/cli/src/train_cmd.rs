@@ -446,6 +446,10 @@ pub fn render(a: RenderArgs) -> Result<()> {
             &a.out.join(format!("episode_{k}.png")),
         )?;
         reppo_viz::render_episode_gif(t, &a.out.join(format!("episode_{k}.gif")), 120, 150)?;
+        if t.scene.space.is_some() {
+            // Free altitude: the top view above is the footprint; this adds the height.
+            reppo_viz::render_side_view(t, 900, 480, &a.out.join(format!("side_{k}.png")))?;
+        }
         write_atomic(
             &a.out.join(format!("trace_{k}.json")),
             &serde_json::to_vec(t)?,

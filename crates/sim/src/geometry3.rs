@@ -19,9 +19,10 @@
 //! every cast against `parry3d` on seeded random scenes.
 
 use crate::geometry::Vec2;
+use serde::{Deserialize, Serialize};
 
 /// A 3D vector in metres (x east, y north, z up) or a unit direction.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Vec3 {
     /// East.
     pub x: f32,
@@ -89,7 +90,8 @@ impl std::ops::Sub for Vec3 {
 }
 
 /// A solid of a 3D world.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Solid {
     /// A box turned by `yaw` about the vertical axis, from height `z0` to `z1`.
     Prism {

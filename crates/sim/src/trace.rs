@@ -24,6 +24,8 @@
 //!     "sensor": {"rays": n, "offsets": [f32; n], "length": f32, "cast_radius": f32},
 //!     "start": {"pos": point, "heading": f32, "speed": f32}
 //!   },
+//!   "scene.space": {"ceiling", "solids": [{"kind": "prism"|"cylinder"|"ball", ...}],
+//!                   "start_z", "target_z"},   // space worlds only (b3d, city3d)
 //!   "initial": {"pose": pose, "hits": [{"kind": "void"|"obstacle"|"target", "distance": f32}], "obs": [f32; 4n+4]},
 //!   "steps": [{
 //!     "t": 1-based step index,
@@ -70,6 +72,23 @@ pub struct SensorDesc {
     pub length: f32,
     /// Sphere-cast radius.
     pub cast_radius: f32,
+    /// Each ray's elevation, radians (space worlds only: `offsets` then holds every
+    /// fan's azimuths in ray order).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub elevations: Vec<f32>,
+}
+
+/// The third dimension of a space world's scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpaceDesc {
+    /// Ceiling height (the ground is z = 0).
+    pub ceiling: f32,
+    /// The solids (prisms, vertical cylinders, balls).
+    pub solids: Vec<crate::geometry3::Solid>,
+    /// The start's altitude.
+    pub start_z: f32,
+    /// The target's altitude.
+    pub target_z: f32,
 }
 
 /// Everything static about an episode: what a picture or an analysis needs.
@@ -97,6 +116,9 @@ pub struct SceneDesc {
     pub sensor: SensorDesc,
     /// The episode's start pose.
     pub start: Pose,
+    /// Space worlds: heights, solids, start and target altitudes (absent in the plane).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub space: Option<SpaceDesc>,
 }
 
 impl SceneDesc {
@@ -139,14 +161,41 @@ impl SceneDesc {
                 radius: cfg.target.radius,
             },
             uav_radius: cfg.uav.radius,
-            sensor: SensorDesc {
-                rays: env.sensor().rays(),
-                offsets: env.sensor().offsets().to_vec(),
-                length: env.sensor().length,
-                cast_radius: env.sensor().cast_radius,
-            },
+            sensor: sensor_desc(env),
             start: env.start(),
+            space: env.space_heights().map(|(start_z, target_z)| SpaceDesc {
+                ceiling: cfg.space().ceiling,
+                solids: env.solids().to_vec(),
+                start_z,
+                target_z,
+            }),
         }
+    }
+}
+
+/// The sensor's geometry; a space world's rays are every fan's, in ray order.
+fn sensor_desc(env: &UavEnv) -> SensorDesc {
+    let s = env.sensor();
+    let cfg = env.config();
+    if !cfg.scenario.is_space() {
+        return SensorDesc {
+            rays: s.rays(),
+            offsets: s.offsets().to_vec(),
+            length: s.length,
+            cast_radius: s.cast_radius,
+            elevations: Vec::new(),
+        };
+    }
+    let fans = &cfg.space().elevations_deg;
+    SensorDesc {
+        rays: s.rays() * fans.len(),
+        offsets: fans.iter().flat_map(|_| s.offsets().iter().copied()).collect(),
+        length: s.length,
+        cast_radius: s.cast_radius,
+        elevations: fans
+            .iter()
+            .flat_map(|e| std::iter::repeat_n(e.to_radians(), s.rays()))
+            .collect(),
     }
 }
 
@@ -155,6 +204,9 @@ impl SceneDesc {
 pub struct Snapshot {
     /// Pose.
     pub pose: Pose,
+    /// Altitude and climb speed `[z, v_z]` (space worlds only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub altitude: Option<[f32; 2]>,
     /// Ray readings.
     pub hits: Vec<RayHit>,
     /// Observation (absolute state).
@@ -170,6 +222,9 @@ pub struct StepRecord {
     pub action: Vec<f32>,
     /// Pose after the step.
     pub pose: Pose,
+    /// Altitude and climb speed `[z, v_z]` after the step (space worlds only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub altitude: Option<[f32; 2]>,
     /// Ray readings after the step.
     pub hits: Vec<RayHit>,
     /// Eq. 2 encoding of the readings.
@@ -240,6 +295,7 @@ impl Trace {
         slot.env().observe(ObsMode::Absolute, &mut abs_obs);
         let initial = Snapshot {
             pose: slot.env().pose(),
+            altitude: slot.env().altitude().map(|(z, v)| [z, v]),
             hits: slot.env().hits().to_vec(),
             obs: abs_obs.clone(),
         };
@@ -255,6 +311,7 @@ impl Trace {
                 t: env.steps(),
                 action,
                 pose: env.pose(),
+                altitude: env.altitude().map(|(z, v)| [z, v]),
                 hits: env.hits().to_vec(),
                 rays: abs_obs[..ray_dim].to_vec(),
                 obs: abs_obs.clone(),

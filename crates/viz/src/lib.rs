@@ -11,6 +11,7 @@
 //! * [`render_episode_gif`]: an animation of one episode.
 //! * [`plot_curves`], [`smooth`]: learning curves.
 //! * [`viewer_html`]: a self-contained HTML page that replays episodes in a browser.
+//! * [`render_side_view`]: a space world's episode seen from the south (x and height).
 //!
 //! This crate knows nothing of neural networks.
 #![warn(missing_docs)]
@@ -22,6 +23,7 @@ mod error;
 mod font;
 pub mod palette;
 pub mod scene;
+pub mod side;
 pub mod viewer;
 
 pub use curves::{plot_curves, smooth, CurvePanel, Series};
@@ -30,6 +32,7 @@ pub use episode::{
 };
 pub use error::VizError;
 pub use scene::{render_scene, render_scene_rgb, render_scene_rgb_mapped, PixelMap, SceneView};
+pub use side::render_side_view;
 pub use viewer::{viewer_html, MAX_VIEWER_EPISODES};
 
 #[cfg(test)]

@@ -312,13 +312,15 @@ fn draw_rays(
     let cast_r = scene.sensor.cast_radius;
     // Void rays first so the informative ones sit on top.
     for pass in [HitKind::Void, HitKind::Obstacle, HitKind::Target] {
-        for (hit, off) in hits.iter().zip(&scene.sensor.offsets) {
+        for (k, (hit, off)) in hits.iter().zip(&scene.sensor.offsets).enumerate() {
             if hit.kind != pass {
                 continue;
             }
             let color = ray_color(hit.kind);
             let d = Vec2::from_angle(pose.heading + off);
-            let end = pose.pos + d.scale(hit.distance);
+            // A space world's tilted rays are drawn as their horizontal projections.
+            let flat = scene.sensor.elevations.get(k).map_or(1.0, |e| e.cos());
+            let end = pose.pos + d.scale(hit.distance * flat);
             chart.draw_series(std::iter::once(PathElement::new(
                 vec![(px, py), (end.x as f64, end.y as f64)],
                 color.stroke_width(stroke),
