@@ -448,7 +448,6 @@ impl Default for SpaceConfig {
     }
 }
 
-
 /// Episode rules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -29,7 +29,7 @@ use crate::sensor::{HitKind, RayHit};
 use rand::SeedableRng;
 
 /// Stream of the solids' heights, derived from the layout seed.
-const HEIGHT_STREAM: u64 = 0x4e16_47;
+const HEIGHT_STREAM: u64 = 0x004e_1647;
 
 /// The space part of an episode.
 #[derive(Clone, Debug)]

@@ -189,7 +189,10 @@ fn sensor_desc(env: &UavEnv) -> SensorDesc {
     let fans = &cfg.space().elevations_deg;
     SensorDesc {
         rays: s.rays() * fans.len(),
-        offsets: fans.iter().flat_map(|_| s.offsets().iter().copied()).collect(),
+        offsets: fans
+            .iter()
+            .flat_map(|_| s.offsets().iter().copied())
+            .collect(),
         length: s.length,
         cast_radius: s.cast_radius,
         elevations: fans

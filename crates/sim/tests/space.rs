@@ -340,7 +340,10 @@ fn bad_space_settings_name_the_field() {
     type Case = (&'static str, Box<dyn Fn(&mut SimConfig)>);
     let cases: Vec<Case> = vec![
         ("space.ceiling", Box::new(|c| c.space_mut().ceiling = 0.5)),
-        ("space.climb_speed", Box::new(|c| c.space_mut().climb_speed = 0.0)),
+        (
+            "space.climb_speed",
+            Box::new(|c| c.space_mut().climb_speed = 0.0),
+        ),
         (
             "space.elevations_deg",
             Box::new(|c| c.space_mut().elevations_deg.clear()),

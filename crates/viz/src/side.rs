@@ -12,7 +12,12 @@ use std::path::Path;
 
 /// Draws the side view of `trace` (a space world's; an error for a planar one) as a PNG
 /// of `width` x `height` pixels.
-pub fn render_side_view(trace: &Trace, width: u32, height: u32, out: &Path) -> Result<(), VizError> {
+pub fn render_side_view(
+    trace: &Trace,
+    width: u32,
+    height: u32,
+    out: &Path,
+) -> Result<(), VizError> {
     let Some(space) = &trace.scene.space else {
         return Err(VizError::Invalid(
             "a side view needs a space world's trace (b3d, city3d)".into(),
@@ -49,7 +54,13 @@ pub fn render_side_view(trace: &Trace, width: u32, height: u32, out: &Path) -> R
         });
         for s in solids {
             match *s {
-                Solid::Prism { center, half, yaw, z0, z1 } => {
+                Solid::Prism {
+                    center,
+                    half,
+                    yaw,
+                    z0,
+                    z1,
+                } => {
                     let (sn, cs) = yaw.sin_cos();
                     let ex = (cs.abs() * half.x + sn.abs() * half.y) as f64;
                     let cx = center.x as f64;
@@ -58,7 +69,12 @@ pub fn render_side_view(trace: &Trace, width: u32, height: u32, out: &Path) -> R
                         palette::OBSTACLE.mix(0.55).filled(),
                     )))?;
                 }
-                Solid::Cylinder { center, radius, z0, z1 } => {
+                Solid::Cylinder {
+                    center,
+                    radius,
+                    z0,
+                    z1,
+                } => {
                     let (cx, r) = (center.x as f64, radius as f64);
                     chart.draw_series(std::iter::once(Rectangle::new(
                         [(cx - r, z0 as f64), (cx + r, z1 as f64)],
@@ -75,13 +91,23 @@ pub fn render_side_view(trace: &Trace, width: u32, height: u32, out: &Path) -> R
         }
         let t = &trace.scene.target;
         chart.draw_series(std::iter::once(Polygon::new(
-            circle(t.center.x as f64, space.target_z as f64, t.radius.max(0.3) as f64),
+            circle(
+                t.center.x as f64,
+                space.target_z as f64,
+                t.radius.max(0.3) as f64,
+            ),
             palette::TARGET.filled(),
         )))?;
-        let mut path = vec![(trace.initial.pose.pos.x as f64, trace.initial.altitude.map_or(0.0, |a| a[0]) as f64)];
-        path.extend(trace.steps.iter().map(|s| {
-            (s.pose.pos.x as f64, s.altitude.map_or(0.0, |a| a[0]) as f64)
-        }));
+        let mut path = vec![(
+            trace.initial.pose.pos.x as f64,
+            trace.initial.altitude.map_or(0.0, |a| a[0]) as f64,
+        )];
+        path.extend(
+            trace
+                .steps
+                .iter()
+                .map(|s| (s.pose.pos.x as f64, s.altitude.map_or(0.0, |a| a[0]) as f64)),
+        );
         chart.draw_series(std::iter::once(PathElement::new(
             path.clone(),
             palette::PATH.stroke_width(2),
@@ -94,7 +120,13 @@ pub fn render_side_view(trace: &Trace, width: u32, height: u32, out: &Path) -> R
         }
         let (x0, z0) = path[0];
         chart.draw_series(std::iter::once(PathElement::new(
-            vec![(x0 - 0.6, z0 - 0.6), (x0 + 0.6, z0 - 0.6), (x0 + 0.6, z0 + 0.6), (x0 - 0.6, z0 + 0.6), (x0 - 0.6, z0 - 0.6)],
+            vec![
+                (x0 - 0.6, z0 - 0.6),
+                (x0 + 0.6, z0 - 0.6),
+                (x0 + 0.6, z0 + 0.6),
+                (x0 - 0.6, z0 + 0.6),
+                (x0 - 0.6, z0 - 0.6),
+            ],
             palette::START.stroke_width(2),
         )))?;
         Ok(())
