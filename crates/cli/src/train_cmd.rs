@@ -197,17 +197,22 @@ pub fn train(a: TrainArgs) -> Result<()> {
 }
 
 fn print_eval(r: &EvalReport) {
+    let space = reppo_sim::ScenarioKind::parse(&r.scenario).is_ok_and(|k| k.is_space());
+    let spl = if space {
+        "SPL n/a (no 3D planner)".to_string()
+    } else {
+        format!("SPL {:.3}", r.spl)
+    };
     println!(
-        "{} episodes in scenario {}: success {:.1}%  timeout {:.1}%  collision {:.1}%  SPL {:.3}  mean return {:.3}  mean length {:.1}{}",
+        "{} episodes in scenario {}: success {:.1}%  timeout {:.1}%  collision {:.1}%  {spl}  mean return {:.3}  mean length {:.1}{}",
         r.episodes,
         r.scenario,
         100.0 * r.success_rate,
         100.0 * r.timeout_rate,
         100.0 * r.collision_rate,
-        r.spl,
         r.mean_return,
         r.mean_length,
-        if r.unreachable > 0 {
+        if r.unreachable > 0 && !space {
             format!("  ({} unreachable targets)", r.unreachable)
         } else {
             String::new()
