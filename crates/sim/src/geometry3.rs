@@ -258,10 +258,18 @@ impl PreparedSolid {
                 z1,
                 ..
             } => {
+                // The cast's heights over [0, max_t] must meet the grown prism's.
+                let (za, zb) = (o.z, o.z + d.z * max_t);
+                if za.max(zb) < z0 - r || za.min(zb) > z1 + r {
+                    return None;
+                }
                 let (s, c) = (self.sin, self.cos);
                 let zc = 0.5 * (z0 + z1);
-                let l = (o.xy() - center).rotate_cs(c, -s);
-                let ld = d.xy().rotate_cs(c, -s);
+                let (l, ld) = if s == 0.0 && c == 1.0 {
+                    (o.xy() - center, d.xy())
+                } else {
+                    ((o.xy() - center).rotate_cs(c, -s), d.xy().rotate_cs(c, -s))
+                };
                 cast_rounded_box3(
                     Vec3::new(l.x, l.y, o.z - zc),
                     Vec3::new(ld.x, ld.y, d.z),
