@@ -344,53 +344,13 @@ impl UavEnv {
         self.steps += 1;
         self.sense();
 
-        let rw = &self.cfg.reward;
-        let set = rw.set;
-        let avoidance = if outcome == Outcome::Collision {
-            -rw.lambda1 * rw.safe_distance
-        } else {
-            let nearest = self
-                .hits
-                .iter()
-                .filter(|h| h.kind == HitKind::Obstacle)
-                .fold(f32::INFINITY, |m, h| m.min(h.distance));
-            if nearest.is_finite() {
-                rw.lambda1 * (nearest - rw.safe_distance).min(0.0)
-            } else {
-                0.0
-            }
-        };
-        let progress = if set.progress {
-            // Potential-based shaping: Phi = -lambda4 * distance, 0 after the episode ends.
-            let phi = |p: Vec2| -rw.lambda4 * (self.target - p).length();
-            let next = match outcome {
-                Outcome::Success | Outcome::Collision => 0.0,
-                _ => phi(self.pose.pos),
-            };
-            rw.progress_gamma * next - phi(p0)
-        } else {
-            0.0
-        };
-        let components = RewardComponents {
-            avoidance: if set.avoidance { avoidance } else { 0.0 },
-            step: if set.step { -rw.lambda2 } else { 0.0 },
-            navigation: if set.navigation && outcome == Outcome::Success {
-                rw.lambda3
-            } else {
-                0.0
-            },
-            progress,
-        };
-        let terminated = matches!(outcome, Outcome::Success | Outcome::Collision);
-        let truncated = !terminated && self.steps >= self.cfg.episode.max_steps;
-        StepInfo {
-            reward: components.total(),
-            components,
-            terminated,
-            truncated,
-            outcome: if truncated { Outcome::Timeout } else { outcome },
-            moved: (self.pose.pos - p0).length(),
-        }
+        let dists = self.cfg.reward.set.progress.then(|| {
+            (
+                (self.target - p0).length(),
+                (self.target - self.pose.pos).length(),
+            )
+        });
+        self.score(outcome, dists, (self.pose.pos - p0).length())
     }
 
     /// [`UavEnv::step`] at free altitude: eq. 5 and the climb, the ball swept along the
@@ -440,19 +400,23 @@ impl UavEnv {
             self.space.as_ref().map_or(0.0, |s| s.target_z),
         );
         let dist3 = |p: Vec2, z: f32| (target - crate::geometry3::Vec3::new(p.x, p.y, z)).length();
-        let before = dist3(p0, z0);
-        let after = dist3(self.pose.pos, q.z);
+        let dists = self
+            .cfg
+            .reward
+            .set
+            .progress
+            .then(|| (dist3(p0, z0), dist3(self.pose.pos, q.z)));
         self.score(
             outcome,
-            before,
-            after,
+            dists,
             (self.pose.pos - p0).length().hypot(q.z - z0),
         )
     }
 
     /// The rewards of a step (eqs. 22-25 and the progressive term) from its outcome, the
-    /// distances to the target before and after it, and how far the UAV moved.
-    fn score(&self, outcome: Outcome, before: f32, after: f32, moved: f32) -> StepInfo {
+    /// distances to the target before and after it (needed by the progressive term
+    /// only), and how far the UAV moved.
+    fn score(&self, outcome: Outcome, dists: Option<(f32, f32)>, moved: f32) -> StepInfo {
         let rw = &self.cfg.reward;
         let set = rw.set;
         let avoidance = if outcome == Outcome::Collision {
@@ -469,14 +433,16 @@ impl UavEnv {
                 0.0
             }
         };
-        let progress = if set.progress {
-            let next = match outcome {
-                Outcome::Success | Outcome::Collision => 0.0,
-                _ => -rw.lambda4 * after,
-            };
-            rw.progress_gamma * next + rw.lambda4 * before
-        } else {
-            0.0
+        let progress = match dists {
+            // Potential-based shaping: Phi = -lambda4 * distance, 0 after the episode ends.
+            Some((before, after)) => {
+                let next = match outcome {
+                    Outcome::Success | Outcome::Collision => 0.0,
+                    _ => -rw.lambda4 * after,
+                };
+                rw.progress_gamma * next - (-rw.lambda4 * before)
+            }
+            None => 0.0,
         };
         let components = RewardComponents {
             avoidance: if set.avoidance { avoidance } else { 0.0 },

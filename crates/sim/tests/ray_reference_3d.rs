@@ -7,7 +7,11 @@
 
 use parry3d::math::{Pose as PPose, Vector as PVec};
 use parry3d::query::{cast_shapes, ShapeCastOptions};
-use parry3d::shape::{Ball, Cuboid, Cylinder};
+use parry3d::shape::Ball;
+
+#[path = "support/parry3d_ref.rs"]
+mod parry3d_ref;
+use parry3d_ref::parry_of;
 use rand::{Rng, SeedableRng};
 use reppo_sim::geometry3::{Solid, Vec3};
 use reppo_sim::{SimRng, Vec2};
@@ -51,41 +55,8 @@ fn parry_cast(s: &Solid, o: Vec3, d: Vec3, r: f32, max_t: f32) -> Option<f32> {
         stop_at_penetration: false,
         ..Default::default()
     };
-    let hit = match *s {
-        Solid::Prism {
-            center,
-            half,
-            yaw,
-            z0,
-            z1,
-        } => {
-            let cub = Cuboid::new(PVec::new(half.x, half.y, 0.5 * (z1 - z0)));
-            let pose = PPose::new(
-                PVec::new(center.x, center.y, 0.5 * (z0 + z1)),
-                PVec::new(0.0, 0.0, yaw),
-            );
-            cast_shapes(&at, vel, &ball, &pose, PVec::ZERO, &cub, opts)
-        }
-        Solid::Cylinder {
-            center,
-            radius,
-            z0,
-            z1,
-        } => {
-            // parry's cylinder stands on its y axis: turn it onto z.
-            let cyl = Cylinder::new(0.5 * (z1 - z0), radius);
-            let pose = PPose::new(
-                PVec::new(center.x, center.y, 0.5 * (z0 + z1)),
-                PVec::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0),
-            );
-            cast_shapes(&at, vel, &ball, &pose, PVec::ZERO, &cyl, opts)
-        }
-        Solid::Ball { center, radius } => {
-            let b = Ball::new(radius);
-            let pose = PPose::new(PVec::new(center.x, center.y, center.z), PVec::ZERO);
-            cast_shapes(&at, vel, &ball, &pose, PVec::ZERO, &b, opts)
-        }
-    };
+    let (pose, shape) = parry_of(s);
+    let hit = cast_shapes(&at, vel, &ball, &pose, PVec::ZERO, shape.as_ref(), opts);
     hit.expect("supported shapes").map(|h| h.time_of_impact)
 }
 

@@ -4,46 +4,16 @@
 
 use parry3d::math::{Pose as PPose, Vector as PVec};
 use parry3d::query::{cast_shapes, ShapeCastOptions};
-use parry3d::shape::{Ball, Cuboid, Cylinder, Shape};
+use parry3d::shape::{Ball, Cuboid, Shape};
+
+#[path = "support/parry3d_ref.rs"]
+mod parry3d_ref;
+use parry3d_ref::parry_of;
 use rand::{Rng, SeedableRng};
-use reppo_sim::geometry3::{Solid, Vec3};
+use reppo_sim::geometry3::Vec3;
 use reppo_sim::{
     HitKind, ObsMode, Outcome, Pose, ScenarioKind, SimConfig, SimRng, Slot, UavEnv, Vec2,
 };
-
-fn parry_of(s: &Solid) -> (PPose, Box<dyn Shape>) {
-    match *s {
-        Solid::Prism {
-            center,
-            half,
-            yaw,
-            z0,
-            z1,
-        } => (
-            PPose::new(
-                PVec::new(center.x, center.y, 0.5 * (z0 + z1)),
-                PVec::new(0.0, 0.0, yaw),
-            ),
-            Box::new(Cuboid::new(PVec::new(half.x, half.y, 0.5 * (z1 - z0)))),
-        ),
-        Solid::Cylinder {
-            center,
-            radius,
-            z0,
-            z1,
-        } => (
-            PPose::new(
-                PVec::new(center.x, center.y, 0.5 * (z0 + z1)),
-                PVec::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0),
-            ),
-            Box::new(Cylinder::new(0.5 * (z1 - z0), radius)),
-        ),
-        Solid::Ball { center, radius } => (
-            PPose::new(PVec::new(center.x, center.y, center.z), PVec::ZERO),
-            Box::new(Ball::new(radius)),
-        ),
-    }
-}
 
 /// The walls, ground and ceiling as thick parry boxes just outside the flying volume.
 fn boundary(h: f32, ceiling: f32) -> Vec<(PPose, Box<dyn Shape>)> {
