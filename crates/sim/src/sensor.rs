@@ -4,6 +4,23 @@ use crate::config::SensorConfig;
 use crate::geometry::{cast_arena_walls, cast_circle, PreparedShape, Vec2};
 use serde::{Deserialize, Serialize};
 
+/// Whether the circle of radius `reach` at `q` (relative to the apex) meets the wedge
+/// swept counter-clockwise from unit `u0` to unit `u1` (`reflex` when it spans more than
+/// a half turn): inside it, within `reach` of a boundary ray, or of the apex.
+#[inline]
+pub(crate) fn wedge_meets_circle(u0: Vec2, u1: Vec2, reflex: bool, q: Vec2, reach: f32) -> bool {
+    let reach2 = reach * reach;
+    if q.length_sq() <= reach2 {
+        return true;
+    }
+    let (a, b) = (u0.cross(q) >= 0.0, q.cross(u1) >= 0.0);
+    let inside = if reflex { a || b } else { a && b };
+    // Distance to a boundary ray: to its line when ahead of the apex (behind it, the
+    // distance is |q|, already known to exceed the reach).
+    let near_ray = |u: Vec2| q.dot(u) > 0.0 && u.cross(q) * u.cross(q) <= reach2;
+    inside || near_ray(u0) || near_ray(u1)
+}
+
 /// What a ray hit first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -78,20 +95,7 @@ impl RaySensor {
         let (u0, u1) = (fwd.rotate_cs(c0, s0), fwd.rotate_cs(c1, s1));
         let reflex = self.offsets[self.offsets.len() - 1] - self.offsets[0] > std::f32::consts::PI;
         let r = self.cast_radius + 1e-3;
-        shapes.retain(|sh| {
-            let q = sh.center - pos;
-            let reach = sh.bound + r;
-            let reach2 = reach * reach;
-            if q.length_sq() <= reach2 {
-                return true;
-            }
-            let (a, b) = (u0.cross(q) >= 0.0, q.cross(u1) >= 0.0);
-            let inside = if reflex { a || b } else { a && b };
-            // Distance to a boundary ray: to its line when ahead of the apex (behind it,
-            // the distance is |q|, already known to exceed the reach).
-            let near_ray = |u: Vec2| q.dot(u) > 0.0 && u.cross(q) * u.cross(q) <= reach2;
-            inside || near_ray(u0) || near_ray(u1)
-        });
+        shapes.retain(|sh| wedge_meets_circle(u0, u1, reflex, sh.center - pos, sh.bound + r));
     }
 
     /// Number of rays.

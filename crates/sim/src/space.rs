@@ -204,16 +204,7 @@ impl Space {
         let reflex = a1 - a0 > std::f32::consts::PI;
         let r = cast_r + 1e-3;
         self.near.retain(|s| {
-            let q = s.bc.xy() - pos;
-            let reach = s.hb + r;
-            let reach2 = reach * reach;
-            if q.length_sq() <= reach2 {
-                return true;
-            }
-            let (a, b) = (u0.cross(q) >= 0.0, q.cross(u1) >= 0.0);
-            let inside = if reflex { a || b } else { a && b };
-            let near_ray = |u: Vec2| q.dot(u) > 0.0 && u.cross(q) * u.cross(q) <= reach2;
-            inside || near_ray(u0) || near_ray(u1)
+            crate::sensor::wedge_meets_circle(u0, u1, reflex, s.bc.xy() - pos, s.hb + r)
         });
     }
 
