@@ -534,8 +534,11 @@ mod tests {
         let cfg = ReproduceConfig::default();
         let g = grid(&cfg);
         // (4 methods + 3 extra reward sets + attention + ASNP) x 2 scenarios x 3 seeds
-        // + (4 methods + attention + ASNP) x 3 City seeds.
-        assert_eq!(g.len(), 9 * 2 * 3 + 6 * 3);
+        // + (4 methods + attention + ASNP) x 3 City seeds + 4 methods x 2 space worlds x 3.
+        assert_eq!(g.len(), 9 * 2 * 3 + 6 * 3 + 4 * 2 * 3);
+        assert!(g
+            .iter()
+            .any(|r| r.name == "omi-ppo-city3d-ASN-s2" && r.steps == 300_000));
         let names: std::collections::HashSet<_> = g.iter().map(|r| r.name.clone()).collect();
         assert_eq!(names.len(), g.len(), "folder names are unique");
         assert!(g.iter().any(|r| r.name == "re-ppo-b-ASN-s1"
