@@ -114,6 +114,17 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             let view = reppo_viz::SceneView::at_start(&scene, env.hits().to_vec(), title);
             reppo_viz::render_scene(&scene, &view, &out)?;
             eprintln!("wrote {}", out.display());
+            if cfg.scenario.is_space() {
+                // The top view is the footprint; the side view adds the heights.
+                let stem = out
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let side = out.with_file_name(format!("{stem}-side.png"));
+                check_output_path(&side)?;
+                reppo_viz::render_side_view(&Trace::at_start(&cfg, seed), 900, 480, &side)?;
+                eprintln!("wrote {}", side.display());
+            }
         }
         EnvCommand::Trace {
             scenario,

@@ -280,6 +280,33 @@ pub struct Trace {
 }
 
 impl Trace {
+    /// The episode of `episode_seed` at its start, with no step flown (a picture of a
+    /// scene, e.g. a space world's side view).
+    pub fn at_start(cfg: &SimConfig, episode_seed: u64) -> Trace {
+        let env = UavEnv::new(cfg, episode_seed);
+        let mut obs = vec![0.0; cfg.spec(ObsMode::Absolute).obs_dim()];
+        env.observe(ObsMode::Absolute, &mut obs);
+        Trace {
+            schema: TRACE_SCHEMA.into(),
+            config: cfg.clone(),
+            episode_seed,
+            policy: "none".into(),
+            scene: SceneDesc::of(&env),
+            initial: Snapshot {
+                pose: env.pose(),
+                altitude: env.altitude().map(|(z, v)| [z, v]),
+                hits: env.hits().to_vec(),
+                obs,
+            },
+            steps: Vec::new(),
+            summary: TraceSummary {
+                outcome: Outcome::Running,
+                length: 0,
+                ret: 0.0,
+            },
+        }
+    }
+
     /// Flies the episode of `episode_seed` with `policy` (called with the world and the
     /// observation in `mode`, returning an action) until it ends, recording every step.
     pub fn record(

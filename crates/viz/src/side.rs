@@ -28,11 +28,15 @@ pub fn render_side_view(
     let top = space.ceiling as f64;
     let buf = canvas::draw_rgb(width, height, &out.display().to_string(), |area| {
         area.fill(&palette::BACKGROUND)?;
-        let title = format!(
-            "side view (looking north): {} after {} steps",
-            trace.summary.outcome.name(),
-            trace.summary.length
-        );
+        let title = if trace.steps.is_empty() {
+            "side view (looking north): the episode's start".to_string()
+        } else {
+            format!(
+                "side view (looking north): {} after {} steps",
+                trace.summary.outcome.name(),
+                trace.summary.length
+            )
+        };
         let area = area.titled(&title, canvas::text_style(18.0))?;
         let mut chart = ChartBuilder::on(&area)
             .margin(10)
