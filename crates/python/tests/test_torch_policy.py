@@ -21,6 +21,11 @@ def _checkpoints(tmp_path):
         p = tmp_path / f"{method}.safetensors"
         reppo.write_init_checkpoint(p, method=method, seed=11)
         out.append(p)
+    # Free altitude: 186 numbers in, 3 actions out.
+    for method in ("re-ppo", "ppo"):
+        p = tmp_path / f"{method}-b3d.safetensors"
+        reppo.write_init_checkpoint(p, method=method, seed=11, scenario="b3d")
+        out.append(p)
     if os.environ.get("REPPO_TEST_CHECKPOINT"):
         out.append(os.environ["REPPO_TEST_CHECKPOINT"])
     return out
