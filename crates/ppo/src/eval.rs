@@ -177,7 +177,8 @@ pub struct EvalReport {
     /// Mean distance flown in the successful episodes, metres (none without one).
     #[serde(default)]
     pub mean_success_path_length: Option<f64>,
-    /// Episodes whose target cannot be reached at all (left out of `spl`).
+    /// Episodes whose target cannot be reached at all (left out of `spl`); 0 in a space
+    /// world, where `spl` is not computed (0) for want of a 3D planner.
     #[serde(default)]
     pub unreachable: usize,
     /// Scenario evaluated in.
@@ -362,7 +363,12 @@ pub fn summarise(
         // No reachable target at all: 0 (and `unreachable` says why).
         spl: if spls.is_empty() { 0.0 } else { mean(&spls) },
         mean_success_path_length: (!success_paths.is_empty()).then(|| mean(&success_paths)),
-        unreachable: results.len() - spls.len(),
+        // A space world has no planner: its episodes are not "unreachable", just unscored.
+        unreachable: if sim.scenario.is_space() {
+            0
+        } else {
+            results.len() - spls.len()
+        },
         scenario: sim.scenario.name().into(),
         method: pilot.into(),
         seed,

@@ -455,18 +455,7 @@ impl Layout {
             let h = self.half_size;
             return (Vec2::new(-h, -h), Vec2::new(h, h));
         }
-        self.arena.iter().fold(
-            (
-                Vec2::new(f32::INFINITY, f32::INFINITY),
-                Vec2::new(f32::NEG_INFINITY, f32::NEG_INFINITY),
-            ),
-            |(lo, hi), p| {
-                (
-                    Vec2::new(lo.x.min(p.x), lo.y.min(p.y)),
-                    Vec2::new(hi.x.max(p.x), hi.y.max(p.y)),
-                )
-            },
-        )
+        crate::scene::bounds(&self.arena)
     }
 }
 

@@ -605,7 +605,8 @@ fn push_edges(ring: &[Vec2], out: &mut Vec<Shape>) {
     }
 }
 
-fn bounds(ring: &[Vec2]) -> (Vec2, Vec2) {
+/// The axis-aligned bounds `(min, max)` of a ring.
+pub(crate) fn bounds(ring: &[Vec2]) -> (Vec2, Vec2) {
     ring.iter().fold(
         (
             Vec2::new(f32::INFINITY, f32::INFINITY),
