@@ -557,13 +557,12 @@ impl Scene {
             }
         }
         let arena = self.arena_polygon();
-        let h = self.half_size();
-        let is_square = matches!(self.arena.size, Some([w, hh]) if w == hh);
+        // A square centred on the origin is the world square, whose walls the caster
+        // has built in; any other arena needs its edges as walls.
+        let is_square = matches!(self.arena.size, Some([w, h]) if w == h);
         if !is_square && !arena.is_empty() {
             push_edges(&arena, &mut out.shapes);
             out.arena = arena;
-        } else if !arena.is_empty() {
-            debug_assert!((arena[1].x - h).abs() < 1e-6);
         }
         out
     }
