@@ -15,13 +15,13 @@ pub enum EnvCommand {
     /// Print the complete default config of a scenario as TOML (to edit and pass back
     /// with --config).
     Config {
-        /// a, b or city.
+        /// a, b, city, b3d or city3d.
         #[arg(long, default_value = "a")]
         scenario: String,
     },
     /// Render a top-down picture of one episode's start: layout, target, UAV, ray fan.
     Render {
-        /// a, b or city.
+        /// a, b, city, b3d or city3d (or `--scene FILE`).
         #[arg(long)]
         scenario: Option<String>,
         /// A config TOML (see `reppo env config`); --scenario overrides its scenario.
@@ -40,7 +40,7 @@ pub enum EnvCommand {
     /// Fly one episode and write the scene and every step as JSON (schema in the
     /// `reppo_sim::trace` docs and docs/TRACE.md).
     Trace {
-        /// a, b or city.
+        /// a, b, city, b3d or city3d (or `--scene FILE`).
         #[arg(long)]
         scenario: Option<String>,
         /// A config TOML; --scenario overrides its scenario.
@@ -52,7 +52,8 @@ pub enum EnvCommand {
         /// Episode seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Policy flying the UAV: `random` (uniform actions in [-1, 1]², seeded by --seed).
+        /// Policy flying the UAV: `random` (uniform actions in [-1, 1] per action
+        /// component, seeded by --seed).
         #[arg(long, default_value = "random")]
         policy: String,
         /// Output JSON.
@@ -61,7 +62,7 @@ pub enum EnvCommand {
     },
     /// Measure env steps per second with random actions.
     Bench {
-        /// a, b or city.
+        /// a, b, city, b3d or city3d (or `--scene FILE`).
         #[arg(long, default_value = "b")]
         scenario: String,
         /// A scene file (docs/SCENES.md) to measure instead of --scenario.
@@ -139,9 +140,14 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             if policy != "random" {
                 bail!("unknown --policy `{policy}`: expected `random`");
             }
+            // One uniform number per action component: two in the plane, three at free
+            // altitude (regression: `env trace --scenario b3d` drew two and panicked).
+            let action_dim = cfg.spec(ObsMode::Absolute).action_dim;
             let mut rng = SimRng::seed_from_u64(seed ^ 0x7ace);
             let trace = Trace::record(&cfg, seed, "random", ObsMode::Absolute, |_, _| {
-                vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
+                (0..action_dim)
+                    .map(|_| rng.random_range(-1.0..1.0))
+                    .collect()
             });
             let json = serde_json::to_vec_pretty(&trace).context("serialising the trace")?;
             write_atomic(&out, &json)?;

@@ -70,7 +70,50 @@ fn main() {
         Command::Study(a) => study_cmd::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", error_text(&e));
         std::process::exit(1);
+    }
+}
+
+/// The error and its causes, each cause left out when the message before it already says
+/// it: the library errors name their cause in their own message *and* expose it as
+/// `source()`, and `{:#}` printed such reasons twice ("no such folder: no such folder").
+fn error_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if text.is_empty() {
+            text = part;
+        } else if !text.contains(&part) {
+            text.push_str(": ");
+            text.push_str(&part);
+        }
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_text;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("cannot write into nodir: {source}")]
+    struct Outer {
+        #[source]
+        source: std::io::Error,
+    }
+
+    /// Regression (issue 20.2): a reason was printed twice, once in the error's message
+    /// and once as its source ("...: no such folder: no such folder").
+    #[test]
+    fn a_reason_in_the_message_and_the_source_was_printed_twice() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such folder");
+        let e = anyhow::Error::new(Outer { source: io }).context("writing the trace");
+        assert_eq!(
+            error_text(&e),
+            "writing the trace: cannot write into nodir: no such folder"
+        );
+        let plain = anyhow::anyhow!("first").context("second");
+        assert_eq!(error_text(&plain), "second: first");
     }
 }

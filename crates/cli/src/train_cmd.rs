@@ -94,12 +94,14 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         threads: a.threads,
         eval_episodes: a.eval_episodes,
     };
-    options.resolve(base).map_err(|e| match &a.config {
-        Some(p) if reppo_run::option_of(&e.field).is_none() => {
-            anyhow::Error::new(e).context(format!("in {}", p.display()))
-        }
-        _ => train_flag_error(e),
-    })
+    // A flag is named only when the user gave it; a value from the file names the file.
+    options
+        .resolve(base)
+        .map_err(|e| match (options.given_option(&e.field), &a.config) {
+            (Some(flag), _) => crate::util::option_flag_error(e, Some(flag)),
+            (None, Some(p)) => anyhow::Error::new(e).context(format!("in {}", p.display())),
+            (None, None) => anyhow::Error::new(e),
+        })
 }
 
 /// Runs `reppo train`.
@@ -107,6 +109,16 @@ pub fn train(a: TrainArgs) -> Result<()> {
     let run = match &a.resume {
         Some(dir) => {
             let r = Run::resume_with_threads(dir, a.threads)?;
+            if r.complete() {
+                // Nothing to do; the folder is left byte for byte as it is.
+                eprintln!(
+                    "{} is already finished ({} steps, {} written): nothing to do",
+                    dir.display(),
+                    r.global_step(),
+                    reppo_run::REPORT_FILE
+                );
+                return Ok(());
+            }
             eprintln!("resuming {} at step {}", dir.display(), r.global_step());
             r
         }

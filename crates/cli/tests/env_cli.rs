@@ -153,3 +153,64 @@ fn bad_input_is_a_clear_error() {
     let err = run_err(reppo().args(["env", "bench", "--envs", "0"]));
     assert!(err.contains("--envs"), "{err}");
 }
+
+/// Regression (issue 20.1): `reppo env trace --scenario b3d` panicked, because the random
+/// policy drew two action components and the space step asserts three. Every `env`
+/// subcommand now runs in every world, the scene worlds included.
+#[test]
+fn env_trace_b3d_panicked_every_env_subcommand_works_in_every_world() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenes/maze.toml"
+    );
+    let worlds: Vec<(&str, Vec<&str>)> = vec![
+        ("a", vec!["--scenario", "a"]),
+        ("b", vec!["--scenario", "b"]),
+        ("city", vec!["--scenario", "city"]),
+        ("b3d", vec!["--scenario", "b3d"]),
+        ("city3d", vec!["--scenario", "city3d"]),
+        ("scene", vec!["--scene", scene]),
+    ];
+    for (name, world) in &worlds {
+        if world[0] == "--scenario" {
+            let (toml, _) = run_ok(reppo().args(["env", "config"]).args(world));
+            assert!(
+                toml.contains(&format!("scenario = \"{name}\"")),
+                "{name}: {toml}"
+            );
+        }
+        let png = dir.path().join(format!("{name}.png"));
+        run_ok(
+            reppo()
+                .args(["env", "render"])
+                .args(world)
+                .arg("--out")
+                .arg(&png),
+        );
+        assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG", "{name}");
+        let trace = dir.path().join(format!("{name}.json"));
+        run_ok(
+            reppo()
+                .args(["env", "trace", "--seed", "2"])
+                .args(world)
+                .arg("--out")
+                .arg(&trace),
+        );
+        let t: serde_json::Value = serde_json::from_slice(&std::fs::read(&trace).unwrap()).unwrap();
+        assert!(
+            !t["steps"].as_array().unwrap().is_empty(),
+            "{name}: a trace with no steps"
+        );
+        let (json, _) = run_ok(
+            reppo()
+                .args(["env", "bench", "--json", "--seconds", "0.05", "--envs", "4"])
+                .args(world),
+        );
+        let v: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
+        assert!(
+            v["steps_per_second"].as_f64().unwrap() > 0.0,
+            "{name}: {json}"
+        );
+    }
+}

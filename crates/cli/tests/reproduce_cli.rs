@@ -3,6 +3,8 @@
 
 use std::process::Command;
 
+mod common;
+
 #[test]
 fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
     let tmp = tempfile::tempdir().unwrap();
@@ -30,6 +32,8 @@ fn tiny_grid_produces_every_table_and_figure_and_reruns_skip() {
     };
     let o = run();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Issue 20.10: strict JSON everywhere, every null documented (docs/OUTPUTS.md).
+    common::assert_strict_outputs(&out);
     let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
     for heading in [
         "Table 4",

@@ -214,3 +214,47 @@ fn footprints_import_to_a_scene_and_never_overwrite() {
     );
     assert!(e.contains("--origin"), "{e}");
 }
+
+/// Regression (issue 20): `reppo scene import` printed a refused footprint's reason twice
+/// ("...meets edge 2 ...: ...meets edge 2 ..."), once from the message and once from the
+/// error's source.
+#[test]
+fn scene_import_prints_a_refused_footprints_reason_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let bowtie = dir.path().join("bowtie.geojson");
+    std::fs::write(
+        &bowtie,
+        r#"{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"name": "knot"},
+          "geometry": {"type": "Polygon", "coordinates": [
+            [[8.5, 47.0], [8.5003, 47.0002], [8.5003, 47.0], [8.5, 47.0002], [8.5, 47.0]]]}}]}"#,
+    )
+    .unwrap();
+    let out = dir.path().join("s.toml");
+    let e = run_err(
+        reppo()
+            .args(["scene", "import", "--geojson"])
+            .arg(&bowtie)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(e.contains("feature 0 (knot)"), "{e}");
+    assert_eq!(e.matches("self-intersecting").count(), 1, "{e}");
+    assert_eq!(e.matches("meets edge").count(), 1, "{e}");
+    assert!(!out.exists(), "nothing written");
+    // An open ring: refused, also said once.
+    let open = dir.path().join("open.geojson");
+    std::fs::write(
+        &open,
+        r#"{"type": "Polygon", "coordinates": [[[8.5, 47.0], [8.5003, 47.0], [8.5003, 47.0002], [8.5, 47.0002]]]}"#,
+    )
+    .unwrap();
+    let e = run_err(
+        reppo()
+            .args(["scene", "import", "--geojson"])
+            .arg(&open)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert_eq!(e.matches("is not closed").count(), 1, "{e}");
+    assert!(!out.exists(), "nothing written");
+}

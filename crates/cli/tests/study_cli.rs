@@ -3,6 +3,8 @@
 
 use std::process::Command;
 
+mod common;
+
 #[test]
 fn tiny_study_produces_the_report_and_reruns_skip() {
     let tmp = tempfile::tempdir().unwrap();
@@ -35,6 +37,8 @@ fn tiny_study_produces_the_report_and_reruns_skip() {
     };
     let o = run();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Issue 20.10: strict JSON everywhere, every null documented (docs/OUTPUTS.md).
+    common::assert_strict_outputs(&out);
     let report = std::fs::read_to_string(out.join("STUDY.md")).unwrap();
     for heading in [
         "## The ladder",

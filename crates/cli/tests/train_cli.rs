@@ -340,3 +340,119 @@ fn default_budget_is_the_papers_for_the_scenario() {
         "total_steps = 4096"
     );
 }
+
+/// Regression (issue 20.2): a config file's `total_steps = 0` (or an `eval_episodes` out of
+/// range) was refused as "invalid --steps 0", naming a flag the user never wrote. A value
+/// from the file names the key and the file; the same value from a flag names the flag.
+#[test]
+fn config_file_values_were_blamed_on_flags_the_user_never_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = run_ok(reppo().args(["train", "--scenario", "a", "--print-config"]));
+    for (key, bad) in [("total_steps", "0"), ("eval_episodes", "1000000")] {
+        let edited: String = toml
+            .lines()
+            .map(|l| {
+                if l.starts_with(&format!("{key} = ")) {
+                    format!("{key} = {bad}")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert_ne!(edited, toml.trim_end(), "{key} is in the printed config");
+        let p = dir.path().join(format!("{key}.toml"));
+        std::fs::write(&p, edited).unwrap();
+        let err = run_err(
+            reppo()
+                .args(["train", "--config"])
+                .arg(&p)
+                .arg("--out")
+                .arg(dir.path().join("r")),
+        );
+        assert!(err.contains(&format!("`{key}`")), "{key}: {err}");
+        assert!(err.contains(&p.display().to_string()), "{key}: {err}");
+        assert!(!err.contains("--"), "{key}: a flag named in {err}");
+    }
+    let err = run_err(reppo().args(["train", "--scenario", "a", "--steps", "0"]));
+    assert!(err.contains("invalid --steps 0"), "{err}");
+}
+
+/// Every file under `dir` with its bytes and modification time.
+fn snapshot_files(dir: &Path) -> Vec<(std::path::PathBuf, Vec<u8>, std::time::SystemTime)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let modified = e.metadata().unwrap().modified().unwrap();
+                out.push((p.clone(), std::fs::read(&p).unwrap(), modified));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+/// Regression (issue 20.3): after `kill -9` during a checkpoint write, `--resume`
+/// finished correctly but left `checkpoints/.latest.safetensors.*.tmp` behind; and
+/// `--resume` of a finished run rewrote `tb/events...`. The run's own stale temporaries
+/// are removed (nothing else), and a finished run is left byte for byte alone.
+#[test]
+fn resume_left_stale_temp_files_and_rewrote_a_finished_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let mut child = small(&dir, &["--steps", "4096"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let rows = |p: &Path| std::fs::read_to_string(p).map_or(0, |t| t.lines().count());
+    while rows(&dir.join("metrics.csv")) < 2 && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    // What a kill during write_atomic leaves: the temporary of a run file, beside a
+    // user's file that only looks like one.
+    let stale = [
+        dir.join("checkpoints/.latest.safetensors.Ab3xYz.tmp"),
+        dir.join("checkpoints/.step_000001024.safetensors.Qq1Ww2.tmp"),
+        dir.join(".metrics.csv.k9Lm0p.tmp"),
+        dir.join("tb/.events.out.tfevents.0.reppo.zZ9aA1.tmp"),
+    ];
+    for p in &stale {
+        std::fs::write(p, b"half a file").unwrap();
+    }
+    let users = dir.join(".my-notes.txt.abc.tmp");
+    std::fs::write(&users, b"mine").unwrap();
+    run_ok(reppo().args(["train", "--quiet", "--resume"]).arg(&dir));
+    for p in &stale {
+        assert!(!p.exists(), "{} was left behind", p.display());
+    }
+    assert!(users.exists(), "a file that is not the run's was removed");
+    assert!(dir.join("report.md").exists());
+
+    let before = snapshot_files(&dir);
+    std::thread::sleep(Duration::from_millis(20));
+    let out = reppo()
+        .args(["train", "--quiet", "--resume"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("already finished"), "{err}");
+    let after = snapshot_files(&dir);
+    assert_eq!(before.len(), after.len());
+    for (b, a) in before.iter().zip(&after) {
+        assert_eq!(b.0, a.0);
+        assert!(b.1 == a.1, "{} changed", b.0.display());
+        assert_eq!(b.2, a.2, "{} was rewritten", b.0.display());
+    }
+}

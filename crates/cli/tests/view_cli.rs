@@ -82,3 +82,81 @@ fn view_without_a_source_or_with_a_bad_trace_names_the_problem() {
         .arg(&page));
     assert!(!ok && e.contains("nobody"), "{e}");
 }
+
+/// The inlined data block of a viewer page, as the page's `JSON.parse` reads it.
+fn viewer_data(html: &str) -> serde_json::Value {
+    let tag = "<script id=\"reppo-data\" type=\"application/json\">";
+    let start = html.find(tag).expect("a data block") + tag.len();
+    let end = start + html[start..].find("</script>").unwrap();
+    serde_json::from_str(&html[start..end]).unwrap()
+}
+
+/// Regression (issue 20): the page showed `seed 13552094220808356000`, the u64 rounded to
+/// a JavaScript double, so a seed copied from it replayed another episode. Seeds are
+/// strings in traces and in the page now; 2^64 - 59 would read 18446744073709552000.
+#[test]
+fn viewer_and_trace_keep_seeds_above_2_pow_53_exact() {
+    const SEED: &str = "18446744073709551557";
+    let d = tempfile::tempdir().unwrap();
+    let trace = d.path().join("t.json");
+    let (ok, e) = run(reppo()
+        .args(["env", "trace", "--scenario", "b", "--seed", SEED, "--out"])
+        .arg(&trace));
+    assert!(ok, "{e}");
+    let first = std::fs::read(&trace).unwrap();
+    let t: serde_json::Value = serde_json::from_slice(&first).unwrap();
+    assert_eq!(
+        t["episode_seed"],
+        serde_json::json!(SEED),
+        "a string, every digit"
+    );
+    let page = d.path().join("v.html");
+    let (ok, e) = run(reppo()
+        .arg("view")
+        .arg("--trace")
+        .arg(&trace)
+        .arg("--out")
+        .arg(&page));
+    assert!(ok, "{e}");
+    let html = std::fs::read_to_string(&page).unwrap();
+    // What the page displays (`episode seed ${e.episode_seed}` in the info box and the
+    // episode picker) is this string as it is.
+    assert!(html.contains(&format!("\"episode_seed\":\"{SEED}\"")));
+    assert!(html.contains("episode seed ${e.episode_seed}"));
+    let shown = viewer_data(&html)["episodes"][0]["episode_seed"]
+        .as_str()
+        .expect("the page gets the seed as a string")
+        .to_string();
+    assert_eq!(shown, SEED);
+    // The seed read from the page replays the same episode, byte for byte.
+    let again = d.path().join("again.json");
+    let (ok, e) = run(reppo()
+        .args(["env", "trace", "--scenario", "b", "--seed", &shown, "--out"])
+        .arg(&again));
+    assert!(ok, "{e}");
+    assert!(
+        std::fs::read(&again).unwrap() == first,
+        "re-traced episode differs"
+    );
+    // `reppo render` flies held-out episodes, whose seeds are all at or above 2^63.
+    let out = d.path().join("render");
+    let (ok, e) = run(reppo()
+        .args([
+            "render",
+            "--policy",
+            "reactive",
+            "--scenario",
+            "a",
+            "--episodes",
+            "1",
+            "--out",
+        ])
+        .arg(&out));
+    assert!(ok, "{e}");
+    let t: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("trace_0.json")).unwrap()).unwrap();
+    let seed = t["episode_seed"].as_str().expect("a string seed");
+    assert!(seed.parse::<u64>().unwrap() >= 1 << 63, "{seed}");
+    let html = std::fs::read_to_string(out.join("viewer.html")).unwrap();
+    assert_eq!(viewer_data(&html)["episodes"][0]["episode_seed"], seed);
+}

@@ -65,9 +65,10 @@ impl NetConfig {
         }
         check_widths("heads", "actor", &self.actor, true)?;
         check_widths("heads", "critic", &self.critic, true)?;
-        if !self.init_log_std.is_finite() || self.init_log_std.abs() > 20.0 {
+        let (lo, hi) = crate::LOG_STD_RANGE;
+        if !(self.init_log_std.is_finite() && (lo..=hi).contains(&self.init_log_std)) {
             return bad(format!(
-                "`init_log_std` = {} must be in [-20, 20]",
+                "`init_log_std` = {} must be in [{lo}, {hi}]",
                 self.init_log_std
             ));
         }

@@ -76,6 +76,10 @@ pub use real::Real;
 pub const MAX_WIDTH: usize = 4096;
 /// Most hidden layers in one MLP.
 pub const MAX_LAYERS: usize = 16;
+/// The range of `log_std` a network may hold: `init_log_std` is checked against it, the
+/// learner clamps to it after each optimiser step, and a checkpoint outside it is refused
+/// (a `log_std` of 80 saturates every action; -20 is a standard deviation of 2e-9).
+pub const LOG_STD_RANGE: (f64, f64) = (-20.0, 5.0);
 /// Most action numbers.
 pub const MAX_ACTION_DIM: usize = 64;
 /// Most parameters of one network (16M: 64 MB as `f32`).

@@ -184,6 +184,29 @@ impl<T: Real> ActorCritic<T> {
     pub fn log_std(&self) -> &[T] {
         &self.params[self.log_std..self.log_std + self.config.action_dim]
     }
+    /// Keeps `log_std` inside [`crate::LOG_STD_RANGE`] (after an optimiser step), so a
+    /// trained network never holds a value that a checkpoint check refuses. Returns
+    /// whether any value was clamped.
+    pub fn clamp_log_std(&mut self) -> bool
+    where
+        T: PartialOrd,
+    {
+        let (lo, hi) = (
+            T::from_f64(crate::LOG_STD_RANGE.0),
+            T::from_f64(crate::LOG_STD_RANGE.1),
+        );
+        let mut clamped = false;
+        for v in &mut self.params[self.log_std..self.log_std + self.config.action_dim] {
+            if *v < lo {
+                *v = lo;
+                clamped = true;
+            } else if *v > hi {
+                *v = hi;
+                clamped = true;
+            }
+        }
+        clamped
+    }
     /// Offset of `log_std` in the flat buffer (its gradient lives at the same offset).
     pub fn log_std_offset(&self) -> usize {
         self.log_std

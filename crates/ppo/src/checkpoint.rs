@@ -112,7 +112,18 @@ pub enum CheckpointError {
     Write(#[from] WriteError),
 }
 
+/// The metadata keys of [`CHECKPOINT_FORMAT`].
+const METADATA_KEYS: [&str; 6] = [
+    "adam",
+    "format",
+    "method",
+    "net_config",
+    "train_config",
+    "trainer",
+];
+
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct AdamMeta {
     lr: f64,
     beta1: f64,
@@ -290,6 +301,18 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointErr
         meta.get(k)
             .ok_or_else(|| invalid(format!("metadata `{k}` missing (not a reppo checkpoint?)")))
     };
+    // Every key is one this format defines: an unknown one is refused rather than
+    // silently ignored (it may be a newer format's, whose meaning this one lacks).
+    if let Some(k) = meta
+        .keys()
+        .filter(|k| !METADATA_KEYS.contains(&k.as_str()))
+        .min()
+    {
+        return Err(invalid(format!(
+            "unknown metadata key `{k}` (expected only {})",
+            METADATA_KEYS.join(", ")
+        )));
+    }
     if get("format")? != CHECKPOINT_FORMAT {
         return Err(invalid(format!(
             "format `{}` is not {CHECKPOINT_FORMAT}",
@@ -346,6 +369,19 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointErr
     for t in &tensors {
         let v = read(&t.name, &t.shape)?;
         model.params_mut()[t.range()].copy_from_slice(&v);
+    }
+    // Finite is not enough: no training run produces a log_std outside this range (the
+    // learner clamps to it), and one of 80 saturates every action at once.
+    let (lo, hi) = reppo_nn::LOG_STD_RANGE;
+    if let Some((i, v)) = model
+        .log_std()
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(lo..=hi).contains(&f64::from(**v)))
+    {
+        return Err(invalid(format!(
+            "tensor `log_std` has {v} at {i}, outside [{lo}, {hi}] (no training run makes it)"
+        )));
     }
     let adam = match meta.get("adam") {
         None => None,
@@ -490,5 +526,70 @@ mod tests {
             err.contains("perception.0.weight") && err.contains("missing"),
             "{err}"
         );
+    }
+
+    /// Rewrites the metadata of a saved checkpoint with `edit` (tensors kept).
+    fn with_metadata(bytes: &[u8], edit: impl FnOnce(&mut HashMap<String, String>)) -> Vec<u8> {
+        let st = SafeTensors::deserialize(bytes).unwrap();
+        let (_, header) = SafeTensors::read_metadata(bytes).unwrap();
+        let mut meta = header.metadata().clone().unwrap();
+        edit(&mut meta);
+        let views: Vec<(String, TensorView<'_>)> = st.tensors().into_iter().collect();
+        safetensors::serialize(views, Some(meta)).unwrap()
+    }
+
+    /// Regression (issue 20.7): a checkpoint whose `log_std` is 80 was accepted for
+    /// evaluation and resumed, and its actions saturated at once.
+    #[test]
+    fn log_std_of_80_was_accepted() {
+        let cfg = TrainConfig::default();
+        let mut model = ActorCritic::<f32>::new(&cfg.net_config(), 4).unwrap();
+        let at = model.log_std_offset();
+        model.params_mut()[at] = 80.0;
+        let (_d, path) = tmp();
+        save(&path, &cfg, &model, None, None).unwrap();
+        let err = load(&path).err().unwrap().to_string();
+        assert!(err.contains("log_std") && err.contains("80"), "{err}");
+        for ok in [reppo_nn::LOG_STD_RANGE.0, 0.0, reppo_nn::LOG_STD_RANGE.1] {
+            model.params_mut()[at] = ok as f32;
+            save(&path, &cfg, &model, None, None).unwrap();
+            assert!(load(&path).is_ok(), "log_std {ok} is inside the range");
+        }
+        model.params_mut()[at] = -20.5;
+        save(&path, &cfg, &model, None, None).unwrap();
+        assert!(load(&path).is_err());
+    }
+
+    /// Regression (issue 20.7): unknown metadata keys, at the top level or inside the
+    /// trainer's or the optimiser's JSON, were silently ignored.
+    #[test]
+    fn unknown_metadata_keys_were_ignored() {
+        let cfg = TrainConfig::default();
+        let model = ActorCritic::<f32>::new(&cfg.net_config(), 4).unwrap();
+        let adam = Adam::<f32>::new(model.num_params(), 1e-4);
+        let bytes = to_bytes(&cfg, &model, Some(&adam), None);
+        let (_d, path) = tmp();
+        let top = with_metadata(&bytes, |m| {
+            m.insert("learning_rate_schedule".into(), "cosine".into());
+        });
+        std::fs::write(&path, top).unwrap();
+        let err = load(&path).err().unwrap().to_string();
+        assert!(
+            err.contains("unknown metadata key `learning_rate_schedule`"),
+            "{err}"
+        );
+        let inner = with_metadata(&bytes, |m| {
+            let a = m.get_mut("adam").unwrap();
+            *a = a.replacen('{', "{\"amsgrad\":true,", 1);
+        });
+        std::fs::write(&path, inner).unwrap();
+        let err = load(&path).err().unwrap().to_string();
+        assert!(err.contains("amsgrad"), "{err}");
+        // A learner state with an extra key is refused by serde too.
+        let state = r#"{"global_step":0,"update":0,"extra":1}"#;
+        let e = serde_json::from_str::<LearnerState>(state)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("extra") || e.contains("unknown field"), "{e}");
     }
 }

@@ -21,8 +21,10 @@ use reppo_sim::{
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-/// The learner's state besides the network and the optimiser (checkpointed as JSON).
+/// The learner's state besides the network and the optimiser (checkpointed as JSON;
+/// unknown keys are refused).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LearnerState {
     /// Env steps taken.
     pub global_step: u64,
@@ -470,6 +472,9 @@ impl Learner {
                 norm_sum += norm;
                 steps += 1;
                 self.adam.step(self.model.params_mut(), &grads);
+                // A no-op in every run so far (log_std stays near 0); it keeps a run's
+                // checkpoints inside what `checkpoint::load` accepts.
+                self.model.clamp_log_std();
             }
         }
         if !self.model.params().iter().all(|x| x.is_finite()) {

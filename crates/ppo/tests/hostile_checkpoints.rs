@@ -144,3 +144,47 @@ fn regression_learner_states_that_do_not_fit_the_config_are_refused() {
     let nan = checkpoint::to_bytes(&cfg, &model, Some(&adam), None);
     assert!(load_err(&nan).0.contains("non-finite"));
 }
+
+/// Issue 20.7: the range a checkpoint's `log_std` must lie in is one no training run
+/// leaves. A run pushed as hard as its config allows toward a wide policy (the largest
+/// entropy bonus, a huge learning rate) stays inside, and its checkpoint loads.
+#[test]
+fn training_keeps_log_std_inside_the_range_checkpoints_accept() {
+    let mut cfg = TrainConfig {
+        method: reppo_ppo::Method::PPO,
+        ..Default::default()
+    };
+    cfg.ppo.num_envs = 4;
+    cfg.ppo.num_steps = 32;
+    cfg.ppo.ent_coef = 10.0;
+    cfg.ppo.learning_rate = 1.0;
+    cfg.total_steps = 4 * 32 * 12;
+    let mut learner = Learner::new(cfg.clone()).unwrap();
+    let mut widest = f32::MIN;
+    while !learner.finished() {
+        if learner.update().is_err() {
+            break; // a diverged run stops with an error; its last weights are checked
+        }
+        widest = learner
+            .model()
+            .log_std()
+            .iter()
+            .fold(widest, |w, v| w.max(*v));
+    }
+    let (lo, hi) = reppo_nn::LOG_STD_RANGE;
+    assert!(
+        widest >= hi as f32 - 1e-3,
+        "the run reached the bound ({widest})"
+    );
+    for v in learner.model().log_std() {
+        assert!((lo as f32..=hi as f32).contains(v), "log_std {v}");
+    }
+    let state = learner.state();
+    let bytes = checkpoint::to_bytes(
+        &cfg,
+        learner.model(),
+        Some(learner.adam()),
+        Some((&state, learner.hidden())),
+    );
+    checkpoint::from_bytes(&bytes, Path::new("pushed.safetensors")).unwrap();
+}

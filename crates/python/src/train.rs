@@ -15,7 +15,13 @@ use std::sync::Mutex;
 /// A config error told in terms of the `reppo.train` keyword that set its field, or of
 /// the `config` entry.
 fn train_error(e: &ConfigError, config_label: &str) -> PyErr {
-    match option_of(&e.field) {
+    keyword_error(e, config_label, option_of(&e.field))
+}
+
+/// A config error told in terms of keyword `keyword` when the caller gave it, else of
+/// the config (regression: a config's `total_steps = 0` was blamed on `steps`).
+fn keyword_error(e: &ConfigError, config_label: &str, keyword: Option<&str>) -> PyErr {
+    match keyword {
         Some(kw) => PyValueError::new_err(format!(
             "invalid `{kw}` = {}: {} (config field `{}`)",
             e.value, e.reason, e.field
@@ -101,7 +107,7 @@ pub fn resolve_train_config(
     };
     let cfg = options
         .resolve(base)
-        .map_err(|e| train_error(&e, config_label))?;
+        .map_err(|e| keyword_error(&e, config_label, options.given_option(&e.field)))?;
     Ok((cfg.to_toml(), reppo_run::run_name(&cfg)))
 }
 

@@ -63,8 +63,6 @@ def test_bad_scenes_raise_naming_the_item():
         reppo.UavEnv(scene=dict(SMALL, walls=3))
     with pytest.raises(TypeError, match="scenario `scene`"):
         reppo.UavEnv("b", scene=SMALL)
-    with pytest.raises(TypeError, match="needs scene="):
-        gym.make("reppo/UAV-Scene-v0")
     with pytest.raises(ValueError, match="missing.toml"):
         reppo.UavEnv(scene="missing.toml")
 

@@ -64,6 +64,61 @@ pub const LOCK_FILE: &str = ".reppo.lock";
 /// Episodes the progress figures average over.
 const RECENT: usize = 100;
 
+/// Whether `name` is a temporary file that [`write_atomic`] makes for one of a run's
+/// own files (`.<file>.<random>.tmp`, e.g. `.latest.safetensors.x7Yq2b.tmp`).
+fn is_run_temp_file(name: &str) -> bool {
+    let Some(inner) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+        return false;
+    };
+    let Some((file, random)) = inner.rsplit_once('.') else {
+        return false;
+    };
+    let snapshot = file
+        .strip_prefix("step_")
+        .and_then(|f| f.strip_suffix(".safetensors"))
+        .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+    !random.is_empty()
+        && random.bytes().all(|b| b.is_ascii_alphanumeric())
+        && (snapshot
+            || [
+                CONFIG_FILE,
+                METRICS_FILE,
+                EPISODES_FILE,
+                LATEST_FILE,
+                EVAL_FILE,
+                CURVES_FILE,
+                REPORT_FILE,
+                tensorboard::EVENT_FILE,
+            ]
+            .contains(&file))
+}
+
+/// Removes the temporary files a killed process left in the run folder `dir` (its own
+/// files' temporaries only, in the folder, `checkpoints/` and `tb/`); called only while
+/// holding the folder's lock, so no live writer's file is touched. Returns how many.
+fn remove_stale_temp_files(dir: &Path) -> Result<usize, RunError> {
+    let mut removed = 0;
+    for sub in [
+        dir.to_path_buf(),
+        dir.join(CHECKPOINTS_DIR),
+        dir.join(tensorboard::TB_DIR),
+    ] {
+        let Ok(entries) = std::fs::read_dir(&sub) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let is_file = entry.file_type().is_ok_and(|t| t.is_file());
+            if is_file && name.to_str().is_some_and(is_run_temp_file) {
+                let path = entry.path();
+                std::fs::remove_file(&path).map_err(RunError::io("cannot remove", &path))?;
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
 /// The folder name of a run: `<method>-<scenario>-<rewards>-s<seed>` (the CLI's default
 /// under `runs/`, and every grid's under its `runs/`, with the grid's cell prefix).
 pub fn run_name(cfg: &TrainConfig) -> String {
@@ -291,6 +346,8 @@ impl Run {
                 missing: ck_path,
             });
         }
+        // A `kill -9` during an atomic write leaves its temporary file behind.
+        remove_stale_temp_files(dir)?;
         let ck = checkpoint::load(&ck_path)?;
         let mismatch = |reason: &str| RunError::Mismatch {
             checkpoint: ck_path.clone(),
@@ -374,6 +431,13 @@ impl Run {
     /// Whether every update is done.
     pub fn finished(&self) -> bool {
         self.learner.finished()
+    }
+
+    /// Whether the run is complete: every update done and [`Run::finish`] through
+    /// (`report.md`, its last file, written). A complete run has nothing left to do, and
+    /// front ends leave its folder byte for byte as it is.
+    pub fn complete(&self) -> bool {
+        self.finished() && self.dir.join(REPORT_FILE).is_file()
     }
     /// A flag that, once set (from a signal handler or another thread), makes
     /// [`Run::train`] checkpoint and return [`TrainEnd::Stopped`] after the current update.
@@ -538,9 +602,25 @@ impl Run {
 
     /// The end of a finished run: `curves.png`, the evaluation `eval.json` (when
     /// `eval_episodes > 0`) and `report.md`. Returns the evaluation.
+    /// A [complete](Run::complete) run is left byte for byte alone: its `eval.json` is
+    /// read back, nothing is written (regression: resuming a finished run rewrote its
+    /// TensorBoard events).
     pub fn finish(&mut self) -> Result<Option<EvalReport>, RunError> {
         let cfg = self.config().clone();
         let cfg = &cfg;
+        if self.complete() {
+            if cfg.eval_episodes == 0 {
+                return Ok(None);
+            }
+            let path = self.dir.join(EVAL_FILE);
+            let text =
+                std::fs::read_to_string(&path).map_err(RunError::io("cannot read", &path))?;
+            let report = serde_json::from_str(&text).map_err(|e| RunError::BadLog {
+                path: path.clone(),
+                reason: format!("not an evaluation report: {e}"),
+            })?;
+            return Ok(Some(report));
+        }
         report::plot_run_curves(&self.dir, cfg)?;
         let eval = (cfg.eval_episodes > 0)
             .then(|| self.evaluate(&cfg.sim, cfg.eval_episodes, cfg.eval_seed, false));

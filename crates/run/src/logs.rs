@@ -32,11 +32,11 @@ pub fn append_csv(path: &Path) -> Result<File, RunError> {
 /// rewriting the file atomically; returns the kept rows. A line cut short by a kill is
 /// dropped; a wrong header is an error (not a file this program wrote).
 pub fn truncate_csv(path: &Path, header: &str, step: u64) -> Result<Vec<String>, RunError> {
-    let f = File::open(path).map_err(RunError::io("cannot read", path))?;
+    let original = std::fs::read(path).map_err(RunError::io("cannot read", path))?;
     let mut out = String::new();
     let mut kept = Vec::new();
     let columns = header.split(',').count();
-    for (k, line) in BufReader::new(f).lines().enumerate() {
+    for (k, line) in BufReader::new(original.as_slice()).lines().enumerate() {
         let line = line.map_err(RunError::io("cannot read", path))?;
         if k == 0 {
             if line != header {
@@ -61,7 +61,11 @@ pub fn truncate_csv(path: &Path, header: &str, step: u64) -> Result<Vec<String>,
             _ => {}
         }
     }
-    write_atomic(path, out.as_bytes())?;
+    // Nothing to drop (a run resumed right at its checkpoint, or a finished one): the
+    // file is left untouched, byte for byte and inode.
+    if out.as_bytes() != original.as_slice() {
+        write_atomic(path, out.as_bytes())?;
+    }
     Ok(kept)
 }
 

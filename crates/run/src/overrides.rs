@@ -54,6 +54,27 @@ pub struct TrainOptions {
 }
 
 impl TrainOptions {
+    /// The option among these that set config field `field`, or `None` when the field's
+    /// value came from the base config or the defaults. An error is told in terms of the
+    /// option only when the user gave that option (regression: `total_steps = 0` in a
+    /// config file was reported as "invalid --steps 0").
+    pub fn given_option(&self, field: &str) -> Option<&'static str> {
+        let option = option_of(field)?;
+        let given = match option {
+            "steps" => self.steps.is_some(),
+            "seed" => self.seed.is_some(),
+            "eval_seed" => self.eval_seed.is_some(),
+            "threads" => self.threads.is_some(),
+            "eval_episodes" => self.eval_episodes.is_some(),
+            "method" => self.method.is_some(),
+            "scenario" => self.scenario.is_some(),
+            "scene" => self.scene.is_some(),
+            "rewards" => self.rewards.is_some(),
+            _ => false,
+        };
+        given.then_some(option)
+    }
+
     /// The config: `base` (or the defaults) with these options applied, validated.
     /// The error's field is the config field; [`option_of`] names the option.
     pub fn resolve(&self, base: Option<TrainConfig>) -> Result<TrainConfig, ConfigError> {
@@ -166,5 +187,24 @@ mod tests {
             option_of(&o.resolve(None).unwrap_err().field),
             Some("method")
         );
+    }
+
+    #[test]
+    fn steps_zero_in_a_config_file_is_not_blamed_on_the_steps_option() {
+        let base = TrainConfig {
+            total_steps: 0,
+            ..Default::default()
+        };
+        let e = TrainOptions::default()
+            .resolve(Some(base.clone()))
+            .unwrap_err();
+        assert_eq!(e.field, "total_steps");
+        assert_eq!(TrainOptions::default().given_option(&e.field), None);
+        let o = TrainOptions {
+            steps: Some(0),
+            ..Default::default()
+        };
+        let e = o.resolve(Some(base)).unwrap_err();
+        assert_eq!(o.given_option(&e.field), Some("steps"));
     }
 }

@@ -117,8 +117,9 @@ impl EventWriter {
         let tb = dir.join(TB_DIR);
         std::fs::create_dir_all(&tb).map_err(RunError::io("cannot create", &tb))?;
         let path = tb.join(EVENT_FILE);
-        let kept: Vec<u8> = match (keep_until_step, std::fs::read(&path)) {
-            (Some(step), Ok(bytes)) => records(&bytes)
+        let existing = std::fs::read(&path).ok();
+        let kept: Vec<u8> = match (keep_until_step, existing.as_deref()) {
+            (Some(step), Some(bytes)) => records(bytes)
                 .into_iter()
                 .filter(|r| {
                     Event::decode(*r)
@@ -136,7 +137,11 @@ impl EventWriter {
                 record(&first.encode_to_vec())
             }
         };
-        reppo_ppo::io::write_atomic(&path, &kept)?;
+        // A resume with nothing to drop leaves the file as it is (regression: resuming a
+        // finished run rewrote its events file).
+        if existing.as_deref() != Some(kept.as_slice()) {
+            reppo_ppo::io::write_atomic(&path, &kept)?;
+        }
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(&path)

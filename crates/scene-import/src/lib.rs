@@ -19,6 +19,19 @@
 //! for every vertex against the exact geodesic (Karney's algorithm, `geographiclib-rs`):
 //! the distance and azimuth from the origin give each vertex's true position in the
 //! azimuthal-equidistant frame, and the largest gap is reported.
+//!
+//! **Longitudes** are taken about the origin: a longitude enters as `lon0 + wrap(lon -
+//! lon0)` with `wrap` into `(-180, 180]`, so a footprint across the antimeridian
+//! (179.99995 and -179.99995) is a few metres wide, not the Earth's circumference. The
+//! default origin is the centre of the shortest longitude interval that holds every
+//! vertex (the complement of the widest gap between them around the circle).
+//!
+//! **Rings** must be closed (RFC 7946 section 3.1.6: the last position repeats the
+//! first); an open ring is refused, naming its feature and ring.
+//!
+//! **Errors** carry their cause in their message (`Display`) and expose no
+//! [`std::error::Error::source`], so a caller printing the chain (anyhow's `{:#}`)
+//! prints each reason once.
 
 use geographiclib_rs::{Geodesic, InverseGeodesic};
 use geojson::{GeoJson, Geometry, GeometryValue};
@@ -94,14 +107,27 @@ pub enum ImportError {
         /// The position.
         position: Vec<f64>,
     },
+    /// A ring is not closed (its last position differs from its first).
+    #[error("feature {feature}: {ring} is not closed: it starts at {first:?} but ends at {last:?} (RFC 7946: a ring's last position repeats its first)")]
+    OpenRing {
+        /// The feature's index (and name or id).
+        feature: String,
+        /// Which ring: `ring 0 (outer)` or `ring k (hole k-1)`.
+        ring: String,
+        /// Its first position.
+        first: Vec<f64>,
+        /// Its last position.
+        last: Vec<f64>,
+    },
     /// A ring is not a simple polygon, or the scene is refused.
-    #[error("feature {feature}: {source}")]
+    // The reason is in the message and not also a `source()`: anyhow's `{:#}` at the
+    // CLI prints the chain, and printed the reason twice.
+    #[error("feature {feature}: {error}")]
     Scene {
-        /// The feature's index (and name).
+        /// The feature's index (and name or id).
         feature: String,
         /// Why.
-        #[source]
-        source: reppo_sim::ConfigError,
+        error: reppo_sim::ConfigError,
     },
     /// The origin is not a latitude/longitude pair in range.
     #[error("origin {0}, {1} is not a latitude in [-90, 90] and a longitude in [-180, 180]")]
@@ -133,14 +159,10 @@ impl LocalProjection {
         }
     }
 
-    /// `(x, y)` metres east and north of the origin of `(lat, lon)` degrees.
+    /// `(x, y)` metres east and north of the origin of `(lat, lon)` degrees (the
+    /// longitude taken about the origin's, within half a turn).
     pub fn project(&self, lat: f64, lon: f64) -> (f64, f64) {
-        let mut dlon = lon - self.lon0;
-        if dlon > 180.0 {
-            dlon -= 360.0;
-        } else if dlon < -180.0 {
-            dlon += 360.0;
-        }
+        let dlon = wrap_degrees(lon - self.lon0);
         (
             self.east_per_rad * dlon.to_radians(),
             self.north_per_rad * (lat - self.lat0).to_radians(),
@@ -157,12 +179,61 @@ impl LocalProjection {
     }
 }
 
+/// `d` degrees as an angle in `(-180, 180]` (`d` itself, bit for bit, when it is one).
+fn wrap_degrees(d: f64) -> f64 {
+    if d > -180.0 && d <= 180.0 {
+        return d;
+    }
+    let w = d.rem_euclid(360.0);
+    if w > 180.0 {
+        w - 360.0
+    } else {
+        w
+    }
+}
+
+/// The centre of the shortest interval of the circle holding every longitude of `lons`
+/// (degrees, in `(-180, 180]`): the interval is what the widest gap between neighbours
+/// leaves. Without a gap wider than the one across the antimeridian this is the plain
+/// midpoint of the smallest and largest longitude.
+fn central_longitude(mut lons: Vec<f64>) -> f64 {
+    lons.sort_by(f64::total_cmp);
+    let (lo, hi) = (lons[0], lons[lons.len() - 1]);
+    // The gap from the largest back round to the smallest, through +-180.
+    let (mut widest, mut centre) = (lo + 360.0 - hi, 0.5 * (lo + hi));
+    for w in lons.windows(2) {
+        let gap = w[1] - w[0];
+        if gap > widest {
+            // The interval runs from w[1] eastwards across +-180 to w[0].
+            widest = gap;
+            centre = wrap_degrees(0.5 * (w[1] + w[0] + 360.0));
+        }
+    }
+    centre
+}
+
 /// One polygon: outer ring and holes, each a list of `(lat, lon)`.
 type LatLonPolygon = Vec<Vec<(f64, f64)>>;
 
-fn label(index: usize, name: Option<&str>) -> String {
-    match name {
-        Some(n) => format!("{index} ({n})"),
+/// A feature as errors name it: its index, with its `name` property, or else its `id`
+/// (the Feature's own or an `id` property), when it has one.
+fn label(index: usize, f: &geojson::Feature) -> String {
+    let prop = |key: &str| f.properties.as_ref().and_then(|p| p.get(key));
+    let text = |v: &geojson::JsonValue| match v {
+        geojson::JsonValue::String(s) => Some(s.clone()),
+        geojson::JsonValue::Number(n) => Some(n.to_string()),
+        _ => None,
+    };
+    if let Some(name) = prop("name").and_then(|v| v.as_str()) {
+        return format!("{index} ({name})");
+    }
+    let id = match &f.id {
+        Some(geojson::feature::Id::String(s)) => Some(s.clone()),
+        Some(geojson::feature::Id::Number(n)) => Some(n.to_string()),
+        None => prop("id").and_then(text),
+    };
+    match id {
+        Some(id) => format!("{index} (id {id})"),
         None => index.to_string(),
     }
 }
@@ -174,8 +245,9 @@ fn collect(
     out: &mut Vec<(String, LatLonPolygon)>,
     skipped: &mut usize,
 ) -> Result<(), ImportError> {
-    let ring = |r: &Vec<geojson::Position>| -> Result<Vec<(f64, f64)>, ImportError> {
-        r.iter()
+    let ring = |k: usize, r: &Vec<geojson::Position>| -> Result<Vec<(f64, f64)>, ImportError> {
+        let points = r
+            .iter()
             .map(|p| {
                 let s = p.as_slice();
                 let ok = s.len() >= 2
@@ -192,10 +264,25 @@ fn collect(
                     })
                 }
             })
-            .collect()
+            .collect::<Result<Vec<_>, _>>()?;
+        if let (Some(first), Some(last)) = (r.first(), r.last()) {
+            if first != last {
+                return Err(ImportError::OpenRing {
+                    feature: feature.to_string(),
+                    ring: if k == 0 {
+                        "ring 0 (outer)".into()
+                    } else {
+                        format!("ring {k} (hole {})", k - 1)
+                    },
+                    first: first.as_slice().to_vec(),
+                    last: last.as_slice().to_vec(),
+                });
+            }
+        }
+        Ok(points)
     };
     let polygon = |rings: &Vec<Vec<geojson::Position>>| -> Result<LatLonPolygon, ImportError> {
-        rings.iter().map(ring).collect()
+        rings.iter().enumerate().map(|(k, r)| ring(k, r)).collect()
     };
     match &g.value {
         GeometryValue::Polygon { coordinates } => {
@@ -231,19 +318,14 @@ pub fn import_geojson(text: &str, opts: &ImportOptions) -> Result<Imported, Impo
     match &gj {
         GeoJson::FeatureCollection(fc) => {
             for (i, f) in fc.features.iter().enumerate() {
-                let name = f
-                    .properties
-                    .as_ref()
-                    .and_then(|p| p.get("name"))
-                    .and_then(|v| v.as_str());
                 match &f.geometry {
-                    Some(g) => collect(g, &label(i, name), &mut polys, &mut skipped)?,
+                    Some(g) => collect(g, &label(i, f), &mut polys, &mut skipped)?,
                     None => skipped += 1,
                 }
             }
         }
         GeoJson::Feature(f) => match &f.geometry {
-            Some(g) => collect(g, "0", &mut polys, &mut skipped)?,
+            Some(g) => collect(g, &label(0, f), &mut polys, &mut skipped)?,
             None => skipped += 1,
         },
         GeoJson::Geometry(g) => collect(g, "0", &mut polys, &mut skipped)?,
@@ -259,13 +341,14 @@ pub fn import_geojson(text: &str, opts: &ImportOptions) -> Result<Imported, Impo
             (lat, lon)
         }
         None => {
-            let all = polys.iter().flat_map(|(_, p)| p.iter().flatten());
-            let (mut lo, mut hi) = ((f64::MAX, f64::MAX), (f64::MIN, f64::MIN));
-            for &(lat, lon) in all {
-                lo = (lo.0.min(lat), lo.1.min(lon));
-                hi = (hi.0.max(lat), hi.1.max(lon));
+            let all = || polys.iter().flat_map(|(_, p)| p.iter().flatten());
+            let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+            for &(lat, _) in all() {
+                (lo, hi) = (lo.min(lat), hi.max(lat));
             }
-            (0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1))
+            // -180 and 180 are one meridian: count it once, as 180.
+            let lons = all().map(|&(_, lon)| wrap_degrees(lon)).collect();
+            (0.5 * (lo + hi), central_longitude(lons))
         }
     };
     let proj = LocalProjection::new(origin.0, origin.1);
@@ -304,9 +387,9 @@ pub fn import_geojson(text: &str, opts: &ImportOptions) -> Result<Imported, Impo
         };
         // Each footprint's rings on their own first, so an error names its feature.
         if let Obstacle::Polygon { points, holes } = &o {
-            let named = |source| ImportError::Scene {
+            let named = |error| ImportError::Scene {
                 feature: feature.clone(),
-                source,
+                error,
             };
             reppo_sim::scene::check_polygon("obstacle.points", points).map_err(named)?;
             for (k, h) in holes.iter().enumerate() {
@@ -327,9 +410,9 @@ pub fn import_geojson(text: &str, opts: &ImportOptions) -> Result<Imported, Impo
         obstacles,
         ..Scene::default()
     };
-    scene.check().map_err(|source| {
+    scene.check().map_err(|error| {
         // `scene.obstacles[i]...` is the i-th footprint.
-        let index = source
+        let index = error
             .field
             .strip_prefix("scene.obstacles[")
             .and_then(|r| r.split(']').next())
@@ -338,7 +421,7 @@ pub fn import_geojson(text: &str, opts: &ImportOptions) -> Result<Imported, Impo
             feature: index
                 .and_then(|i| polys.get(i))
                 .map_or_else(|| "(the whole scene)".into(), |(f, _)| f.clone()),
-            source,
+            error,
         }
     })?;
     Ok(Imported {

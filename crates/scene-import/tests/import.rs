@@ -145,3 +145,111 @@ fn the_committed_sample_imports_to_the_committed_scene() {
     assert!((hi - lo - 24.0).abs() < 0.01, "{}", hi - lo);
     assert!((polygon_area(&r) - (24.0 * 8.0 + 10.0 * 12.0)).abs() < 0.1);
 }
+
+/// A 7 m x 5.5 m footprint on Taveuni (Fiji), which the 180th meridian crosses.
+const ACROSS_180: &str = r#"{"type": "Feature", "properties": {"name": "hut"}, "geometry": {"type": "Polygon", "coordinates": [
+  [[179.999967, -16.80002], [-179.999967, -16.80002], [-179.999967, -16.79997], [179.999967, -16.79997], [179.999967, -16.80002]]]}}"#;
+
+/// The x extent of a scene's first polygon.
+fn width(imp: &reppo_scene_import::Imported) -> f32 {
+    let Obstacle::Polygon { points, .. } = &imp.scene.obstacles[0] else {
+        panic!("a polygon")
+    };
+    let (lo, hi) = points.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+        (lo.min(p[0]), hi.max(p[0]))
+    });
+    hi - lo
+}
+
+/// Regression (issue 20): longitudes 179.99995 and -179.99995 were 360 degrees apart, so a
+/// few metres' footprint became a 40,075 km arena and was refused as too large.
+#[test]
+fn a_footprint_across_the_antimeridian_is_metres_wide_not_the_earth() {
+    let imp = import_geojson(ACROSS_180, &ImportOptions::default()).unwrap();
+    // The default origin is on the footprint, at the antimeridian, not at longitude 0.
+    assert!((imp.origin.0 + 16.799_995).abs() < 1e-9, "{:?}", imp.origin);
+    assert!(
+        (imp.origin.1.abs() - 180.0).abs() < 1e-9,
+        "{:?}",
+        imp.origin
+    );
+    // Its width against the exact geodesic along the parallel (0.000066 degrees of
+    // longitude: 7.03 m at 16.8 S).
+    let (s, _, _, _): (f64, f64, f64, f64) =
+        Geodesic::wgs84().inverse(-16.799_995, 179.999_967, -16.799_995, -179.999_967);
+    let w = width(&imp);
+    assert!((w as f64 - s).abs() < 0.005, "{w} m vs {s} m");
+    assert!((6.9..7.1).contains(&w), "{w}");
+    let [aw, ah] = imp.scene.arena.size.unwrap();
+    assert!((aw - (w + 20.0)).abs() < 0.01 && ah < 30.0, "{aw} x {ah}");
+    assert!(imp.extent < 5.0 && imp.max_projection_error < 0.001);
+    imp.scene.check().unwrap();
+    // Either name of the meridian as the origin, or an origin just west of it, gives the
+    // same footprint.
+    for lon0 in [180.0, -180.0, 179.99999, -179.99999] {
+        let o = ImportOptions {
+            origin: Some((-16.8, lon0)),
+            ..ImportOptions::default()
+        };
+        let other = import_geojson(ACROSS_180, &o).unwrap();
+        assert!(
+            (width(&other) - w).abs() < 0.002,
+            "{lon0}: {}",
+            width(&other)
+        );
+    }
+}
+
+/// Regression (issue 20): a ring whose last position is not its first (RFC 7946 requires
+/// closed rings) was accepted silently.
+#[test]
+fn an_open_ring_is_refused_naming_its_feature_and_ring() {
+    let open_outer = r#"{"type": "FeatureCollection", "features": [
+      {"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [
+        [[8.5, 47.0], [8.5003, 47.0], [8.5003, 47.0002], [8.5, 47.0002], [8.5, 47.0]]]}},
+      {"type": "Feature", "properties": {"name": "shed"}, "geometry": {"type": "Polygon", "coordinates": [
+        [[8.5, 47.0], [8.5003, 47.0], [8.5003, 47.0002], [8.5, 47.0002]]]}}
+    ]}"#;
+    let e = import_geojson(open_outer, &ImportOptions::default()).unwrap_err();
+    assert!(matches!(e, ImportError::OpenRing { .. }), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("feature 1 (shed)") && text.contains("ring 0 (outer) is not closed"),
+        "{text}"
+    );
+    assert!(
+        text.contains("[8.5, 47.0]") && text.contains("[8.5, 47.0002]"),
+        "{text}"
+    );
+    // An open hole, in a feature known by its id.
+    let open_hole = r#"{"type": "Feature", "id": 42, "properties": null, "geometry": {"type": "Polygon", "coordinates": [
+        [[8.5, 47.0], [8.5003, 47.0], [8.5003, 47.0002], [8.5, 47.0002], [8.5, 47.0]],
+        [[8.5001, 47.00005], [8.5002, 47.00005], [8.5002, 47.00015], [8.5001, 47.00015]]]}}"#;
+    let e = import_geojson(open_hole, &ImportOptions::default()).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("feature 0 (id 42)") && text.contains("ring 1 (hole 0) is not closed"),
+        "{text}"
+    );
+    // ... or by an `id` property.
+    let by_prop = open_hole.replace(
+        r#""id": 42, "properties": null"#,
+        r#""properties": {"id": "b-7"}"#,
+    );
+    let e = import_geojson(&by_prop, &ImportOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("feature 0 (id b-7)"), "{e}");
+}
+
+/// Regression (issue 20): the reason was both in the message and the error's source, so
+/// `reppo scene import` (anyhow's `{:#}`) printed it twice.
+#[test]
+fn a_refused_footprint_states_its_reason_once() {
+    let bowtie = r#"{"type": "Polygon", "coordinates": [
+      [[8.5, 47.0], [8.5003, 47.0002], [8.5003, 47.0], [8.5, 47.0002], [8.5, 47.0]]]}"#;
+    let e = import_geojson(bowtie, &ImportOptions::default()).unwrap_err();
+    assert_eq!(e.to_string().matches("self-intersecting").count(), 1, "{e}");
+    assert!(
+        std::error::Error::source(&e).is_none(),
+        "the reason is in the message"
+    );
+}

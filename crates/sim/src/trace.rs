@@ -8,7 +8,9 @@
 //! {
 //!   "schema": "reppo-trace/1",
 //!   "config": { ...the full simulator config... },
-//!   "episode_seed": u64,
+//!   "episode_seed": "u64",                  // a decimal string (a JSON number above 2^53
+//!                                          // loses digits in JavaScript); older traces'
+//!                                          // plain numbers are still read
 //!   "policy": "random" | ...,
 //!   "scene": {
 //!     "scenario": "a" | "b" | "city" | "scene",
@@ -51,6 +53,55 @@ use serde::{Deserialize, Serialize};
 
 /// Schema identifier written into every trace.
 pub const TRACE_SCHEMA: &str = "reppo-trace/1";
+
+/// A `u64` seed in JSON as a decimal string, e.g. `"18446744073709551557"`.
+///
+/// A browser (or any reader that parses JSON numbers as doubles) keeps only 53 bits of a
+/// number, so `18446744073709551557` would come back as `18446744073709552000` and replay
+/// another episode (or none); a string survives every reader. Reading accepts both the
+/// string and a plain non-negative integer (traces written before the change), never a
+/// fraction or a sign.
+pub mod seed_string {
+    use serde::de::{self, Visitor};
+    use serde::{Deserializer, Serializer};
+    use std::fmt;
+
+    /// Writes `seed` as its decimal string.
+    pub fn serialize<S: Serializer>(seed: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(seed)
+    }
+
+    /// Reads a seed from a decimal string or a non-negative integer.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        d.deserialize_any(SeedVisitor)
+    }
+
+    struct SeedVisitor;
+
+    impl Visitor<'_> for SeedVisitor {
+        type Value = u64;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a seed: a decimal string of an integer in [0, 2^64) (or that integer)")
+        }
+
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<u64, E> {
+            Ok(v)
+        }
+
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<u64, E> {
+            u64::try_from(v).map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+        }
+
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<u64, E> {
+            let digits = !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit());
+            digits
+                .then(|| v.parse().ok())
+                .flatten()
+                .ok_or_else(|| E::invalid_value(de::Unexpected::Str(v), &self))
+        }
+    }
+}
 
 /// The target ball.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -265,7 +316,8 @@ pub struct Trace {
     pub schema: String,
     /// The simulator config.
     pub config: SimConfig,
-    /// Seed of the episode.
+    /// Seed of the episode, written as a decimal string (see [`seed_string`]).
+    #[serde(with = "seed_string")]
     pub episode_seed: u64,
     /// Name of the policy that flew it.
     pub policy: String,
@@ -367,6 +419,46 @@ impl Trace {
                     steps,
                 };
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 2^64 - 59, the largest prime below 2^64: as a JavaScript number it reads back as
+    /// 18446744073709552000.
+    const BIG: u64 = 18_446_744_073_709_551_557;
+
+    #[test]
+    fn trace_keeps_seeds_above_2_pow_53_exact_as_strings_and_reads_old_numeric_seeds() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::A);
+        let t = Trace::at_start(&cfg, BIG);
+        let v = serde_json::to_value(&t).unwrap();
+        assert_eq!(v["episode_seed"], serde_json::json!("18446744073709551557"));
+        let back: Trace = serde_json::from_value(v.clone()).unwrap();
+        assert_eq!(back, t);
+        // A trace written before seeds were strings: the same seed as a JSON number.
+        let mut old = v;
+        for (seed, number) in [(BIG, serde_json::json!(BIG)), (7, serde_json::json!(7))] {
+            old["episode_seed"] = number;
+            let back: Trace = serde_json::from_value(old.clone()).unwrap();
+            assert_eq!(back.episode_seed, seed);
+        }
+        for bad in [
+            serde_json::json!("-1"),
+            serde_json::json!("+7"),
+            serde_json::json!(" 7"),
+            serde_json::json!(""),
+            serde_json::json!("18446744073709551616"),
+            serde_json::json!(-1),
+            serde_json::json!(1.5),
+            serde_json::json!(null),
+        ] {
+            old["episode_seed"] = bad.clone();
+            let e = serde_json::from_value::<Trace>(old.clone()).unwrap_err();
+            assert!(e.to_string().contains("seed"), "{bad}: {e}");
         }
     }
 }

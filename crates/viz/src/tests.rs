@@ -409,3 +409,17 @@ fn viewer_policy_name_with_script_end_tag_stays_inside_the_data_block() {
 fn viewer_refuses_no_episodes() {
     assert!(matches!(viewer_html(&[]), Err(VizError::Invalid(_))));
 }
+
+#[test]
+fn viewer_keeps_seeds_above_2_pow_53_exact() {
+    // 2^64 - 59: as a JavaScript number it would read 18446744073709552000.
+    let t = trace(ScenarioKind::B, 18_446_744_073_709_551_557);
+    let html = viewer_html(&[t]).unwrap();
+    let data = viewer_data(&html);
+    assert_eq!(data["episodes"][0]["episode_seed"], "18446744073709551557");
+    assert!(html.contains("\"episode_seed\":\"18446744073709551557\""));
+    // The page shows the string as it is (no Number() or arithmetic on the seed).
+    assert!(html.contains("episode seed ${e.episode_seed}"));
+    assert!(html.contains("seed ${e.episode_seed},"));
+    assert!(!html.contains("Number(e.episode_seed)"));
+}

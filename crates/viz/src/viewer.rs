@@ -34,7 +34,9 @@ fn episode_value(t: &Trace) -> Value {
         .collect();
     json!({
         "policy": t.policy,
-        "episode_seed": t.episode_seed,
+        // A string: a JavaScript number keeps 53 bits, and a seed shown rounded
+        // (13552094220808356000) would replay another episode.
+        "episode_seed": t.episode_seed.to_string(),
         "scene": t.scene,
         "initial": {"pose": t.initial.pose, "hits": t.initial.hits},
         "steps": steps,

@@ -2,7 +2,8 @@
 
 * :class:`UavEnv`: one world as a ``gymnasium.Env``
   (``gymnasium.make("reppo/UAV-B-v0")``; ids for A, B and City, and
-  ``gymnasium.make("reppo/UAV-Scene-v0", scene="my-scene.toml")`` for your own world).
+  ``gymnasium.make("reppo/UAV-Scene-v0", scene="my-scene.toml")`` for your own world;
+  without ``scene=`` it plays the embedded example maze, ``reppo.env.DEFAULT_SCENE``).
 * :class:`UavVectorEnv`: N worlds stepped natively in Rust, a
   ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("reppo/UAV-B-v0", num_envs=64)``).
 * :class:`Policy`: a ``reppo train`` checkpoint acting from Python (Rust inference);
@@ -45,7 +46,8 @@ ENV_IDS = {
     "reppo/UAV-A-v0": "a",
     "reppo/UAV-B-v0": "b",
     "reppo/UAV-City-v0": "city",
-    # Your own world: gymnasium.make("reppo/UAV-Scene-v0", scene="my.toml" or a dict).
+    # Your own world: gymnasium.make("reppo/UAV-Scene-v0", scene="my.toml" or a dict);
+    # without scene= the embedded example maze (reppo.env.DEFAULT_SCENE).
     "reppo/UAV-Scene-v0": "scene",
     # Free altitude (45 rays, state (x, y, z, v, theta, v_z), actions (speed, turn, climb)).
     "reppo/UAV-B3D-v0": "b3d",

@@ -13,6 +13,7 @@ from typing import Any, Optional, SupportsFloat
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import _reppo
 
@@ -27,6 +28,10 @@ ENV_OPTIONS = ("obs_mode", "nan_action", "render_mode", "render_width", "render_
 RESET_OPTIONS = ("episode_seed",)
 
 _U64 = 1 << 64
+
+#: The scene of ``reppo/UAV-Scene-v0`` (scenario ``"scene"``) when no ``scene=`` is
+#: given: the corridor maze of ``examples/scenes/maze.toml``, shipped in the package.
+DEFAULT_SCENE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "scenes", "maze.toml")
 
 
 def _check_seed(seed: Any, what: str = "seed") -> int:
@@ -80,12 +85,45 @@ def _info(outcome: int, av: float, st: float, nav: float, episode_seed: int, ste
 
 def _scenario(scenario: Optional[str], config: dict) -> str:
     """The scenario: as given, else ``"scene"`` when a ``scene`` keyword is given, else
-    ``"b"``; a ``scene`` path-like is passed on as ``str``."""
+    ``"b"``; a ``scene`` path-like is passed on as ``str``. ``scene=None`` counts as not
+    given, and scenario ``"scene"`` without a scene gets :data:`DEFAULT_SCENE`."""
+    if "scene" in config and config["scene"] is None:
+        del config["scene"]
     if "scene" in config and isinstance(config["scene"], os.PathLike):
         config["scene"] = os.fspath(config["scene"])
     if scenario is None:
         return "scene" if "scene" in config else "b"
-    return str(scenario)
+    scenario = str(scenario)
+    if scenario.lower() == "scene" and "scene" not in config:
+        config["scene"] = DEFAULT_SCENE
+    return scenario
+
+
+def _not_numbers(action: Any, shape: tuple, what: str) -> TypeError:
+    shown = repr(action)
+    if len(shown) > 80:
+        shown = shown[:77] + "..."
+    return TypeError(
+        f"{what} must be numbers of shape {shape} (float32 in [-1, 1]), "
+        f"got {type(action).__name__}: {shown}"
+    )
+
+
+def _action_array(action: Any, shape: tuple, what: str = "action") -> np.ndarray:
+    """``action`` as a float32 array. ``None``, strings, booleans, objects and ``None``
+    components (which NumPy would turn into NaN) raise ``TypeError`` naming ``what`` and
+    the expected shape."""
+    if isinstance(action, np.ndarray) and action.dtype.kind in "fiu":
+        return np.asarray(action, dtype=np.float32)
+    if action is None:
+        raise TypeError(f"{what} must be numbers of shape {shape} (float32 in [-1, 1]), got None")
+    try:
+        raw = np.asarray(action)
+    except (TypeError, ValueError):  # ragged sequences
+        raise _not_numbers(action, shape, what) from None
+    if raw.dtype.kind not in "fiu":
+        raise _not_numbers(action, shape, what)
+    return raw.astype(np.float32, copy=False)
 
 
 class UavEnv(gym.Env):
@@ -95,7 +133,10 @@ class UavEnv(gym.Env):
         scenario: ``"a"`` (empty arena), ``"b"`` (pillars, the default), ``"city"`` or
             ``"scene"`` (the default when ``scene`` is given).
         scene: for scenario ``"scene"``: a scene file path (TOML or JSON) or the scene
-            as a dict (the file's schema, ``docs/SCENES.md``).
+            as a dict (the file's schema, ``docs/SCENES.md``). Without it (or with
+            ``scene=None``), scenario ``"scene"`` (``reppo/UAV-Scene-v0``) plays the
+            embedded example :data:`DEFAULT_SCENE`, the corridor maze of
+            ``examples/scenes/maze.toml`` (40 m x 40 m, name ``"maze"``).
         obs_mode: ``"relative"`` (DRPAR, the default and the paper's method) or
             ``"absolute"`` (eq. 6).
         nan_action: ``"zero"`` (default: a NaN action component counts as 0, as the
@@ -107,8 +148,18 @@ class UavEnv(gym.Env):
             whole section as a dict (``sensor={"rays": 15}``). Unknown names raise
             ``TypeError``; invalid values ``ValueError`` naming the field.
 
-    Actions outside [-1, 1] are clipped. ``reset(seed=s)`` restarts the episode-seed
-    stream from ``s``; ``reset(options={"episode_seed": k})`` plays episode ``k`` exactly.
+    Actions outside [-1, 1] are clipped; an action that is not numbers (``None``, a
+    string, ``None`` components) raises ``TypeError`` and one with the wrong number of
+    components ``ValueError``, both naming the expected shape. ``reset(seed=s)``
+    restarts the episode-seed stream from ``s``; ``reset(options={"episode_seed": k})``
+    plays episode ``k`` exactly.
+
+    Order (Gymnasium's ``OrderEnforcing``, here on the unwrapped env too): ``step()``, or
+    ``render()`` with a ``render_mode``, before the first ``reset()`` raises
+    ``gymnasium.error.ResetNeeded``.
+    Stepping on after an episode ended (``terminated`` or ``truncated``) without a reset
+    is allowed, as in Gymnasium's own envs: it warns once per episode and keeps scoring
+    the final pose (the simulator's ``UavEnv::step``); call ``reset()`` instead.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -139,6 +190,11 @@ class UavEnv(gym.Env):
             self._core.obs_dim, obs_mode, self._core.state_dim
         )
         self.action_space = action_space(self._core.action_dim)
+        # Order enforcement: whether reset() was called, and whether the running
+        # episode has ended (terminated or truncated) and been warned about.
+        self._has_reset = False
+        self._ended = False
+        self._warned_ended = False
 
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[dict] = None
@@ -158,22 +214,40 @@ class UavEnv(gym.Env):
         elif not self._core.seeded:
             self._core.reseed(int(self.np_random.integers(0, 2**63)))
         obs, ep = self._core.reset(episode_seed)
+        self._has_reset = True
+        self._ended = False
+        self._warned_ended = False
         return obs, _info(0, 0.0, 0.0, 0.0, ep, 0)
 
     def step(
         self, action: Any
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict]:
-        a = np.asarray(action, dtype=np.float32).reshape(-1)
+        if not self._has_reset:
+            raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         dim = self._core.action_dim
+        a = _action_array(action, (dim,)).reshape(-1)
         if a.shape != (dim,):
-            raise ValueError(f"action must have {dim} components, got shape {np.shape(action)}")
+            raise ValueError(
+                f"action must have {dim} components (shape ({dim},)), got shape {np.shape(action)}"
+            )
+        if self._ended and not self._warned_ended:
+            self._warned_ended = True
+            gym.logger.warn(
+                "step() called after the episode ended (terminated or truncated) without "
+                "reset(): the UAV keeps its final pose and the step is scored there; call "
+                "reset() to start the next episode"
+            )
         obs, r, term, trunc, oc, av, st, nav, steps = self._core.step(*(float(x) for x in a))
+        if term or trunc:
+            self._ended = True
         return obs, r, term, trunc, _info(oc, av, st, nav, self._core.episode_seed, steps)
 
     def render(self) -> Optional[np.ndarray]:
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
             return None
+        if not self._has_reset:
+            raise ResetNeeded("Cannot call env.render() before calling env.reset()")
         if self.scenario == "scene":
             label = f"Scene {self.config.get('scene', {}).get('name', '')}".rstrip()
         elif self.scenario == "city":

@@ -12,11 +12,19 @@ import json
 from typing import Any, Optional, Sequence, Union
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _reppo
-from .env import RESET_OPTIONS, _check_seed, _scenario, action_space, observation_space
+from .env import (
+    RESET_OPTIONS,
+    _action_array,
+    _check_seed,
+    _scenario,
+    action_space,
+    observation_space,
+)
 
 _MODES = {
     "next_step": AutoresetMode.NEXT_STEP,
@@ -60,6 +68,12 @@ class UavVectorEnv(VectorEnv):
     ``reset(seed=s)`` seeds env ``i`` with ``s + i`` (a list gives one seed per env;
     ``None`` keeps each env's stream, seeding unseeded ones from entropy), exactly as
     ``SyncVectorEnv`` reseeds its sub-envs.
+
+    ``step()``, or ``render()`` with a ``render_mode``, before the first ``reset()`` raises
+    ``gymnasium.error.ResetNeeded`` (what ``SyncVectorEnv`` over ``gym.make`` envs
+    raises); afterwards episodes restart by autoreset. ``step(None)`` or actions that are
+    not numbers raise ``TypeError``, actions of the wrong size ``ValueError``, both
+    naming the expected shape ``(num_envs, action_dim)``.
     """
 
     def __init__(
@@ -157,9 +171,17 @@ class UavVectorEnv(VectorEnv):
         return self._obs_out(), self._core.infos()
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        a = np.ascontiguousarray(actions, dtype=np.float32)
-        if a.shape != (self.num_envs, self._core.action_dim):
-            a = a.reshape(self.num_envs, self._core.action_dim)
+        if not self._reset_done:
+            raise ResetNeeded("Cannot call env.step() before calling env.reset()")
+        shape = (self.num_envs, self._core.action_dim)
+        a = np.ascontiguousarray(_action_array(actions, shape, "actions"))
+        if a.shape != shape:
+            if a.size != shape[0] * shape[1]:
+                raise ValueError(
+                    f"actions must have shape {shape} (num_envs, action_dim), "
+                    f"got shape {np.shape(actions)}"
+                )
+            a = a.reshape(shape)
         any_final = self._core.step(a)
         infos = self._core.infos()
         if any_final:
@@ -182,6 +204,8 @@ class UavVectorEnv(VectorEnv):
         """One `[H, W, 3]` uint8 picture per env (as `SyncVectorEnv` returns them)."""
         if self.render_mode is None:
             return None
+        if not self._reset_done:
+            raise ResetNeeded("Cannot call env.render() before calling env.reset()")
         return tuple(
             self._core.render(i, self.render_width, self.render_height, f"env {i}")
             for i in range(self.num_envs)

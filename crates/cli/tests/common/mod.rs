@@ -1,0 +1,82 @@
+//! Helpers shared by the CLI tests.
+#![allow(dead_code)]
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// Parses `bytes` as strict JSON: `serde_json` refuses `NaN`, `Infinity` and every
+/// other token RFC 8259 does not define (Python's `json` would accept them).
+pub fn strict_json(what: &Path, bytes: &[u8]) -> Value {
+    serde_json::from_slice(bytes)
+        .unwrap_or_else(|e| panic!("{} is not strict JSON: {e}", what.display()))
+}
+
+/// Every `.json` file under `dir` (recursively), each parsed strictly.
+pub fn strict_json_files(dir: &Path) -> Vec<(PathBuf, Value)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "json") {
+                let v = strict_json(&p, &std::fs::read(&p).unwrap());
+                out.push((p, v));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+/// The keys (last path component, array indices dropped) that hold `null` in `v`.
+pub fn null_keys(v: &Value) -> Vec<String> {
+    fn walk(v: &Value, key: &str, out: &mut Vec<String>) {
+        match v {
+            Value::Null => out.push(key.to_string()),
+            Value::Array(a) => a.iter().for_each(|x| walk(x, key, out)),
+            Value::Object(o) => o.iter().for_each(|(k, x)| walk(x, k, out)),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk(v, "", &mut out);
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// The `null` keys docs/OUTPUTS.md explains (the first column of its null table).
+pub fn documented_nulls() -> Vec<String> {
+    let doc = include_str!("../../../../docs/OUTPUTS.md");
+    let table = doc
+        .split_once("## What a null means")
+        .expect("docs/OUTPUTS.md has the null table")
+        .1;
+    table
+        .lines()
+        .filter(|l| l.starts_with("| `"))
+        .map(|l| l[3..].split('`').next().unwrap().to_string())
+        .collect()
+}
+
+/// Checks `nulls` are all explained in docs/OUTPUTS.md.
+pub fn assert_documented(what: &Path, nulls: &[String]) {
+    let doc = documented_nulls();
+    let missing: Vec<&String> = nulls.iter().filter(|k| !doc.contains(k)).collect();
+    assert!(
+        missing.is_empty(),
+        "{}: {missing:?} can be null, and docs/OUTPUTS.md does not say what that means",
+        what.display()
+    );
+}
+
+/// Every JSON file under `dir` parses strictly and has only documented nulls.
+pub fn assert_strict_outputs(dir: &Path) {
+    let files = strict_json_files(dir);
+    assert!(!files.is_empty(), "no JSON under {}", dir.display());
+    for (p, v) in &files {
+        assert_documented(p, &null_keys(v));
+    }
+}

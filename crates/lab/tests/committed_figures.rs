@@ -1,0 +1,206 @@
+//! Figures quoted by hand in the README and docs/SCENES.md are held against the committed
+//! results (`docs/results/results.json`), and the study's Reading in STUDY.md against
+//! its source `study_notes.md`, so a hand-copied number cannot drift from the data.
+//!
+//! Regression (issue 20.9): the README said DRPAR-PPO in B 68% [42, 87]; REPORT.md and
+//! results.json say [42, 86]. Regression (issue 20.8): the Reading called the navigation
+//! reward dense, which eq. 24 and the code contradict.
+
+use serde_json::Value;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+fn read(rel: &str) -> String {
+    std::fs::read_to_string(format!("{ROOT}/{rel}")).unwrap_or_else(|e| panic!("{rel}: {e}"))
+}
+
+fn results() -> Value {
+    serde_json::from_str(&read("docs/results/results.json")).unwrap()
+}
+
+/// `v` (an estimate: mean, lo, hi) at a JSON pointer.
+fn est(r: &Value, pointer: &str) -> (f64, f64, f64) {
+    let e = r
+        .pointer(pointer)
+        .unwrap_or_else(|| panic!("{pointer} is not in results.json"));
+    let f = |k: &str| e[k].as_f64().unwrap_or_else(|| panic!("{pointer}/{k}"));
+    (f("mean"), f("lo"), f("hi"))
+}
+
+/// `81% [56, 97]`, as the report writes an estimate (`reppo_lab::report::pct`).
+fn pct_ci(e: (f64, f64, f64)) -> String {
+    format!(
+        "{:.0}% [{:.0}, {:.0}]",
+        100.0 * e.0,
+        100.0 * e.1,
+        100.0 * e.2
+    )
+}
+
+/// `81%`.
+fn pct(e: (f64, f64, f64)) -> String {
+    format!("{:.0}%", 100.0 * e.0)
+}
+
+fn assert_quotes(doc: &str, text: &str, expected: &[String]) {
+    for q in expected {
+        assert!(
+            text.contains(q.as_str()),
+            "{doc} should quote `{q}` (from docs/results/results.json)"
+        );
+    }
+}
+
+#[test]
+fn readme_results_table_disagreed_with_results_json() {
+    let r = results();
+    let readme = read("README.md");
+    let paper = [
+        ("RE-PPO", "re-ppo", "82%", "79%"),
+        ("OMI-PPO", "omi-ppo", "66%", "64%"),
+        ("DRPAR-PPO", "drpar-ppo", "65%", "60%"),
+        ("PPO", "ppo", "43%", "40%"),
+    ];
+    let mut expected: Vec<String> = paper
+        .iter()
+        .map(|(label, key, pa, pb)| {
+            format!(
+                "| {label} | {} ({pa}) | {} ({pb}) |",
+                pct_ci(est(&r, &format!("/table6/{key}/success_rate"))),
+                pct_ci(est(&r, &format!("/table7/{key}/success_rate")))
+            )
+        })
+        .collect();
+    // Sampled actions in B.
+    expected.push(format!(
+        "RE-PPO {}",
+        pct_ci(est(&r, "/table7/re-ppo/sampled_success_rate"))
+    ));
+    for (label, key) in [
+        ("OMI-PPO", "omi-ppo"),
+        ("DRPAR-PPO", "drpar-ppo"),
+        ("PPO", "ppo"),
+    ] {
+        expected.push(format!(
+            "{label} {}",
+            pct(est(&r, &format!("/table7/{key}/sampled_success_rate")))
+        ));
+    }
+    // The reward combinations at the end of B's budget.
+    let last = r["table5"].as_array().unwrap().len() - 1;
+    let rewards: Vec<String> = [("ASN", "79%"), ("AS", "39%"), ("AN", "26%"), ("SN", "2%")]
+        .iter()
+        .map(|(set, paper)| {
+            format!(
+                "{} ({paper})",
+                pct_ci(est(&r, &format!("/table5/{last}/{set}")))
+            )
+        })
+        .collect();
+    expected.push(format!("| success | {} |", rewards.join(" | ")));
+    // Prose figures.
+    expected.extend([
+        format!(
+            "(A {}, B {}, City {})",
+            pct(est(&r, "/table6/reactive/success_rate")),
+            pct(est(&r, "/table7/reactive/success_rate")),
+            pct(est(&r, "/city/reactive/success_rate"))
+        ),
+        format!(
+            "(best: DRPAR-PPO {})",
+            pct_ci(est(&r, "/city/drpar-ppo/success_rate"))
+        ),
+        format!(
+            "succeeds in {} of episodes",
+            pct(est(&r, "/city/re-ppo/success_rate"))
+        ),
+        format!(
+            "the B models zero-shot in {}",
+            pct(est(&r, "/city/re-ppo-zero-shot-from-b/success_rate"))
+        ),
+        format!(
+            "(B {} against {})",
+            pct(est(&r, "/table7/re-ppo-attn/success_rate")),
+            pct(est(&r, "/table7/re-ppo/success_rate"))
+        ),
+        format!("(B {})", pct(est(&r, "/table7/re-ppo-ASNP/success_rate"))),
+    ]);
+    // Prose wraps: compare with line breaks as spaces.
+    let flat = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert_quotes("README.md", &flat, &expected);
+}
+
+/// The lowest and highest mean success over the four learned methods in a scene, as
+/// `0-11%`.
+fn method_range(r: &Value, scene: &str) -> String {
+    let means: Vec<f64> = ["re-ppo", "omi-ppo", "drpar-ppo", "ppo"]
+        .iter()
+        .map(|m| est(r, &format!("/zero_shot_scenes/{scene}/{m}/success_rate")).0)
+        .collect();
+    let lo = means.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = means.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    format!("{:.0}-{:.0}%", 100.0 * lo, 100.0 * hi)
+}
+
+#[test]
+fn scenes_md_zero_shot_figures_disagreed_with_results_json() {
+    let r = results();
+    let scenes = read("docs/SCENES.md");
+    let z = |s: &str, m: &str, what: &str| est(&r, &format!("/zero_shot_scenes/{s}/{m}/{what}"));
+    let expected = vec![
+        format!(
+            "maze {} (RE-PPO {}, the reactive rule {})",
+            method_range(&r, "maze"),
+            pct_ci(z("maze", "re-ppo", "success_rate")),
+            pct(z("maze", "reactive", "success_rate"))
+        ),
+        format!(
+            "forest {} (reactive {})",
+            method_range(&r, "forest"),
+            pct(z("forest", "reactive", "success_rate"))
+        ),
+        format!(
+            "footprints {} (OMI-PPO {}, RE-PPO {},",
+            method_range(&r, "footprints"),
+            pct_ci(z("footprints", "omi-ppo", "success_rate")),
+            pct_ci(z("footprints", "re-ppo", "success_rate"))
+        ),
+        format!(
+            "reactive {})",
+            pct(z("footprints", "reactive", "success_rate"))
+        ),
+        format!(
+            "(RE-PPO {}, OMI-PPO {} of episodes",
+            pct(z("forest", "re-ppo", "collision_rate")),
+            pct(z("forest", "omi-ppo", "collision_rate"))
+        ),
+    ];
+    // SCENES.md wraps its prose: compare with line breaks as spaces.
+    let flat = scenes.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert_quotes("docs/SCENES.md", &flat, &expected);
+}
+
+#[test]
+fn study_reading_in_study_md_differed_from_study_notes() {
+    let notes = read("docs/results/study_notes.md");
+    let study = read("docs/results/STUDY.md");
+    let reading = study
+        .split_once("\n## Reading\n")
+        .expect("STUDY.md has a Reading section")
+        .1;
+    // The Reading is the last section and is the notes, verbatim.
+    assert_eq!(reading.trim(), notes.trim());
+}
+
+#[test]
+fn study_reading_called_the_navigation_reward_dense() {
+    let env = read("docs/ENVIRONMENT.md");
+    assert!(
+        env.contains("r_navigation = lambda3 if the step arrived, else 0"),
+        "ENVIRONMENT.md's eq. 24 changed: update the study's Reading with it"
+    );
+    let notes = read("docs/results/study_notes.md").replace('\n', " ");
+    let flat = notes.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(flat.contains("The navigation reward is sparse"), "{flat}");
+    assert!(!flat.contains("The navigation reward is dense"));
+}
