@@ -37,6 +37,12 @@ pub struct TrainArgs {
     /// Reward combination: ASN, AS, AN or SN.
     #[arg(long)]
     rewards: Option<String>,
+    /// A recipe of learner settings laid over --config or the scenario's defaults (its
+    /// settings replace the file's; flags override it): `paper` (the defaults), `sb3`
+    /// (Stable-Baselines3's common PPO settings and network, the parity check), or a
+    /// recipe file (.toml; `recipes/` in the repository).
+    #[arg(long)]
+    recipe: Option<String>,
     /// Environment steps (rounded up to whole updates of num_envs x num_steps).
     #[arg(long)]
     steps: Option<u64>,
@@ -57,7 +63,7 @@ pub struct TrainArgs {
     out: Option<PathBuf>,
     /// Continue the run in this folder from its last checkpoint, with its own config.
     /// (--threads may be given: it changes no result.)
-    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "method", "rewards", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
+    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
     resume: Option<PathBuf>,
     /// Print the resolved config and exit.
     #[arg(long)]
@@ -88,6 +94,7 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         scene: a.scene.clone(),
         method: a.method.clone(),
         rewards: a.rewards.clone(),
+        recipe: a.recipe.clone(),
         steps: a.steps,
         seed: a.seed,
         eval_seed: a.eval_seed,

@@ -465,6 +465,17 @@ mod tests {
         );
     }
 
+    /// Separate actor and critic networks (Stable-Baselines3's `MlpPolicy`): an MLP body
+    /// with no layer passes the observation to both heads; gradients still check, and
+    /// step and sequence passes agree.
+    #[test]
+    fn an_mlp_body_without_layers_gives_separate_actor_and_critic_networks() {
+        let cfg = small_config(crate::body::mlp::MlpOptions { hidden: vec![] }.to_config());
+        crate::gradcheck::check_model_gradients(&cfg);
+        let net = ActorCritic::<f64>::new(&cfg, 3).unwrap();
+        assert!(net.tensors().iter().all(|t| !t.name.starts_with("mlp.")));
+    }
+
     #[test]
     fn reset_cuts_the_gradient_into_earlier_steps() {
         // With a start at step 2 for every env, outputs at steps >= 2 do not depend on obs

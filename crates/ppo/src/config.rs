@@ -220,6 +220,18 @@ pub struct PpoConfig {
     /// Gradient shards per minibatch. The shards' gradients are summed in a fixed order,
     /// so results are identical for any thread count; with 2 threads they run in parallel.
     pub grad_shards: usize,
+    /// Adam's denominator epsilon: PyTorch's default 1e-8 (the paper's settings); CleanRL
+    /// and Stable-Baselines3 use 1e-5. Written to `config.toml` only when it differs from
+    /// 1e-8, so configs from before this option stay byte for byte the same.
+    #[serde(skip_serializing_if = "is_default_adam_eps")]
+    pub adam_eps: f64,
+}
+
+/// PyTorch's Adam epsilon, the default of [`PpoConfig::adam_eps`].
+pub const DEFAULT_ADAM_EPS: f64 = 1e-8;
+
+fn is_default_adam_eps(v: &f64) -> bool {
+    *v == DEFAULT_ADAM_EPS
 }
 
 impl Default for PpoConfig {
@@ -241,6 +253,7 @@ impl Default for PpoConfig {
             norm_adv: true,
             init_log_std: 0.0,
             grad_shards: 2,
+            adam_eps: DEFAULT_ADAM_EPS,
         }
     }
 }
@@ -453,6 +466,7 @@ impl TrainConfig {
         real("ppo.ent_coef", p.ent_coef, 0.0, false, 10.0)?;
         real("ppo.max_grad_norm", p.max_grad_norm, 0.0, true, 1e6)?;
         real("ppo.init_log_std", p.init_log_std, -10.0, false, 2.0)?;
+        real("ppo.adam_eps", p.adam_eps, 0.0, true, 1.0)?;
         if let Some(count) = self.planned_steps().checked_div(self.snapshot_every_steps) {
             if count > MAX_SNAPSHOTS {
                 return Err(ConfigError::new(

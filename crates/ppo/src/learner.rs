@@ -106,7 +106,8 @@ impl Learner {
     pub fn new(cfg: TrainConfig) -> Result<Self, LearnerError> {
         cfg.validate()?;
         let model = ActorCritic::<f32>::new(&cfg.net_config(), derive_seed(cfg.seed, 100))?;
-        let adam = Adam::<f32>::new(model.num_params(), cfg.ppo.learning_rate);
+        let mut adam = Adam::<f32>::new(model.num_params(), cfg.ppo.learning_rate);
+        adam.eps = cfg.ppo.adam_eps;
         Self::assemble(cfg, model, adam)
     }
 

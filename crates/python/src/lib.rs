@@ -265,6 +265,22 @@ fn check_obs_mode(mode: &str) -> PyResult<()> {
     obs_mode(mode).map(|_| ())
 }
 
+/// The episode seeds of `episodes` held-out evaluation episodes under `eval_seed`, exactly
+/// those `reppo eval --seed` and `eval.json` fly (each >= 2^63, so disjoint from every
+/// training episode): `UavEnv.reset(options={"episode_seed": s})` plays one, so another
+/// learner can be evaluated on the same episodes.
+#[pyfunction]
+fn eval_episode_seeds(eval_seed: u64, episodes: u64) -> PyResult<Vec<u64>> {
+    if episodes > 1_000_000 {
+        return Err(PyValueError::new_err(format!(
+            "episodes = {episodes}: at most 1000000"
+        )));
+    }
+    Ok((0..episodes)
+        .map(|k| reppo_ppo::eval_episode_seed(eval_seed, k))
+        .collect())
+}
+
 /// The native module.
 #[pymodule]
 fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -274,6 +290,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pilots::Pilot>()?;
     m.add_class::<train::Trainer>()?;
     m.add_function(wrap_pyfunction!(train::resolve_train_config, m)?)?;
+    m.add_function(wrap_pyfunction!(eval_episode_seeds, m)?)?;
     m.add_function(wrap_pyfunction!(train::evaluate_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(train::run_summary, m)?)?;
     m.add_function(wrap_pyfunction!(train::train_config_json, m)?)?;

@@ -50,7 +50,7 @@ fn run_error(e: RunError) -> PyErr {
 /// F --scenario .. --steps ..` resolves them. Returns the run's full TOML and its
 /// default folder name. `config_label` names the config in errors (e.g. its file).
 #[pyfunction]
-#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`", scene=None, config_dir=None))]
+#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`", scene=None, config_dir=None, recipe=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn resolve_train_config(
     config: Option<&Bound<'_, PyAny>>,
@@ -65,6 +65,7 @@ pub fn resolve_train_config(
     config_label: &str,
     scene: Option<PathBuf>,
     config_dir: Option<PathBuf>,
+    recipe: Option<String>,
 ) -> PyResult<(String, String)> {
     let base = match config {
         None => None,
@@ -99,6 +100,7 @@ pub fn resolve_train_config(
         scene,
         method,
         rewards,
+        recipe,
         steps,
         seed,
         eval_seed,

@@ -23,6 +23,7 @@ mod error;
 mod fork;
 pub mod logs;
 pub mod overrides;
+pub mod recipe;
 pub mod report;
 pub mod tensorboard;
 
@@ -30,6 +31,7 @@ pub use error::RunError;
 pub use fork::{fixed_field_changed, FORKABLE};
 pub use logs::{read_episodes, read_metrics};
 pub use overrides::{option_of, TrainOptions, TRAIN_OPTIONS};
+pub use recipe::{Recipe, BUILTIN_RECIPES};
 
 use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;

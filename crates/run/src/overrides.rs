@@ -17,6 +17,7 @@ pub const TRAIN_OPTIONS: &[(&str, &str)] = &[
     ("scenario", "scenario"),
     ("scene.file", "scene"),
     ("reward.set", "rewards"),
+    ("recipe", "recipe"),
 ];
 
 /// The option that sets config field `field`, if one does.
@@ -41,6 +42,10 @@ pub struct TrainOptions {
     pub method: Option<String>,
     /// `ASN`, `AS`, `AN`, `SN` or `ASNP`.
     pub rewards: Option<String>,
+    /// A recipe ([`crate::recipe`]): a built-in name (`paper`, `sb3`) or a `.toml` file,
+    /// laid over the base config (or the scenario's defaults) before the other options:
+    /// its learner settings replace the base's, the base's world stays.
+    pub recipe: Option<String>,
     /// Environment steps.
     pub steps: Option<u64>,
     /// Training seed.
@@ -70,6 +75,7 @@ impl TrainOptions {
             "scenario" => self.scenario.is_some(),
             "scene" => self.scene.is_some(),
             "rewards" => self.rewards.is_some(),
+            "recipe" => self.recipe.is_some(),
             _ => false,
         };
         given.then_some(option)
@@ -110,6 +116,9 @@ impl TrainOptions {
             } else {
                 cfg.sim.set_scene(scene);
             }
+        }
+        if let Some(name) = &self.recipe {
+            cfg = crate::recipe::Recipe::load(name)?.apply(&cfg)?;
         }
         if let Some(m) = &self.method {
             cfg.method = Method::parse(m)?;
@@ -187,6 +196,40 @@ mod tests {
             option_of(&o.resolve(None).unwrap_err().field),
             Some("method")
         );
+    }
+
+    #[test]
+    fn a_recipe_goes_over_the_scenario_and_under_the_flags() {
+        let o = TrainOptions {
+            scenario: Some("b".into()),
+            recipe: Some("sb3".into()),
+            steps: Some(4096),
+            ..Default::default()
+        };
+        let cfg = o.resolve(None).unwrap();
+        assert_eq!(cfg.sim.scenario, ScenarioKind::B);
+        assert_eq!((cfg.ppo.gamma, cfg.total_steps), (0.99, 4096));
+        assert!(cfg.net.is_some());
+        // --method drops the recipe's network, as it drops a config file's.
+        let o = TrainOptions {
+            method: Some("re-ppo".into()),
+            ..o
+        };
+        let cfg = o.resolve(None).unwrap();
+        assert!(cfg.net.is_none() && cfg.method == Method::RE_PPO);
+        assert_eq!(cfg.ppo.gamma, 0.99);
+        // Over a config file: the file's world, the recipe's learner settings.
+        let mut base = TrainConfig::default();
+        base.sim.spawn.min_distance = 25.0;
+        base.ppo.gamma = 0.5;
+        let cfg = o.resolve(Some(base)).unwrap();
+        assert_eq!((cfg.sim.spawn.min_distance, cfg.ppo.gamma), (25.0, 0.99));
+        let bad = TrainOptions {
+            recipe: Some("nope".into()),
+            ..Default::default()
+        };
+        let e = bad.resolve(None).unwrap_err();
+        assert_eq!(bad.given_option(&e.field), Some("recipe"));
     }
 
     #[test]

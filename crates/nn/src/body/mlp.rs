@@ -19,7 +19,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MlpOptions {
-    /// Widths (paper: 64 -> 128 -> 128).
+    /// Widths (paper: 64 -> 128 -> 128). Empty: no trunk, the heads read the
+    /// observation itself, so actor and critic are separate networks (Stable-Baselines3's
+    /// `MlpPolicy`: `hidden = []` with 64-64 tanh heads).
     pub hidden: Vec<usize>,
 }
 
@@ -58,7 +60,7 @@ fn build(
     lb: &mut LayoutBuilder,
 ) -> Result<Box<dyn AnyBody>, NetError> {
     let o: MlpOptions = parse_options("mlp", options)?;
-    check_widths("mlp", "hidden", &o.hidden, false)?;
+    check_widths("mlp", "hidden", &o.hidden, true)?;
     if input.obs_dim() == 0 {
         return Err(NetError::BodyOptions {
             kind: "mlp".into(),
@@ -67,13 +69,25 @@ fn build(
     }
     let acts = vec![Activation::Relu; o.hidden.len()];
     let mlp = Mlp::push(lb, "mlp", input.obs_dim(), &o.hidden, &acts);
-    Ok(Box::new(MlpBody { mlp }))
+    Ok(Box::new(MlpBody {
+        mlp,
+        in_dim: input.obs_dim(),
+    }))
 }
 
 /// The MLP body's plan.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MlpBody {
     mlp: Mlp,
+    /// The observation width (the output width too when there is no layer).
+    in_dim: usize,
+}
+
+impl MlpBody {
+    /// Whether the body has no layer and passes the observation through.
+    fn is_identity(&self) -> bool {
+        self.mlp.layers.is_empty()
+    }
 }
 
 #[derive(Debug, Default)]
@@ -85,7 +99,11 @@ struct Cache<T> {
 
 impl BodyPlan for MlpBody {
     fn out_dim(&self) -> usize {
-        self.mlp.out_dim()
+        if self.is_identity() {
+            self.in_dim
+        } else {
+            self.mlp.out_dim()
+        }
     }
 
     fn hidden_size(&self) -> usize {
@@ -102,7 +120,9 @@ impl BodyPlan for MlpBody {
     }
 
     fn backward_flops(&self) -> u64 {
-        let first = &self.mlp.layers[0];
+        let Some(first) = self.mlp.layers.first() else {
+            return 0;
+        };
         2 * self.mlp.flops() - 2 * (first.in_dim * first.out_dim) as u64
     }
 }
@@ -110,8 +130,12 @@ impl BodyPlan for MlpBody {
 impl<T: Real> Body<T> for MlpBody {
     fn step(&self, p: &[T], obs: &[T], _h: &mut [T], n: usize, cache: &mut BodyCache) {
         let c = cache.get::<Cache<T>>();
-        self.mlp
-            .forward(p, &obs[..n * self.mlp.in_dim()], n, &mut c.mlp);
+        if self.is_identity() {
+            fit(&mut c.obs, n * self.in_dim);
+            c.obs.copy_from_slice(&obs[..n * self.in_dim]);
+            return;
+        }
+        self.mlp.forward(p, &obs[..n * self.in_dim], n, &mut c.mlp);
     }
 
     fn forward_seq(
@@ -126,13 +150,21 @@ impl<T: Real> Body<T> for MlpBody {
     ) {
         let c = cache.get::<Cache<T>>();
         let n = t * b;
-        fit(&mut c.obs, n * self.mlp.in_dim());
-        c.obs.copy_from_slice(&obs[..n * self.mlp.in_dim()]);
-        self.mlp.forward(p, &c.obs, n, &mut c.mlp);
+        fit(&mut c.obs, n * self.in_dim);
+        c.obs.copy_from_slice(&obs[..n * self.in_dim]);
+        if !self.is_identity() {
+            self.mlp.forward(p, &c.obs, n, &mut c.mlp);
+        }
     }
 
     fn features<'c>(&self, cache: &'c BodyCache) -> &'c [T] {
-        cache.peek::<Cache<T>>().map_or(&[], |c| c.mlp.output())
+        cache.peek::<Cache<T>>().map_or(&[], |c| {
+            if self.is_identity() {
+                &c.obs
+            } else {
+                c.mlp.output()
+            }
+        })
     }
 
     fn final_hidden<'c>(&self, _cache: &'c BodyCache) -> &'c [T] {
@@ -140,8 +172,11 @@ impl<T: Real> Body<T> for MlpBody {
     }
 
     fn backward_seq(&self, p: &[T], cache: &mut BodyCache, d_feat: &[T], grads: &mut [T]) {
+        if self.is_identity() {
+            return; // no parameters, and the observation needs no gradient
+        }
         let c = cache.get::<Cache<T>>();
-        let n = c.obs.len() / self.mlp.in_dim();
+        let n = c.obs.len() / self.in_dim;
         self.mlp
             .backward(p, &c.obs, n, &mut c.mlp, d_feat, None, grads);
     }

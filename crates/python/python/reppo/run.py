@@ -226,6 +226,7 @@ def train(
     config: Union[None, Mapping[str, Any], PathLike] = None,
     *,
     scene: Optional[PathLike] = None,
+    recipe: Optional[str] = None,
     eval_seed: Optional[int] = None,
     eval_episodes: Optional[int] = None,
     callback: Optional[Callback] = None,
@@ -236,7 +237,9 @@ def train(
     ``config`` is a dict of the TOML config's sections (``{"ppo": {"learning_rate":
     3e-4}, "sim": {"sensor": {"rays": 9}}}``) or a TOML file's path; the other
     arguments are ``reppo train``'s flags and override it (``scenario`` without a
-    config also sets the paper's budget; ``scene`` is a scene file, ``--scene``). An
+    config also sets the paper's budget; ``scene`` is a scene file, ``--scene``;
+    ``recipe`` is ``--recipe``: ``"paper"``, ``"sb3"`` or a recipe ``.toml``, whose
+    learner settings are laid over ``config`` or the scenario's defaults). An
     unknown key or a value out of range raises
     naming it. The run folder is ``out`` (default ``runs/<method>-<scenario>-<rewards>-
     s<seed>``, refused if it holds anything).
@@ -253,6 +256,7 @@ def train(
         scenario=scenario,
         scene=os.fspath(scene) if scene is not None else None,
         config_dir=config_dir,
+        recipe=os.fspath(recipe) if recipe is not None else None,
         method=method,
         rewards=rewards,
         steps=steps,

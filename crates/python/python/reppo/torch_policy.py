@@ -121,7 +121,8 @@ class ActorCritic(nn.Module):
             self.hidden_size = int(body["gru"])
         else:
             self.mlp = _mlp([cfg["ray_dim"] + cfg["state_dim"]] + body["hidden"], nn.ReLU)
-            feat = body["hidden"][-1]
+            # No hidden layer: the heads read the observation (separate networks).
+            feat = body["hidden"][-1] if body["hidden"] else cfg["ray_dim"] + cfg["state_dim"]
             self.hidden_size = 0
         self.actor = _mlp([feat] + cfg["actor"] + [cfg["action_dim"]], nn.Tanh, last_act=False)
         self.critic = _mlp([feat] + cfg["critic"] + [1], nn.Tanh, last_act=False)
