@@ -68,6 +68,10 @@ N_ENVS = 8
 
 
 def _commit() -> str:
+    """The commit the experiment runs from: `PARITY_COMMIT` (set when running from a copy
+    of the harness outside the repository), else the repository's HEAD."""
+    if os.environ.get("PARITY_COMMIT"):
+        return os.environ["PARITY_COMMIT"]
     try:
         return subprocess.run(
             ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
@@ -84,7 +88,11 @@ def _write_json(path: Path, value: dict) -> None:
 
 
 def _finite(x):
-    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+    """A logged number as a JSON number (numpy scalars included), or None if not finite."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def _fly(env, act, seeds) -> dict:
@@ -133,8 +141,13 @@ def run_sb3(world: str, seed: int, steps: int, seeds) -> dict:
             return True
 
         def _on_rollout_start(self) -> None:
-            if self.num_timesteps == 0:
-                return
+            if self.num_timesteps > 0:
+                self._row()
+
+        def _on_training_end(self) -> None:
+            self._row()  # the last update's diagnostics
+
+        def _row(self) -> None:
             v = self.model.logger.name_to_value
             self.rows.append({
                 "global_step": int(self.num_timesteps),
@@ -175,7 +188,9 @@ def run_reppo(world: str, seed: int, steps: int, seeds, out: Path) -> dict:
     cfg = tomllib.loads(toml_text)
     for section, values in WORLDS[world]["sim"].items():
         cfg["sim"].setdefault(section, {}).update(values)
-    folder = out / "folders" / f"reppo-{world}-s{seed}"
+    # Run folders (checkpoints, logs) are kept beside, not in, the committed results.
+    folders = Path(os.environ.get("PARITY_FOLDERS", out / "folders"))
+    folder = folders / f"reppo-{world}-s{seed}"
     if folder.exists():
         import shutil
         shutil.rmtree(folder)  # an interrupted cell restarts from scratch
@@ -190,7 +205,7 @@ def run_reppo(world: str, seed: int, steps: int, seeds, out: Path) -> dict:
         "clipfrac": _finite(m["losses/clipfrac"]),
         "entropy": _finite(m["losses/entropy"]),
         "explained_variance": _finite(m["losses/explained_variance"]),
-    } for m in run.metrics()]
+    } for m in run.metrics]
     # The same held-out episodes in the Gymnasium env, as SB3 is flown.
     import gymnasium as gym
     env = gym.make("reppo/UAV-B-v0", **WORLDS[world]["kwargs"]).unwrapped
