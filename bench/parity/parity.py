@@ -46,6 +46,24 @@ DESIGN = {
     "eval_seed_offset": 1000,
 }
 
+#: What each difference between the two learners' usual settings costs (issue 21 step
+#: 0): our learner with the parity settings but one thing as it was before, on the hard
+#: world, 5 seeds each. Fixed with the design, before any ablation result was seen.
+ABLATIONS = {
+    # the network of `drpar-ppo`: one ReLU 128-128 trunk shared by actor and critic,
+    # under tanh 64-64 heads (the project's default for memoryless methods)
+    "shared-trunk": {"drop_net": True},
+    # minibatches of 32 sequences of 16 consecutive steps (the default chunking)
+    # instead of 512 shuffled transitions
+    "seq16": {"ppo": {"seq_len": 16, "seqs_per_minibatch": 32}},
+    # the paper's gamma 0.9, GAE lambda 0.97 and learning rate 1e-4
+    "paper-settings": {"ppo": {"gamma": 0.9, "gae_lambda": 0.97, "learning_rate": 1e-4}},
+    # this learner's defaults for Adam's epsilon (1e-8) and the value-loss scale (CleanRL's
+    # 0.5 * 0.5 MSE instead of SB3's 0.5 MSE)
+    "eps-vf": {"ppo": {"adam_eps": 1e-8, "vf_coef": 0.5}},
+}
+ABLATION_WORLDS = ["b-far"]
+
 #: The worlds: Gymnasium kwargs over `reppo/UAV-B-v0`, and the same as config sections.
 WORLDS = {
     "b": {"kwargs": {}, "sim": {}},
@@ -177,7 +195,7 @@ def run_sb3(world: str, seed: int, steps: int, seeds) -> dict:
                          "torch": torch.__version__, "numpy": np.__version__}}
 
 
-def run_reppo(world: str, seed: int, steps: int, seeds, out: Path) -> dict:
+def run_reppo(world: str, seed: int, steps: int, seeds, out: Path, variant: str = "") -> dict:
     import reppo
     from reppo import _reppo
 
@@ -188,9 +206,15 @@ def run_reppo(world: str, seed: int, steps: int, seeds, out: Path) -> dict:
     cfg = tomllib.loads(toml_text)
     for section, values in WORLDS[world]["sim"].items():
         cfg["sim"].setdefault(section, {}).update(values)
+    if variant:
+        change = ABLATIONS[variant]
+        if change.get("drop_net"):
+            del cfg["net"]
+        for k, v in change.get("ppo", {}).items():
+            cfg["ppo"][k] = v
     # Run folders (checkpoints, logs) are kept beside, not in, the committed results.
     folders = Path(os.environ.get("PARITY_FOLDERS", out / "folders"))
-    folder = folders / f"reppo-{world}-s{seed}"
+    folder = folders / (f"reppo-{variant}-{world}-s{seed}" if variant else f"reppo-{world}-s{seed}")
     if folder.exists():
         import shutil
         shutil.rmtree(folder)  # an interrupted cell restarts from scratch
@@ -261,8 +285,11 @@ def cell(learner: str, world: str, seed: int, steps: int, out: Path) -> Path:
         r = run_sb3(world, seed, steps, seeds)
     elif learner == "reppo":
         r = run_reppo(world, seed, steps, seeds, out)
+    elif learner.startswith("reppo-") and learner[6:] in ABLATIONS:
+        r = run_reppo(world, seed, steps, seeds, out, variant=learner[6:])
     else:
-        raise SystemExit(f"unknown --learner {learner!r}: expected sb3 or reppo")
+        raise SystemExit(f"unknown --learner {learner!r}: expected sb3, reppo or "
+                         + ", ".join(f"reppo-{v}" for v in ABLATIONS))
     r.update({"learner": learner, "world": world, "seed": seed, "budget": steps,
               "wall_seconds": time.perf_counter() - t0, "commit": _commit(),
               "eval_episode_seeds": [str(s) for s in seeds],
@@ -284,6 +311,8 @@ def main() -> None:
     d.add_argument("--out", type=Path, required=True)
     d.add_argument("--only", choices=DESIGN["learners"])
     d.add_argument("--max-cells", type=int, default=10**9)
+    d.add_argument("--ablations", action="store_true",
+                   help="the ablation cells (our learner, one difference each) instead")
     p = sub.add_parser("report")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--md", type=Path, required=True)
@@ -292,9 +321,11 @@ def main() -> None:
         print(cell(a.learner, a.world, a.seed, a.steps, a.out))
     elif a.cmd == "design":
         done = 0
-        for world in DESIGN["worlds"]:
+        learners = [f"reppo-{v}" for v in ABLATIONS] if a.ablations else DESIGN["learners"]
+        worlds = ABLATION_WORLDS if a.ablations else DESIGN["worlds"]
+        for world in worlds:
             for seed in DESIGN["seeds"]:
-                for learner in DESIGN["learners"]:
+                for learner in learners:
                     if a.only and learner != a.only:
                         continue
                     if (a.out / f"{learner}-{world}-s{seed}.json").exists():

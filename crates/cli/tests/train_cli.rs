@@ -456,3 +456,62 @@ fn resume_left_stale_temp_files_and_rewrote_a_finished_run() {
         assert_eq!(b.2, a.2, "{} was rewritten", b.0.display());
     }
 }
+
+/// Issue 21: `reppo train --recipe NAME` writes a normal run folder whose config is the
+/// recipe over the scenario's defaults, with the flags over both; `--print-config` shows
+/// it whole; an unknown recipe names the flag and the recipes there are.
+#[test]
+fn a_recipe_run_writes_a_normal_run_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let printed = run_ok(reppo().args([
+        "train",
+        "--recipe",
+        "sb3",
+        "--scenario",
+        "b",
+        "--steps",
+        "4096",
+        "--print-config",
+    ]));
+    for line in [
+        "gamma = 0.99",
+        "seq_len = 1",
+        "hidden = []",
+        "adam_eps = 0.00001",
+        "total_steps = 4096",
+    ] {
+        assert!(printed.contains(line), "{line} in\n{printed}");
+    }
+    let dir = tmp.path().join("run");
+    run_ok(
+        reppo()
+            .args([
+                "train",
+                "--quiet",
+                "--recipe",
+                "sb3",
+                "--scenario",
+                "b",
+                "--steps",
+                "4096",
+                "--eval-episodes",
+                "3",
+                "--out",
+            ])
+            .arg(&dir),
+    );
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "eval.json",
+        "checkpoints/latest.safetensors",
+    ] {
+        assert!(dir.join(f).exists(), "missing {f}");
+    }
+    assert_eq!(
+        text(&dir.join("config.toml")),
+        printed.replace("eval_episodes = 100", "eval_episodes = 3")
+    );
+    let err = run_err(reppo().args(["train", "--recipe", "strongest", "--print-config"]));
+    assert!(err.contains("--recipe") && err.contains("sb3"), "{err}");
+}

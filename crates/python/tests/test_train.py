@@ -129,3 +129,31 @@ def test_an_existing_run_folder_is_never_overwritten(tmp_path):
     assert sha(tmp_path / "r" / "checkpoints" / "latest.safetensors") == before
     with pytest.raises(OSError):
         reppo.Run(tmp_path / "nothing")
+
+
+def test_a_recipe_run_from_python_is_the_cli_recipe_run(tmp_path):
+    """Issue 21: `reppo.train(recipe=...)` is `reppo train --recipe ...`: the same config
+    and the same checkpoint bytes."""
+    run = reppo.train(
+        scenario="b", recipe="sb3", steps=4096, seed=3, threads=1, out=tmp_path / "py",
+        eval_episodes=2, progress=False,
+    )
+    assert run.config["ppo"]["gamma"] == 0.99 and run.config["net"]["body"]["hidden"] == []
+    cli("train", "--scenario", "b", "--recipe", "sb3", "--steps", "4096", "--seed", "3",
+        "--eval-episodes", "2", "--quiet", "--out", str(tmp_path / "cli"))
+    for f in ["checkpoints/latest.safetensors", "config.toml", "eval.json"]:
+        assert sha(tmp_path / "py" / f) == sha(tmp_path / "cli" / f), f
+    with pytest.raises(ValueError, match="recipe"):
+        reppo.train(scenario="b", recipe="strongest", out=tmp_path / "bad", progress=False)
+
+
+def test_eval_episode_seeds_are_the_evaluations_episodes(tmp_path):
+    """`_reppo.eval_episode_seeds` gives exactly the episodes `eval.json` flies, so another
+    learner can be scored on the same held-out episodes."""
+    from reppo import _reppo
+
+    run = reppo.train(scenario="a", method="ppo", steps=1024, seed=2, threads=1,
+                      out=tmp_path / "r", eval_episodes=5, config=SMALL, progress=False)
+    seeds = [int(r["seed"]) for r in run.eval["results"]]
+    assert seeds == _reppo.eval_episode_seeds(int(run.config["eval_seed"]), 5)
+    assert all(s >= 2**63 for s in seeds)
