@@ -239,8 +239,9 @@ def run_reppo(world: str, seed: int, steps: int, seeds, out: Path, variant: str 
     rust = run.evaluate(episodes=len(seeds), seed=DESIGN["eval_seed_offset"] + seed)
     assert [int(r["seed"]) for r in rust["results"]] == [int(s) for s in seeds], "eval seeds differ"
     evals["mean_rust"] = {k: rust[k] for k in ("success_rate", "collision_rate", "timeout_rate", "mean_length")}
+    # The config the run trained with (the world's changes included), as its folder has it.
     return {"curve": curve, "eval": evals, "train_seconds": train_s, "steps": run.global_step,
-            "config": toml_text}
+            "config": (folder / "config.toml").read_text()}
 
 
 def _fly_policy(env, policy, stochastic: bool, seed: int, seeds) -> dict:
