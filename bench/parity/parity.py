@@ -3,6 +3,7 @@ trained on the same env with the same settings, network shape and initialisation
 evaluated on the same held-out episodes.
 
     # one cell (a learner, a world, a seed) -> <out>/<learner>-<world>-s<seed>.json
+    # (learners: sb3, reppo, reppo-<ablation>, re-ppo-sb3, re-ppo-sb3-separate)
     python bench/parity/parity.py run --learner sb3 --world b-far --seed 1 --out docs/results/parity
     # every missing cell of the committed design, in order (resumable: done cells skip)
     python bench/parity/parity.py design --out docs/results/parity [--only sb3] [--max-cells N]
@@ -63,6 +64,24 @@ ABLATIONS = {
     "eps-vf": {"ppo": {"adam_eps": 1e-8, "vf_coef": 0.5}},
 }
 ABLATION_WORLDS = ["b-far"]
+
+#: The recurrent question (issue 21: "the recurrent bodies share their GRU the same
+#: way"): RE-PPO's OMI body (perception/state embeddings into a GRU 128, DRPAR) with the
+#: parity settings, except minibatches of 32 sequences of 16 steps (512 steps, as the
+#: parity minibatch; a GRU needs sequences), its critic sharing the actor's body as the
+#: paper's network does, or with its own copy (`separate_critic`, sb3-contrib's
+#: RecurrentPPO default). World b-far, seeds as the design's. Fixed before any of its
+#: results were seen (2026-12-17, with the `separate_critic` option).
+_OMI = {"kind": "omi", "perception": [128, 64], "state": [128, 64], "gru": 128}
+RECURRENT = {
+    "re-ppo-sb3": {"method": "re-ppo", "ppo": {"seq_len": 16, "seqs_per_minibatch": 32},
+                   "net": {"obs_mode": "relative", "body": _OMI, "actor": [64, 64],
+                           "critic": [64, 64]}},
+    "re-ppo-sb3-separate": {"method": "re-ppo", "ppo": {"seq_len": 16, "seqs_per_minibatch": 32},
+                            "net": {"obs_mode": "relative", "body": _OMI, "actor": [64, 64],
+                                    "critic": [64, 64], "separate_critic": True}},
+}
+RECURRENT_WORLDS = ["b-far"]
 
 #: The worlds: Gymnasium kwargs over `reppo/UAV-B-v0`, and the same as config sections.
 WORLDS = {
@@ -207,9 +226,13 @@ def run_reppo(world: str, seed: int, steps: int, seeds, out: Path, variant: str 
     for section, values in WORLDS[world]["sim"].items():
         cfg["sim"].setdefault(section, {}).update(values)
     if variant:
-        change = ABLATIONS[variant]
+        change = ABLATIONS.get(variant) or RECURRENT[variant]
         if change.get("drop_net"):
             del cfg["net"]
+        if "method" in change:
+            cfg["method"] = change["method"]
+        if "net" in change:
+            cfg["net"] = json.loads(json.dumps(change["net"]))
         for k, v in change.get("ppo", {}).items():
             cfg["ppo"][k] = v
     # Run folders (checkpoints, logs) are kept beside, not in, the committed results.
@@ -288,9 +311,11 @@ def cell(learner: str, world: str, seed: int, steps: int, out: Path) -> Path:
         r = run_reppo(world, seed, steps, seeds, out)
     elif learner.startswith("reppo-") and learner[6:] in ABLATIONS:
         r = run_reppo(world, seed, steps, seeds, out, variant=learner[6:])
+    elif learner in RECURRENT:
+        r = run_reppo(world, seed, steps, seeds, out, variant=learner)
     else:
-        raise SystemExit(f"unknown --learner {learner!r}: expected sb3, reppo or "
-                         + ", ".join(f"reppo-{v}" for v in ABLATIONS))
+        raise SystemExit(f"unknown --learner {learner!r}: expected sb3, reppo, "
+                         + ", ".join([f"reppo-{v}" for v in ABLATIONS] + list(RECURRENT)))
     r.update({"learner": learner, "world": world, "seed": seed, "budget": steps,
               "wall_seconds": time.perf_counter() - t0, "commit": _commit(),
               "eval_episode_seeds": [str(s) for s in seeds],
@@ -314,6 +339,8 @@ def main() -> None:
     d.add_argument("--max-cells", type=int, default=10**9)
     d.add_argument("--ablations", action="store_true",
                    help="the ablation cells (our learner, one difference each) instead")
+    d.add_argument("--recurrent", action="store_true",
+                   help="the recurrent cells (RE-PPO, shared or separate critic) instead")
     p = sub.add_parser("report")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--md", type=Path, required=True)
@@ -322,8 +349,10 @@ def main() -> None:
         print(cell(a.learner, a.world, a.seed, a.steps, a.out))
     elif a.cmd == "design":
         done = 0
-        learners = [f"reppo-{v}" for v in ABLATIONS] if a.ablations else DESIGN["learners"]
-        worlds = ABLATION_WORLDS if a.ablations else DESIGN["worlds"]
+        learners = ([f"reppo-{v}" for v in ABLATIONS] if a.ablations
+                    else list(RECURRENT) if a.recurrent else DESIGN["learners"])
+        worlds = (ABLATION_WORLDS if a.ablations
+                  else RECURRENT_WORLDS if a.recurrent else DESIGN["worlds"])
         for world in worlds:
             for seed in DESIGN["seeds"]:
                 for learner in learners:

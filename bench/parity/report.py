@@ -208,7 +208,8 @@ def write_report(out: Path, md: Path, design: dict) -> None:
               "| world | learner | approx_kl | clipfrac | entropy | explained_variance |",
               "|---|---|---:|---:|---:|---:|"]
     for world in design["worlds"]:
-        for learner in design["learners"] + [f"reppo-{v}" for v in parity.ABLATIONS]:
+        for learner in (design["learners"] + [f"reppo-{v}" for v in parity.ABLATIONS]
+                        + list(parity.RECURRENT)):
             rs = cell_runs(learner, world)
             if not rs:
                 continue
@@ -244,6 +245,39 @@ def write_report(out: Path, md: Path, design: dict) -> None:
     lines.append("")
     for variant, change in parity.ABLATIONS.items():
         lines.append(f"- `{variant}`: {json.dumps(change, sort_keys=True)}")
+    lines.append("")
+
+    # The recurrent question.
+    lines += ["## The recurrent body: shared or separate critic", "",
+              "RE-PPO's OMI body (GRU 128, DRPAR) with the parity settings except minibatches "
+              "of 32 sequences of 16 steps; its critic shares the actor's body (the paper's "
+              "network) or has its own copy (`separate_critic`, sb3-contrib's RecurrentPPO "
+              "default). Differences are against the memoryless `reppo` parity runs in the "
+              "same world and seeds.", "",
+              "| world | learner | seeds | mean action | sampled action | mean action - `reppo` |",
+              "|---|---|---:|---|---|---|"]
+    for wi, world in enumerate(parity.RECURRENT_WORLDS):
+        rec = {}
+        for li, learner in enumerate(parity.RECURRENT):
+            rs = cell_runs(learner, world)
+            if not rs:
+                lines.append(f"| {world} | {learner} | 0 | (not run yet) | | |")
+                continue
+            e = _estimate(per_seed(rs, "mean"), 8000 + 100 * wi + li)
+            es = _estimate(per_seed(rs, "sampled"), 8500 + 100 * wi + li)
+            rec[learner] = e
+            diff = ""
+            b = boot.get(("reppo", world, "mean"))
+            if b:
+                d = e[3] - b[3]
+                diff = _fmt(e[0] - b[0], float(np.quantile(d, 0.025)), float(np.quantile(d, 0.975)))
+            lines.append(f"| {world} | {learner} | {len(rs)} | {_fmt(*e[:3])} | {_fmt(*es[:3])} | {diff} |")
+        names = list(parity.RECURRENT)
+        if all(n in rec for n in names[:2]):
+            d = rec[names[1]][3] - rec[names[0]][3]
+            lines += ["", f"{names[1]} - {names[0]} in {world} (mean action): "
+                      + _fmt(rec[names[1]][0] - rec[names[0]][0], float(np.quantile(d, 0.025)),
+                             float(np.quantile(d, 0.975))) + "."]
     lines.append("")
 
     # Per-run scores.

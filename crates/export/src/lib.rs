@@ -7,7 +7,7 @@
 //! | name | shape | |
 //! |---|---|---|
 //! | input `obs` | `[N, obs_dim]` float | the observation in the method's mode (`obs_mode` in the metadata) |
-//! | input `h` | `[N, hidden]` float | memory methods only: the GRU state (zeros at an episode's start) |
+//! | input `h` | `[N, hidden]` float | memory methods only: the actor's GRU state (zeros at an episode's start; a network with `separate_critic` carries its critic's state after the actor's, which the export leaves out) |
 //! | output `mean` | `[N, action_dim]` float | the action mean (what `reppo eval` flies) |
 //! | output `log_std` | `[action_dim]` float | the Gaussian's log standard deviation (sample with it) |
 //! | output `h_out` | `[N, hidden]` float | memory methods only: the next GRU state |
@@ -249,7 +249,7 @@ pub fn to_onnx(ck: &Checkpoint) -> Result<Vec<u8>, ExportError> {
     }
     let (od, hs, a) = (
         model.obs_dim() as i64,
-        model.hidden_size() as i64,
+        model.actor_hidden_size() as i64,
         model.action_dim() as i64,
     );
     let mut b = Builder {

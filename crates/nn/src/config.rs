@@ -25,6 +25,16 @@ pub struct NetConfig {
     pub critic: Vec<usize>,
     /// Initial value of every entry of the state-independent `log_std` (0.0).
     pub init_log_std: f64,
+    /// Give the critic its own copy of the body (tensors named `critic_body.*`, its own
+    /// recurrent state after the actor's in `h`) instead of sharing the actor's, as
+    /// Stable-Baselines3 and sb3-contrib's `RecurrentPPO` do by default. Off (the paper's
+    /// shared body); not written when off, so older configs and checkpoints read the same.
+    #[serde(skip_serializing_if = "is_false")]
+    pub separate_critic: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Default for NetConfig {
@@ -37,6 +47,7 @@ impl Default for NetConfig {
             actor: vec![64, 64],
             critic: vec![64, 64],
             init_log_std: 0.0,
+            separate_critic: false,
         }
     }
 }

@@ -58,6 +58,7 @@ pub fn small_config(body: BodyConfig) -> NetConfig {
         actor: vec![4, 3],
         critic: vec![5],
         init_log_std: -0.3,
+        separate_critic: false,
     }
 }
 
@@ -112,12 +113,16 @@ pub fn check_model_gradients(cfg: &NetConfig) {
     assert_grad_close(&grads, &doubled, 2e-6);
 }
 
-/// [`check_model_gradients`] for a registered body with its example options.
+/// [`check_model_gradients`] for a registered body with its example options, shared by
+/// actor and critic and again with the critic's own copy (`separate_critic`).
 pub fn check_body(entry: &BodyEntry) {
-    check_model_gradients(&small_config(BodyConfig {
+    let mut cfg = small_config(BodyConfig {
         kind: entry.kind.into(),
         options: (entry.example)(),
-    }));
+    });
+    check_model_gradients(&cfg);
+    cfg.separate_critic = true;
+    check_model_gradients(&cfg);
 }
 
 /// [`check_body`] for every registered body; returns the kinds checked.

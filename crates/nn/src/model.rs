@@ -21,6 +21,8 @@ pub struct ActorCritic<T> {
     params: Vec<T>,
     tensors: Vec<TensorInfo>,
     body: Arc<dyn AnyBody>,
+    /// The critic's own body (`NetConfig::separate_critic`); `None`: it reads `body`.
+    critic_body: Option<Arc<dyn AnyBody>>,
     actor: Mlp,
     critic: Mlp,
     log_std: usize,
@@ -46,6 +48,7 @@ struct Plan {
     tensors: Vec<TensorInfo>,
     len: usize,
     body: Arc<dyn AnyBody>,
+    critic_body: Option<Arc<dyn AnyBody>>,
     actor: Mlp,
     critic: Mlp,
     log_std: usize,
@@ -58,16 +61,23 @@ fn plan(config: &NetConfig) -> Result<Plan, NetError> {
         ray_dim: config.ray_dim,
         state_dim: config.state_dim,
     };
-    let body: Arc<dyn AnyBody> = Arc::from((config.body.entry()?.build)(
-        &config.body.options,
-        input,
-        &mut lb,
-    )?);
-    let feat = body.out_dim();
+    let build = config.body.entry()?.build;
+    let body: Arc<dyn AnyBody> = Arc::from(build(&config.body.options, input, &mut lb)?);
+    // The critic's copy of the body: the same plan under its own tensor names, after the
+    // actor's body (so a shared-body network's layout is unchanged).
+    let critic_body: Option<Arc<dyn AnyBody>> = if config.separate_critic {
+        lb.set_prefix(CRITIC_BODY_PREFIX);
+        let b = build(&config.body.options, input, &mut lb)?;
+        lb.set_prefix("");
+        Some(Arc::from(b))
+    } else {
+        None
+    };
     let (aw, aa) = head_widths(&config.actor, config.action_dim);
-    let actor = Mlp::push(&mut lb, "actor", feat, &aw, &aa);
+    let actor = Mlp::push(&mut lb, "actor", body.out_dim(), &aw, &aa);
     let (cw, ca) = head_widths(&config.critic, 1);
-    let critic = Mlp::push(&mut lb, "critic", feat, &cw, &ca);
+    let critic_feat = critic_body.as_ref().unwrap_or(&body).out_dim();
+    let critic = Mlp::push(&mut lb, "critic", critic_feat, &cw, &ca);
     let log_std = lb.push("log_std", &[config.action_dim]);
     // Bound the allocation before making it (a config may come from an untrusted file).
     if lb.len() > crate::MAX_PARAMS {
@@ -80,11 +90,15 @@ fn plan(config: &NetConfig) -> Result<Plan, NetError> {
         len: lb.len(),
         tensors: lb.finish(),
         body,
+        critic_body,
         actor,
         critic,
         log_std,
     })
 }
+
+/// The name prefix of the critic's own body's tensors (`critic_body.gru.weight_ih_l0`).
+pub const CRITIC_BODY_PREFIX: &str = "critic_body.";
 
 /// Parameters a network of `config` has, computed without allocating them (an error for
 /// a config that cannot be built or exceeds [`crate::MAX_PARAMS`]).
@@ -105,6 +119,9 @@ impl<T: Real> ActorCritic<T> {
         let mut p = vec![0.0f64; plan.len];
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
         plan.body.init(&mut p, &mut rng);
+        if let Some(cb) = &plan.critic_body {
+            cb.init(&mut p, &mut rng);
+        }
         let s2 = std::f64::consts::SQRT_2;
         let gains = |hidden: usize, last: f64| {
             let mut g = vec![s2; hidden];
@@ -121,6 +138,7 @@ impl<T: Real> ActorCritic<T> {
             params: p.into_iter().map(T::from_f64).collect(),
             tensors: plan.tensors,
             body: plan.body,
+            critic_body: plan.critic_body,
             actor: plan.actor,
             critic: plan.critic,
             log_std: plan.log_std,
@@ -138,6 +156,7 @@ impl<T: Real> ActorCritic<T> {
                 .collect(),
             tensors: self.tensors.clone(),
             body: Arc::clone(&self.body),
+            critic_body: self.critic_body.clone(),
             actor: self.actor.clone(),
             critic: self.critic.clone(),
             log_std: self.log_std,
@@ -148,9 +167,24 @@ impl<T: Real> ActorCritic<T> {
     pub fn config(&self) -> &NetConfig {
         &self.config
     }
-    /// Width of the body's recurrent state per env; 0 for a memoryless body.
+    /// Width of the recurrent state per env (`h` rows): the body's, then the critic's own
+    /// body's when it has one; 0 for a memoryless body.
     pub fn hidden_size(&self) -> usize {
+        self.actor_hidden_size() + self.critic_hidden_size()
+    }
+    /// Width of the actor's part of the recurrent state (the leading columns of `h`):
+    /// all an exported policy carries.
+    pub fn actor_hidden_size(&self) -> usize {
         self.body.hidden_size()
+    }
+    /// Width of the critic's own body's state (the trailing columns of `h`; 0 when the
+    /// critic shares the actor's body).
+    fn critic_hidden_size(&self) -> usize {
+        self.critic_body.as_ref().map_or(0, |b| b.hidden_size())
+    }
+    /// Whether the critic has its own body (`NetConfig::separate_critic`).
+    pub fn separate_critic(&self) -> bool {
+        self.critic_body.is_some()
     }
     /// Observation width.
     pub fn obs_dim(&self) -> usize {
@@ -211,22 +245,39 @@ impl<T: Real> ActorCritic<T> {
     pub fn log_std_offset(&self) -> usize {
         self.log_std
     }
-    /// Body output width (the heads' input).
+    /// Body output width (the actor head's input).
     fn feat_dim(&self) -> usize {
         self.actor.in_dim()
+    }
+    /// The critic body's output width (the critic head's input).
+    fn critic_feat_dim(&self) -> usize {
+        self.critic.in_dim()
+    }
+    /// Forward FLOPs per row of the critic's own body (0 when shared).
+    fn critic_body_flops(&self) -> (u64, u64) {
+        self.critic_body
+            .as_ref()
+            .map_or((0, 0), |b| (b.forward_flops(), b.backward_flops()))
     }
 
     /// Floating-point operations of the matrix products (2 m n k each) for a forward pass over
     /// `rows` rows, counting the recurrence once per row.
     pub fn forward_flops(&self, rows: usize) -> u64 {
-        rows as u64 * (self.body.forward_flops() + self.actor.flops() + self.critic.flops())
+        rows as u64
+            * (self.body.forward_flops()
+                + self.critic_body_flops().0
+                + self.actor.flops()
+                + self.critic.flops())
     }
 
     /// Floating-point operations of the matrix products of a backward pass over `rows` rows:
     /// one GEMM for the weight gradient of every layer, one for the input gradient of every
     /// layer but those that read the observation.
     pub fn backward_flops(&self, rows: usize) -> u64 {
-        rows as u64 * (self.body.backward_flops() + 2 * (self.actor.flops() + self.critic.flops()))
+        rows as u64
+            * (self.body.backward_flops()
+                + self.critic_body_flops().1
+                + 2 * (self.actor.flops() + self.critic.flops()))
     }
 
     /// One inference step for `batch` environments.
@@ -259,10 +310,23 @@ impl<T: Real> ActorCritic<T> {
         assert_eq!(value_out.len(), batch, "step: value is not [batch]");
         let p = &self.params;
         let body = T::body(&*self.body);
-        body.step(p, obs, h, batch, &mut ws.body);
-        let feat = body.features(&ws.body);
-        self.actor.forward(p, feat, batch, &mut ws.actor);
-        self.critic.forward(p, feat, batch, &mut ws.critic);
+        if let Some(cb) = &self.critic_body {
+            let cb = T::body(&**cb);
+            let (ha, hc) = (self.actor_hidden_size(), self.critic_hidden_size());
+            split_columns(h, batch, ha, hc, &mut ws.h_actor, &mut ws.h_critic);
+            body.step(p, obs, &mut ws.h_actor, batch, &mut ws.body);
+            cb.step(p, obs, &mut ws.h_critic, batch, &mut ws.critic_body);
+            join_columns(&ws.h_actor, &ws.h_critic, batch, ha, hc, h);
+            self.actor
+                .forward(p, body.features(&ws.body), batch, &mut ws.actor);
+            self.critic
+                .forward(p, cb.features(&ws.critic_body), batch, &mut ws.critic);
+        } else {
+            body.step(p, obs, h, batch, &mut ws.body);
+            let feat = body.features(&ws.body);
+            self.actor.forward(p, feat, batch, &mut ws.actor);
+            self.critic.forward(p, feat, batch, &mut ws.critic);
+        }
         mean_out.copy_from_slice(ws.actor.output());
         value_out.copy_from_slice(ws.critic.output());
     }
@@ -297,24 +361,37 @@ impl<T: Real> ActorCritic<T> {
         cache.b = b;
         let p = &self.params;
         let body = T::body(&*self.body);
-        body.forward_seq(
-            p,
-            &obs[..n * self.obs_dim()],
-            h0,
-            starts,
-            t,
-            b,
-            &mut cache.body,
-        );
-        let feat = body.features(&cache.body);
-        self.actor.forward(p, feat, n, &mut cache.actor);
-        self.critic.forward(p, feat, n, &mut cache.critic);
+        let obs = &obs[..n * self.obs_dim()];
+        if let Some(cb) = &self.critic_body {
+            let cb = T::body(&**cb);
+            let (ha, hc) = (self.actor_hidden_size(), self.critic_hidden_size());
+            split_columns(h0, b, ha, hc, &mut cache.h_actor, &mut cache.h_critic);
+            body.forward_seq(p, obs, &cache.h_actor, starts, t, b, &mut cache.body);
+            cb.forward_seq(p, obs, &cache.h_critic, starts, t, b, &mut cache.critic_body);
+            let (fa, fc) = (body.final_hidden(&cache.body), cb.final_hidden(&cache.critic_body));
+            cache.final_h.clear();
+            cache.final_h.resize(b * (ha + hc), T::ZERO);
+            join_columns(fa, fc, b, ha, hc, &mut cache.final_h);
+            self.actor
+                .forward(p, body.features(&cache.body), n, &mut cache.actor);
+            self.critic
+                .forward(p, cb.features(&cache.critic_body), n, &mut cache.critic);
+        } else {
+            body.forward_seq(p, obs, h0, starts, t, b, &mut cache.body);
+            let feat = body.features(&cache.body);
+            self.actor.forward(p, feat, n, &mut cache.actor);
+            self.critic.forward(p, feat, n, &mut cache.critic);
+        }
     }
 
     /// The recurrent state after the last step of the last [`forward_seq`](Self::forward_seq)
     /// run with `cache` (`[b, hidden_size]`; empty for a memoryless body).
     pub fn final_hidden<'c>(&self, cache: &'c SeqCache<T>) -> &'c [T] {
-        T::body(&*self.body).final_hidden(&cache.body)
+        if self.critic_body.is_some() {
+            &cache.final_h
+        } else {
+            T::body(&*self.body).final_hidden(&cache.body)
+        }
     }
 
     /// Backpropagation through time for the sequence last run through
@@ -350,10 +427,11 @@ impl<T: Real> ActorCritic<T> {
             *g += *d;
         }
         fit(&mut cache.d_feat, n * fd);
-        fit(&mut cache.d_feat_critic, n * fd);
+        fit(&mut cache.d_feat_critic, n * self.critic_feat_dim());
         let body = T::body(&*self.body);
         let SeqCache {
             body: body_cache,
+            critic_body: critic_body_cache,
             actor,
             critic,
             d_feat,
@@ -363,20 +441,33 @@ impl<T: Real> ActorCritic<T> {
         let feat = body.features(body_cache);
         self.actor
             .backward(p, feat, n, actor, &d_mean[..n * a], Some(d_feat), grads);
+        let critic_body = self.critic_body.as_ref().map(|cb| T::body(&**cb));
+        let critic_feat = match critic_body {
+            Some(cb) => cb.features(critic_body_cache),
+            None => feat,
+        };
         self.critic.backward(
             p,
-            feat,
+            critic_feat,
             n,
             critic,
             &d_value[..n],
             Some(d_feat_critic),
             grads,
         );
-        d_feat
-            .iter_mut()
-            .zip(d_feat_critic.iter())
-            .for_each(|(x, y)| *x += *y);
-        body.backward_seq(p, body_cache, d_feat, grads);
+        match critic_body {
+            Some(cb) => {
+                body.backward_seq(p, body_cache, d_feat, grads);
+                cb.backward_seq(p, critic_body_cache, d_feat_critic, grads);
+            }
+            None => {
+                d_feat
+                    .iter_mut()
+                    .zip(d_feat_critic.iter())
+                    .for_each(|(x, y)| *x += *y);
+                body.backward_seq(p, body_cache, d_feat, grads);
+            }
+        }
     }
 }
 
@@ -384,8 +475,47 @@ impl<T: Real> ActorCritic<T> {
 #[derive(Debug, Default)]
 pub struct StepWorkspace<T> {
     body: BodyCache,
+    critic_body: BodyCache,
     actor: MlpCache<T>,
     critic: MlpCache<T>,
+    h_actor: Vec<T>,
+    h_critic: Vec<T>,
+}
+
+/// Splits the rows of `h` (`[rows, left + right]`) into their leading `left` and trailing
+/// `right` columns (`[rows, left]`, `[rows, right]`).
+fn split_columns<T: Copy>(
+    h: &[T],
+    rows: usize,
+    left: usize,
+    right: usize,
+    l: &mut Vec<T>,
+    r: &mut Vec<T>,
+) {
+    l.clear();
+    r.clear();
+    if left + right == 0 {
+        return;
+    }
+    for row in h[..rows * (left + right)].chunks_exact(left + right) {
+        l.extend_from_slice(&row[..left]);
+        r.extend_from_slice(&row[left..]);
+    }
+}
+
+/// The inverse of [`split_columns`]: the rows of `l` and `r` side by side into `out`
+/// (`[rows, left + right]`).
+fn join_columns<T: Copy>(l: &[T], r: &[T], rows: usize, left: usize, right: usize, out: &mut [T]) {
+    if left + right == 0 {
+        return;
+    }
+    for (i, row) in out[..rows * (left + right)]
+        .chunks_exact_mut(left + right)
+        .enumerate()
+    {
+        row[..left].copy_from_slice(&l[i * left..(i + 1) * left]);
+        row[left..].copy_from_slice(&r[i * right..(i + 1) * right]);
+    }
 }
 
 /// Activations of one [`ActorCritic::forward_seq`] call, plus scratch for
@@ -395,6 +525,10 @@ pub struct SeqCache<T> {
     t: usize,
     b: usize,
     body: BodyCache,
+    critic_body: BodyCache,
+    h_actor: Vec<T>,
+    h_critic: Vec<T>,
+    final_h: Vec<T>,
     actor: MlpCache<T>,
     critic: MlpCache<T>,
     d_feat: Vec<T>,
@@ -474,6 +608,75 @@ mod tests {
         crate::gradcheck::check_model_gradients(&cfg);
         let net = ActorCritic::<f64>::new(&cfg, 3).unwrap();
         assert!(net.tensors().iter().all(|t| !t.name.starts_with("mlp.")));
+    }
+
+    /// The critic's own copy of the body (sb3-contrib's `RecurrentPPO` default): its
+    /// tensors are named `critic_body.*`, its GRU state follows the actor's in `h`, the
+    /// actor's outputs do not depend on it, and one step agrees with a sequence pass.
+    #[test]
+    fn a_separate_critic_has_its_own_body_and_state() {
+        let shared = NetConfig::default();
+        let cfg = NetConfig {
+            separate_critic: true,
+            ..NetConfig::default()
+        };
+        let net = ActorCritic::<f64>::new(&cfg, 5).unwrap();
+        let plain = ActorCritic::<f64>::new(&shared, 5).unwrap();
+        assert_eq!(net.hidden_size(), 256);
+        assert_eq!(net.actor_hidden_size(), 128);
+        assert!(net.separate_critic() && !plain.separate_critic());
+        assert!(net.tensor("critic_body.gru.weight_hh_l0").is_some());
+        assert_eq!(
+            net.num_params() - plain.num_params(),
+            plain
+                .tensors()
+                .iter()
+                .filter(|t| !t.name.starts_with("actor.")
+                    && !t.name.starts_with("critic.")
+                    && t.name != "log_std")
+                .map(|t| t.len())
+                .sum::<usize>()
+        );
+        // The shared network's layout is a prefix-free subset: same names, same order.
+        let names = |n: &ActorCritic<f64>| -> Vec<String> {
+            n.tensors()
+                .iter()
+                .map(|t| t.name.clone())
+                .filter(|s| !s.starts_with(CRITIC_BODY_PREFIX))
+                .collect()
+        };
+        assert_eq!(names(&net), names(&plain));
+        // Step = sequence, and the critic's half of h does not move the actor's outputs.
+        let (t, b, hs) = (3, 2, net.hidden_size());
+        let obs = rand_vec(t * b * 64, 7);
+        let starts = vec![0.0; t * b];
+        let h0 = rand_vec(b * hs, 8);
+        let mut cache = SeqCache::default();
+        net.forward_seq(&obs, &h0, &starts, t, b, &mut cache);
+        let mut h = h0.clone();
+        let mut ws = StepWorkspace::default();
+        let (mut mean, mut value) = (vec![0.0; b * 2], vec![0.0; b]);
+        for s in 0..t {
+            net.step(
+                &obs[s * b * 64..(s + 1) * b * 64],
+                &mut h,
+                b,
+                &mut mean,
+                &mut value,
+                &mut ws,
+            );
+            let want = &cache.values()[s * b..(s + 1) * b];
+            assert!(value.iter().zip(want).all(|(x, y)| (x - y).abs() < 1e-12));
+        }
+        assert_eq!(h, net.final_hidden(&cache));
+        let mut h_other = h0.clone();
+        for row in h_other.chunks_mut(hs) {
+            row[128..].iter_mut().for_each(|x| *x += 1.0);
+        }
+        let mut other = SeqCache::default();
+        net.forward_seq(&obs, &h_other, &starts, t, b, &mut other);
+        assert_eq!(other.means(), cache.means());
+        assert_ne!(other.values(), cache.values());
     }
 
     #[test]

@@ -33,20 +33,33 @@ impl TensorInfo {
 pub struct LayoutBuilder {
     tensors: Vec<TensorInfo>,
     len: usize,
+    prefix: String,
 }
 
 impl LayoutBuilder {
-    /// Appends a tensor and returns its offset.
+    /// Appends a tensor (named with the current prefix, see
+    /// [`LayoutBuilder::set_prefix`]) and returns its offset.
     pub fn push(&mut self, name: impl Into<String>, shape: &[usize]) -> usize {
         let offset = self.len;
+        let name = name.into();
         let info = TensorInfo {
-            name: name.into(),
+            name: if self.prefix.is_empty() {
+                name
+            } else {
+                format!("{}{name}", self.prefix)
+            },
             shape: shape.to_vec(),
             offset,
         };
         self.len += info.len();
         self.tensors.push(info);
         offset
+    }
+    /// Puts `prefix` before the name of every tensor pushed from now on (`""` for none):
+    /// how a second copy of a body (the critic's own) gets names of its own without the
+    /// body knowing.
+    pub fn set_prefix(&mut self, prefix: &str) {
+        self.prefix = prefix.to_string();
     }
     /// Total number of scalars so far.
     pub fn len(&self) -> usize {

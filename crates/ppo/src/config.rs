@@ -129,6 +129,7 @@ impl Method {
             body: self.body(),
             actor: vec![64, 64],
             critic: vec![64, 64],
+            separate_critic: false,
         }
     }
 }
@@ -173,6 +174,10 @@ pub struct NetSpec {
     /// Critic hidden widths (Tanh after each).
     #[serde(default = "default_head")]
     pub critic: Vec<usize>,
+    /// The critic gets its own copy of the body instead of sharing the actor's (see
+    /// `reppo_nn::NetConfig::separate_critic`); off by default, not written when off.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub separate_critic: bool,
 }
 
 fn default_head() -> Vec<usize> {
@@ -359,6 +364,7 @@ impl TrainConfig {
             actor: net.actor,
             critic: net.critic,
             init_log_std: self.ppo.init_log_std,
+            separate_critic: net.separate_critic,
         }
     }
 

@@ -172,6 +172,7 @@ mod tests {
             actor: vec![5],
             critic: vec![4],
             init_log_std: -0.3,
+            separate_critic: false,
         }
     }
 

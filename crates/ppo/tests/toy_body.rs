@@ -85,6 +85,7 @@ fn a_body_registered_outside_the_crate_is_checked_and_trained() {
             },
             actor: vec![8],
             critic: vec![8],
+            separate_critic: false,
         }),
         total_steps: 4 * 4 * 32,
         threads: 1,

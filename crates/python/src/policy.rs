@@ -155,14 +155,16 @@ pub fn export_onnx(path: PathBuf, out: PathBuf) -> PyResult<()> {
 }
 
 /// Writes an untrained (freshly initialised) checkpoint of `method` for `scenario`,
-/// network seeded with `seed`, in the exact format `reppo train` writes (tests).
+/// network seeded with `seed`, in the exact format `reppo train` writes (tests);
+/// `separate_critic` gives the critic its own copy of the method's body.
 #[pyfunction]
-#[pyo3(signature = (path, method="re-ppo", seed=0, scenario="b"))]
+#[pyo3(signature = (path, method="re-ppo", seed=0, scenario="b", separate_critic=false))]
 pub fn write_init_checkpoint(
     path: PathBuf,
     method: &str,
     seed: u64,
     scenario: &str,
+    separate_critic: bool,
 ) -> PyResult<()> {
     let mut cfg = TrainConfig {
         method: Method::parse(method).map_err(|e| PyValueError::new_err(e.to_string()))?,
@@ -170,6 +172,11 @@ pub fn write_init_checkpoint(
         ..TrainConfig::default()
     };
     cfg.sim = reppo_sim::SimConfig::for_scenario(crate::config::scenario(scenario)?);
+    if separate_critic {
+        let mut net = cfg.net_spec();
+        net.separate_critic = true;
+        cfg.net = Some(net);
+    }
     let mut model = ActorCritic::<f32>::new(&cfg.net_config(), seed)
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     // Fresh networks have zero biases; perturb every parameter so the check exercises

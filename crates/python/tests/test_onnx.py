@@ -77,6 +77,24 @@ def test_an_episode_flown_by_onnxruntime_makes_the_same_decisions(tmp_path, meth
     np.testing.assert_allclose(a1, a2, atol=1e-5)
 
 
+def test_a_separate_critic_exports_the_actor_with_the_actors_state_only(tmp_path):
+    ck = tmp_path / "sep.safetensors"
+    reppo.write_init_checkpoint(ck, method="re-ppo", seed=5, separate_critic=True)
+    out = tmp_path / "sep.onnx"
+    reppo.export_onnx(ck, out)
+    onnx.checker.check_model(onnx.load(str(out)), full_check=True)
+    sess = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+    pol = reppo.Policy(ck)
+    assert pol.hidden_size == 256  # the actor's GRU, then the critic's
+    rng = np.random.default_rng(1)
+    obs = rng.uniform(-1, 1, (50, pol.obs_dim)).astype(np.float32)
+    h = rng.uniform(-1, 1, (50, 256)).astype(np.float32)
+    outs = dict(zip([o.name for o in sess.get_outputs()], sess.run(None, {"obs": obs, "h": h[:, :128]})))
+    mean, _, h2 = pol.act(obs, h)
+    np.testing.assert_allclose(outs["mean"], mean, atol=1e-5, rtol=0)
+    np.testing.assert_allclose(outs["h_out"], h2[:, :128], atol=1e-5, rtol=0)
+
+
 def test_a_run_folder_exports_its_latest_checkpoint(tmp_path):
     ck = tmp_path / "run" / "checkpoints" / "latest.safetensors"
     ck.parent.mkdir(parents=True)

@@ -26,6 +26,11 @@ def _checkpoints(tmp_path):
         p = tmp_path / f"{method}-b3d.safetensors"
         reppo.write_init_checkpoint(p, method=method, seed=11, scenario="b3d")
         out.append(p)
+    # The critic's own copy of the body (tensors `critic_body.*`, its state after the actor's).
+    for method in ("re-ppo", "drpar-ppo"):
+        p = tmp_path / f"{method}-separate-critic.safetensors"
+        reppo.write_init_checkpoint(p, method=method, seed=11, separate_critic=True)
+        out.append(p)
     if os.environ.get("REPPO_TEST_CHECKPOINT"):
         out.append(os.environ["REPPO_TEST_CHECKPOINT"])
     return out

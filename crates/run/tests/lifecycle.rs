@@ -67,6 +67,42 @@ fn a_stopped_and_resumed_run_ends_byte_identical() {
     assert_eq!(files(a.path()), files(b.path()));
 }
 
+/// A critic with its own copy of the recurrent body (its GRU state carried after the
+/// actor's through rollouts, checkpoints and resume) trains, stops and resumes to the
+/// same bytes, and its `config.toml` says so.
+#[test]
+fn a_separate_critic_run_resumes_byte_identical() {
+    let sep = || {
+        let mut cfg = small();
+        let mut net = cfg.net_spec();
+        net.separate_critic = true;
+        cfg.net = Some(net);
+        cfg
+    };
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), sep());
+    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
+    assert!(toml.contains("separate_critic = true"), "{toml}");
+    let b = tempfile::tempdir().unwrap();
+    let mut run = Run::create(sep(), b.path()).unwrap();
+    let mut seen = 0;
+    run.train(|_| {
+        seen += 1;
+        seen < 2
+    })
+    .unwrap();
+    drop(run);
+    let mut run = Run::resume(b.path()).unwrap();
+    run.stop_handle().store(false, Ordering::SeqCst);
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    assert_eq!(files(a.path()), files(b.path()));
+    // And it is not the shared-body run.
+    let c = tempfile::tempdir().unwrap();
+    complete(c.path(), small());
+    assert_ne!(files(a.path())[3], files(c.path())[3]);
+}
+
 #[test]
 fn two_runs_with_one_seed_write_identical_checkpoints() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());

@@ -70,7 +70,12 @@ class Policy:
 
 
 def write_init_checkpoint(
-    path: Union[str, "os.PathLike[str]"], method: str = "re-ppo", seed: int = 0, scenario: str = "b"
+    path: Union[str, "os.PathLike[str]"],
+    method: str = "re-ppo",
+    seed: int = 0,
+    scenario: str = "b",
+    separate_critic: bool = False,
 ) -> None:
-    """Writes an untrained checkpoint (random weights) in `reppo train`'s format."""
-    _reppo.write_init_checkpoint(os.fspath(path), method, seed, scenario)
+    """Writes an untrained checkpoint (random weights) in `reppo train`'s format;
+    ``separate_critic`` gives the critic its own copy of the method's body."""
+    _reppo.write_init_checkpoint(os.fspath(path), method, seed, scenario, separate_critic)

@@ -27,7 +27,10 @@ and concatenated again before the GRU.
 
 Methods without OMI (``ppo``, ``drpar-ppo``) have ``mlp.{0,2}.weight/.bias``
 (``Sequential(Linear, ReLU, Linear, ReLU)`` on the whole observation) instead of
-perception/state/gru, and no hidden state. Training checkpoints also hold
+perception/state/gru, and no hidden state. A network with ``separate_critic`` also has
+the critic's own copy of the body under ``critic_body.`` (e.g.
+``critic_body.gru.weight_ih_l0``); its state follows the actor's in ``h``. Training
+checkpoints also hold
 ``adam.m.*``, ``adam.v.*`` and ``trainer.hidden``, which are ignored here.
 
 The observation must use the method's mode (``relative`` for re-ppo and drpar-ppo,
@@ -51,7 +54,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-__all__ = ["ActorCritic", "load_torch_policy", "read_safetensors"]
+__all__ = ["ActorCritic", "Body", "load_torch_policy", "read_safetensors"]
 
 
 def read_safetensors(path: Union[str, "os.PathLike[str]"]) -> tuple[dict, dict]:
@@ -96,17 +99,12 @@ class AttentionFusion(nn.Module):
         return (a.unsqueeze(-1) * tokens).flatten(-2)
 
 
-class ActorCritic(nn.Module):
-    """The reppo actor-critic (module names = checkpoint tensor names).
-
-    ``cfg`` is the checkpoint's ``net_config``: ``ray_dim``, ``state_dim``,
-    ``action_dim``, ``body`` (``{"kind": "omi", "perception", "state", "gru"}`` or
-    ``{"kind": "mlp", "hidden"}``), ``actor``, ``critic``, ``init_log_std``.
-    """
+class Body(nn.Module):
+    """A reppo network body (``omi`` or ``mlp``) from a ``net_config``: what turns an
+    observation into the features the heads read."""
 
     def __init__(self, cfg: dict) -> None:
         super().__init__()
-        self.cfg = cfg
         body = cfg["body"]
         self.omi = body["kind"] == "omi"
         self.ray_dim = int(cfg["ray_dim"])
@@ -117,27 +115,75 @@ class ActorCritic(nn.Module):
             if self.fused:
                 self.fusion = AttentionFusion(body["state"][-1], int(body.get("attention_width", 64)))
             self.gru = nn.GRU(body["perception"][-1] + body["state"][-1], body["gru"])
-            feat = body["gru"]
+            self.out_dim = int(body["gru"])
             self.hidden_size = int(body["gru"])
         else:
             self.mlp = _mlp([cfg["ray_dim"] + cfg["state_dim"]] + body["hidden"], nn.ReLU)
             # No hidden layer: the heads read the observation (separate networks).
-            feat = body["hidden"][-1] if body["hidden"] else cfg["ray_dim"] + cfg["state_dim"]
+            self.out_dim = body["hidden"][-1] if body["hidden"] else cfg["ray_dim"] + cfg["state_dim"]
             self.hidden_size = 0
-        self.actor = _mlp([feat] + cfg["actor"] + [cfg["action_dim"]], nn.Tanh, last_act=False)
-        self.critic = _mlp([feat] + cfg["critic"] + [1], nn.Tanh, last_act=False)
-        self.log_std = nn.Parameter(
-            torch.full((cfg["action_dim"],), float(cfg.get("init_log_std", 0.0)))
-        )
 
-    def _features(self, obs: torch.Tensor) -> torch.Tensor:
+    def _gru_input(self, obs: torch.Tensor) -> torch.Tensor:
         """The GRU input: perception and state features, concatenated (or fused)."""
         r = self.ray_dim
         p, s = self.perception(obs[..., :r]), self.state(obs[..., r:])
         return self.fusion(p, s) if self.fused else torch.cat([p, s], dim=-1)
 
+    def step(self, obs: torch.Tensor, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``obs [n, obs_dim]``, ``h [n, hidden]`` -> ``(features [n, out_dim], h')``."""
+        if not self.omi:
+            return self.mlp(obs), h
+        out, h2 = self.gru(self._gru_input(obs)[None], h[None])
+        return out[0], h2[0]
+
+    def seq(
+        self, obs: torch.Tensor, h0: torch.Tensor, starts: torch.Tensor
+    ) -> tuple[torch.Tensor, Optional[torch.Tensor]]:
+        """``obs [T, B, obs_dim]``, ``h0 [B, hidden]``, ``starts [T, B]`` ->
+        ``(features [T, B, out_dim], h_T)`` (``None`` without a GRU)."""
+        if not self.omi:
+            return self.mlp(obs), None
+        feat = self._gru_input(obs)
+        h = h0.unsqueeze(0)
+        outs = []
+        for t in range(obs.shape[0]):
+            h = h * (1.0 - starts[t]).view(1, -1, 1)
+            out, h = self.gru(feat[t : t + 1], h)
+            outs.append(out)
+        return torch.cat(outs, dim=0), h[0]
+
+
+class ActorCritic(nn.Module):
+    """The reppo actor-critic (module names = checkpoint tensor names).
+
+    ``cfg`` is the checkpoint's ``net_config``: ``ray_dim``, ``state_dim``,
+    ``action_dim``, ``body`` (``{"kind": "omi", "perception", "state", "gru"}`` or
+    ``{"kind": "mlp", "hidden"}``), ``actor``, ``critic``, ``init_log_std``, and
+    ``separate_critic`` (the critic's own copy of the body, ``critic_body.*``, whose
+    GRU state follows the actor's in ``h``).
+    """
+
+    def __init__(self, cfg: dict) -> None:
+        super().__init__()
+        self.cfg = cfg
+        body = Body(cfg)
+        # The actor's body's modules sit at the top level (``gru.weight_ih_l0``), as the
+        # checkpoint names them; `_body` keeps them together without a name of its own.
+        for name, module in body.named_children():
+            self.add_module(name, module)
+        object.__setattr__(self, "_body", body)
+        self.critic_body = Body(cfg) if cfg.get("separate_critic") else None
+        self.actor_hidden_size = body.hidden_size
+        self.hidden_size = body.hidden_size + (self.critic_body.hidden_size if self.critic_body else 0)
+        self.actor = _mlp([body.out_dim] + cfg["actor"] + [cfg["action_dim"]], nn.Tanh, last_act=False)
+        critic_in = self.critic_body.out_dim if self.critic_body else body.out_dim
+        self.critic = _mlp([critic_in] + cfg["critic"] + [1], nn.Tanh, last_act=False)
+        self.log_std = nn.Parameter(
+            torch.full((cfg["action_dim"],), float(cfg.get("init_log_std", 0.0)))
+        )
+
     def initial_hidden(self, n: int) -> torch.Tensor:
-        """Zero GRU state for ``n`` envs (``[n, 0]`` without a GRU)."""
+        """Zero recurrent state for ``n`` envs (``[n, 0]`` without a GRU)."""
         return torch.zeros(n, self.hidden_size)
 
     def step(
@@ -145,33 +191,27 @@ class ActorCritic(nn.Module):
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """One step: ``obs [n, obs_dim]``, ``h [n, hidden]`` -> ``(mean [n, A], value [n],
         h')``; as ``reppo.Policy.act``."""
-        n = obs.shape[0]
         if h is None:
-            h = self.initial_hidden(n)
-        if not self.omi:
-            f = self.mlp(obs)
-            return self.actor(f), self.critic(f).squeeze(-1), h
-        feat = self._features(obs)
-        out, h2 = self.gru(feat[None], h[None])
-        return self.actor(out[0]), self.critic(out[0]).squeeze(-1), h2[0]
+            h = self.initial_hidden(obs.shape[0])
+        ha = self.actor_hidden_size
+        fa, h_a = self._body.step(obs, h[:, :ha])
+        if self.critic_body is None:
+            return self.actor(fa), self.critic(fa).squeeze(-1), h_a
+        fc, h_c = self.critic_body.step(obs, h[:, ha:])
+        return self.actor(fa), self.critic(fc).squeeze(-1), torch.cat([h_a, h_c], dim=-1)
 
     def forward_seq(
         self, obs: torch.Tensor, h0: torch.Tensor, starts: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, Optional[torch.Tensor]]:
         """``obs [T, B, obs_dim]``, ``h0 [B, H]``, ``starts [T, B]`` (1 where an episode
         starts, zeroing the state) -> ``(means [T, B, A], values [T, B], h_T)``."""
-        if not self.omi:
-            f = self.mlp(obs)
-            return self.actor(f), self.critic(f).squeeze(-1), None
-        feat = self._features(obs)
-        h = h0.unsqueeze(0)
-        outs = []
-        for t in range(obs.shape[0]):
-            h = h * (1.0 - starts[t]).view(1, -1, 1)
-            out, h = self.gru(feat[t : t + 1], h)
-            outs.append(out)
-        hs = torch.cat(outs, dim=0)
-        return self.actor(hs), self.critic(hs).squeeze(-1), h[0]
+        ha = self.actor_hidden_size
+        fa, h_a = self._body.seq(obs, h0[:, :ha], starts)
+        if self.critic_body is None:
+            return self.actor(fa), self.critic(fa).squeeze(-1), h_a
+        fc, h_c = self.critic_body.seq(obs, h0[:, ha:], starts)
+        h_t = None if h_a is None else torch.cat([h_a, h_c], dim=-1)
+        return self.actor(fa), self.critic(fc).squeeze(-1), h_t
 
 
 def load_torch_policy(path: Union[str, "os.PathLike[str]"]) -> ActorCritic:
