@@ -70,8 +70,9 @@ ABLATION_WORLDS = ["b-far"]
 #: parity settings, except minibatches of 32 sequences of 16 steps (512 steps, as the
 #: parity minibatch; a GRU needs sequences), its critic sharing the actor's body as the
 #: paper's network does, or with its own copy (`separate_critic`, sb3-contrib's
-#: RecurrentPPO default). World b-far, seeds as the design's. Fixed before any of its
-#: results were seen (2026-12-17, with the `separate_critic` option).
+#: RecurrentPPO default). World b-far, seeds 1-3 (a RE-PPO run costs about 4x a
+#: memoryless one here; 5 seeds did not fit the session beside the SB3 runs). Fixed
+#: before any of its results were seen (2026-12-17, with the `separate_critic` option).
 _OMI = {"kind": "omi", "perception": [128, 64], "state": [128, 64], "gru": 128}
 RECURRENT = {
     "re-ppo-sb3": {"method": "re-ppo", "ppo": {"seq_len": 16, "seqs_per_minibatch": 32},
@@ -82,6 +83,7 @@ RECURRENT = {
                                     "critic": [64, 64], "separate_critic": True}},
 }
 RECURRENT_WORLDS = ["b-far"]
+RECURRENT_SEEDS = [1, 2, 3]
 
 #: The worlds: Gymnasium kwargs over `reppo/UAV-B-v0`, and the same as config sections.
 WORLDS = {
@@ -353,8 +355,9 @@ def main() -> None:
                     else list(RECURRENT) if a.recurrent else DESIGN["learners"])
         worlds = (ABLATION_WORLDS if a.ablations
                   else RECURRENT_WORLDS if a.recurrent else DESIGN["worlds"])
+        seeds = RECURRENT_SEEDS if a.recurrent else DESIGN["seeds"]
         for world in worlds:
-            for seed in DESIGN["seeds"]:
+            for seed in seeds:
                 for learner in learners:
                     if a.only and learner != a.only:
                         continue
