@@ -72,6 +72,22 @@ fn tiny_study_produces_the_report_and_reruns_skip() {
     assert!((0.0..=1.0).contains(&pt) && lo <= pt && pt <= hi, "{p}");
     assert_eq!(v["long_rungs"][0], "b");
     assert!(v["verdict"]["RE-PPO > OMI-PPO"].is_object());
+    // Issue 21.6: every run's own scores, so anyone can recompute the statistics; they
+    // agree with the run folders' evaluations.
+    let runs = v["runs"].as_array().expect("per-run scores");
+    let b_re_ppo: Vec<&serde_json::Value> = runs
+        .iter()
+        .filter(|r| r["cell"] == "b" && r["method"] == "RE-PPO" && r["rewards"] == "ASN")
+        .collect();
+    assert_eq!(b_re_ppo.len(), 2, "{runs:?}");
+    for r in runs {
+        let dir = out.join("runs").join(r["run"].as_str().unwrap());
+        let ev: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("eval.json")).unwrap()).unwrap();
+        assert_eq!(r["mean_action"]["success_rate"], ev["success_rate"], "{r}");
+        assert!(r["sampled"]["success_rate"].is_number(), "{r}");
+    }
+    assert!(runs.iter().any(|r| r["cell"] == "b-long"), "the long column too");
     // Rerun: nothing is trained again.
     let o = run();
     assert!(o.status.success());

@@ -3,7 +3,7 @@
 //! of the paper, performance profiles, sample efficiency, learning curves, a verdict.
 
 use crate::error::LabError;
-use crate::grid::{fmt_duration, run_dir, run_seconds};
+use crate::grid::{fmt_duration, run_dir, run_seconds, RunSpec};
 use crate::rliable::{iqm_interval, poi_interval, profile_intervals, Interval};
 use crate::study::{
     baseline_evals, evals, long_grid, main_grid, StudyConfig, LONG_METHODS, STUDY_METHODS,
@@ -180,6 +180,7 @@ pub fn write_study_report(
     md.push(String::new());
     let mut out =
         json!({"info": info, "config": cfg, "long_rungs": long, "compute_seconds": compute});
+    out["runs"] = per_run_scores(root, &all_runs)?;
 
     // Success along the ladder.
     let mut per_method: Vec<(String, Vec<Interval>, Vec<Interval>)> = Vec::new();
@@ -720,6 +721,43 @@ pub fn write_study_report(
     )?;
     write_atomic(&root.join("STUDY.md"), (md.join("\n") + "\n").as_bytes())?;
     Ok(())
+}
+
+/// Every run's own scores (so anyone can recompute the statistics): its cell, method,
+/// rewards, seed, budget and held-out outcome rates with the mean and the sampled
+/// action, in grid order.
+fn per_run_scores(root: &Path, runs: &[RunSpec]) -> Result<serde_json::Value, LabError> {
+    let read = |path: std::path::PathBuf| -> Result<EvalReport, LabError> {
+        let bytes = std::fs::read(&path).map_err(LabError::io("cannot read", &path))?;
+        serde_json::from_slice(&bytes).map_err(|source| LabError::BadResult { path, source })
+    };
+    let rates = |e: &EvalReport| {
+        json!({
+            "episodes": e.episodes,
+            "success_rate": e.success_rate,
+            "collision_rate": e.collision_rate,
+            "timeout_rate": e.timeout_rate,
+            "mean_length": e.mean_length,
+        })
+    };
+    let mut out = Vec::with_capacity(runs.len());
+    for r in runs {
+        let dir = run_dir(root, r);
+        let mean = read(dir.join("eval.json"))?;
+        let sampled = read(dir.join(crate::study::SAMPLED))?;
+        out.push(json!({
+            "run": r.name,
+            "cell": r.name.split('/').next().unwrap_or(&r.world),
+            "world": r.world,
+            "method": r.method.label(),
+            "rewards": r.rewards.name(),
+            "seed": r.seed,
+            "steps": r.steps,
+            "mean_action": rates(&mean),
+            "sampled": rates(&sampled),
+        }));
+    }
+    Ok(serde_json::Value::Array(out))
 }
 
 /// The CPU model from `/proc/cpuinfo`, if readable.
