@@ -87,7 +87,10 @@ fn tiny_study_produces_the_report_and_reruns_skip() {
         assert_eq!(r["mean_action"]["success_rate"], ev["success_rate"], "{r}");
         assert!(r["sampled"]["success_rate"].is_number(), "{r}");
     }
-    assert!(runs.iter().any(|r| r["cell"] == "b-long"), "the long column too");
+    assert!(
+        runs.iter().any(|r| r["cell"] == "b-long"),
+        "the long column too"
+    );
     // Rerun: nothing is trained again.
     let o = run();
     assert!(o.status.success());

@@ -367,8 +367,19 @@ impl<T: Real> ActorCritic<T> {
             let (ha, hc) = (self.actor_hidden_size(), self.critic_hidden_size());
             split_columns(h0, b, ha, hc, &mut cache.h_actor, &mut cache.h_critic);
             body.forward_seq(p, obs, &cache.h_actor, starts, t, b, &mut cache.body);
-            cb.forward_seq(p, obs, &cache.h_critic, starts, t, b, &mut cache.critic_body);
-            let (fa, fc) = (body.final_hidden(&cache.body), cb.final_hidden(&cache.critic_body));
+            cb.forward_seq(
+                p,
+                obs,
+                &cache.h_critic,
+                starts,
+                t,
+                b,
+                &mut cache.critic_body,
+            );
+            let (fa, fc) = (
+                body.final_hidden(&cache.body),
+                cb.final_hidden(&cache.critic_body),
+            );
             cache.final_h.clear();
             cache.final_h.resize(b * (ha + hc), T::ZERO);
             join_columns(fa, fc, b, ha, hc, &mut cache.final_h);
