@@ -297,6 +297,12 @@ def write_report(out: Path, md: Path, design: dict) -> None:
     lines += ["", f"Cross-check: for {agree} of {len(cross)} of our runs, the Rust evaluator's "
               "success rate on the same episodes equals the Gymnasium flight's.", ""]
 
+    # The hand-written reading, kept beside the report (written after the results).
+    notes = md.with_name("parity_notes.md")
+    if notes.exists():
+        lines += ["## Reading (hand-written, from the tables above)", "",
+                  notes.read_text().strip(), ""]
+
     fig = md.with_name("parity_curves.png")
     _figure(runs, design, fig, design["worlds"], design["learners"])
     lines += ["## Learning curves", "",

@@ -112,6 +112,15 @@ def test_a_tiny_search_runs_selects_tests_reports_and_resumes(tmp_path):
     search.write_report(tmp_path, md)
     text = md.read_text()
     assert "(selected)" in text and "Test (1 seeds" in text
+    # The selection as a recipe file: `--recipe FILE` trains exactly the selected settings.
+    recipe = tmp_path / "strong.toml"
+    recipe.write_text(search.recipe_text("ppo", tmp_path, design))
+    toml_text, _ = _reppo.resolve_train_config(None, scenario="b", recipe=str(recipe))
+    got = json.loads(_reppo.train_config_json(toml_text))
+    want = json.loads(_reppo.train_config_json(_reppo.resolve_train_config(
+        search.trial_config("ppo", best["sample"], design))[0]))
+    for k in ("method", "net", "ppo", "total_steps"):
+        assert got[k] == want[k], k
     everything = json.loads(md.with_suffix(".json").read_text())
     assert len(everything["methods"]["ppo"]["trials"]) == 2
     assert everything["methods"]["ppo"]["test"][0]["seed"] == 1
