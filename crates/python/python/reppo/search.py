@@ -45,7 +45,7 @@ SEARCH: dict[str, Any] = {
     "world": {"name": "b-far", "sim": {"spawn": {"min_distance": 25.0}}},
     "budget_steps": 1_500_000,
     # the same trial budget for every searched method
-    "trials_per_method": 24,
+    "trials_per_method": 16,
     "search_seed": 21,
     "tuning_seed": 101,
     # ASHA: rungs at 375k, 750k and 1.5M steps, half the trials kept at each
