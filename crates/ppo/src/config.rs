@@ -214,8 +214,15 @@ pub struct PpoConfig {
     pub clip_coef: f64,
     /// Value-loss coefficient (CleanRL 0.5); the value loss is `0.5 (V - R)^2`.
     pub vf_coef: f64,
-    /// Entropy bonus coefficient (CleanRL continuous: 0).
+    /// Entropy bonus coefficient (CleanRL continuous: 0); with `ent_coef_final`, the
+    /// coefficient of the first update.
     pub ent_coef: f64,
+    /// An entropy schedule: the coefficient moves linearly from `ent_coef` at the first
+    /// update to this value at the last (as `anneal_lr` moves the learning rate to 0), so
+    /// that a policy explores early and settles late. `None` (the default, not written to
+    /// `config.toml`): a constant `ent_coef`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ent_coef_final: Option<f64>,
     /// Global gradient-norm clipping (CleanRL 0.5).
     pub max_grad_norm: f64,
     /// Normalise advantages per minibatch (CleanRL: on).
@@ -230,6 +237,35 @@ pub struct PpoConfig {
     /// 1e-8, so configs from before this option stay byte for byte the same.
     #[serde(skip_serializing_if = "is_default_adam_eps")]
     pub adam_eps: f64,
+}
+
+impl PpoConfig {
+    /// The learning rate of update `update` (0-based) of `total`: `learning_rate`, or
+    /// with `anneal_lr` its linear decay to 0 (CleanRL's `1 - update / total`).
+    pub fn learning_rate_at(&self, update: u64, total: u64) -> f64 {
+        if self.anneal_lr {
+            self.learning_rate * (1.0 - update as f64 / total.max(1) as f64)
+        } else {
+            self.learning_rate
+        }
+    }
+
+    /// The entropy coefficient of update `update` (0-based) of `total`: `ent_coef`, or
+    /// with `ent_coef_final` the straight line from `ent_coef` at the first update to
+    /// `ent_coef_final` at the last.
+    pub fn ent_coef_at(&self, update: u64, total: u64) -> f64 {
+        match self.ent_coef_final {
+            None => self.ent_coef,
+            Some(end) => {
+                let frac = if total <= 1 {
+                    1.0
+                } else {
+                    update.min(total - 1) as f64 / (total - 1) as f64
+                };
+                self.ent_coef + (end - self.ent_coef) * frac
+            }
+        }
+    }
 }
 
 /// PyTorch's Adam epsilon, the default of [`PpoConfig::adam_eps`].
@@ -254,6 +290,7 @@ impl Default for PpoConfig {
             clip_coef: 0.2,
             vf_coef: 0.5,
             ent_coef: 0.0,
+            ent_coef_final: None,
             max_grad_norm: 0.5,
             norm_adv: true,
             init_log_std: 0.0,
@@ -470,6 +507,9 @@ impl TrainConfig {
         real("ppo.clip_coef", p.clip_coef, 0.0, true, 10.0)?;
         real("ppo.vf_coef", p.vf_coef, 0.0, false, 1000.0)?;
         real("ppo.ent_coef", p.ent_coef, 0.0, false, 10.0)?;
+        if let Some(f) = p.ent_coef_final {
+            real("ppo.ent_coef_final", f, 0.0, false, 10.0)?;
+        }
         real("ppo.max_grad_norm", p.max_grad_norm, 0.0, true, 1e6)?;
         real("ppo.init_log_std", p.init_log_std, -10.0, false, 2.0)?;
         real("ppo.adam_eps", p.adam_eps, 0.0, true, 1.0)?;
@@ -545,6 +585,47 @@ mod tests {
         let mut cfg = TrainConfig::default();
         cfg.sim.sensor.rays = 0;
         assert_eq!(cfg.validate().unwrap_err().field, "sim.sensor.rays");
+    }
+
+    #[test]
+    fn an_entropy_schedule_runs_from_ent_coef_to_its_final_value() {
+        let mut p = PpoConfig {
+            ent_coef: 0.01,
+            ..PpoConfig::default()
+        };
+        assert_eq!(p.ent_coef_at(0, 5), 0.01);
+        assert_eq!(p.ent_coef_at(4, 5), 0.01, "no schedule: constant");
+        p.ent_coef_final = Some(0.0);
+        assert_eq!(p.ent_coef_at(0, 5), 0.01);
+        assert!((p.ent_coef_at(2, 5) - 0.005).abs() < 1e-15);
+        assert_eq!(p.ent_coef_at(4, 5), 0.0);
+        assert_eq!(p.ent_coef_at(9, 5), 0.0, "past the end: the final value");
+        assert_eq!(
+            p.ent_coef_at(0, 1),
+            0.0,
+            "a one-update run: the final value"
+        );
+        // The learning rate's annealing is CleanRL's `1 - update / total`.
+        p.learning_rate = 1e-3;
+        p.anneal_lr = true;
+        assert_eq!(p.learning_rate_at(0, 4), 1e-3);
+        assert_eq!(p.learning_rate_at(2, 4), 5e-4);
+    }
+
+    #[test]
+    fn an_entropy_schedule_is_written_only_when_set_and_checked() {
+        let cfg = TrainConfig::default();
+        assert!(
+            !cfg.to_toml().contains("ent_coef_final"),
+            "old configs stay byte-equal"
+        );
+        let cfg =
+            TrainConfig::from_toml("[ppo]\nent_coef = 0.01\nent_coef_final = 0.001\n").unwrap();
+        assert_eq!(cfg.ppo.ent_coef_final, Some(0.001));
+        let back = TrainConfig::from_toml(&cfg.to_toml()).unwrap();
+        assert_eq!(back.ppo.ent_coef_final, Some(0.001));
+        let err = TrainConfig::from_toml("[ppo]\nent_coef_final = -1.0\n").unwrap_err();
+        assert_eq!(err.field, "ppo.ent_coef_final");
     }
 
     #[test]

@@ -276,12 +276,9 @@ impl Learner {
         let episodes = self.collect_rollout()?;
         let p = self.cfg.ppo.clone();
         self.buf.compute_gae(p.gamma as f32, p.gae_lambda as f32);
-        let lr = if p.anneal_lr {
-            p.learning_rate * (1.0 - self.update as f64 / self.total_updates() as f64)
-        } else {
-            p.learning_rate
-        };
-        let mut metrics = self.learn(lr)?;
+        let lr = p.learning_rate_at(self.update, self.total_updates());
+        let ent = p.ent_coef_at(self.update, self.total_updates());
+        let mut metrics = self.learn(lr, ent)?;
         self.update += 1;
         metrics.update = self.update;
         metrics.global_step = self.global_step;
@@ -411,7 +408,7 @@ impl Learner {
     }
 
     /// Epochs of minibatch updates over the rollout's sequence chunks.
-    fn learn(&mut self, lr: f64) -> Result<UpdateMetrics, LearnerError> {
+    fn learn(&mut self, lr: f64, ent: f64) -> Result<UpdateMetrics, LearnerError> {
         let p = self.cfg.ppo.clone();
         let n = p.num_envs;
         let chunks = self.buf.chunks();
@@ -421,7 +418,7 @@ impl Learner {
         let coefs = LossCoefs {
             clip: p.clip_coef,
             vf: p.vf_coef,
-            ent: p.ent_coef,
+            ent,
         };
         let np = self.model.num_params();
         let mut grads = vec![0.0f32; np];

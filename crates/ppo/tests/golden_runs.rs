@@ -126,3 +126,38 @@ fn short_runs_match_their_pinned_hashes() {
         assert_eq!(h, w, "{name}: weights/episodes/eval hashes changed");
     }
 }
+
+/// The final weights of a short PPO run in B with `ent_coef` and an optional schedule.
+fn weights_with_entropy(ent: f64, ent_final: Option<f64>) -> u64 {
+    let mut cfg = TrainConfig {
+        method: Method::PPO,
+        total_steps: 3 * 4 * 32,
+        seed: 7,
+        threads: 1,
+        eval_episodes: 0,
+        sim: SimConfig::for_scenario(ScenarioKind::B),
+        ..TrainConfig::default()
+    };
+    cfg.ppo.num_envs = 4;
+    cfg.ppo.num_steps = 32;
+    cfg.ppo.seqs_per_minibatch = 4;
+    cfg.ppo.update_epochs = 2;
+    cfg.ppo.ent_coef = ent;
+    cfg.ppo.ent_coef_final = ent_final;
+    let mut t = Learner::new(cfg).unwrap();
+    while !t.finished() {
+        t.update().unwrap();
+    }
+    fnv(&floats(t.model().params()))
+}
+
+#[test]
+fn an_entropy_schedule_changes_training_only_when_it_moves() {
+    let constant = weights_with_entropy(0.01, None);
+    // A schedule that stays at ent_coef is the constant coefficient, bit for bit.
+    assert_eq!(weights_with_entropy(0.01, Some(0.01)), constant);
+    // One that decays to 0 trains differently (the bonus shapes the updates after the first).
+    assert_ne!(weights_with_entropy(0.01, Some(0.0)), constant);
+    // Its first update is the constant one's: ent_coef at update 0.
+    assert_ne!(weights_with_entropy(0.0, None), constant);
+}

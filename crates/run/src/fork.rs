@@ -20,6 +20,7 @@ pub const FORKABLE: &[&str] = &[
     "clip_coef",
     "vf_coef",
     "ent_coef",
+    "ent_coef_final",
     "max_grad_norm",
     "update_epochs",
     "seq_len",

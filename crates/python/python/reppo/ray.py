@@ -24,7 +24,7 @@ logs cut to it), so a restored trial continues exactly where it was saved: ASHA'
 pausing, fault recovery and Tune's restore all resume the same run. PBT's exploit step
 (another trial's checkpoint restored under this trial's mutated hyperparameters) forks
 the run: weights, optimiser, environments and step carry over, and the PPO settings
-that a fork may change (``learning_rate``, ``ent_coef``, ``clip_coef``, ``gamma``,
+that a fork may change (``learning_rate``, ``ent_coef``, ``ent_coef_final``, ``clip_coef``, ``gamma``,
 ``gae_lambda``, ``vf_coef``, ``max_grad_norm``, ``update_epochs``, ``seq_len``,
 ``seqs_per_minibatch``, ``norm_adv``, ``anneal_lr``) take effect from the next update;
 mutating anything else (the network, the world, ``num_envs``, the seed) is refused with
