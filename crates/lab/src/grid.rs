@@ -248,7 +248,7 @@ pub fn run_baselines(cfg: &ReproduceConfig, root: &Path) -> Result<(), LabError>
             pilot.as_mut(),
             &sim,
             cfg.eval_episodes,
-            1000 + b.seed,
+            reppo_ppo::held_out_eval_seed(b.seed),
             false,
         );
         write_atomic(&path, &serde_json::to_vec(&r).expect("serialises"))?;
@@ -323,7 +323,7 @@ pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> Train
         checkpoint_every: 10,
         snapshot_every_steps: r.snapshot_every,
         eval_episodes: cfg.eval_episodes,
-        eval_seed: 1000 + r.seed,
+        eval_seed: reppo_ppo::held_out_eval_seed(r.seed),
         ppo: cfg.ppo.clone(),
         sim,
     }

@@ -421,7 +421,7 @@ pub fn run_study_baselines(cfg: &StudyConfig, root: &Path) -> Result<(), LabErro
                     p.as_mut(),
                     &rung.sim,
                     cfg.eval_episodes,
-                    1000 + seed,
+                    reppo_ppo::held_out_eval_seed(seed),
                     false,
                 );
                 write_atomic(&path, &serde_json::to_vec(&r).expect("serialises"))?;

@@ -120,7 +120,7 @@ pub fn run_evals(cfg: &ReproduceConfig, root: &Path, runs: &[RunSpec]) -> Result
                     p.as_mut(),
                     &sim,
                     cfg.eval_episodes,
-                    1000 + seed,
+                    reppo_ppo::held_out_eval_seed(seed),
                     false,
                 );
                 write(&path, &rep)?;

@@ -16,6 +16,14 @@ pub fn eval_episode_seed(eval_seed: u64, k: u64) -> u64 {
     derive_seed(eval_seed ^ 0xe7a1_5eed, k) | TRAIN_SEED_LIMIT
 }
 
+/// The evaluation seed of the grids' held-out episodes for a run trained with
+/// `train_seed` (`reppo reproduce`, `reppo study`, their baselines and the zero-shot
+/// flights): `1000 + train_seed`, so each seed's run and the baselines beside it fly the
+/// same episodes, and no two seeds of a grid share theirs.
+pub fn held_out_eval_seed(train_seed: u64) -> u64 {
+    train_seed.wrapping_add(1000)
+}
+
 /// What flies the UAV: the learned policy or a hand-written one.
 ///
 /// An evaluation runs `n` episodes in slots `0..n`; each step it asks for the actions of

@@ -265,6 +265,13 @@ fn check_obs_mode(mode: &str) -> PyResult<()> {
     obs_mode(mode).map(|_| ())
 }
 
+/// The evaluation seed of the grids' held-out episodes for a run trained with
+/// `train_seed` (`1000 + train_seed`, as `reppo reproduce` and `reppo study` use).
+#[pyfunction]
+fn held_out_eval_seed(train_seed: u64) -> u64 {
+    reppo_ppo::held_out_eval_seed(train_seed)
+}
+
 /// The episode seeds of `episodes` held-out evaluation episodes under `eval_seed`, exactly
 /// those `reppo eval --seed` and `eval.json` fly (each >= 2^63, so disjoint from every
 /// training episode): `UavEnv.reset(options={"episode_seed": s})` plays one, so another
@@ -291,6 +298,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<train::Trainer>()?;
     m.add_function(wrap_pyfunction!(train::resolve_train_config, m)?)?;
     m.add_function(wrap_pyfunction!(eval_episode_seeds, m)?)?;
+    m.add_function(wrap_pyfunction!(held_out_eval_seed, m)?)?;
     m.add_function(wrap_pyfunction!(train::evaluate_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(train::run_summary, m)?)?;
     m.add_function(wrap_pyfunction!(train::train_config_json, m)?)?;

@@ -55,6 +55,9 @@ def test_the_validation_episodes_are_not_the_test_episodes():
     for s in test["seeds"]:
         t = set(_reppo.eval_episode_seeds(test["eval_seed_offset"] + s, test["episodes"]))
         assert not v & t, s
+    # the test episodes are the grids' held-out episodes of each seed (PARITY.md's too)
+    for s in test["seeds"]:
+        assert test["eval_seed_offset"] + s == _reppo.held_out_eval_seed(s)
     # nor the training seeds' own episodes: the tuning seed is not a test seed
     assert search.SEARCH["tuning_seed"] not in test["seeds"]
 
