@@ -115,10 +115,26 @@ def test_episode_picker_switches_episode(page, rendered):
 
 
 def test_play_advances_frames(page):
+    # Regression: the pause click raced the end of the episode on a loaded machine (the
+    # player stops by itself at the last frame, and a click after that plays again).
+    # The check runs inside the page in one task, so no timer tick falls between the
+    # state read and the click.
     pg, errors, _ = page
     pg.locator("#episode").select_option("0")
     pg.locator("#play").click()
     pg.wait_for_function("window.reppoViewer.frame >= 8")
-    pg.locator("#play").click()
-    assert pg.locator("#play").inner_text() == "play"
+    state = pg.evaluate("""() => {
+        const b = document.getElementById("play");
+        const n = Number(document.getElementById("frame").max);
+        const playing = b.textContent === "pause";
+        if (playing) b.click();
+        return {playing, text: b.textContent, frame: window.reppoViewer.frame, n};
+    }""")
+    assert state["text"] == "play", state
+    if not state["playing"]:
+        assert state["frame"] == state["n"], f"stopped before the end: {state}"
+    else:
+        frame = state["frame"]
+        pg.wait_for_timeout(300)
+        assert pg.evaluate("window.reppoViewer.frame") == frame, "still playing after pause"
     assert errors == []
