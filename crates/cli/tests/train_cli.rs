@@ -515,3 +515,32 @@ fn a_recipe_run_writes_a_normal_run_folder() {
     let err = run_err(reppo().args(["train", "--recipe", "strongest", "--print-config"]));
     assert!(err.contains("--recipe") && err.contains("sb3"), "{err}");
 }
+
+#[test]
+fn every_builtin_recipe_trains_a_tiny_run() {
+    // The searched recipes (docs/results/SEARCH.md) and the others, each as a new user
+    // would run it: a normal run folder with the recipe's method and settings.
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, body) in reppo_run::BUILTIN_RECIPES {
+        let dir = tmp.path().join(name);
+        run_ok(
+            reppo()
+                .args(["train", "--quiet", "--recipe", name, "--scenario", "b"])
+                .args(["--steps", "4096", "--eval-episodes", "2", "--out"])
+                .arg(&dir),
+        );
+        for f in [
+            "config.toml",
+            "metrics.csv",
+            "eval.json",
+            "checkpoints/latest.safetensors",
+        ] {
+            assert!(dir.join(f).exists(), "{name}: missing {f}");
+        }
+        let cfg = text(&dir.join("config.toml"));
+        if let Some(line) = body.lines().find(|l| l.starts_with("method = ")) {
+            assert!(cfg.contains(line), "{name}: {line} not in\n{cfg}");
+        }
+        assert!(cfg.contains("total_steps = 4096"), "{name}: the flag wins");
+    }
+}

@@ -131,15 +131,19 @@ def test_an_existing_run_folder_is_never_overwritten(tmp_path):
         reppo.Run(tmp_path / "nothing")
 
 
-def test_a_recipe_run_from_python_is_the_cli_recipe_run(tmp_path):
+@pytest.mark.parametrize("recipe", ["sb3", "strong"])
+def test_a_recipe_run_from_python_is_the_cli_recipe_run(tmp_path, recipe):
     """Issue 21: `reppo.train(recipe=...)` is `reppo train --recipe ...`: the same config
-    and the same checkpoint bytes."""
+    and the same checkpoint bytes (the parity recipe, and the searched one for RE-PPO)."""
     run = reppo.train(
-        scenario="b", recipe="sb3", steps=4096, seed=3, threads=1, out=tmp_path / "py",
+        scenario="b", recipe=recipe, steps=4096, seed=3, threads=1, out=tmp_path / "py",
         eval_episodes=2, progress=False,
     )
-    assert run.config["ppo"]["gamma"] == 0.99 and run.config["net"]["body"]["hidden"] == []
-    cli("train", "--scenario", "b", "--recipe", "sb3", "--steps", "4096", "--seed", "3",
+    if recipe == "sb3":
+        assert run.config["ppo"]["gamma"] == 0.99 and run.config["net"]["body"]["hidden"] == []
+    else:
+        assert run.config["method"] == "re-ppo" and run.config["net"]["separate_critic"] is True
+    cli("train", "--scenario", "b", "--recipe", recipe, "--steps", "4096", "--seed", "3",
         "--eval-episodes", "2", "--quiet", "--out", str(tmp_path / "cli"))
     for f in ["checkpoints/latest.safetensors", "config.toml", "eval.json"]:
         assert sha(tmp_path / "py" / f) == sha(tmp_path / "cli" / f), f

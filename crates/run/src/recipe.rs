@@ -18,6 +18,11 @@ use std::path::Path;
 pub const BUILTIN_RECIPES: &[(&str, &str)] = &[
     ("paper", include_str!("../../../recipes/paper.toml")),
     ("sb3", include_str!("../../../recipes/sb3.toml")),
+    ("strong", include_str!("../../../recipes/strong.toml")),
+    (
+        "strong-ppo",
+        include_str!("../../../recipes/strong-ppo.toml"),
+    ),
 ];
 
 /// The top-level keys a recipe may set.
