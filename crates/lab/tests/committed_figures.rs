@@ -204,3 +204,67 @@ fn study_reading_called_the_navigation_reward_dense() {
     assert!(flat.contains("The navigation reward is sparse"), "{flat}");
     assert!(!flat.contains("The navigation reward is dense"));
 }
+
+/// Whitespace-collapsed text (quotes may wrap across lines).
+fn flat(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn readme_parity_and_search_figures_disagreed_with_their_reports() {
+    let readme = flat(&read("README.md"));
+    let parity = read("docs/results/PARITY.md");
+    let search = read("docs/results/SEARCH.md");
+    // (what the README says, the generated report, the rows of the report behind it)
+    let quotes: &[(&str, &str, &[&str])] = &[
+        (
+            "0.97 against 0.98",
+            &parity,
+            &["| b | reppo | 5 | 0.97 ", "| b | sb3 | 5 | 0.98 "],
+        ),
+        (
+            "0.95 against 0.71",
+            &parity,
+            &["| b-far | reppo | 5 | 0.95 ", "| b-far | sb3 | 5 | 0.71 "],
+        ),
+        (
+            "trunk (-0.79)",
+            &parity,
+            &["| shared-trunk | 5 |", "| -0.79 ["],
+        ),
+        (
+            "rate (-0.42)",
+            &parity,
+            &["| paper-settings | 5 |", "| -0.42 ["],
+        ),
+        (
+            "(`strong-ppo`) in 0.92 [0.85, 0.97]",
+            &search,
+            &["mean action 0.92 [0.85, 0.97]"],
+        ),
+        (
+            "succeeds in 0.92 [0.86, 0.96]",
+            &search,
+            &["mean action 0.92 [0.86, 0.96]"],
+        ),
+    ];
+    for (said, report, rows) in quotes {
+        assert!(readme.contains(said), "README.md should say `{said}`");
+        for row in *rows {
+            assert!(
+                report.contains(row),
+                "the report should hold `{row}` behind `{said}`"
+            );
+        }
+    }
+    // Each report's Reading is its notes file, verbatim.
+    for (report, notes) in [
+        (&parity, "docs/results/parity_notes.md"),
+        (&search, "docs/results/search_notes.md"),
+    ] {
+        assert!(
+            report.contains(read(notes).trim()),
+            "{notes} is not the report's Reading"
+        );
+    }
+}

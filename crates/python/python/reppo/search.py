@@ -1,4 +1,4 @@
-"""``python -m reppo.search run|test|report``: the recipe search of issue 21 on Ray Tune.
+"""``python -m reppo.search run|test|report|recipe``: the recipe search of issue 21 on Ray Tune.
 
 The search is defined in :data:`SEARCH` (the space, the trial budget, the tuning world
 and seed, the validation and test episodes, the selection rule), committed before any of
