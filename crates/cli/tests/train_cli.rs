@@ -500,14 +500,7 @@ fn a_recipe_run_writes_a_normal_run_folder() {
             ])
             .arg(&dir),
     );
-    for f in [
-        "config.toml",
-        "metrics.csv",
-        "eval.json",
-        "checkpoints/latest.safetensors",
-    ] {
-        assert!(dir.join(f).exists(), "missing {f}");
-    }
+    assert_run_folder(&dir, "sb3");
     assert_eq!(
         text(&dir.join("config.toml")),
         printed.replace("eval_episodes = 100", "eval_episodes = 3")
@@ -529,18 +522,23 @@ fn every_builtin_recipe_trains_a_tiny_run() {
                 .args(["--steps", "4096", "--eval-episodes", "2", "--out"])
                 .arg(&dir),
         );
-        for f in [
-            "config.toml",
-            "metrics.csv",
-            "eval.json",
-            "checkpoints/latest.safetensors",
-        ] {
-            assert!(dir.join(f).exists(), "{name}: missing {f}");
-        }
+        assert_run_folder(&dir, name);
         let cfg = text(&dir.join("config.toml"));
         if let Some(line) = body.lines().find(|l| l.starts_with("method = ")) {
             assert!(cfg.contains(line), "{name}: {line} not in\n{cfg}");
         }
         assert!(cfg.contains("total_steps = 4096"), "{name}: the flag wins");
+    }
+}
+
+/// The files every finished run folder holds.
+fn assert_run_folder(dir: &Path, what: &str) {
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "eval.json",
+        "checkpoints/latest.safetensors",
+    ] {
+        assert!(dir.join(f).exists(), "{what}: missing {f}");
     }
 }

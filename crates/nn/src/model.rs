@@ -662,24 +662,7 @@ mod tests {
         let obs = rand_vec(t * b * 64, 7);
         let starts = vec![0.0; t * b];
         let h0 = rand_vec(b * hs, 8);
-        let mut cache = SeqCache::default();
-        net.forward_seq(&obs, &h0, &starts, t, b, &mut cache);
-        let mut h = h0.clone();
-        let mut ws = StepWorkspace::default();
-        let (mut mean, mut value) = (vec![0.0; b * 2], vec![0.0; b]);
-        for s in 0..t {
-            net.step(
-                &obs[s * b * 64..(s + 1) * b * 64],
-                &mut h,
-                b,
-                &mut mean,
-                &mut value,
-                &mut ws,
-            );
-            let want = &cache.values()[s * b..(s + 1) * b];
-            assert!(value.iter().zip(want).all(|(x, y)| (x - y).abs() < 1e-12));
-        }
-        assert_eq!(h, net.final_hidden(&cache));
+        let cache = assert_step_matches_forward_seq(&net, &obs, &starts, &h0, t, b);
         let mut h_other = h0.clone();
         for row in h_other.chunks_mut(hs) {
             row[128..].iter_mut().for_each(|x| *x += 1.0);
@@ -727,9 +710,24 @@ mod tests {
         let mut starts = vec![0.0; t * b];
         starts[b + 2] = 1.0;
         let h0 = rand_vec(b * hs, 3);
+        assert_step_matches_forward_seq(&net, &obs, &starts, &h0, t, b);
+    }
+
+    /// Steps `net` one step at a time over `t x b` observations (64 wide, 2 actions),
+    /// zeroing the state where an episode starts, and checks every mean, value and the
+    /// final state against `forward_seq`; returns the sequence's cache.
+    fn assert_step_matches_forward_seq(
+        net: &ActorCritic<f64>,
+        obs: &[f64],
+        starts: &[f64],
+        h0: &[f64],
+        t: usize,
+        b: usize,
+    ) -> SeqCache<f64> {
+        let hs = net.hidden_size();
         let mut cache = SeqCache::default();
-        net.forward_seq(&obs, &h0, &starts, t, b, &mut cache);
-        let mut h = h0.clone();
+        net.forward_seq(obs, h0, starts, t, b, &mut cache);
+        let mut h = h0.to_vec();
         let mut ws = StepWorkspace::default();
         let (mut mean, mut value) = (vec![0.0; b * 2], vec![0.0; b]);
         for s in 0..t {
@@ -754,6 +752,7 @@ mod tests {
             assert!(value.iter().zip(want_v).all(|(x, y)| (x - y).abs() < 1e-12));
         }
         assert_eq!(h, net.final_hidden(&cache));
+        cache
     }
 
     #[test]
