@@ -34,6 +34,16 @@ pub struct StudyArgs {
     /// The long-budget column's factor (default 5, --quick 3; 0 = none).
     #[arg(long)]
     long_factor: Option<f64>,
+    /// Train the learned methods with this recipe (a built-in name such as `strong`, or a
+    /// `.toml` file): the paper's four methods with the recipe's network and PPO settings
+    /// (memoryless ones with `<NAME>-ppo` where it is built in) and its budget, on every
+    /// rung but `a`, 3 seeds, no reward study or long-budget column.
+    #[arg(long)]
+    recipe: Option<String>,
+    /// Run only these rungs (comma-separated), e.g. to run a study in chunks into one
+    /// folder; the report covers the rungs run.
+    #[arg(long, value_delimiter = ',')]
+    rungs: Option<Vec<String>>,
     /// Rollout steps per env per update (small values make tiny test studies).
     #[arg(long, hide = true)]
     num_steps: Option<usize>,
@@ -52,6 +62,8 @@ pub fn run(a: StudyArgs) -> Result<()> {
         eval_episodes: a.eval_episodes,
         long_factor: a.long_factor,
         num_steps: a.num_steps,
+        recipe: a.recipe,
+        rungs: a.rungs,
     }
     .study()
     .map_err(crate::util::grid_flag_error)?;

@@ -119,3 +119,90 @@ fn tiny_study_produces_the_report_and_reruns_skip() {
         "{err}"
     );
 }
+
+/// Issue 21.4: the study under a recipe. The paper's four methods with the recipe's
+/// settings (RE-PPO and OMI-PPO `strong`, DRPAR-PPO and PPO `strong-ppo`), each in its own
+/// observation mode, the recipe's budget, no rung `a`, no reward study or long column,
+/// the rule and SPL beside them; run in chunks of rungs into one folder.
+#[test]
+fn tiny_recipe_study_runs_in_chunks_with_each_methods_recipe() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("strong");
+    let run = |rungs: &str| {
+        Command::new(env!("CARGO_BIN_EXE_reppo"))
+            .args([
+                "study",
+                "--recipe",
+                "strong",
+                "--scale",
+                "0.001",
+                "--eval-episodes",
+                "2",
+                "--seeds",
+                "1",
+                "--jobs",
+                "2",
+                "--rungs",
+                rungs,
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let o = run("b-sensor-5");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run("b-sensor-5,city");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::assert_strict_outputs(&out);
+    let report = std::fs::read_to_string(out.join("STUDY.md")).unwrap();
+    for heading in [
+        "Under the recipe `strong`",
+        "## The recipe (`strong`)",
+        "## Against the hand-written rule",
+        "## Path efficiency (SPL)",
+        "## Verdict",
+    ] {
+        assert!(report.contains(heading), "missing {heading}");
+    }
+    assert!(!report.contains("## Reward combinations"), "{report}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("study.json")).unwrap()).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 8, "4 methods x 2 rungs x 1 seed: {runs:?}");
+    assert!(runs
+        .iter()
+        .all(|r| r["rewards"] == "ASN" && r["steps"] == 1500));
+    assert!(v["p_beats_reactive"]["city"]["re-ppo"]["point"].is_number());
+    assert!(v["spl"]["b-sensor-5"]["ppo"]["point"].is_number());
+    let config = |name: &str| -> toml::Table {
+        let dir = out.join("runs").join(name);
+        toml::from_str(&std::fs::read_to_string(dir.join("config.toml")).unwrap()).unwrap()
+    };
+    let re = config("city/re-ppo-city-ASN-s1");
+    assert_eq!(re["net"]["obs_mode"].as_str(), Some("relative"));
+    assert_eq!(re["net"]["body"]["kind"].as_str(), Some("omi"));
+    assert_eq!(re["ppo"]["clip_coef"].as_float(), Some(0.1));
+    let omi = config("city/omi-ppo-city-ASN-s1");
+    assert_eq!(omi["net"]["obs_mode"].as_str(), Some("absolute"));
+    assert_eq!(omi["ppo"]["seq_len"].as_integer(), Some(32));
+    let drpar = config("b-sensor-5/drpar-ppo-b-ASN-s1");
+    assert_eq!(drpar["net"]["obs_mode"].as_str(), Some("relative"));
+    assert_eq!(drpar["net"]["body"]["kind"].as_str(), Some("mlp"));
+    assert_eq!(drpar["ppo"]["seq_len"].as_integer(), Some(1));
+    // Options that have no meaning under a recipe are refused by name.
+    let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
+        .args(["study", "--recipe", "strong", "--long-factor", "2", "--out"])
+        .arg(tmp.path().join("other"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("long-factor"));
+    let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
+        .args(["study", "--recipe", "strong", "--rungs", "a", "--out"])
+        .arg(tmp.path().join("other"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rungs"));
+}

@@ -4,7 +4,7 @@
 use crate::error::LabError;
 use reppo_ppo::eval::{evaluate, EvalReport};
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::{checkpoint, Method, PpoConfig, TrainConfig};
+use reppo_ppo::{checkpoint, Method, NetSpec, PpoConfig, TrainConfig};
 use reppo_run::Run;
 use reppo_sim::{ConfigError, RewardSet, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
@@ -117,6 +117,20 @@ pub struct RunSpec {
     pub snapshot_every: u64,
     /// Also evaluate zero-shot in the City (the paper's section 4.4).
     pub zero_shot_city: bool,
+    /// The run's own network and PPO settings (a recipe study's); `None`: the method's
+    /// network and the grid's PPO settings.
+    pub learner: Option<LearnerSettings>,
+}
+
+/// A run's network and PPO settings when they are its own rather than the grid's (the
+/// settings a recipe gives its method, resolved once when the grid is made).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnerSettings {
+    /// The network (the method's observation mode, the recipe's body and heads).
+    pub net: NetSpec,
+    /// PPO's settings.
+    pub ppo: PpoConfig,
 }
 
 /// Every run of the grid: the four methods x A, B and the City x seeds; the reward study
@@ -276,6 +290,7 @@ fn spec(
         steps: cfg.budget(scenario),
         snapshot_every: if study { cfg.study_interval() } else { 0 },
         zero_shot_city,
+        learner: None,
     };
     // One rule names run folders, the CLI's.
     r.name = reppo_run::run_name(&train_config(cfg, &r, 1));
@@ -316,7 +331,7 @@ pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> Train
     sim.reward.set = r.rewards;
     TrainConfig {
         method: r.method,
-        net: None,
+        net: r.learner.as_ref().map(|l| l.net.clone()),
         total_steps: r.steps,
         seed: r.seed,
         threads,
@@ -324,7 +339,10 @@ pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> Train
         snapshot_every_steps: r.snapshot_every,
         eval_episodes: cfg.eval_episodes,
         eval_seed: reppo_ppo::held_out_eval_seed(r.seed),
-        ppo: cfg.ppo.clone(),
+        ppo: r
+            .learner
+            .as_ref()
+            .map_or_else(|| cfg.ppo.clone(), |l| l.ppo.clone()),
         sim,
     }
 }

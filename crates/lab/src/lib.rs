@@ -13,6 +13,7 @@ pub mod rliable;
 pub mod stats;
 pub mod study;
 pub mod study_report;
+pub mod study_sections;
 pub mod zero_shot;
 
 pub use error::LabError;

@@ -3,7 +3,7 @@
 //! config, the same pinned settings file and the same runs, whoever executes them.
 
 use crate::grid::{ReproduceConfig, RunSpec};
-use crate::study::StudyConfig;
+use crate::study::{StudyConfig, StudyRecipe, RECIPE_METHODS, RECIPE_SEEDS};
 use crate::LabError;
 use reppo_ppo::io::write_atomic;
 use reppo_sim::ConfigError;
@@ -33,6 +33,11 @@ pub struct GridOptions {
     pub long_factor: Option<f64>,
     /// Rollout steps per env per update (small values make tiny test grids).
     pub num_steps: Option<usize>,
+    /// Study only: the recipe the learned methods train with (a built-in name or a
+    /// `.toml` file; none: the paper's settings). See `reppo_lab::study`.
+    pub recipe: Option<String>,
+    /// Study only: run only these rungs (a study in chunks).
+    pub rungs: Option<Vec<String>>,
 }
 
 /// Settings and the option names that set them, for error messages (`--paper-seeds`
@@ -45,6 +50,8 @@ pub const GRID_OPTIONS: &[(&str, &str)] = &[
     ("eval_episodes", "eval_episodes"),
     ("long_factor", "long_factor"),
     ("ppo.num_steps", "num_steps"),
+    ("recipe", "recipe"),
+    ("rungs", "rungs"),
 ];
 
 /// The option that sets grid setting `field`, if one does.
@@ -65,6 +72,8 @@ impl GridOptions {
         for (name, given) in [
             ("paper_seeds", self.paper_seeds.is_some()),
             ("long_factor", self.long_factor.is_some()),
+            ("recipe", self.recipe.is_some()),
+            ("rungs", self.rungs.is_some()),
         ] {
             if given {
                 return Err(ConfigError::new(
@@ -98,6 +107,21 @@ impl GridOptions {
             StudyConfig::default()
         };
         cfg.jobs = self.jobs.unwrap_or_else(cores);
+        if let Some(name) = &self.recipe {
+            if self.paper_seeds.is_some() {
+                return Err(ConfigError::new(
+                    "paper_seeds",
+                    "(given)",
+                    "a study under a recipe has no paper's-world cells (`b` takes `seeds`)",
+                ));
+            }
+            cfg.recipe = Some(StudyRecipe::resolve(name, &RECIPE_METHODS)?);
+            cfg.seeds = RECIPE_SEEDS;
+            cfg.long_factor = 0.0;
+        }
+        if let Some(r) = &self.rungs {
+            cfg.rungs = r.clone();
+        }
         if let Some(s) = self.seeds {
             cfg.seeds = s;
         }
@@ -154,6 +178,8 @@ pub fn pin_reproduce(out: &Path, cfg: &ReproduceConfig) -> Result<(), LabError> 
 pub fn pin_study(out: &Path, cfg: &StudyConfig) -> Result<(), LabError> {
     let mut fixed = cfg.clone();
     fixed.jobs = 0;
+    // A study run in chunks (`--rungs`) fills one folder a few rungs at a time.
+    fixed.rungs.clear();
     let text = toml::to_string(&fixed).expect("the study config serialises");
     pin_settings(out, "study.toml", &text)
 }

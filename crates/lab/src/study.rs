@@ -17,11 +17,21 @@
 //! | `b-far` | start and target at least 25 m apart | the target starts out of view |
 //! | `b-dense` | 16 to 24 pillars | more occlusion and more to avoid |
 //! | `city` | the City | streets, buildings and trees |
+//!
+//! **Under a recipe** (`reppo study --recipe strong`, [`StudyRecipe`]) the same ladder
+//! asks the paper's question again where learning works: the paper's four methods, each
+//! with the recipe's network and PPO settings (the recurrent RE-PPO and OMI-PPO take the
+//! recipe itself, the memoryless DRPAR-PPO and PPO its `-ppo` variant where one is built
+//! in; each keeps its own observation mode, which is what DRPAR means), the recipe's
+//! budget on every rung, every rung but `a` (which the paper's settings already
+//! saturate), the same seeds on `b` as on the other rungs (3 by default), and neither
+//! the reward study nor the long-budget column (the paper's settings answered those).
 
 use crate::error::LabError;
-use crate::grid::{run_all, run_dir, ReproduceConfig, RunSpec, SAMPLED_EVAL_FILE};
+use crate::grid::{run_all, run_dir, LearnerSettings, ReproduceConfig, RunSpec, SAMPLED_EVAL_FILE};
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::{EvalReport, Method, PpoConfig};
+use reppo_ppo::{EvalReport, Method, NetSpec, PpoConfig, TrainConfig};
+use reppo_run::recipe::{Recipe, BUILTIN_RECIPES};
 use reppo_sim::{ConfigError, RewardSet, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -138,6 +148,97 @@ pub const STUDY_METHODS: [Method; 5] = [
 /// The methods of the long-budget column: memory against none, both with DRPAR.
 pub const LONG_METHODS: [Method; 2] = [Method::RE_PPO, Method::DRPAR_PPO];
 
+/// The learned methods of a study under a recipe: the paper's four. RE-PPO-Attn is left
+/// out: its fusion is not part of the paper's question and no recipe was searched for it.
+pub const RECIPE_METHODS: [Method; 4] = Method::ALL;
+
+/// The default seeds per rung of a study under a recipe (its runs cost 5x to 50x the
+/// paper's: 3 seeds fit the compute, 5 are a `--seeds 5` away).
+pub const RECIPE_SEEDS: usize = 3;
+
+/// A study's recipe: the network and PPO settings each method trains with, resolved from
+/// the named recipe when the study is made (and pinned in the output's `study.toml`, so a
+/// rebuilt recipe cannot change a half-done study).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyRecipe {
+    /// The recipe given (`--recipe`): a built-in name or a `.toml` file.
+    pub name: String,
+    /// Each method's settings, in the study's method order.
+    pub methods: Vec<MethodRecipe>,
+}
+
+/// One method's settings under a study's recipe.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MethodRecipe {
+    /// The method.
+    pub method: Method,
+    /// The recipe its settings come from.
+    pub recipe: String,
+    /// That recipe's budget, env steps (before the study's `scale`).
+    pub total_steps: u64,
+    /// The network: the recipe's body and heads in the method's observation mode.
+    pub net: NetSpec,
+    /// PPO's settings.
+    pub ppo: PpoConfig,
+}
+
+impl StudyRecipe {
+    /// Resolves recipe `name` for `methods`: a method with a memoryless (`mlp`) body takes
+    /// the built-in recipe `<name>-ppo` where there is one, every other method `name`
+    /// itself; the recipe's body must be the method's kind of body (a recurrent recipe
+    /// cannot stand for PPO), and the method keeps its own observation mode.
+    pub fn resolve(name: &str, methods: &[Method]) -> Result<Self, ConfigError> {
+        let memoryless_name = format!("{}-ppo", name.to_ascii_lowercase());
+        let has_memoryless = BUILTIN_RECIPES.iter().any(|(n, _)| *n == memoryless_name);
+        let mut out = Vec::new();
+        for &m in methods {
+            let memoryless = m.body().kind == "mlp";
+            let recipe_name = if memoryless && has_memoryless {
+                memoryless_name.as_str()
+            } else {
+                name
+            };
+            let recipe = Recipe::load(recipe_name)?;
+            let tc = recipe.apply(&TrainConfig {
+                method: m,
+                ..TrainConfig::default()
+            })?;
+            let mut net = tc.net.clone().unwrap_or_else(|| m.net());
+            if net.body.kind != m.body().kind {
+                return Err(ConfigError::new(
+                    "recipe",
+                    recipe_name,
+                    format!(
+                        "its network body is `{}`, but {} needs a `{}` body",
+                        net.body.kind,
+                        m.label(),
+                        m.body().kind
+                    ),
+                ));
+            }
+            net.obs_mode = m.obs_mode();
+            out.push(MethodRecipe {
+                method: m,
+                recipe: recipe.name.clone(),
+                total_steps: tc.total_steps,
+                net,
+                ppo: tc.ppo,
+            });
+        }
+        Ok(StudyRecipe {
+            name: name.to_string(),
+            methods: out,
+        })
+    }
+
+    /// The settings of method `m`, if the recipe has it.
+    pub fn of(&self, m: Method) -> Option<&MethodRecipe> {
+        self.methods.iter().find(|x| x.method == m)
+    }
+}
+
 /// The least success (mean over runs of the best method) for a rung to count as one
 /// where "some method learns at all" (the long-budget rule).
 pub const LEARNS_AT_ALL: f64 = 0.1;
@@ -162,8 +263,16 @@ pub struct StudyConfig {
     pub long_seeds: usize,
     /// The small ladder of `--quick` (a, b, b-sensor-5, city).
     pub quick: bool,
-    /// PPO settings of every run.
+    /// Only these rungs (`--rungs`; empty: every rung of the study). A study run in
+    /// chunks runs a few rungs at a time into the same folder.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub rungs: Vec<String>,
+    /// PPO settings of every run (of a study without a recipe).
     pub ppo: PpoConfig,
+    /// The recipe the learned methods train with (`--recipe`; none: the paper's
+    /// settings). See the module docs for what changes under a recipe.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recipe: Option<StudyRecipe>,
 }
 
 impl Default for StudyConfig {
@@ -177,7 +286,9 @@ impl Default for StudyConfig {
             long_factor: 5.0,
             long_seeds: 3,
             quick: false,
+            rungs: Vec::new(),
             ppo: PpoConfig::default(),
+            recipe: None,
         }
     }
 }
@@ -198,15 +309,44 @@ impl StudyConfig {
         }
     }
 
-    /// The rungs this study runs.
+    /// The rungs this study can run: the ladder (the small one of `--quick`), without
+    /// `a` under a recipe.
+    pub fn ladder(&self) -> Vec<Rung> {
+        ladder()
+            .into_iter()
+            .filter(|r| !self.quick || ["a", "b", "b-sensor-5", "city"].contains(&r.name))
+            .filter(|r| self.recipe.is_none() || r.name != "a")
+            .collect()
+    }
+
+    /// The rungs this study runs: [`Self::ladder`], or the ones `rungs` names.
     pub fn rungs(&self) -> Vec<Rung> {
-        let all = ladder();
-        if self.quick {
-            all.into_iter()
-                .filter(|r| ["a", "b", "b-sensor-5", "city"].contains(&r.name))
-                .collect()
+        self.ladder()
+            .into_iter()
+            .filter(|r| self.rungs.is_empty() || self.rungs.iter().any(|n| n == r.name))
+            .collect()
+    }
+
+    /// The learned methods: the paper's four under a recipe, else [`STUDY_METHODS`].
+    pub fn methods(&self) -> Vec<Method> {
+        match &self.recipe {
+            Some(r) => r.methods.iter().map(|m| m.method).collect(),
+            None => STUDY_METHODS.to_vec(),
+        }
+    }
+
+    /// Whether `rung` is one of the paper's worlds in this study (more seeds, the reward
+    /// study); under a recipe no rung is.
+    pub fn is_paper_rung(&self, rung: &Rung) -> bool {
+        rung.paper && self.recipe.is_none()
+    }
+
+    /// The seeds of `rung`'s cells (and of its baselines).
+    pub fn seeds_of(&self, rung: &Rung) -> usize {
+        if self.is_paper_rung(rung) {
+            self.paper_seeds
         } else {
-            all
+            self.seeds
         }
     }
 
@@ -239,6 +379,21 @@ impl StudyConfig {
                 "must be 0 or in [1, 20]",
             ));
         }
+        let names: Vec<&str> = self.ladder().iter().map(|r| r.name).collect();
+        if let Some(bad) = self.rungs.iter().find(|n| !names.contains(&n.as_str())) {
+            return Err(ConfigError::new(
+                "rungs",
+                bad,
+                format!("expected rungs among {}", names.join(", ")),
+            ));
+        }
+        if self.recipe.is_some() && self.long_factor != 0.0 {
+            return Err(ConfigError::new(
+                "long_factor",
+                self.long_factor,
+                "a study under a recipe has no long-budget column (give 0 or leave it out)",
+            ));
+        }
         self.runner().validate()?;
         for r in main_grid(self) {
             crate::grid::train_config(&self.runner(), &r, 1).validate()?;
@@ -247,8 +402,14 @@ impl StudyConfig {
     }
 }
 
-fn budget(cfg: &StudyConfig, r: &Rung, factor: f64) -> u64 {
-    ((r.budget as f64 * cfg.scale * factor).round() as u64).max(1)
+/// The budget of method `m` on rung `r`: the rung's (the paper's), or the recipe's.
+pub fn budget(cfg: &StudyConfig, r: &Rung, m: Method, factor: f64) -> u64 {
+    let base = cfg
+        .recipe
+        .as_ref()
+        .and_then(|x| x.of(m))
+        .map_or(r.budget, |x| x.total_steps);
+    ((base as f64 * cfg.scale * factor).round() as u64).max(1)
 }
 
 fn study_spec(
@@ -271,6 +432,14 @@ fn study_spec(
         steps,
         snapshot_every: 0,
         zero_shot_city: false,
+        learner: cfg
+            .recipe
+            .as_ref()
+            .and_then(|x| x.of(method))
+            .map(|x| LearnerSettings {
+                net: x.net.clone(),
+                ppo: x.ppo.clone(),
+            }),
     };
     let tc = crate::grid::train_config(&cfg.runner(), &r, 1);
     r.name = format!("{cell}/{}", reppo_run::run_name(&tc));
@@ -282,13 +451,8 @@ fn study_spec(
 pub fn main_grid(cfg: &StudyConfig) -> Vec<RunSpec> {
     let mut runs = Vec::new();
     for rung in cfg.rungs() {
-        let seeds = if rung.paper {
-            cfg.paper_seeds
-        } else {
-            cfg.seeds
-        };
-        for seed in 1..=seeds as u64 {
-            for m in STUDY_METHODS {
+        for seed in 1..=cfg.seeds_of(&rung) as u64 {
+            for m in cfg.methods() {
                 runs.push(study_spec(
                     cfg,
                     rung.name,
@@ -296,10 +460,10 @@ pub fn main_grid(cfg: &StudyConfig) -> Vec<RunSpec> {
                     m,
                     RewardSet::ASN,
                     seed,
-                    budget(cfg, &rung, 1.0),
+                    budget(cfg, &rung, m, 1.0),
                 ));
             }
-            if rung.paper {
+            if cfg.is_paper_rung(&rung) {
                 for rw in [RewardSet::AS, RewardSet::AN, RewardSet::SN] {
                     runs.push(study_spec(
                         cfg,
@@ -308,7 +472,7 @@ pub fn main_grid(cfg: &StudyConfig) -> Vec<RunSpec> {
                         Method::RE_PPO,
                         rw,
                         seed,
-                        budget(cfg, &rung, 1.0),
+                        budget(cfg, &rung, Method::RE_PPO, 1.0),
                     ));
                 }
             }
@@ -320,8 +484,11 @@ pub fn main_grid(cfg: &StudyConfig) -> Vec<RunSpec> {
 
 /// The rungs of the long-budget column, by the rule fixed in advance: the paper's B,
 /// and the two hardest rungs (lowest success of their best method) where that best
-/// method's mean success is at least [`LEARNS_AT_ALL`].
+/// method's mean success is at least [`LEARNS_AT_ALL`]. None under a recipe.
 pub fn long_rungs(cfg: &StudyConfig, root: &Path) -> Result<Vec<&'static str>, LabError> {
+    if cfg.recipe.is_some() {
+        return Ok(Vec::new());
+    }
     let mut candidates = Vec::new();
     for rung in cfg.rungs() {
         if rung.paper {
@@ -360,7 +527,7 @@ pub fn long_grid(cfg: &StudyConfig, rungs: &[&str]) -> Vec<RunSpec> {
                     m,
                     RewardSet::ASN,
                     seed,
-                    budget(cfg, rung, cfg.long_factor),
+                    budget(cfg, rung, m, cfg.long_factor),
                 ));
             }
         }
@@ -384,10 +551,8 @@ pub fn evals(
         .expect("a rung of the study");
     let seeds = if cell.ends_with("-long") {
         cfg.long_seeds
-    } else if rung.paper {
-        cfg.paper_seeds
     } else {
-        cfg.seeds
+        cfg.seeds_of(&rung)
     };
     (1..=seeds as u64)
         .map(|seed| {
@@ -405,11 +570,7 @@ pub fn run_study_baselines(cfg: &StudyConfig, root: &Path) -> Result<(), LabErro
     for rung in cfg.rungs() {
         let dir = root.join("baselines").join(rung.name);
         std::fs::create_dir_all(&dir).map_err(LabError::io("cannot create", &dir))?;
-        let seeds = if rung.paper {
-            cfg.paper_seeds
-        } else {
-            cfg.seeds
-        };
+        let seeds = cfg.seeds_of(&rung);
         for pilot in reppo_pilots::PILOTS {
             for seed in 1..=seeds as u64 {
                 let path = dir.join(format!("{pilot}-s{seed}.json"));
@@ -438,12 +599,7 @@ pub fn baseline_evals(
     rung: &Rung,
     pilot: &str,
 ) -> Result<Vec<EvalReport>, LabError> {
-    let seeds = if rung.paper {
-        cfg.paper_seeds
-    } else {
-        cfg.seeds
-    };
-    (1..=seeds as u64)
+    (1..=cfg.seeds_of(rung) as u64)
         .map(|seed| {
             let path = root
                 .join("baselines")

@@ -195,3 +195,16 @@ def test_bad_trial_keys_raise_naming_them():
         resolve({"config": {"ppo": {"learning_rat": 1.0}}})
     with pytest.raises(ValueError, match="updates_per_step"):
         resolve({"updates_per_step": 0})
+
+
+def test_the_sweeps_recipe_study_options_make_the_clis_grid(tmp_path):
+    # Issue 21.4: the study under a recipe runs wider on a cluster with the same flags.
+    a = reppo.sweep._parser().parse_args(
+        ["study", "--out", str(tmp_path), "--recipe", "strong", "--rungs", "b-far,city", "--seeds", "1"]
+    )
+    opts = reppo.sweep._options(a)
+    assert opts == {"recipe": "strong", "rungs": ["b-far", "city"], "seeds": 1}
+    runs = _reppo.grid_prepare("study", json.dumps(opts), str(tmp_path))
+    names = sorted(n for n, _ in runs)
+    assert len(names) == 8, names
+    assert "city/re-ppo-city-ASN-s1" in names and "b-far/ppo-b-ASN-s1" in names

@@ -56,6 +56,15 @@ def _parser() -> argparse.ArgumentParser:
         if kind == "study":
             s.add_argument("--paper-seeds", type=int, help="seeds on the paper's worlds (default 10)")
             s.add_argument("--long-factor", type=float, help="the long-budget column's factor (default 5; 0 = none)")
+            s.add_argument(
+                "--recipe",
+                help="train the learned methods with this recipe (e.g. strong; see `reppo study --recipe`)",
+            )
+            s.add_argument(
+                "--rungs",
+                type=lambda v: [x for x in v.split(",") if x],
+                help="only these rungs, comma-separated (a study in chunks)",
+            )
         s.add_argument("--quick", action="store_true", help="the quick variant (a tenth of the budgets)")
         s.add_argument("--scale", type=float, help="fraction of the paper's budgets")
         s.add_argument("--eval-episodes", type=int, help="evaluation episodes per model")
@@ -69,7 +78,17 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _options(a: argparse.Namespace) -> dict:
-    keys = ["seeds", "paper_seeds", "long_factor", "scale", "eval_episodes", "num_steps", "jobs"]
+    keys = [
+        "seeds",
+        "paper_seeds",
+        "long_factor",
+        "scale",
+        "eval_episodes",
+        "num_steps",
+        "jobs",
+        "recipe",
+        "rungs",
+    ]
     opts = {k: getattr(a, k) for k in keys if getattr(a, k, None) is not None}
     if a.quick:
         opts["quick"] = True

@@ -1,0 +1,275 @@
+//! Sections of the study's report that differ between the study at the paper's settings
+//! and the study under a recipe, and the ones both share beyond the paper's statistics
+//! (against the hand-written rule, path efficiency). Each returns its Markdown lines and
+//! writes its numbers into the report's JSON.
+//!
+//! The bootstrap of each section draws from its own salt range, so adding a section never
+//! moves the intervals of another.
+
+use crate::error::LabError;
+use crate::rliable::{iqm_interval, poi_interval, Interval};
+use crate::study::{baseline_evals, budget, evals, Rung, StudyConfig, StudyRecipe, LONG_METHODS};
+use reppo_ppo::{EvalReport, Method};
+use reppo_sim::RewardSet;
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// The hand-written rule every learned method is held against.
+pub const RULE: &str = "reactive";
+
+fn iv(i: &Interval) -> String {
+    if i.point.is_nan() {
+        return "n/a".into();
+    }
+    format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi)
+}
+
+fn ij(i: &Interval) -> Value {
+    json!({"point": i.point, "lo": i.lo, "hi": i.hi})
+}
+
+fn success(ev: &[EvalReport]) -> Vec<f64> {
+    ev.iter().map(|e| e.success_rate).collect()
+}
+
+fn spl(ev: &[EvalReport]) -> Vec<f64> {
+    ev.iter().map(|e| e.spl).collect()
+}
+
+/// The header line on seeds and evaluation episodes.
+pub fn seeds_line(cfg: &StudyConfig) -> String {
+    if cfg.recipe.is_some() {
+        format!(
+            "- Seeds per cell: {} on every rung; {} held-out evaluation episodes per model (evaluation seed 1000 + the training seed), mean and sampled actions.",
+            cfg.seeds, cfg.eval_episodes
+        )
+    } else {
+        format!(
+            "- Seeds per cell: {} on the paper's worlds (`a`, `b`) and in their reward study, {} on the other rungs, {} in the long-budget column; {} held-out evaluation episodes per model, mean and sampled actions.",
+            cfg.paper_seeds, cfg.seeds, cfg.long_seeds, cfg.eval_episodes
+        )
+    }
+}
+
+/// The header line on budgets.
+pub fn budget_line(cfg: &StudyConfig, long: &[&str]) -> String {
+    if let Some(r) = &cfg.recipe {
+        let budgets: Vec<String> = r
+            .methods
+            .iter()
+            .map(|m| {
+                format!(
+                    "{} {}",
+                    m.method.label(),
+                    (m.total_steps as f64 * cfg.scale).round()
+                )
+            })
+            .collect();
+        return format!(
+            "- Budgets: the recipe's on every rung{} (env steps: {}); no reward study and no long-budget column.",
+            if cfg.scale == 1.0 {
+                String::new()
+            } else {
+                format!(", times {}", cfg.scale)
+            },
+            budgets.join(", ")
+        );
+    }
+    format!(
+        "- Budgets: {} of the paper's (A-like rungs {} steps, B-like and City {}){}.",
+        if cfg.scale == 1.0 {
+            "all"
+        } else {
+            "a fraction"
+        },
+        (200_000.0 * cfg.scale).round(),
+        (300_000.0 * cfg.scale).round(),
+        if cfg.long_factor > 0.0 {
+            format!(
+                "; the long-budget column {}x on {} with {}",
+                cfg.long_factor,
+                long.join(", "),
+                LONG_METHODS
+                    .iter()
+                    .map(|m| m.label())
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            )
+        } else {
+            String::new()
+        }
+    )
+}
+
+/// The table of each method's settings under the recipe.
+pub fn recipe_section(recipe: &StudyRecipe) -> Vec<String> {
+    let mut md = vec![
+        format!("## The recipe (`{}`)", recipe.name),
+        String::new(),
+        "Each method's settings, resolved from the recipe when the study was made (the full settings are in `study.toml` and in every run's `config.toml`):".into(),
+        String::new(),
+        "| method | recipe | state | body | budget | gamma | GAE lambda | learning rate | clip | epochs | envs x steps | minibatch (steps) | sequence | separate critic |".into(),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|".into(),
+    ];
+    for m in &recipe.methods {
+        let p = &m.ppo;
+        md.push(format!(
+            "| {} | `{}` | {} | `{}` | {} | {} | {} | {:.3e}{} | {} | {} | {} x {} | {} | {} | {} |",
+            m.method.label(),
+            m.recipe,
+            match m.net.obs_mode {
+                reppo_sim::ObsMode::Absolute => "absolute",
+                reppo_sim::ObsMode::Relative => "relative",
+            },
+            m.net.body.kind,
+            m.total_steps,
+            p.gamma,
+            p.gae_lambda,
+            p.learning_rate,
+            if p.anneal_lr { " annealed" } else { "" },
+            p.clip_coef,
+            p.update_epochs,
+            p.num_envs,
+            p.num_steps,
+            p.seq_len * p.seqs_per_minibatch,
+            p.seq_len,
+            if m.net.separate_critic { "yes" } else { "no" },
+        ));
+    }
+    md.push(String::new());
+    md
+}
+
+/// `P(X > reactive)` for every learned method on every rung: does a learned pilot beat
+/// the hand-written rule?
+pub fn against_baselines_section(
+    cfg: &StudyConfig,
+    root: &Path,
+    rungs: &[Rung],
+    out: &mut Value,
+) -> Result<Vec<String>, LabError> {
+    let methods = cfg.methods();
+    let mut salt = 500_000u64;
+    let mut md = vec![
+        "## Against the hand-written rule".into(),
+        String::new(),
+        format!("`P(X > {RULE})` per rung with 95% interval (mean action; a run of the rule is its evaluation on the same held-out episodes as the learned run of the same seed); in bold where the interval lies above or below 0.5. The last column: is the best learned method (highest IQM) decisively better?"),
+        String::new(),
+        format!(
+            "| rung | {} | best learned method |",
+            methods.iter().map(|m| m.label()).collect::<Vec<_>>().join(" | ")
+        ),
+        format!("|---|{}---|", "---|".repeat(methods.len())),
+    ];
+    let mut js = json!({});
+    for r in rungs {
+        let rule = success(&baseline_evals(cfg, root, r, RULE)?);
+        let mut cells = Vec::new();
+        let mut best: Option<(f64, Method, Interval)> = None;
+        for &m in &methods {
+            let x = success(&evals(cfg, root, r.name, m, RewardSet::ASN, "eval.json")?);
+            salt += 2;
+            let p = poi_interval(std::slice::from_ref(&x), std::slice::from_ref(&rule), salt);
+            let level = iqm_interval(std::slice::from_ref(&x), salt + 1).point;
+            cells.push(if p.lo > 0.5 || p.hi < 0.5 {
+                format!("**{}**", iv(&p))
+            } else {
+                iv(&p)
+            });
+            js[r.name][m.name()] = ij(&p);
+            if best.as_ref().is_none_or(|b| level > b.0) {
+                best = Some((level, m, p));
+            }
+        }
+        let best_cell = match &best {
+            Some((_, m, p)) => {
+                let beats = p.lo > 0.5;
+                js[r.name]["best"] = json!({"method": m.name(), "beats_rule": beats});
+                format!(
+                    "{} ({})",
+                    m.label(),
+                    if beats { "beats it" } else { "does not" }
+                )
+            }
+            None => "-".into(),
+        };
+        md.push(format!(
+            "| `{}` | {} | {best_cell} |",
+            r.name,
+            cells.join(" | ")
+        ));
+    }
+    md.push(String::new());
+    out[format!("p_beats_{RULE}")] = js;
+    Ok(md)
+}
+
+/// Success weighted by path length (SPL, Anderson et al. 2018: the oracle's planned path
+/// over the path flown, on successful episodes) per rung, IQM over runs.
+pub fn spl_section(
+    cfg: &StudyConfig,
+    root: &Path,
+    rungs: &[Rung],
+    out: &mut Value,
+) -> Result<Vec<String>, LabError> {
+    let methods = cfg.methods();
+    let mut salt = 600_000u64;
+    let mut labels: Vec<String> = methods.iter().map(|m| m.label().to_string()).collect();
+    labels.extend(reppo_pilots::PILOTS.iter().map(|p| format!("`{p}`")));
+    let mut md = vec![
+        "## Path efficiency (SPL)".into(),
+        String::new(),
+        "SPL per rung (success weighted by the oracle's path length over the flown one; 1 = every episode a success along the shortest path), IQM over runs with 95% interval, mean action:".into(),
+        String::new(),
+        format!("| rung | {} |", labels.join(" | ")),
+        format!("|---|{}", "---|".repeat(labels.len())),
+    ];
+    let mut js = json!({});
+    for r in rungs {
+        let mut cells = Vec::new();
+        let mut runs: Vec<(String, Vec<f64>)> = Vec::new();
+        for &m in &methods {
+            let ev = evals(cfg, root, r.name, m, RewardSet::ASN, "eval.json")?;
+            runs.push((m.name().to_string(), spl(&ev)));
+        }
+        for p in reppo_pilots::PILOTS {
+            runs.push((p.to_string(), spl(&baseline_evals(cfg, root, r, p)?)));
+        }
+        for (name, v) in runs {
+            salt += 1;
+            let i = iqm_interval(std::slice::from_ref(&v), salt);
+            cells.push(iv(&i));
+            js[r.name][name] = ij(&i);
+        }
+        md.push(format!("| `{}` | {} |", r.name, cells.join(" | ")));
+    }
+    md.push(String::new());
+    out["spl"] = js;
+    Ok(md)
+}
+
+/// The flown pictures of the report: (rung, method), seed 1.
+pub fn flown(cfg: &StudyConfig) -> &'static [(&'static str, Method)] {
+    if cfg.recipe.is_some() {
+        &[
+            ("b-far", Method::PPO),
+            ("b-far", Method::RE_PPO),
+            ("b-sensor-5", Method::RE_PPO),
+            ("city", Method::PPO),
+            ("city", Method::RE_PPO),
+        ]
+    } else {
+        &[
+            ("a", Method::PPO),
+            ("a", Method::RE_PPO),
+            ("b-sensor-5", Method::PPO),
+            ("b-sensor-5", Method::RE_PPO),
+        ]
+    }
+}
+
+/// Budget of the ladder table's row (the first method's: every method has the same one
+/// in the committed studies).
+pub fn row_budget(cfg: &StudyConfig, r: &Rung) -> u64 {
+    budget(cfg, r, cfg.methods()[0], 1.0)
+}
