@@ -71,9 +71,13 @@ pub fn run(a: StudyArgs) -> Result<()> {
     let main = reppo_lab::study::main_grid(&cfg);
     let (typical, most) = reppo_lab::grid::write_estimate(&cfg.runner(), &main);
     eprintln!(
-        "study: {} rungs, {} runs in the main column and reward study, then the long-budget column; {} jobs -> {}",
+        "study: {} rungs, {} runs{}; {} jobs -> {}",
         cfg.rungs().len(),
         main.len(),
+        match &cfg.recipe {
+            Some(r) => format!(" under the recipe `{}`", r.name),
+            None => " in the main column and reward study, then the long-budget column".into(),
+        },
         cfg.jobs,
         a.out.display()
     );

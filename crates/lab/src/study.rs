@@ -620,10 +620,11 @@ pub fn run_study(
 ) -> Result<Vec<&'static str>, LabError> {
     let runner = cfg.runner();
     let main = main_grid(cfg);
-    progress(&format!(
-        "main column and reward study: {} runs",
-        main.len()
-    ));
+    progress(&if cfg.recipe.is_some() {
+        format!("the learned methods under the recipe: {} runs", main.len())
+    } else {
+        format!("main column and reward study: {} runs", main.len())
+    });
     run_all(&runner, &main, root, &mut progress)?;
     progress("evaluating the oracle and reactive baselines on every rung");
     run_study_baselines(cfg, root)?;
