@@ -44,6 +44,10 @@ pub struct StudyArgs {
     /// folder; the report covers the rungs run.
     #[arg(long, value_delimiter = ',')]
     rungs: Option<Vec<String>>,
+    /// With --recipe: only these learned methods (comma-separated), e.g. one method
+    /// under a learning aid's recipe for its ablation.
+    #[arg(long, value_delimiter = ',')]
+    methods: Option<Vec<String>>,
     /// Rollout steps per env per update (small values make tiny test studies).
     #[arg(long, hide = true)]
     num_steps: Option<usize>,
@@ -64,6 +68,7 @@ pub fn run(a: StudyArgs) -> Result<()> {
         num_steps: a.num_steps,
         recipe: a.recipe,
         rungs: a.rungs,
+        methods: a.methods,
     }
     .study()
     .map_err(crate::util::grid_flag_error)?;

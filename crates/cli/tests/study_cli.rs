@@ -190,6 +190,48 @@ fn tiny_recipe_study_runs_in_chunks_with_each_methods_recipe() {
     assert_eq!(drpar["net"]["obs_mode"].as_str(), Some("relative"));
     assert_eq!(drpar["net"]["body"]["kind"].as_str(), Some("mlp"));
     assert_eq!(drpar["ppo"]["seq_len"].as_integer(), Some(1));
+    // A learning aid's ablation arm: one method under the aid's recipe file.
+    let aid = tmp.path().join("aid");
+    let recipe = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../recipes/aids/strong-novelty.toml"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
+        .args([
+            "study",
+            "--recipe",
+            recipe,
+            "--methods",
+            "re-ppo",
+            "--rungs",
+            "b-far",
+        ])
+        .args([
+            "--scale",
+            "0.001",
+            "--eval-episodes",
+            "2",
+            "--seeds",
+            "1",
+            "--out",
+        ])
+        .arg(&aid)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(aid.join("study.json")).unwrap()).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 1);
+    let cfg = std::fs::read_to_string(aid.join("runs/b-far/re-ppo-b-ASN-s1/config.toml")).unwrap();
+    assert!(cfg.contains("novelty_coef = 0.01"), "{cfg}");
+    // The aid's recipe has a GRU body: it cannot stand for PPO.
+    let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
+        .args(["study", "--recipe", recipe, "--methods", "ppo", "--out"])
+        .arg(tmp.path().join("other"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs a `mlp` body"));
     // Options that have no meaning under a recipe are refused by name.
     let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
         .args(["study", "--recipe", "strong", "--long-factor", "2", "--out"])

@@ -6,6 +6,7 @@ use crate::grid::{ReproduceConfig, RunSpec};
 use crate::study::{StudyConfig, StudyRecipe, RECIPE_METHODS, RECIPE_SEEDS};
 use crate::LabError;
 use reppo_ppo::io::write_atomic;
+use reppo_ppo::Method;
 use reppo_sim::ConfigError;
 use serde::Deserialize;
 use std::path::Path;
@@ -38,6 +39,9 @@ pub struct GridOptions {
     pub recipe: Option<String>,
     /// Study only: run only these rungs (a study in chunks).
     pub rungs: Option<Vec<String>>,
+    /// Study only, with a recipe: only these learned methods (e.g. a learning aid's
+    /// ablation).
+    pub methods: Option<Vec<String>>,
 }
 
 /// Settings and the option names that set them, for error messages (`--paper-seeds`
@@ -52,6 +56,7 @@ pub const GRID_OPTIONS: &[(&str, &str)] = &[
     ("ppo.num_steps", "num_steps"),
     ("recipe", "recipe"),
     ("rungs", "rungs"),
+    ("methods", "methods"),
 ];
 
 /// The option that sets grid setting `field`, if one does.
@@ -74,6 +79,7 @@ impl GridOptions {
             ("long_factor", self.long_factor.is_some()),
             ("recipe", self.recipe.is_some()),
             ("rungs", self.rungs.is_some()),
+            ("methods", self.methods.is_some()),
         ] {
             if given {
                 return Err(ConfigError::new(
@@ -115,9 +121,40 @@ impl GridOptions {
                     "a study under a recipe has no paper's-world cells (`b` takes `seeds`)",
                 ));
             }
-            cfg.recipe = Some(StudyRecipe::resolve(name, &RECIPE_METHODS)?);
+            let methods = match &self.methods {
+                Some(names) => names
+                    .iter()
+                    .map(|n| {
+                        let m = Method::parse(n)
+                            .map_err(|e| ConfigError::new("methods", n, e.reason))?;
+                        if RECIPE_METHODS.contains(&m) {
+                            Ok(m)
+                        } else {
+                            Err(ConfigError::new(
+                                "methods",
+                                n,
+                                "not a method of the study under a recipe (re-ppo, omi-ppo, drpar-ppo, ppo)",
+                            ))
+                        }
+                    })
+                    .collect::<Result<Vec<_>, _>>()?,
+                None => RECIPE_METHODS.to_vec(),
+            };
+            cfg.only_methods = if self.methods.is_some() {
+                methods.clone()
+            } else {
+                Vec::new()
+            };
+            cfg.recipe = Some(StudyRecipe::resolve(name, &methods)?);
             cfg.seeds = RECIPE_SEEDS;
             cfg.long_factor = 0.0;
+        }
+        if let (Some(_), None) = (&self.methods, &self.recipe) {
+            return Err(ConfigError::new(
+                "methods",
+                "(given)",
+                "a study at the paper's settings runs every method; give --methods with --recipe",
+            ));
         }
         if let Some(r) = &self.rungs {
             cfg.rungs = r.clone();

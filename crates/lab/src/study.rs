@@ -267,6 +267,10 @@ pub struct StudyConfig {
     /// chunks runs a few rungs at a time into the same folder.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub rungs: Vec<String>,
+    /// Only these learned methods (`--methods`; empty: every method of the study), e.g.
+    /// one method under a learning aid's recipe for its ablation.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub only_methods: Vec<Method>,
     /// PPO settings of every run (of a study without a recipe).
     pub ppo: PpoConfig,
     /// The recipe the learned methods train with (`--recipe`; none: the paper's
@@ -287,6 +291,7 @@ impl Default for StudyConfig {
             long_seeds: 3,
             quick: false,
             rungs: Vec::new(),
+            only_methods: Vec::new(),
             ppo: PpoConfig::default(),
             recipe: None,
         }
@@ -329,10 +334,13 @@ impl StudyConfig {
 
     /// The learned methods: the paper's four under a recipe, else [`STUDY_METHODS`].
     pub fn methods(&self) -> Vec<Method> {
-        match &self.recipe {
+        let all = match &self.recipe {
             Some(r) => r.methods.iter().map(|m| m.method).collect(),
             None => STUDY_METHODS.to_vec(),
-        }
+        };
+        all.into_iter()
+            .filter(|m| self.only_methods.is_empty() || self.only_methods.contains(m))
+            .collect()
     }
 
     /// Whether `rung` is one of the paper's worlds in this study (more seeds, the reward
@@ -385,6 +393,20 @@ impl StudyConfig {
                 "rungs",
                 bad,
                 format!("expected rungs among {}", names.join(", ")),
+            ));
+        }
+        if self.methods().is_empty() {
+            return Err(ConfigError::new(
+                "methods",
+                format!("{:?}", self.only_methods),
+                "none of them is a method of this study",
+            ));
+        }
+        if !self.only_methods.is_empty() && self.recipe.is_none() {
+            return Err(ConfigError::new(
+                "methods",
+                format!("{:?}", self.only_methods),
+                "a study at the paper's settings runs every method (its reward study and long column need them); give --methods with --recipe",
             ));
         }
         if self.recipe.is_some() && self.long_factor != 0.0 {

@@ -237,6 +237,16 @@ pub struct PpoConfig {
     /// 1e-8, so configs from before this option stay byte for byte the same.
     #[serde(skip_serializing_if = "is_default_adam_eps")]
     pub adam_eps: f64,
+    /// The episodic novelty bonus (a learning aid beyond the paper, [`crate::novelty`]):
+    /// each step that leaves the episode running adds `novelty_coef / sqrt(n)` to the
+    /// reward the learner trains on, `n` the steps of this episode that ended in the UAV's
+    /// current cell. 0 (the default, not written to `config.toml`) turns it off.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub novelty_coef: f64,
+    /// The novelty bonus's cell side, metres (default 2, about one step at full speed);
+    /// written only when it differs.
+    #[serde(skip_serializing_if = "is_default_novelty_cell")]
+    pub novelty_cell: f64,
 }
 
 impl PpoConfig {
@@ -275,6 +285,17 @@ fn is_default_adam_eps(v: &f64) -> bool {
     *v == DEFAULT_ADAM_EPS
 }
 
+/// The default side of the novelty bonus's cells, metres.
+pub const DEFAULT_NOVELTY_CELL: f64 = 2.0;
+
+fn is_default_novelty_cell(v: &f64) -> bool {
+    *v == DEFAULT_NOVELTY_CELL
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 impl Default for PpoConfig {
     fn default() -> Self {
         Self {
@@ -296,6 +317,8 @@ impl Default for PpoConfig {
             init_log_std: 0.0,
             grad_shards: 2,
             adam_eps: DEFAULT_ADAM_EPS,
+            novelty_coef: 0.0,
+            novelty_cell: DEFAULT_NOVELTY_CELL,
         }
     }
 }
@@ -513,6 +536,8 @@ impl TrainConfig {
         real("ppo.max_grad_norm", p.max_grad_norm, 0.0, true, 1e6)?;
         real("ppo.init_log_std", p.init_log_std, -10.0, false, 2.0)?;
         real("ppo.adam_eps", p.adam_eps, 0.0, true, 1.0)?;
+        real("ppo.novelty_coef", p.novelty_coef, 0.0, false, 1.0)?;
+        real("ppo.novelty_cell", p.novelty_cell, 0.1, false, 100.0)?;
         if let Some(count) = self.planned_steps().checked_div(self.snapshot_every_steps) {
             if count > MAX_SNAPSHOTS {
                 return Err(ConfigError::new(

@@ -9,6 +9,7 @@
 use crate::config::TrainConfig;
 use crate::loss::{loss_and_grad, LossCoefs, LossSums, Minibatch};
 use crate::metrics::{EpisodeRecord, UpdateMetrics};
+use crate::novelty::EpisodicNovelty;
 use crate::rollout::RolloutBuffer;
 use rand::{Rng, SeedableRng};
 use reppo_nn::{
@@ -40,6 +41,10 @@ pub struct LearnerState {
     pub components: Vec<[f64; 3]>,
     /// Episodes finished so far.
     pub episodes: u64,
+    /// Every env's novelty counts of its current episode (`ppo.novelty_coef`; absent
+    /// when the bonus is off).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub novelty: Vec<crate::novelty::SavedCounts>,
 }
 
 /// Why a learner could not be built, restored or updated.
@@ -93,6 +98,7 @@ pub struct Learner {
     h: Vec<f32>,
     starts: Vec<bool>,
     components: Vec<[f64; 3]>,
+    novelty: EpisodicNovelty,
     buf: RolloutBuffer,
     global_step: u64,
     update: u64,
@@ -142,6 +148,7 @@ impl Learner {
             h: vec![0.0; n * hsz],
             starts: vec![true; n],
             components: vec![[0.0; 3]; n],
+            novelty: EpisodicNovelty::new(n, p.novelty_coef, p.novelty_cell),
             buf,
             global_step: 0,
             update: 0,
@@ -205,6 +212,9 @@ impl Learner {
         l.rng = state.rng;
         l.starts = state.starts;
         l.components = state.components;
+        l.novelty
+            .load(&state.novelty)
+            .map_err(LearnerError::State)?;
         l.global_step = state.global_step;
         l.update = state.update;
         l.episodes = state.episodes;
@@ -225,6 +235,7 @@ impl Learner {
             starts: self.starts.clone(),
             components: self.components.clone(),
             episodes: self.episodes,
+            novelty: self.novelty.save(),
         }
     }
 
@@ -368,6 +379,15 @@ impl Learner {
                     r += gamma * v1[0];
                 }
                 let done = st.ended();
+                if self.novelty.on() {
+                    if done {
+                        self.novelty.end_episode(i);
+                    } else {
+                        let env = self.envs.env(i);
+                        let rel = env.pose().pos - env.start().pos;
+                        r += self.novelty.visit(i, [rel.x, rel.y]);
+                    }
+                }
                 self.buf.rewards[row + i] = r;
                 self.buf.dones[row + i] = if done { 1.0 } else { 0.0 };
                 if done {

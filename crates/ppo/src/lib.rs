@@ -18,6 +18,7 @@ pub mod io;
 pub mod learner;
 pub mod loss;
 pub mod metrics;
+pub mod novelty;
 pub mod rollout;
 
 pub use checkpoint::{Checkpoint, CheckpointError};

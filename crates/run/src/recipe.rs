@@ -136,6 +136,27 @@ mod tests {
         );
     }
 
+    /// A learning aid's ablation arm is its recipe plus the aid and nothing else, so the
+    /// ablation measures the aid alone (and the file cannot drift from `strong`).
+    #[test]
+    fn the_novelty_aid_recipe_is_strong_plus_the_bonus_only() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../recipes/aids/strong-novelty.toml"
+        );
+        let aid = Recipe::load(path)
+            .unwrap()
+            .apply(&TrainConfig::default())
+            .unwrap();
+        let mut strong = Recipe::load("strong")
+            .unwrap()
+            .apply(&TrainConfig::default())
+            .unwrap();
+        assert_eq!(aid.ppo.novelty_coef, 0.01);
+        strong.ppo.novelty_coef = 0.01;
+        assert_eq!(aid, strong);
+    }
+
     #[test]
     fn the_sb3_recipe_is_sb3s_settings_and_network() {
         let cfg = Recipe::load("sb3")

@@ -103,6 +103,62 @@ fn a_separate_critic_run_resumes_byte_identical() {
     assert_ne!(files(a.path())[3], files(c.path())[3]);
 }
 
+/// The episodic novelty bonus (issue 21.2): its counts travel in the checkpoint, so a
+/// run stopped mid-episode resumes to the same bytes; it changes what is learned but not
+/// the env's rewards, so the first rollout's episodes (the same actions before any
+/// update) have the same returns with and without it.
+#[test]
+fn a_novelty_bonus_run_resumes_byte_identical_and_leaves_the_envs_returns_alone() {
+    let nov = || {
+        let mut cfg = small();
+        cfg.ppo.novelty_coef = 0.05;
+        cfg
+    };
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), nov());
+    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
+    assert!(toml.contains("novelty_coef = 0.05"), "{toml}");
+    assert!(
+        !toml.contains("novelty_cell"),
+        "the default cell is not written: {toml}"
+    );
+    let b = tempfile::tempdir().unwrap();
+    let mut run = Run::create(nov(), b.path()).unwrap();
+    let mut seen = 0;
+    run.train(|_| {
+        seen += 1;
+        seen < 2
+    })
+    .unwrap();
+    drop(run);
+    let mut run = Run::resume(b.path()).unwrap();
+    run.stop_handle().store(false, Ordering::SeqCst);
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    assert_eq!(files(a.path()), files(b.path()));
+    let c = tempfile::tempdir().unwrap();
+    complete(c.path(), small());
+    assert!(!std::fs::read_to_string(c.path().join("config.toml"))
+        .unwrap()
+        .contains("novelty"));
+    assert_ne!(
+        files(a.path())[3],
+        files(c.path())[3],
+        "it changes learning"
+    );
+    let first_rollout = |dir: &Path| -> Vec<(u64, String)> {
+        reppo_run::read_episodes(dir)
+            .unwrap()
+            .into_iter()
+            .filter(|e| e.global_step <= 4 * 32)
+            .map(|e| (e.global_step, format!("{:?} {}", e.outcome, e.ret)))
+            .collect()
+    };
+    let (with, without) = (first_rollout(a.path()), first_rollout(c.path()));
+    assert!(!with.is_empty());
+    assert_eq!(with, without);
+}
+
 #[test]
 fn two_runs_with_one_seed_write_identical_checkpoints() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());

@@ -65,6 +65,11 @@ def _parser() -> argparse.ArgumentParser:
                 type=lambda v: [x for x in v.split(",") if x],
                 help="only these rungs, comma-separated (a study in chunks)",
             )
+            s.add_argument(
+                "--methods",
+                type=lambda v: [x for x in v.split(",") if x],
+                help="with --recipe: only these learned methods, comma-separated",
+            )
         s.add_argument("--quick", action="store_true", help="the quick variant (a tenth of the budgets)")
         s.add_argument("--scale", type=float, help="fraction of the paper's budgets")
         s.add_argument("--eval-episodes", type=int, help="evaluation episodes per model")
@@ -88,6 +93,7 @@ def _options(a: argparse.Namespace) -> dict:
         "jobs",
         "recipe",
         "rungs",
+        "methods",
     ]
     opts = {k: getattr(a, k) for k in keys if getattr(a, k, None) is not None}
     if a.quick:
