@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use reppo_lab::{run_study, write_study_report, GridOptions, RunInfo};
+use reppo_lab::{run_study, write_study_report_with, GridOptions, RunInfo};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -48,6 +48,10 @@ pub struct StudyArgs {
     /// under a learning aid's recipe for its ablation.
     #[arg(long, value_delimiter = ',')]
     methods: Option<Vec<String>>,
+    /// Hold every learned cell against the same cell of the study in this folder (e.g.
+    /// a learning aid's arm against the recipe study); a report section only.
+    #[arg(long)]
+    control: Option<PathBuf>,
     /// Rollout steps per env per update (small values make tiny test studies).
     #[arg(long, hide = true)]
     num_steps: Option<usize>,
@@ -97,7 +101,7 @@ pub fn run(a: StudyArgs) -> Result<()> {
         cores,
         wall_seconds: t0.elapsed().as_secs_f64(),
     };
-    write_study_report(&a.out, &cfg, &long, &info)?;
+    write_study_report_with(&a.out, &cfg, &long, &info, a.control.as_deref())?;
     eprintln!(
         "wrote {} in {}",
         a.out.join("STUDY.md").display(),

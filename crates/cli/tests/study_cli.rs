@@ -152,7 +152,7 @@ fn tiny_recipe_study_runs_in_chunks_with_each_methods_recipe() {
     };
     let o = run("b-sensor-5");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = run("b-sensor-5,city");
+    let o = run("b-sensor-5,city,b-far");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     common::assert_strict_outputs(&out);
     let report = std::fs::read_to_string(out.join("STUDY.md")).unwrap();
@@ -169,7 +169,7 @@ fn tiny_recipe_study_runs_in_chunks_with_each_methods_recipe() {
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("study.json")).unwrap()).unwrap();
     let runs = v["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 8, "4 methods x 2 rungs x 1 seed: {runs:?}");
+    assert_eq!(runs.len(), 12, "4 methods x 3 rungs x 1 seed: {runs:?}");
     assert!(runs
         .iter()
         .all(|r| r["rewards"] == "ASN" && r["steps"] == 1500));
@@ -224,6 +224,43 @@ fn tiny_recipe_study_runs_in_chunks_with_each_methods_recipe() {
     assert_eq!(v["runs"].as_array().unwrap().len(), 1);
     let cfg = std::fs::read_to_string(aid.join("runs/b-far/re-ppo-b-ASN-s1/config.toml")).unwrap();
     assert!(cfg.contains("novelty_coef = 0.01"), "{cfg}");
+    // Held against the recipe study's own cell.
+    let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
+        .args([
+            "study",
+            "--recipe",
+            recipe,
+            "--methods",
+            "re-ppo",
+            "--rungs",
+            "b-far",
+        ])
+        .args([
+            "--scale",
+            "0.001",
+            "--eval-episodes",
+            "2",
+            "--seeds",
+            "1",
+            "--out",
+        ])
+        .arg(&aid)
+        .arg("--control")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("already done"), "{err}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(aid.join("study.json")).unwrap()).unwrap();
+    assert!(
+        v["control"]["cells"]["b-far"]["re-ppo"]["p_better"]["point"].is_number(),
+        "{v}"
+    );
+    assert!(std::fs::read_to_string(aid.join("STUDY.md"))
+        .unwrap()
+        .contains("## Against the control study"));
     // The aid's recipe has a GRU body: it cannot stand for PPO.
     let o = Command::new(env!("CARGO_BIN_EXE_reppo"))
         .args(["study", "--recipe", recipe, "--methods", "ppo", "--out"])

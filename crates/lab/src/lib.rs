@@ -22,4 +22,4 @@ pub use options::GridOptions;
 pub use plan::Grid;
 pub use report::{write_report, RunInfo};
 pub use study::{run_study, StudyConfig};
-pub use study_report::write_study_report;
+pub use study_report::{write_study_report, write_study_report_with};

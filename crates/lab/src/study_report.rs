@@ -7,8 +7,8 @@ use crate::grid::{fmt_duration, run_dir, run_seconds, RunSpec};
 use crate::rliable::{iqm_interval, poi_interval, profile_intervals, Interval};
 use crate::study::{baseline_evals, evals, long_grid, main_grid, Rung, StudyConfig, LONG_METHODS};
 use crate::study_sections::{
-    against_baselines_section, budget_line, flown, recipe_section, row_budget, seeds_line,
-    spl_section,
+    against_baselines_section, budget_line, control_section, flown, recipe_section, row_budget,
+    seeds_line, spl_section,
 };
 use crate::RunInfo;
 use reppo_ppo::io::write_atomic;
@@ -120,6 +120,19 @@ pub fn write_study_report(
     cfg: &StudyConfig,
     long: &[&str],
     info: &RunInfo,
+) -> Result<(), LabError> {
+    write_study_report_with(root, cfg, long, info, None)
+}
+
+/// [`write_study_report`], with a section holding every learned cell against the same
+/// cell of the study in `control` (same rungs, methods' names, seeds and held-out
+/// episodes: a learning aid's ablation arm against the recipe study it adds to).
+pub fn write_study_report_with(
+    root: &Path,
+    cfg: &StudyConfig,
+    long: &[&str],
+    info: &RunInfo,
+    control: Option<&Path>,
 ) -> Result<(), LabError> {
     let rungs = cfg.rungs();
     let all_runs: Vec<_> = main_grid(cfg)
@@ -343,6 +356,9 @@ pub fn write_study_report(
 
     md.extend(against_baselines_section(cfg, root, &rungs, &mut out)?);
     md.extend(spl_section(cfg, root, &rungs, &mut out)?);
+    if let Some(c) = control {
+        md.extend(control_section(cfg, root, c, &rungs, &mut out)?);
+    }
 
     // Reward study.
     let reward_rungs: Vec<&Rung> = rungs.iter().filter(|r| cfg.is_paper_rung(r)).collect();
@@ -748,6 +764,7 @@ fn per_run_scores(root: &Path, runs: &[RunSpec]) -> Result<serde_json::Value, La
             "collision_rate": e.collision_rate,
             "timeout_rate": e.timeout_rate,
             "mean_length": e.mean_length,
+            "spl": e.spl,
         })
     };
     let mut out = Vec::with_capacity(runs.len());

@@ -248,6 +248,69 @@ pub fn spl_section(
     Ok(md)
 }
 
+/// Every learned cell against the same cell of the study in `control`: `P(X > control)`
+/// (mean action) per rung and method with the IQM of both, and the verdict.
+pub fn control_section(
+    cfg: &StudyConfig,
+    root: &Path,
+    control: &Path,
+    rungs: &[Rung],
+    out: &mut Value,
+) -> Result<Vec<String>, LabError> {
+    let mut salt = 700_000u64;
+    let mut md = vec![
+        "## Against the control study".into(),
+        String::new(),
+        format!(
+            "Each cell against the same cell (method, rung, seeds, held-out episodes) of the study in `{}`: success IQM of both with 95% intervals and `P(this > control)` (mean action); **holds** when its interval lies above 0.5, **reversed** below.",
+            control.display()
+        ),
+        String::new(),
+        "| rung | method | this study | control | P(this > control) |".into(),
+        "|---|---|---|---|---|".into(),
+    ];
+    let mut js = json!({"dir": control.display().to_string()});
+    for r in rungs {
+        for m in cfg.methods() {
+            let x = success(&evals(cfg, root, r.name, m, RewardSet::ASN, "eval.json")?);
+            let y = success(&evals(
+                cfg,
+                control,
+                r.name,
+                m,
+                RewardSet::ASN,
+                "eval.json",
+            )?);
+            salt += 3;
+            let (a, b) = (
+                iqm_interval(std::slice::from_ref(&x), salt),
+                iqm_interval(std::slice::from_ref(&y), salt + 1),
+            );
+            let p = poi_interval(std::slice::from_ref(&x), std::slice::from_ref(&y), salt + 2);
+            let verdict = if p.lo > 0.5 {
+                "holds"
+            } else if p.hi < 0.5 {
+                "reversed"
+            } else {
+                "undecided"
+            };
+            md.push(format!(
+                "| `{}` | {} | {} | {} | {} ({verdict}) |",
+                r.name,
+                m.label(),
+                iv(&a),
+                iv(&b),
+                iv(&p)
+            ));
+            js["cells"][r.name][m.name()] =
+                json!({"this": ij(&a), "control": ij(&b), "p_better": ij(&p), "verdict": verdict});
+        }
+    }
+    md.push(String::new());
+    out["control"] = js;
+    Ok(md)
+}
+
 /// The flown pictures of the report: (rung, method), seed 1.
 pub fn flown(cfg: &StudyConfig) -> &'static [(&'static str, Method)] {
     if cfg.recipe.is_some() {
