@@ -196,6 +196,7 @@ pub fn write_study_report_with(
     let mut out =
         json!({"info": info, "config": cfg, "long_rungs": long, "compute_seconds": compute});
     out["runs"] = per_run_scores(root, &all_runs)?;
+    out["rungs"] = json!(rungs.iter().map(|r| r.name).collect::<Vec<_>>());
 
     // Success along the ladder.
     let mut per_method: Vec<(String, Vec<Interval>, Vec<Interval>)> = Vec::new();

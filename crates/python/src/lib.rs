@@ -314,6 +314,8 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stats::stats_poi, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_profile, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_percentile_interval, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::stats_iqm_interval, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::stats_poi_interval, m)?)?;
     m.add_function(wrap_pyfunction!(check_obs_mode, m)?)?;
     m.add_function(wrap_pyfunction!(policy::write_init_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(policy::export_onnx, m)?)?;

@@ -26,3 +26,19 @@ pub fn stats_profile(scores: Vec<f64>, tau: f64) -> f64 {
 pub fn stats_percentile_interval(stats: Vec<f64>, size: f64) -> (f64, f64) {
     reppo_lab::rliable::percentile_interval(stats, size)
 }
+
+/// The IQM of the runs of each task with its 95% stratified-bootstrap interval
+/// `(point, lo, hi)`, as the study's reports give it (`seed` picks the resamples).
+#[pyfunction]
+pub fn stats_iqm_interval(runs: Vec<Vec<f64>>, seed: u64) -> (f64, f64, f64) {
+    let i = reppo_lab::rliable::iqm_interval(&runs, seed);
+    (i.point, i.lo, i.hi)
+}
+
+/// `P(X > Y)` with its 95% stratified-bootstrap interval `(point, lo, hi)`, as the
+/// study's reports give it.
+#[pyfunction]
+pub fn stats_poi_interval(x: Vec<Vec<f64>>, y: Vec<Vec<f64>>, seed: u64) -> (f64, f64, f64) {
+    let i = reppo_lab::rliable::poi_interval(&x, &y, seed);
+    (i.point, i.lo, i.hi)
+}

@@ -1,0 +1,236 @@
+"""docs/results/STRONG.md and STRONG.json: what the strong-recipe work found (issue 21),
+assembled from the committed results of each part, so that it is regenerated, never
+edited:
+
+    python bench/strong/strong.py --md docs/results/STRONG.md --json docs/results/STRONG.json
+
+Inputs (defaults are the committed folders): the parity runs (``docs/results/parity``),
+the recipe search (``docs/results/SEARCH.json``), the study under the recipe
+(``docs/results/strong-study``, written by ``reppo study --recipe strong`` and collected
+by ``bench/strong/collect.py``), the learning aids' ablation arms (``--aid NAME=DIR``,
+each a ``reppo study --recipe ... --control`` folder) and a hand-written reading
+(``docs/results/strong_notes.md``). Statistics come from the study reports (Rust's
+``reppo_lab::rliable``); the comparisons made here (ours against SB3 at equal budget) use
+the same code through ``reppo._reppo``. A part whose results are not there yet is said to
+be missing, not left out silently.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import sys
+
+from reppo import _reppo
+
+# The issue's goals (moonshots): per rung, the least IQM of the best learned method.
+GOAL_IQM = {
+    "b": 0.90,
+    "b-sensor-8": 0.90,
+    "b-far": 0.90,
+    "b-dense": 0.90,
+    "b-sensor-5": 0.80,
+    "b-arena-80": 0.80,
+    "city": 0.80,
+}
+GOAL_SPL_B = 0.75
+METHODS = ["RE-PPO", "OMI-PPO", "DRPAR-PPO", "PPO"]
+LABELS = {"re-ppo": "RE-PPO", "omi-ppo": "OMI-PPO", "drpar-ppo": "DRPAR-PPO", "ppo": "PPO"}
+SALT = 900_000
+REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+
+
+def iv(t) -> str:
+    if t is None:
+        return "n/a"
+    if isinstance(t, dict):
+        t = (t["point"], t["lo"], t["hi"])
+    return f"{t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}]"
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def sb3_far(parity_dir: str):
+    """SB3's PPO with its common settings in b-far: per-seed held-out success (mean action)."""
+    out = {}
+    for p in sorted(glob.glob(os.path.join(parity_dir, "sb3-b-far-s*.json"))):
+        r = load(p)
+        ev = r["eval"] if isinstance(r["eval"], dict) else json.loads(r["eval"])
+        out[int(r["seed"])] = ev["mean"]["success_rate"]
+    return out
+
+
+def study_scores(study: dict, cell: str, method: str, key: str = "success_rate", mode: str = "mean_action"):
+    runs = [r for r in study["runs"] if r["cell"] == cell and r["method"] == method and r["rewards"] == "ASN"]
+    runs.sort(key=lambda r: r["seed"])
+    return [r[mode].get(key) for r in runs]
+
+
+def section_goals(study, md, out):
+    md += ["## Goals", "", "The issue's goals against what was measured (mean action, IQM over runs with 95% intervals):", ""]
+    md += ["| goal | measured | met |", "|---|---|---|"]
+    goals = []
+    if study is None:
+        md += ["| the study under the recipe | not run yet | - |", ""]
+        return
+    rungs = study["rungs"]
+    succ = study["success"]
+    names = [m for m in METHODS if m in succ]
+    for k, rung in enumerate(rungs):
+        best = max(names, key=lambda m: succ[m]["mean_action"][k]["point"])
+        got = succ[best]["mean_action"][k]
+        want = GOAL_IQM.get(rung)
+        met = want is not None and got["point"] >= want
+        md.append(f"| `{rung}`: best learned IQM >= {want} | {best} {iv(got)} | {'yes' if met else 'no'} |")
+        goals.append({"goal": f"{rung} IQM >= {want}", "method": best, "measured": got, "met": met})
+    beats = study.get("p_beats_reactive", {})
+    for rung in rungs:
+        b = beats.get(rung, {}).get("best")
+        if b:
+            p = beats[rung][b["method"]]
+            label = LABELS.get(b["method"], b["method"])
+            md.append(f"| `{rung}`: the best learned method beats `reactive` (P above 0.5) | P({label} > reactive) {iv(p)} | {'yes' if b['beats_rule'] else 'no'} |")
+            goals.append({"goal": f"{rung} beats reactive", "measured": p, "met": b["beats_rule"]})
+    spl_b = study.get("spl", {}).get("b")
+    if spl_b:
+        best = max((m for m in spl_b if m in LABELS), key=lambda m: spl_b[m]["point"])
+        met = spl_b[best]["point"] >= GOAL_SPL_B
+        md.append(f"| SPL >= {GOAL_SPL_B} in `b` | {LABELS[best]} {iv(spl_b[best])} | {'yes' if met else 'no'} |")
+        goals.append({"goal": "SPL >= 0.75 in b", "method": best, "measured": spl_b[best], "met": met})
+    md.append("")
+    out["goals"] = goals
+
+
+def section_sb3(study, parity_dir, md, out):
+    md += ["## Against SB3 at equal budget (`b-far`, 1.5M steps)", ""]
+    sb3 = sb3_far(parity_dir)
+    if not sb3:
+        md += ["The parity runs are missing.", ""]
+        return
+    sb = [sb3[s] for s in sorted(sb3)]
+    md.append(
+        f"SB3's PPO with its common settings (docs/results/PARITY.md, {len(sb)} seeds, the same held-out episodes per seed): success IQM {iv(_reppo.stats_iqm_interval([sb], SALT))}."
+    )
+    res = {"sb3": {"seeds": sorted(sb3), "success": sb}}
+    if study is not None and any(r["cell"] == "b-far" for r in study["runs"]):
+        md += ["", "| method (recipe) | success IQM | P(ours > SB3) |", "|---|---|---|"]
+        for k, m in enumerate(METHODS):
+            x = study_scores(study, "b-far", m)
+            if not x:
+                continue
+            a = _reppo.stats_iqm_interval([x], SALT + 10 + k)
+            p = _reppo.stats_poi_interval([x], [sb], SALT + 20 + k)
+            md.append(f"| {m} | {iv(a)} | {iv(p)} |")
+            res[m] = {"success": x, "iqm": a, "p_better_than_sb3": p}
+    else:
+        md += ["", "The study's `b-far` cells are not run yet."]
+    md.append("")
+    out["against_sb3"] = res
+
+
+def section_search(search, md, out):
+    md += ["## The recipe search", "", "docs/results/SEARCH.md has the design, every trial and the reading. Its selections, retrained on the test seeds:", ""]
+    md += ["| method | trial | validation success | test success (mean / sampled) per seed |", "|---|---|---|---|"]
+    res = {}
+    for m, v in sorted(search["methods"].items()):
+        sel = v["selected"]
+        tests = v.get("test", [])
+        per = ", ".join(
+            f"s{t['seed']} {t['mean']['success_rate']:.2f} / {t['sampled']['success_rate']:.2f}" for t in tests
+        )
+        md.append(f"| {m} | `{sel['trial_id']}` | {sel['validation_success']:.2f} | {per} |")
+        res[m] = {"selected": sel["trial_id"], "validation_success": sel["validation_success"]}
+    md.append("")
+    out["search"] = res
+
+
+def section_study(study, md, out):
+    md += ["## The paper's question under the recipe", ""]
+    if study is None:
+        md += ["Not run yet (`reppo study --recipe strong`, docs/LEARNER.md).", ""]
+        return
+    rungs = study["rungs"]
+    succ = study["success"]
+    cols = [c for c in METHODS + ["`astar-oracle`", "`reactive`"] if c in succ]
+    md += [
+        f"`reppo study --recipe strong` on {len(rungs)} rungs (the full report, its figures and statistics: [strong-study/STUDY.md](strong-study/STUDY.md)). Success, IQM over runs with 95% intervals, mean action:",
+        "",
+        f"| rung | {' | '.join(cols)} |",
+        "|---|" + "---|" * len(cols),
+    ]
+    for k, r in enumerate(rungs):
+        md.append(f"| `{r}` | " + " | ".join(iv(succ[c]["mean_action"][k]) for c in cols) + " |")
+    md += ["", "The paper's claims under the recipe:", "", "| claim | holds on | reversed on | undecided on |", "|---|---|---|---|"]
+    for claim, v in study["verdict"].items():
+        md.append(f"| {claim} | {v['holds']} | {v['reversed']} | {v['undecided']} |")
+    md += ["", "![success along the ladder](strong-study/study_success.png)", ""]
+    out["study"] = {"rungs": rungs, "runs": study["runs"], "verdict": study["verdict"], "compute_seconds": study.get("compute_seconds")}
+
+
+def section_aids(aids, md, out):
+    md += ["## Learning aids", ""]
+    if not aids:
+        md += ["The ablation (design in docs/LEARNER.md, \"Learning aids\") is not run yet.", ""]
+        return
+    res = {}
+    for name, study in aids.items():
+        cells = study.get("control", {}).get("cells", {})
+        verdicts = [c["verdict"] for r in cells.values() for c in r.values()]
+        keep = "holds" in verdicts and "reversed" not in verdicts
+        md += [f"### {name}", "", "| rung | method | with the aid | without | P(with > without) |", "|---|---|---|---|---|"]
+        for rung, per in cells.items():
+            for m, c in per.items():
+                md.append(f"| `{rung}` | {LABELS.get(m, m)} | {iv(c['this'])} | {iv(c['control'])} | {iv(c['p_better'])} ({c['verdict']}) |")
+        md += ["", f"By the rule fixed before the runs, the aid is **{'kept' if keep else 'not kept'}** in the recipe.", ""]
+        res[name] = {"cells": cells, "kept": keep, "runs": study["runs"]}
+    out["aids"] = res
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--parity", default=os.path.join(REPO, "docs/results/parity"))
+    p.add_argument("--search", default=os.path.join(REPO, "docs/results/SEARCH.json"))
+    p.add_argument("--study", default=os.path.join(REPO, "docs/results/strong-study"))
+    p.add_argument("--aid", action="append", default=[], help="NAME=DIR of an aid's ablation arm")
+    p.add_argument("--notes", default=os.path.join(REPO, "docs/results/strong_notes.md"))
+    p.add_argument("--md", default=os.path.join(REPO, "docs/results/STRONG.md"))
+    p.add_argument("--json", default=os.path.join(REPO, "docs/results/STRONG.json"))
+    a = p.parse_args(argv)
+    sj = os.path.join(a.study, "study.json")
+    study = load(sj) if os.path.exists(sj) else None
+    aids = {}
+    for spec in a.aid:
+        name, _, d = spec.partition("=")
+        aids[name] = load(os.path.join(d, "study.json"))
+    commit = os.path.join(a.study, "COMMIT")
+    md = [
+        "# Pilots that search: the strong recipe",
+        "",
+        "Generated by `python bench/strong/strong.py` from the committed results of each part; do not edit by hand.",
+        f"The study's binary was built from commit `{open(commit).read().strip()}`." if os.path.exists(commit) else "",
+        "",
+    ]
+    out: dict = {}
+    section_goals(study, md, out)
+    section_sb3(study, a.parity, md, out)
+    section_search(load(a.search), md, out)
+    section_study(study, md, out)
+    section_aids(aids, md, out)
+    if os.path.exists(a.notes):
+        md += ["## Reading", "", open(a.notes).read().rstrip(), ""]
+    for path, text in ((a.md, "\n".join(md) + "\n"), (a.json, json.dumps(out, indent=2, sort_keys=True) + "\n")):
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    print(f"wrote {a.md} and {a.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

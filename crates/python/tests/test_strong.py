@@ -1,0 +1,62 @@
+"""bench/strong: STRONG.md assembled from a (tiny) study under the recipe and an aid's
+ablation arm held against it; a part not run yet is said to be missing."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..", "..")
+BIN = os.environ.get("REPPO_BIN", os.path.join(ROOT, "target", "release", "reppo"))
+sys.path.insert(0, os.path.join(ROOT, "bench", "strong"))
+import collect  # noqa: E402
+import strong  # noqa: E402
+
+TINY = ["--scale", "0.001", "--eval-episodes", "2", "--seeds", "1", "--jobs", "2"]
+
+
+def reppo(*args):
+    r = subprocess.run([BIN, *args], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory):
+    if not os.path.exists(BIN):
+        pytest.skip("the reppo binary is not built")
+    d = tmp_path_factory.mktemp("strong")
+    study, aid = str(d / "study"), str(d / "aid")
+    reppo("study", "--recipe", "strong", "--rungs", "b-far", *TINY, "--out", study)
+    recipe = os.path.join(ROOT, "recipes", "aids", "strong-novelty.toml")
+    reppo("study", "--recipe", recipe, "--methods", "re-ppo", "--rungs", "b-far", *TINY, "--out", aid, "--control", study)
+    return d, study, aid
+
+
+def test_the_report_has_every_part_and_the_json_every_run(studies):
+    d, study, aid = studies
+    committed = str(d / "committed")
+    c = collect.collect(study, committed, commit="abc123")
+    assert c["runs"] == 4
+    assert os.path.exists(os.path.join(committed, "runs", "b-far", "re-ppo-b-ASN-s1", "eval.json"))
+    assert not os.path.exists(os.path.join(committed, "runs", "b-far", "re-ppo-b-ASN-s1", "checkpoints"))
+    # A rerun of the collection finds the same bytes.
+    assert collect.collect(study, committed)["new"] == 0
+    md, js = str(d / "STRONG.md"), str(d / "STRONG.json")
+    assert strong.main(["--study", committed, "--aid", f"novelty={aid}", "--md", md, "--json", js, "--notes", "none"]) == 0
+    text = open(md).read()
+    for part in ["## Goals", "## Against SB3 at equal budget", "## The recipe search", "## The paper's question under the recipe", "### novelty", "`abc123`"]:
+        assert part in text, part
+    assert "is **not kept**" in text or "is **kept**" in text
+    out = json.load(open(js))
+    assert len(out["study"]["runs"]) == 4
+    assert out["aids"]["novelty"]["cells"]["b-far"]["re-ppo"]["verdict"] in ("holds", "reversed", "undecided")
+    assert [r["seed"] for r in out["aids"]["novelty"]["runs"]] == [1]
+
+
+def test_parts_not_run_yet_are_said_to_be_missing(tmp_path):
+    md, js = str(tmp_path / "S.md"), str(tmp_path / "S.json")
+    assert strong.main(["--study", str(tmp_path / "none"), "--md", md, "--json", js, "--notes", "none"]) == 0
+    text = open(md).read()
+    assert "not run yet" in text.lower()
