@@ -25,11 +25,9 @@ pub fn run(a: ExportArgs) -> Result<()> {
     if !a.run.is_dir() {
         bail!("run folder {} does not exist", a.run.display());
     }
-    let path = a.checkpoint.unwrap_or_else(|| {
-        a.run
-            .join(reppo_run::CHECKPOINTS_DIR)
-            .join(reppo_run::LATEST_FILE)
-    });
+    let path = a
+        .checkpoint
+        .unwrap_or_else(|| reppo_run::latest_checkpoint(&a.run));
     let ck = reppo_ppo::checkpoint::load(&path)?;
     check_output_path(&a.onnx)?;
     reppo_export::export_onnx(&ck, &a.onnx)?;

@@ -301,10 +301,9 @@ fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {
     if !run.is_dir() {
         bail!("run folder {} does not exist", run.display());
     }
-    let path = ck.map(Path::to_path_buf).unwrap_or_else(|| {
-        run.join(reppo_run::CHECKPOINTS_DIR)
-            .join(reppo_run::LATEST_FILE)
-    });
+    let path = ck
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| reppo_run::latest_checkpoint(&run));
     Ok(checkpoint::load(&path)?)
 }
 

@@ -441,11 +441,7 @@ pub fn write_report(
         else {
             continue;
         };
-        let ck = checkpoint::load(
-            &run_dir(root, r)
-                .join("checkpoints")
-                .join("latest.safetensors"),
-        )?;
+        let ck = checkpoint::load(&reppo_run::latest_checkpoint(&run_dir(root, r)))?;
         let sim = SimConfig::for_scenario(scenario);
         let m = Method::RE_PPO;
         let mut pilot = NetPilot::mean(&ck.model, m.name(), m.obs_mode());

@@ -708,11 +708,7 @@ pub fn write_study_report_with(
         }) else {
             continue;
         };
-        let ck = reppo_ppo::checkpoint::load(
-            &run_dir(root, &r)
-                .join("checkpoints")
-                .join("latest.safetensors"),
-        )?;
+        let ck = reppo_ppo::checkpoint::load(&reppo_run::latest_checkpoint(&run_dir(root, &r)))?;
         let mut pilot =
             reppo_ppo::NetPilot::mean(&ck.model, m.name(), ck.config.net_spec().obs_mode);
         let traces = reppo_ppo::eval::fly(&mut pilot, &rung.sim, 1001, 2);

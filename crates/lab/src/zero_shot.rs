@@ -86,7 +86,7 @@ pub fn run_evals(cfg: &ReproduceConfig, root: &Path, runs: &[RunSpec]) -> Result
         if todo.is_empty() {
             continue;
         }
-        let ck = checkpoint::load(&dir.join("checkpoints").join("latest.safetensors"))?;
+        let ck = checkpoint::load(&reppo_run::latest_checkpoint(&dir))?;
         for name in todo {
             let mut sim = ck.config.sim.clone();
             sim.set_scene(example_scene(name).expect("a known scene"));

@@ -77,7 +77,7 @@ impl Run {
     /// generators, GRU states, step) carries over. `src` is only read.
     pub fn fork(src: &Path, cfg: TrainConfig, dst: &Path) -> Result<Run, RunError> {
         let cfg_path = src.join(CONFIG_FILE);
-        let ck_path = src.join(CHECKPOINTS_DIR).join(LATEST_FILE);
+        let ck_path = crate::latest_checkpoint(src);
         for p in [&cfg_path, &ck_path] {
             if !p.exists() {
                 return Err(RunError::NotARun {

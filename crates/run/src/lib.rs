@@ -54,6 +54,11 @@ pub const EPISODES_FILE: &str = "episodes.csv";
 pub const CHECKPOINTS_DIR: &str = "checkpoints";
 /// The resumable checkpoint, inside [`CHECKPOINTS_DIR`].
 pub const LATEST_FILE: &str = "latest.safetensors";
+/// The resumable checkpoint of the run in `dir` (`dir/checkpoints/latest.safetensors`):
+/// the one place that spells the path, for every reader of run folders.
+pub fn latest_checkpoint(dir: &Path) -> std::path::PathBuf {
+    dir.join(CHECKPOINTS_DIR).join(LATEST_FILE)
+}
 /// The final evaluation.
 pub const EVAL_FILE: &str = "eval.json";
 /// The learning curves.
@@ -341,7 +346,7 @@ impl Run {
                 source,
             })?;
         }
-        let ck_path = dir.join(CHECKPOINTS_DIR).join(LATEST_FILE);
+        let ck_path = latest_checkpoint(dir);
         if !ck_path.exists() {
             return Err(RunError::NotARun {
                 dir: dir.to_path_buf(),
@@ -403,7 +408,7 @@ impl Run {
             let run = Run::resume_with_threads(dir, Some(cfg.threads))?;
             if run.config().to_toml() != cfg.to_toml() {
                 return Err(RunError::Mismatch {
-                    checkpoint: dir.join(CHECKPOINTS_DIR).join(LATEST_FILE),
+                    checkpoint: latest_checkpoint(dir),
                     config: dir.join(CONFIG_FILE),
                     reason: "the folder holds a run of another config".into(),
                 });
@@ -478,7 +483,7 @@ impl Run {
     }
 
     fn latest_path(&self) -> PathBuf {
-        self.dir.join(CHECKPOINTS_DIR).join(LATEST_FILE)
+        latest_checkpoint(&self.dir)
     }
 
     /// Writes `checkpoints/latest.safetensors` now.
