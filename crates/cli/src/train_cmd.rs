@@ -280,21 +280,18 @@ pub struct EvalArgs {
 }
 
 /// A hand-written pilot by name, or an error listing them.
-/// A hand-written pilot by name for `sim`, or an error listing them (the pilots fly the
-/// plane only).
+/// A hand-written pilot by name for `sim`, or an error listing them or saying why it
+/// cannot fly that world (`Pilot::check_world`).
 fn pilot(name: &str, sim: &SimConfig) -> Result<Box<dyn reppo_ppo::Pilot>> {
-    if sim.scenario.is_space() {
-        bail!(
-            "--policy {name} flies the plane only: {} is a space world, which has no 3D planner or reactive rule yet",
-            sim.scenario
-        );
-    }
-    reppo_pilots::pilot_by_name(name).ok_or_else(|| {
+    let p = reppo_pilots::pilot_by_name(name).ok_or_else(|| {
         anyhow::anyhow!(
             "unknown --policy `{name}`: expected one of {}",
             reppo_pilots::PILOTS.join(", ")
         )
-    })
+    })?;
+    p.check_world(sim)
+        .map_err(|e| anyhow::anyhow!("--policy: {e}"))?;
+    Ok(p)
 }
 
 fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {

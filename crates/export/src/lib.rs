@@ -313,13 +313,7 @@ pub fn to_onnx(ck: &Checkpoint) -> Result<Vec<u8>, ExportError> {
     let cfg = &ck.config;
     let meta = [
         ("method", cfg.method.name().to_string()),
-        (
-            "obs_mode",
-            match cfg.net_spec().obs_mode {
-                reppo_sim::ObsMode::Relative => "relative".to_string(),
-                reppo_sim::ObsMode::Absolute => "absolute".to_string(),
-            },
-        ),
+        ("obs_mode", cfg.net_spec().obs_mode.name().to_string()),
         (
             "net_config",
             serde_json::to_string(net).expect("serialises"),

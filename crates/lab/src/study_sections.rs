@@ -117,10 +117,7 @@ pub fn recipe_section(recipe: &StudyRecipe) -> Vec<String> {
             "| {} | `{}` | {} | `{}` | {} | {} | {} | {:.3e}{} | {} | {} | {} x {} | {} | {} | {} |",
             m.method.label(),
             m.recipe,
-            match m.net.obs_mode {
-                reppo_sim::ObsMode::Absolute => "absolute",
-                reppo_sim::ObsMode::Relative => "relative",
-            },
+            m.net.obs_mode.name(),
             m.net.body.kind,
             m.total_steps,
             p.gamma,

@@ -22,6 +22,19 @@ use reppo_ppo::Pilot;
 /// The names of the hand-written pilots.
 pub const PILOTS: [&str; 2] = ["astar-oracle", "reactive"];
 
+/// The world check of the hand-written pilots (`Pilot::check_world`): they fly the
+/// plane only.
+pub(crate) fn planar_only(name: &str, sim: &reppo_sim::SimConfig) -> Result<(), String> {
+    if sim.scenario.is_space() {
+        Err(format!(
+            "the pilot `{name}` flies the plane only: {} is a space world, which has no 3D planner or reactive rule yet",
+            sim.scenario
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// The hand-written pilot of `name`, if there is one.
 pub fn pilot_by_name(name: &str) -> Option<Box<dyn Pilot>> {
     match name {

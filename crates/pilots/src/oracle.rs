@@ -54,6 +54,10 @@ impl AStarOracle {
 }
 
 impl Pilot for AStarOracle {
+    fn check_world(&self, sim: &reppo_sim::SimConfig) -> Result<(), String> {
+        crate::planar_only("astar-oracle", sim)
+    }
+
     fn name(&self) -> String {
         "astar-oracle".into()
     }

@@ -34,6 +34,10 @@ impl Pilot for Reactive {
 
     fn begin(&mut self, _envs: &[&UavEnv]) {}
 
+    fn check_world(&self, sim: &reppo_sim::SimConfig) -> Result<(), String> {
+        crate::planar_only("reactive", sim)
+    }
+
     fn act(&mut self, _active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]) {
         let Some(first) = envs.first() else { return };
         let offsets = first.sensor().offsets().to_vec();

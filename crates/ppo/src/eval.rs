@@ -39,6 +39,13 @@ pub trait Pilot {
     /// Writes the actions of the `active` slots (`[active.len(), action_dim]`), given
     /// their observations (`[active.len(), obs_dim]`) and worlds.
     fn act(&mut self, active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]);
+    /// Whether this pilot can fly the world of `sim`: `Err` says why not, in a sentence
+    /// every front end shows as it is (a trained network flies the world it fits; the
+    /// hand-written pilots are planar).
+    fn check_world(&self, sim: &reppo_sim::SimConfig) -> Result<(), String> {
+        let _ = sim;
+        Ok(())
+    }
 }
 
 /// A trained network as a [`Pilot`]: the mean action, or a sample of the Gaussian

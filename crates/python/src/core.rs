@@ -40,13 +40,11 @@ impl NanAction {
 
 /// Parses `"absolute"` or `"relative"` (keyword `obs_mode`).
 pub fn obs_mode(s: &str) -> PyResult<ObsMode> {
-    match s {
-        "absolute" => Ok(ObsMode::Absolute),
-        "relative" => Ok(ObsMode::Relative),
-        _ => Err(PyValueError::new_err(format!(
+    ObsMode::parse(s).ok_or_else(|| {
+        PyValueError::new_err(format!(
             "invalid `obs_mode` = {s:?}: expected \"relative\" (DRPAR, the default) or \"absolute\" (eq. 6)"
-        ))),
-    }
+        ))
+    })
 }
 
 /// The info values of one step or reset (Python's `info` dict).

@@ -36,13 +36,9 @@ impl Pilot {
     /// new episode has started).
     fn act(&mut self, env: PyRef<'_, Env>) -> PyResult<(f32, f32)> {
         let world = env.core.env();
-        if world.scenario().is_space() {
-            return Err(PyValueError::new_err(format!(
-                "the pilot `{}` flies the plane only: a space world ({}) has no 3D planner or reactive rule yet",
-                self.name,
-                world.scenario()
-            )));
-        }
+        self.pilot
+            .check_world(world.config())
+            .map_err(PyValueError::new_err)?;
         if world.steps() == 0 || self.episode != Some(world.episode_seed()) {
             self.pilot.begin(&[world]);
             self.episode = Some(world.episode_seed());

@@ -105,10 +105,7 @@ impl Policy {
     /// The observation mode the method was trained with (`relative` or `absolute`).
     #[getter]
     fn obs_mode(&self) -> &'static str {
-        match self.obs_mode {
-            ObsMode::Relative => "relative",
-            ObsMode::Absolute => "absolute",
-        }
+        self.obs_mode.name()
     }
     /// Observation width.
     #[getter]

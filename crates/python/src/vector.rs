@@ -22,7 +22,7 @@ use numpy::{
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use reppo_sim::{derive_seed, AutoReset, Vec2, VecEnv};
+use reppo_sim::{derive_seed, AutoReset, Outcome, Vec2, VecEnv};
 
 /// The keys of `info`, in the order `UavEnv` writes them.
 const INFO_KEYS: [&str; 7] = [
@@ -143,9 +143,9 @@ impl VecCore {
             terminated: PyArray1::zeros(py, n, false).unbind(),
             truncated: PyArray1::zeros(py, n, false).unbind(),
             flag: PyArray1::zeros(py, n, false).unbind(),
-            names: ["running", "success", "collision", "timeout"]
+            names: Outcome::ALL
                 .iter()
-                .map(|s| PyString::intern(py, s).unbind())
+                .map(|o| PyString::intern(py, o.name()).unbind())
                 .collect(),
             keys: INFO_KEYS
                 .iter()

@@ -30,6 +30,14 @@ pub enum Outcome {
 }
 
 impl Outcome {
+    /// Every outcome, in the order of their codes (`Outcome as u8`).
+    pub const ALL: [Outcome; 4] = [
+        Outcome::Running,
+        Outcome::Success,
+        Outcome::Collision,
+        Outcome::Timeout,
+    ];
+
     /// Lowercase name as written in CSV and JSON files.
     pub fn name(self) -> &'static str {
         match self {
@@ -41,14 +49,7 @@ impl Outcome {
     }
     /// The outcome of a [`Outcome::name`].
     pub fn parse(name: &str) -> Option<Self> {
-        [
-            Outcome::Running,
-            Outcome::Success,
-            Outcome::Collision,
-            Outcome::Timeout,
-        ]
-        .into_iter()
-        .find(|o| o.name() == name)
+        Self::ALL.into_iter().find(|o| o.name() == name)
     }
 }
 
@@ -118,6 +119,25 @@ pub enum ObsMode {
     Absolute,
     /// `(x - x0, y - y0, v, wrap(theta - theta0))` relative to the episode's start (DRPAR).
     Relative,
+}
+
+impl ObsMode {
+    /// Both modes.
+    pub const ALL: [ObsMode; 2] = [ObsMode::Absolute, ObsMode::Relative];
+
+    /// The name in configs, checkpoints' metadata, ONNX metadata and Python (`absolute`,
+    /// `relative`): the one spelling of the mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObsMode::Absolute => "absolute",
+            ObsMode::Relative => "relative",
+        }
+    }
+
+    /// The mode of an [`ObsMode::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
 }
 
 /// Clips an action component to `[-1, 1]`; NaN counts as 0 (half speed / keep heading), so
@@ -723,6 +743,24 @@ mod tests {
         assert!(info.terminated);
         assert_eq!(info.components.navigation, 1.0);
         assert!((env.pose().pos.x - 2.6).abs() < 1e-5);
+    }
+
+    /// One spelling of the observation modes and outcomes (issue 24): the names the files
+    /// use are the ones serde writes, and they parse back.
+    #[test]
+    fn obs_mode_and_outcome_names_are_the_serialised_ones_and_parse_back() {
+        for m in ObsMode::ALL {
+            assert_eq!(
+                serde_json::to_string(&m).unwrap(),
+                format!("\"{}\"", m.name())
+            );
+            assert_eq!(ObsMode::parse(m.name()), Some(m));
+        }
+        for (code, o) in Outcome::ALL.into_iter().enumerate() {
+            assert_eq!(o as usize, code);
+            assert_eq!(Outcome::parse(o.name()), Some(o));
+        }
+        assert_eq!(ObsMode::parse("Relative"), None);
     }
 
     #[test]
