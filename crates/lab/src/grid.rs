@@ -246,26 +246,57 @@ pub fn baselines(cfg: &ReproduceConfig) -> Vec<BaselineSpec> {
     out
 }
 
+/// The one baseline loop of the grids: flies every hand-written pilot on the held-out
+/// episodes of seeds `1..=seeds` in world `sim` (`episodes` each, the learned runs'
+/// evaluation seeds), writing each evaluation to `file(pilot, seed)` unless it is
+/// already there. Returns how many it wrote.
+pub fn write_baselines(
+    sim: &SimConfig,
+    seeds: usize,
+    episodes: usize,
+    file: impl Fn(&'static str, u64) -> PathBuf,
+) -> Result<usize, LabError> {
+    let mut made = 0;
+    for pilot in reppo_pilots::PILOTS {
+        for seed in 1..=seeds as u64 {
+            let path = file(pilot, seed);
+            if path.exists() {
+                continue;
+            }
+            if let Some(dir) = path.parent() {
+                std::fs::create_dir_all(dir).map_err(LabError::io("cannot create", dir))?;
+            }
+            let mut p = reppo_pilots::pilot_by_name(pilot).expect("a known pilot");
+            let r = reppo_ppo::evaluate_pilot(
+                p.as_mut(),
+                sim,
+                episodes,
+                reppo_ppo::held_out_eval_seed(seed),
+                false,
+            );
+            write_atomic(&path, &serde_json::to_vec(&r).expect("serialises"))?;
+            made += 1;
+        }
+    }
+    Ok(made)
+}
+
 /// Evaluates every baseline not yet written under `root/baselines/`.
 pub fn run_baselines(cfg: &ReproduceConfig, root: &Path) -> Result<(), LabError> {
     let dir = root.join("baselines");
-    std::fs::create_dir_all(&dir).map_err(LabError::io("cannot create", &dir))?;
-    for b in baselines(cfg) {
-        let path = dir.join(b.file());
-        if path.exists() {
-            continue;
-        }
-        let mut pilot = reppo_pilots::pilot_by_name(b.pilot).expect("a known pilot");
-        let mut sim = SimConfig::for_scenario(b.scenario);
+    for scenario in [ScenarioKind::A, ScenarioKind::B, ScenarioKind::City] {
+        let mut sim = SimConfig::for_scenario(scenario);
         sim.reward.set = RewardSet::ASN;
-        let r = reppo_ppo::evaluate_pilot(
-            pilot.as_mut(),
-            &sim,
-            cfg.eval_episodes,
-            reppo_ppo::held_out_eval_seed(b.seed),
-            false,
-        );
-        write_atomic(&path, &serde_json::to_vec(&r).expect("serialises"))?;
+        write_baselines(&sim, cfg.seeds, cfg.eval_episodes, |pilot, seed| {
+            dir.join(
+                BaselineSpec {
+                    pilot,
+                    scenario,
+                    seed,
+                }
+                .file(),
+            )
+        })?;
     }
     Ok(())
 }

@@ -29,7 +29,6 @@
 
 use crate::error::LabError;
 use crate::grid::{run_all, run_dir, LearnerSettings, ReproduceConfig, RunSpec, SAMPLED_EVAL_FILE};
-use reppo_ppo::io::write_atomic;
 use reppo_ppo::{EvalReport, Method, NetSpec, PpoConfig, TrainConfig};
 use reppo_run::recipe::{Recipe, BUILTIN_RECIPES};
 use reppo_sim::{ConfigError, RewardSet, ScenarioKind, SimConfig};
@@ -591,25 +590,12 @@ pub fn evals(
 pub fn run_study_baselines(cfg: &StudyConfig, root: &Path) -> Result<(), LabError> {
     for rung in cfg.rungs() {
         let dir = root.join("baselines").join(rung.name);
-        std::fs::create_dir_all(&dir).map_err(LabError::io("cannot create", &dir))?;
-        let seeds = cfg.seeds_of(&rung);
-        for pilot in reppo_pilots::PILOTS {
-            for seed in 1..=seeds as u64 {
-                let path = dir.join(format!("{pilot}-s{seed}.json"));
-                if path.exists() {
-                    continue;
-                }
-                let mut p = reppo_pilots::pilot_by_name(pilot).expect("known");
-                let r = reppo_ppo::evaluate_pilot(
-                    p.as_mut(),
-                    &rung.sim,
-                    cfg.eval_episodes,
-                    reppo_ppo::held_out_eval_seed(seed),
-                    false,
-                );
-                write_atomic(&path, &serde_json::to_vec(&r).expect("serialises"))?;
-            }
-        }
+        crate::grid::write_baselines(
+            &rung.sim,
+            cfg.seeds_of(&rung),
+            cfg.eval_episodes,
+            |pilot, seed| dir.join(format!("{pilot}-s{seed}.json")),
+        )?;
     }
     Ok(())
 }

@@ -104,29 +104,13 @@ pub fn run_evals(cfg: &ReproduceConfig, root: &Path, runs: &[RunSpec]) -> Result
         }
     }
     let base = root.join("baselines");
-    std::fs::create_dir_all(&base).map_err(LabError::io("cannot create", &base))?;
     for (name, _) in EXAMPLE_SCENES {
-        for pilot in reppo_pilots::PILOTS {
-            for seed in 1..=cfg.seeds as u64 {
-                let path = base.join(baseline_file(pilot, name, seed));
-                if path.exists() {
-                    continue;
-                }
-                let mut sim = SimConfig::for_scenario(ScenarioKind::B);
-                sim.reward.set = RewardSet::ASN;
-                sim.set_scene(example_scene(name).expect("a known scene"));
-                let mut p = reppo_pilots::pilot_by_name(pilot).expect("a known pilot");
-                let rep = reppo_ppo::evaluate_pilot(
-                    p.as_mut(),
-                    &sim,
-                    cfg.eval_episodes,
-                    reppo_ppo::held_out_eval_seed(seed),
-                    false,
-                );
-                write(&path, &rep)?;
-                made += 1;
-            }
-        }
+        let mut sim = SimConfig::for_scenario(ScenarioKind::B);
+        sim.reward.set = RewardSet::ASN;
+        sim.set_scene(example_scene(name).expect("a known scene"));
+        made += crate::grid::write_baselines(&sim, cfg.seeds, cfg.eval_episodes, |pilot, seed| {
+            base.join(baseline_file(pilot, name, seed))
+        })?;
     }
     Ok(made)
 }
