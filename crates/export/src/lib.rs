@@ -20,9 +20,11 @@
 //! vectors, attention fusion is `Gemm`/`Tanh`/`Softmax`/`Mul`, and the GRU is ONNX's `GRU`
 //! op with `linear_before_reset = 1` (PyTorch's convention), its gate blocks reordered
 //! from PyTorch's `r, z, n` to ONNX's `z, r, h`. The Python tests run it in onnxruntime
-//! against the Rust policy.
+//! against the Rust policy; `tests/onnx_model.rs` checks its structure, runs it in a small
+//! interpreter of these ops against the Rust policy (no Python needed) and pins the
+//! bytes' hashes.
 
-mod proto;
+pub mod proto;
 
 use prost::Message;
 use proto::*;

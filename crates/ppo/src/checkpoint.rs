@@ -428,6 +428,42 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointErr
     })
 }
 
+/// Writes to `path` the checkpoint of a fresh `method` network for `sim` (seed `seed`,
+/// optionally with a separate critic) with every parameter nudged by up to +-0.1, so a
+/// check of where each tensor goes (the ONNX export against onnxruntime and against the
+/// Rust policy, the PyTorch module) sees non-zero biases. `reppo.write_init_checkpoint`
+/// in Python.
+pub fn write_perturbed_init(
+    path: &Path,
+    method: Method,
+    seed: u64,
+    sim: reppo_sim::SimConfig,
+    separate_critic: bool,
+) -> Result<(), CheckpointError> {
+    let mut cfg = TrainConfig {
+        method,
+        seed,
+        sim,
+        ..TrainConfig::default()
+    };
+    if separate_critic {
+        let mut net = cfg.net_spec();
+        net.separate_critic = true;
+        cfg.net = Some(net);
+    }
+    let mut model =
+        ActorCritic::<f32>::new(&cfg.net_config(), seed).map_err(|e| CheckpointError::Invalid {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+    let mut s = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    for p in model.params_mut().iter_mut() {
+        s = reppo_sim::derive_seed(s, 1);
+        *p += ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 0.2;
+    }
+    save(path, &cfg, &model, None, None)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

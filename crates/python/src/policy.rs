@@ -163,26 +163,8 @@ pub fn write_init_checkpoint(
     scenario: &str,
     separate_critic: bool,
 ) -> PyResult<()> {
-    let mut cfg = TrainConfig {
-        method: Method::parse(method).map_err(|e| PyValueError::new_err(e.to_string()))?,
-        seed,
-        ..TrainConfig::default()
-    };
-    cfg.sim = reppo_sim::SimConfig::for_scenario(crate::config::scenario(scenario)?);
-    if separate_critic {
-        let mut net = cfg.net_spec();
-        net.separate_critic = true;
-        cfg.net = Some(net);
-    }
-    let mut model = ActorCritic::<f32>::new(&cfg.net_config(), seed)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    // Fresh networks have zero biases; perturb every parameter so the check exercises
-    // each tensor's placement.
-    let mut s = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    for p in model.params_mut().iter_mut() {
-        s = reppo_sim::derive_seed(s, 1);
-        *p += ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 0.2;
-    }
-    reppo_ppo::checkpoint::save(&path, &cfg, &model, None, None)
+    let method = Method::parse(method).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let sim = reppo_sim::SimConfig::for_scenario(crate::config::scenario(scenario)?);
+    reppo_ppo::checkpoint::write_perturbed_init(&path, method, seed, sim, separate_critic)
         .map_err(|e| PyIOError::new_err(e.to_string()))
 }
