@@ -191,12 +191,49 @@ def section_aids(aids, md, out):
     out["aids"] = res
 
 
+GOAL_SPACE = {"b3d": 0.70, "city3d": 0.50}
+
+
+def section_space(space_dir, md, out):
+    md += ["## Free altitude", ""]
+    recs = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
+    if not recs:
+        md += ["Not run yet (`python bench/strong/space.py run`, its design in that file).", ""]
+        return
+    md += [
+        "`bench/strong/space.py` (design fixed in that file before its runs): success IQM over seeds with 95% intervals on 100 held-out episodes per seed.",
+        "",
+        "| arm | world | seeds | mean action | sampled |",
+        "|---|---|---|---|---|",
+    ]
+    cells = {}
+    for r in recs:
+        cells.setdefault((r["arm"], r["world"]), []).append(r)
+    res = {}
+    for k, ((arm, world), rs) in enumerate(sorted(cells.items())):
+        rs.sort(key=lambda r: r["seed"])
+        m = _reppo.stats_iqm_interval([[r["mean"]["success_rate"] for r in rs]], SALT + 100 + 2 * k)
+        sa = _reppo.stats_iqm_interval([[r["sampled"]["success_rate"] for r in rs]], SALT + 101 + 2 * k)
+        md.append(f"| {arm} | `{world}` | {len(rs)} | {iv(m)} | {iv(sa)} |")
+        res.setdefault(world, {})[arm] = {"mean_action": m, "sampled": sa, "runs": rs}
+    md += ["", "| goal | best arm | met |", "|---|---|---|"]
+    for world, want in GOAL_SPACE.items():
+        if world not in res:
+            md.append(f"| `{world}` >= {want} | not run | - |")
+            continue
+        arm, v = max(res[world].items(), key=lambda kv: kv[1]["mean_action"][0])
+        md.append(f"| `{world}` >= {want} | {arm} {iv(v['mean_action'])} | {'yes' if v['mean_action'][0] >= want else 'no'} |")
+    md.append("")
+    out["free_altitude"] = res
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--parity", default=os.path.join(REPO, "docs/results/parity"))
     p.add_argument("--search", default=os.path.join(REPO, "docs/results/SEARCH.json"))
     p.add_argument("--study", default=os.path.join(REPO, "docs/results/strong-study"))
     p.add_argument("--aid", action="append", default=[], help="NAME=DIR of an aid's ablation arm")
+    p.add_argument("--space", default=os.path.join(REPO, "docs/results/strong-space"))
     p.add_argument("--notes", default=os.path.join(REPO, "docs/results/strong_notes.md"))
     p.add_argument("--md", default=os.path.join(REPO, "docs/results/STRONG.md"))
     p.add_argument("--json", default=os.path.join(REPO, "docs/results/STRONG.json"))
@@ -221,6 +258,7 @@ def main(argv=None) -> int:
     section_search(load(a.search), md, out)
     section_study(study, md, out)
     section_aids(aids, md, out)
+    section_space(a.space, md, out)
     if os.path.exists(a.notes):
         md += ["## Reading", "", open(a.notes).read().rstrip(), ""]
     for path, text in ((a.md, "\n".join(md) + "\n"), (a.json, json.dumps(out, indent=2, sort_keys=True) + "\n")):

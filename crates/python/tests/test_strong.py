@@ -12,6 +12,7 @@ ROOT = os.path.join(os.path.dirname(__file__), "..", "..", "..")
 BIN = os.environ.get("REPPO_BIN", os.path.join(ROOT, "target", "release", "reppo"))
 sys.path.insert(0, os.path.join(ROOT, "bench", "strong"))
 import collect  # noqa: E402
+import space  # noqa: E402
 import strong  # noqa: E402
 
 TINY = ["--scale", "0.001", "--eval-episodes", "2", "--seeds", "1", "--jobs", "2"]
@@ -57,6 +58,28 @@ def test_the_report_has_every_part_and_the_json_every_run(studies):
 
 def test_parts_not_run_yet_are_said_to_be_missing(tmp_path):
     md, js = str(tmp_path / "S.md"), str(tmp_path / "S.json")
-    assert strong.main(["--study", str(tmp_path / "none"), "--md", md, "--json", js, "--notes", "none"]) == 0
+    assert strong.main(["--study", str(tmp_path / "none"), "--space", str(tmp_path / "none"), "--md", md, "--json", js, "--notes", "none"]) == 0
     text = open(md).read()
-    assert "not run yet" in text.lower()
+    assert "not run yet" in text.lower() and "## Free altitude" in text
+
+
+def test_the_free_altitude_runs_follow_their_design_and_skip_what_is_done(tmp_path):
+    if not os.path.exists(BIN):
+        pytest.skip("the reppo binary is not built")
+    names = {f"{a}-{w}-s{s}" for a, w, s in space.runs()}
+    assert len(names) == 3 * (2 + 2 + 1 + 1)
+    assert space.runs()[0][0].startswith("re-ppo")
+    only = "re-ppo-asnp-b3d-s1,ppo-city3d-s2"
+    args = ["run", "--bin", BIN, "--work", str(tmp_path / "w"), "--out", str(tmp_path / "o"), "--only", only, "--steps", "2048", "--episodes", "2", "--commit", "abc"]
+    assert space.main(args) == 0
+    rec = json.load(open(tmp_path / "o" / "re-ppo-asnp-b3d-s1.json"))
+    assert rec["mean"]["episodes"] == 2 and rec["sampled"]["episodes"] == 2 and rec["eval_seed"] == 1001
+    assert 'set = "ASNP"' in rec["config"] and "progress_gamma = 0.95" in rec["config"]
+    assert rec["commit"] == "abc"
+    md, js = str(tmp_path / "S.md"), str(tmp_path / "S.json")
+    assert strong.main(["--study", str(tmp_path / "none"), "--space", str(tmp_path / "o"), "--md", md, "--json", js, "--notes", "none"]) == 0
+    text = open(md).read()
+    assert "| re-ppo-asnp | `b3d` | 1 |" in text and "`city3d` >= 0.5" in text
+    before = (tmp_path / "o" / "ppo-city3d-s2.json").read_bytes()
+    assert space.main(args) == 0
+    assert (tmp_path / "o" / "ppo-city3d-s2.json").read_bytes() == before
