@@ -20,13 +20,18 @@ fn floats(v: &[f32]) -> Vec<u8> {
 
 /// (weights, episodes.csv rows without nothing time-dependent, evaluation) hashes.
 fn run(method: Method, scenario: ScenarioKind, threads: usize) -> (u64, u64, u64) {
+    run_in(method, SimConfig::for_scenario(scenario), threads)
+}
+
+/// [`run`] in the world of `sim`.
+fn run_in(method: Method, sim: SimConfig, threads: usize) -> (u64, u64, u64) {
     let mut cfg = TrainConfig {
         method,
         total_steps: 3 * 4 * 32,
         seed: 7,
         threads,
         eval_episodes: 0,
-        sim: SimConfig::for_scenario(scenario),
+        sim,
         ..TrainConfig::default()
     };
     cfg.ppo.num_envs = 4;
@@ -125,6 +130,66 @@ fn short_runs_match_their_pinned_hashes() {
         assert_eq!(name, wname);
         assert_eq!(h, w, "{name}: weights/episodes/eval hashes changed");
     }
+}
+
+/// Pinned before the worlds-as-types redesign (issue 23, its first commit), so that it
+/// keeps these bit-identical too: the attention body in B, a scene file (the committed
+/// maze), and free altitude (`b3d`), each at 1 and 2 threads.
+#[test]
+fn attention_scene_and_space_runs_match_their_pinned_hashes() {
+    let maze =
+        reppo_sim::Scene::from_toml(include_str!("../../../examples/scenes/maze.toml")).unwrap();
+    let cases = [
+        (
+            "b-re-ppo-attn",
+            Method::RE_PPO_ATTN,
+            SimConfig::for_scenario(ScenarioKind::B),
+        ),
+        ("maze-re-ppo", Method::RE_PPO, SimConfig::for_scene(maze)),
+        (
+            "b3d-re-ppo",
+            Method::RE_PPO,
+            SimConfig::for_scenario(ScenarioKind::B3d),
+        ),
+        (
+            "b3d-ppo",
+            Method::PPO,
+            SimConfig::for_scenario(ScenarioKind::B3d),
+        ),
+    ];
+    let mut got = Vec::new();
+    for (name, method, sim) in cases {
+        let one = run_in(method, sim.clone(), 1);
+        assert_eq!(
+            one,
+            run_in(method, sim, 2),
+            "{name}: thread count changed the result"
+        );
+        eprintln!(
+            "(\"{name}\", ({:#018x}, {:#018x}, {:#018x})),",
+            one.0, one.1, one.2
+        );
+        got.push((name, one));
+    }
+    let want: &[(&str, (u64, u64, u64))] = &[
+        (
+            "b-re-ppo-attn",
+            (0xb9877dee043c055b, 0xe8c5873bd1dbb186, 0x6f9df82b4b325fa9),
+        ),
+        (
+            "maze-re-ppo",
+            (0x8afba038e85bd74c, 0x3da6c7eda918addb, 0x569ad489a7a7d586),
+        ),
+        (
+            "b3d-re-ppo",
+            (0x278ab7fe203d5d4e, 0x429912966b6fe4a5, 0x96613a090b41efe3),
+        ),
+        (
+            "b3d-ppo",
+            (0x534b3ac532775474, 0x05cb486a2ef4d680, 0x9adb5e9cbad283e6),
+        ),
+    ];
+    assert_eq!(got, want, "weights/episodes/eval hashes changed");
 }
 
 /// The final weights of a short PPO run in B with `ent_coef` and an optional schedule.
