@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use reppo_lab::{grid, run_all, write_report, GridOptions, RunInfo};
+use reppo_lab::{grid, GridOptions, RunInfo};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -66,18 +66,15 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         a.out.display(),
         most as f64 / 1e6
     );
-    run_all(&cfg, &runs, &a.out, |line| eprintln!("{line}"))?;
-    eprintln!("evaluating the oracle and reactive baselines");
-    reppo_lab::grid::run_baselines(&cfg, &a.out)?;
-    eprintln!("flying the Scenario-B models zero-shot in the example scenes");
-    reppo_lab::zero_shot::run_evals(&cfg, &a.out, &runs)?;
+    let grid = reppo_lab::Grid::Reproduce(cfg);
+    grid.run_local(&a.out, |line| eprintln!("{line}"))?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let info = RunInfo {
         command,
         cores,
         wall_seconds: t0.elapsed().as_secs_f64(),
     };
-    write_report(&a.out, &cfg, &runs, &info)?;
+    grid.report(&a.out, &info)?;
     eprintln!(
         "wrote {} in {}",
         a.out.join("REPORT.md").display(),

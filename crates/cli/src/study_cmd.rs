@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use reppo_lab::{run_study, write_study_report_with, GridOptions, RunInfo};
+use reppo_lab::{write_study_report_with, GridOptions, RunInfo};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -95,7 +95,9 @@ pub fn run(a: StudyArgs) -> Result<()> {
         typical as f64 / 1e6,
         most as f64 / 1e6
     );
-    let long = run_study(&cfg, &a.out, |line| eprintln!("{line}"))?;
+    let grid = reppo_lab::Grid::Study(cfg.clone());
+    grid.run_local(&a.out, |line| eprintln!("{line}"))?;
+    let (long, _) = grid.long_runs(&a.out)?;
     let info = RunInfo {
         command: std::env::args().collect::<Vec<_>>().join(" "),
         cores,

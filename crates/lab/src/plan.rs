@@ -105,11 +105,38 @@ impl Grid {
         })
     }
 
-    /// Evaluates the oracle and reactive baselines (skipping those already written).
+    /// The evaluations that are not training runs (skipping those already written): the
+    /// oracle's and the reactive rule's, and for the reproduction the Scenario-B models
+    /// flown zero-shot in the example scenes. The report only reads them.
     pub fn baselines(&self, out: &Path) -> Result<(), LabError> {
         match self {
-            Grid::Reproduce(c) => grid::run_baselines(c, out),
+            Grid::Reproduce(c) => {
+                grid::run_baselines(c, out)?;
+                crate::zero_shot::run_evals(c, out, &grid::grid(c))?;
+                Ok(())
+            }
             Grid::Study(c) => study::run_study_baselines(c, out),
+        }
+    }
+
+    /// The whole grid on this machine with the runner's worker threads (`jobs`): the
+    /// pinned settings, the main runs, the evaluations and, for the study, the
+    /// long-budget column; `progress` gets a line per step and finished run. Rerunning
+    /// skips what is done. [`Grid::report`] then writes the report. (`reppo reproduce`
+    /// and `reppo study`; the Ray sweep runs the same steps as tasks.)
+    pub fn run_local(
+        &self,
+        out: &Path,
+        mut progress: impl FnMut(&str) + Send,
+    ) -> Result<(), LabError> {
+        self.pin(out)?;
+        match self {
+            Grid::Reproduce(c) => {
+                grid::run_all(c, &grid::grid(c), out, &mut progress)?;
+                progress("evaluating the oracle and reactive baselines, and the Scenario-B models zero-shot in the example scenes");
+                self.baselines(out)
+            }
+            Grid::Study(c) => study::run_study(c, out, progress).map(|_| ()),
         }
     }
 

@@ -219,8 +219,6 @@ pub fn write_report(
     info: &RunInfo,
 ) -> Result<(), LabError> {
     let ctx = Ctx { root, cfg, runs };
-    // Evaluations the report reads that are not training runs of their own.
-    crate::zero_shot::run_evals(cfg, root, runs)?;
     let mut md = Vec::new();
     let mut results = json!({"info": info, "config": cfg});
     results["info"]["compute_seconds"] = json!(runs
