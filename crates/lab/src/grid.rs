@@ -517,6 +517,12 @@ pub fn run_all(
                     }
                 };
                 let Some(r) = next else { break };
+                // Another driver sharing the folder (a second invocation, the Ray sweep)
+                // may have finished it since the queue was made.
+                if runs_dir.join(&r.name).join(DONE_FILE).exists() {
+                    state.lock().expect("state").1 += 1;
+                    continue;
+                }
                 let started = Instant::now();
                 let res = run_one(cfg, &r, &runs_dir.join(&r.name), threads);
                 let mut st = state.lock().expect("state");
