@@ -314,7 +314,7 @@ fn scenario_config(
     let mut sim = base.clone();
     if let Some(s) = scenario {
         sim.scenario = ScenarioKind::parse(s).map_err(train_flag_error)?;
-        sim.validate()?;
+        sim.check_feasible()?;
     }
     if let Some(path) = scene {
         crate::util::set_scene_file(&mut sim, path)?;

@@ -50,9 +50,9 @@ pub fn load_sim_config(
     }
     match config {
         Some(path) => cfg
-            .validate()
+            .check_feasible()
             .with_context(|| format!("in {}", path.display()))?,
-        None => cfg.validate()?,
+        None => cfg.check_feasible()?,
     }
     Ok(cfg)
 }
@@ -68,7 +68,7 @@ fn scene_flag_error(e: ConfigError) -> anyhow::Error {
 pub fn set_scene_file(sim: &mut SimConfig, path: &Path) -> Result<()> {
     let scene = reppo_sim::Scene::load(path).map_err(scene_flag_error)?;
     sim.set_scene(scene);
-    sim.validate()?;
+    sim.check_feasible()?;
     Ok(())
 }
 

@@ -251,6 +251,6 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
     let mut cfg: SimConfig =
         serde_json::from_value(cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
     cfg.scene = scene;
-    cfg.validate().map_err(|e| config_error(&e))?;
+    cfg.check_feasible().map_err(|e| config_error(&e))?;
     Ok(cfg)
 }

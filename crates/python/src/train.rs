@@ -343,7 +343,7 @@ pub fn evaluate_checkpoint(
         let scene = reppo_sim::Scene::load(&file).map_err(|e| crate::config::config_error(&e))?;
         sim.set_scene(scene);
     }
-    sim.validate()
+    sim.check_feasible()
         .map_err(|e| crate::config::config_error(&e))?;
     let report = py.detach(|| {
         reppo_ppo::evaluate(

@@ -257,10 +257,12 @@ impl Run {
     /// Starts a new run in `dir` (created if missing). Refused if `dir` holds a run, or
     /// any file other than the lock (nothing of a user's is ever overwritten).
     pub fn create(cfg: TrainConfig, dir: &Path) -> Result<Run, RunError> {
-        cfg.validate().map_err(|source| RunError::Config {
-            path: dir.join(CONFIG_FILE),
-            source,
-        })?;
+        cfg.validate()
+            .and_then(|()| cfg.sim.check_feasible().map_err(|e| e.within("sim")))
+            .map_err(|source| RunError::Config {
+                path: dir.join(CONFIG_FILE),
+                source,
+            })?;
         std::fs::create_dir_all(dir).map_err(RunError::io("cannot create", dir))?;
         let lock = lock(dir)?;
         if dir.join(CONFIG_FILE).exists() {

@@ -143,6 +143,9 @@ impl TrainOptions {
             cfg.eval_episodes = e;
         }
         cfg.validate()?;
+        // A config from the command line or Python is where a run is made: its world
+        // must be able to place a start and a target.
+        cfg.sim.check_feasible().map_err(|e| e.within("sim"))?;
         Ok(cfg)
     }
 }

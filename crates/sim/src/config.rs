@@ -806,8 +806,10 @@ impl SimConfig {
         }
     }
 
-    /// Checks every value, naming the first invalid field. Also checks that the
-    /// scenario can actually place a start and a target (by generating a few layouts).
+    /// Checks every value, naming the first invalid field: cheap checks only (no layout is
+    /// generated), so unpickling, cloning into a vector env or checking every run of a
+    /// grid costs next to nothing. Whether the world can actually place a start and a
+    /// target is [`SimConfig::check_feasible`], done once where a run or an env is made.
     ///
     /// Every field has a physically meaningful range (documented in `docs/LIMITS.md`),
     /// and fields that constrain each other are checked together: the spawn clearance
@@ -902,6 +904,16 @@ impl SimConfig {
             "pillars.max_side",
             p.max_side,
         )?;
+        // The largest pillar's bounding circle must fit in the arena (the layout generator
+        // refuses one that does not); checked here without generating a layout.
+        let largest = p.max_side * std::f32::consts::FRAC_1_SQRT_2;
+        if self.scenario.footprint() == ScenarioKind::B && largest >= 0.5 * self.arena.size {
+            return Err(ConfigError::new(
+                "pillars.max_side",
+                p.max_side,
+                format!("a pillar of bounding radius {largest:.2} m does not fit in the arena"),
+            ));
+        }
         let c = &self.city;
         within("city.size", c.size, 20.0, false, 2000.0)?;
         within("city.street_width", c.street_width, 1.0, false, 100.0)?;
@@ -971,13 +983,23 @@ impl SimConfig {
             (Some(scene), _) => scene.check()?,
             (None, _) => {}
         }
-        if self.scenario == ScenarioKind::Scene {
-            crate::layout::check_scene_spawns(self)?;
-        }
         if self.scenario.is_space() {
             self.validate_space()?;
         }
-        // The spawn rules must be satisfiable: try a few layouts for real.
+        Ok(())
+    }
+
+    /// [`SimConfig::validate`], then whether the world can place a start and a target
+    /// under its spawn rules: a few layouts are generated for real, and a scene's fixed
+    /// pairs are checked by the exact planner. Far more expensive than `validate`, so it
+    /// is done once where a run or an env is made from a user's config (the CLI's config
+    /// loading, `reppo train`, Python's env constructors), not on every check. An env of
+    /// a config that passed it can always start its episodes.
+    pub fn check_feasible(&self) -> Result<(), ConfigError> {
+        self.validate()?;
+        if self.scenario == ScenarioKind::Scene {
+            crate::layout::check_scene_spawns(self)?;
+        }
         crate::layout::check_spawnable(self)
     }
 }
@@ -1067,11 +1089,27 @@ mod tests {
         }
     }
 
+    /// Issue 23: `validate` is cheap checks only; whether the world can place a spawn is
+    /// `check_feasible`, and an env of a config that passed it always starts.
+    #[test]
+    fn validate_is_cheap_and_feasibility_is_its_own_check() {
+        let mut cfg = SimConfig::for_scenario(ScenarioKind::A);
+        cfg.arena.size = 6.0;
+        cfg.spawn.min_distance = 20.0;
+        cfg.validate().unwrap();
+        assert_eq!(cfg.check_feasible().unwrap_err().field, "arena.size");
+        let ok = SimConfig::for_scenario(ScenarioKind::B);
+        ok.check_feasible().unwrap();
+        for seed in 0..50 {
+            crate::UavEnv::new(&ok, seed);
+        }
+    }
+
     #[test]
     fn city_that_cannot_place_a_target_is_rejected() {
         let mut cfg = SimConfig::for_scenario(ScenarioKind::City);
         cfg.city.street_width = 2.0; // streets narrower than twice the clearance
-        let err = cfg.validate().unwrap_err();
+        let err = cfg.check_feasible().unwrap_err();
         assert!(
             err.field.starts_with("city") || err.field.starts_with("spawn"),
             "{err}"

@@ -179,6 +179,11 @@ const SPAWN_STREAM: u64 = 2;
 
 impl UavEnv {
     /// A world for a validated `cfg`, reset to the episode of `episode_seed`.
+    ///
+    /// # Panics
+    /// If `cfg`'s spawn rules cannot place a start and a target in any layout, which never
+    /// happens for a config that passed [`SimConfig::check_feasible`] (every front end
+    /// checks a user's config so before making an env).
     pub fn new(cfg: &SimConfig, episode_seed: u64) -> Self {
         let n = cfg.sensor.rays as usize;
         let mut env = Self {
@@ -237,8 +242,24 @@ impl UavEnv {
                 break;
             }
         }
-        let (start, target) =
-            placed.expect("validated config could not place a spawn in 64 layouts");
+        if placed.is_none() {
+            // Past 64 derived layouts, the ones `SimConfig::check_feasible` placed a spawn
+            // in, drawn as it drew them: a config that passed it always starts here.
+            for seed in 0..8u64 {
+                let layout_seed = self.cfg.layout_seed.unwrap_or(seed);
+                let mut rng = SimRng::seed_from_u64(layout_seed ^ 0x5eed);
+                if self.layout.regenerate(&self.cfg, layout_seed).is_ok() {
+                    if let Ok(p) = self.layout.sample_spawn(&self.cfg, &mut rng) {
+                        placed = Some(p);
+                        used_seed = layout_seed;
+                        break;
+                    }
+                }
+            }
+        }
+        let (start, target) = placed.expect(
+            "a config that passed SimConfig::check_feasible always places a spawn; this one was not checked",
+        );
         let mut heading = uniform(&mut spawn_rng, -PI, PI);
         // A scene's fixed pair may fix the heading too.
         if let (ScenarioKind::Scene, Some(scene)) = (self.cfg.scenario, &self.cfg.scene) {
