@@ -333,3 +333,143 @@ pub fn flown(cfg: &StudyConfig) -> &'static [(&'static str, Method)] {
 pub fn row_budget(cfg: &StudyConfig, r: &Rung) -> u64 {
     budget(cfg, r, cfg.methods()[0], 1.0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::run_dir;
+    use crate::study::{main_grid, StudyRecipe, RECIPE_METHODS};
+
+    fn report(success: f64, spl: f64) -> EvalReport {
+        EvalReport {
+            episodes: 100,
+            success_rate: success,
+            timeout_rate: 1.0 - success,
+            collision_rate: 0.0,
+            mean_return: 0.0,
+            mean_length: 100.0,
+            spl,
+            mean_success_path_length: None,
+            unreachable: 0,
+            scenario: "b".into(),
+            method: "x".into(),
+            seed: 1,
+            stochastic: false,
+            results: Vec::new(),
+        }
+    }
+
+    fn write(path: &Path, r: &EvalReport) {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, serde_json::to_vec(r).unwrap()).unwrap();
+    }
+
+    /// A recipe study on `b-far` with 3 seeds whose every learned run scores
+    /// `learned(method, seed)` and whose rule scores 0.6, written to `root`.
+    fn fixture(root: &Path, learned: impl Fn(Method, u64) -> f64) -> StudyConfig {
+        let cfg = StudyConfig {
+            seeds: 3,
+            long_factor: 0.0,
+            rungs: vec!["b-far".into()],
+            recipe: Some(StudyRecipe::resolve("strong", &RECIPE_METHODS).unwrap()),
+            ..StudyConfig::default()
+        };
+        for r in main_grid(&cfg) {
+            let s = learned(r.method, r.seed);
+            write(&run_dir(root, &r).join("eval.json"), &report(s, s / 2.0));
+        }
+        for seed in 1..=3 {
+            let dir = root.join("baselines").join("b-far");
+            write(
+                &dir.join(format!("reactive-s{seed}.json")),
+                &report(0.6, 0.4),
+            );
+            write(
+                &dir.join(format!("astar-oracle-s{seed}.json")),
+                &report(1.0, 1.0),
+            );
+        }
+        cfg
+    }
+
+    #[test]
+    fn the_best_learned_method_beats_the_rule_only_when_every_run_does() {
+        let dir = tempfile::tempdir().unwrap();
+        // PPO beats the rule on every seed, RE-PPO on none, the others tie.
+        let cfg = fixture(dir.path(), |m, seed| match m {
+            Method::PPO => 0.9 + 0.01 * seed as f64,
+            Method::RE_PPO => 0.3,
+            _ => 0.6,
+        });
+        let mut out = json!({});
+        let md = against_baselines_section(&cfg, dir.path(), &cfg.rungs(), &mut out).unwrap();
+        let row = md.iter().find(|l| l.starts_with("| `b-far`")).unwrap();
+        assert!(row.ends_with("| PPO (beats it) |"), "{row}");
+        assert!(
+            row.contains("**0.00 [0.00, 0.00]**"),
+            "RE-PPO loses to it: {row}"
+        );
+        let j = &out["p_beats_reactive"]["b-far"];
+        assert_eq!(j["ppo"]["point"], 1.0);
+        assert_eq!(j["omi-ppo"]["point"], 0.5);
+        assert_eq!(j["best"]["method"], "ppo");
+        assert_eq!(j["best"]["beats_rule"], true);
+    }
+
+    #[test]
+    fn spl_is_the_iqm_of_the_runs_spl_beside_the_baselines() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = fixture(dir.path(), |_, seed| 0.2 * seed as f64);
+        let mut out = json!({});
+        let md = spl_section(&cfg, dir.path(), &cfg.rungs(), &mut out).unwrap();
+        assert!(
+            md[4].contains("| RE-PPO | OMI-PPO | DRPAR-PPO | PPO | `astar-oracle` | `reactive` |")
+        );
+        // Runs' SPL 0.1, 0.2, 0.3: the IQM of three is the middle one.
+        let s = &out["spl"]["b-far"];
+        assert!((s["re-ppo"]["point"].as_f64().unwrap() - 0.2).abs() < 1e-12);
+        assert_eq!(s["astar-oracle"]["point"], 1.0);
+        assert!((s["reactive"]["point"].as_f64().unwrap() - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_cell_is_held_against_the_same_cell_of_the_control_study() {
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let cfg = fixture(a.path(), |_, _| 0.9);
+        fixture(b.path(), |m, _| if m == Method::RE_PPO { 0.5 } else { 0.9 });
+        let mut out = json!({});
+        control_section(&cfg, a.path(), b.path(), &cfg.rungs(), &mut out).unwrap();
+        let c = &out["control"]["cells"]["b-far"];
+        assert_eq!(c["re-ppo"]["verdict"], "holds");
+        assert_eq!(c["ppo"]["verdict"], "undecided");
+        assert_eq!(c["re-ppo"]["control"]["point"], 0.5);
+        // A control without the cell's runs is an error naming the file.
+        let empty = tempfile::tempdir().unwrap();
+        let e = control_section(&cfg, a.path(), empty.path(), &cfg.rungs(), &mut out).unwrap_err();
+        assert!(e.to_string().contains("eval.json"), "{e}");
+    }
+
+    #[test]
+    fn the_headers_say_what_a_recipe_study_is() {
+        let cfg = StudyConfig {
+            recipe: Some(StudyRecipe::resolve("strong", &RECIPE_METHODS).unwrap()),
+            seeds: 3,
+            long_factor: 0.0,
+            ..StudyConfig::default()
+        };
+        assert!(seeds_line(&cfg).contains("3 on every rung"));
+        let b = budget_line(&cfg, &[]);
+        assert!(
+            b.contains("RE-PPO 1500000") && b.contains("PPO 1500000"),
+            "{b}"
+        );
+        let table = recipe_section(cfg.recipe.as_ref().unwrap());
+        assert!(
+            table
+                .iter()
+                .any(|l| l.starts_with("| DRPAR-PPO | `strong-ppo` | relative | `mlp` |")),
+            "{table:?}"
+        );
+        assert!(seeds_line(&StudyConfig::default()).contains("10 on the paper's worlds"));
+    }
+}
