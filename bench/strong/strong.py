@@ -227,6 +227,26 @@ def section_space(space_dir, md, out):
     out["free_altitude"] = res
 
 
+def section_compute(search, study, aids, space_dir, md, out):
+    """The compute each part cost, summed over runs (one core per run)."""
+    hours = lambda sec: f"{sec / 3600:.1f} h"
+    rows = []
+    tests = [float(t["train_seconds"]) for m in search["methods"].values() for t in m.get("test", [])]
+    rows.append(("the search's test runs (the trials: docs/results/SEARCH.md)", sum(tests), len(tests)))
+    if study is not None:
+        rows.append(("the study under the recipe", study.get("compute_seconds") or 0.0, len(study["runs"])))
+    for name, a in aids.items():
+        rows.append((f"the aid `{name}`", a.get("compute_seconds") or 0.0, len(a["runs"])))
+    sp = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
+    if sp:
+        rows.append(("free altitude", sum(r.get("seconds_this_invocation", 0.0) for r in sp), len(sp)))
+    md += ["## Compute", "", "Summed over runs, each on one core of the 2-core machine (two at a time):", "", "| part | runs | core-hours |", "|---|---|---|"]
+    for what, sec, n in rows:
+        md.append(f"| {what} | {n} | {hours(sec)} |")
+    md.append("")
+    out["compute_seconds"] = {w: sec for w, sec, _ in rows}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--parity", default=os.path.join(REPO, "docs/results/parity"))
@@ -259,6 +279,7 @@ def main(argv=None) -> int:
     section_study(study, md, out)
     section_aids(aids, md, out)
     section_space(a.space, md, out)
+    section_compute(load(a.search), study, aids, a.space, md, out)
     if os.path.exists(a.notes):
         md += ["## Reading", "", open(a.notes).read().rstrip(), ""]
     for path, text in ((a.md, "\n".join(md) + "\n"), (a.json, json.dumps(out, indent=2, sort_keys=True) + "\n")):
