@@ -21,7 +21,8 @@ fn scene_config(text: &str) -> Result<SimConfig, ConfigError> {
     let scene = Scene::from_toml(text)?;
     scene.check()?;
     let cfg = SimConfig::for_scene(scene);
-    cfg.validate()?;
+    // What a run or an env made from a scene file checks: the values and feasibility.
+    cfg.check_feasible()?;
     Ok(cfg)
 }
 
