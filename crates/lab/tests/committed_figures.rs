@@ -215,6 +215,7 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
     let readme = flat(&read("README.md"));
     let parity = read("docs/results/PARITY.md");
     let search = read("docs/results/SEARCH.md");
+    let strong = read("docs/results/strong-study/STUDY.md");
     // (what the README says, the generated report, the rows of the report behind it)
     let quotes: &[(&str, &str, &[&str])] = &[
         (
@@ -246,6 +247,16 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             "succeeds in 0.92 [0.86, 0.96]",
             &search,
             &["mean action 0.92 [0.86, 0.96]"],
+        ),
+        (
+            "RE-PPO 0.96 [0.92, 0.99], memoryless PPO 0.98 [0.94, 1.00]",
+            &strong,
+            &["| `b-sensor-5` | 0.96 [0.92, 0.99] | 0.97 [0.96, 0.98] | 0.96 [0.93, 0.99] | 0.98 [0.94, 1.00] | 1.00 [1.00, 1.00] | 0.26 [0.25, 0.28] |"],
+        ),
+        (
+            "(SPL 0.29-0.34)",
+            &strong,
+            &["| `b-sensor-5` | 0.29 [0.22, 0.33] | 0.31 [0.26, 0.35] | 0.34 [0.32, 0.35] | 0.32 [0.29, 0.38] |"],
         ),
     ];
     for (said, report, rows) in quotes {
