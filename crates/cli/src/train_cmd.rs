@@ -300,7 +300,7 @@ fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {
     }
     let path = ck
         .map(Path::to_path_buf)
-        .unwrap_or_else(|| reppo_run::latest_checkpoint(&run));
+        .unwrap_or_else(|| reppo_run::latest_checkpoint(run));
     Ok(checkpoint::load(&path)?)
 }
 

@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArray
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use reppo_nn::{ActorCritic, StepWorkspace};
-use reppo_ppo::{Method, TrainConfig};
+use reppo_ppo::Method;
 use reppo_sim::ObsMode;
 use std::path::PathBuf;
 
