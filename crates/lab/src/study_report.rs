@@ -7,27 +7,16 @@ use crate::grid::{fmt_duration, run_dir, run_seconds, RunSpec};
 use crate::rliable::{iqm_interval, poi_interval, profile_intervals, Interval};
 use crate::study::{baseline_evals, evals, long_grid, main_grid, Rung, StudyConfig, LONG_METHODS};
 use crate::study_sections::{
-    against_baselines_section, budget_line, control_section, flown, recipe_section, row_budget,
-    seeds_line, spl_section,
+    against_baselines_section, budget_line, control_section, flown, ij, iv, recipe_section,
+    row_budget, seeds_line, spl_section,
 };
 use crate::RunInfo;
 use reppo_ppo::io::write_atomic;
 use reppo_ppo::{EvalReport, Method};
 use reppo_sim::RewardSet;
 use reppo_viz::{CurvePanel, Series};
-use serde_json::{json, Value};
+use serde_json::json;
 use std::path::Path;
-
-fn iv(i: &Interval) -> String {
-    if i.point.is_nan() {
-        return "n/a".into();
-    }
-    format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi)
-}
-
-fn ij(i: &Interval) -> Value {
-    json!({"point": i.point, "lo": i.lo, "hi": i.hi})
-}
 
 /// Per-run scores of evaluations: the success rate.
 fn scores(ev: &[EvalReport]) -> Vec<f64> {

@@ -17,14 +17,16 @@ use std::path::Path;
 /// The hand-written rule every learned method is held against.
 pub const RULE: &str = "reactive";
 
-fn iv(i: &Interval) -> String {
+/// An interval as the reports print it (`n/a` for no data).
+pub(crate) fn iv(i: &Interval) -> String {
     if i.point.is_nan() {
         return "n/a".into();
     }
     format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi)
 }
 
-fn ij(i: &Interval) -> Value {
+/// An interval as the reports' JSON holds it.
+pub(crate) fn ij(i: &Interval) -> Value {
     json!({"point": i.point, "lo": i.lo, "hi": i.hi})
 }
 
