@@ -21,7 +21,7 @@ pub enum EnvCommand {
     },
     /// Render a top-down picture of one episode's start: layout, target, UAV, ray fan.
     Render {
-        /// a, b, city, b3d or city3d (or `--scene FILE`).
+        /// a, b, city, b3d or city3d, any case (default b; or `--scene FILE`).
         #[arg(long)]
         scenario: Option<String>,
         /// A config TOML (see `reppo env config`); --scenario overrides its scenario.
@@ -40,7 +40,7 @@ pub enum EnvCommand {
     /// Fly one episode and write the scene and every step as JSON (schema in the
     /// `reppo_sim::trace` docs and docs/TRACE.md).
     Trace {
-        /// a, b, city, b3d or city3d (or `--scene FILE`).
+        /// a, b, city, b3d or city3d, any case (default b; or `--scene FILE`).
         #[arg(long)]
         scenario: Option<String>,
         /// A config TOML; --scenario overrides its scenario.
@@ -62,7 +62,7 @@ pub enum EnvCommand {
     },
     /// Measure env steps per second with random actions.
     Bench {
-        /// a, b, city, b3d or city3d (or `--scene FILE`).
+        /// a, b, city, b3d or city3d, any case.
         #[arg(long, default_value = "b")]
         scenario: String,
         /// A scene file (docs/SCENES.md) to measure instead of --scenario.

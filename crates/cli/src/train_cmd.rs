@@ -8,7 +8,7 @@ use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;
 use reppo_ppo::{evaluate, EvalReport, NetPilot, TrainConfig};
 use reppo_run::{check_output_path, run_name, write_json, Run, TrainEnd, TrainOptions};
-use reppo_sim::{ScenarioKind, SimConfig};
+use reppo_sim::SimConfig;
 use std::path::{Path, PathBuf};
 
 /// A config error in terms of the `reppo train` flag that set its field, if one did.
@@ -23,7 +23,8 @@ pub struct TrainArgs {
     /// A training config TOML (see `reppo train --print-config`); flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Scenario: a, b or city (sets the scenario's defaults and the paper's budget).
+    /// Scenario: a, b, city, b3d or city3d, any case (sets its defaults and the paper's
+    /// budget; default b, or `scene` when --scene is given).
     #[arg(long)]
     scenario: Option<String>,
     /// A scene file (TOML or JSON, docs/SCENES.md): train in that world (scenario
@@ -75,20 +76,11 @@ pub struct TrainArgs {
 
 /// Resolves the training config from a file and flags.
 fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
-    let base = match &a.config {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read config file {}", p.display()))?;
-            let mut cfg = toml::from_str::<TrainConfig>(&text)
-                .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim()))?;
-            // A relative scene.file is read from the config's folder.
-            cfg.sim
-                .resolve_scene_file(p.parent())
-                .with_context(|| format!("in {}", p.display()))?;
-            Some(cfg)
-        }
-        None => None,
-    };
+    let base = a
+        .config
+        .as_deref()
+        .map(reppo_run::world::read_train_config)
+        .transpose()?;
     let options = TrainOptions {
         scenario: a.scenario.clone(),
         scene: a.scene.clone(),
@@ -256,8 +248,8 @@ pub struct EvalArgs {
     #[arg(long)]
     checkpoint: Option<PathBuf>,
     /// Scenario to evaluate in (default: the run's, its other settings kept; with
-    /// --policy: a, b or city, default a).
-    #[arg(long, conflicts_with = "scene")]
+    /// --policy: a, b, city, ..., default b; with --scene only `scene`).
+    #[arg(long)]
     scenario: Option<String>,
     /// A scene file to evaluate in (zero-shot for a run trained elsewhere; the run's
     /// sensor, UAV and reward settings are kept).
@@ -305,20 +297,20 @@ fn load_run_checkpoint(run: &Path, ck: Option<&Path>) -> Result<Checkpoint> {
 }
 
 /// The run's simulator config flying in `scenario` or in the `scene` file (its other
-/// settings kept).
+/// settings kept), by the rule of every front end ([`reppo_run::world`]).
 fn scenario_config(
     base: &SimConfig,
     scenario: Option<&str>,
     scene: Option<&Path>,
 ) -> Result<SimConfig> {
-    let mut sim = base.clone();
-    if let Some(s) = scenario {
-        sim.scenario = ScenarioKind::parse(s).map_err(train_flag_error)?;
-        sim.check_feasible()?;
-    }
-    if let Some(path) = scene {
-        crate::util::set_scene_file(&mut sim, path)?;
-    }
+    reppo_run::world::requested_scenario(scenario, scene.is_some()).map_err(train_flag_error)?;
+    let scene = scene
+        .map(reppo_sim::Scene::load)
+        .transpose()
+        .map_err(crate::util::scene_flag_error)?;
+    let sim =
+        reppo_run::resolve_world(Some(base.clone()), scenario, scene).map_err(train_flag_error)?;
+    sim.check_feasible()?;
     Ok(sim)
 }
 
@@ -398,8 +390,9 @@ pub struct FlyArgs {
     /// Checkpoint of --run (default: the run's latest).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// Scenario to fly in (default: the run's; with --policy default a).
-    #[arg(long, conflicts_with = "scene")]
+    /// Scenario to fly in (default: the run's; with --policy default b; with --scene
+    /// only `scene`).
+    #[arg(long)]
     scenario: Option<String>,
     /// A scene file to fly in (docs/SCENES.md).
     #[arg(long)]

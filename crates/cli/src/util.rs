@@ -2,52 +2,29 @@
 //! flags that caused them, the stop-on-signal flag.
 
 use anyhow::{Context, Result};
-use reppo_sim::{ConfigError, ScenarioKind, SimConfig};
+use reppo_sim::{ConfigError, SimConfig};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
-/// Loads the simulator config: the defaults of `scenario` (or of Scenario A), or the
-/// TOML file `config` (strict: unknown fields are errors; a relative `scene.file` is read
-/// from its folder) with `scenario` overriding its `scenario` field, then the `scene`
-/// file (`--scene`) over either. The result is validated.
+/// Loads the simulator config of `--config`, `--scenario` and `--scene` by the rule every
+/// front end shares ([`reppo_run::world`]): the TOML file `config` (strict; a relative
+/// `scene.file` is read from its folder) or the defaults, the scenario and the scene over
+/// it. The result is checked for feasibility.
 pub fn load_sim_config(
     config: Option<&Path>,
     scenario: Option<&str>,
     scene: Option<&Path>,
 ) -> Result<SimConfig> {
-    if let (Some(s), Some(_)) = (scenario, scene) {
-        if !s.eq_ignore_ascii_case("scene") {
-            anyhow::bail!(
-                "give either --scenario or --scene (a scene file sets the scenario to `scene`)"
-            );
-        }
-    }
-    let mut cfg = match config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read config file {}", path.display()))?;
-            let mut cfg: SimConfig = toml::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim()))?;
-            cfg.resolve_scene_file(path.parent())
-                .with_context(|| format!("in {}", path.display()))?;
-            cfg
-        }
-        None => SimConfig::for_scenario(ScenarioKind::A),
-    };
-    if let Some(s) = scenario {
-        let kind =
-            ScenarioKind::parse(s).map_err(|e| flag_error(e, &[("scenario", "--scenario")]))?;
-        if config.is_none() {
-            cfg = SimConfig::for_scenario(kind);
-        } else {
-            cfg.scenario = kind;
-        }
-    }
-    if let Some(path) = scene {
-        let scene = reppo_sim::Scene::load(path).map_err(scene_flag_error)?;
-        cfg.set_scene(scene);
-    }
+    let flags = [("scenario", "--scenario")];
+    reppo_run::world::requested_scenario(scenario, scene.is_some())
+        .map_err(|e| flag_error(e, &flags))?;
+    let base = config.map(reppo_run::world::read_sim_config).transpose()?;
+    let scene = scene
+        .map(reppo_sim::Scene::load)
+        .transpose()
+        .map_err(scene_flag_error)?;
+    let cfg = reppo_run::resolve_world(base, scenario, scene).map_err(|e| flag_error(e, &flags))?;
     match config {
         Some(path) => cfg
             .check_feasible()
@@ -58,18 +35,9 @@ pub fn load_sim_config(
 }
 
 /// A scene-file error told in terms of `--scene` when it is about the file itself.
-fn scene_flag_error(e: ConfigError) -> anyhow::Error {
+pub fn scene_flag_error(e: ConfigError) -> anyhow::Error {
     let option = reppo_run::option_of(&e.field).filter(|o| *o == "scene");
     option_flag_error(e, option)
-}
-
-/// Puts the world of scene file `path` into `sim` (its other settings kept) and
-/// validates the result.
-pub fn set_scene_file(sim: &mut SimConfig, path: &Path) -> Result<()> {
-    let scene = reppo_sim::Scene::load(path).map_err(scene_flag_error)?;
-    sim.set_scene(scene);
-    sim.check_feasible()?;
-    Ok(())
 }
 
 /// A config error whose field was set by a flag, told in terms of that flag:

@@ -331,7 +331,8 @@ fn default_budget_is_the_papers_for_the_scenario() {
             .unwrap_or_else(|| panic!("no total_steps in:\n{out}"))
             .to_string()
     };
-    assert_eq!(budget(&[]), "total_steps = 200000");
+    // No scenario: the one default of every front end, Scenario B (`reppo_run::world`).
+    assert_eq!(budget(&[]), "total_steps = 300000");
     assert_eq!(budget(&["--scenario", "a"]), "total_steps = 200000");
     assert_eq!(budget(&["--scenario", "b"]), "total_steps = 300000");
     assert_eq!(budget(&["--scenario", "city"]), "total_steps = 300000");

@@ -157,14 +157,18 @@ fn scene_of(v: &Bound<'_, PyAny>) -> PyResult<reppo_sim::Scene> {
 /// The validated [`SimConfig`] of `scenario` with `overrides` (the keyword arguments
 /// that are config fields, and `scene` for scenario `scene`) applied.
 pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SimConfig> {
-    let kind = scenario(scenario_name)?;
-    let scene = match overrides.map(|kw| kw.get_item("scene")).transpose()?.flatten() {
-        Some(v) if kind == ScenarioKind::Scene => Some(scene_of(&v)?),
-        Some(_) => {
-            return Err(PyTypeError::new_err(format!(
-                "keyword `scene` applies to scenario `scene` (env id reppo/UAV-Scene-v0), not `{scenario_name}`"
-            )))
-        }
+    let scene_value = overrides
+        .map(|kw| kw.get_item("scene"))
+        .transpose()?
+        .flatten();
+    // The scenario by the rule of every front end (`reppo_run::world`): any case, and a
+    // scene only with scenario `scene`.
+    scenario(scenario_name)?;
+    let kind = reppo_run::world::requested_scenario(Some(scenario_name), scene_value.is_some())
+        .map_err(|e| config_error(&e))?
+        .unwrap_or(reppo_run::DEFAULT_SCENARIO);
+    let scene = match scene_value {
+        Some(v) => Some(scene_of(&v)?),
         None if kind == ScenarioKind::Scene => {
             return Err(PyTypeError::new_err(
                 "scenario `scene` needs scene=\"file.toml\" or scene={...} (the scene as a dict, docs/SCENES.md)",

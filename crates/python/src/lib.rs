@@ -320,5 +320,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(policy::write_init_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(policy::export_onnx, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The scenario of a request that names none, shared with `reppo train` and `reppo env`.
+    m.add("DEFAULT_SCENARIO", reppo_run::DEFAULT_SCENARIO.name())?;
     Ok(())
 }

@@ -85,12 +85,8 @@ pub fn resolve_train_config(
                     "`config` takes a dict of the config's sections, TOML text or a path",
                 ));
             };
-            let mut cfg = toml::from_str::<TrainConfig>(&text).map_err(|e| {
-                PyValueError::new_err(format!("in {config_label}: {}", e.to_string().trim()))
-            })?;
             // A relative `sim.scene.file` is read from the config file's folder.
-            cfg.sim
-                .resolve_scene_file(config_dir.as_deref())
+            let cfg = reppo_run::world::parse_train_config(&text, config_dir.as_deref())
                 .map_err(|e| train_error(&e, config_label))?;
             Some(cfg)
         }
@@ -335,14 +331,19 @@ pub fn evaluate_checkpoint(
         )));
     }
     let ck = reppo_ppo::checkpoint::load(&path).map_err(|e| PyIOError::new_err(e.to_string()))?;
-    let mut sim = ck.config.sim.clone();
+    // The world by the rule of every front end (`reppo_run::world`), as `reppo eval`.
     if let Some(s) = scenario {
-        sim.scenario = crate::config::scenario(s)?;
+        crate::config::scenario(s)?;
     }
-    if let Some(file) = scene {
-        let scene = reppo_sim::Scene::load(&file).map_err(|e| crate::config::config_error(&e))?;
-        sim.set_scene(scene);
-    }
+    let err = |e: ConfigError| crate::config::config_error(&e);
+    reppo_run::world::requested_scenario(scenario, scene.is_some()).map_err(err)?;
+    let scene = scene
+        .as_deref()
+        .map(reppo_sim::Scene::load)
+        .transpose()
+        .map_err(err)?;
+    let sim =
+        reppo_run::resolve_world(Some(ck.config.sim.clone()), scenario, scene).map_err(err)?;
     sim.check_feasible()
         .map_err(|e| crate::config::config_error(&e))?;
     let report = py.detach(|| {

@@ -61,7 +61,7 @@ def test_bad_scenes_raise_naming_the_item():
         reppo.UavEnv(scene=bad)
     with pytest.raises(ValueError, match="unknown field"):
         reppo.UavEnv(scene=dict(SMALL, walls=3))
-    with pytest.raises(TypeError, match="scenario `scene`"):
+    with pytest.raises(ValueError, match="a scene sets the scenario to `scene`"):
         reppo.UavEnv("b", scene=SMALL)
     with pytest.raises(ValueError, match="missing.toml"):
         reppo.UavEnv(scene="missing.toml")

@@ -26,12 +26,14 @@ pub mod overrides;
 pub mod recipe;
 pub mod report;
 pub mod tensorboard;
+pub mod world;
 
 pub use error::RunError;
 pub use fork::{fixed_field_changed, FORKABLE};
 pub use logs::{read_episodes, read_metrics};
 pub use overrides::{option_of, TrainOptions, TRAIN_OPTIONS};
 pub use recipe::{Recipe, BUILTIN_RECIPES};
+pub use world::{resolve_world, ConfigFileError, DEFAULT_SCENARIO, SCENE_CONFLICT};
 
 use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;

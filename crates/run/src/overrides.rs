@@ -2,8 +2,10 @@
 //! keywords) applied to a config: one rule, so a run made from Python and one made from
 //! the command line with the same options have the same config, byte for byte.
 
+use crate::world::resolve_world;
+use reppo_ppo::paper_budget;
 use reppo_ppo::{Method, TrainConfig};
-use reppo_sim::{ConfigError, RewardSet, ScenarioKind, SimConfig};
+use reppo_sim::{ConfigError, RewardSet};
 
 /// Config fields and the option names that set them (`--steps` on the command line,
 /// `steps=` in Python): an error in one of these fields is told in terms of its option.
@@ -31,8 +33,9 @@ pub fn option_of(field: &str) -> Option<&'static str> {
 /// Options over a base config; `None` leaves the base's value.
 #[derive(Clone, Debug, Default)]
 pub struct TrainOptions {
-    /// `a`, `b` or `city`. Without a base config it also sets the scenario's defaults and
-    /// the paper's budget; with one, only the scenario.
+    /// `a`, `b`, `city`, ... (any case). Without a base config it also sets the
+    /// scenario's defaults and the paper's budget; with one, only the scenario. With
+    /// neither a scenario nor a scene nor a base: [`crate::DEFAULT_SCENARIO`].
     pub scenario: Option<String>,
     /// A scene file (`docs/SCENES.md`): sets `scenario = "scene"` and copies the scene
     /// into the config (without a base config also the defaults and B's budget).
@@ -86,36 +89,22 @@ impl TrainOptions {
     pub fn resolve(&self, base: Option<TrainConfig>) -> Result<TrainConfig, ConfigError> {
         let from_file = base.is_some();
         let mut cfg = base.unwrap_or_default();
-        if let Some(s) = &self.scenario {
-            let kind = ScenarioKind::parse(s)?;
-            if from_file {
-                cfg.sim.scenario = kind;
-            } else {
-                let set = cfg.sim.reward.set;
-                cfg.sim = SimConfig::for_scenario(kind);
-                cfg.sim.reward.set = set;
-                cfg.total_steps = reppo_ppo::paper_budget(kind);
-            }
-        }
-        if let Some(path) = &self.scene {
-            if let Some(s) = &self.scenario {
-                if ScenarioKind::parse(s)? != ScenarioKind::Scene {
-                    return Err(ConfigError::new(
-                        "scenario",
-                        s,
-                        "a scene file sets the scenario to `scene`; give one of the two",
-                    ));
-                }
-            }
-            let scene = reppo_sim::Scene::load(path)?;
-            if !from_file && self.scenario.is_none() {
-                let set = cfg.sim.reward.set;
-                cfg.sim = SimConfig::for_scene(scene);
-                cfg.sim.reward.set = set;
-                cfg.total_steps = reppo_ppo::paper_budget(ScenarioKind::Scene);
-            } else {
-                cfg.sim.set_scene(scene);
-            }
+        // The world by the one rule of every front end (`crate::world`); the scenario
+        // and scene conflict is told before a scene file is read.
+        crate::world::requested_scenario(self.scenario.as_deref(), self.scene.is_some())?;
+        let scene = self
+            .scene
+            .as_deref()
+            .map(reppo_sim::Scene::load)
+            .transpose()?;
+        if from_file {
+            cfg.sim = resolve_world(Some(cfg.sim), self.scenario.as_deref(), scene)?;
+        } else {
+            // Without a base config: the world's defaults and the paper's budget for it.
+            let set = cfg.sim.reward.set;
+            cfg.sim = resolve_world(None, self.scenario.as_deref(), scene)?;
+            cfg.sim.reward.set = set;
+            cfg.total_steps = paper_budget(cfg.sim.scenario);
         }
         if let Some(name) = &self.recipe {
             cfg = crate::recipe::Recipe::load(name)?.apply(&cfg)?;
@@ -153,6 +142,7 @@ impl TrainOptions {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use reppo_sim::ScenarioKind;
 
     #[test]
     fn scenario_without_a_file_sets_its_defaults_and_budget() {
@@ -165,6 +155,27 @@ mod tests {
         assert_eq!(cfg.sim.scenario, ScenarioKind::City);
         assert_eq!(cfg.total_steps, reppo_ppo::paper_budget(ScenarioKind::City));
         assert_eq!(cfg.sim.reward.set, RewardSet::parse("AS").unwrap());
+    }
+
+    #[test]
+    fn no_scenario_no_scene_no_file_is_the_default_scenario_with_its_budget() {
+        let cfg = TrainOptions::default().resolve(None).unwrap();
+        assert_eq!(cfg.sim.scenario, crate::DEFAULT_SCENARIO);
+        assert_eq!(cfg.total_steps, paper_budget(crate::DEFAULT_SCENARIO));
+    }
+
+    #[test]
+    fn a_scene_with_another_scenario_is_refused_before_the_file_is_read() {
+        let o = TrainOptions {
+            scenario: Some("city".into()),
+            scene: Some("no/such/scene.toml".into()),
+            ..Default::default()
+        };
+        let e = o.resolve(None).unwrap_err();
+        assert_eq!(
+            (e.field.as_str(), e.reason.as_str()),
+            ("scenario", crate::SCENE_CONFLICT)
+        );
     }
 
     #[test]

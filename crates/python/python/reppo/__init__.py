@@ -9,7 +9,8 @@
 * :class:`Policy`: a ``reppo train`` checkpoint acting from Python (Rust inference);
   :mod:`reppo.torch_policy` loads the same checkpoint into ``torch.nn`` modules.
 * :func:`train` / :class:`Run`: the trainer of ``reppo train`` (Rust, GIL released),
-  its run folder, metrics, evaluation and policy.
+  its run folder, metrics, evaluation and policy; :func:`train_config` the config it
+  would run (``reppo train --print-config``).
 * :mod:`reppo.ray` (a Ray Tune ``Trainable``) and ``python -m reppo.sweep`` (the
   reproduce / study grids as Ray tasks) need ``ray`` installed.
 
@@ -25,7 +26,7 @@ import gymnasium
 from . import _reppo, policies
 from .env import OUTCOMES, UavEnv
 from .policy import Policy, write_init_checkpoint
-from .run import Run, train
+from .run import Run, train, train_config
 
 
 def export_onnx(path, out) -> None:
@@ -79,5 +80,6 @@ __all__ = [
     "export_onnx",
     "policies",
     "train",
+    "train_config",
     "write_init_checkpoint",
 ]

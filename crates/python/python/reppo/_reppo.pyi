@@ -7,6 +7,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+#: The scenario of a request that names none (`reppo train`, `reppo env` and `UavEnv` alike).
+DEFAULT_SCENARIO: str
 
 class Env:
     def __init__(

@@ -85,14 +85,15 @@ def _info(outcome: int, av: float, st: float, nav: float, episode_seed: int, ste
 
 def _scenario(scenario: Optional[str], config: dict) -> str:
     """The scenario: as given, else ``"scene"`` when a ``scene`` keyword is given, else
-    ``"b"``; a ``scene`` path-like is passed on as ``str``. ``scene=None`` counts as not
+    ``_reppo.DEFAULT_SCENARIO`` (``"b"``, the default of ``reppo train`` and ``reppo env``
+    too); a ``scene`` path-like is passed on as ``str``. ``scene=None`` counts as not
     given, and scenario ``"scene"`` without a scene gets :data:`DEFAULT_SCENE`."""
     if "scene" in config and config["scene"] is None:
         del config["scene"]
     if "scene" in config and isinstance(config["scene"], os.PathLike):
         config["scene"] = os.fspath(config["scene"])
     if scenario is None:
-        return "scene" if "scene" in config else "b"
+        return "scene" if "scene" in config else _reppo.DEFAULT_SCENARIO
     scenario = str(scenario)
     if scenario.lower() == "scene" and "scene" not in config:
         config["scene"] = DEFAULT_SCENE

@@ -215,6 +215,42 @@ def _drive(trainer: Any, callback: Optional[Callback], progress: bool) -> Run:
     return Run(trainer.path)
 
 
+def train_config(
+    scenario: Optional[str] = None,
+    method: Optional[str] = None,
+    rewards: Optional[str] = None,
+    steps: Optional[int] = None,
+    seed: Optional[int] = None,
+    threads: Optional[int] = None,
+    config: Union[None, Mapping[str, Any], PathLike] = None,
+    *,
+    scene: Optional[PathLike] = None,
+    recipe: Optional[str] = None,
+    eval_seed: Optional[int] = None,
+    eval_episodes: Optional[int] = None,
+) -> tuple[str, str]:
+    """The training config :func:`train` would run with these arguments, as the TOML
+    that ``reppo train --print-config`` prints for the same flags (byte for byte), and
+    the run's default folder name. Nothing is written. Errors are those of
+    :func:`train`."""
+    cfg, label, config_dir = _config_arg(config)
+    return _reppo.resolve_train_config(
+        cfg,
+        scenario=scenario,
+        scene=os.fspath(scene) if scene is not None else None,
+        config_dir=config_dir,
+        recipe=os.fspath(recipe) if recipe is not None else None,
+        method=method,
+        rewards=rewards,
+        steps=steps,
+        seed=seed,
+        eval_seed=eval_seed,
+        threads=threads,
+        eval_episodes=eval_episodes,
+        config_label=label,
+    )
+
+
 def train(
     scenario: Optional[str] = None,
     method: Optional[str] = None,
@@ -250,21 +286,9 @@ def train(
     :meth:`Run.resume`). Ctrl-C stops after the current update with a checkpoint and
     re-raises KeyboardInterrupt. ``progress`` shows a bar (tqdm where installed).
     """
-    cfg, label, config_dir = _config_arg(config)
-    toml_text, name = _reppo.resolve_train_config(
-        cfg,
-        scenario=scenario,
-        scene=os.fspath(scene) if scene is not None else None,
-        config_dir=config_dir,
-        recipe=os.fspath(recipe) if recipe is not None else None,
-        method=method,
-        rewards=rewards,
-        steps=steps,
-        seed=seed,
-        eval_seed=eval_seed,
-        threads=threads,
-        eval_episodes=eval_episodes,
-        config_label=label,
+    toml_text, name = train_config(
+        scenario, method, rewards, steps, seed, threads, config, scene=scene, recipe=recipe,
+        eval_seed=eval_seed, eval_episodes=eval_episodes,
     )
     folder = Path(out) if out is not None else Path("runs") / name
     trainer = _reppo.Trainer.create(toml_text, os.fspath(folder))
