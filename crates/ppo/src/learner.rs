@@ -37,14 +37,25 @@ pub struct LearnerState {
     pub envs: VecEnvSnapshot,
     /// Whether each env's next observation starts an episode.
     pub starts: Vec<bool>,
-    /// Running reward-component sums of each env's current episode.
+    /// Running sums of the paper's three reward terms (avoidance, step, navigation) of
+    /// each env's current episode.
     pub components: Vec<[f64; 3]>,
+    /// Running sums of the progressive term of each env's current episode; absent when
+    /// every sum is zero (always, unless the reward set has `P`), so checkpoints of other
+    /// runs are byte for byte what they were before the term was logged. A checkpoint
+    /// without it resumes with zero sums.
+    #[serde(default, skip_serializing_if = "all_zero")]
+    pub progress: Vec<f64>,
     /// Episodes finished so far.
     pub episodes: u64,
     /// Every env's novelty counts of its current episode (`ppo.novelty_coef`; absent
     /// when the bonus is off).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub novelty: Vec<crate::novelty::SavedCounts>,
+}
+
+fn all_zero(v: &[f64]) -> bool {
+    v.iter().all(|x| *x == 0.0)
 }
 
 /// Why a learner could not be built, restored or updated.
@@ -97,7 +108,9 @@ pub struct Learner {
     rng: SimRng,
     h: Vec<f32>,
     starts: Vec<bool>,
-    components: Vec<[f64; 3]>,
+    /// Running sums of each reward term ([`reppo_sim::REWARD_TERMS`]) of each env's
+    /// current episode.
+    components: Vec<[f64; 4]>,
     novelty: EpisodicNovelty,
     buf: RolloutBuffer,
     global_step: u64,
@@ -147,7 +160,7 @@ impl Learner {
             rng: SimRng::seed_from_u64(derive_seed(cfg.seed, 300)),
             h: vec![0.0; n * hsz],
             starts: vec![true; n],
-            components: vec![[0.0; 3]; n],
+            components: vec![[0.0; 4]; n],
             novelty: EpisodicNovelty::new(n, p.novelty_coef, p.novelty_cell),
             buf,
             global_step: 0,
@@ -179,7 +192,11 @@ impl Learner {
         if model.config() != &cfg.net_config() {
             return bad("the network differs from the one the config describes".into());
         }
-        if state.starts.len() != n || state.components.len() != n {
+        let progress_given = !state.progress.is_empty();
+        if state.starts.len() != n
+            || state.components.len() != n
+            || (progress_given && state.progress.len() != n)
+        {
             return bad(format!(
                 "it holds {} envs' episode flags and {} envs' reward sums, the config {n} envs",
                 state.starts.len(),
@@ -204,6 +221,7 @@ impl Learner {
         }
         if !hidden.iter().all(|x| x.is_finite())
             || !state.components.iter().flatten().all(|x| x.is_finite())
+            || !state.progress.iter().all(|x| x.is_finite())
         {
             return bad("a GRU state or reward sum is not finite".into());
         }
@@ -211,7 +229,12 @@ impl Learner {
         l.envs.restore(&state.envs)?;
         l.rng = state.rng;
         l.starts = state.starts;
-        l.components = state.components;
+        l.components = (0..n)
+            .map(|i| {
+                let [a, s, nav] = state.components[i];
+                [a, s, nav, state.progress.get(i).copied().unwrap_or(0.0)]
+            })
+            .collect();
         l.novelty
             .load(&state.novelty)
             .map_err(LearnerError::State)?;
@@ -233,7 +256,8 @@ impl Learner {
             rng: self.rng.clone(),
             envs: self.envs.snapshot(),
             starts: self.starts.clone(),
-            components: self.components.clone(),
+            components: self.components.iter().map(|c| [c[0], c[1], c[2]]).collect(),
+            progress: self.components.iter().map(|c| c[3]).collect(),
             episodes: self.episodes,
             novelty: self.novelty.save(),
         }
@@ -359,11 +383,10 @@ impl Learner {
             for i in 0..n {
                 let st = self.envs.steps()[i];
                 let mut r = st.reward;
-                let c = st.components;
                 let acc = &mut self.components[i];
-                acc[0] += c.avoidance as f64;
-                acc[1] += c.step as f64;
-                acc[2] += c.navigation as f64;
+                for (sum, term) in acc.iter_mut().zip(st.components.terms()) {
+                    *sum += term as f64;
+                }
                 if st.truncated {
                     // Bootstrap the cut-off future from the final observation's value,
                     // with the hidden state that follows this step.
@@ -399,7 +422,7 @@ impl Learner {
                         outcome: st.outcome,
                         components: *acc,
                     });
-                    *acc = [0.0; 3];
+                    *acc = [0.0; 4];
                     self.episodes += 1;
                 }
                 self.starts[i] = done;

@@ -155,19 +155,26 @@ pub struct EpisodeRecord {
     pub length: u32,
     /// How it ended.
     pub outcome: Outcome,
-    /// Sums of the avoidance, step and navigation rewards.
-    pub components: [f64; 3],
+    /// Sums of each reward term over the episode, in the order of
+    /// [`reppo_sim::REWARD_TERMS`] (avoidance, step, navigation, progress).
+    pub components: [f64; 4],
 }
 
 impl EpisodeRecord {
     /// The `episodes.csv` header line.
     pub const CSV_HEADER: &'static str =
+        "global_step,env,return,length,outcome,avoidance,step,navigation,progress";
+
+    /// The header of files written before the progressive term was logged (0.6 and
+    /// earlier): they are read with a progress sum of 0, which is exact for every run
+    /// whose reward set has no `P`.
+    pub const CSV_HEADER_WITHOUT_PROGRESS: &'static str =
         "global_step,env,return,length,outcome,avoidance,step,navigation";
 
     /// This episode as an `episodes.csv` line.
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{}",
             self.global_step,
             self.env,
             self.ret,
@@ -175,23 +182,35 @@ impl EpisodeRecord {
             self.outcome.name(),
             self.components[0],
             self.components[1],
-            self.components[2]
+            self.components[2],
+            self.components[3]
         )
     }
 
-    /// Parses an `episodes.csv` line (`None` for a line cut short or malformed).
+    /// Parses an `episodes.csv` line (`None` for a line cut short or malformed); a line
+    /// of a file without the progress column ([`Self::CSV_HEADER_WITHOUT_PROGRESS`]) has
+    /// a progress sum of 0.
     pub fn parse_csv(line: &str) -> Option<Self> {
         let c: Vec<&str> = line.split(',').collect();
-        if c.len() != 8 {
+        if c.len() != 8 && c.len() != 9 {
             return None;
         }
+        let progress = match c.get(8) {
+            Some(p) => p.parse().ok()?,
+            None => 0.0,
+        };
         Some(Self {
             global_step: c[0].parse().ok()?,
             env: c[1].parse().ok()?,
             ret: c[2].parse().ok()?,
             length: c[3].parse().ok()?,
             outcome: Outcome::parse(c[4])?,
-            components: [c[5].parse().ok()?, c[6].parse().ok()?, c[7].parse().ok()?],
+            components: [
+                c[5].parse().ok()?,
+                c[6].parse().ok()?,
+                c[7].parse().ok()?,
+                progress,
+            ],
         })
     }
 }
@@ -228,9 +247,16 @@ mod tests {
             ret: -0.123,
             length: 17,
             outcome: Outcome::Collision,
-            components: [-1.0, -0.017, 0.0],
+            components: [-1.0, -0.017, 0.0, 0.25],
         };
-        assert_eq!(EpisodeRecord::parse_csv(&e.csv_row()), Some(e));
+        assert_eq!(EpisodeRecord::parse_csv(&e.csv_row()), Some(e.clone()));
         assert_eq!(EpisodeRecord::parse_csv("96,3,-0.1"), None);
+        // A row of a file written before the progress column: progress 0.
+        let old = "96,3,-0.123,17,collision,-1,-0.017,0";
+        let want = EpisodeRecord {
+            components: [-1.0, -0.017, 0.0, 0.0],
+            ..e
+        };
+        assert_eq!(EpisodeRecord::parse_csv(old), Some(want));
     }
 }

@@ -40,11 +40,19 @@ fn run_in(method: Method, sim: SimConfig, threads: usize) -> (u64, u64, u64) {
     cfg.ppo.update_epochs = 2;
     cfg.sim.episode.max_steps = 40; // some timeouts, so truncation bootstraps are covered
     let mut t = Learner::new(cfg.clone()).unwrap();
-    // The bytes `episodes.csv` had before the redesign: header, then one line per episode.
-    let mut csv = format!("{}\n", EpisodeRecord::CSV_HEADER);
+    // The bytes `episodes.csv` had before the redesign: header, then one line per episode,
+    // without the progress column added later (these runs have no `P` reward: their
+    // progress sums are 0, asserted, so the hash pins the same data).
+    let mut csv = format!("{}\n", EpisodeRecord::CSV_HEADER_WITHOUT_PROGRESS);
     while !t.finished() {
         for e in t.update().unwrap().episodes {
-            csv.push_str(&e.csv_row());
+            assert_eq!(
+                e.components[3], 0.0,
+                "a run without the P reward has no progress"
+            );
+            let row = e.csv_row();
+            let (without_progress, _) = row.rsplit_once(',').expect("a csv row");
+            csv.push_str(without_progress);
             csv.push('\n');
         }
     }

@@ -52,8 +52,9 @@ pub fn obs_mode(s: &str) -> PyResult<ObsMode> {
 pub struct InfoVals {
     /// `Outcome as u8`.
     pub outcome: u8,
-    /// Avoidance, step and navigation reward components.
-    pub comps: [f32; 3],
+    /// The reward terms of the step ([`reppo_sim::REWARD_TERMS`]: avoidance, step,
+    /// navigation, progress).
+    pub comps: [f32; 4],
     /// The running episode's seed.
     pub episode_seed: u64,
     /// Steps taken in the running episode.
@@ -111,7 +112,7 @@ impl EnvCore {
         }
         InfoVals {
             outcome: Outcome::Running as u8,
-            comps: [0.0; 3],
+            comps: [0.0; 4],
             episode_seed: s,
             steps: 0,
         }
@@ -190,14 +191,32 @@ pub fn stream_of(seed: u64) -> SimRng {
 impl InfoVals {
     /// The info of a step.
     pub fn of(st: &SlotStep) -> Self {
-        let c = st.components;
         InfoVals {
             outcome: st.outcome as u8,
-            comps: [c.avoidance, c.step, c.navigation],
+            comps: st.components.terms(),
             episode_seed: st.episode_seed,
             steps: st.episode_steps,
         }
     }
+}
+
+/// What a front end needs to build its spaces and info from a world's [`EnvSpec`], as
+/// JSON: the widths, `obs_low` / `obs_high` (every observation number's bounds), the names
+/// of the ray features, state numbers, action numbers and reward terms.
+pub fn spec_json(spec: &reppo_sim::EnvSpec) -> String {
+    let (low, high) = spec.obs_bounds();
+    serde_json::json!({
+        "rays": spec.rays,
+        "ray_features": reppo_sim::spec::RAY_FEATURE_NAMES,
+        "state": spec.state_names(),
+        "actions": spec.action_names(),
+        "reward_terms": reppo_sim::REWARD_TERMS,
+        "obs_mode": spec.obs_mode.name(),
+        "obs_dim": spec.obs_dim(),
+        "obs_low": low,
+        "obs_high": high,
+    })
+    .to_string()
 }
 
 /// The top-down picture of `env` with the flown `path`, RGB8 rows from the top-left.

@@ -40,6 +40,7 @@ pub struct Env {
     obs_dim: usize,
     state_dim: usize,
     action_dim: usize,
+    spec_json: String,
     config_json: String,
 }
 
@@ -63,6 +64,7 @@ impl Env {
             obs_dim: cfg.spec(mode).obs_dim(),
             state_dim: cfg.spec(mode).state_dim,
             action_dim: cfg.spec(mode).action_dim,
+            spec_json: crate::core::spec_json(&cfg.spec(mode)),
             config_json: serde_json::to_string(&cfg).expect("config serialises"),
             core: EnvCore::new(&cfg, mode, record_path),
             nan,
@@ -117,7 +119,7 @@ impl Env {
     }
 
     /// One step: `(obs, reward, terminated, truncated, outcome, avoidance, step,
-    /// navigation, steps)`, `outcome` as a code (0 running, 1 success, 2 collision,
+    /// navigation, progress, steps)` (the reward terms of [`reppo_sim::REWARD_TERMS`]), `outcome` as a code (0 running, 1 success, 2 collision,
     /// 3 timeout).
     #[allow(clippy::type_complexity)]
     #[pyo3(signature = (a0, a1, a2=None))]
@@ -133,6 +135,7 @@ impl Env {
         bool,
         bool,
         u8,
+        f64,
         f64,
         f64,
         f64,
@@ -157,6 +160,7 @@ impl Env {
             v.comps[0] as f64,
             v.comps[1] as f64,
             v.comps[2] as f64,
+            v.comps[3] as f64,
             v.steps,
         ))
     }
@@ -191,6 +195,11 @@ impl Env {
     #[getter]
     fn state_dim(&self) -> usize {
         self.state_dim
+    }
+    /// The world's contract as JSON (`crate::core::spec_json`): bounds and names.
+    #[getter]
+    fn spec(&self) -> String {
+        self.spec_json.clone()
     }
     /// Numbers per action (2 in the plane, 3 at free altitude).
     #[getter]
@@ -247,6 +256,7 @@ fn _env_from_state(state: &str, nan: &str) -> PyResult<Env> {
         obs_dim: spec.obs_dim(),
         state_dim: spec.state_dim,
         action_dim: spec.action_dim,
+        spec_json: crate::core::spec_json(&spec),
         config_json,
     })
 }
@@ -322,5 +332,9 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     // The scenario of a request that names none, shared with `reppo train` and `reppo env`.
     m.add("DEFAULT_SCENARIO", reppo_run::DEFAULT_SCENARIO.name())?;
+    // Names Python's `info` and spaces use, from the simulator's contract.
+    m.add("REWARD_TERMS", reppo_sim::REWARD_TERMS.to_vec())?;
+    let outcomes: Vec<&str> = reppo_sim::Outcome::ALL.iter().map(|o| o.name()).collect();
+    m.add("OUTCOMES", outcomes)?;
     Ok(())
 }

@@ -25,12 +25,13 @@ use pyo3::types::{PyDict, PyString};
 use reppo_sim::{derive_seed, AutoReset, Outcome, Vec2, VecEnv};
 
 /// The keys of `info`, in the order `UavEnv` writes them.
-const INFO_KEYS: [&str; 7] = [
+const INFO_KEYS: [&str; 8] = [
     "outcome",
     "is_success",
     "reward_avoidance",
     "reward_step",
     "reward_navigation",
+    "reward_progress",
     "episode_seed",
     "steps",
 ];
@@ -58,6 +59,7 @@ pub struct VecCore {
     obs_dim: usize,
     action_dim: usize,
     rays_dim: usize,
+    spec_json: String,
     /// `[n, obs_dim]` float32: current observations.
     #[pyo3(get)]
     obs: Py<PyArray2<f32>>,
@@ -137,6 +139,7 @@ impl VecCore {
             obs_dim: d,
             action_dim: spec.action_dim,
             rays_dim: spec.ray_dim(),
+            spec_json: crate::core::spec_json(&spec),
             obs: PyArray2::zeros(py, [n, d], false).unbind(),
             final_obs: PyArray2::zeros(py, [n, d], false).unbind(),
             reward: PyArray1::zeros(py, n, false).unbind(),
@@ -189,6 +192,11 @@ impl VecCore {
     #[getter]
     fn state_dim(&self) -> usize {
         self.obs_dim - self.rays_dim
+    }
+    /// The world's contract as JSON (`crate::core::spec_json`): bounds and names.
+    #[getter]
+    fn spec(&self) -> String {
+        self.spec_json.clone()
     }
     /// Threads used for stepping.
     #[getter]
@@ -350,7 +358,7 @@ impl VecCore {
             .map(|v| v.is_some_and(|v| v.outcome == 1))
             .collect();
         put(1, PyArray1::from_slice(py, &success).into_any())?;
-        for k in 0..3 {
+        for k in 0..4 {
             let x: Vec<f64> = vals
                 .iter()
                 .map(|v| v.map_or(0.0, |v| v.comps[k] as f64))
@@ -361,12 +369,12 @@ impl VecCore {
             .iter()
             .map(|v| v.map_or(0, |v| v.episode_seed as i64))
             .collect();
-        put(5, PyArray1::from_slice(py, &seeds).into_any())?;
+        put(6, PyArray1::from_slice(py, &seeds).into_any())?;
         let steps: Vec<i64> = vals
             .iter()
             .map(|v| v.map_or(0, |v| v.steps as i64))
             .collect();
-        put(6, PyArray1::from_slice(py, &steps).into_any())?;
+        put(7, PyArray1::from_slice(py, &steps).into_any())?;
         Ok(d)
     }
 

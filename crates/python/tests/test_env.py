@@ -43,6 +43,47 @@ def test_make_ids_and_spaces():
     assert (rel.low[:60] == 0).all() and (rel.high[:60] == 1).all()
 
 
+def test_the_spaces_and_names_come_from_the_native_contract():
+    """EnvSpec carries what a front end needs: Python hard-codes no bound or name."""
+    for scenario, state, actions in [
+        ("b", ["x", "y", "v", "theta"], ["speed", "turn"]),
+        ("b3d", ["x", "y", "z", "v", "theta", "v_z"], ["speed", "turn", "climb"]),
+    ]:
+        for mode in ["relative", "absolute"]:
+            env = reppo.UavEnv(scenario, obs_mode=mode)
+            spec = env.spec
+            assert (spec["state"], spec["actions"]) == (state, actions)
+            assert spec["ray_features"] == ["void", "obstacle", "target", "distance"]
+            assert spec["reward_terms"] == ["avoidance", "step", "navigation", "progress"]
+            assert spec["obs_mode"] == mode
+            np.testing.assert_array_equal(env.observation_space.low, spec["obs_low"])
+            np.testing.assert_array_equal(env.observation_space.high, spec["obs_high"])
+            assert env.action_space.shape == (len(actions),)
+            vec = reppo.UavVectorEnv(2, scenario, obs_mode=mode)
+            assert vec.spec == spec and vec.single_observation_space == env.observation_space
+    # The state of a free-altitude world relative to its start: z in [-1, 1].
+    spec = reppo.UavEnv("b3d").spec
+    z = spec["obs_dim"] - 6 + 2
+    assert (spec["obs_low"][z], spec["obs_high"][z]) == (-1.0, 1.0)
+
+
+def test_the_progressive_term_reaches_info_and_sums_to_the_reward(rng):
+    env = reppo.UavEnv("b", reward_set="ASNP")
+    env.reset(seed=3)
+    seen = 0.0
+    for _ in range(200):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        seen += abs(info["reward_progress"])
+        assert abs(sum(info[f"reward_{t}"] for t in reppo.env.REWARD_TERMS) - r) < 1e-6
+        if term or trunc:
+            env.reset()
+    assert seen > 0, "the ASNP reward pays a progressive term"
+    vec = reppo.UavVectorEnv(2, "b", reward_set="ASNP")
+    vec.reset(seed=1)
+    _, r, _, _, info = vec.step(np.ones((2, 2), dtype=np.float32))
+    assert "reward_progress" in info and info["reward_progress"].shape == (2,)
+
+
 @pytest.mark.parametrize("scenario", SCENARIOS)
 @pytest.mark.parametrize("obs_mode", ["relative", "absolute"])
 def test_rollouts_stay_in_space_and_info_adds_up(scenario, obs_mode, rng):
@@ -53,7 +94,7 @@ def test_rollouts_stay_in_space_and_info_adds_up(scenario, obs_mode, rng):
     for _ in range(600):
         obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
         assert obs in env.observation_space, obs
-        parts = info["reward_avoidance"] + info["reward_step"] + info["reward_navigation"]
+        parts = sum(info[f"reward_{t}"] for t in reppo.env.REWARD_TERMS)
         assert abs(parts - r) < 1e-6
         assert info["is_success"] == (info["outcome"] == "success")
         assert term == (info["outcome"] in ("success", "collision"))

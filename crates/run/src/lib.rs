@@ -70,6 +70,15 @@ pub const REPORT_FILE: &str = "report.md";
 /// The advisory lock.
 pub const LOCK_FILE: &str = ".reppo.lock";
 
+/// TensorBoard tags of the reward terms' mean episode sums over each update's finished
+/// episodes, in the order of [`reppo_sim::REWARD_TERMS`].
+pub const REWARD_TERM_TAGS: [&str; 4] = [
+    "rewards/avoidance",
+    "rewards/step",
+    "rewards/navigation",
+    "rewards/progress",
+];
+
 /// Episodes the progress figures average over.
 const RECENT: usize = 100;
 
@@ -385,7 +394,7 @@ impl Run {
                 latest: Some(ck_path.clone()),
             }
         })?;
-        let kept = logs::truncate_csv(&dir.join(EPISODES_FILE), EpisodeRecord::CSV_HEADER, step)?;
+        let kept = logs::truncate_episodes(&dir.join(EPISODES_FILE), step)?;
         logs::truncate_csv(&dir.join(METRICS_FILE), &UpdateMetrics::csv_header(), step)?;
         let mut recent = VecDeque::new();
         for line in kept.iter().rev().take(RECENT).rev() {
@@ -532,11 +541,20 @@ impl Run {
             .flush()
             .map_err(RunError::io("cannot write", &episodes_path))?;
         let cols = update.metrics.columns();
-        let scalars: Vec<(&str, f64)> = cols
+        let mut scalars: Vec<(&str, f64)> = cols
             .iter()
             .filter(|(n, _)| *n != "global_step")
             .map(|(n, v)| (*n, v.as_f64()))
             .collect();
+        // Each reward term's mean sum over the episodes this update finished (none when
+        // no episode finished), beside the metrics.csv scalars.
+        if !update.episodes.is_empty() {
+            let n = update.episodes.len() as f64;
+            for (k, name) in REWARD_TERM_TAGS.iter().enumerate() {
+                let sum: f64 = update.episodes.iter().map(|e| e.components[k]).sum();
+                scalars.push((name, sum / n));
+            }
+        }
         self.events.scalars(update.metrics.global_step, &scalars)?;
         let cfg = self.learner.config().clone();
         let done = self.learner.updates_done();

@@ -69,12 +69,37 @@ pub fn truncate_csv(path: &Path, header: &str, step: u64) -> Result<Vec<String>,
     Ok(kept)
 }
 
-/// Reads a run's `episodes.csv`.
+/// [`truncate_csv`] for `episodes.csv`: a file written before the progress column
+/// ([`EpisodeRecord::CSV_HEADER_WITHOUT_PROGRESS`]) is first rewritten with it, each
+/// complete row's progress sum 0 (exact for runs without the `P` reward), so the rows a
+/// resumed run appends match the header.
+pub fn truncate_episodes(path: &Path, step: u64) -> Result<Vec<String>, RunError> {
+    let text = std::fs::read_to_string(path).map_err(RunError::io("cannot read", path))?;
+    let mut lines = text.lines();
+    if lines.next() == Some(EpisodeRecord::CSV_HEADER_WITHOUT_PROGRESS) {
+        let old_columns = EpisodeRecord::CSV_HEADER_WITHOUT_PROGRESS
+            .split(',')
+            .count();
+        let mut out = format!("{}\n", EpisodeRecord::CSV_HEADER);
+        for line in lines.filter(|l| l.split(',').count() == old_columns) {
+            out.push_str(line);
+            out.push_str(",0\n");
+        }
+        write_atomic(path, out.as_bytes())?;
+    }
+    truncate_csv(path, EpisodeRecord::CSV_HEADER, step)
+}
+
+/// Reads a run's `episodes.csv` (files without the progress column too, with progress
+/// sums of 0).
 pub fn read_episodes(dir: &Path) -> Result<Vec<EpisodeRecord>, RunError> {
     let path = dir.join(crate::EPISODES_FILE);
     let text = std::fs::read_to_string(&path).map_err(RunError::io("cannot read", &path))?;
     let mut lines = text.lines();
-    if lines.next() != Some(EpisodeRecord::CSV_HEADER) {
+    let header = lines.next();
+    if header != Some(EpisodeRecord::CSV_HEADER)
+        && header != Some(EpisodeRecord::CSV_HEADER_WITHOUT_PROGRESS)
+    {
         return Err(RunError::BadLog {
             path,
             reason: "unexpected header (not a file reppo wrote?)".into(),

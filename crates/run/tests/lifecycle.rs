@@ -67,6 +67,113 @@ fn a_stopped_and_resumed_run_ends_byte_identical() {
     assert_eq!(files(a.path()), files(b.path()));
 }
 
+/// The progressive term reaches `episodes.csv` (its own column, the sums adding up to
+/// the return) and the checkpoint (in-flight sums, so a stopped and resumed ASNP run ends
+/// byte-identical); a run folder written before the column (its `episodes.csv` without
+/// `progress`, its checkpoint without progress sums) still resumes, its file rewritten
+/// with the column.
+#[test]
+fn reward_terms_reach_episodes_csv_and_an_old_folder_without_progress_resumes() {
+    let asnp = || {
+        let mut cfg = small();
+        cfg.sim.reward.set = reppo_sim::RewardSet::parse("ASNP").unwrap();
+        cfg
+    };
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), asnp());
+    let rows = reppo_run::read_episodes(a.path()).unwrap();
+    assert!(
+        rows.iter().any(|e| e.components[3] != 0.0),
+        "ASNP pays progress"
+    );
+    let events =
+        std::fs::read(a.path().join("tb").join(reppo_run::tensorboard::EVENT_FILE)).unwrap();
+    for tag in reppo_run::REWARD_TERM_TAGS {
+        let found = events.windows(tag.len()).any(|w| w == tag.as_bytes());
+        assert!(found, "TensorBoard has {tag}");
+    }
+    for e in &rows {
+        let sum: f64 = e.components.iter().sum();
+        assert!(
+            (sum - e.ret).abs() < 1e-3,
+            "terms {:?} vs return {}",
+            e.components,
+            e.ret
+        );
+    }
+    let b = tempfile::tempdir().unwrap();
+    let mut run = Run::create(asnp(), b.path()).unwrap();
+    let mut seen = 0;
+    run.train(|_| {
+        seen += 1;
+        seen < 2
+    })
+    .unwrap();
+    drop(run);
+    let mut run = Run::resume(b.path()).unwrap();
+    run.stop_handle().store(false, Ordering::SeqCst);
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    assert_eq!(files(a.path()), files(b.path()));
+
+    // An old folder: a paper-reward run stopped after two updates, its episodes.csv
+    // rewritten as 0.6 wrote it (no progress column).
+    let full = tempfile::tempdir().unwrap();
+    complete(full.path(), small());
+    let old = tempfile::tempdir().unwrap();
+    let mut run = Run::create(small(), old.path()).unwrap();
+    let mut seen = 0;
+    run.train(|_| {
+        seen += 1;
+        seen < 2
+    })
+    .unwrap();
+    drop(run);
+    let csv = old.path().join("episodes.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let stripped: String = text
+        .lines()
+        .map(|l| format!("{}\n", l.rsplit_once(',').unwrap().0))
+        .collect();
+    assert!(stripped.starts_with(reppo_ppo::EpisodeRecord::CSV_HEADER_WITHOUT_PROGRESS));
+    std::fs::write(&csv, stripped).unwrap();
+    assert_eq!(
+        reppo_run::read_episodes(old.path()).unwrap(),
+        reppo_run::read_episodes(full.path())
+            .unwrap()
+            .into_iter()
+            .filter(|e| e.global_step <= 2 * 4 * 32)
+            .collect::<Vec<_>>(),
+        "an old file reads with progress 0"
+    );
+    let mut run = Run::resume(old.path()).unwrap();
+    run.stop_handle().store(false, Ordering::SeqCst);
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    assert_eq!(files(full.path()), files(old.path()));
+    // A run without `P` writes no progress sums into its checkpoint (its bytes are what
+    // they were before the term was logged); an ASNP run does.
+    let has_sums = |dir: &Path| {
+        let ck = std::fs::read(dir.join("checkpoints/latest.safetensors")).unwrap();
+        let text = String::from_utf8_lossy(&ck).replace("\\\"", "\"");
+        text.contains("\"progress\":[")
+    };
+    assert!(!has_sums(full.path()));
+    let mid = tempfile::tempdir().unwrap();
+    let mut run = Run::create(asnp(), mid.path()).unwrap();
+    let mut seen = 0;
+    run.train(|_| {
+        seen += 1;
+        seen < 3
+    })
+    .unwrap();
+    drop(run);
+    assert!(
+        has_sums(mid.path()),
+        "in-flight progress sums are checkpointed"
+    );
+}
+
 /// A critic with its own copy of the recurrent body (its GRU state carried after the
 /// actor's through rollouts, checkpoints and resume) trains, stops and resumes to the
 /// same bytes, and its `config.toml` says so.

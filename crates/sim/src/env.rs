@@ -70,6 +70,11 @@ pub struct RewardComponents {
 }
 
 impl RewardComponents {
+    /// The terms in the order of [`crate::spec::REWARD_TERMS`].
+    pub fn terms(&self) -> [f32; 4] {
+        [self.avoidance, self.step, self.navigation, self.progress]
+    }
+
     /// Eq. 25: the sum (with the progressive term when it is on).
     pub fn total(&self) -> f32 {
         let paper = self.avoidance + self.step + self.navigation;

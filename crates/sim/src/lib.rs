@@ -38,6 +38,6 @@ pub use reppo_pool::{available_cores, Pool};
 pub use rng::{derive_seed, SimRng};
 pub use scene::Scene;
 pub use sensor::{HitKind, RayHit, RaySensor};
-pub use spec::{EnvSpec, SpecMismatch};
+pub use spec::{EnvSpec, SpecMismatch, REWARD_TERMS};
 pub use trace::{SceneDesc, Trace};
 pub use vec_env::{VecEnv, VecEnvError, VecEnvSnapshot, MAX_ENVS};

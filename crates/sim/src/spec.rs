@@ -23,6 +23,14 @@ pub const SPACE_STATE_DIM: usize = 6;
 /// Numbers in a space action: speed, turn and climb, each in `[-1, 1]`.
 pub const SPACE_ACTION_DIM: usize = 3;
 
+/// Names of the numbers of one ray reading, in order.
+pub const RAY_FEATURE_NAMES: [&str; RAY_FEATURES] = ["void", "obstacle", "target", "distance"];
+
+/// Names of the reward terms, in the order of [`crate::RewardComponents::terms`]: the
+/// paper's three (eqs. 22-24) and the progressive term. Python's `info` has them as
+/// `reward_<name>`, `episodes.csv` as columns.
+pub const REWARD_TERMS: [&str; 4] = ["avoidance", "step", "navigation", "progress"];
+
 /// Shapes of what a world observes and accepts.
 ///
 /// An observation is `[rays * ray_features | state_dim]`: the ray readings first (ray
@@ -61,6 +69,57 @@ impl EnvSpec {
     /// Numbers per observation.
     pub fn obs_dim(&self) -> usize {
         self.ray_dim() + self.state_dim
+    }
+
+    /// Whether this is the free-altitude contract (state `(x, y, z, v, theta, v_z)`,
+    /// actions `(speed, turn, climb)`) rather than the plane's.
+    pub fn is_space(&self) -> bool {
+        self.state_dim == SPACE_STATE_DIM
+    }
+
+    /// Names of the state numbers, in order (`x`, `y`, `v`, `theta`; at free altitude
+    /// `x`, `y`, `z`, `v`, `theta`, `v_z`), each divided by its scale
+    /// (docs/ENVIRONMENT.md).
+    pub fn state_names(&self) -> &'static [&'static str] {
+        if self.is_space() {
+            &["x", "y", "z", "v", "theta", "v_z"]
+        } else {
+            &["x", "y", "v", "theta"]
+        }
+    }
+
+    /// Names of the action numbers, in order: `speed` and `turn` (eq. 5), at free
+    /// altitude also `climb`; each lies in `[-1, 1]`.
+    pub fn action_names(&self) -> &'static [&'static str] {
+        if self.action_dim == SPACE_ACTION_DIM {
+            &["speed", "turn", "climb"]
+        } else {
+            &["speed", "turn"]
+        }
+    }
+
+    /// The bounds of every observation number, `(low, high)`, each [`Self::obs_dim`]
+    /// long: ray readings in `[0, 1]`; `x / H` and `y / H` in `[-1, 1]` (absolute) or
+    /// `[-2, 2]` (relative to the episode's start); `v / C` in `[0, 1]`; `theta / pi` in
+    /// `[-1, 1]`; at free altitude `z / Z` in `[0, 1]` (absolute) or `[-1, 1]` (relative)
+    /// and `v_z / C_z` in `[-1, 1]`. Every observation the env produces lies inside
+    /// (tested over random flights in every world and mode).
+    pub fn obs_bounds(&self) -> (Vec<f32>, Vec<f32>) {
+        let mut low = vec![0.0; self.ray_dim()];
+        let mut high = vec![1.0; self.ray_dim()];
+        let rel = self.obs_mode == ObsMode::Relative;
+        let xy = if rel { 2.0 } else { 1.0 };
+        for name in self.state_names() {
+            let (lo, hi) = match *name {
+                "x" | "y" => (-xy, xy),
+                "z" if rel => (-1.0, 1.0),
+                "z" | "v" => (0.0, 1.0),
+                _ => (-1.0, 1.0), // theta, v_z
+            };
+            low.push(lo);
+            high.push(hi);
+        }
+        (low, high)
     }
 
     /// Checks that `other` (e.g. what a network or checkpoint was built for) has the same

@@ -209,3 +209,48 @@ fn golden_seeded_episode_b() {
 
 const GOLDEN_B: &str =
     "len=16 outcome=collision ret=-1.435284 x=4.77235 y=-19.70000 obstacles=4 checksum=294.0802";
+
+/// The spec's bounds hold every observation: random flights (random speed and turn, and
+/// climb at free altitude) in every world, in both observation modes, through collisions,
+/// arrivals and timeouts; the names have the spec's widths.
+#[test]
+fn every_observation_lies_inside_the_specs_bounds() {
+    let mut rng = SimRng::seed_from_u64(5);
+    for scenario in [
+        ScenarioKind::A,
+        ScenarioKind::B,
+        ScenarioKind::City,
+        ScenarioKind::B3d,
+        ScenarioKind::City3d,
+    ] {
+        let mut cfg = SimConfig::for_scenario(scenario);
+        cfg.episode.max_steps = 300;
+        for mode in [ObsMode::Relative, ObsMode::Absolute] {
+            let mut env = UavEnv::new(&cfg, rng.random());
+            let spec = env.spec(mode);
+            let (low, high) = spec.obs_bounds();
+            assert_eq!((low.len(), high.len()), (spec.obs_dim(), spec.obs_dim()));
+            assert_eq!(spec.state_names().len(), spec.state_dim);
+            assert_eq!(spec.action_names().len(), spec.action_dim);
+            let mut obs = vec![0.0f32; spec.obs_dim()];
+            for _ in 0..4_000 {
+                let a: Vec<f32> = (0..spec.action_dim)
+                    .map(|_| rng.random_range(-1.0..1.0))
+                    .collect();
+                let info = env.step(&a);
+                env.observe(mode, &mut obs);
+                for (k, x) in obs.iter().enumerate() {
+                    assert!(
+                        (low[k]..=high[k]).contains(x),
+                        "{scenario:?} {mode:?}: observation {k} = {x} outside [{}, {}]",
+                        low[k],
+                        high[k]
+                    );
+                }
+                if info.terminated || info.truncated {
+                    env.reset(rng.random());
+                }
+            }
+        }
+    }
+}

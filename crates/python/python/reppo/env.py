@@ -18,7 +18,7 @@ from gymnasium.error import ResetNeeded
 from . import _reppo
 
 #: Outcome names by code (the sim's `Outcome` enum).
-OUTCOMES = ("running", "success", "collision", "timeout")
+OUTCOMES = tuple(_reppo.OUTCOMES)
 _OUTCOME_ARRAY = np.array(OUTCOMES, dtype=object)
 
 #: Keyword arguments that are env options rather than config fields.
@@ -26,6 +26,11 @@ ENV_OPTIONS = ("obs_mode", "nan_action", "render_mode", "render_width", "render_
 
 #: Keys `reset(options=...)` understands.
 RESET_OPTIONS = ("episode_seed",)
+
+#: The reward terms, in order: each step's ``info`` has ``reward_<term>`` for each, and
+#: they sum to the reward (the simulator's ``REWARD_TERMS``; ``progress`` is zero unless
+#: the reward set has ``P``).
+REWARD_TERMS = tuple(_reppo.REWARD_TERMS)
 
 _U64 = 1 << 64
 
@@ -43,44 +48,33 @@ def _check_seed(seed: Any, what: str = "seed") -> int:
     return seed
 
 
-def observation_space(obs_dim: int, obs_mode: str, state_dim: int = 4) -> spaces.Box:
-    """The observation space: per ray `(void, obstacle, target, d)` in [0, 1], then
-    `(x/H, y/H, v/C, theta/pi)`; x and y lie in [-1, 1] (absolute) or [-2, 2] (relative
-    to the episode start), v in [0, 1], theta in [-1, 1]. At free altitude the state is
-    `(x/H, y/H, z/Z, v/C, theta/pi, v_z/C_z)` with z in [0, 1] (absolute) or [-1, 1]
-    (relative) and v_z in [-1, 1]."""
-    rays = obs_dim - state_dim
-    low = np.zeros(obs_dim, dtype=np.float32)
-    high = np.ones(obs_dim, dtype=np.float32)
-    rel = obs_mode == "relative"
-    xy = 2.0 if rel else 1.0
-    if state_dim == 6:
-        low[rays:] = (-xy, -xy, -1.0 if rel else 0.0, 0.0, -1.0, -1.0)
-        high[rays:] = (xy, xy, 1.0, 1.0, 1.0, 1.0)
-    else:
-        low[rays:] = (-xy, -xy, 0.0, -1.0)
-        high[rays:] = (xy, xy, 1.0, 1.0)
-    return spaces.Box(low=low, high=high, dtype=np.float32)
+def spaces_of(spec_json: str) -> tuple[spaces.Box, spaces.Box]:
+    """The observation and action spaces of a world, built from its native contract
+    (``EnvSpec``, as JSON): every observation number's bounds as the simulator states
+    them (per ray ``(void, obstacle, target, d)`` in [0, 1], then the state, e.g. ``x/H,
+    y/H`` in [-1, 1] absolute or [-2, 2] relative to the episode start, ``v/C`` in [0, 1],
+    ``theta/pi`` in [-1, 1]; docs/ENVIRONMENT.md), and one [-1, 1] number per action
+    component (``speed``, ``turn``, at free altitude ``climb``)."""
+    spec = json.loads(spec_json)
+    obs = spaces.Box(
+        low=np.asarray(spec["obs_low"], dtype=np.float32),
+        high=np.asarray(spec["obs_high"], dtype=np.float32),
+        dtype=np.float32,
+    )
+    act = spaces.Box(low=-1.0, high=1.0, shape=(len(spec["actions"]),), dtype=np.float32)
+    return obs, act
 
 
-def action_space(action_dim: int = 2) -> spaces.Box:
-    """`(a0, a1)` in [-1, 1]: speed `C (a0 + 1) / 2` and turn `a1 * max_turn` (eq. 5);
-    at free altitude also `a2`, the climb `a2 * C_z`."""
-    if action_dim == 3:
-        return spaces.Box(low=-1.0, high=1.0, shape=(3,), dtype=np.float32)
-    return spaces.Box(low=-1.0, high=1.0, shape=(2,), dtype=np.float32)
-
-
-def _info(outcome: int, av: float, st: float, nav: float, episode_seed: int, steps: int) -> dict:
-    return {
-        "outcome": OUTCOMES[outcome],
-        "is_success": outcome == 1,
-        "reward_avoidance": av,
-        "reward_step": st,
-        "reward_navigation": nav,
-        "episode_seed": episode_seed,
-        "steps": steps,
-    }
+def _info(outcome: int, terms: tuple, episode_seed: int, steps: int) -> dict:
+    """A step's ``info``: its outcome, each reward term as ``reward_<term>`` (the
+    simulator's ``REWARD_TERMS``: avoidance, step, navigation, progress; they sum to the
+    reward), the episode's seed and steps so far."""
+    info = {"outcome": OUTCOMES[outcome], "is_success": outcome == 1}
+    for name, value in zip(REWARD_TERMS, terms):
+        info[f"reward_{name}"] = value
+    info["episode_seed"] = episode_seed
+    info["steps"] = steps
+    return info
 
 
 def _scenario(scenario: Optional[str], config: dict) -> str:
@@ -187,10 +181,10 @@ class UavEnv(gym.Env):
         self.render_height = int(render_height)
         #: The resolved simulator config (a dict of sections, as `reppo` TOML).
         self.config: dict = json.loads(self._core.config_json)
-        self.observation_space = observation_space(
-            self._core.obs_dim, obs_mode, self._core.state_dim
-        )
-        self.action_space = action_space(self._core.action_dim)
+        #: The world's contract: widths, bounds, and the names of the ray features,
+        #: state numbers, action components and reward terms.
+        self.spec: dict = json.loads(self._core.spec)
+        self.observation_space, self.action_space = spaces_of(self._core.spec)
         # Order enforcement: whether reset() was called, and whether the running
         # episode has ended (terminated or truncated) and been warned about.
         self._has_reset = False
@@ -218,7 +212,7 @@ class UavEnv(gym.Env):
         self._has_reset = True
         self._ended = False
         self._warned_ended = False
-        return obs, _info(0, 0.0, 0.0, 0.0, ep, 0)
+        return obs, _info(0, (0.0,) * len(REWARD_TERMS), ep, 0)
 
     def step(
         self, action: Any
@@ -238,10 +232,10 @@ class UavEnv(gym.Env):
                 "reset(): the UAV keeps its final pose and the step is scored there; call "
                 "reset() to start the next episode"
             )
-        obs, r, term, trunc, oc, av, st, nav, steps = self._core.step(*(float(x) for x in a))
+        obs, r, term, trunc, oc, av, st, nav, prog, steps = self._core.step(*(float(x) for x in a))
         if term or trunc:
             self._ended = True
-        return obs, r, term, trunc, _info(oc, av, st, nav, self._core.episode_seed, steps)
+        return obs, r, term, trunc, _info(oc, (av, st, nav, prog), self._core.episode_seed, steps)
 
     def render(self) -> Optional[np.ndarray]:
         if self.render_mode is None:

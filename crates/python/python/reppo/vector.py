@@ -22,8 +22,7 @@ from .env import (
     _action_array,
     _check_seed,
     _scenario,
-    action_space,
-    observation_space,
+    spaces_of,
 )
 
 _MODES = {
@@ -120,8 +119,9 @@ class UavVectorEnv(VectorEnv):
         }
         self._cfg_kwargs = dict(config)
         self.config: dict = json.loads(_reppo.resolve_config(str(scenario), config))
-        self.single_observation_space = observation_space(c.obs_dim, obs_mode, c.state_dim)
-        self.single_action_space = action_space(c.action_dim)
+        #: The world's contract (as :attr:`reppo.UavEnv.spec`).
+        self.spec: dict = json.loads(c.spec)
+        self.single_observation_space, self.single_action_space = spaces_of(c.spec)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         # The native buffers (the same arrays for the env's lifetime).
