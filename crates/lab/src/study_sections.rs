@@ -336,13 +336,14 @@ pub fn row_budget(cfg: &StudyConfig, r: &Rung) -> u64 {
     budget(cfg, r, cfg.methods()[0], 1.0)
 }
 
+/// Study folders on fixed inputs, for the report sections' unit tests.
 #[cfg(test)]
-mod tests {
+pub(crate) mod fixtures {
     use super::*;
     use crate::grid::run_dir;
     use crate::study::{main_grid, StudyRecipe, RECIPE_METHODS};
 
-    fn report(success: f64, spl: f64) -> EvalReport {
+    pub(crate) fn report(success: f64, spl: f64) -> EvalReport {
         EvalReport {
             episodes: 100,
             success_rate: success,
@@ -361,14 +362,14 @@ mod tests {
         }
     }
 
-    fn write(path: &Path, r: &EvalReport) {
+    pub(crate) fn write(path: &Path, r: &EvalReport) {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(path, serde_json::to_vec(r).unwrap()).unwrap();
     }
 
     /// A recipe study on `b-far` with 3 seeds whose every learned run scores
     /// `learned(method, seed)` and whose rule scores 0.6, written to `root`.
-    fn fixture(root: &Path, learned: impl Fn(Method, u64) -> f64) -> StudyConfig {
+    pub(crate) fn fixture(root: &Path, learned: impl Fn(Method, u64) -> f64) -> StudyConfig {
         let cfg = StudyConfig {
             seeds: 3,
             long_factor: 0.0,
@@ -393,6 +394,13 @@ mod tests {
         }
         cfg
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::*;
+    use super::*;
+    use crate::study::{StudyRecipe, RECIPE_METHODS};
 
     #[test]
     fn the_best_learned_method_beats_the_rule_only_when_every_run_does() {
