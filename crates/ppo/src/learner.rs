@@ -383,10 +383,11 @@ impl Learner {
             for i in 0..n {
                 let st = self.envs.steps()[i];
                 let mut r = st.reward;
-                let acc = &mut self.components[i];
-                for (sum, term) in acc.iter_mut().zip(st.components.terms()) {
-                    *sum += term as f64;
-                }
+                let (c, acc) = (st.components, &mut self.components[i]);
+                acc[0] += c.avoidance as f64;
+                acc[1] += c.step as f64;
+                acc[2] += c.navigation as f64;
+                acc[3] += c.progress as f64;
                 if st.truncated {
                     // Bootstrap the cut-off future from the final observation's value,
                     // with the hidden state that follows this step.
