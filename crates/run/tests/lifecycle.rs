@@ -42,6 +42,29 @@ fn complete(dir: &Path, cfg: TrainConfig) {
     run.finish().unwrap();
 }
 
+/// A run of `cfg` in `dir` stopped after `updates` updates (as a callback returning
+/// false: Python, signals), its process gone.
+fn stopped_after(cfg: TrainConfig, dir: &Path, updates: usize) {
+    let mut run = Run::create(cfg, dir).unwrap();
+    let mut seen = 0;
+    assert_eq!(
+        run.train(|_| {
+            seen += 1;
+            seen < updates
+        })
+        .unwrap(),
+        TrainEnd::Stopped
+    );
+}
+
+/// Resumes the run in `dir` and trains it to the end.
+fn resume_to_the_end(dir: &Path) {
+    let mut run = Run::resume(dir).unwrap();
+    run.stop_handle().store(false, Ordering::SeqCst);
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+}
+
 #[test]
 fn a_stopped_and_resumed_run_ends_byte_identical() {
     let a = tempfile::tempdir().unwrap();
@@ -102,18 +125,8 @@ fn reward_terms_reach_episodes_csv_and_an_old_folder_without_progress_resumes() 
         );
     }
     let b = tempfile::tempdir().unwrap();
-    let mut run = Run::create(asnp(), b.path()).unwrap();
-    let mut seen = 0;
-    run.train(|_| {
-        seen += 1;
-        seen < 2
-    })
-    .unwrap();
-    drop(run);
-    let mut run = Run::resume(b.path()).unwrap();
-    run.stop_handle().store(false, Ordering::SeqCst);
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    run.finish().unwrap();
+    stopped_after(asnp(), b.path(), 2);
+    resume_to_the_end(b.path());
     assert_eq!(files(a.path()), files(b.path()));
 
     // An old folder: a paper-reward run stopped after two updates, its episodes.csv
@@ -121,14 +134,7 @@ fn reward_terms_reach_episodes_csv_and_an_old_folder_without_progress_resumes() 
     let full = tempfile::tempdir().unwrap();
     complete(full.path(), small());
     let old = tempfile::tempdir().unwrap();
-    let mut run = Run::create(small(), old.path()).unwrap();
-    let mut seen = 0;
-    run.train(|_| {
-        seen += 1;
-        seen < 2
-    })
-    .unwrap();
-    drop(run);
+    stopped_after(small(), old.path(), 2);
     let csv = old.path().join("episodes.csv");
     let text = std::fs::read_to_string(&csv).unwrap();
     let stripped: String = text
@@ -146,10 +152,7 @@ fn reward_terms_reach_episodes_csv_and_an_old_folder_without_progress_resumes() 
             .collect::<Vec<_>>(),
         "an old file reads with progress 0"
     );
-    let mut run = Run::resume(old.path()).unwrap();
-    run.stop_handle().store(false, Ordering::SeqCst);
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    run.finish().unwrap();
+    resume_to_the_end(old.path());
     assert_eq!(files(full.path()), files(old.path()));
     // A run without `P` writes no progress sums into its checkpoint (its bytes are what
     // they were before the term was logged); an ASNP run does.
@@ -160,14 +163,7 @@ fn reward_terms_reach_episodes_csv_and_an_old_folder_without_progress_resumes() 
     };
     assert!(!has_sums(full.path()));
     let mid = tempfile::tempdir().unwrap();
-    let mut run = Run::create(asnp(), mid.path()).unwrap();
-    let mut seen = 0;
-    run.train(|_| {
-        seen += 1;
-        seen < 3
-    })
-    .unwrap();
-    drop(run);
+    stopped_after(asnp(), mid.path(), 3);
     assert!(
         has_sums(mid.path()),
         "in-flight progress sums are checkpointed"
@@ -191,18 +187,8 @@ fn a_separate_critic_run_resumes_byte_identical() {
     let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
     assert!(toml.contains("separate_critic = true"), "{toml}");
     let b = tempfile::tempdir().unwrap();
-    let mut run = Run::create(sep(), b.path()).unwrap();
-    let mut seen = 0;
-    run.train(|_| {
-        seen += 1;
-        seen < 2
-    })
-    .unwrap();
-    drop(run);
-    let mut run = Run::resume(b.path()).unwrap();
-    run.stop_handle().store(false, Ordering::SeqCst);
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    run.finish().unwrap();
+    stopped_after(sep(), b.path(), 2);
+    resume_to_the_end(b.path());
     assert_eq!(files(a.path()), files(b.path()));
     // And it is not the shared-body run.
     let c = tempfile::tempdir().unwrap();
@@ -230,18 +216,8 @@ fn a_novelty_bonus_run_resumes_byte_identical_and_leaves_the_envs_returns_alone(
         "the default cell is not written: {toml}"
     );
     let b = tempfile::tempdir().unwrap();
-    let mut run = Run::create(nov(), b.path()).unwrap();
-    let mut seen = 0;
-    run.train(|_| {
-        seen += 1;
-        seen < 2
-    })
-    .unwrap();
-    drop(run);
-    let mut run = Run::resume(b.path()).unwrap();
-    run.stop_handle().store(false, Ordering::SeqCst);
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    run.finish().unwrap();
+    stopped_after(nov(), b.path(), 2);
+    resume_to_the_end(b.path());
     assert_eq!(files(a.path()), files(b.path()));
     let c = tempfile::tempdir().unwrap();
     complete(c.path(), small());
