@@ -275,6 +275,13 @@ fn check_obs_mode(mode: &str) -> PyResult<()> {
     obs_mode(mode).map(|_| ())
 }
 
+/// The resumable checkpoint of the run folder `run` (`checkpoints/latest.safetensors`:
+/// the one spelling of the path, shared with the CLI and the lab).
+#[pyfunction]
+fn latest_checkpoint(run: std::path::PathBuf) -> std::path::PathBuf {
+    reppo_run::latest_checkpoint(&run)
+}
+
 /// The evaluation seed of the grids' held-out episodes for a run trained with
 /// `train_seed` (`1000 + train_seed`, as `reppo reproduce` and `reppo study` use).
 #[pyfunction]
@@ -309,6 +316,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(train::resolve_train_config, m)?)?;
     m.add_function(wrap_pyfunction!(eval_episode_seeds, m)?)?;
     m.add_function(wrap_pyfunction!(held_out_eval_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(latest_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(train::evaluate_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(train::run_summary, m)?)?;
     m.add_function(wrap_pyfunction!(train::train_config_json, m)?)?;

@@ -36,7 +36,7 @@ def export_onnx(path, out) -> None:
     ``reppo export``)."""
     path = os.fspath(path)
     if os.path.isdir(path):
-        path = os.path.join(path, "checkpoints", "latest.safetensors")
+        path = os.fspath(_reppo.latest_checkpoint(path))
     _reppo.export_onnx(path, os.fspath(out))
 from .vector import UavVectorEnv
 

@@ -153,7 +153,7 @@ class Run:
     @property
     def checkpoint(self) -> Path:
         """The resumable checkpoint (``checkpoints/latest.safetensors``)."""
-        return self.path / "checkpoints" / "latest.safetensors"
+        return Path(_reppo.latest_checkpoint(self.path))
 
     def evaluate(
         self,
