@@ -188,17 +188,6 @@ impl PolicyRow {
     }
 }
 
-fn scenario_index(s: ScenarioKind) -> u64 {
-    match s {
-        ScenarioKind::A => 0,
-        ScenarioKind::B => 1,
-        ScenarioKind::City => 2,
-        ScenarioKind::Scene => 3,
-        ScenarioKind::B3d => 4,
-        ScenarioKind::City3d => 5,
-    }
-}
-
 /// Per-seed per-episode SPL values (unreachable targets left out).
 fn spl_values(reports: &[EvalReport]) -> Vec<Vec<f64>> {
     reports
@@ -355,27 +344,31 @@ fn policy_tables_section(
     results: &mut Value,
 ) -> Result<Vec<String>, LabError> {
     let mut md = Vec::new();
-    for (label, scenario, paper_t) in [
+    for (label, scenario, paper_t, key) in [
         (
             "Table 6: inference statistics in Scenario A",
             ScenarioKind::A,
             Some(&paper::TABLE6),
+            "table6",
         ),
         (
             "Table 7: inference statistics in Scenario B",
             ScenarioKind::B,
             Some(&paper::TABLE7),
+            "table7",
         ),
-        ("The City (section 4.4)", ScenarioKind::City, None),
+        ("The City (section 4.4)", ScenarioKind::City, None, "city"),
         (
             "Free altitude: Scenario B in 3D (beyond the paper; the paper's first future work)",
             ScenarioKind::B3d,
             None,
+            "space_b3d",
         ),
         (
             "Free altitude: the City in 3D (beyond the paper)",
             ScenarioKind::City3d,
             None,
+            "space_city3d",
         ),
     ] {
         md.push(format!("## {label}"));
@@ -390,7 +383,7 @@ fn policy_tables_section(
                 continue;
             };
             let sampled = row.evals(ctx, scenario, true)?;
-            let salt = 11 + 16 * ri as u64 + 256 * scenario_index(scenario);
+            let salt = 11 + 16 * ri as u64 + 256 * scenario.world().stable_id();
             let mut cells = vec![row.label()];
             let mut mj = json!({});
             for (k, o) in RATES.iter().enumerate() {
@@ -422,13 +415,7 @@ fn policy_tables_section(
             md.push(format!("| {} |", cells.join(" | ")));
             table[row.key()] = mj;
         }
-        results[match scenario {
-            ScenarioKind::A => "table6",
-            ScenarioKind::B => "table7",
-            ScenarioKind::B3d => "space_b3d",
-            ScenarioKind::City3d => "space_city3d",
-            _ => "city",
-        }] = table;
+        results[key] = table;
         md.push(String::new());
         md.push(
             "SR/TR/CR fly the mean action (the paper's numbers in parentheses where it gives them); \
@@ -506,7 +493,7 @@ fn figures_section(ctx: &Ctx<'_>) -> Result<Vec<String>, LabError> {
         md.push(format!(
             "{}: two RE-PPO episodes in {}, four frames each (model {}).",
             fig.replace("figure", "Figure "),
-            scenario_name(scenario),
+            scenario.title(),
             r.name
         ));
         md.push(String::new());
@@ -515,17 +502,6 @@ fn figures_section(ctx: &Ctx<'_>) -> Result<Vec<String>, LabError> {
     }
 
     Ok(md)
-}
-
-pub(crate) fn scenario_name(s: ScenarioKind) -> &'static str {
-    match s {
-        ScenarioKind::A => "Scenario A",
-        ScenarioKind::B => "Scenario B",
-        ScenarioKind::City => "the City",
-        ScenarioKind::Scene => "a scene",
-        ScenarioKind::B3d => "Scenario B in 3D",
-        ScenarioKind::City3d => "the City in 3D",
-    }
 }
 
 /// Figures 7 and 8: per-method curves over seeds, A and B side by side.
@@ -614,13 +590,13 @@ fn episode_curves(
             }
         }
         ret_panels.push(CurvePanel {
-            title: format!("{}: per-episode cumulative reward", scenario_name(scenario)),
+            title: format!("{}: per-episode cumulative reward", scenario.title()),
             x_label: "training step".into(),
             y_label: "reward".into(),
             series: ret_series,
         });
         len_panels.push(CurvePanel {
-            title: format!("{}: per-episode step length", scenario_name(scenario)),
+            title: format!("{}: per-episode step length", scenario.title()),
             x_label: "training step".into(),
             y_label: "steps".into(),
             series: len_series,

@@ -2,7 +2,7 @@
 //! estimates and a verdict (reproduced, same direction but not significant, tie,
 //! reversed), from the tables' estimates; `results.json`'s `claims`.
 
-use crate::report::{est_json, num, pct, scenario_name, Ctx, Sr, SPL};
+use crate::report::{est_json, num, pct, Ctx, Sr, SPL};
 use crate::stats::Estimate;
 use reppo_ppo::Method;
 use reppo_sim::ScenarioKind;
@@ -56,7 +56,7 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
         let g = |m: Method, k| sr[&(s, m.name().to_string(), k)];
         lines.push(format!(
             "\n**{}, success rate (Table {}):**\n",
-            scenario_name(s),
+            s.title(),
             if s == ScenarioKind::A { 6 } else { 7 }
         ));
         for (a, b) in [
@@ -66,21 +66,17 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
             (Method::DRPAR_PPO, Method::PPO),
         ] {
             claim(
-                format!("{} > {} in {}", a.label(), b.label(), scenario_name(s)),
+                format!("{} > {} in {}", a.label(), b.label(), s.title()),
                 &g(a, 0),
                 &g(b, 0),
                 Better::Higher,
                 &mut lines,
             );
         }
-        lines.push(format!("\n**{}, collision rate:**\n", scenario_name(s)));
+        lines.push(format!("\n**{}, collision rate:**\n", s.title()));
         for b in [Method::OMI_PPO, Method::DRPAR_PPO, Method::PPO] {
             claim(
-                format!(
-                    "RE-PPO collides less than {} in {}",
-                    b.label(),
-                    scenario_name(s)
-                ),
+                format!("RE-PPO collides less than {} in {}", b.label(), s.title()),
                 &g(Method::RE_PPO, 2),
                 &g(b, 2),
                 Better::Lower,
@@ -91,7 +87,7 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
     for (s, key) in [(ScenarioKind::A, "table4"), (ScenarioKind::B, "table5")] {
         lines.push(format!(
             "\n**{}, reward combinations at the final budget (Table {}):**\n",
-            scenario_name(s),
+            s.title(),
             if s == ScenarioKind::A { 4 } else { 5 }
         ));
         let last = results[key]
@@ -110,7 +106,7 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
         };
         for (a, b) in [("ASN", "AS"), ("AS", "AN"), ("AN", "SN")] {
             claim(
-                format!("{a} > {b} in {}", scenario_name(s)),
+                format!("{a} > {b} in {}", s.title()),
                 &get(a),
                 &get(b),
                 Better::Higher,
@@ -156,7 +152,7 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
         let get = |k: &str, i: usize| sr.get(&(s, k.to_string(), i)).copied();
         if let (Some(a), Some(b)) = (get("re-ppo-attn", 0), get("re-ppo", 0)) {
             claim(
-                format!("RE-PPO-Attn > RE-PPO in {}", scenario_name(s)),
+                format!("RE-PPO-Attn > RE-PPO in {}", s.title()),
                 &a,
                 &b,
                 Better::Higher,
@@ -165,7 +161,7 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
         }
         if let (Some(a), Some(b)) = (get("re-ppo-ASNP", 0), get("re-ppo", 0)) {
             claim(
-                format!("RE-PPO with ASNP > with ASN in {}", scenario_name(s)),
+                format!("RE-PPO with ASNP > with ASN in {}", s.title()),
                 &a,
                 &b,
                 Better::Higher,
@@ -176,7 +172,7 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
             claim(
                 format!(
                     "RE-PPO with ASNP flies shorter paths (SPL) than with ASN in {}",
-                    scenario_name(s)
+                    s.title()
                 ),
                 &a,
                 &b,
@@ -191,7 +187,7 @@ pub(crate) fn reading(ctx: &Ctx<'_>, sr: &Sr, results: &Value) -> (Vec<String>, 
         ) {
             lines.push(format!(
                 "- {}: the oracle's SPL is {} (its ceiling); the reactive rule succeeds in {} and RE-PPO in {}.",
-                scenario_name(s),
+                s.title(),
                 num(&o),
                 pct(&r),
                 pct(&m)

@@ -326,14 +326,7 @@ impl Default for PpoConfig {
 /// The paper's training budget for a scenario, env steps: 200k in A, 300k in B (section
 /// 4.2); the City, which the paper trains without saying how long, gets B's.
 pub fn paper_budget(scenario: ScenarioKind) -> u64 {
-    match scenario {
-        ScenarioKind::A => 200_000,
-        ScenarioKind::B
-        | ScenarioKind::City
-        | ScenarioKind::Scene
-        | ScenarioKind::B3d
-        | ScenarioKind::City3d => 300_000,
-    }
+    scenario.world().paper_budget()
 }
 
 /// Most snapshots one run may write (`total_steps / snapshot_every_steps`): a bound on

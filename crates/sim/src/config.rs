@@ -7,75 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which world to fly in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ScenarioKind {
-    /// A square arena bounded by four walls, nothing inside (paper's Scenario A).
-    A,
-    /// Arena A plus random cuboid pillars (paper's Scenario B).
-    B,
-    /// Streets between box buildings, with trees (paper's section 4.4).
-    City,
-    /// A user's world from a scene file (`[scene]`, `docs/SCENES.md`).
-    Scene,
-    /// Scenario B in space: pillars of random heights under a ceiling, free altitude
-    /// (`[space]`, the paper's first future work).
-    B3d,
-    /// The City in space: buildings of random heights, trees as trunk and canopy.
-    City3d,
-}
-
-impl ScenarioKind {
-    /// Parses `a`, `b` or `city` (case-insensitive).
-    pub fn parse(s: &str) -> Result<Self, ConfigError> {
-        match s.to_ascii_lowercase().as_str() {
-            "a" => Ok(Self::A),
-            "b" => Ok(Self::B),
-            "city" => Ok(Self::City),
-            "scene" => Ok(Self::Scene),
-            "b3d" => Ok(Self::B3d),
-            "city3d" => Ok(Self::City3d),
-            _ => Err(ConfigError::new(
-                "scenario",
-                s,
-                "expected one of a, b, city, scene, b3d, city3d",
-            )),
-        }
-    }
-    /// The lowercase name used in configs and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::A => "a",
-            Self::B => "b",
-            Self::City => "city",
-            Self::Scene => "scene",
-            Self::B3d => "b3d",
-            Self::City3d => "city3d",
-        }
-    }
-
-    /// Whether the UAV flies at free altitude (`b3d`, `city3d`).
-    pub fn is_space(self) -> bool {
-        matches!(self, Self::B3d | Self::City3d)
-    }
-
-    /// The planar world whose footprints a space world stands on (`b3d` -> `b`,
-    /// `city3d` -> `city`); itself otherwise.
-    pub fn footprint(self) -> Self {
-        match self {
-            Self::B3d => Self::B,
-            Self::City3d => Self::City,
-            s => s,
-        }
-    }
-}
-
-impl std::fmt::Display for ScenarioKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
+pub use crate::world::ScenarioKind;
 
 /// Which reward terms are summed: the paper's three step-wise rewards (eqs. 22-24, its
 /// Tables 4-5 compare ASN, AS, AN and SN) and, beyond the paper, the progressive
@@ -721,23 +653,7 @@ impl SimConfig {
     /// `scene-<name>` for a named scene (the name's characters other than letters,
     /// digits, `-` and `_` become `_`).
     pub fn world_label(&self) -> String {
-        match (&self.scene, self.scenario) {
-            (Some(s), ScenarioKind::Scene) if !s.name.is_empty() => {
-                let name: String = s
-                    .name
-                    .chars()
-                    .map(|c| {
-                        if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                            c
-                        } else {
-                            '_'
-                        }
-                    })
-                    .collect();
-                format!("scene-{name}")
-            }
-            _ => self.scenario.name().to_string(),
-        }
+        self.scenario.world().file_label(self)
     }
 
     /// Parses TOML, rejecting unknown fields, reads `scene.file` (relative to the
@@ -774,11 +690,7 @@ impl SimConfig {
 
     /// Side length of the square world of this scenario, metres.
     pub fn world_size(&self) -> f32 {
-        match self.scenario {
-            ScenarioKind::A | ScenarioKind::B | ScenarioKind::B3d => self.arena.size,
-            ScenarioKind::City | ScenarioKind::City3d => self.city.size,
-            ScenarioKind::Scene => 2.0 * self.scene.as_ref().map_or(0.0, |s| s.half_size()),
-        }
+        self.scenario.world().side(self)
     }
 
     /// Half the world's side: the scale of x and y in the observation.
@@ -904,16 +816,6 @@ impl SimConfig {
             "pillars.max_side",
             p.max_side,
         )?;
-        // The largest pillar's bounding circle must fit in the arena (the layout generator
-        // refuses one that does not); checked here without generating a layout.
-        let largest = p.max_side * std::f32::consts::FRAC_1_SQRT_2;
-        if self.scenario.footprint() == ScenarioKind::B && largest >= 0.5 * self.arena.size {
-            return Err(ConfigError::new(
-                "pillars.max_side",
-                p.max_side,
-                format!("a pillar of bounding radius {largest:.2} m does not fit in the arena"),
-            ));
-        }
         let c = &self.city;
         within("city.size", c.size, 20.0, false, 2000.0)?;
         within("city.street_width", c.street_width, 1.0, false, 100.0)?;
@@ -962,26 +864,9 @@ impl SimConfig {
                 ),
             ));
         }
-        if self.scenario == ScenarioKind::City && c.max_target_distance < self.spawn.min_distance {
-            return Err(ConfigError::new(
-                "city.max_target_distance",
-                c.max_target_distance,
-                format!(
-                    "must be >= spawn.min_distance ({})",
-                    self.spawn.min_distance
-                ),
-            ));
-        }
-        match (&self.scene, self.scenario) {
-            (None, ScenarioKind::Scene) => {
-                return Err(ConfigError::new(
-                    "scene",
-                    "(missing)",
-                    "scenario = \"scene\" needs a [scene] section: file = \"my-scene.toml\" or the scene's content (docs/SCENES.md)",
-                ))
-            }
-            (Some(scene), _) => scene.check()?,
-            (None, _) => {}
+        self.scenario.world().check(self)?;
+        if let Some(scene) = &self.scene {
+            scene.check()?;
         }
         if self.scenario.is_space() {
             self.validate_space()?;
@@ -997,9 +882,7 @@ impl SimConfig {
     /// a config that passed it can always start its episodes.
     pub fn check_feasible(&self) -> Result<(), ConfigError> {
         self.validate()?;
-        if self.scenario == ScenarioKind::Scene {
-            crate::layout::check_scene_spawns(self)?;
-        }
+        self.scenario.world().check_spawn_rules(self)?;
         crate::layout::check_spawnable(self)
     }
 }

@@ -266,18 +266,14 @@ impl UavEnv {
             "a config that passed SimConfig::check_feasible always places a spawn; this one was not checked",
         );
         let mut heading = uniform(&mut spawn_rng, -PI, PI);
-        // A scene's fixed pair may fix the heading too.
-        if let (ScenarioKind::Scene, Some(scene)) = (self.cfg.scenario, &self.cfg.scene) {
-            let same = |p: [f32; 2], q: Vec2| p[0] == q.x && p[1] == q.y;
-            if let Some(h) = scene
-                .spawn
-                .pairs
-                .iter()
-                .find(|p| same(p.start, start) && same(p.target, target))
-                .and_then(|p| p.heading_deg)
-            {
-                heading = wrap_angle(h.to_radians());
-            }
+        // The world may fix the heading (a scene's fixed pair).
+        if let Some(h) = self
+            .cfg
+            .scenario
+            .world()
+            .spawn_heading(&self.cfg, start, target)
+        {
+            heading = h;
         }
         self.target = target;
         self.start = Pose {

@@ -1,11 +1,11 @@
-//! World layouts (Scenario A, Scenario B, City), drawn as pure functions of a seed, and
-//! the spawn rules for starts and targets.
+//! The static obstacles of an episode, drawn by its world (`crate::world`) as a pure
+//! function of a seed, with the broad-phase grid, clearance queries and the square's
+//! spawn rule.
 
-use crate::config::{ConfigError, ScenarioKind, SimConfig};
+use crate::config::{ConfigError, SimConfig};
 use crate::geometry::{point_in_polygon, PreparedShape, Shape, Vec2};
 use crate::rng::{uniform, SimRng};
 use rand::SeedableRng;
-use std::f32::consts::PI;
 
 /// Cell side of the broad-phase grid, metres. About a building side, so a 13 m ray
 /// touches a handful of cells.
@@ -75,10 +75,8 @@ impl Layout {
     /// As [`Layout::generate`], reusing this layout's allocations.
     pub fn regenerate(&mut self, cfg: &SimConfig, seed: u64) -> Result<(), LayoutError> {
         let inflate = cfg.sensor.cast_radius.max(cfg.uav.radius);
-        let fixed = match (&cfg.scene, cfg.scenario) {
-            (Some(s), ScenarioKind::Scene) if s.randomize.is_off() => Some(s),
-            _ => None,
-        };
+        let world = cfg.scenario.world();
+        let fixed = cfg.scene.as_ref().filter(|_| world.layout_is_fixed(cfg));
         if let (Some(s), Some((built, inf))) = (fixed, &self.fixed_scene) {
             if s == built && *inf == inflate && self.half_size == cfg.half_size() {
                 return Ok(());
@@ -90,18 +88,7 @@ impl Layout {
         self.shapes.clear();
         self.polygons.clear();
         self.arena.clear();
-        match cfg.scenario {
-            ScenarioKind::A => {}
-            ScenarioKind::B | ScenarioKind::B3d => self.draw_pillars(cfg, &mut rng)?,
-            ScenarioKind::City | ScenarioKind::City3d => self.draw_city(cfg, &mut rng),
-            ScenarioKind::Scene => {
-                let scene = cfg.scene.as_ref().ok_or(LayoutError::NoScene)?;
-                let drawn = scene.draw(&mut rng);
-                self.shapes = drawn.shapes;
-                self.polygons = drawn.polygons;
-                self.arena = drawn.arena;
-            }
-        }
+        world.draw(cfg, self, &mut rng)?;
         self.prepared.clear();
         self.prepared.extend(self.shapes.iter().map(Shape::prepare));
         self.grid = None;
@@ -110,102 +97,6 @@ impl Layout {
         }
         self.fixed_scene = fixed.map(|s| (s.clone(), inflate));
         Ok(())
-    }
-
-    fn draw_pillars(&mut self, cfg: &SimConfig, rng: &mut SimRng) -> Result<(), LayoutError> {
-        let p = &cfg.pillars;
-        let count = rng_count(rng, p.min_count, p.max_count);
-        let h = self.half_size;
-        for _ in 0..count {
-            let half = Vec2::new(
-                0.5 * uniform(rng, p.min_side, p.max_side),
-                0.5 * uniform(rng, p.min_side, p.max_side),
-            );
-            let yaw = uniform(rng, -PI, PI);
-            let bound = half.length();
-            if h - bound <= -h + bound {
-                return Err(LayoutError::PillarTooLarge(bound));
-            }
-            let center = Vec2::new(
-                uniform(rng, -h + bound, h - bound),
-                uniform(rng, -h + bound, h - bound),
-            );
-            self.shapes.push(Shape::Box { center, half, yaw });
-        }
-        Ok(())
-    }
-
-    fn draw_city(&mut self, cfg: &SimConfig, rng: &mut SimRng) {
-        let c = &cfg.city;
-        let xs = split_axis(c.size, c.street_width, c.min_building, c.max_building, rng);
-        let ys = split_axis(c.size, c.street_width, c.min_building, c.max_building, rng);
-        let off = -0.5 * c.size;
-        for &(x0, x1) in &xs {
-            for &(y0, y1) in &ys {
-                let center = Vec2::new(off + 0.5 * (x0 + x1), off + 0.5 * (y0 + y1));
-                let half = Vec2::new(0.5 * (x1 - x0), 0.5 * (y1 - y0));
-                self.shapes.push(Shape::Box {
-                    center,
-                    half,
-                    yaw: 0.0,
-                });
-            }
-        }
-        // Trees stand along the street side of every building face.
-        let buildings = self.shapes.len();
-        for i in 0..buildings {
-            let Shape::Box { center, half, .. } = self.shapes[i] else {
-                continue;
-            };
-            // (face midpoint offset, along-face axis, outward normal, face half length)
-            let faces = [
-                (
-                    Vec2::new(half.x, 0.0),
-                    Vec2::new(0.0, 1.0),
-                    Vec2::new(1.0, 0.0),
-                    half.y,
-                ),
-                (
-                    Vec2::new(-half.x, 0.0),
-                    Vec2::new(0.0, 1.0),
-                    Vec2::new(-1.0, 0.0),
-                    half.y,
-                ),
-                (
-                    Vec2::new(0.0, half.y),
-                    Vec2::new(1.0, 0.0),
-                    Vec2::new(0.0, 1.0),
-                    half.x,
-                ),
-                (
-                    Vec2::new(0.0, -half.y),
-                    Vec2::new(1.0, 0.0),
-                    Vec2::new(0.0, -1.0),
-                    half.x,
-                ),
-            ];
-            for (mid, along, normal, len) in faces {
-                let slots = ((2.0 * len) / c.tree_spacing).floor() as i32;
-                for k in 0..slots.max(0) {
-                    let s = -len
-                        + c.tree_spacing * (k as f32 + 0.5)
-                        + (2.0 * len - slots as f32 * c.tree_spacing) * 0.5;
-                    let u: f32 = uniform(rng, 0.0, 1.0);
-                    let radius = uniform(rng, c.min_tree_radius, c.max_tree_radius);
-                    if u >= c.tree_probability {
-                        continue;
-                    }
-                    let pos = center + mid + along.scale(s) + normal.scale(c.tree_setback);
-                    let lim = self.half_size - radius;
-                    if pos.x.abs() < lim && pos.y.abs() < lim {
-                        self.shapes.push(Shape::Circle {
-                            center: pos,
-                            radius,
-                        });
-                    }
-                }
-            }
-        }
     }
 
     /// The prepared shapes (same order as [`Layout::shapes`]).
@@ -341,16 +232,24 @@ impl Layout {
         })
     }
 
-    /// Draws a start and a target by rejection sampling under `cfg.spawn` (and, in the
-    /// City, within `city.max_target_distance` of the start).
+    /// Draws a start and a target under the world's spawn rule ([`crate::World::sample_spawn`]:
+    /// rejection sampling under `cfg.spawn` in the square by default).
     pub fn sample_spawn(
         &self,
         cfg: &SimConfig,
         rng: &mut SimRng,
     ) -> Result<(Vec2, Vec2), LayoutError> {
-        if cfg.scenario == ScenarioKind::Scene {
-            return self.sample_scene_spawn(cfg, rng);
-        }
+        cfg.scenario.world().sample_spawn(cfg, self, rng)
+    }
+
+    /// The square's spawn rule: a start uniformly in the square with `spawn.clearance`,
+    /// then a target at least `spawn.min_distance` and at most `max_d` from it.
+    pub fn sample_square_spawn(
+        &self,
+        cfg: &SimConfig,
+        max_d: f32,
+        rng: &mut SimRng,
+    ) -> Result<(Vec2, Vec2), LayoutError> {
         let sp = &cfg.spawn;
         let lim = self.half_size - sp.clearance;
         if lim <= 0.0 {
@@ -371,10 +270,6 @@ impl Layout {
             what: "start",
             attempts: sp.max_attempts,
         })?;
-        let max_d = match cfg.scenario {
-            ScenarioKind::City | ScenarioKind::City3d => cfg.city.max_target_distance,
-            _ => f32::INFINITY,
-        };
         let (lo_x, hi_x) = ((start.x - max_d).max(-lim), (start.x + max_d).min(lim));
         let (lo_y, hi_y) = ((start.y - max_d).max(-lim), (start.y + max_d).min(lim));
         for _ in 0..sp.max_attempts {
@@ -394,7 +289,7 @@ impl Layout {
 impl Layout {
     /// A scene's spawn: a fixed pair, or a start in the start regions and a target in the
     /// target regions (the arena's bounding box when none) under `cfg.spawn`.
-    fn sample_scene_spawn(
+    pub(crate) fn sample_scene_spawn(
         &self,
         cfg: &SimConfig,
         rng: &mut SimRng,
@@ -506,74 +401,19 @@ impl Grid {
     }
 }
 
-fn rng_count(rng: &mut SimRng, lo: u32, hi: u32) -> u32 {
+pub(crate) fn rng_count(rng: &mut SimRng, lo: u32, hi: u32) -> u32 {
     use rand::Rng;
     rng.random_range(lo..=hi)
-}
-
-/// Splits `[0, size]` into alternating street / building intervals starting and ending
-/// with a street; returns the building intervals. Leftover width is spread over the
-/// streets so they stay about `street` wide.
-fn split_axis(size: f32, street: f32, bmin: f32, bmax: f32, rng: &mut SimRng) -> Vec<(f32, f32)> {
-    let mut widths = Vec::new();
-    let mut pos = street;
-    loop {
-        let room = size - pos - street;
-        if room < bmin {
-            break;
-        }
-        let w = uniform(rng, bmin, bmax.min(room));
-        widths.push(w);
-        pos += w + street;
-    }
-    let used: f32 = widths.iter().sum::<f32>() + street * (widths.len() as f32 + 1.0);
-    let extra = (size - used).max(0.0) / (widths.len() as f32 + 1.0);
-    let mut out = Vec::with_capacity(widths.len());
-    let mut x = street + extra;
-    for w in widths {
-        out.push((x, x + w));
-        x += w + street + extra;
-    }
-    out
 }
 
 /// Tries to draw layouts and spawns for a few seeds; used by config validation so a
 /// configuration that cannot place a start or a target is rejected up front.
 pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
-    let blame = |cfg: &SimConfig| -> ConfigError {
-        match cfg.scenario {
-            ScenarioKind::A => ConfigError::new(
-                "arena.size",
-                cfg.arena.size,
-                format!(
-                    "too small to place a start and a target {} m apart with {} m clearance (spawn.*)",
-                    cfg.spawn.min_distance, cfg.spawn.clearance
-                ),
-            ),
-            ScenarioKind::B | ScenarioKind::B3d => ConfigError::new(
-                "pillars.max_count",
-                cfg.pillars.max_count,
-                "pillars leave no room for a start and a target under the spawn rules (see also pillars.max_side, spawn.clearance)",
-            ),
-            ScenarioKind::City | ScenarioKind::City3d => ConfigError::new(
-                "city.street_width",
-                cfg.city.street_width,
-                "the city cannot place a start and a target on its streets under the spawn rules (see also spawn.clearance, city.max_target_distance)",
-            ),
-            ScenarioKind::Scene => ConfigError::new(
-                "scene",
-                scene_name(cfg),
-                format!(
-                    "no start and target {} m apart with {} m clearance could be placed in its layouts (see scene.spawn, scene.randomize, spawn.*)",
-                    cfg.spawn.min_distance, cfg.spawn.clearance
-                ),
-            ),
-        }
-    };
-    if cfg.scenario.footprint() == ScenarioKind::B {
-        let mut a = cfg.clone();
-        a.scenario = ScenarioKind::A;
-        check_spawnable(&a)?;
+    let blame = |cfg: &SimConfig| cfg.scenario.world().infeasible(cfg);
+    if let Some(first) = cfg.scenario.world().feasible_first() {
+        let mut simpler = cfg.clone();
+        simpler.scenario = first;
+        check_spawnable(&simpler)?;
     }
     let seeds: Vec<u64> = match cfg.layout_seed {
         Some(s) => vec![s],
@@ -599,7 +439,7 @@ pub(crate) fn check_spawnable(cfg: &SimConfig) -> Result<(), ConfigError> {
     Ok(())
 }
 
-fn scene_name(cfg: &SimConfig) -> String {
+pub(crate) fn scene_name(cfg: &SimConfig) -> String {
     match &cfg.scene {
         Some(s) if !s.name.is_empty() => s.name.clone(),
         Some(s) => s.source.clone().unwrap_or_else(|| "(inline)".into()),
@@ -695,6 +535,7 @@ pub(crate) fn check_scene_spawns(cfg: &SimConfig) -> Result<(), ConfigError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::ScenarioKind;
 
     #[test]
     fn same_seed_same_layout() {

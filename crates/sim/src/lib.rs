@@ -3,7 +3,8 @@
 //!
 //! A UAV at fixed altitude is a disc in the plane. Each step it turns and moves under
 //! eq. 5, senses with a fan of sphere-cast rays (eq. 2) and is scored by eqs. 22-25.
-//! Layouts (Scenario A, B, City) and spawns are pure functions of an episode seed.
+//! Worlds (Scenario A, B, City, scenes, free altitude) are types behind [`World`]; their
+//! layouts and spawns are pure functions of an episode seed.
 //!
 //! * [`SimConfig`]: every number, with the documented defaults, strict TOML.
 //! * [`UavEnv`]: one episode; [`VecEnv`]: N of them into contiguous buffers on threads.
@@ -28,6 +29,7 @@ pub mod space;
 pub mod spec;
 pub mod trace;
 pub mod vec_env;
+pub mod world;
 
 pub use config::{ConfigError, RewardSet, ScenarioKind, SimConfig};
 pub use env::{clip_action, ObsMode, Outcome, Pose, RewardComponents, StepInfo, UavEnv};
@@ -41,3 +43,4 @@ pub use sensor::{HitKind, RayHit, RaySensor};
 pub use spec::{EnvSpec, SpecMismatch, REWARD_TERMS};
 pub use trace::{SceneDesc, Trace};
 pub use vec_env::{VecEnv, VecEnvError, VecEnvSnapshot, MAX_ENVS};
+pub use world::{register_world, registered_worlds, RegisterWorldError, World};

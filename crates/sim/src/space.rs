@@ -20,7 +20,7 @@
 //! * **Motion.** Turn and speed as eq. 5, and `v_z = a2 * space.climb_speed`; the UAV's
 //!   ball is swept along the whole displacement against everything.
 
-use crate::config::{ScenarioKind, SimConfig};
+use crate::config::SimConfig;
 use crate::geometry::{cast_arena_walls, Shape, Vec2};
 use crate::geometry3::{cast_ball, cast_ground_ceiling, PreparedSolid, Solid, Vec3};
 use crate::layout::Layout;
@@ -118,9 +118,10 @@ impl Space {
         self.first.clear();
         for s in &layout.shapes {
             self.first.push(self.solids.len() as u32);
-            match (*s, cfg.scenario) {
-                (Shape::Box { center, half, yaw }, ScenarioKind::B3d) => {
-                    let h = uniform(&mut rng, sp.pillar_min_height, sp.pillar_max_height);
+            match *s {
+                Shape::Box { center, half, yaw } => {
+                    let (lo, hi) = cfg.scenario.world().box_heights(sp);
+                    let h = uniform(&mut rng, lo, hi);
                     self.solids.push(Solid::Prism {
                         center,
                         half,
@@ -129,17 +130,7 @@ impl Space {
                         z1: h,
                     });
                 }
-                (Shape::Box { center, half, yaw }, _) => {
-                    let h = uniform(&mut rng, sp.building_min_height, sp.building_max_height);
-                    self.solids.push(Solid::Prism {
-                        center,
-                        half,
-                        yaw,
-                        z0: 0.0,
-                        z1: h,
-                    });
-                }
-                (Shape::Circle { center, radius }, _) => {
+                Shape::Circle { center, radius } => {
                     let h = uniform(&mut rng, sp.trunk_min_height, sp.trunk_max_height);
                     self.solids.push(Solid::Cylinder {
                         center,
@@ -152,7 +143,7 @@ impl Space {
                         radius,
                     });
                 }
-                (Shape::Segment { .. }, _) => {}
+                Shape::Segment { .. } => {}
             }
         }
         self.first.push(self.solids.len() as u32);

@@ -67,7 +67,7 @@ fn caption(trace: &Trace, t: u32) -> String {
 fn header(trace: &Trace) -> String {
     format!(
         "Scenario {} · seed {} · {} policy: {} after {} steps, return {:.2}",
-        crate::scene::scenario_label(trace.scene.scenario),
+        trace.scene.scenario.label(),
         trace.episode_seed,
         trace.policy,
         trace.summary.outcome.name(),
@@ -210,7 +210,7 @@ pub fn render_episode_gif(
     let len = length(trace);
     let title = format!(
         "Scenario {} · seed {} · {}",
-        crate::scene::scenario_label(trace.scene.scenario),
+        trace.scene.scenario.label(),
         trace.episode_seed,
         trace.policy
     );

@@ -336,18 +336,6 @@ fn draw_rays(
     Ok(())
 }
 
-/// A scenario's name as the paper writes it.
-pub(crate) fn scenario_label(kind: reppo_sim::ScenarioKind) -> &'static str {
-    match kind {
-        reppo_sim::ScenarioKind::A => "A",
-        reppo_sim::ScenarioKind::B => "B",
-        reppo_sim::ScenarioKind::City => "City",
-        reppo_sim::ScenarioKind::Scene => "scene",
-        reppo_sim::ScenarioKind::B3d => "B3D",
-        reppo_sim::ScenarioKind::City3d => "City3D",
-    }
-}
-
 /// The colour of a ray by what it hit.
 pub(crate) fn ray_color(kind: HitKind) -> RGBColor {
     match kind {
