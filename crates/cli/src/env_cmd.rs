@@ -15,10 +15,12 @@ pub enum EnvCommand {
     /// Print the complete default config of a scenario as TOML (to edit and pass back
     /// with --config).
     Config {
-        /// a, b, city, b3d or city3d.
-        #[arg(long, default_value = "a")]
-        scenario: String,
+        /// a, b, city, b3d or city3d, any case (default b, as everywhere).
+        #[arg(long)]
+        scenario: Option<String>,
     },
+    /// List the worlds a config's `scenario` can name, with one line on each.
+    Worlds,
     /// Render a top-down picture of one episode's start: layout, target, UAV, ray fan.
     Render {
         /// a, b, city, b3d or city3d, any case (default b; or `--scene FILE`).
@@ -87,8 +89,13 @@ pub enum EnvCommand {
 pub fn run(cmd: EnvCommand) -> Result<()> {
     match cmd {
         EnvCommand::Config { scenario } => {
-            let cfg = load_sim_config(None, Some(&scenario), None)?;
+            let cfg = load_sim_config(None, scenario.as_deref(), None)?;
             print!("# reppo simulator config, scenario {}; every field shown is the default.\n# Edit and pass with --config FILE.toml. `layout_seed = N` fixes one layout.\n{}", cfg.scenario, cfg.to_toml());
+        }
+        EnvCommand::Worlds => {
+            for w in reppo_sim::registered_worlds() {
+                println!("{:<8} {}", w.name(), w.summary());
+            }
         }
         EnvCommand::Render {
             scenario,

@@ -22,6 +22,24 @@ fn run_err(cmd: &mut Command) -> String {
     String::from_utf8_lossy(&out.stderr).to_string()
 }
 
+/// Issue 24's one default reached `reppo env config` too late: without `--scenario` it
+/// printed Scenario A while every other front end defaults to B.
+#[test]
+fn regression_env_config_defaults_to_scenario_b_and_env_worlds_lists_every_world() {
+    let (toml, _) = run_ok(reppo().args(["env", "config"]));
+    assert!(toml.contains("scenario = \"b\""), "{toml}");
+    let (list, _) = run_ok(reppo().args(["env", "worlds"]));
+    let names: Vec<&str> = list
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(
+        names,
+        ["a", "b", "city", "scene", "b3d", "city3d"],
+        "{list}"
+    );
+}
+
 #[test]
 fn env_config_prints_a_complete_config_that_loads_back() {
     let dir = tempfile::tempdir().unwrap();

@@ -60,7 +60,7 @@ pub use activation::Activation;
 pub use adam::{clip_grad_norm, Adam};
 pub use body::{
     body_entries, body_kinds, find_body, register_body, AnyBody, Body, BodyCache, BodyConfig,
-    BodyEntry, BodyInput, BodyOptions, BodyPlan,
+    BodyEntry, BodyInput, BodyOptions, BodyPlan, BodyScalar,
 };
 pub use config::NetConfig;
 pub use distribution::DiagGaussian;

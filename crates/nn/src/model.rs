@@ -4,7 +4,7 @@
 //! See the crate documentation for the parameter names and shapes.
 
 use crate::activation::Activation;
-use crate::body::{AnyBody, BodyCache, BodyInput};
+use crate::body::{AnyBody, BodyCache, BodyInput, BodyScalar};
 use crate::config::NetConfig;
 use crate::mlp::{fit, Mlp, MlpCache};
 use crate::params::{LayoutBuilder, TensorInfo};
@@ -106,7 +106,7 @@ pub fn param_count(config: &NetConfig) -> Result<usize, NetError> {
     plan(config).map(|p| p.len)
 }
 
-impl<T: Real> ActorCritic<T> {
+impl<T: BodyScalar> ActorCritic<T> {
     /// Builds the network and initialises it deterministically from `seed`, as CleanRL's PPO
     /// does: orthogonal weights with gain sqrt(2) for hidden layers, 0.01 for the actor's mean
     /// output, 1.0 for the critic's value output (a body documents its own, e.g. 1.0 for each

@@ -53,9 +53,6 @@ pub trait Real:
     /// it is a libm call and would stop vectorisation.
     fn sigmoid(self) -> Self;
 
-    /// A network body seen at this scalar type (the registry builds bodies for both).
-    fn body(b: &dyn crate::body::AnyBody) -> &dyn crate::body::Body<Self>;
-
     /// `C <- alpha * A B + beta * C` on strided matrices (`m x k` times `k x n`).
     ///
     /// # Safety
@@ -81,12 +78,8 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path, $as_body:ident) => {
+    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path) => {
         impl Real for $t {
-            #[inline]
-            fn body(b: &dyn crate::body::AnyBody) -> &dyn crate::body::Body<Self> {
-                b.$as_body()
-            }
             #[inline(always)]
             fn tanh(self) -> Self {
                 $tanh(self)
@@ -141,8 +134,8 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f32, matrixmultiply::sgemm, tanh_f32, sigmoid_f32, as_f32);
-impl_real!(f64, matrixmultiply::dgemm, f64::tanh, sigmoid_f64, as_f64);
+impl_real!(f32, matrixmultiply::sgemm, tanh_f32, sigmoid_f32);
+impl_real!(f64, matrixmultiply::dgemm, f64::tanh, sigmoid_f64);
 
 /// The exact logistic function for `f64` (used by the finite-difference checks).
 #[inline]

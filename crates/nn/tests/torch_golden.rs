@@ -2,7 +2,7 @@
 //! outputs of a sequence batch with episode starts, gradients of a fixed scalar loss
 //! (BPTT through `nn.GRU`), and parameters after 3 `torch.optim.Adam` steps.
 
-use reppo_nn::{ActorCritic, Adam, NetConfig, Real, SeqCache};
+use reppo_nn::{ActorCritic, Adam, BodyScalar, NetConfig, Real, SeqCache};
 use serde_json::Value;
 use std::collections::BTreeMap;
 
@@ -48,7 +48,7 @@ fn named(v: &Value) -> BTreeMap<String, Vec<f64>> {
 }
 
 /// Writes torch tensors into the flat buffer by name; every name must match both ways.
-fn load<T: Real>(net: &mut ActorCritic<T>, tensors: &BTreeMap<String, Vec<f64>>) {
+fn load<T: BodyScalar>(net: &mut ActorCritic<T>, tensors: &BTreeMap<String, Vec<f64>>) {
     let table = net.tensors().to_vec();
     assert_eq!(
         table.len(),
@@ -75,7 +75,7 @@ fn assert_close<T: Real>(what: &str, got: &[T], want: &[f64], tol: f64) {
 }
 
 /// Forward, loss gradient and Adam steps in precision `T`, compared at tolerance `tol`.
-fn check<T: Real>(name: &str, text: &str, tol: f64) {
+fn check<T: BodyScalar>(name: &str, text: &str, tol: f64) {
     let g = golden(text);
     let (t, b) = (g.t, g.b);
     let mut net = ActorCritic::<T>::new(&g.config, 0).unwrap();

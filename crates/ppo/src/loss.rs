@@ -8,10 +8,10 @@
 //!   - c_e H(log_std)                                             entropy bonus
 //! ```
 //!
-//! Generic over [`Real`] so the same code is checked against central finite differences
+//! Generic over [`BodyScalar`] so the same code is checked against central finite differences
 //! in f64 (`tests` below) and run in f32 for training.
 
-use reppo_nn::{ActorCritic, DiagGaussian, Real, SeqCache};
+use reppo_nn::{ActorCritic, BodyScalar, DiagGaussian, SeqCache};
 
 /// A minibatch (or one shard of it): `b` sequences of `t` steps, time-major.
 #[derive(Clone, Debug, Default)]
@@ -77,7 +77,7 @@ impl LossSums {
 /// where `L` averages over `denom` rows (the whole minibatch, so shards add up to it).
 /// The entropy term is added only when `with_entropy` (by exactly one shard).
 #[allow(clippy::too_many_arguments)]
-pub fn loss_and_grad<T: Real>(
+pub fn loss_and_grad<T: BodyScalar>(
     model: &ActorCritic<T>,
     mb: &Minibatch<T>,
     coefs: LossCoefs,

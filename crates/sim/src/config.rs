@@ -699,7 +699,7 @@ impl SimConfig {
     }
 
     /// The observation and action contract of this world when observed in `mode`.
-    pub fn spec(&self, mode: crate::env::ObsMode) -> crate::spec::EnvSpec {
+    pub fn spec(&self, mode: crate::spec::ObsMode) -> crate::spec::EnvSpec {
         if self.scenario.is_space() {
             return crate::spec::EnvSpec {
                 rays: self.sensor.rays as usize * self.space().elevations_deg.len(),

@@ -115,35 +115,7 @@ pub struct StepInfo {
     pub moved: f32,
 }
 
-/// Which state part the observation carries (eq. 6 or DRPAR's eqs. 19-20).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ObsMode {
-    /// `(x, y, v, theta)` in world coordinates (eq. 6).
-    #[default]
-    Absolute,
-    /// `(x - x0, y - y0, v, wrap(theta - theta0))` relative to the episode's start (DRPAR).
-    Relative,
-}
-
-impl ObsMode {
-    /// Both modes.
-    pub const ALL: [ObsMode; 2] = [ObsMode::Absolute, ObsMode::Relative];
-
-    /// The name in configs, checkpoints' metadata, ONNX metadata and Python (`absolute`,
-    /// `relative`): the one spelling of the mode.
-    pub fn name(self) -> &'static str {
-        match self {
-            ObsMode::Absolute => "absolute",
-            ObsMode::Relative => "relative",
-        }
-    }
-
-    /// The mode of an [`ObsMode::name`].
-    pub fn parse(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
-    }
-}
+pub use crate::spec::ObsMode;
 
 /// Clips an action component to `[-1, 1]`; NaN counts as 0 (half speed / keep heading), so
 /// a broken policy cannot put NaN into the world.

@@ -3,9 +3,41 @@
 //! The simulator produces an [`EnvSpec`]; the network and the learner are built from it
 //! and check it, so every width in the system comes from one place and a mismatch is an
 //! error when things are put together, never a silent misalignment of rows.
+//!
+//! It depends on nothing else in the crate, so the config, the env and the front ends
+//! all import it without a circle.
 
-use crate::env::ObsMode;
 use serde::{Deserialize, Serialize};
+
+/// Which state part the observation carries (eq. 6 or DRPAR's eqs. 19-20).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObsMode {
+    /// `(x, y, v, theta)` in world coordinates (eq. 6).
+    #[default]
+    Absolute,
+    /// `(x - x0, y - y0, v, wrap(theta - theta0))` relative to the episode's start (DRPAR).
+    Relative,
+}
+
+impl ObsMode {
+    /// Both modes.
+    pub const ALL: [ObsMode; 2] = [ObsMode::Absolute, ObsMode::Relative];
+
+    /// The name in configs, checkpoints' metadata, ONNX metadata and Python (`absolute`,
+    /// `relative`): the one spelling of the mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObsMode::Absolute => "absolute",
+            ObsMode::Relative => "relative",
+        }
+    }
+
+    /// The mode of an [`ObsMode::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
 
 /// Numbers per ray reading (eq. 2): the one-hot `(void, obstacle, target)` and the
 /// distance over the ray length.

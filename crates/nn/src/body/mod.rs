@@ -159,6 +159,29 @@ impl<B: Body<f32> + Body<f64>> AnyBody for B {
     }
 }
 
+/// A scalar type networks run at: [`Real`] arithmetic plus the pick of a registered
+/// body's implementation at that type. Kept out of [`Real`] so the bottom scalar trait
+/// knows nothing of bodies (issue 23: it made an import circle between `real` and
+/// `body`).
+pub trait BodyScalar: Real {
+    /// The body seen at this scalar type (the registry builds bodies for both).
+    fn body(b: &dyn AnyBody) -> &dyn Body<Self>;
+}
+
+impl BodyScalar for f32 {
+    #[inline]
+    fn body(b: &dyn AnyBody) -> &dyn Body<f32> {
+        b.as_f32()
+    }
+}
+
+impl BodyScalar for f64 {
+    #[inline]
+    fn body(b: &dyn AnyBody) -> &dyn Body<f64> {
+        b.as_f64()
+    }
+}
+
 /// Options of a body: its own table, without `kind`.
 pub type BodyOptions = Map<String, Value>;
 
