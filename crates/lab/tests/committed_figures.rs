@@ -269,7 +269,7 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             ],
         ),
         (
-            "(SPL 0.17-0.51)",
+            "SPL 0.17-0.51, so",
             &strong,
             &[
                 "| `b-sensor-5` | 0.29 [0.22, 0.33] | 0.31 [0.26, 0.35] | 0.34 [0.32, 0.35] | 0.32 [0.29, 0.38] |",
