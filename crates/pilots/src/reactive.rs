@@ -35,7 +35,14 @@ impl Pilot for Reactive {
     fn begin(&mut self, _envs: &[&UavEnv]) {}
 
     fn check_world(&self, sim: &reppo_sim::SimConfig) -> Result<(), String> {
-        crate::planar_only("reactive", sim)
+        crate::planar_only("reactive", sim)?;
+        if !sim.sensor.encoding.is_paper() {
+            return Err(format!(
+                "the pilot `reactive` reads the paper's ray encoding (eq. 2); this world's sensor.encoding is `{}`",
+                sim.sensor.encoding.name()
+            ));
+        }
+        Ok(())
     }
 
     fn act(&mut self, _active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]) {

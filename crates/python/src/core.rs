@@ -207,7 +207,7 @@ pub fn spec_json(spec: &reppo_sim::EnvSpec) -> String {
     let (low, high) = spec.obs_bounds();
     serde_json::json!({
         "rays": spec.rays,
-        "ray_features": reppo_sim::spec::RAY_FEATURE_NAMES,
+        "ray_features": spec.ray_feature_names(),
         "state": spec.state_names(),
         "actions": spec.action_names(),
         "reward_terms": reppo_sim::REWARD_TERMS,

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ray_encoding::RayEncodingKind;
 pub use crate::world::ScenarioKind;
 
 /// Which reward terms are summed: the paper's three step-wise rewards (eqs. 22-24, its
@@ -267,6 +268,11 @@ pub struct SensorConfig {
     pub length: f32,
     /// Radius of each sphere cast, metres.
     pub cast_radius: f32,
+    /// How each ray's reading is written into the observation: `paper` (eq. 2, the
+    /// default, not written) or an encoding registered with
+    /// [`crate::ray_encoding::register_ray_encoding`].
+    #[serde(default, skip_serializing_if = "RayEncodingKind::is_paper")]
+    pub encoding: RayEncodingKind,
 }
 
 impl Default for SensorConfig {
@@ -276,6 +282,7 @@ impl Default for SensorConfig {
             half_fov_deg: 70.0,
             length: 13.0,
             cast_radius: 0.5,
+            encoding: RayEncodingKind::PAPER,
         }
     }
 }
@@ -703,7 +710,8 @@ impl SimConfig {
         if self.scenario.is_space() {
             return crate::spec::EnvSpec {
                 rays: self.sensor.rays as usize * self.space().elevations_deg.len(),
-                ray_features: crate::spec::RAY_FEATURES,
+                ray_features: self.sensor.encoding.width(),
+                encoding: self.sensor.encoding,
                 state_dim: crate::spec::SPACE_STATE_DIM,
                 action_dim: crate::spec::SPACE_ACTION_DIM,
                 obs_mode: mode,
@@ -711,7 +719,8 @@ impl SimConfig {
         }
         crate::spec::EnvSpec {
             rays: self.sensor.rays as usize,
-            ray_features: crate::spec::RAY_FEATURES,
+            ray_features: self.sensor.encoding.width(),
+            encoding: self.sensor.encoding,
             state_dim: crate::spec::PLANAR_STATE_DIM,
             action_dim: crate::spec::PLANAR_ACTION_DIM,
             obs_mode: mode,

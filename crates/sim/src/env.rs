@@ -7,7 +7,7 @@ use crate::layout::Layout;
 use crate::rng::{derive_seed, uniform, SimRng};
 use crate::sensor::{HitKind, RayHit, RaySensor};
 use crate::spec::{
-    EnvSpec, PLANAR_ACTION_DIM, PLANAR_STATE_DIM, RAY_FEATURES, SPACE_ACTION_DIM, SPACE_STATE_DIM,
+    EnvSpec, PLANAR_ACTION_DIM, PLANAR_STATE_DIM, SPACE_ACTION_DIM, SPACE_STATE_DIM,
 };
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -501,12 +501,13 @@ impl UavEnv {
             return self.observe_space(sp, mode, out);
         }
         let n = self.hits.len();
+        let f = self.sensor.features();
         assert_eq!(
             out.len(),
-            RAY_FEATURES * n + PLANAR_STATE_DIM,
+            f * n + PLANAR_STATE_DIM,
             "UavEnv::observe writes one whole observation"
         );
-        self.sensor.encode(&self.hits, &mut out[..4 * n]);
+        self.sensor.encode(&self.hits, &mut out[..f * n]);
         let h = self.layout.half_size;
         let p = self.pose;
         let (x, y, th) = match mode {
@@ -517,10 +518,11 @@ impl UavEnv {
                 wrap_angle(p.heading - self.start.heading),
             ),
         };
-        out[4 * n] = x / h;
-        out[4 * n + 1] = y / h;
-        out[4 * n + 2] = p.speed / self.cfg.uav.max_speed;
-        out[4 * n + 3] = th / PI;
+        let o = &mut out[f * n..];
+        o[0] = x / h;
+        o[1] = y / h;
+        o[2] = p.speed / self.cfg.uav.max_speed;
+        o[3] = th / PI;
     }
 
     /// The space observation: the readings of every fan, then `(x/H, y/H, z/Z, v/C,
@@ -528,12 +530,13 @@ impl UavEnv {
     /// in [`ObsMode::Relative`].
     fn observe_space(&self, sp: &crate::space::Space, mode: ObsMode, out: &mut [f32]) {
         let n = sp.hits.len();
+        let f = self.sensor.features();
         assert_eq!(
             out.len(),
-            RAY_FEATURES * n + SPACE_STATE_DIM,
+            f * n + SPACE_STATE_DIM,
             "UavEnv::observe writes one whole observation"
         );
-        self.sensor.encode(&sp.hits, &mut out[..RAY_FEATURES * n]);
+        self.sensor.encode(&sp.hits, &mut out[..f * n]);
         let h = self.layout.half_size;
         let p = self.pose;
         let (x, y, z, th) = match mode {
@@ -545,7 +548,7 @@ impl UavEnv {
                 wrap_angle(p.heading - self.start.heading),
             ),
         };
-        let o = &mut out[RAY_FEATURES * n..];
+        let o = &mut out[f * n..];
         o[0] = x / h;
         o[1] = y / h;
         o[2] = z / sp.ceiling;

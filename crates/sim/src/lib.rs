@@ -22,6 +22,7 @@ pub mod geometry;
 pub mod geometry3;
 pub mod layout;
 pub mod planner;
+pub mod ray_encoding;
 pub mod rng;
 pub mod scene;
 pub mod sensor;
@@ -36,6 +37,9 @@ pub use env::{clip_action, ObsMode, Outcome, Pose, RewardComponents, StepInfo, U
 pub use episode::{AutoReset, Slot, SlotSnapshot, SlotStep, TRAIN_SEED_LIMIT};
 pub use geometry::{Shape, Vec2};
 pub use layout::{Layout, LayoutError};
+pub use ray_encoding::{
+    register_ray_encoding, registered_ray_encodings, RayEncoding, RayEncodingKind,
+};
 pub use reppo_pool::{available_cores, Pool};
 pub use rng::{derive_seed, SimRng};
 pub use scene::Scene;

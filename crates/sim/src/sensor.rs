@@ -57,6 +57,10 @@ pub struct RaySensor {
     pub length: f32,
     /// Sphere-cast radius, metres.
     pub cast_radius: f32,
+    /// How readings become observation numbers.
+    encoding: crate::ray_encoding::RayEncodingKind,
+    /// Numbers per ray ([`crate::ray_encoding::RayEncoding::features`]).
+    features: usize,
 }
 
 impl RaySensor {
@@ -79,6 +83,8 @@ impl RaySensor {
             rot,
             length: cfg.length,
             cast_radius: cfg.cast_radius,
+            encoding: cfg.encoding,
+            features: cfg.encoding.width(),
         }
     }
 
@@ -155,19 +161,21 @@ impl RaySensor {
         }
     }
 
-    /// Writes the paper's eq. 2 encoding of `hits`: 4 numbers per ray,
-    /// `(1,0,0,0)` void, `(0,1,0,d)` obstacle, `(0,0,1,d)` target, `d = distance / length`.
+    /// Writes `hits` as observation numbers under the sensor's encoding
+    /// (`sensor.encoding`; the paper's eq. 2 by default): [`RaySensor::features`]
+    /// numbers per reading.
     pub fn encode(&self, hits: &[RayHit], out: &mut [f32]) {
-        let inv = 1.0 / self.length;
-        for (h, o) in hits.iter().zip(out.chunks_exact_mut(4)) {
-            let d = (h.distance * inv).clamp(0.0, 1.0);
-            let v = match h.kind {
-                HitKind::Void => [1.0, 0.0, 0.0, 0.0],
-                HitKind::Obstacle => [0.0, 1.0, 0.0, d],
-                HitKind::Target => [0.0, 0.0, 1.0, d],
-            };
-            o.copy_from_slice(&v);
-        }
+        self.encoding.encoding().encode(hits, self.length, out)
+    }
+
+    /// Numbers per ray in the observation.
+    pub fn features(&self) -> usize {
+        self.features
+    }
+
+    /// The encoding.
+    pub fn encoding(&self) -> crate::ray_encoding::RayEncodingKind {
+        self.encoding
     }
 }
 

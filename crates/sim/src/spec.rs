@@ -39,8 +39,9 @@ impl ObsMode {
     }
 }
 
-/// Numbers per ray reading (eq. 2): the one-hot `(void, obstacle, target)` and the
-/// distance over the ray length.
+/// Numbers per ray reading of the paper's encoding (eq. 2): the one-hot `(void,
+/// obstacle, target)` and the distance over the ray length. Another encoding
+/// (`sensor.encoding`) has its own width: [`EnvSpec::ray_features`].
 pub const RAY_FEATURES: usize = 4;
 
 /// Numbers in the planar UAV state (eq. 6): `(x, y, v, theta)`.
@@ -55,7 +56,7 @@ pub const SPACE_STATE_DIM: usize = 6;
 /// Numbers in a space action: speed, turn and climb, each in `[-1, 1]`.
 pub const SPACE_ACTION_DIM: usize = 3;
 
-/// Names of the numbers of one ray reading, in order.
+/// Names of the numbers of one ray reading of the paper's encoding, in order.
 pub const RAY_FEATURE_NAMES: [&str; RAY_FEATURES] = ["void", "obstacle", "target", "distance"];
 
 /// Names of the reward terms, in the order of [`crate::RewardComponents::terms`]: the
@@ -79,6 +80,8 @@ pub struct EnvSpec {
     pub action_dim: usize,
     /// Which state the observation carries (eq. 6 or DRPAR's start-relative state).
     pub obs_mode: ObsMode,
+    /// How the ray readings are written (`ray_features` is its width).
+    pub encoding: crate::ray_encoding::RayEncodingKind,
 }
 
 /// Two contracts that should agree do not.
@@ -109,6 +112,11 @@ impl EnvSpec {
         self.state_dim == SPACE_STATE_DIM
     }
 
+    /// Names of the numbers of one ray reading, in order (the encoding's).
+    pub fn ray_feature_names(&self) -> &'static [&'static str] {
+        self.encoding.encoding().features()
+    }
+
     /// Names of the state numbers, in order (`x`, `y`, `v`, `theta`; at free altitude
     /// `x`, `y`, `z`, `v`, `theta`, `v_z`), each divided by its scale
     /// (docs/ENVIRONMENT.md).
@@ -131,14 +139,18 @@ impl EnvSpec {
     }
 
     /// The bounds of every observation number, `(low, high)`, each [`Self::obs_dim`]
-    /// long: ray readings in `[0, 1]`; `x / H` and `y / H` in `[-1, 1]` (absolute) or
+    /// long: ray readings within their encoding's bounds (`[0, 1]` for the paper's); `x / H` and `y / H` in `[-1, 1]` (absolute) or
     /// `[-2, 2]` (relative to the episode's start); `v / C` in `[0, 1]`; `theta / pi` in
     /// `[-1, 1]`; at free altitude `z / Z` in `[0, 1]` (absolute) or `[-1, 1]` (relative)
     /// and `v_z / C_z` in `[-1, 1]`. Every observation the env produces lies inside
     /// (tested over random flights in every world and mode).
     pub fn obs_bounds(&self) -> (Vec<f32>, Vec<f32>) {
-        let mut low = vec![0.0; self.ray_dim()];
-        let mut high = vec![1.0; self.ray_dim()];
+        let per_ray = self.encoding.encoding().bounds();
+        let (mut low, mut high) = (Vec::new(), Vec::new());
+        for _ in 0..self.rays {
+            low.extend(per_ray.iter().map(|b| b.0));
+            high.extend(per_ray.iter().map(|b| b.1));
+        }
         let rel = self.obs_mode == ObsMode::Relative;
         let xy = if rel { 2.0 } else { 1.0 };
         for name in self.state_names() {
@@ -170,6 +182,13 @@ impl EnvSpec {
                     got: got.to_string(),
                 });
             }
+        }
+        if self.encoding != other.encoding {
+            return Err(SpecMismatch {
+                what: format!("ray encoding (sensor.encoding) of {whose}"),
+                expected: self.encoding.name().to_string(),
+                got: other.encoding.name().to_string(),
+            });
         }
         Ok(())
     }

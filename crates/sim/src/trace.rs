@@ -281,7 +281,7 @@ pub struct StepRecord {
     pub altitude: Option<[f32; 2]>,
     /// Ray readings after the step.
     pub hits: Vec<RayHit>,
-    /// Eq. 2 encoding of the readings.
+    /// The readings as the policy sees them (`sensor.encoding`; eq. 2 by default).
     pub rays: Vec<f32>,
     /// Full observation after the step (absolute state).
     pub obs: Vec<f32>,
