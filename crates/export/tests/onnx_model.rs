@@ -415,3 +415,51 @@ fn exported_bytes_match_their_pinned_hashes() {
     .collect();
     assert_eq!(got, want, "the exported bytes changed");
 }
+
+/// Issue 23: checkpoints written by commit 0ac7876 (the run crate's fixtures) still
+/// export, to a model whose observation input is the width of the world they trained in,
+/// and to pinned bytes.
+#[test]
+fn checkpoints_of_0ac7876_still_export() {
+    let mut got = Vec::new();
+    for name in ["ppo", "re-ppo"] {
+        let path = format!(
+            "{}/../run/tests/fixtures/runs-0ac7876/{name}/checkpoints/latest.safetensors",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let ck = checkpoint::load(std::path::Path::new(&path)).unwrap();
+        let bytes = reppo_export::to_onnx(&ck).unwrap();
+        let m = ModelProto::decode(bytes.as_slice()).unwrap();
+        let obs_dim = ck.config.sim.spec(ck.config.net_spec().obs_mode).obs_dim() as i64;
+        let g = m.graph.as_ref().unwrap();
+        let t = g.input[0]
+            .r#type
+            .as_ref()
+            .unwrap()
+            .tensor_type
+            .as_ref()
+            .unwrap();
+        let dims: Vec<Option<i64>> = t
+            .shape
+            .as_ref()
+            .unwrap()
+            .dim
+            .iter()
+            .map(|d| match d.value.as_ref().unwrap() {
+                dimension::Value::DimValue(v) => Some(*v),
+                dimension::Value::DimParam(_) => None,
+            })
+            .collect();
+        assert_eq!(dims, vec![None, Some(obs_dim)], "{name}");
+        got.push((name, fnv(&versionless(m))));
+    }
+    // Pinned when this test was written (3ab605e); a change to the exporter that moves
+    // these must say why.
+    assert_eq!(
+        got,
+        [
+            ("ppo", 1255496781240207060),
+            ("re-ppo", 4980269601199210041)
+        ]
+    );
+}
