@@ -134,6 +134,11 @@ pub struct UavEnv {
     cfg: SimConfig,
     sensor: RaySensor,
     layout: Layout,
+    /// The layout is the world's fixed one (a scene without randomisation), already
+    /// built from `cfg`, which never changes: resets skip redrawing it, and comparing a
+    /// scene of thousands of shapes with the one it was built from (issue 22: 41% of a
+    /// step at 10,000 pillars).
+    fixed_layout_built: bool,
     target: Vec2,
     start: Pose,
     pose: Pose,
@@ -167,6 +172,7 @@ impl UavEnv {
             cfg: cfg.clone(),
             sensor: RaySensor::new(&cfg.sensor),
             layout: Layout::default(),
+            fixed_layout_built: false,
             target: Vec2::default(),
             start: Pose::default(),
             pose: Pose::default(),
@@ -195,6 +201,17 @@ impl UavEnv {
         env
     }
 
+    /// Draws the layout of `layout_seed` (kept when the world's layout is fixed and
+    /// built); whether it could be drawn.
+    fn draw_layout(&mut self, layout_seed: u64) -> bool {
+        if self.fixed_layout_built {
+            return true;
+        }
+        let ok = self.layout.regenerate(&self.cfg, layout_seed).is_ok();
+        self.fixed_layout_built = ok && self.cfg.scenario.world().layout_is_fixed(&self.cfg);
+        ok
+    }
+
     /// Starts the episode of `episode_seed`: its layout (unless the config fixes a layout
     /// seed), start, target and heading are pure functions of it.
     pub fn reset(&mut self, episode_seed: u64) {
@@ -210,7 +227,7 @@ impl UavEnv {
                 Some(s) => derive_seed(s, attempt),
                 None => derive_seed(episode_seed, LAYOUT_STREAM + 16 * attempt),
             };
-            if self.layout.regenerate(&self.cfg, layout_seed).is_err() {
+            if !self.draw_layout(layout_seed) {
                 continue;
             }
             if let Ok(p) = self.layout.sample_spawn(&self.cfg, &mut spawn_rng) {
@@ -225,7 +242,7 @@ impl UavEnv {
             for seed in 0..8u64 {
                 let layout_seed = self.cfg.layout_seed.unwrap_or(seed);
                 let mut rng = SimRng::seed_from_u64(layout_seed ^ 0x5eed);
-                if self.layout.regenerate(&self.cfg, layout_seed).is_ok() {
+                if self.draw_layout(layout_seed) {
                     if let Ok(p) = self.layout.sample_spawn(&self.cfg, &mut rng) {
                         placed = Some(p);
                         used_seed = layout_seed;
