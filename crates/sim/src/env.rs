@@ -147,8 +147,6 @@ pub struct UavEnv {
     hits: Vec<RayHit>,
     // Scratch reused every step so the hot path does not allocate.
     near: Vec<PreparedShape>,
-    marks: Vec<u32>,
-    epoch: u32,
     max_turn: f32,
     /// Free altitude (`b3d`, `city3d`): the solids, altitude, climb and 3D readings.
     space: Option<Box<crate::space::Space>>,
@@ -186,8 +184,6 @@ impl UavEnv {
                 n
             ],
             near: Vec::new(),
-            marks: Vec::new(),
-            epoch: 0,
             max_turn: cfg.uav.max_turn_deg.to_radians(),
             space: None,
         };
@@ -292,13 +288,7 @@ impl UavEnv {
             return;
         }
         let reach = self.sensor.length + self.sensor.cast_radius;
-        self.layout.gather(
-            self.pose.pos,
-            reach,
-            &mut self.near,
-            &mut self.marks,
-            &mut self.epoch,
-        );
+        self.layout.gather(self.pose.pos, reach, &mut self.near);
         self.sensor
             .retain_in_fan(self.pose.pos, self.pose.heading, &mut self.near);
         self.sensor.sense(
@@ -340,13 +330,7 @@ impl UavEnv {
         let p0 = self.pose.pos;
 
         // Time of first contact along the segment: walls, then every nearby obstacle.
-        self.layout.gather(
-            p0,
-            dist + r,
-            &mut self.near,
-            &mut self.marks,
-            &mut self.epoch,
-        );
+        self.layout.gather(p0, dist + r, &mut self.near);
         let mut t_col = cast_arena_walls(p0, dir, self.layout.half_size, r);
         for o in &self.near {
             if let Some(t) = o.cast_disc(p0, dir, r, t_col.min(dist)) {

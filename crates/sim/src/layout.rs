@@ -6,6 +6,7 @@ use crate::config::{ConfigError, SimConfig};
 use crate::geometry::{point_in_polygon, PreparedShape, Shape, Vec2};
 use crate::rng::{uniform, SimRng};
 use rand::SeedableRng;
+use std::sync::{Arc, LazyLock, Mutex, Weak};
 
 /// Cell side of the broad-phase grid, metres. About a building side, so a 13 m ray
 /// touches a handful of cells.
@@ -26,13 +27,32 @@ pub struct Layout {
     /// A scene's arena polygon when it is not the world square itself (its edges are in
     /// `shapes`); empty otherwise.
     pub arena: Vec<Vec2>,
-    prepared: Vec<PreparedShape>,
-    grid: Option<Grid>,
-    /// The scene this layout was built from when that scene has no randomisation (every
-    /// episode then has the same layout, which is kept instead of rebuilt), with the
-    /// grid's inflation.
-    fixed_scene: Option<(crate::scene::Scene, f32)>,
+    prepared: Arc<Vec<PreparedShape>>,
+    grid: Option<Arc<Grid>>,
+    /// What this layout was built from when its scene has no randomisation (every
+    /// episode then has the same layout, which is kept instead of rebuilt, and whose
+    /// prepared shapes and grid every layout of the process flying that scene shares).
+    fixed: Option<Arc<FixedScene>>,
 }
+
+/// A fixed scene's prepared shapes and grid, shared by every layout built from the same
+/// scene, inflation and size (issue 22: 64 envs each held their own copy of 40,000
+/// prepared shapes, and the grid walk missed the cache).
+#[derive(Debug)]
+struct FixedScene {
+    scene: crate::scene::Scene,
+    inflate: f32,
+    half_size: f32,
+    prepared: Arc<Vec<PreparedShape>>,
+    grid: Option<Arc<Grid>>,
+}
+
+/// The fixed scenes some layout of the process still uses.
+static FIXED_SCENES: LazyLock<Mutex<Vec<Weak<FixedScene>>>> =
+    LazyLock::new(|| Mutex::new(Vec::new()));
+
+/// Layouts with more shapes than this get a broad-phase grid.
+const GRID_MIN_SHAPES: usize = 16;
 
 /// A uniform grid over the world; each cell lists the shapes whose inflated bounding
 /// box overlaps it (compressed rows: `start[c]..start[c+1]` index `items`).
@@ -42,6 +62,8 @@ struct Grid {
     origin: f32,
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Each shape's first cell `(x, y)`: the low corner of the cells it is listed in.
+    first: Vec<(u32, u32)>,
 }
 
 /// Why a layout or spawn could not be produced.
@@ -77,26 +99,58 @@ impl Layout {
         let inflate = cfg.sensor.cast_radius.max(cfg.uav.radius);
         let world = cfg.scenario.world();
         let fixed = cfg.scene.as_ref().filter(|_| world.layout_is_fixed(cfg));
-        if let (Some(s), Some((built, inf))) = (fixed, &self.fixed_scene) {
-            if s == built && *inf == inflate && self.half_size == cfg.half_size() {
+        if let (Some(s), Some(f)) = (fixed, &self.fixed) {
+            if *s == f.scene && f.inflate == inflate && self.half_size == cfg.half_size() {
                 return Ok(());
             }
         }
-        self.fixed_scene = None;
+        self.fixed = None;
         let mut rng = SimRng::seed_from_u64(seed);
         self.half_size = cfg.half_size();
         self.shapes.clear();
         self.polygons.clear();
         self.arena.clear();
         world.draw(cfg, self, &mut rng)?;
-        self.prepared.clear();
-        self.prepared.extend(self.shapes.iter().map(Shape::prepare));
-        self.grid = None;
-        if self.shapes.len() > 16 {
-            self.grid = Some(Grid::build(&self.shapes, self.half_size, inflate));
+        if let Some(scene) = fixed {
+            let f = self.shared_fixed(scene, inflate);
+            self.prepared = f.prepared.clone();
+            self.grid = f.grid.clone();
+            self.fixed = Some(f);
+            return Ok(());
         }
-        self.fixed_scene = fixed.map(|s| (s.clone(), inflate));
+        match Arc::get_mut(&mut self.prepared) {
+            Some(p) => {
+                p.clear();
+                p.extend(self.shapes.iter().map(Shape::prepare));
+            }
+            None => self.prepared = Arc::new(self.shapes.iter().map(Shape::prepare).collect()),
+        }
+        self.grid = (self.shapes.len() > GRID_MIN_SHAPES)
+            .then(|| Arc::new(Grid::build(&self.shapes, self.half_size, inflate)));
         Ok(())
+    }
+
+    /// The shared parts of the fixed `scene` just drawn into this layout: those another
+    /// layout built, or new ones (then registered for the next).
+    fn shared_fixed(&self, scene: &crate::scene::Scene, inflate: f32) -> Arc<FixedScene> {
+        let mut all = FIXED_SCENES.lock().unwrap_or_else(|e| e.into_inner());
+        all.retain(|w| w.strong_count() > 0);
+        let same = |f: &FixedScene| {
+            f.inflate == inflate && f.half_size == self.half_size && f.scene == *scene
+        };
+        if let Some(f) = all.iter().filter_map(Weak::upgrade).find(|f| same(f)) {
+            return f;
+        }
+        let f = Arc::new(FixedScene {
+            scene: scene.clone(),
+            inflate,
+            half_size: self.half_size,
+            prepared: Arc::new(self.shapes.iter().map(Shape::prepare).collect()),
+            grid: (self.shapes.len() > GRID_MIN_SHAPES)
+                .then(|| Arc::new(Grid::build(&self.shapes, self.half_size, inflate))),
+        });
+        all.push(Arc::downgrade(&f));
+        f
     }
 
     /// The prepared shapes (same order as [`Layout::shapes`]).
@@ -106,45 +160,23 @@ impl Layout {
 
     /// Fills `out` with every shape whose bounding circle comes within `radius` of `p`
     /// (a superset of the shapes within `radius`, found through the grid when the layout
-    /// has one). `marks`/`epoch` deduplicate
-    /// shapes registered in several cells without allocating.
-    pub fn gather(
-        &self,
-        p: Vec2,
-        radius: f32,
-        out: &mut Vec<PreparedShape>,
-        marks: &mut Vec<u32>,
-        epoch: &mut u32,
-    ) {
+    /// has one), each once, in the order of discovery.
+    pub fn gather(&self, p: Vec2, radius: f32, out: &mut Vec<PreparedShape>) {
         out.clear();
-        self.for_each_near(p, radius, marks, epoch, |i| out.push(self.prepared[i]));
+        self.for_each_near(p, radius, |i| out.push(self.prepared[i]));
     }
 
     /// As [`Layout::gather`], giving the shapes' indices (in [`Layout::shapes`] order of
     /// discovery) instead of copies.
-    pub fn gather_indices(
-        &self,
-        p: Vec2,
-        radius: f32,
-        out: &mut Vec<u32>,
-        marks: &mut Vec<u32>,
-        epoch: &mut u32,
-    ) {
+    pub fn gather_indices(&self, p: Vec2, radius: f32, out: &mut Vec<u32>) {
         out.clear();
-        self.for_each_near(p, radius, marks, epoch, |i| out.push(i as u32));
+        self.for_each_near(p, radius, |i| out.push(i as u32));
     }
 
     /// Calls `f` with the index of every shape whose bounding circle comes within
     /// `radius` of `p`, each once.
     #[inline]
-    fn for_each_near(
-        &self,
-        p: Vec2,
-        radius: f32,
-        marks: &mut Vec<u32>,
-        epoch: &mut u32,
-        mut f: impl FnMut(usize),
-    ) {
+    fn for_each_near(&self, p: Vec2, radius: f32, mut f: impl FnMut(usize)) {
         // Only shapes whose bounding circle comes within `radius`: most pillars of a
         // 40 m arena are out of a 13 m sensor's reach, and the sweep's reach is 3 m.
         let near = |s: &PreparedShape| {
@@ -158,28 +190,21 @@ impl Layout {
             }
             return;
         };
-        if marks.len() != self.prepared.len() {
-            marks.clear();
-            marks.resize(self.prepared.len(), 0);
-            *epoch = 0;
-        }
-        *epoch = epoch.wrapping_add(1);
-        if *epoch == 0 {
-            marks.iter_mut().for_each(|m| *m = 0);
-            *epoch = 1;
-        }
         let (c0x, c1x) = g.span(p.x - radius, p.x + radius);
         let (c0y, c1y) = g.span(p.y - radius, p.y + radius);
         for cy in c0y..=c1y {
             for cx in c0x..=c1x {
                 let c = cy * g.n + cx;
                 for &i in &g.items[g.start[c] as usize..g.start[c + 1] as usize] {
-                    let m = &mut marks[i as usize];
-                    if *m != *epoch {
-                        *m = *epoch;
-                        if near(&self.prepared[i as usize]) {
-                            f(i as usize);
-                        }
+                    // A shape listed in several cells is taken in the first of them the
+                    // scan meets (row by row): the order of discovery a mark per shape
+                    // gave, without a per-env array as long as the layout.
+                    let (fx, fy) = g.first[i as usize];
+                    if cx == (fx as usize).max(c0x)
+                        && cy == (fy as usize).max(c0y)
+                        && near(&self.prepared[i as usize])
+                    {
+                        f(i as usize);
                     }
                 }
             }
@@ -362,6 +387,7 @@ impl Grid {
             origin: -half,
             start: vec![0; n * n + 1],
             items: Vec::new(),
+            first: Vec::with_capacity(shapes.len()),
         };
         // Two passes (count, then fill) give compressed rows without per-cell vectors.
         let mut spans = Vec::with_capacity(shapes.len());
@@ -370,6 +396,7 @@ impl Grid {
             let (x0, x1) = g.span(lo.x - inflate, hi.x + inflate);
             let (y0, y1) = g.span(lo.y - inflate, hi.y + inflate);
             spans.push((x0, x1, y0, y1));
+            g.first.push((x0 as u32, y0 as u32));
             for cy in y0..=y1 {
                 for cx in x0..=x1 {
                     g.start[cy * n + cx + 1] += 1;
@@ -599,18 +626,56 @@ mod tests {
         }
     }
 
+    /// Issue 22: the grid walk dropped its per-env array of marks (one per shape); it
+    /// must find the shapes in the order the marks gave (the first cell of the scan that
+    /// lists a shape), which every cast's tie-breaking and the goldens rest on.
+    #[test]
+    fn grid_gather_keeps_the_order_of_discovery_marks_gave() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::City);
+        let l = Layout::generate(&cfg, 3).unwrap();
+        let g = l.grid.as_ref().expect("the City has a grid");
+        let mut rng = SimRng::seed_from_u64(2);
+        let mut got = Vec::new();
+        for _ in 0..500 {
+            let p = Vec2::new(
+                uniform(&mut rng, -70.0, 70.0),
+                uniform(&mut rng, -70.0, 70.0),
+            );
+            let r = uniform(&mut rng, 0.5, 20.0);
+            l.gather_indices(p, r, &mut got);
+            let mut seen = vec![false; l.prepared().len()];
+            let mut want = Vec::new();
+            let (c0x, c1x) = g.span(p.x - r, p.x + r);
+            let (c0y, c1y) = g.span(p.y - r, p.y + r);
+            for cy in c0y..=c1y {
+                for cx in c0x..=c1x {
+                    let c = cy * g.n + cx;
+                    for &i in &g.items[g.start[c] as usize..g.start[c + 1] as usize] {
+                        let s = &l.prepared()[i as usize];
+                        if !std::mem::replace(&mut seen[i as usize], true)
+                            && (s.center - p).length_sq() <= (s.bound + r) * (s.bound + r)
+                        {
+                            want.push(i);
+                        }
+                    }
+                }
+            }
+            assert_eq!(got, want, "at {p:?} within {r}");
+        }
+    }
+
     #[test]
     fn grid_gather_is_a_superset_of_nearby_shapes() {
         let cfg = SimConfig::for_scenario(ScenarioKind::City);
         let l = Layout::generate(&cfg, 7).unwrap();
-        let (mut out, mut marks, mut epoch) = (Vec::new(), Vec::new(), 0);
+        let mut out = Vec::new();
         let mut rng = SimRng::seed_from_u64(1);
         for _ in 0..500 {
             let p = Vec2::new(
                 uniform(&mut rng, -60.0, 60.0),
                 uniform(&mut rng, -60.0, 60.0),
             );
-            l.gather(p, 13.5, &mut out, &mut marks, &mut epoch);
+            l.gather(p, 13.5, &mut out);
             for s in l.prepared() {
                 if s.signed_distance(p) <= 13.5 {
                     assert!(out.contains(s), "missed a shape near {p:?}");

@@ -60,8 +60,6 @@ pub struct Space {
     first: Vec<u32>,
     /// Scratch of the footprint grid query.
     idx: Vec<u32>,
-    marks: Vec<u32>,
-    epoch: u32,
     climb_speed: f32,
 }
 
@@ -97,8 +95,6 @@ impl Space {
             near: Vec::new(),
             first: Vec::new(),
             idx: Vec::new(),
-            marks: Vec::new(),
-            epoch: 0,
             climb_speed: cfg.space().climb_speed,
         }
     }
@@ -161,13 +157,7 @@ impl Space {
     /// bounding ball is in reach.
     fn gather(&mut self, layout: &Layout, p: Vec3, reach: f32) {
         self.near.clear();
-        layout.gather_indices(
-            p.xy(),
-            reach,
-            &mut self.idx,
-            &mut self.marks,
-            &mut self.epoch,
-        );
+        layout.gather_indices(p.xy(), reach, &mut self.idx);
         for &i in &self.idx {
             let (a, b) = (
                 self.first[i as usize] as usize,
