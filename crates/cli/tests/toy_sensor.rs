@@ -36,8 +36,7 @@ impl RayEncoding for DepthOnly {
 static DEPTH: DepthOnly = DepthOnly;
 // --- end of the toy sensor encoding --------------------------------------------------------
 
-use reppo_ppo::{NetPilot, TrainConfig};
-use reppo_run::{Run, TrainEnd};
+mod common;
 use reppo_sim::{ObsMode, SimConfig, Trace, UavEnv};
 
 #[test]
@@ -90,30 +89,8 @@ fn an_encoding_registered_outside_the_crate_shapes_the_contract_and_trains() {
         .contains("toy-depth"));
     sim.spawn.min_distance = 5.0;
     let dir = tempfile::tempdir().unwrap();
-    let mut cfg = TrainConfig {
-        total_steps: 4 * 4 * 32,
-        seed: 2,
-        threads: 1,
-        eval_episodes: 3,
-        sim: sim.clone(),
-        method: reppo_ppo::Method::RE_PPO,
-        ..TrainConfig::default()
-    };
-    (
-        cfg.ppo.num_envs,
-        cfg.ppo.num_steps,
-        cfg.ppo.seqs_per_minibatch,
-    ) = (4, 32, 4);
-    cfg.ppo.update_epochs = 1;
-    let mut run = Run::create(cfg, dir.path()).unwrap();
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    assert_eq!(run.finish().unwrap().expect("evaluated").episodes, 3);
-    let config = std::fs::read_to_string(dir.path().join("config.toml")).unwrap();
+    let (config, ck, traces) = common::tiny_run(&sim, reppo_ppo::Method::RE_PPO, dir.path(), 1);
     assert!(config.contains("encoding = \"toy-depth\""), "{config}");
-
-    let ck = reppo_ppo::checkpoint::load(&reppo_run::latest_checkpoint(dir.path())).unwrap();
-    let mut pilot = NetPilot::mean(&ck.model, ck.method.name(), ck.config.net_spec().obs_mode);
-    let traces = reppo_ppo::eval::fly(&mut pilot, &sim, 7, 1);
     assert_eq!(traces[0].steps[0].obs.len(), 19);
     let json = serde_json::to_string(&traces[0]).unwrap();
     let _: Trace = serde_json::from_str(&json).unwrap();

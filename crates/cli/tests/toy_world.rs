@@ -59,8 +59,7 @@ impl World for Ring {
 static RING: Ring = Ring;
 // --- end of the toy world -------------------------------------------------------------
 
-use reppo_ppo::{NetPilot, TrainConfig};
-use reppo_run::{Run, TrainEnd};
+mod common;
 use reppo_sim::{ObsMode, ScenarioKind, Trace};
 
 #[test]
@@ -88,33 +87,12 @@ fn a_world_registered_outside_the_crate_trains_evaluates_renders_traces_and_expo
     assert_eq!(layout.shapes.len(), 6);
     assert_eq!(layout.half_size, 10.0);
 
-    // It trains and evaluates as a run.
+    // It trains and evaluates as a run, and its episodes fly.
     let dir = tempfile::tempdir().unwrap();
-    let mut cfg = TrainConfig {
-        total_steps: 4 * 4 * 32,
-        seed: 2,
-        threads: 1,
-        eval_episodes: 3,
-        sim: sim.clone(),
-        ..TrainConfig::default()
-    };
-    (
-        cfg.ppo.num_envs,
-        cfg.ppo.num_steps,
-        cfg.ppo.seqs_per_minibatch,
-    ) = (4, 32, 4);
-    cfg.ppo.update_epochs = 1;
-    let mut run = Run::create(cfg, dir.path()).unwrap();
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    let eval = run.finish().unwrap().expect("eval_episodes > 0");
-    assert_eq!(eval.episodes, 3);
-    let config = std::fs::read_to_string(dir.path().join("config.toml")).unwrap();
+    let (config, ck, traces) = common::tiny_run(&sim, reppo_ppo::Method::RE_PPO, dir.path(), 2);
     assert!(config.contains("scenario = \"toy-ring\""), "{config}");
 
-    // Its episodes fly, trace, render and the model exports.
-    let ck = reppo_ppo::checkpoint::load(&reppo_run::latest_checkpoint(dir.path())).unwrap();
-    let mut pilot = NetPilot::mean(&ck.model, ck.method.name(), ck.config.net_spec().obs_mode);
-    let traces = reppo_ppo::eval::fly(&mut pilot, &sim, 7, 2);
+    // They trace, render, and the model exports.
     assert_eq!(traces.len(), 2);
     assert_eq!(traces[0].scene.scenario, ring);
     let json = serde_json::to_string(&traces[0]).unwrap();

@@ -80,3 +80,39 @@ pub fn assert_strict_outputs(dir: &Path) {
         assert_documented(p, &null_keys(v));
     }
 }
+
+/// A tiny run of `method` in `sim` (512 env steps, 3 evaluation episodes) trained to the
+/// end in `dir`: its `config.toml`, its checkpoint and `episodes` episodes flown from
+/// evaluation seed 7 with the mean action. For the tests of worlds and sensors
+/// registered outside the crates.
+pub fn tiny_run(
+    sim: &reppo_sim::SimConfig,
+    method: reppo_ppo::Method,
+    dir: &Path,
+    episodes: usize,
+) -> (String, reppo_ppo::Checkpoint, Vec<reppo_sim::Trace>) {
+    let mut cfg = reppo_ppo::TrainConfig {
+        total_steps: 4 * 4 * 32,
+        seed: 2,
+        threads: 1,
+        eval_episodes: 3,
+        sim: sim.clone(),
+        method,
+        ..reppo_ppo::TrainConfig::default()
+    };
+    (
+        cfg.ppo.num_envs,
+        cfg.ppo.num_steps,
+        cfg.ppo.seqs_per_minibatch,
+    ) = (4, 32, 4);
+    cfg.ppo.update_epochs = 1;
+    let mut run = reppo_run::Run::create(cfg, dir).unwrap();
+    assert_eq!(run.train(|_| true).unwrap(), reppo_run::TrainEnd::Finished);
+    assert_eq!(run.finish().unwrap().expect("evaluated").episodes, 3);
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    let ck = reppo_ppo::checkpoint::load(&reppo_run::latest_checkpoint(dir)).unwrap();
+    let mut pilot =
+        reppo_ppo::NetPilot::mean(&ck.model, ck.method.name(), ck.config.net_spec().obs_mode);
+    let traces = reppo_ppo::eval::fly(&mut pilot, sim, 7, episodes);
+    (config, ck, traces)
+}
