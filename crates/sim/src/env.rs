@@ -2,13 +2,12 @@
 //! segment, and score the step with eqs. 22-25.
 
 use crate::config::{ScenarioKind, SimConfig};
-use crate::geometry::{cast_arena_walls, cast_circle, wrap_angle, PreparedShape, Vec2};
+use crate::flight::{with_flight, Flight, HeldFlight, StateFrame};
+use crate::geometry::{wrap_angle, Vec2};
 use crate::layout::Layout;
 use crate::rng::{derive_seed, uniform, SimRng};
 use crate::sensor::{HitKind, RayHit, RaySensor};
-use crate::spec::{
-    EnvSpec, PLANAR_ACTION_DIM, PLANAR_STATE_DIM, SPACE_ACTION_DIM, SPACE_STATE_DIM,
-};
+use crate::spec::EnvSpec;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::f32::consts::PI;
@@ -131,6 +130,17 @@ pub fn clip_action(a: f32) -> f32 {
 /// One UAV world with its current episode.
 #[derive(Clone, Debug)]
 pub struct UavEnv {
+    /// Everything but the flight.
+    core: Core,
+    /// What depends on the world's dimensions: the plane's or free altitude's sweep,
+    /// sensing and state (`crate::flight`). Apart from the rest so the one stepping path
+    /// is generic over it (monomorphised: the plane's step runs without dispatch).
+    flight: HeldFlight,
+}
+
+/// The part of a [`UavEnv`] that does not depend on its world's dimensions.
+#[derive(Clone, Debug)]
+struct Core {
     cfg: SimConfig,
     sensor: RaySensor,
     layout: Layout,
@@ -144,12 +154,19 @@ pub struct UavEnv {
     pose: Pose,
     steps: u32,
     episode_seed: u64,
-    hits: Vec<RayHit>,
-    // Scratch reused every step so the hot path does not allocate.
-    near: Vec<PreparedShape>,
     max_turn: f32,
-    /// Free altitude (`b3d`, `city3d`): the solids, altitude, climb and 3D readings.
-    space: Option<Box<crate::space::Space>>,
+    /// The spawn a reset falls back to when 64 derived layouts place none: the first
+    /// of the layouts `SimConfig::check_feasible` tries that places one, found when the
+    /// env is made, so a reset cannot fail.
+    fallback: FallbackSpawn,
+}
+
+/// See [`UavEnv`]'s `fallback`.
+#[derive(Clone, Copy, Debug, Default)]
+struct FallbackSpawn {
+    layout_seed: u64,
+    start: Vec2,
+    target: Vec2,
 }
 
 /// Sub-stream indices for [`derive_seed`]: an episode seed drives its layout and spawn
@@ -161,14 +178,26 @@ impl UavEnv {
     /// A world for a validated `cfg`, reset to the episode of `episode_seed`.
     ///
     /// # Panics
-    /// If `cfg`'s spawn rules cannot place a start and a target in any layout, which never
-    /// happens for a config that passed [`SimConfig::check_feasible`] (every front end
-    /// checks a user's config so before making an env).
+    /// If `cfg`'s spawn rules cannot place a start and a target (the error of
+    /// [`UavEnv::try_new`]), which never happens for a config that passed
+    /// [`SimConfig::check_feasible`]: every front end checks a user's config so before
+    /// making an env. Use [`UavEnv::try_new`] for a config that was not checked.
     pub fn new(cfg: &SimConfig, episode_seed: u64) -> Self {
-        let n = cfg.sensor.rays as usize;
-        let mut env = Self {
+        Self::try_new(cfg, episode_seed).unwrap_or_else(|e| {
+            panic!("UavEnv::new takes a config that passed SimConfig::check_feasible: {e}")
+        })
+    }
+
+    /// A world for a validated `cfg`, reset to the episode of `episode_seed`, or the
+    /// error naming the field to change when its spawn rules place no start and target in
+    /// the layouts [`SimConfig::check_feasible`] tries (cheaper than that check: it stops
+    /// at the first layout that places one). Every later [`UavEnv::reset`] succeeds.
+    pub fn try_new(cfg: &SimConfig, episode_seed: u64) -> Result<Self, crate::ConfigError> {
+        let sensor = RaySensor::new(&cfg.sensor);
+        let flight = HeldFlight::for_config(cfg, sensor.offsets());
+        let mut core = Core {
             cfg: cfg.clone(),
-            sensor: RaySensor::new(&cfg.sensor),
+            sensor,
             layout: Layout::default(),
             fixed_layout_built: false,
             target: Vec2::default(),
@@ -176,25 +205,166 @@ impl UavEnv {
             pose: Pose::default(),
             steps: 0,
             episode_seed,
-            hits: vec![
-                RayHit {
-                    kind: HitKind::Void,
-                    distance: 0.0
-                };
-                n
-            ],
-            near: Vec::new(),
             max_turn: cfg.uav.max_turn_deg.to_radians(),
-            space: None,
+            fallback: FallbackSpawn::default(),
         };
-        if cfg.scenario.is_space() {
-            env.space = Some(Box::new(crate::space::Space::new(
-                cfg,
-                env.sensor.offsets(),
-            )));
-        }
+        core.fallback = core
+            .find_fallback()
+            .ok_or_else(|| cfg.scenario.world().infeasible(cfg))?;
+        let mut env = Self { core, flight };
         env.reset(episode_seed);
-        env
+        Ok(env)
+    }
+
+    /// Starts the episode of `episode_seed`: its layout (unless the config fixes a layout
+    /// seed), start, target and heading are pure functions of it.
+    pub fn reset(&mut self, episode_seed: u64) {
+        with_flight!(&mut self.flight, f => self.core.reset(f, episode_seed))
+    }
+
+    /// Applies `action` (eq. 5: turn, then move at the new speed for `dt`; at free
+    /// altitude also climb), detects collision and arrival along the whole swept
+    /// displacement, senses, and scores the step. Calling it after the episode ended is
+    /// allowed and keeps scoring the final pose; callers normally reset first.
+    ///
+    /// # Panics
+    /// If `action` does not hold [`EnvSpec::action_dim`] numbers (a caller's bug: the
+    /// vector env and the learner check widths against [`UavEnv::spec`] up front).
+    pub fn step(&mut self, action: &[f32]) -> StepInfo {
+        with_flight!(&mut self.flight, f => self.core.step(f, action))
+    }
+
+    /// Writes the observation (eq. 6, or DRPAR's relative state) into `out`, which holds
+    /// exactly [`EnvSpec::obs_dim`] numbers:
+    ///
+    /// * `out[f*k..f*k+f]` for ray `k` (see [`RaySensor`] for the order; every fan's at
+    ///   free altitude): the encoding's `f` numbers, by default eq. 2's `(void, obstacle,
+    ///   target, d)` with `d` the distance over the ray length;
+    /// * then the state: `(x / H, y / H, v / C, theta / pi)` with `H` half the world's
+    ///   side and `C` the top speed; in [`ObsMode::Relative`] `x, y, theta` are replaced
+    ///   by `x - x0`, `y - y0`, `wrap(theta - theta0)` of the episode's start. At free
+    ///   altitude `(x/H, y/H, z/Z, v/C, theta/pi, v_z/C_z)` with `Z` the ceiling.
+    ///
+    /// # Panics
+    /// If `out` is not [`EnvSpec::obs_dim`] long.
+    pub fn observe(&self, mode: ObsMode, out: &mut [f32]) {
+        with_flight!(&self.flight, f => self.core.observe(f, mode, out))
+    }
+
+    /// The observation and action contract of this world in `mode`.
+    pub fn spec(&self, mode: ObsMode) -> EnvSpec {
+        self.core.cfg.spec(mode)
+    }
+
+    /// Altitude and climb speed `(z, v_z)` in a space world.
+    pub fn altitude(&self) -> Option<(f32, f32)> {
+        with_flight!(&self.flight, f => f.altitude())
+    }
+
+    /// The target's altitude and the start's in a space world.
+    pub fn space_heights(&self) -> Option<(f32, f32)> {
+        with_flight!(&self.flight, f => f.heights())
+    }
+
+    /// The solids of a space world's layout.
+    pub fn solids(&self) -> &[crate::geometry3::Solid] {
+        with_flight!(&self.flight, f => f.solids())
+    }
+
+    /// Puts a space world's UAV back at altitude `z` climbing at `vz` (checkpoint
+    /// restore, after [`UavEnv::restore_progress`]).
+    pub fn restore_altitude(&mut self, z: f32, vz: f32) {
+        with_flight!(&mut self.flight, f => {
+            f.set_altitude(z, vz);
+            self.core.sense(f)
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.core.cfg
+    }
+    /// The current episode's layout.
+    pub fn layout(&self) -> &Layout {
+        &self.core.layout
+    }
+    /// The target's centre.
+    pub fn target(&self) -> Vec2 {
+        self.core.target
+    }
+    /// The episode's start pose.
+    pub fn start(&self) -> Pose {
+        self.core.start
+    }
+    /// Obstacles the latest sensing found within the sensor's reach and its fan's wedge
+    /// (each of them is tested against every ray; arena walls and the target are tested
+    /// separately).
+    pub fn shapes_in_reach(&self) -> usize {
+        with_flight!(&self.flight, f => f.near_count())
+    }
+
+    /// The current pose.
+    pub fn pose(&self) -> Pose {
+        self.core.pose
+    }
+    /// Steps taken in this episode.
+    pub fn steps(&self) -> u32 {
+        self.core.steps
+    }
+    /// The seed of the current episode.
+    pub fn episode_seed(&self) -> u64 {
+        self.core.episode_seed
+    }
+    /// The latest ray readings (after reset or the last step; every fan's in a space
+    /// world).
+    pub fn hits(&self) -> &[RayHit] {
+        with_flight!(&self.flight, f => f.hits())
+    }
+    /// The sensor.
+    pub fn sensor(&self) -> &RaySensor {
+        &self.core.sensor
+    }
+    /// The scenario.
+    pub fn scenario(&self) -> ScenarioKind {
+        self.core.cfg.scenario
+    }
+
+    /// Puts the running episode back at `pose` after `steps` steps (checkpoint restore);
+    /// the start, target and layout are those of the episode's seed.
+    pub fn restore_progress(&mut self, pose: Pose, steps: u32) {
+        self.core.pose = pose;
+        self.core.steps = steps;
+        with_flight!(&mut self.flight, f => self.core.sense(f));
+    }
+
+    /// Places the UAV and target by hand (tests and figures). The layout is kept.
+    pub fn set_state(&mut self, start: Pose, target: Vec2) {
+        self.core.start = start;
+        self.core.pose = start;
+        self.core.target = target;
+        self.core.steps = 0;
+        with_flight!(&mut self.flight, f => self.core.sense(f));
+    }
+}
+
+impl Core {
+    /// The first of the layouts `SimConfig::check_feasible` tries (`layout_seed`, or
+    /// seeds 0 to 7) that places a spawn, drawn as that check draws it.
+    fn find_fallback(&mut self) -> Option<FallbackSpawn> {
+        for seed in 0..8u64 {
+            let layout_seed = self.cfg.layout_seed.unwrap_or(seed);
+            let mut rng = SimRng::seed_from_u64(layout_seed ^ 0x5eed);
+            if self.draw_layout(layout_seed) {
+                if let Ok((start, target)) = self.layout.sample_spawn(&self.cfg, &mut rng) {
+                    return Some(FallbackSpawn {
+                        layout_seed,
+                        start,
+                        target,
+                    });
+                }
+            }
+        }
+        None
     }
 
     /// Draws the layout of `layout_seed` (kept when the world's layout is fixed and
@@ -208,9 +378,8 @@ impl UavEnv {
         ok
     }
 
-    /// Starts the episode of `episode_seed`: its layout (unless the config fixes a layout
-    /// seed), start, target and heading are pure functions of it.
-    pub fn reset(&mut self, episode_seed: u64) {
+    /// [`UavEnv::reset`] with the env's flight.
+    fn reset<F: Flight>(&mut self, flight: &mut F, episode_seed: u64) {
         self.episode_seed = episode_seed;
         let mut spawn_rng = SimRng::seed_from_u64(derive_seed(episode_seed, SPAWN_STREAM));
         // A layout whose spawn fails (validation makes this rare) is redrawn from a
@@ -232,24 +401,15 @@ impl UavEnv {
                 break;
             }
         }
-        if placed.is_none() {
-            // Past 64 derived layouts, the ones `SimConfig::check_feasible` placed a spawn
-            // in, drawn as it drew them: a config that passed it always starts here.
-            for seed in 0..8u64 {
-                let layout_seed = self.cfg.layout_seed.unwrap_or(seed);
-                let mut rng = SimRng::seed_from_u64(layout_seed ^ 0x5eed);
-                if self.draw_layout(layout_seed) {
-                    if let Ok(p) = self.layout.sample_spawn(&self.cfg, &mut rng) {
-                        placed = Some(p);
-                        used_seed = layout_seed;
-                        break;
-                    }
-                }
-            }
-        }
-        let (start, target) = placed.expect(
-            "a config that passed SimConfig::check_feasible always places a spawn; this one was not checked",
-        );
+        let (start, target) = placed.unwrap_or_else(|| {
+            // Past 64 derived layouts, the first of the ones `SimConfig::check_feasible`
+            // tries that places a spawn (found when the env was made). Layouts are pure
+            // functions of their seed, so redrawing it gives the layout it was found in.
+            let fb = self.fallback;
+            self.draw_layout(fb.layout_seed);
+            used_seed = fb.layout_seed;
+            (fb.start, fb.target)
+        });
         let mut heading = uniform(&mut spawn_rng, -PI, PI);
         // The world may fix the heading (a scene's fixed pair).
         if let Some(h) = self
@@ -268,130 +428,45 @@ impl UavEnv {
         };
         self.pose = self.start;
         self.steps = 0;
-        if let Some(sp) = &mut self.space {
-            sp.build(&self.cfg, &self.layout, used_seed, &mut spawn_rng);
-        }
-        self.sense();
+        flight.begin(&self.cfg, &self.layout, used_seed, &mut spawn_rng);
+        self.sense(flight);
     }
 
-    fn sense(&mut self) {
-        if let Some(sp) = &mut self.space {
-            sp.sense(
-                &self.layout,
-                self.pose.pos,
-                self.pose.heading,
-                self.sensor.length,
-                self.sensor.cast_radius,
-                self.target,
-                self.cfg.target.radius,
-            );
-            return;
-        }
-        let reach = self.sensor.length + self.sensor.cast_radius;
-        self.layout.gather(self.pose.pos, reach, &mut self.near);
-        self.sensor
-            .retain_in_fan(self.pose.pos, self.pose.heading, &mut self.near);
-        self.sensor.sense(
+    /// Reads the sensor at the current pose.
+    fn sense<F: Flight>(&self, flight: &mut F) {
+        flight.sense(
+            &self.layout,
+            &self.sensor,
             self.pose.pos,
             self.pose.heading,
-            self.layout.half_size,
-            &self.near,
             self.target,
             self.cfg.target.radius,
-            &mut self.hits,
         );
     }
 
-    /// Applies `action` (eq. 5: turn, then move at the new speed for `dt`), detects
-    /// collision and arrival along the whole swept segment, senses, and scores the step.
-    /// Calling it after the episode ended is allowed and keeps scoring the final pose;
-    /// callers normally reset first.
-    ///
-    /// # Panics
-    /// If `action` does not hold [`PLANAR_ACTION_DIM`] numbers (a caller's bug: the
-    /// vector env and the learner check widths against [`UavEnv::spec`] up front).
-    pub fn step(&mut self, action: &[f32]) -> StepInfo {
-        if self.space.is_some() {
-            return self.step_space(action);
-        }
+    /// [`UavEnv::step`]: the one stepping path of every flight.
+    fn step<F: Flight>(&mut self, flight: &mut F, action: &[f32]) -> StepInfo {
+        let width = flight.action_dim();
         assert_eq!(
             action.len(),
-            PLANAR_ACTION_DIM,
-            "UavEnv::step takes {PLANAR_ACTION_DIM} action numbers"
+            width,
+            "UavEnv::step takes {width} action numbers in this world"
         );
         let a0 = clip_action(action[0]);
         let a1 = clip_action(action[1]);
         let eta = 0.5 * (a0 + 1.0);
         let heading = wrap_angle(self.pose.heading + a1 * self.max_turn);
         let speed = eta * self.cfg.uav.max_speed;
-        let dist = speed * self.cfg.uav.dt;
-        let dir = Vec2::from_angle(heading);
-        let r = self.cfg.uav.radius;
-        let p0 = self.pose.pos;
-
-        // Time of first contact along the segment: walls, then every nearby obstacle.
-        self.layout.gather(p0, dist + r, &mut self.near);
-        let mut t_col = cast_arena_walls(p0, dir, self.layout.half_size, r);
-        for o in &self.near {
-            if let Some(t) = o.cast_disc(p0, dir, r, t_col.min(dist)) {
-                t_col = t_col.min(t);
-            }
-        }
-        let reach = r + self.cfg.target.radius + self.cfg.reward.d_min;
-        let t_arr = cast_circle(p0 - self.target, dir, reach, dist);
-
-        let outcome = match t_arr {
-            Some(ta) if ta <= t_col => {
-                self.pose.pos = p0 + dir.scale(ta);
-                Outcome::Success
-            }
-            _ if t_col <= dist => {
-                self.pose.pos = p0 + dir.scale(t_col);
-                Outcome::Collision
-            }
-            _ => {
-                self.pose.pos = p0 + dir.scale(dist);
-                Outcome::Running
-            }
-        };
-        self.pose.heading = heading;
-        self.pose.speed = speed;
-        self.steps += 1;
-        self.sense();
-
-        let dists = self.cfg.reward.set.progress.then(|| {
-            (
-                (self.target - p0).length(),
-                (self.target - self.pose.pos).length(),
-            )
-        });
-        self.score(outcome, dists, (self.pose.pos - p0).length())
-    }
-
-    /// [`UavEnv::step`] at free altitude: eq. 5 and the climb, the ball swept along the
-    /// whole displacement, the 3D readings, the same rewards.
-    fn step_space(&mut self, action: &[f32]) -> StepInfo {
-        assert_eq!(
-            action.len(),
-            SPACE_ACTION_DIM,
-            "UavEnv::step takes {SPACE_ACTION_DIM} action numbers in a space world"
-        );
-        let a0 = clip_action(action[0]);
-        let a1 = clip_action(action[1]);
-        let a2 = clip_action(action[2]);
-        let eta = 0.5 * (a0 + 1.0);
-        let heading = wrap_angle(self.pose.heading + a1 * self.max_turn);
-        let speed = eta * self.cfg.uav.max_speed;
         let r = self.cfg.uav.radius;
         let reach = r + self.cfg.target.radius + self.cfg.reward.d_min;
-        let (p0, z0) = (self.pose.pos, self.space.as_ref().map_or(0.0, |s| s.z));
-        let sp = self.space.as_mut().expect("a space world");
-        let sw = sp.sweep(
+        let progress = self.cfg.reward.set.progress;
+        let before = progress.then(|| flight.target_distance(self.pose.pos, self.target));
+        let sw = flight.sweep(
             &self.layout,
-            p0,
+            self.pose.pos,
             heading,
             speed,
-            a2,
+            &action[2..],
             self.cfg.uav.dt,
             r,
             self.target,
@@ -402,43 +477,32 @@ impl UavEnv {
             _ if sw.t_col <= sw.dist => (sw.t_col, Outcome::Collision),
             _ => (sw.dist, Outcome::Running),
         };
-        let q = sw.p0 + sw.dir.scale(t);
-        sp.z = q.z;
-        self.pose.pos = Vec2::new(q.x, q.y);
+        let (pos, moved) = flight.advance(t);
+        self.pose.pos = pos;
         self.pose.heading = heading;
         self.pose.speed = speed;
         self.steps += 1;
-        self.sense();
-        let target = crate::geometry3::Vec3::new(
-            self.target.x,
-            self.target.y,
-            self.space.as_ref().map_or(0.0, |s| s.target_z),
-        );
-        let dist3 = |p: Vec2, z: f32| (target - crate::geometry3::Vec3::new(p.x, p.y, z)).length();
-        let dists = self
-            .cfg
-            .reward
-            .set
-            .progress
-            .then(|| (dist3(p0, z0), dist3(self.pose.pos, q.z)));
-        self.score(
-            outcome,
-            dists,
-            (self.pose.pos - p0).length().hypot(q.z - z0),
-        )
+        self.sense(flight);
+        let dists = before.map(|b| (b, flight.target_distance(self.pose.pos, self.target)));
+        self.score(flight.hits(), outcome, dists, moved)
     }
 
     /// The rewards of a step (eqs. 22-25 and the progressive term) from its outcome, the
     /// distances to the target before and after it (needed by the progressive term
     /// only), and how far the UAV moved.
-    fn score(&self, outcome: Outcome, dists: Option<(f32, f32)>, moved: f32) -> StepInfo {
+    fn score(
+        &self,
+        hits: &[RayHit],
+        outcome: Outcome,
+        dists: Option<(f32, f32)>,
+        moved: f32,
+    ) -> StepInfo {
         let rw = &self.cfg.reward;
         let set = rw.set;
         let avoidance = if outcome == Outcome::Collision {
             -rw.lambda1 * rw.safe_distance
         } else {
-            let nearest = self
-                .hits()
+            let nearest = hits
                 .iter()
                 .filter(|h| h.kind == HitKind::Obstacle)
                 .fold(f32::INFINITY, |m, h| m.min(h.distance));
@@ -481,178 +545,25 @@ impl UavEnv {
         }
     }
 
-    /// The observation and action contract of this world in `mode`.
-    pub fn spec(&self, mode: ObsMode) -> EnvSpec {
-        self.cfg.spec(mode)
-    }
-
-    /// Writes the observation (eq. 6, or DRPAR's relative state) into `out`, which holds
-    /// exactly [`EnvSpec::obs_dim`] numbers:
-    ///
-    /// * `out[4k..4k+4]` for ray `k` (see [`RaySensor`] for the order): eq. 2's
-    ///   `(void, obstacle, target, d)` with `d` the distance over the ray length;
-    /// * `out[4n..4n+4]`: `(x / H, y / H, v / C, theta / pi)` with `H` half the world's
-    ///   side and `C` the top speed; in [`ObsMode::Relative`] `x, y, theta` are replaced
-    ///   by `x - x0`, `y - y0`, `wrap(theta - theta0)` of the episode's start.
-    ///
-    /// # Panics
-    /// If `out` is not [`EnvSpec::obs_dim`] long.
-    pub fn observe(&self, mode: ObsMode, out: &mut [f32]) {
-        if let Some(sp) = &self.space {
-            return self.observe_space(sp, mode, out);
-        }
-        let n = self.hits.len();
-        let f = self.sensor.features();
+    /// [`UavEnv::observe`]: the sensor's encoding of the flight's readings, then the
+    /// flight's state.
+    fn observe<F: Flight>(&self, flight: &F, mode: ObsMode, out: &mut [f32]) {
+        let hits = flight.hits();
+        let rays = self.sensor.features() * hits.len();
         assert_eq!(
             out.len(),
-            f * n + PLANAR_STATE_DIM,
+            rays + flight.state_dim(),
             "UavEnv::observe writes one whole observation"
         );
-        self.sensor.encode(&self.hits, &mut out[..f * n]);
-        let h = self.layout.half_size;
-        let p = self.pose;
-        let (x, y, th) = match mode {
-            ObsMode::Absolute => (p.pos.x, p.pos.y, p.heading),
-            ObsMode::Relative => (
-                p.pos.x - self.start.pos.x,
-                p.pos.y - self.start.pos.y,
-                wrap_angle(p.heading - self.start.heading),
-            ),
+        self.sensor.encode(hits, &mut out[..rays]);
+        let frame = StateFrame {
+            pose: self.pose,
+            start: self.start,
+            mode,
+            half: self.layout.half_size,
+            max_speed: self.cfg.uav.max_speed,
         };
-        let o = &mut out[f * n..];
-        o[0] = x / h;
-        o[1] = y / h;
-        o[2] = p.speed / self.cfg.uav.max_speed;
-        o[3] = th / PI;
-    }
-
-    /// The space observation: the readings of every fan, then `(x/H, y/H, z/Z, v/C,
-    /// theta/pi, v_z/C_z)` with `Z` the ceiling; relative to the start's `x, y, z, theta`
-    /// in [`ObsMode::Relative`].
-    fn observe_space(&self, sp: &crate::space::Space, mode: ObsMode, out: &mut [f32]) {
-        let n = sp.hits.len();
-        let f = self.sensor.features();
-        assert_eq!(
-            out.len(),
-            f * n + SPACE_STATE_DIM,
-            "UavEnv::observe writes one whole observation"
-        );
-        self.sensor.encode(&sp.hits, &mut out[..f * n]);
-        let h = self.layout.half_size;
-        let p = self.pose;
-        let (x, y, z, th) = match mode {
-            ObsMode::Absolute => (p.pos.x, p.pos.y, sp.z, p.heading),
-            ObsMode::Relative => (
-                p.pos.x - self.start.pos.x,
-                p.pos.y - self.start.pos.y,
-                sp.z - sp.start_z,
-                wrap_angle(p.heading - self.start.heading),
-            ),
-        };
-        let o = &mut out[f * n..];
-        o[0] = x / h;
-        o[1] = y / h;
-        o[2] = z / sp.ceiling;
-        o[3] = p.speed / self.cfg.uav.max_speed;
-        o[4] = th / PI;
-        o[5] = sp.climb_fraction();
-    }
-
-    /// Altitude and climb speed `(z, v_z)` in a space world.
-    pub fn altitude(&self) -> Option<(f32, f32)> {
-        self.space.as_ref().map(|s| (s.z, s.vz))
-    }
-
-    /// The target's altitude and the start's in a space world.
-    pub fn space_heights(&self) -> Option<(f32, f32)> {
-        self.space.as_ref().map(|s| (s.start_z, s.target_z))
-    }
-
-    /// The solids of a space world's layout.
-    pub fn solids(&self) -> &[crate::geometry3::Solid] {
-        self.space.as_ref().map_or(&[], |s| &s.solids)
-    }
-
-    /// Puts a space world's UAV back at altitude `z` climbing at `vz` (checkpoint
-    /// restore, after [`UavEnv::restore_progress`]).
-    pub fn restore_altitude(&mut self, z: f32, vz: f32) {
-        if let Some(sp) = &mut self.space {
-            sp.z = z;
-            sp.vz = vz;
-        }
-        self.sense();
-    }
-
-    /// The configuration.
-    pub fn config(&self) -> &SimConfig {
-        &self.cfg
-    }
-    /// The current episode's layout.
-    pub fn layout(&self) -> &Layout {
-        &self.layout
-    }
-    /// The target's centre.
-    pub fn target(&self) -> Vec2 {
-        self.target
-    }
-    /// The episode's start pose.
-    pub fn start(&self) -> Pose {
-        self.start
-    }
-    /// Obstacles the latest sensing found within the sensor's reach and its fan's wedge
-    /// (each of them is tested against every ray; arena walls and the target are tested
-    /// separately).
-    pub fn shapes_in_reach(&self) -> usize {
-        match &self.space {
-            Some(sp) => sp.near_count(),
-            None => self.near.len(),
-        }
-    }
-
-    /// The current pose.
-    pub fn pose(&self) -> Pose {
-        self.pose
-    }
-    /// Steps taken in this episode.
-    pub fn steps(&self) -> u32 {
-        self.steps
-    }
-    /// The seed of the current episode.
-    pub fn episode_seed(&self) -> u64 {
-        self.episode_seed
-    }
-    /// The latest ray readings (after reset or the last step; every fan's in a space
-    /// world).
-    pub fn hits(&self) -> &[RayHit] {
-        match &self.space {
-            Some(sp) => &sp.hits,
-            None => &self.hits,
-        }
-    }
-    /// The sensor.
-    pub fn sensor(&self) -> &RaySensor {
-        &self.sensor
-    }
-    /// The scenario.
-    pub fn scenario(&self) -> ScenarioKind {
-        self.cfg.scenario
-    }
-
-    /// Puts the running episode back at `pose` after `steps` steps (checkpoint restore);
-    /// the start, target and layout are those of the episode's seed.
-    pub fn restore_progress(&mut self, pose: Pose, steps: u32) {
-        self.pose = pose;
-        self.steps = steps;
-        self.sense();
-    }
-
-    /// Places the UAV and target by hand (tests and figures). The layout is kept.
-    pub fn set_state(&mut self, start: Pose, target: Vec2) {
-        self.start = start;
-        self.pose = start;
-        self.target = target;
-        self.steps = 0;
-        self.sense();
+        flight.write_state(&frame, &mut out[rays..]);
     }
 }
 
@@ -877,6 +788,23 @@ mod tests {
         assert!((rel[63] - (PI / 6.0) / PI).abs() < 1e-5);
         assert!((abs[63] - wrap_angle(3.0 + PI / 6.0) / PI).abs() < 1e-6);
         assert_eq!(&rel[..60], &abs[..60]);
+    }
+
+    /// Issue 23: an env made from a config that was never checked and cannot place a
+    /// spawn reports the field to change instead of panicking inside a reset.
+    #[test]
+    fn regression_an_unchecked_infeasible_config_is_an_error_not_a_panic() {
+        let mut cfg = SimConfig::for_scenario(ScenarioKind::A);
+        cfg.arena.size = 6.0;
+        cfg.spawn.min_distance = 20.0;
+        cfg.validate().unwrap();
+        let err = UavEnv::try_new(&cfg, 1).unwrap_err();
+        assert_eq!(err.field, cfg.check_feasible().unwrap_err().field);
+        let ok = SimConfig::for_scenario(ScenarioKind::B);
+        assert_eq!(
+            UavEnv::try_new(&ok, 5).unwrap().pose(),
+            UavEnv::new(&ok, 5).pose()
+        );
     }
 
     #[test]

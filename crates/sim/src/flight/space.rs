@@ -1,7 +1,6 @@
 //! Free altitude (`b3d`, `city3d`; issue 12): the solids standing on a planar layout's
 //! footprints, the UAV's altitude and climb, the 3D ray sensor and the swept-sphere
-//! contact. [`crate::UavEnv`] holds one [`Space`] when its scenario is a space world and
-//! otherwise runs its planar code unchanged.
+//! contact: the [`Flight`] of a world that flies at free altitude.
 //!
 //! * **Solids.** `b3d`: every pillar of Scenario B's layout is a prism from the ground to
 //!   a height drawn in `[space.pillar_min_height, space.pillar_max_height]`. `city3d`:
@@ -20,13 +19,16 @@
 //! * **Motion.** Turn and speed as eq. 5, and `v_z = a2 * space.climb_speed`; the UAV's
 //!   ball is swept along the whole displacement against everything.
 
+use super::{Flight, StateFrame, Sweep};
 use crate::config::SimConfig;
-use crate::geometry::{cast_arena_walls, Shape, Vec2};
+use crate::geometry::{cast_arena_walls, wrap_angle, Shape, Vec2};
 use crate::geometry3::{cast_ball, cast_ground_ceiling, PreparedSolid, Solid, Vec3};
 use crate::layout::Layout;
 use crate::rng::{derive_seed, uniform, SimRng};
-use crate::sensor::{HitKind, RayHit};
+use crate::sensor::{HitKind, RayHit, RaySensor};
+use crate::spec::{ObsMode, SPACE_ACTION_DIM, SPACE_STATE_DIM};
 use rand::SeedableRng;
+use std::f32::consts::PI;
 
 /// Stream of the solids' heights, derived from the layout seed.
 const HEIGHT_STREAM: u64 = 0x004e_1647;
@@ -35,19 +37,19 @@ const HEIGHT_STREAM: u64 = 0x004e_1647;
 #[derive(Clone, Debug)]
 pub struct Space {
     /// The solids of the layout.
-    pub solids: Vec<Solid>,
+    solids: Vec<Solid>,
     /// Ceiling height.
-    pub ceiling: f32,
+    ceiling: f32,
     /// The UAV's altitude.
-    pub z: f32,
+    z: f32,
     /// Its climb speed set by the last action.
-    pub vz: f32,
+    vz: f32,
     /// The start's altitude.
-    pub start_z: f32,
+    start_z: f32,
     /// The target's altitude.
-    pub target_z: f32,
+    target_z: f32,
     /// The latest readings, `elevations x rays`.
-    pub hits: Vec<RayHit>,
+    hits: Vec<RayHit>,
     /// `(cos phi, sin phi, cos e, sin e)` of each ray relative to the heading.
     rel: Vec<(f32, f32, f32, f32)>,
     /// Outermost azimuth offsets of the fans (the wedge every ray lies in).
@@ -61,6 +63,9 @@ pub struct Space {
     /// Scratch of the footprint grid query.
     idx: Vec<u32>,
     climb_speed: f32,
+    /// Start and unit direction of the last sweep.
+    p0: Vec3,
+    dir: Vec3,
 }
 
 impl Space {
@@ -96,12 +101,14 @@ impl Space {
             first: Vec::new(),
             idx: Vec::new(),
             climb_speed: cfg.space().climb_speed,
+            p0: Vec3::new(0.0, 0.0, 0.0),
+            dir: Vec3::new(1.0, 0.0, 0.0),
         }
     }
 
     /// Raises the solids of `layout` (drawn from `layout_seed`) and draws the start and
     /// target altitudes from `spawn_rng`.
-    pub fn build(
+    fn build(
         &mut self,
         cfg: &SimConfig,
         layout: &Layout,
@@ -205,7 +212,7 @@ impl Space {
 
     /// Reads every ray from `pos` (with altitude `self.z`) at `heading`.
     #[allow(clippy::too_many_arguments)]
-    pub fn sense(
+    fn sense_at(
         &mut self,
         layout: &Layout,
         pos: Vec2,
@@ -258,10 +265,10 @@ impl Space {
     }
 
     /// Moves the UAV from `(pos, z)` by `speed` along `heading` and `a2 * climb_speed`
-    /// up for `dt`; returns `(new xy, time of first contact or None, time of arrival or
-    /// None, distance)` along the unit displacement.
+    /// up for `dt`: the contact and arrival distances along the unit displacement, kept
+    /// with its start for [`Flight::advance`].
     #[allow(clippy::too_many_arguments)]
-    pub fn sweep(
+    fn sweep_ball(
         &mut self,
         layout: &Layout,
         pos: Vec2,
@@ -280,53 +287,136 @@ impl Space {
             self.vz * dt,
         );
         let dist = disp.length();
-        let p0 = Vec3::new(pos.x, pos.y, self.z);
+        self.p0 = Vec3::new(pos.x, pos.y, self.z);
         if dist <= 0.0 {
+            self.dir = Vec3::new(1.0, 0.0, 0.0);
             return Sweep {
-                dir: Vec3::new(1.0, 0.0, 0.0),
                 dist: 0.0,
                 t_col: f32::INFINITY,
                 t_arr: None,
-                p0,
             };
         }
-        let dir = disp.scale(1.0 / dist);
-        let t_col = self.contact(layout, p0, dir, r, dist);
+        self.dir = disp.scale(1.0 / dist);
+        let t_col = self.contact(layout, self.p0, self.dir, r, dist);
         let tc = Vec3::new(target.x, target.y, self.target_z);
-        let t_arr = cast_ball(p0 - tc, dir, reach, dist);
-        Sweep {
-            dir,
-            dist,
-            t_col,
-            t_arr,
-            p0,
-        }
-    }
-
-    /// Solids the latest query found within reach.
-    pub fn near_count(&self) -> usize {
-        self.near.len()
-    }
-
-    /// The climb speed over its largest value, `v_z / C_z`.
-    pub fn climb_fraction(&self) -> f32 {
-        self.vz / self.climb_speed
+        let t_arr = cast_ball(self.p0 - tc, self.dir, reach, dist);
+        Sweep { dist, t_col, t_arr }
     }
 }
 
-/// The result of [`Space::sweep`].
-#[derive(Clone, Copy, Debug)]
-pub struct Sweep {
-    /// Unit displacement.
-    pub dir: Vec3,
-    /// Length of the displacement.
-    pub dist: f32,
-    /// Distance to the first contact (may exceed `dist`).
-    pub t_col: f32,
-    /// Distance to arrival, if within `dist`.
-    pub t_arr: Option<f32>,
-    /// Start of the sweep.
-    pub p0: Vec3,
+impl Flight for Space {
+    fn action_dim(&self) -> usize {
+        SPACE_ACTION_DIM
+    }
+
+    fn state_dim(&self) -> usize {
+        SPACE_STATE_DIM
+    }
+
+    fn begin(
+        &mut self,
+        cfg: &SimConfig,
+        layout: &Layout,
+        layout_seed: u64,
+        spawn_rng: &mut SimRng,
+    ) {
+        self.build(cfg, layout, layout_seed, spawn_rng);
+    }
+
+    fn sense(
+        &mut self,
+        layout: &Layout,
+        sensor: &RaySensor,
+        pos: Vec2,
+        heading: f32,
+        target: Vec2,
+        target_radius: f32,
+    ) {
+        self.sense_at(
+            layout,
+            pos,
+            heading,
+            sensor.length,
+            sensor.cast_radius,
+            target,
+            target_radius,
+        );
+    }
+
+    fn hits(&self) -> &[RayHit] {
+        &self.hits
+    }
+
+    fn sweep(
+        &mut self,
+        layout: &Layout,
+        pos: Vec2,
+        heading: f32,
+        speed: f32,
+        extra: &[f32],
+        dt: f32,
+        r: f32,
+        target: Vec2,
+        reach: f32,
+    ) -> Sweep {
+        let climb = crate::env::clip_action(extra[0]);
+        self.sweep_ball(layout, pos, heading, speed, climb, dt, r, target, reach)
+    }
+
+    fn advance(&mut self, t: f32) -> (Vec2, f32) {
+        let (p0, z0) = (self.p0.xy(), self.z);
+        let q = self.p0 + self.dir.scale(t);
+        self.z = q.z;
+        let pos = Vec2::new(q.x, q.y);
+        (pos, (pos - p0).length().hypot(q.z - z0))
+    }
+
+    fn target_distance(&self, pos: Vec2, target: Vec2) -> f32 {
+        let t = Vec3::new(target.x, target.y, self.target_z);
+        (t - Vec3::new(pos.x, pos.y, self.z)).length()
+    }
+
+    /// `(x/H, y/H, z/Z, v/C, theta/pi, v_z/C_z)` with `Z` the ceiling; relative to the
+    /// start's `x, y, z, theta` in [`ObsMode::Relative`].
+    fn write_state(&self, frame: &StateFrame, out: &mut [f32]) {
+        let (p, s) = (frame.pose, frame.start);
+        let (x, y, z, th) = match frame.mode {
+            ObsMode::Absolute => (p.pos.x, p.pos.y, self.z, p.heading),
+            ObsMode::Relative => (
+                p.pos.x - s.pos.x,
+                p.pos.y - s.pos.y,
+                self.z - self.start_z,
+                wrap_angle(p.heading - s.heading),
+            ),
+        };
+        out[0] = x / frame.half;
+        out[1] = y / frame.half;
+        out[2] = z / self.ceiling;
+        out[3] = p.speed / frame.max_speed;
+        out[4] = th / PI;
+        out[5] = self.vz / self.climb_speed;
+    }
+
+    fn near_count(&self) -> usize {
+        self.near.len()
+    }
+
+    fn altitude(&self) -> Option<(f32, f32)> {
+        Some((self.z, self.vz))
+    }
+
+    fn heights(&self) -> Option<(f32, f32)> {
+        Some((self.start_z, self.target_z))
+    }
+
+    fn solids(&self) -> &[Solid] {
+        &self.solids
+    }
+
+    fn set_altitude(&mut self, z: f32, vz: f32) {
+        self.z = z;
+        self.vz = vz;
+    }
 }
 
 /// A ball of radius `r` at `p` moving along unit `d` inside the walls of the square
