@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::ray_encoding::RayEncodingKind;
-pub use crate::world::ScenarioKind;
+pub use crate::world::{CityConfig, PillarConfig, ScenarioKind, SpaceConfig};
 
 /// Which reward terms are summed: the paper's three step-wise rewards (eqs. 22-24, its
 /// Tables 4-5 compare ASN, AS, AN and SN) and, beyond the paper, the progressive
@@ -124,74 +124,6 @@ pub struct ArenaConfig {
 impl Default for ArenaConfig {
     fn default() -> Self {
         Self { size: 40.0 }
-    }
-}
-
-/// The random cuboid pillars of Scenario B.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PillarConfig {
-    /// Fewest pillars per layout.
-    pub min_count: u32,
-    /// Most pillars per layout.
-    pub max_count: u32,
-    /// Shortest pillar side, metres.
-    pub min_side: f32,
-    /// Longest pillar side, metres.
-    pub max_side: f32,
-}
-
-impl Default for PillarConfig {
-    fn default() -> Self {
-        Self {
-            min_count: 4,
-            max_count: 8,
-            min_side: 1.5,
-            max_side: 4.0,
-        }
-    }
-}
-
-/// The city block of section 4.4.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CityConfig {
-    /// Side length of the square city, metres (walls on its border).
-    pub size: f32,
-    /// Nominal street width, metres; leftover width is shared among the streets.
-    pub street_width: f32,
-    /// Shortest building side, metres.
-    pub min_building: f32,
-    /// Longest building side, metres.
-    pub max_building: f32,
-    /// Spacing of candidate tree positions along each street edge, metres.
-    pub tree_spacing: f32,
-    /// Probability that a candidate tree position holds a tree.
-    pub tree_probability: f32,
-    /// Distance of tree centres from the building line, metres.
-    pub tree_setback: f32,
-    /// Smallest tree radius, metres.
-    pub min_tree_radius: f32,
-    /// Largest tree radius, metres.
-    pub max_tree_radius: f32,
-    /// Largest start-target distance, metres, so that 1000 steps can find the target.
-    pub max_target_distance: f32,
-}
-
-impl Default for CityConfig {
-    fn default() -> Self {
-        Self {
-            size: 120.0,
-            street_width: 10.0,
-            min_building: 8.0,
-            max_building: 20.0,
-            tree_spacing: 10.0,
-            tree_probability: 0.5,
-            tree_setback: 1.6,
-            min_tree_radius: 0.4,
-            max_tree_radius: 1.2,
-            max_target_distance: 35.0,
-        }
     }
 }
 
@@ -329,64 +261,6 @@ impl Default for RewardConfig {
     }
 }
 
-/// Free altitude (`b3d`, `city3d`): heights of the solids, the ceiling, the climb action
-/// and the sensor's elevations. The footprints are Scenario B's and the City's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SpaceConfig {
-    /// Height of the ceiling, metres (the ground is z = 0; both are obstacles).
-    pub ceiling: f32,
-    /// Largest climb or descent speed `C_z`, metres per second: `v_z = a2 * C_z`.
-    pub climb_speed: f32,
-    /// Elevations of the sensor's fans, degrees above the horizontal (each fan is the
-    /// planar sensor's `sensor.rays` rays).
-    pub elevations_deg: Vec<f32>,
-    /// Shortest pillar (`b3d`), metres.
-    pub pillar_min_height: f32,
-    /// Tallest pillar (`b3d`), metres.
-    pub pillar_max_height: f32,
-    /// Lowest building (`city3d`), metres.
-    pub building_min_height: f32,
-    /// Tallest building (`city3d`), metres.
-    pub building_max_height: f32,
-    /// Radius of a tree's trunk (`city3d`), metres; its canopy is a ball of the planar
-    /// tree's radius on top.
-    pub trunk_radius: f32,
-    /// Shortest trunk, metres.
-    pub trunk_min_height: f32,
-    /// Tallest trunk, metres.
-    pub trunk_max_height: f32,
-    /// Lowest start altitude, metres.
-    pub start_min_altitude: f32,
-    /// Highest start altitude, metres.
-    pub start_max_altitude: f32,
-    /// Lowest target altitude, metres.
-    pub target_min_altitude: f32,
-    /// Highest target altitude, metres.
-    pub target_max_altitude: f32,
-}
-
-impl Default for SpaceConfig {
-    fn default() -> Self {
-        Self {
-            ceiling: 30.0,
-            climb_speed: 1.5,
-            elevations_deg: vec![-30.0, 0.0, 30.0],
-            pillar_min_height: 3.0,
-            pillar_max_height: 20.0,
-            building_min_height: 5.0,
-            building_max_height: 60.0,
-            trunk_radius: 0.25,
-            trunk_min_height: 2.5,
-            trunk_max_height: 4.0,
-            start_min_altitude: 1.5,
-            start_max_altitude: 6.0,
-            target_min_altitude: 1.0,
-            target_max_altitude: 12.0,
-        }
-    }
-}
-
 /// Episode rules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -477,7 +351,13 @@ impl ConfigError {
 pub const MAX_SHAPES: usize = 50_000;
 
 /// Checks `lo <= v <= hi` (or `lo < v` when `open_lo`), naming the field.
-fn within(field: &str, v: f32, lo: f32, open_lo: bool, hi: f32) -> Result<(), ConfigError> {
+pub(crate) fn within(
+    field: &str,
+    v: f32,
+    lo: f32,
+    open_lo: bool,
+    hi: f32,
+) -> Result<(), ConfigError> {
     let above = if open_lo { v > lo } else { v >= lo };
     if v.is_finite() && above && v <= hi {
         Ok(())
@@ -492,7 +372,7 @@ fn within(field: &str, v: f32, lo: f32, open_lo: bool, hi: f32) -> Result<(), Co
 }
 
 /// Checks an integer range, naming the field.
-fn count(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), ConfigError> {
+pub(crate) fn count(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), ConfigError> {
     if (lo..=hi).contains(&v) {
         Ok(())
     } else {
@@ -505,7 +385,7 @@ fn count(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), ConfigError> {
 }
 
 /// A field that must not exceed another.
-fn ordered(field: &str, v: f32, other: &str, w: f32) -> Result<(), ConfigError> {
+pub(crate) fn ordered(field: &str, v: f32, other: &str, w: f32) -> Result<(), ConfigError> {
     if v <= w {
         Ok(())
     } else {
@@ -529,98 +409,6 @@ impl SimConfig {
     /// The free-altitude settings to edit (made from the defaults when absent).
     pub fn space_mut(&mut self) -> &mut SpaceConfig {
         self.space.get_or_insert_with(SpaceConfig::default)
-    }
-
-    /// Checks `[space]` (free altitude), naming the field.
-    fn validate_space(&self) -> Result<(), ConfigError> {
-        let sp = self.space();
-        within("space.ceiling", sp.ceiling, 2.0, false, 1000.0)?;
-        within("space.climb_speed", sp.climb_speed, 0.0, true, 100.0)?;
-        if sp.elevations_deg.is_empty() || sp.elevations_deg.len() > 16 {
-            return Err(ConfigError::new(
-                "space.elevations_deg",
-                format!("{:?}", sp.elevations_deg),
-                "must list 1 to 16 elevations",
-            ));
-        }
-        for e in &sp.elevations_deg {
-            within("space.elevations_deg", *e, -90.0, false, 90.0)?;
-        }
-        count(
-            "sensor.rays",
-            self.sensor.rays * sp.elevations_deg.len() as u32,
-            1,
-            256,
-        )
-        .map_err(|e| ConfigError {
-            reason: "sensor.rays x the number of space.elevations_deg must be in 1..=256".into(),
-            ..e
-        })?;
-        let pairs = [
-            (
-                "space.pillar_min_height",
-                sp.pillar_min_height,
-                "space.pillar_max_height",
-                sp.pillar_max_height,
-            ),
-            (
-                "space.building_min_height",
-                sp.building_min_height,
-                "space.building_max_height",
-                sp.building_max_height,
-            ),
-            (
-                "space.trunk_min_height",
-                sp.trunk_min_height,
-                "space.trunk_max_height",
-                sp.trunk_max_height,
-            ),
-            (
-                "space.start_min_altitude",
-                sp.start_min_altitude,
-                "space.start_max_altitude",
-                sp.start_max_altitude,
-            ),
-            (
-                "space.target_min_altitude",
-                sp.target_min_altitude,
-                "space.target_max_altitude",
-                sp.target_max_altitude,
-            ),
-        ];
-        for (lo_f, lo, hi_f, hi) in pairs {
-            within(lo_f, lo, 0.0, true, 1000.0)?;
-            within(hi_f, hi, 0.0, true, 1000.0)?;
-            ordered(lo_f, lo, hi_f, hi)?;
-        }
-        within("space.trunk_radius", sp.trunk_radius, 0.01, false, 10.0)?;
-        let r = self.uav.radius;
-        for (f, lo, hi, reach) in [
-            (
-                "space.start_min_altitude",
-                sp.start_min_altitude,
-                sp.start_max_altitude,
-                r,
-            ),
-            (
-                "space.target_min_altitude",
-                sp.target_min_altitude,
-                sp.target_max_altitude,
-                self.target.radius,
-            ),
-        ] {
-            if lo < reach || hi > sp.ceiling - reach {
-                return Err(ConfigError::new(
-                    f,
-                    lo,
-                    format!(
-                        "the altitudes [{lo}, {hi}] must keep the {} m ball off the ground and below space.ceiling ({})",
-                        reach, sp.ceiling
-                    ),
-                ));
-            }
-        }
-        Ok(())
     }
 
     /// The default configuration of a scenario.
@@ -808,77 +596,14 @@ impl SimConfig {
                 ),
             ));
         }
-        let p = &self.pillars;
-        count("pillars.max_count", p.max_count, 0, 1000)?;
-        if p.min_count > p.max_count {
-            return Err(ConfigError::new(
-                "pillars.min_count",
-                p.min_count,
-                format!("must be <= pillars.max_count ({})", p.max_count),
-            ));
-        }
-        within("pillars.min_side", p.min_side, 0.0, true, 500.0)?;
-        within("pillars.max_side", p.max_side, 0.0, true, 500.0)?;
-        ordered(
-            "pillars.min_side",
-            p.min_side,
-            "pillars.max_side",
-            p.max_side,
-        )?;
-        let c = &self.city;
-        within("city.size", c.size, 20.0, false, 2000.0)?;
-        within("city.street_width", c.street_width, 1.0, false, 100.0)?;
-        within("city.min_building", c.min_building, 1.0, false, 500.0)?;
-        within("city.max_building", c.max_building, 1.0, false, 500.0)?;
-        ordered(
-            "city.min_building",
-            c.min_building,
-            "city.max_building",
-            c.max_building,
-        )?;
-        within("city.tree_spacing", c.tree_spacing, 0.5, false, 1000.0)?;
-        within("city.tree_probability", c.tree_probability, 0.0, false, 1.0)?;
-        within("city.tree_setback", c.tree_setback, 0.0, false, 50.0)?;
-        within("city.min_tree_radius", c.min_tree_radius, 0.05, false, 10.0)?;
-        within("city.max_tree_radius", c.max_tree_radius, 0.05, false, 10.0)?;
-        ordered(
-            "city.min_tree_radius",
-            c.min_tree_radius,
-            "city.max_tree_radius",
-            c.max_tree_radius,
-        )?;
-        within(
-            "city.max_target_distance",
-            c.max_target_distance,
-            0.0,
-            true,
-            10_000.0,
-        )?;
-        // Bound the shapes a city can hold (each episode generates its layout).
-        let per_axis = (c.size / (c.street_width + c.min_building)).floor() as f64;
-        let buildings = per_axis * per_axis;
-        let trees_per_face = (2.0 * c.max_building / c.tree_spacing).ceil() as f64;
-        let trees = if c.tree_probability > 0.0 {
-            buildings * 4.0 * trees_per_face
-        } else {
-            0.0
-        };
-        if buildings + trees > MAX_SHAPES as f64 {
-            return Err(ConfigError::new(
-                "city.size",
-                c.size,
-                format!(
-                    "the city could hold about {} buildings and trees, more than {MAX_SHAPES} (see also city.street_width, city.min_building, city.tree_spacing)",
-                    (buildings + trees) as u64
-                ),
-            ));
-        }
+        self.pillars.validate()?;
+        self.city.validate()?;
         self.scenario.world().check(self)?;
         if let Some(scene) = &self.scene {
             scene.check()?;
         }
         if self.scenario.is_space() {
-            self.validate_space()?;
+            crate::world::validate_space(self)?;
         }
         Ok(())
     }

@@ -1,10 +1,11 @@
 //! The City: streets between box buildings, with trees (paper section 4.4).
 
 use super::World;
-use crate::config::{ConfigError, SimConfig};
+use crate::config::{ordered, within, ConfigError, SimConfig, MAX_SHAPES};
 use crate::geometry::{Shape, Vec2};
 use crate::layout::{Layout, LayoutError};
 use crate::rng::{uniform, SimRng};
+use serde::{Deserialize, Serialize};
 
 /// The paper's City: a `city.size` square split into streets and blocks, one box
 /// building per block, trees along the street side of every face; the target is drawn
@@ -165,4 +166,103 @@ fn split_axis(size: f32, street: f32, bmin: f32, bmax: f32, rng: &mut SimRng) ->
         x += w + street + extra;
     }
     out
+}
+
+/// The city block of section 4.4.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CityConfig {
+    /// Side length of the square city, metres (walls on its border).
+    pub size: f32,
+    /// Nominal street width, metres; leftover width is shared among the streets.
+    pub street_width: f32,
+    /// Shortest building side, metres.
+    pub min_building: f32,
+    /// Longest building side, metres.
+    pub max_building: f32,
+    /// Spacing of candidate tree positions along each street edge, metres.
+    pub tree_spacing: f32,
+    /// Probability that a candidate tree position holds a tree.
+    pub tree_probability: f32,
+    /// Distance of tree centres from the building line, metres.
+    pub tree_setback: f32,
+    /// Smallest tree radius, metres.
+    pub min_tree_radius: f32,
+    /// Largest tree radius, metres.
+    pub max_tree_radius: f32,
+    /// Largest start-target distance, metres, so that 1000 steps can find the target.
+    pub max_target_distance: f32,
+}
+
+impl Default for CityConfig {
+    fn default() -> Self {
+        Self {
+            size: 120.0,
+            street_width: 10.0,
+            min_building: 8.0,
+            max_building: 20.0,
+            tree_spacing: 10.0,
+            tree_probability: 0.5,
+            tree_setback: 1.6,
+            min_tree_radius: 0.4,
+            max_tree_radius: 1.2,
+            max_target_distance: 35.0,
+        }
+    }
+}
+
+impl CityConfig {
+    /// Checks `[city]`, naming the field (every config's, whatever its world): the
+    /// ranges, and a bound on the shapes a city can hold (each episode generates its
+    /// layout).
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+        let c = self;
+        within("city.size", c.size, 20.0, false, 2000.0)?;
+        within("city.street_width", c.street_width, 1.0, false, 100.0)?;
+        within("city.min_building", c.min_building, 1.0, false, 500.0)?;
+        within("city.max_building", c.max_building, 1.0, false, 500.0)?;
+        ordered(
+            "city.min_building",
+            c.min_building,
+            "city.max_building",
+            c.max_building,
+        )?;
+        within("city.tree_spacing", c.tree_spacing, 0.5, false, 1000.0)?;
+        within("city.tree_probability", c.tree_probability, 0.0, false, 1.0)?;
+        within("city.tree_setback", c.tree_setback, 0.0, false, 50.0)?;
+        within("city.min_tree_radius", c.min_tree_radius, 0.05, false, 10.0)?;
+        within("city.max_tree_radius", c.max_tree_radius, 0.05, false, 10.0)?;
+        ordered(
+            "city.min_tree_radius",
+            c.min_tree_radius,
+            "city.max_tree_radius",
+            c.max_tree_radius,
+        )?;
+        within(
+            "city.max_target_distance",
+            c.max_target_distance,
+            0.0,
+            true,
+            10_000.0,
+        )?;
+        let per_axis = (c.size / (c.street_width + c.min_building)).floor() as f64;
+        let buildings = per_axis * per_axis;
+        let trees_per_face = (2.0 * c.max_building / c.tree_spacing).ceil() as f64;
+        let trees = if c.tree_probability > 0.0 {
+            buildings * 4.0 * trees_per_face
+        } else {
+            0.0
+        };
+        if buildings + trees > MAX_SHAPES as f64 {
+            return Err(ConfigError::new(
+                "city.size",
+                c.size,
+                format!(
+                    "the city could hold about {} buildings and trees, more than {MAX_SHAPES} (see also city.street_width, city.min_building, city.tree_spacing)",
+                    (buildings + trees) as u64
+                ),
+            ));
+        }
+        Ok(())
+    }
 }

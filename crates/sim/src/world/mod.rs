@@ -19,19 +19,22 @@ mod city3d;
 mod pillars;
 mod pillars3d;
 mod scene_world;
+mod space_section;
 
-use crate::config::{ConfigError, SimConfig, SpaceConfig};
+use crate::config::{ConfigError, SimConfig};
 use crate::geometry::Vec2;
 use crate::layout::{Layout, LayoutError};
 use crate::rng::SimRng;
 use std::sync::{LazyLock, RwLock};
 
 pub use arena::ScenarioA;
-pub use city::City;
+pub use city::{City, CityConfig};
 pub use city3d::City3d;
-pub use pillars::ScenarioB;
+pub use pillars::{PillarConfig, ScenarioB};
 pub use pillars3d::B3d;
 pub use scene_world::SceneWorld;
+pub(crate) use space_section::validate_space;
+pub use space_section::SpaceConfig;
 
 /// One kind of world: its names, the size of its square, how a layout is drawn and how
 /// starts and targets are placed in it.

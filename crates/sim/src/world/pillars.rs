@@ -1,10 +1,11 @@
 //! Scenario B: the walled square with random cuboid pillars (paper section 4.1).
 
 use super::{ScenarioKind, World};
-use crate::config::{ConfigError, SimConfig};
+use crate::config::{count, ordered, within, ConfigError, SimConfig};
 use crate::geometry::{Shape, Vec2};
 use crate::layout::{rng_count, Layout, LayoutError};
 use crate::rng::{uniform, SimRng};
+use serde::{Deserialize, Serialize};
 use std::f32::consts::PI;
 
 /// The paper's Scenario B: arena A plus `pillars.min_count..=max_count` cuboid pillars
@@ -99,4 +100,53 @@ pub(super) fn draw_pillars(
         layout.shapes.push(Shape::Box { center, half, yaw });
     }
     Ok(())
+}
+
+/// The random cuboid pillars of Scenario B.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PillarConfig {
+    /// Fewest pillars per layout.
+    pub min_count: u32,
+    /// Most pillars per layout.
+    pub max_count: u32,
+    /// Shortest pillar side, metres.
+    pub min_side: f32,
+    /// Longest pillar side, metres.
+    pub max_side: f32,
+}
+
+impl Default for PillarConfig {
+    fn default() -> Self {
+        Self {
+            min_count: 4,
+            max_count: 8,
+            min_side: 1.5,
+            max_side: 4.0,
+        }
+    }
+}
+
+impl PillarConfig {
+    /// Checks `[pillars]`, naming the field (every config's, whatever its world).
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+        let p = self;
+        count("pillars.max_count", p.max_count, 0, 1000)?;
+        if p.min_count > p.max_count {
+            return Err(ConfigError::new(
+                "pillars.min_count",
+                p.min_count,
+                format!("must be <= pillars.max_count ({})", p.max_count),
+            ));
+        }
+        within("pillars.min_side", p.min_side, 0.0, true, 500.0)?;
+        within("pillars.max_side", p.max_side, 0.0, true, 500.0)?;
+        ordered(
+            "pillars.min_side",
+            p.min_side,
+            "pillars.max_side",
+            p.max_side,
+        )?;
+        Ok(())
+    }
 }
