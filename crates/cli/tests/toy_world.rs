@@ -5,11 +5,19 @@
 
 // --- the toy world --------------------------------------------------------------------
 use reppo_sim::geometry::{Shape, Vec2};
-use reppo_sim::{ConfigError, Layout, LayoutError, SimConfig, SimRng, World};
+use reppo_sim::{ConfigError, Layout, LayoutError, SimConfig, SimRng, World, WorldParam};
 
-/// Six round pillars of radius 1 on a circle of radius `arena.size / 4`, the ring
-/// turned by a random angle each episode.
+/// Six round pillars of radius 1 on a circle of radius `world.ring_fraction` times the
+/// arena's side, the ring turned by a random angle each episode.
 struct Ring;
+
+static RING_PARAMS: [WorldParam; 1] = [WorldParam {
+    name: "ring_fraction",
+    default: 0.25,
+    low: 0.1,
+    high: 0.4,
+    doc: "the ring's radius over the arena's side",
+}];
 
 impl World for Ring {
     fn name(&self) -> &'static str {
@@ -26,6 +34,9 @@ impl World for Ring {
     }
     fn side(&self, cfg: &SimConfig) -> f32 {
         cfg.arena.size
+    }
+    fn params(&self) -> &'static [WorldParam] {
+        &RING_PARAMS
     }
     fn check(&self, cfg: &SimConfig) -> Result<(), ConfigError> {
         if cfg.arena.size < 12.0 {
@@ -46,7 +57,8 @@ impl World for Ring {
         let turn = reppo_sim::rng::uniform(rng, 0.0, std::f32::consts::TAU);
         for k in 0..6 {
             let a = turn + k as f32 * std::f32::consts::TAU / 6.0;
-            let center = Vec2::new(a.cos(), a.sin()).scale(0.25 * cfg.arena.size);
+            let r = cfg.world_param("ring_fraction") * cfg.arena.size;
+            let center = Vec2::new(a.cos(), a.sin()).scale(r);
             layout.shapes.push(Shape::Circle {
                 center,
                 radius: 1.0,
@@ -86,6 +98,40 @@ fn a_world_registered_outside_the_crate_trains_evaluates_renders_traces_and_expo
     let layout = Layout::generate(&sim, 5).unwrap();
     assert_eq!(layout.shapes.len(), 6);
     assert_eq!(layout.half_size, 10.0);
+    let ring_radius = |l: &Layout| match l.shapes[0] {
+        Shape::Circle { center, .. } => center.length(),
+        _ => unreachable!("the ring is circles"),
+    };
+    assert!(
+        (ring_radius(&layout) - 5.0).abs() < 1e-4,
+        "the default 0.25 x 20 m"
+    );
+
+    // Its own numbers come from the open `[world]` table, checked against what it declares.
+    let wide = SimConfig::from_toml(
+        "scenario = \"toy-ring\"\n[arena]\nsize = 20.0\n[world]\nring_fraction = 0.35\n",
+    )
+    .unwrap();
+    wide.check_feasible().unwrap();
+    assert_eq!(SimConfig::from_toml(&wide.to_toml()).unwrap(), wide);
+    assert!((ring_radius(&Layout::generate(&wide, 5).unwrap()) - 7.0).abs() < 1e-4);
+    let mut bad = wide.clone();
+    bad.world.insert("ring_fraction".into(), 0.9);
+    let e = bad.validate().unwrap_err();
+    assert_eq!(e.field, "world.ring_fraction");
+    assert!(e.reason.contains("[0.1, 0.4]"), "{e}");
+    let mut bad = wide.clone();
+    bad.world.insert("spokes".into(), 3.0);
+    let e = bad.validate().unwrap_err();
+    assert_eq!(e.field, "world.spokes");
+    assert!(e.reason.contains("ring_fraction"), "{e}");
+    let mut builtin = SimConfig::for_scenario(ScenarioKind::B);
+    builtin.world.insert("ring_fraction".into(), 0.3);
+    assert!(builtin
+        .validate()
+        .unwrap_err()
+        .reason
+        .contains("(its parameters: none)"));
 
     // It trains and evaluates as a run, and its episodes fly.
     let dir = tempfile::tempdir().unwrap();

@@ -309,6 +309,11 @@ pub struct SimConfig {
     /// loaded) or the scene's content.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scene: Option<crate::scene::Scene>,
+    /// Numbers of a world registered from another crate (`[world]`, key to value; the
+    /// world declares them with [`crate::World::params`]). Empty, and not written, for
+    /// the built-in worlds.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub world: std::collections::BTreeMap<String, f32>,
 }
 
 impl Default for SimConfig {
@@ -427,6 +432,7 @@ impl SimConfig {
             episode: EpisodeConfig::default(),
             space: scenario.is_space().then(SpaceConfig::default),
             scene: None,
+            world: Default::default(),
         }
     }
 
@@ -434,6 +440,7 @@ impl SimConfig {
     pub fn for_scene(scene: crate::scene::Scene) -> Self {
         Self {
             scene: Some(scene),
+            world: Default::default(),
             ..Self::for_scenario(ScenarioKind::Scene)
         }
     }
@@ -513,6 +520,55 @@ impl SimConfig {
             action_dim: crate::spec::PLANAR_ACTION_DIM,
             obs_mode: mode,
         }
+    }
+
+    /// The `[world]` number `name` of this config's world, or its declared default.
+    ///
+    /// # Panics
+    /// If the world declares no parameter `name` ([`crate::World::params`]): a bug in the
+    /// world's code, not the user's input, which [`SimConfig::validate`] checks.
+    pub fn world_param(&self, name: &str) -> f32 {
+        let world = self.scenario.world();
+        let Some(p) = world.params().iter().find(|p| p.name == name) else {
+            panic!(
+                "the world `{}` declares no parameter `{name}`",
+                world.name()
+            );
+        };
+        self.world.get(name).copied().unwrap_or(p.default)
+    }
+
+    /// Every `[world]` key is a parameter of the world, within its range.
+    fn validate_world_params(&self) -> Result<(), ConfigError> {
+        let world = self.scenario.world();
+        let params = world.params();
+        for (key, &v) in &self.world {
+            let field = format!("world.{key}");
+            let Some(p) = params.iter().find(|p| p.name == key) else {
+                let known: Vec<&str> = params.iter().map(|p| p.name).collect();
+                let has = if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                };
+                return Err(ConfigError::new(
+                    &field,
+                    v,
+                    format!(
+                        "the world `{}` has no such parameter (its parameters: {has})",
+                        world.name()
+                    ),
+                ));
+            };
+            if !(p.low..=p.high).contains(&v) {
+                return Err(ConfigError::new(
+                    &field,
+                    v,
+                    format!("must be in [{}, {}] ({})", p.low, p.high, p.doc),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Checks every value, naming the first invalid field: cheap checks only (no layout is
@@ -596,6 +652,7 @@ impl SimConfig {
                 ),
             ));
         }
+        self.validate_world_params()?;
         self.pillars.validate()?;
         self.city.validate()?;
         self.scenario.world().check(self)?;

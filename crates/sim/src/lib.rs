@@ -47,4 +47,4 @@ pub use sensor::{HitKind, RayHit, RaySensor};
 pub use spec::{EnvSpec, SpecMismatch, REWARD_TERMS};
 pub use trace::{SceneDesc, Trace};
 pub use vec_env::{VecEnv, VecEnvError, VecEnvSnapshot, MAX_ENVS};
-pub use world::{register_world, registered_worlds, RegisterWorldError, World};
+pub use world::{register_world, registered_worlds, RegisterWorldError, World, WorldParam};

@@ -36,6 +36,23 @@ pub use scene_world::SceneWorld;
 pub(crate) use space_section::validate_space;
 pub use space_section::SpaceConfig;
 
+/// A number a world reads from the config's open `[world]` table (a world registered
+/// from another crate has no section of its own in `SimConfig`): its name, default and
+/// range, checked by [`SimConfig::validate`] and read with [`SimConfig::world_param`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldParam {
+    /// The key under `[world]`.
+    pub name: &'static str,
+    /// The value when the config does not set it.
+    pub default: f32,
+    /// Smallest value allowed.
+    pub low: f32,
+    /// Largest value allowed.
+    pub high: f32,
+    /// What it means, with its unit.
+    pub doc: &'static str,
+}
+
 /// One kind of world: its names, the size of its square, how a layout is drawn and how
 /// starts and targets are placed in it.
 ///
@@ -58,6 +75,11 @@ pub trait World: Send + Sync + 'static {
     /// Whether the UAV flies at free altitude here.
     fn free_altitude(&self) -> bool {
         false
+    }
+    /// The numbers this world reads from the config's `[world]` table (none for the
+    /// built-in worlds, whose settings have sections of their own).
+    fn params(&self) -> &'static [WorldParam] {
+        &[]
     }
     /// The planar world whose footprints this world stands on (a free-altitude world
     /// raises the shapes of its footprint); `None` when it is planar itself.
