@@ -35,7 +35,7 @@ fn regression_env_config_defaults_to_scenario_b_and_env_worlds_lists_every_world
         .collect();
     assert_eq!(
         names,
-        ["a", "b", "city", "scene", "b3d", "city3d"],
+        ["a", "b", "city", "scene", "b3d", "city3d", "maze", "forest"],
         "{list}"
     );
 }
@@ -188,6 +188,8 @@ fn env_trace_b3d_panicked_every_env_subcommand_works_in_every_world() {
         ("city", vec!["--scenario", "city"]),
         ("b3d", vec!["--scenario", "b3d"]),
         ("city3d", vec!["--scenario", "city3d"]),
+        ("maze", vec!["--scenario", "maze"]),
+        ("forest", vec!["--scenario", "forest"]),
         ("scene", vec!["--scene", scene]),
     ];
     for (name, world) in &worlds {

@@ -178,6 +178,16 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
     };
     let mut cfg = serde_json::to_value(SimConfig::for_scenario(kind))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    // A world with `[world]` numbers (the procedural generators) offers them as a section,
+    // so `world_cell=5.0` and `world={"cell": 5.0}` work like any other field.
+    let params = kind.world().params();
+    if !params.is_empty() {
+        let defaults = params
+            .iter()
+            .map(|p| (p.name.to_string(), Value::from(f64::from(p.default))))
+            .collect();
+        cfg["world"] = Value::Object(defaults);
+    }
     // Which keyword set each field: a field given twice (`sensor={"rays": ..}` and
     // `sensor_rays=..`) is an error, not a silent preference.
     let mut set_by: std::collections::BTreeMap<String, String> = Default::default();
@@ -255,6 +265,9 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
     let mut cfg: SimConfig =
         serde_json::from_value(cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
     cfg.scene = scene;
+    // Keep only the numbers that differ from the world's defaults, as a config file would.
+    cfg.world
+        .retain(|k, v| params.iter().find(|p| p.name == k).is_none_or(|p| p.default != *v));
     cfg.check_feasible().map_err(|e| config_error(&e))?;
     Ok(cfg)
 }

@@ -85,3 +85,19 @@ def test_layout_seed_fixes_the_layout():
     a = reppo.UavEnv("b", layout_seed=3)
     assert a.config["layout_seed"] == 3
     assert reppo.UavEnv("b", layout_seed=None).config["layout_seed"] is None
+
+
+def test_a_generators_world_numbers_are_keywords_checked_by_name():
+    env = gym.make("reppo/UAV-Maze-v0", world_cell=5.0)
+    assert env.unwrapped.scenario == "maze"
+    assert env.unwrapped.config["world"] == {"cell": 5.0}
+    same = gym.make("reppo/UAV-Maze-v0", world={"cell": 5.0})
+    assert same.unwrapped.config == env.unwrapped.config
+    # Defaults are not written out, as in a config file.
+    assert "world" not in gym.make("reppo/UAV-Forest-v0").unwrapped.config
+    with pytest.raises(ValueError, match="world.cell"):
+        gym.make("reppo/UAV-Maze-v0", world_cell=1.0)
+    with pytest.raises(TypeError, match="world.spokes"):
+        gym.make("reppo/UAV-Maze-v0", world={"spokes": 3.0})
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (64,)

@@ -53,6 +53,9 @@ ENV_IDS = {
     # Free altitude (45 rays, state (x, y, z, v, theta, v_z), actions (speed, turn, climb)).
     "reppo/UAV-B3D-v0": "b3d",
     "reppo/UAV-City3D-v0": "city3d",
+    # Procedural generators; their numbers as world_<name>=... (e.g. world_cell=5.0).
+    "reppo/UAV-Maze-v0": "maze",
+    "reppo/UAV-Forest-v0": "forest",
 }
 
 

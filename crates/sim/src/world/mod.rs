@@ -16,6 +16,8 @@
 mod arena;
 mod city;
 mod city3d;
+mod forest;
+mod maze;
 mod pillars;
 mod pillars3d;
 mod scene_world;
@@ -30,6 +32,8 @@ use std::sync::{LazyLock, RwLock};
 pub use arena::ScenarioA;
 pub use city::{City, CityConfig};
 pub use city3d::City3d;
+pub use forest::Forest;
+pub use maze::Maze;
 pub use pillars::{PillarConfig, ScenarioB};
 pub use pillars3d::B3d;
 pub use scene_world::SceneWorld;
@@ -76,8 +80,9 @@ pub trait World: Send + Sync + 'static {
     fn free_altitude(&self) -> bool {
         false
     }
-    /// The numbers this world reads from the config's `[world]` table (none for the
-    /// built-in worlds, whose settings have sections of their own).
+    /// The numbers this world reads from the config's `[world]` table (the procedural
+    /// generators' and a registered world's; A, B, the City, scenes and the space worlds
+    /// have sections of their own and declare none).
     fn params(&self) -> &'static [WorldParam] {
         &[]
     }
@@ -180,6 +185,10 @@ impl ScenarioKind {
     /// Scenario B in space: pillars of random heights under a ceiling, free altitude
     /// (`[space]`, the paper's first future work).
     pub const B3d: ScenarioKind = ScenarioKind(&B3d);
+    /// Corridors of a random spanning tree of square cells (a procedural generator).
+    pub const Maze: ScenarioKind = ScenarioKind(&Maze);
+    /// Round trunks scattered at a density (a procedural generator).
+    pub const Forest: ScenarioKind = ScenarioKind(&Forest);
     /// The City in space: buildings of random heights, trees as trunk and canopy.
     pub const City3d: ScenarioKind = ScenarioKind(&City3d);
 
@@ -292,7 +301,16 @@ impl<'de> serde::Deserialize<'de> for ScenarioKind {
 
 /// The worlds this crate defines, in the order they are listed.
 pub fn builtin_worlds() -> Vec<&'static dyn World> {
-    vec![&ScenarioA, &ScenarioB, &City, &SceneWorld, &B3d, &City3d]
+    vec![
+        &ScenarioA,
+        &ScenarioB,
+        &City,
+        &SceneWorld,
+        &B3d,
+        &City3d,
+        &Maze,
+        &Forest,
+    ]
 }
 
 static REGISTRY: LazyLock<RwLock<Vec<&'static dyn World>>> =

@@ -1,0 +1,161 @@
+//! A forest (issue 25's procedural generators): round trunks scattered at a given density
+//! with radii in a range, every trunk at least `world.gap` from every other and from the
+//! walls. With that gap wider than the UAV, the grown obstacles never touch each other or
+//! the walls, so the free space is connected and every target is reachable.
+
+use super::{World, WorldParam};
+use crate::config::{ConfigError, SimConfig};
+use crate::geometry::{Shape, Vec2};
+use crate::layout::{Layout, LayoutError};
+use crate::rng::{uniform, SimRng};
+
+/// The forest world: trunks at `world.density` per 100 m^2 in an `arena.size` square.
+#[derive(Debug)]
+pub struct Forest;
+
+static PARAMS: [WorldParam; 4] = [
+    WorldParam {
+        name: "density",
+        default: 1.5,
+        low: 0.0,
+        high: 20.0,
+        doc: "trunks per 100 square metres (fewer when they cannot all be placed)",
+    },
+    WorldParam {
+        name: "min_radius",
+        default: 0.3,
+        low: 0.05,
+        high: 10.0,
+        doc: "smallest trunk radius, metres",
+    },
+    WorldParam {
+        name: "max_radius",
+        default: 1.0,
+        low: 0.05,
+        high: 10.0,
+        doc: "largest trunk radius, metres",
+    },
+    WorldParam {
+        name: "gap",
+        default: 1.2,
+        low: 0.0,
+        high: 50.0,
+        doc: "least free distance between two trunks and between a trunk and a wall, metres",
+    },
+];
+
+/// Draws per trunk before the forest settles for fewer.
+const TRIES_PER_TRUNK: usize = 30;
+
+impl World for Forest {
+    fn name(&self) -> &'static str {
+        "forest"
+    }
+    fn label(&self) -> &'static str {
+        "Forest"
+    }
+    fn title(&self) -> &'static str {
+        "the forest"
+    }
+    fn summary(&self) -> &'static str {
+        "round trunks scattered at a density (a procedural generator, [world] density, min_radius, max_radius, gap)"
+    }
+    fn side(&self, cfg: &SimConfig) -> f32 {
+        cfg.arena.size
+    }
+    fn params(&self) -> &'static [WorldParam] {
+        &PARAMS
+    }
+    fn check(&self, cfg: &SimConfig) -> Result<(), ConfigError> {
+        let (lo, hi) = (cfg.world_param("min_radius"), cfg.world_param("max_radius"));
+        if lo > hi {
+            return Err(ConfigError::new(
+                "world.min_radius",
+                lo,
+                format!("must be <= world.max_radius ({hi})"),
+            ));
+        }
+        let gap = cfg.world_param("gap");
+        let need = 2.0 * cfg.uav.radius;
+        if gap <= need {
+            return Err(ConfigError::new(
+                "world.gap",
+                gap,
+                format!("must be > 2 x uav.radius ({need}): the UAV must fit between any two trunks, so every target is reachable"),
+            ));
+        }
+        let trunks = cfg.world_param("density") * cfg.arena.size * cfg.arena.size / 100.0;
+        if trunks > crate::config::MAX_SHAPES as f32 {
+            return Err(ConfigError::new(
+                "world.density",
+                cfg.world_param("density"),
+                format!(
+                    "about {trunks:.0} trunks, more than {}",
+                    crate::config::MAX_SHAPES
+                ),
+            ));
+        }
+        Ok(())
+    }
+    fn draw(
+        &self,
+        cfg: &SimConfig,
+        layout: &mut Layout,
+        rng: &mut SimRng,
+    ) -> Result<(), LayoutError> {
+        let h = layout.half_size;
+        let side = 2.0 * h;
+        let want = (cfg.world_param("density") * side * side / 100.0).round() as usize;
+        let (lo, hi) = (cfg.world_param("min_radius"), cfg.world_param("max_radius"));
+        let gap = cfg.world_param("gap");
+        let mut placed: Vec<(Vec2, f32)> = Vec::with_capacity(want);
+        // A grid of cells at least as wide as the largest exclusion distance, so a draw
+        // is tested against the trunks of its 3 x 3 cells only.
+        let reach = 2.0 * hi + gap;
+        let per_axis = ((side / reach).floor() as usize).clamp(1, 1024);
+        let cell = side / per_axis as f32;
+        let mut grid: Vec<Vec<u32>> = vec![Vec::new(); per_axis * per_axis];
+        let cell_of = |p: Vec2| {
+            let f = |v: f32| (((v + h) / cell) as usize).min(per_axis - 1);
+            (f(p.x), f(p.y))
+        };
+        for _ in 0..want * TRIES_PER_TRUNK {
+            if placed.len() == want {
+                break;
+            }
+            let r = uniform(rng, lo, hi);
+            let lim = h - r - gap;
+            if lim <= 0.0 {
+                break;
+            }
+            let c = Vec2::new(uniform(rng, -lim, lim), uniform(rng, -lim, lim));
+            let (ci, cj) = cell_of(c);
+            let clear = (ci.saturating_sub(1)..(ci + 2).min(per_axis)).all(|i| {
+                (cj.saturating_sub(1)..(cj + 2).min(per_axis)).all(|j| {
+                    grid[j * per_axis + i].iter().all(|&k| {
+                        let (q, rq) = placed[k as usize];
+                        (q - c).length() >= r + rq + gap
+                    })
+                })
+            });
+            if clear {
+                grid[cj * per_axis + ci].push(placed.len() as u32);
+                placed.push((c, r));
+            }
+        }
+        for (center, radius) in placed {
+            layout.shapes.push(Shape::Circle { center, radius });
+        }
+        Ok(())
+    }
+    fn infeasible(&self, cfg: &SimConfig) -> ConfigError {
+        ConfigError::new(
+            "world.density",
+            cfg.world_param("density"),
+            format!(
+                "no start and target {} m apart with {} m clearance could be placed among the trunks (spawn.*, world.gap)",
+                cfg.spawn.min_distance, cfg.spawn.clearance
+            ),
+        )
+    }
+}

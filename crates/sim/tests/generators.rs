@@ -1,0 +1,126 @@
+//! The procedural generators (issue 25): the maze and the forest draw layouts that are
+//! pure functions of their seed, every start and target they place is connected by the
+//! exact planner's shortest path, and their `[world]` numbers are checked by name.
+
+use reppo_sim::planner::shortest_path;
+use reppo_sim::{Layout, ScenarioKind, Shape, SimConfig, UavEnv};
+
+fn with(kind: ScenarioKind, params: &[(&str, f32)]) -> SimConfig {
+    let mut cfg = SimConfig::for_scenario(kind);
+    for (k, v) in params {
+        cfg.world.insert((*k).into(), *v);
+    }
+    cfg
+}
+
+/// Every episode of `cfg` over `episodes` seeds reaches its target by the planner.
+fn every_target_reachable(cfg: &SimConfig, episodes: u64) {
+    cfg.check_feasible().unwrap();
+    let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
+    for seed in 0..episodes {
+        let env = UavEnv::new(cfg, seed);
+        let path = shortest_path(
+            env.layout(),
+            env.start().pos,
+            env.target(),
+            reach,
+            cfg.uav.radius,
+        );
+        assert!(
+            path.is_some(),
+            "{}: episode {seed} has no path from {:?} to {:?}",
+            cfg.scenario,
+            env.start().pos,
+            env.target()
+        );
+    }
+}
+
+#[test]
+fn layouts_are_pure_functions_of_their_seed_and_differ_between_seeds() {
+    for kind in [ScenarioKind::Maze, ScenarioKind::Forest] {
+        let cfg = SimConfig::for_scenario(kind);
+        let a = Layout::generate(&cfg, 11).unwrap();
+        let b = Layout::generate(&cfg, 11).unwrap();
+        let c = Layout::generate(&cfg, 12).unwrap();
+        assert_eq!(a.shapes, b.shapes, "{kind}");
+        assert_ne!(a.shapes, c.shapes, "{kind}");
+        assert!(!a.shapes.is_empty(), "{kind}");
+    }
+}
+
+#[test]
+fn every_maze_target_is_reachable_perfect_or_with_loops() {
+    every_target_reachable(&SimConfig::for_scenario(ScenarioKind::Maze), 40);
+    every_target_reachable(
+        &with(ScenarioKind::Maze, &[("loops", 0.0), ("cell", 5.0)]),
+        40,
+    );
+}
+
+#[test]
+fn a_perfect_maze_is_a_spanning_tree() {
+    // 40 m in cells of 8 m: 5 x 5 cells, 2 * 5 * 4 = 40 interior edges, 24 of them open.
+    let cfg = with(ScenarioKind::Maze, &[("loops", 0.0)]);
+    for seed in 0..10 {
+        let l = Layout::generate(&cfg, seed).unwrap();
+        assert_eq!(l.shapes.len(), 40 - 24, "seed {seed}");
+        assert!(l.shapes.iter().all(|s| matches!(s, Shape::Box { .. })));
+    }
+}
+
+#[test]
+fn every_forest_target_is_reachable_even_when_dense() {
+    every_target_reachable(&SimConfig::for_scenario(ScenarioKind::Forest), 40);
+    let dense = with(ScenarioKind::Forest, &[("density", 6.0), ("gap", 0.8)]);
+    every_target_reachable(&dense, 40);
+    // The gap holds between every two trunks.
+    let l = Layout::generate(&dense, 3).unwrap();
+    let trunks: Vec<(reppo_sim::Vec2, f32)> = l
+        .shapes
+        .iter()
+        .map(|s| match *s {
+            Shape::Circle { center, radius } => (center, radius),
+            _ => unreachable!("a forest is trunks"),
+        })
+        .collect();
+    assert!(trunks.len() > 50, "{}", trunks.len());
+    for (i, &(p, r)) in trunks.iter().enumerate() {
+        for &(q, s) in &trunks[i + 1..] {
+            assert!((p - q).length() >= r + s + 0.8 - 1e-4);
+        }
+        assert!(p.x.abs() + r + 0.8 <= 20.0 + 1e-4 && p.y.abs() + r + 0.8 <= 20.0 + 1e-4);
+    }
+}
+
+#[test]
+fn bad_generator_numbers_name_their_field() {
+    let field = |cfg: SimConfig| cfg.validate().unwrap_err().field;
+    assert_eq!(
+        field(with(ScenarioKind::Maze, &[("cell", 3.2)])),
+        "world.cell"
+    );
+    assert_eq!(
+        field(with(ScenarioKind::Maze, &[("loops", 1.5)])),
+        "world.loops"
+    );
+    assert_eq!(
+        field(with(ScenarioKind::Maze, &[("density", 1.0)])),
+        "world.density"
+    );
+    assert_eq!(
+        field(with(ScenarioKind::Forest, &[("gap", 0.5)])),
+        "world.gap"
+    );
+    assert_eq!(
+        field(with(
+            ScenarioKind::Forest,
+            &[("min_radius", 2.0), ("max_radius", 1.0)]
+        )),
+        "world.min_radius"
+    );
+    // A generator's numbers round-trip through TOML.
+    let cfg = with(ScenarioKind::Forest, &[("density", 3.0)]);
+    assert!(cfg.to_toml().contains("[world]"));
+    assert_eq!(SimConfig::from_toml(&cfg.to_toml()).unwrap(), cfg);
+}
