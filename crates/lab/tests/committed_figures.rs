@@ -263,15 +263,29 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             &strong,
             &[
                 "| `b-arena-80` | 0.71 [0.53, 0.82] | 0.52 [0.48, 0.58] | 0.89 [0.86, 0.92] |",
-                "| RE-PPO > DRPAR-PPO | - | `b-arena-80`, `city` |",
-                "| RE-PPO > OMI-PPO | `b-arena-80` | - |",
+                "| RE-PPO > DRPAR-PPO | `b-dense` | `b-arena-80`, `city` |",
+                "| RE-PPO > OMI-PPO | `b-arena-80` | `b-dense` |",
                 "| RE-PPO > PPO | - | - |",
             ],
         ),
         (
-            "SPL 0.17-0.51, so",
+            "0.29-0.48 against the rule's 0.36, and only OMI-PPO beats the rule decisively",
             &strong,
             &[
+                "| `b-dense` | 0.42 [0.39, 0.46] | 0.48 [0.44, 0.54] | 0.29 [0.24, 0.35] | 0.37 [0.28, 0.46] | 1.00 [1.00, 1.00] | 0.36 [0.30, 0.41] |",
+                "| `b-dense` | 0.83 [0.44, 1.00] | **1.00 [1.00, 1.00]** | **0.11 [0.00, 0.44]** | 0.44 [0.00, 1.00] | OMI-PPO (beats it) |",
+            ],
+        ),
+        (
+            "(RE-PPO 0.42 [0.39, 0.46] against DRPAR-PPO's 0.29 [0.24, 0.35], OMI-PPO > PPO holds)",
+            &strong,
+            &["| OMI-PPO > PPO | `b-dense` | `b-arena-80` |"],
+        ),
+        (
+            "SPL 0.17-0.57, so",
+            &strong,
+            &[
+                "| `b` | 0.53 [0.51, 0.57] | 0.50 [0.50, 0.50] | 0.55 [0.51, 0.58] | 0.57 [0.54, 0.58] |",
                 "| `b-sensor-5` | 0.29 [0.22, 0.33] | 0.31 [0.26, 0.35] | 0.34 [0.32, 0.35] | 0.32 [0.29, 0.38] |",
                 "| `b-arena-80` | 0.22 [0.19, 0.24] | 0.17 [0.14, 0.21] |",
                 "| `b-far` | 0.44 [0.41, 0.48] | 0.42 [0.38, 0.50] | 0.49 [0.47, 0.52] | 0.51 [0.48, 0.57] |",

@@ -266,8 +266,12 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
         serde_json::from_value(cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
     cfg.scene = scene;
     // Keep only the numbers that differ from the world's defaults, as a config file would.
-    cfg.world
-        .retain(|k, v| params.iter().find(|p| p.name == k).is_none_or(|p| p.default != *v));
+    cfg.world.retain(|k, v| {
+        params
+            .iter()
+            .find(|p| p.name == k)
+            .is_none_or(|p| p.default != *v)
+    });
     cfg.check_feasible().map_err(|e| config_error(&e))?;
     Ok(cfg)
 }
