@@ -264,7 +264,13 @@ pub struct EvalArgs {
     /// Sample actions instead of taking the mean.
     #[arg(long)]
     stochastic: bool,
-    /// Output JSON (default: <run>/eval/<scenario>-s<seed>-n<episodes>[-sampled].json,
+    /// Fly the episodes under noise and wind (a robustness test), e.g.
+    /// `distance_sd=0.2,dropout=0.1,action_sd=0.1,wind=0.5`: observed ray distance noise
+    /// (m), ray dropout (probability), actuation noise (action units), largest steady
+    /// wind (m/s); see docs/ENVIRONMENT.md, section 13. Replaces the config's `[noise]`.
+    #[arg(long, value_name = "KEY=VALUE,...")]
+    noise: Option<String>,
+    /// Output JSON (default: <run>/eval/<scenario>-s<seed>-n<episodes>[-sampled][-noise-...].json,
     /// never the run's own eval.json, a checkpoint or a log; with --policy:
     /// eval-<policy>-<scenario>-s<seed>.json here).
     #[arg(long)]
@@ -314,13 +320,59 @@ fn scenario_config(
     Ok(sim)
 }
 
+/// The `[noise]` of `--noise KEY=VALUE,...` (every other option off), or the error
+/// naming the key.
+fn noise_flag(spec: &str) -> Result<reppo_sim::noise::NoiseConfig> {
+    let mut noise = reppo_sim::noise::NoiseConfig::default();
+    for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let Some((key, value)) = item.split_once('=') else {
+            bail!(
+                "--noise: `{item}` is not KEY=VALUE (keys: {})",
+                reppo_sim::noise::NOISE_FIELDS.join(", ")
+            );
+        };
+        let v: f32 = value
+            .trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("--noise: `{key}` takes a number, got `{value}`"))?;
+        noise
+            .set(key.trim(), v)
+            .map_err(|e| anyhow::anyhow!("--noise: {e}"))?;
+    }
+    Ok(noise)
+}
+
+/// The file-name suffix of an evaluation under `noise` (`-noise-dropout0.1`), empty when off.
+fn noise_suffix(noise: &reppo_sim::noise::NoiseConfig) -> String {
+    let parts: Vec<String> = [
+        ("distance_sd", noise.distance_sd),
+        ("dropout", noise.dropout),
+        ("action_sd", noise.action_sd),
+        ("wind", noise.wind),
+    ]
+    .iter()
+    .filter(|(_, v)| *v > 0.0)
+    .map(|(k, v)| format!("{k}{v}"))
+    .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!("-noise-{}", parts.join("-"))
+    }
+}
+
 /// Runs `reppo eval`.
 pub fn eval(a: EvalArgs) -> Result<()> {
     check_range("--episodes", a.episodes, 1, 100_000)?;
+    let noise = a.noise.as_deref().map(noise_flag).transpose()?;
     let (r, out) = match (&a.run, &a.policy) {
         (Some(run), _) => {
             let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
-            let sim = scenario_config(&ck.config.sim, a.scenario.as_deref(), a.scene.as_deref())?;
+            let mut sim =
+                scenario_config(&ck.config.sim, a.scenario.as_deref(), a.scene.as_deref())?;
+            if let Some(n) = &noise {
+                sim.noise = n.clone();
+            }
             let out = match &a.out {
                 Some(o) => o.clone(),
                 None => {
@@ -328,11 +380,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
                     std::fs::create_dir_all(&d)
                         .with_context(|| format!("cannot create {}", d.display()))?;
                     d.join(format!(
-                        "{}-s{}-n{}{}.json",
+                        "{}-s{}-n{}{}{}.json",
                         sim.world_label(),
                         a.seed,
                         a.episodes,
-                        if a.stochastic { "-sampled" } else { "" }
+                        if a.stochastic { "-sampled" } else { "" },
+                        noise_suffix(&sim.noise)
                     ))
                 }
             };
@@ -358,12 +411,17 @@ pub fn eval(a: EvalArgs) -> Result<()> {
                 a.scenario.as_deref(),
                 a.scene.as_deref(),
             )?;
+            let mut sim = sim;
+            if let Some(n) = &noise {
+                sim.noise = n.clone();
+            }
             let mut p = pilot(name, &sim)?;
             let out = a.out.clone().unwrap_or_else(|| {
                 PathBuf::from(format!(
-                    "eval-{name}-{}-s{}.json",
+                    "eval-{name}-{}-s{}{}.json",
                     sim.world_label(),
-                    a.seed
+                    a.seed,
+                    noise_suffix(&sim.noise)
                 ))
             });
             check_output_path(&out)?;

@@ -234,3 +234,73 @@ fn env_trace_b3d_panicked_every_env_subcommand_works_in_every_world() {
         );
     }
 }
+
+/// Issue 25: `reppo eval --noise` flies the same held-out episodes under noise and wind,
+/// records them in the report and names a bad key; without it the report has no `noise`.
+#[test]
+fn eval_under_noise_records_it_and_names_a_bad_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain.json");
+    run_ok(
+        reppo()
+            .args([
+                "eval",
+                "--policy",
+                "reactive",
+                "--scenario",
+                "b",
+                "--episodes",
+                "5",
+            ])
+            .arg("--out")
+            .arg(&plain),
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plain).unwrap()).unwrap();
+    assert!(v.get("noise").is_none(), "{v}");
+    let noisy = dir.path().join("noisy.json");
+    run_ok(
+        reppo()
+            .args([
+                "eval",
+                "--policy",
+                "reactive",
+                "--scenario",
+                "b",
+                "--episodes",
+                "5",
+            ])
+            .args(["--noise", "dropout=1,wind=0.5"])
+            .arg("--out")
+            .arg(&noisy),
+    );
+    let w: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&noisy).unwrap()).unwrap();
+    assert_eq!(w["noise"]["dropout"], 1.0);
+    assert_eq!(w["noise"]["wind"], 0.5);
+    assert_ne!(
+        v["results"], w["results"],
+        "a blind rule flies other episodes"
+    );
+    for (flag, says) in [
+        ("gust=1", "noise.gust"),
+        ("dropout=2", "noise.dropout"),
+        ("dropout", "KEY=VALUE"),
+        ("wind=fast", "takes a number"),
+    ] {
+        let err = run_err(
+            reppo()
+                .args([
+                    "eval",
+                    "--policy",
+                    "reactive",
+                    "--episodes",
+                    "2",
+                    "--noise",
+                    flag,
+                ])
+                .current_dir(dir.path()),
+        );
+        assert!(err.contains(says), "{flag}: {err}");
+    }
+}

@@ -358,6 +358,7 @@ pub(crate) mod fixtures {
             method: "x".into(),
             seed: 1,
             stochastic: false,
+            noise: Default::default(),
             results: Vec::new(),
         }
     }

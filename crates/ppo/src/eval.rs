@@ -204,6 +204,10 @@ pub struct EvalReport {
     pub seed: u64,
     /// Whether actions were sampled (else the mean action).
     pub stochastic: bool,
+    /// The noise and wind the episodes were flown under (`[noise]`, `reppo eval
+    /// --noise`); absent when off.
+    #[serde(default, skip_serializing_if = "reppo_sim::noise::NoiseConfig::is_off")]
+    pub noise: reppo_sim::noise::NoiseConfig,
     /// Every episode.
     pub results: Vec<EpisodeResult>,
 }
@@ -388,6 +392,7 @@ pub fn summarise(
         method: pilot.into(),
         seed,
         stochastic,
+        noise: sim.noise.clone(),
         results,
     }
 }

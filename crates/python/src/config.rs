@@ -180,6 +180,11 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     // A world with `[world]` numbers (the procedural generators) offers them as a section,
     // so `world_cell=5.0` and `world={"cell": 5.0}` work like any other field.
+    // The same for `[noise]`, which is not written when off.
+    if cfg.get("noise").is_none() {
+        cfg["noise"] = serde_json::to_value(reppo_sim::noise::NoiseConfig::default())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
     let params = kind.world().params();
     if !params.is_empty() {
         let defaults = params

@@ -101,3 +101,15 @@ def test_a_generators_world_numbers_are_keywords_checked_by_name():
         gym.make("reppo/UAV-Maze-v0", world={"spokes": 3.0})
     obs, _ = env.reset(seed=3)
     assert obs.shape == (64,)
+
+
+def test_noise_keywords_reach_the_config_and_the_observation():
+    plain = gym.make("reppo/UAV-B-v0")
+    assert "noise" not in plain.unwrapped.config
+    blind = gym.make("reppo/UAV-B-v0", noise_dropout=1.0)
+    assert blind.unwrapped.config["noise"]["dropout"] == 1.0
+    obs, _ = blind.reset(seed=2)
+    rays = obs[:60].reshape(15, 4)
+    assert (rays[:, 0] == 1.0).all(), "every ray reads void"
+    with pytest.raises(ValueError, match="noise.dropout"):
+        gym.make("reppo/UAV-B-v0", noise={"dropout": 2.0})

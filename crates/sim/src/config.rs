@@ -314,6 +314,10 @@ pub struct SimConfig {
     /// the built-in worlds.
     #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub world: std::collections::BTreeMap<String, f32>,
+    /// Domain randomisation: sensor and actuation noise, wind (`crate::noise`; off, and
+    /// not written, by default).
+    #[serde(skip_serializing_if = "crate::noise::NoiseConfig::is_off")]
+    pub noise: crate::noise::NoiseConfig,
 }
 
 impl Default for SimConfig {
@@ -433,6 +437,7 @@ impl SimConfig {
             space: scenario.is_space().then(SpaceConfig::default),
             scene: None,
             world: Default::default(),
+            noise: Default::default(),
         }
     }
 
@@ -441,6 +446,7 @@ impl SimConfig {
         Self {
             scene: Some(scene),
             world: Default::default(),
+            noise: Default::default(),
             ..Self::for_scenario(ScenarioKind::Scene)
         }
     }
@@ -653,6 +659,7 @@ impl SimConfig {
             ));
         }
         self.validate_world_params()?;
+        self.noise.validate()?;
         self.pillars.validate()?;
         self.city.validate()?;
         self.scenario.world().check(self)?;

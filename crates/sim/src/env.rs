@@ -159,6 +159,15 @@ struct Core {
     /// of the layouts `SimConfig::check_feasible` tries that places one, found when the
     /// env is made, so a reset cannot fail.
     fallback: FallbackSpawn,
+    /// The episode's steady wind (`noise.wind`; zero when off).
+    drift: Vec2,
+    /// The readings the observation shows under sensor noise (`noise.distance_sd`,
+    /// `noise.dropout`); unused when off.
+    observed: Vec<RayHit>,
+    /// `cfg.noise.senses()`, and whether actuation noise is on, kept as flags so the
+    /// paper's step tests one bool each.
+    noisy_sensor: bool,
+    noisy_action: bool,
 }
 
 /// See [`UavEnv`]'s `fallback`.
@@ -207,6 +216,10 @@ impl UavEnv {
             episode_seed,
             max_turn: cfg.uav.max_turn_deg.to_radians(),
             fallback: FallbackSpawn::default(),
+            drift: Vec2::default(),
+            observed: Vec::new(),
+            noisy_sensor: cfg.noise.senses(),
+            noisy_action: cfg.noise.action_sd > 0.0,
         };
         core.fallback = core
             .find_fallback()
@@ -428,12 +441,14 @@ impl Core {
         };
         self.pose = self.start;
         self.steps = 0;
+        self.drift = self.cfg.noise.wind_of(episode_seed);
         flight.begin(&self.cfg, &self.layout, used_seed, &mut spawn_rng);
         self.sense(flight);
     }
 
     /// Reads the sensor at the current pose.
-    fn sense<F: Flight>(&self, flight: &mut F) {
+    #[inline]
+    fn sense<F: Flight>(&mut self, flight: &mut F) {
         flight.sense(
             &self.layout,
             &self.sensor,
@@ -441,6 +456,22 @@ impl Core {
             self.pose.heading,
             self.target,
             self.cfg.target.radius,
+        );
+        if self.noisy_sensor {
+            self.perturb_observed(flight.hits());
+        }
+    }
+
+    /// The readings the observation shows under sensor noise.
+    #[cold]
+    #[inline(never)]
+    fn perturb_observed(&mut self, truth: &[RayHit]) {
+        self.cfg.noise.perturb_hits(
+            self.episode_seed,
+            self.steps,
+            self.sensor.length,
+            truth,
+            &mut self.observed,
         );
     }
 
@@ -452,6 +483,13 @@ impl Core {
             width,
             "UavEnv::step takes {width} action numbers in this world"
         );
+        // Actuation noise (off in the paper's world: the action is used as given).
+        let mut noisy = [0.0f32; crate::spec::SPACE_ACTION_DIM];
+        let action = if self.noisy_action {
+            self.perturbed(action, &mut noisy[..width])
+        } else {
+            action
+        };
         let a0 = clip_action(action[0]);
         let a1 = clip_action(action[1]);
         let eta = 0.5 * (a0 + 1.0);
@@ -467,6 +505,7 @@ impl Core {
             heading,
             speed,
             &action[2..],
+            self.drift,
             self.cfg.uav.dt,
             r,
             self.target,
@@ -485,6 +524,17 @@ impl Core {
         self.sense(flight);
         let dists = before.map(|b| (b, flight.target_distance(self.pose.pos, self.target)));
         self.score(flight.hits(), outcome, dists, moved)
+    }
+
+    /// `action` with this step's actuation noise, in `buf`.
+    #[cold]
+    #[inline(never)]
+    fn perturbed<'a>(&self, action: &[f32], buf: &'a mut [f32]) -> &'a [f32] {
+        buf.copy_from_slice(action);
+        self.cfg
+            .noise
+            .perturb_action(self.episode_seed, self.steps, buf);
+        buf
     }
 
     /// The rewards of a step (eqs. 22-25 and the progressive term) from its outcome, the
@@ -548,7 +598,11 @@ impl Core {
     /// [`UavEnv::observe`]: the sensor's encoding of the flight's readings, then the
     /// flight's state.
     fn observe<F: Flight>(&self, flight: &F, mode: ObsMode, out: &mut [f32]) {
-        let hits = flight.hits();
+        let hits = if self.noisy_sensor {
+            &self.observed[..]
+        } else {
+            flight.hits()
+        };
         let rays = self.sensor.features() * hits.len();
         assert_eq!(
             out.len(),

@@ -22,6 +22,7 @@ pub mod flight;
 pub mod geometry;
 pub mod geometry3;
 pub mod layout;
+pub mod noise;
 pub mod planner;
 pub mod ray_encoding;
 pub mod rng;

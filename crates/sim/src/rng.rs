@@ -23,3 +23,14 @@ pub fn derive_seed(base: u64, stream: u64) -> u64 {
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
 }
+
+/// One standard normal draw by the Box-Muller transform's cosine branch (rand 0.9 has no
+/// normal distribution without `rand_distr`; `reppo_nn::init::standard_normal` is the
+/// same construction in f64). Every call consumes exactly two draws.
+#[inline]
+pub fn standard_normal(rng: &mut SimRng) -> f32 {
+    // u1 in (0, 1] so that ln(u1) is finite.
+    let u1 = 1.0 - uniform(rng, 0.0, 1.0);
+    let u2 = uniform(rng, 0.0, 1.0);
+    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+}

@@ -80,8 +80,9 @@ pub trait Flight: std::fmt::Debug + Send + Sync {
     /// Sweeps the UAV's ball (radius `r`) from `pos` at the new `heading` and `speed` for
     /// `dt`, `extra` being the action numbers past speed and turn (as given: the flight
     /// clips them with [`crate::clip_action`]); `reach` is
-    /// the arrival distance from the target's centre. Keeps the displacement for
-    /// [`Flight::advance`].
+    /// the arrival distance from the target's centre; `drift` is a steady wind's
+    /// velocity added to the flown one (zero but under `noise.wind`). Keeps the
+    /// displacement for [`Flight::advance`].
     #[allow(clippy::too_many_arguments)]
     fn sweep(
         &mut self,
@@ -90,6 +91,7 @@ pub trait Flight: std::fmt::Debug + Send + Sync {
         heading: f32,
         speed: f32,
         extra: &[f32],
+        drift: Vec2,
         dt: f32,
         r: f32,
         target: Vec2,

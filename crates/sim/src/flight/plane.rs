@@ -89,13 +89,22 @@ impl Flight for Plane {
         heading: f32,
         speed: f32,
         _extra: &[f32],
+        drift: Vec2,
         dt: f32,
         r: f32,
         target: Vec2,
         reach: f32,
     ) -> Sweep {
-        let dist = speed * dt;
-        let dir = Vec2::from_angle(heading);
+        let (mut dist, mut dir) = (speed * dt, Vec2::from_angle(heading));
+        if drift != Vec2::default() {
+            // Wind: the displacement is the flown one plus the drift (without wind the
+            // paper's path above, bit for bit).
+            let v = dir.scale(speed) + drift;
+            let l = v.length();
+            if l > 0.0 {
+                (dist, dir) = (l * dt, v.scale(1.0 / l));
+            }
+        }
         // Time of first contact along the segment: walls, then every nearby obstacle.
         layout.gather(pos, dist + r, &mut self.near);
         let mut t_col = cast_arena_walls(pos, dir, layout.half_size, r);

@@ -275,17 +275,21 @@ impl Space {
         heading: f32,
         speed: f32,
         a2: f32,
+        drift: Vec2,
         dt: f32,
         r: f32,
         target: Vec2,
         reach: f32,
     ) -> Sweep {
         self.vz = a2 * self.climb_speed;
-        let disp = Vec3::new(
+        let mut disp = Vec3::new(
             speed * heading.cos() * dt,
             speed * heading.sin() * dt,
             self.vz * dt,
         );
+        if drift != Vec2::default() {
+            disp = Vec3::new(disp.x + drift.x * dt, disp.y + drift.y * dt, disp.z);
+        }
         let dist = disp.length();
         self.p0 = Vec3::new(pos.x, pos.y, self.z);
         if dist <= 0.0 {
@@ -354,13 +358,16 @@ impl Flight for Space {
         heading: f32,
         speed: f32,
         extra: &[f32],
+        drift: Vec2,
         dt: f32,
         r: f32,
         target: Vec2,
         reach: f32,
     ) -> Sweep {
         let climb = crate::env::clip_action(extra[0]);
-        self.sweep_ball(layout, pos, heading, speed, climb, dt, r, target, reach)
+        self.sweep_ball(
+            layout, pos, heading, speed, climb, drift, dt, r, target, reach,
+        )
     }
 
     fn advance(&mut self, t: f32) -> (Vec2, f32) {

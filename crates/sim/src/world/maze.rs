@@ -133,20 +133,20 @@ impl World for Maze {
             stack.push(nb);
         }
         let half_len = 0.5 * (pitch + wall);
-        for c in 0..n * n {
+        for (c, edges) in open.iter().enumerate() {
             let (i, j) = (c % n, c / n);
             let x0 = -h + i as f32 * pitch;
             let y0 = -h + j as f32 * pitch;
             // The east edge of the last column and the north edge of the last row are the
             // arena's walls.
-            if i + 1 < n && !open[c][0] && uniform(rng, 0.0, 1.0) >= loops {
+            if i + 1 < n && !edges[0] && uniform(rng, 0.0, 1.0) >= loops {
                 layout.shapes.push(Shape::Box {
                     center: Vec2::new(x0 + pitch, y0 + 0.5 * pitch),
                     half: Vec2::new(0.5 * wall, half_len),
                     yaw: 0.0,
                 });
             }
-            if j + 1 < n && !open[c][1] && uniform(rng, 0.0, 1.0) >= loops {
+            if j + 1 < n && !edges[1] && uniform(rng, 0.0, 1.0) >= loops {
                 layout.shapes.push(Shape::Box {
                     center: Vec2::new(x0 + 0.5 * pitch, y0 + pitch),
                     half: Vec2::new(half_len, 0.5 * wall),
