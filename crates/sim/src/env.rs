@@ -328,8 +328,9 @@ impl UavEnv {
     pub fn episode_seed(&self) -> u64 {
         self.core.episode_seed
     }
-    /// The latest ray readings (after reset or the last step; every fan's in a space
-    /// world).
+    /// The latest true ray readings (after reset or the last step; every fan's in a space
+    /// world). Under sensor noise (`noise.distance_sd`, `noise.dropout`) the observation
+    /// shows perturbed ones; these are what the rewards, traces and pictures use.
     pub fn hits(&self) -> &[RayHit] {
         with_flight!(&self.flight, f => f.hits())
     }
