@@ -35,7 +35,7 @@ fn regression_env_config_defaults_to_scenario_b_and_env_worlds_lists_every_world
         .collect();
     assert_eq!(
         names,
-        ["a", "b", "city", "scene", "b3d", "city3d", "maze", "forest"],
+        ["a", "b", "city", "scene", "b3d", "city3d", "maze", "forest", "clutter"],
         "{list}"
     );
 }
@@ -190,6 +190,7 @@ fn env_trace_b3d_panicked_every_env_subcommand_works_in_every_world() {
         ("city3d", vec!["--scenario", "city3d"]),
         ("maze", vec!["--scenario", "maze"]),
         ("forest", vec!["--scenario", "forest"]),
+        ("clutter", vec!["--scenario", "clutter"]),
         ("scene", vec!["--scene", scene]),
     ];
     for (name, world) in &worlds {

@@ -1,4 +1,4 @@
-//! The procedural generators (issue 25): the maze and the forest draw layouts that are
+//! The procedural generators (issue 25): the maze, the forest and the clutter draw layouts that are
 //! pure functions of their seed, every start and target they place is connected by the
 //! exact planner's shortest path, and their `[world]` numbers are checked by name.
 
@@ -38,7 +38,11 @@ fn every_target_reachable(cfg: &SimConfig, episodes: u64) {
 
 #[test]
 fn layouts_are_pure_functions_of_their_seed_and_differ_between_seeds() {
-    for kind in [ScenarioKind::Maze, ScenarioKind::Forest] {
+    for kind in [
+        ScenarioKind::Maze,
+        ScenarioKind::Forest,
+        ScenarioKind::Clutter,
+    ] {
         let cfg = SimConfig::for_scenario(kind);
         let a = Layout::generate(&cfg, 11).unwrap();
         let b = Layout::generate(&cfg, 11).unwrap();
@@ -94,6 +98,38 @@ fn every_forest_target_is_reachable_even_when_dense() {
 }
 
 #[test]
+fn every_clutter_target_is_reachable_and_objects_keep_their_gap() {
+    every_target_reachable(&SimConfig::for_scenario(ScenarioKind::Clutter), 40);
+    let dense = with(ScenarioKind::Clutter, &[("density", 4.0), ("gap", 0.8)]);
+    every_target_reachable(&dense, 40);
+    let l = Layout::generate(&dense, 5).unwrap();
+    let bounds: Vec<(reppo_sim::Vec2, f32)> = l
+        .shapes
+        .iter()
+        .map(|s| match *s {
+            Shape::Circle { center, radius } => (center, radius),
+            Shape::Box { center, half, .. } => (center, half.length()),
+            _ => unreachable!("clutter is boxes and circles"),
+        })
+        .collect();
+    let boxes = l
+        .shapes
+        .iter()
+        .filter(|s| matches!(s, Shape::Box { .. }))
+        .count();
+    assert!(
+        boxes > 0 && boxes < l.shapes.len(),
+        "a mix: {boxes} of {}",
+        l.shapes.len()
+    );
+    for (i, &(p, r)) in bounds.iter().enumerate() {
+        for &(q, s) in &bounds[i + 1..] {
+            assert!((p - q).length() >= r + s + 0.8 - 1e-4);
+        }
+    }
+}
+
+#[test]
 fn bad_generator_numbers_name_their_field() {
     let field = |cfg: SimConfig| cfg.validate().unwrap_err().field;
     assert_eq!(
@@ -118,6 +154,14 @@ fn bad_generator_numbers_name_their_field() {
             &[("min_radius", 2.0), ("max_radius", 1.0)]
         )),
         "world.min_radius"
+    );
+    assert_eq!(
+        field(with(ScenarioKind::Clutter, &[("min_size", 5.0)])),
+        "world.min_size"
+    );
+    assert_eq!(
+        field(with(ScenarioKind::Clutter, &[("box_share", -0.1)])),
+        "world.box_share"
     );
     // A generator's numbers round-trip through TOML.
     let cfg = with(ScenarioKind::Forest, &[("density", 3.0)]);

@@ -56,6 +56,7 @@ ENV_IDS = {
     # Procedural generators; their numbers as world_<name>=... (e.g. world_cell=5.0).
     "reppo/UAV-Maze-v0": "maze",
     "reppo/UAV-Forest-v0": "forest",
+    "reppo/UAV-Clutter-v0": "clutter",
 }
 
 

@@ -3,9 +3,10 @@
 //! walls. With that gap wider than the UAV, the grown obstacles never touch each other or
 //! the walls, so the free space is connected and every target is reachable.
 
+use super::scatter::scatter;
 use super::{World, WorldParam};
 use crate::config::{ConfigError, SimConfig};
-use crate::geometry::{Shape, Vec2};
+use crate::geometry::Shape;
 use crate::layout::{Layout, LayoutError};
 use crate::rng::{uniform, SimRng};
 
@@ -43,9 +44,6 @@ static PARAMS: [WorldParam; 4] = [
         doc: "least free distance between two trunks and between a trunk and a wall, metres",
     },
 ];
-
-/// Draws per trunk before the forest settles for fewer.
-const TRIES_PER_TRUNK: usize = 30;
 
 impl World for Forest {
     fn name(&self) -> &'static str {
@@ -103,47 +101,15 @@ impl World for Forest {
         layout: &mut Layout,
         rng: &mut SimRng,
     ) -> Result<(), LayoutError> {
-        let h = layout.half_size;
-        let side = 2.0 * h;
+        let side = 2.0 * layout.half_size;
         let want = (cfg.world_param("density") * side * side / 100.0).round() as usize;
         let (lo, hi) = (cfg.world_param("min_radius"), cfg.world_param("max_radius"));
         let gap = cfg.world_param("gap");
-        let mut placed: Vec<(Vec2, f32)> = Vec::with_capacity(want);
-        // A grid of cells at least as wide as the largest exclusion distance, so a draw
-        // is tested against the trunks of its 3 x 3 cells only.
-        let reach = 2.0 * hi + gap;
-        let per_axis = ((side / reach).floor() as usize).clamp(1, 1024);
-        let cell = side / per_axis as f32;
-        let mut grid: Vec<Vec<u32>> = vec![Vec::new(); per_axis * per_axis];
-        let cell_of = |p: Vec2| {
-            let f = |v: f32| (((v + h) / cell) as usize).min(per_axis - 1);
-            (f(p.x), f(p.y))
-        };
-        for _ in 0..want * TRIES_PER_TRUNK {
-            if placed.len() == want {
-                break;
-            }
+        let trunks = scatter(layout.half_size, want, gap, hi, rng, |rng| {
             let r = uniform(rng, lo, hi);
-            let lim = h - r - gap;
-            if lim <= 0.0 {
-                break;
-            }
-            let c = Vec2::new(uniform(rng, -lim, lim), uniform(rng, -lim, lim));
-            let (ci, cj) = cell_of(c);
-            let clear = (ci.saturating_sub(1)..(ci + 2).min(per_axis)).all(|i| {
-                (cj.saturating_sub(1)..(cj + 2).min(per_axis)).all(|j| {
-                    grid[j * per_axis + i].iter().all(|&k| {
-                        let (q, rq) = placed[k as usize];
-                        (q - c).length() >= r + rq + gap
-                    })
-                })
-            });
-            if clear {
-                grid[cj * per_axis + ci].push(placed.len() as u32);
-                placed.push((c, r));
-            }
-        }
-        for (center, radius) in placed {
+            (r, r)
+        });
+        for (center, radius) in trunks {
             layout.shapes.push(Shape::Circle { center, radius });
         }
         Ok(())

@@ -16,10 +16,12 @@
 mod arena;
 mod city;
 mod city3d;
+mod clutter;
 mod forest;
 mod maze;
 mod pillars;
 mod pillars3d;
+mod scatter;
 mod scene_world;
 mod space_section;
 
@@ -32,6 +34,7 @@ use std::sync::{LazyLock, RwLock};
 pub use arena::ScenarioA;
 pub use city::{City, CityConfig};
 pub use city3d::City3d;
+pub use clutter::Clutter;
 pub use forest::Forest;
 pub use maze::Maze;
 pub use pillars::{PillarConfig, ScenarioB};
@@ -189,6 +192,8 @@ impl ScenarioKind {
     pub const Maze: ScenarioKind = ScenarioKind(&Maze);
     /// Round trunks scattered at a density (a procedural generator).
     pub const Forest: ScenarioKind = ScenarioKind(&Forest);
+    /// Turned boxes and round pillars of mixed sizes (a procedural generator).
+    pub const Clutter: ScenarioKind = ScenarioKind(&Clutter);
     /// The City in space: buildings of random heights, trees as trunk and canopy.
     pub const City3d: ScenarioKind = ScenarioKind(&City3d);
 
@@ -310,6 +315,7 @@ pub fn builtin_worlds() -> Vec<&'static dyn World> {
         &City3d,
         &Maze,
         &Forest,
+        &Clutter,
     ]
 }
 
