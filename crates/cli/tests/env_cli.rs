@@ -35,7 +35,7 @@ fn regression_env_config_defaults_to_scenario_b_and_env_worlds_lists_every_world
         .collect();
     assert_eq!(
         names,
-        ["a", "b", "city", "scene", "b3d", "city3d", "maze", "forest", "clutter"],
+        ["a", "b", "city", "scene", "b3d", "city3d", "maze", "forest", "clutter", "blocks"],
         "{list}"
     );
 }
@@ -191,6 +191,7 @@ fn env_trace_b3d_panicked_every_env_subcommand_works_in_every_world() {
         ("maze", vec!["--scenario", "maze"]),
         ("forest", vec!["--scenario", "forest"]),
         ("clutter", vec!["--scenario", "clutter"]),
+        ("blocks", vec!["--scenario", "blocks"]),
         ("scene", vec!["--scene", scene]),
     ];
     for (name, world) in &worlds {

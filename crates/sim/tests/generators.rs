@@ -1,4 +1,5 @@
-//! The procedural generators (issue 25): the maze, the forest and the clutter draw layouts that are
+//! The procedural generators (issue 25): the maze, the forest, the clutter and the city
+//! blocks draw layouts that are
 //! pure functions of their seed, every start and target they place is connected by the
 //! exact planner's shortest path, and their `[world]` numbers are checked by name.
 
@@ -42,6 +43,7 @@ fn layouts_are_pure_functions_of_their_seed_and_differ_between_seeds() {
         ScenarioKind::Maze,
         ScenarioKind::Forest,
         ScenarioKind::Clutter,
+        ScenarioKind::Blocks,
     ] {
         let cfg = SimConfig::for_scenario(kind);
         let a = Layout::generate(&cfg, 11).unwrap();
@@ -130,6 +132,29 @@ fn every_clutter_target_is_reachable_and_objects_keep_their_gap() {
 }
 
 #[test]
+fn every_blocks_target_is_reachable_and_the_streets_stay_free() {
+    every_target_reachable(&SimConfig::for_scenario(ScenarioKind::Blocks), 40);
+    let mut big = with(ScenarioKind::Blocks, &[("density", 6.0)]);
+    big.arena.size = 80.0;
+    every_target_reachable(&big, 20);
+    // 40 m, blocks of 14 m, streets of 4 m: every footprint lies inside one of the four
+    // blocks [-16, -2] or [2, 16] on each axis.
+    let cfg = SimConfig::for_scenario(ScenarioKind::Blocks);
+    for seed in 0..10 {
+        for s in &Layout::generate(&cfg, seed).unwrap().shapes {
+            let Shape::Box { center, half, .. } = *s else {
+                unreachable!("blocks are boxes")
+            };
+            let r = half.length();
+            for v in [center.x, center.y] {
+                let (lo, hi) = if v < 0.0 { (-16.0, -2.0) } else { (2.0, 16.0) };
+                assert!(v - r >= lo - 1e-4 && v + r <= hi + 1e-4, "{s:?}");
+            }
+        }
+    }
+}
+
+#[test]
 fn bad_generator_numbers_name_their_field() {
     let field = |cfg: SimConfig| cfg.validate().unwrap_err().field;
     assert_eq!(
@@ -162,6 +187,14 @@ fn bad_generator_numbers_name_their_field() {
     assert_eq!(
         field(with(ScenarioKind::Clutter, &[("box_share", -0.1)])),
         "world.box_share"
+    );
+    assert_eq!(
+        field(with(ScenarioKind::Blocks, &[("block", 50.0)])),
+        "world.block"
+    );
+    assert_eq!(
+        field(with(ScenarioKind::Blocks, &[("gap", 0.2)])),
+        "world.gap"
     );
     // A generator's numbers round-trip through TOML.
     let cfg = with(ScenarioKind::Forest, &[("density", 3.0)]);

@@ -57,6 +57,7 @@ ENV_IDS = {
     "reppo/UAV-Maze-v0": "maze",
     "reppo/UAV-Forest-v0": "forest",
     "reppo/UAV-Clutter-v0": "clutter",
+    "reppo/UAV-Blocks-v0": "blocks",
 }
 
 

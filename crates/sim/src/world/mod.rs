@@ -14,6 +14,7 @@
 //!    crate, as `crates/run/tests/toy_world.rs` does).
 
 mod arena;
+mod blocks;
 mod city;
 mod city3d;
 mod clutter;
@@ -32,6 +33,7 @@ use crate::rng::SimRng;
 use std::sync::{LazyLock, RwLock};
 
 pub use arena::ScenarioA;
+pub use blocks::Blocks;
 pub use city::{City, CityConfig};
 pub use city3d::City3d;
 pub use clutter::Clutter;
@@ -194,6 +196,8 @@ impl ScenarioKind {
     pub const Forest: ScenarioKind = ScenarioKind(&Forest);
     /// Turned boxes and round pillars of mixed sizes (a procedural generator).
     pub const Clutter: ScenarioKind = ScenarioKind(&Clutter);
+    /// Building footprints in blocks between streets (a procedural generator).
+    pub const Blocks: ScenarioKind = ScenarioKind(&Blocks);
     /// The City in space: buildings of random heights, trees as trunk and canopy.
     pub const City3d: ScenarioKind = ScenarioKind(&City3d);
 
@@ -316,6 +320,7 @@ pub fn builtin_worlds() -> Vec<&'static dyn World> {
         &Maze,
         &Forest,
         &Clutter,
+        &Blocks,
     ]
 }
 
