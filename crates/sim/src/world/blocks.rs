@@ -4,7 +4,7 @@
 //! the block's edge (`scatter`). The streets stay free and every two buildings are a gap
 //! apart, so every target is reachable.
 
-use super::scatter::scatter;
+use super::scatter::{check_scattered, scatter};
 use super::{World, WorldParam};
 use crate::config::{ConfigError, SimConfig};
 use crate::geometry::{Shape, Vec2};
@@ -100,23 +100,7 @@ impl World for Blocks {
         &PARAMS
     }
     fn check(&self, cfg: &SimConfig) -> Result<(), ConfigError> {
-        let (lo, hi) = (cfg.world_param("min_size"), cfg.world_param("max_size"));
-        if lo > hi {
-            return Err(ConfigError::new(
-                "world.min_size",
-                lo,
-                format!("must be <= world.max_size ({hi})"),
-            ));
-        }
-        let gap = cfg.world_param("gap");
-        let need = 2.0 * cfg.uav.radius;
-        if gap <= need {
-            return Err(ConfigError::new(
-                "world.gap",
-                gap,
-                format!("must be > 2 x uav.radius ({need}): the UAV must fit between any two buildings, so every target is reachable"),
-            ));
-        }
+        check_scattered(cfg, "min_size", "max_size", "footprints")?;
         let (n, _) = grid(cfg, cfg.arena.size);
         if n == 0 {
             return Err(ConfigError::new(
@@ -126,17 +110,6 @@ impl World for Blocks {
                     "no block of this side fits in arena.size {} with streets of world.street {}",
                     cfg.arena.size,
                     cfg.world_param("street")
-                ),
-            ));
-        }
-        let footprints = cfg.world_param("density") * cfg.arena.size * cfg.arena.size / 100.0;
-        if footprints > crate::config::MAX_SHAPES as f32 {
-            return Err(ConfigError::new(
-                "world.density",
-                cfg.world_param("density"),
-                format!(
-                    "about {footprints:.0} footprints, more than {}",
-                    crate::config::MAX_SHAPES
                 ),
             ));
         }

@@ -3,7 +3,7 @@
 //! `world.gap` from every other and from the walls, so every target is reachable (see
 //! `scatter`).
 
-use super::scatter::scatter;
+use super::scatter::{check_scattered, scatter};
 use super::{World, WorldParam};
 use crate::config::{ConfigError, SimConfig};
 use crate::geometry::{Shape, Vec2};
@@ -72,35 +72,7 @@ impl World for Clutter {
         &PARAMS
     }
     fn check(&self, cfg: &SimConfig) -> Result<(), ConfigError> {
-        let (lo, hi) = (cfg.world_param("min_size"), cfg.world_param("max_size"));
-        if lo > hi {
-            return Err(ConfigError::new(
-                "world.min_size",
-                lo,
-                format!("must be <= world.max_size ({hi})"),
-            ));
-        }
-        let gap = cfg.world_param("gap");
-        let need = 2.0 * cfg.uav.radius;
-        if gap <= need {
-            return Err(ConfigError::new(
-                "world.gap",
-                gap,
-                format!("must be > 2 x uav.radius ({need}): the UAV must fit between any two objects, so every target is reachable"),
-            ));
-        }
-        let objects = cfg.world_param("density") * cfg.arena.size * cfg.arena.size / 100.0;
-        if objects > crate::config::MAX_SHAPES as f32 {
-            return Err(ConfigError::new(
-                "world.density",
-                cfg.world_param("density"),
-                format!(
-                    "about {objects:.0} objects, more than {}",
-                    crate::config::MAX_SHAPES
-                ),
-            ));
-        }
-        Ok(())
+        check_scattered(cfg, "min_size", "max_size", "objects")
     }
     fn draw(
         &self,

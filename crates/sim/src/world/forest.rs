@@ -3,7 +3,7 @@
 //! walls. With that gap wider than the UAV, the grown obstacles never touch each other or
 //! the walls, so the free space is connected and every target is reachable.
 
-use super::scatter::scatter;
+use super::scatter::{check_scattered, scatter};
 use super::{World, WorldParam};
 use crate::config::{ConfigError, SimConfig};
 use crate::geometry::Shape;
@@ -65,35 +65,7 @@ impl World for Forest {
         &PARAMS
     }
     fn check(&self, cfg: &SimConfig) -> Result<(), ConfigError> {
-        let (lo, hi) = (cfg.world_param("min_radius"), cfg.world_param("max_radius"));
-        if lo > hi {
-            return Err(ConfigError::new(
-                "world.min_radius",
-                lo,
-                format!("must be <= world.max_radius ({hi})"),
-            ));
-        }
-        let gap = cfg.world_param("gap");
-        let need = 2.0 * cfg.uav.radius;
-        if gap <= need {
-            return Err(ConfigError::new(
-                "world.gap",
-                gap,
-                format!("must be > 2 x uav.radius ({need}): the UAV must fit between any two trunks, so every target is reachable"),
-            ));
-        }
-        let trunks = cfg.world_param("density") * cfg.arena.size * cfg.arena.size / 100.0;
-        if trunks > crate::config::MAX_SHAPES as f32 {
-            return Err(ConfigError::new(
-                "world.density",
-                cfg.world_param("density"),
-                format!(
-                    "about {trunks:.0} trunks, more than {}",
-                    crate::config::MAX_SHAPES
-                ),
-            ));
-        }
-        Ok(())
+        check_scattered(cfg, "min_radius", "max_radius", "trunks")
     }
     fn draw(
         &self,

@@ -5,6 +5,7 @@
 //! touch each other or the walls, so the free space is connected and every target is
 //! reachable.
 
+use crate::config::{ConfigError, SimConfig, MAX_SHAPES};
 use crate::geometry::Vec2;
 use crate::rng::{uniform, SimRng};
 
@@ -61,4 +62,41 @@ pub(super) fn scatter<T>(
         }
     }
     objects
+}
+
+/// The checks every scattered world shares, naming the field: `world.<min>` at most
+/// `world.<max>`, a `world.gap` wider than the UAV (so every target is reachable), and
+/// at most `MAX_SHAPES` objects at `world.density` over the arena (`what` names them).
+pub(super) fn check_scattered(
+    cfg: &SimConfig,
+    min: &str,
+    max: &str,
+    what: &str,
+) -> Result<(), ConfigError> {
+    let (lo, hi) = (cfg.world_param(min), cfg.world_param(max));
+    if lo > hi {
+        return Err(ConfigError::new(
+            &format!("world.{min}"),
+            lo,
+            format!("must be <= world.{max} ({hi})"),
+        ));
+    }
+    let gap = cfg.world_param("gap");
+    let need = 2.0 * cfg.uav.radius;
+    if gap <= need {
+        return Err(ConfigError::new(
+            "world.gap",
+            gap,
+            format!("must be > 2 x uav.radius ({need}): the UAV must fit between any two {what}, so every target is reachable"),
+        ));
+    }
+    let count = cfg.world_param("density") * cfg.arena.size * cfg.arena.size / 100.0;
+    if count > MAX_SHAPES as f32 {
+        return Err(ConfigError::new(
+            "world.density",
+            cfg.world_param("density"),
+            format!("about {count:.0} {what}, more than {MAX_SHAPES}"),
+        ));
+    }
+    Ok(())
 }
