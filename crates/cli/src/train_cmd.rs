@@ -6,9 +6,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::{evaluate, EvalReport, NetPilot, TrainConfig};
+use reppo_ppo::{evaluate_pilot, evaluate_pilot_mixed, EvalReport, NetPilot, TrainConfig};
 use reppo_run::{check_output_path, run_name, write_json, Run, TrainEnd, TrainOptions};
-use reppo_sim::SimConfig;
+use reppo_sim::{SimConfig, WorldMix};
 use std::path::{Path, PathBuf};
 
 /// A config error in terms of the `reppo train` flag that set its field, if one did.
@@ -31,6 +31,10 @@ pub struct TrainArgs {
     /// `scene`; its content is copied into the run's config.toml).
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// A mixture file (docs/WORLDS.md): train in its weighted list of worlds, each
+    /// episode in one drawn by its seed (not with --scenario or --scene).
+    #[arg(long, conflicts_with_all = ["scenario", "scene"])]
+    worlds: Option<PathBuf>,
     /// Method: re-ppo, omi-ppo, drpar-ppo or ppo (sets its network, dropping a [net]
     /// table of --config).
     #[arg(long)]
@@ -64,7 +68,7 @@ pub struct TrainArgs {
     out: Option<PathBuf>,
     /// Continue the run in this folder from its last checkpoint, with its own config.
     /// (--threads may be given: it changes no result.)
-    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
+    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "worlds", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
     resume: Option<PathBuf>,
     /// Print the resolved config and exit.
     #[arg(long)]
@@ -92,11 +96,15 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         eval_seed: a.eval_seed,
         threads: a.threads,
         eval_episodes: a.eval_episodes,
+        worlds: a.worlds.clone(),
     };
     // A flag is named only when the user gave it; a value from the file names the file.
     options
         .resolve(base)
         .map_err(|e| match (options.given_option(&e.field), &a.config) {
+            _ if a.worlds.is_some() && crate::util::is_mixture_field(&e.field) => {
+                crate::util::worlds_flag_error(e)
+            }
             (Some(flag), _) => crate::util::option_flag_error(e, Some(flag)),
             (None, Some(p)) => anyhow::Error::new(e).context(format!("in {}", p.display())),
             (None, None) => anyhow::Error::new(e),
@@ -255,6 +263,11 @@ pub struct EvalArgs {
     /// sensor, UAV and reward settings are kept).
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// A mixture file (docs/WORLDS.md) to evaluate in: each episode in the world its
+    /// seed picks, each world's share reported (default for a run trained on a
+    /// mixture, unless --scenario or --scene is given).
+    #[arg(long, conflicts_with_all = ["scenario", "scene", "config"])]
+    worlds: Option<PathBuf>,
     /// Episodes (1 to 100000).
     #[arg(long, default_value_t = 100)]
     episodes: usize,
@@ -361,6 +374,40 @@ fn noise_suffix(noise: &reppo_sim::noise::NoiseConfig) -> String {
     }
 }
 
+/// The mixture `reppo eval` flies: `--worlds`, else a mixture run's own (unless a
+/// scenario or a scene is asked for); noise laid over every world.
+fn eval_mixture(
+    a: &EvalArgs,
+    run_worlds: Option<&WorldMix>,
+    noise: Option<&reppo_sim::noise::NoiseConfig>,
+) -> Result<Option<WorldMix>> {
+    let mut mix = match (&a.worlds, run_worlds) {
+        (Some(path), _) => {
+            let m = reppo_run::mixture_file::load_mixture_option(path)
+                .map_err(crate::util::worlds_flag_error)?;
+            m.check_feasible().map_err(crate::util::worlds_flag_error)?;
+            Some(m)
+        }
+        (None, Some(m)) if a.scenario.is_none() && a.scene.is_none() => Some(m.clone()),
+        _ => None,
+    };
+    if let (Some(m), Some(n)) = (&mut mix, noise) {
+        m.entries.iter_mut().for_each(|e| e.sim.noise = n.clone());
+    }
+    Ok(mix)
+}
+
+/// The default file name of an evaluation in world `label` (`-sampled`, noise suffix).
+fn eval_file_name(label: &str, a: &EvalArgs, noise: &reppo_sim::noise::NoiseConfig) -> String {
+    format!(
+        "{label}-s{}-n{}{}{}.json",
+        a.seed,
+        a.episodes,
+        if a.stochastic { "-sampled" } else { "" },
+        noise_suffix(noise)
+    )
+}
+
 /// Runs `reppo eval`.
 pub fn eval(a: EvalArgs) -> Result<()> {
     check_range("--episodes", a.episodes, 1, 100_000)?;
@@ -368,10 +415,26 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let (r, out) = match (&a.run, &a.policy) {
         (Some(run), _) => {
             let ck = load_run_checkpoint(run, a.checkpoint.as_deref())?;
-            let mut sim =
-                scenario_config(&ck.config.sim, a.scenario.as_deref(), a.scene.as_deref())?;
-            if let Some(n) = &noise {
-                sim.noise = n.clone();
+            let net = ck.config.net_spec();
+            let mix = eval_mixture(&a, ck.config.worlds.as_ref(), noise.as_ref())?;
+            let sim = match &mix {
+                Some(m) => m.first().clone(),
+                None => {
+                    let mut sim =
+                        scenario_config(&ck.config.sim, a.scenario.as_deref(), a.scene.as_deref())?;
+                    if let Some(n) = &noise {
+                        sim.noise = n.clone();
+                    }
+                    sim
+                }
+            };
+            if let Some(m) = &mix {
+                ck.config
+                    .env_spec()
+                    .check_widths(&m.spec(net.obs_mode), "the --worlds mixture")
+                    .map_err(|e| {
+                        anyhow::anyhow!("--worlds: the run's network cannot fly it: {e}")
+                    })?;
             }
             let out = match &a.out {
                 Some(o) => o.clone(),
@@ -379,53 +442,71 @@ pub fn eval(a: EvalArgs) -> Result<()> {
                     let d = run.join("eval");
                     std::fs::create_dir_all(&d)
                         .with_context(|| format!("cannot create {}", d.display()))?;
-                    d.join(format!(
-                        "{}-s{}-n{}{}{}.json",
-                        sim.world_label(),
-                        a.seed,
-                        a.episodes,
-                        if a.stochastic { "-sampled" } else { "" },
-                        noise_suffix(&sim.noise)
-                    ))
+                    let label = mix
+                        .as_ref()
+                        .map_or_else(|| sim.world_label(), |m| m.name.clone());
+                    d.join(eval_file_name(&label, &a, &sim.noise))
                 }
             };
             check_output_path(&out)?;
-            let net = ck.config.net_spec();
-            let r = evaluate(
-                &ck.model,
-                ck.method.name(),
-                net.obs_mode,
-                &sim,
-                a.episodes,
-                a.seed,
-                a.stochastic,
-            );
+            let mut pilot = if a.stochastic {
+                NetPilot::sampled(
+                    &ck.model,
+                    ck.method.name(),
+                    net.obs_mode,
+                    reppo_sim::derive_seed(a.seed, 0xac7),
+                )
+            } else {
+                NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode)
+            };
+            let r = match &mix {
+                Some(m) => evaluate_pilot_mixed(&mut pilot, m, a.episodes, a.seed, a.stochastic),
+                None => evaluate_pilot(&mut pilot, &sim, a.episodes, a.seed, a.stochastic),
+            };
             (r, out)
         }
         (None, Some(name)) => {
             if a.stochastic {
                 bail!("--stochastic applies to trained policies; {name} is deterministic");
             }
-            let sim = crate::util::load_sim_config(
-                a.config.as_deref(),
-                a.scenario.as_deref(),
-                a.scene.as_deref(),
-            )?;
-            let mut sim = sim;
-            if let Some(n) = &noise {
-                sim.noise = n.clone();
-            }
+            let mix = eval_mixture(&a, None, noise.as_ref())?;
+            let sim = match &mix {
+                Some(m) => m.first().clone(),
+                None => {
+                    let mut sim = crate::util::load_sim_config(
+                        a.config.as_deref(),
+                        a.scenario.as_deref(),
+                        a.scene.as_deref(),
+                    )?;
+                    if let Some(n) = &noise {
+                        sim.noise = n.clone();
+                    }
+                    sim
+                }
+            };
             let mut p = pilot(name, &sim)?;
+            let label = mix
+                .as_ref()
+                .map_or_else(|| sim.world_label(), |m| m.name.clone());
             let out = a.out.clone().unwrap_or_else(|| {
                 PathBuf::from(format!(
-                    "eval-{name}-{}-s{}{}.json",
-                    sim.world_label(),
+                    "eval-{name}-{label}-s{}{}.json",
                     a.seed,
                     noise_suffix(&sim.noise)
                 ))
             });
             check_output_path(&out)?;
-            let r = reppo_ppo::evaluate_pilot(p.as_mut(), &sim, a.episodes, a.seed, false);
+            let r = match &mix {
+                Some(m) => {
+                    for e in &m.entries {
+                        p.check_world(&e.sim).map_err(|err| {
+                            anyhow::anyhow!("--policy in world `{}`: {err}", e.name)
+                        })?;
+                    }
+                    evaluate_pilot_mixed(p.as_mut(), m, a.episodes, a.seed, false)
+                }
+                None => evaluate_pilot(p.as_mut(), &sim, a.episodes, a.seed, false),
+            };
             (r, out)
         }
         (None, None) => bail!("give --run DIR or --policy NAME"),

@@ -95,6 +95,20 @@ pub fn option_flag_error(e: ConfigError, option: Option<&str>) -> anyhow::Error 
     }
 }
 
+/// An error in the mixture file of `--worlds` (its field is the mixture's,
+/// `worlds.<name>.<field>`, and the reason names the file), told as the flag's.
+pub fn worlds_flag_error(e: ConfigError) -> anyhow::Error {
+    anyhow::Error::new(e).context("invalid --worlds")
+}
+
+/// Whether a config error's field lies in a mixture of worlds.
+pub fn is_mixture_field(field: &str) -> bool {
+    field == "worlds"
+        || field.starts_with("worlds.")
+        || field.starts_with("worlds[")
+        || field == "state.position_scale"
+}
+
 /// A grid setting's error in terms of its flag.
 pub fn grid_flag_error(e: ConfigError) -> anyhow::Error {
     let option = reppo_lab::options::grid_option_of(&e.field);

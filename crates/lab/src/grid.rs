@@ -375,6 +375,7 @@ pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> Train
             .as_ref()
             .map_or_else(|| cfg.ppo.clone(), |l| l.ppo.clone()),
         sim,
+        worlds: None,
     }
 }
 

@@ -359,6 +359,7 @@ pub(crate) mod fixtures {
             seed: 1,
             stochastic: false,
             noise: Default::default(),
+            worlds: Vec::new(),
             results: Vec::new(),
         }
     }

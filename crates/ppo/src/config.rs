@@ -3,7 +3,7 @@
 //! that is saved as `config.toml` next to every run.
 
 use reppo_nn::{BodyConfig, NetConfig};
-use reppo_sim::{ConfigError, EnvSpec, ObsMode, ScenarioKind, SimConfig};
+use reppo_sim::{ConfigError, EnvSpec, ObsMode, ScenarioKind, SimConfig, WorldMix};
 use serde::{Deserialize, Serialize};
 
 /// One row of the method table: what a method name stands for.
@@ -371,8 +371,13 @@ pub struct TrainConfig {
     pub eval_seed: u64,
     /// PPO hyperparameters.
     pub ppo: PpoConfig,
-    /// The simulator.
+    /// The simulator: the world, or with `worlds` the mixture's first world (which gives
+    /// the widths; kept equal to it by [`TrainConfig::set_worlds`] and checked).
     pub sim: SimConfig,
+    /// A mixture of worlds each episode draws from (`reppo train --worlds`,
+    /// [`reppo_sim::mixture`]); absent, and not written, for a run in one world.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worlds: Option<WorldMix>,
 }
 
 impl Default for TrainConfig {
@@ -389,6 +394,7 @@ impl Default for TrainConfig {
             eval_seed: 1,
             ppo: PpoConfig::default(),
             sim: SimConfig::default(),
+            worlds: None,
         }
     }
 }
@@ -399,10 +405,29 @@ impl TrainConfig {
         self.net.clone().unwrap_or_else(|| self.method.net())
     }
 
-    /// The observation and action contract of the run's world, in the network's
-    /// observation mode.
+    /// The observation and action contract of the run's world (or mixture), in the
+    /// network's observation mode.
     pub fn env_spec(&self) -> EnvSpec {
-        self.sim.spec(self.net_spec().obs_mode)
+        let mode = self.net_spec().obs_mode;
+        match &self.worlds {
+            Some(mix) => mix.spec(mode),
+            None => self.sim.spec(mode),
+        }
+    }
+
+    /// Trains in the mixture `mix`: `worlds` is set and `sim` becomes its first world.
+    pub fn set_worlds(&mut self, mix: WorldMix) {
+        self.sim = mix.first().clone();
+        self.worlds = Some(mix);
+    }
+
+    /// The name of the run's world in run names: the mixture's name, else the world's
+    /// ([`SimConfig::world_label`]).
+    pub fn world_label(&self) -> String {
+        match &self.worlds {
+            Some(mix) => mix.name.clone(),
+            None => self.sim.world_label(),
+        }
     }
 
     /// The network config: the run's network with the widths of its world.
@@ -544,6 +569,19 @@ impl TrainConfig {
             }
         }
         self.sim.validate().map_err(|e| e.within("sim"))?;
+        if let Some(mix) = &self.worlds {
+            mix.validate()?;
+            if mix.first() != &self.sim {
+                return Err(ConfigError::new(
+                    "sim",
+                    "(differs)",
+                    format!(
+                        "must be the first world of `worlds` (`{}`) in a run on a mixture",
+                        mix.entries[0].name
+                    ),
+                ));
+            }
+        }
         let rw = &self.sim.reward;
         if rw.set.progress && (rw.progress_gamma as f64 - p.gamma).abs() > 1e-6 {
             return Err(ConfigError::new(

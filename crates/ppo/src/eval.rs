@@ -5,8 +5,8 @@
 use rand::SeedableRng;
 use reppo_nn::{ActorCritic, DiagGaussian, StepWorkspace};
 use reppo_sim::{
-    derive_seed, AutoReset, ObsMode, Outcome, SimConfig, SimRng, Slot, Trace, UavEnv,
-    TRAIN_SEED_LIMIT,
+    derive_seed, AutoReset, EnvSpec, ObsMode, Outcome, SimConfig, SimRng, Slot, Trace, UavEnv,
+    WorldMix, TRAIN_SEED_LIMIT,
 };
 use serde::{Deserialize, Serialize};
 
@@ -155,6 +155,9 @@ pub struct EpisodeResult {
     /// (`L*`, [`reppo_sim::planner`]); `None` when the target cannot be reached.
     #[serde(default)]
     pub shortest: Option<f32>,
+    /// The world it flew, in an evaluation over a mixture of worlds (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<String>,
 }
 
 impl EpisodeResult {
@@ -208,8 +211,31 @@ pub struct EvalReport {
     /// --noise`); absent when off.
     #[serde(default, skip_serializing_if = "reppo_sim::noise::NoiseConfig::is_off")]
     pub noise: reppo_sim::noise::NoiseConfig,
+    /// In an evaluation over a mixture of worlds, each world's share of the episodes
+    /// (in the mixture's order); absent otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub worlds: Vec<WorldSummary>,
     /// Every episode.
     pub results: Vec<EpisodeResult>,
+}
+
+/// One world's part of an evaluation over a mixture.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldSummary {
+    /// The world's name in the mixture.
+    pub name: String,
+    /// Its scenario (as in file names).
+    pub scenario: String,
+    /// Episodes it flew.
+    pub episodes: usize,
+    /// Their success fraction (0 without episodes).
+    pub success_rate: f64,
+    /// Their collision fraction.
+    pub collision_rate: f64,
+    /// Their timeout fraction.
+    pub timeout_rate: f64,
+    /// Their SPL.
+    pub spl: f64,
 }
 
 /// Flies episodes `0..episodes` of `seed` in `sim` with `pilot`, all at once, and
@@ -222,10 +248,63 @@ pub fn evaluate_pilot(
     stochastic: bool,
 ) -> EvalReport {
     let spec = sim.spec(pilot.obs_mode());
-    let (d, a, mode) = (spec.obs_dim(), spec.action_dim, spec.obs_mode);
-    let mut slots: Vec<Slot> = (0..episodes)
+    let slots: Vec<Slot> = (0..episodes)
         .map(|k| Slot::with_episode(sim, eval_episode_seed(seed, k as u64)))
         .collect();
+    let results = fly_slots(pilot, slots, spec);
+    summarise(results, sim, &pilot.name(), seed, stochastic)
+}
+
+/// [`evaluate_pilot`] over a mixture of worlds: episode `k` flies the world its seed
+/// picks ([`reppo_sim::mixture`]). The report's `scenario` is the mixture's name, each
+/// episode names its world, and `worlds` summarises each world's share.
+pub fn evaluate_pilot_mixed(
+    pilot: &mut dyn Pilot,
+    mix: &WorldMix,
+    episodes: usize,
+    seed: u64,
+    stochastic: bool,
+) -> EvalReport {
+    let spec = mix.spec(pilot.obs_mode());
+    let slots: Vec<Slot> = (0..episodes)
+        .map(|k| Slot::with_mixed_episode(mix, eval_episode_seed(seed, k as u64)))
+        .collect();
+    let mut results = fly_slots(pilot, slots, spec);
+    for r in &mut results {
+        r.world = Some(mix.entries[mix.pick(r.seed)].name.clone());
+    }
+    let worlds = mix
+        .entries
+        .iter()
+        .map(|e| {
+            let mine: Vec<EpisodeResult> = results
+                .iter()
+                .filter(|r| r.world.as_deref() == Some(&e.name))
+                .cloned()
+                .collect();
+            let part = summarise(mine, &e.sim, &pilot.name(), seed, stochastic);
+            WorldSummary {
+                name: e.name.clone(),
+                scenario: e.sim.world_label(),
+                episodes: part.episodes,
+                success_rate: part.success_rate,
+                collision_rate: part.collision_rate,
+                timeout_rate: part.timeout_rate,
+                spl: part.spl,
+            }
+        })
+        .collect();
+    let mut report = summarise(results, mix.first(), &pilot.name(), seed, stochastic);
+    report.scenario = mix.name.clone();
+    report.worlds = worlds;
+    report
+}
+
+/// Flies every slot's episode to its end with `pilot` (all at once, the ones still
+/// flying packed together) and returns the episodes in slot order.
+fn fly_slots(pilot: &mut dyn Pilot, mut slots: Vec<Slot>, spec: EnvSpec) -> Vec<EpisodeResult> {
+    let (d, a, mode) = (spec.obs_dim(), spec.action_dim, spec.obs_mode);
+    let episodes = slots.len();
     let mut results: Vec<Option<EpisodeResult>> = vec![None; episodes];
     let shortest: Vec<Option<f32>> = slots.iter().map(|s| shortest_of(s.env())).collect();
     {
@@ -265,6 +344,7 @@ pub fn evaluate_pilot(
                     ret: st.episode_return,
                     path_length: st.episode_path,
                     shortest: shortest[k],
+                    world: None,
                 });
             } else {
                 still.push(k);
@@ -272,16 +352,10 @@ pub fn evaluate_pilot(
         }
         active = still;
     }
-    summarise(
-        results
-            .into_iter()
-            .map(|r| r.expect("every episode ends"))
-            .collect(),
-        sim,
-        &pilot.name(),
-        seed,
-        stochastic,
-    )
+    results
+        .into_iter()
+        .map(|r| r.expect("every episode ends"))
+        .collect()
 }
 
 /// `L*` of the episode `env` is at the start of: the shortest path of the UAV's disc from
@@ -393,6 +467,7 @@ pub fn summarise(
         seed,
         stochastic,
         noise: sim.noise.clone(),
+        worlds: Vec::new(),
         results,
     }
 }

@@ -146,13 +146,11 @@ impl Learner {
         }
         let p = &cfg.ppo;
         let n = p.num_envs;
-        let envs = VecEnv::new(
-            &cfg.sim,
-            n,
-            derive_seed(cfg.seed, 200),
-            spec.obs_mode,
-            cfg.threads,
-        )?;
+        let env_seed = derive_seed(cfg.seed, 200);
+        let envs = match &cfg.worlds {
+            Some(mix) => VecEnv::new_mixed(mix, n, env_seed, spec.obs_mode, cfg.threads)?,
+            None => VecEnv::new(&cfg.sim, n, env_seed, spec.obs_mode, cfg.threads)?,
+        };
         let hsz = model.hidden_size();
         let buf = RolloutBuffer::new(p.num_steps, n, spec, hsz, p.seq_len);
         let np = model.num_params();
@@ -321,6 +319,8 @@ impl Learner {
         metrics.sps = (self.global_step - start_step) as f64 / t0.elapsed().as_secs_f64();
         metrics.explained_variance = explained_variance(&self.buf.values, &self.buf.returns);
         metrics.summarise_episodes(&episodes);
+        let worlds = self.cfg.worlds.as_ref().map_or(1, |m| m.entries.len());
+        metrics.summarise_worlds(&episodes, worlds);
         Ok(Update { metrics, episodes })
     }
 
@@ -422,6 +422,7 @@ impl Learner {
                         length: st.episode_steps,
                         outcome: st.outcome,
                         components: *acc,
+                        world: st.world,
                     });
                     *acc = [0.0; 4];
                     self.episodes += 1;

@@ -24,7 +24,8 @@ pub mod rollout;
 pub use checkpoint::{Checkpoint, CheckpointError};
 pub use config::{paper_budget, Method, MethodInfo, NetSpec, PpoConfig, TrainConfig, METHODS};
 pub use eval::{
-    eval_episode_seed, evaluate, evaluate_pilot, held_out_eval_seed, EvalReport, NetPilot, Pilot,
+    eval_episode_seed, evaluate, evaluate_pilot, evaluate_pilot_mixed, held_out_eval_seed,
+    EvalReport, NetPilot, Pilot, WorldSummary,
 };
 pub use learner::{Learner, LearnerError, LearnerState, Update};
 pub use metrics::{EpisodeRecord, MetricValue, UpdateMetrics};

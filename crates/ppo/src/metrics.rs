@@ -74,6 +74,10 @@ pub struct UpdateMetrics {
     pub timeout_rate: f64,
     /// Their collision fraction.
     pub collision_rate: f64,
+    /// In a run on a mixture of worlds, per world (in the mixture's order): episodes
+    /// finished in this update and their success fraction (NaN if none); empty for one
+    /// world. Written after the fixed columns as [`UpdateMetrics::world_columns`].
+    pub worlds: Vec<(u64, f64)>,
 }
 
 impl UpdateMetrics {
@@ -112,13 +116,76 @@ impl UpdateMetrics {
             .join(",")
     }
 
-    /// This update as a `metrics.csv` line.
+    /// The names of the per-world columns of a run on the mixture whose worlds are
+    /// `worlds`: `worlds/<name>/episodes` and `worlds/<name>/success_rate` for each.
+    pub fn world_column_names(worlds: &[String]) -> Vec<String> {
+        worlds
+            .iter()
+            .flat_map(|w| {
+                [
+                    format!("worlds/{w}/episodes"),
+                    format!("worlds/{w}/success_rate"),
+                ]
+            })
+            .collect()
+    }
+
+    /// The `metrics.csv` header of a run on a mixture of `worlds` (the fixed columns
+    /// alone, [`UpdateMetrics::csv_header`], when there is one world).
+    pub fn csv_header_for(worlds: &[String]) -> String {
+        let mut h = Self::csv_header();
+        if worlds.len() > 1 {
+            for n in Self::world_column_names(worlds) {
+                h.push(',');
+                h.push_str(&n);
+            }
+        }
+        h
+    }
+
+    /// The per-world values, in the order of [`UpdateMetrics::world_column_names`].
+    pub fn world_columns(&self) -> Vec<MetricValue> {
+        self.worlds
+            .iter()
+            .flat_map(|&(n, s)| [MetricValue::Count(n), MetricValue::Real(s)])
+            .collect()
+    }
+
+    /// This update as a `metrics.csv` line (with the per-world columns of a mixture).
     pub fn csv_row(&self) -> String {
         self.columns()
             .iter()
-            .map(|(_, v)| v.to_string())
+            .map(|(_, v)| *v)
+            .chain(self.world_columns())
+            .map(|v| v.to_string())
             .collect::<Vec<_>>()
             .join(",")
+    }
+
+    /// Fills the per-world columns of a run on `worlds` worlds (nothing for one).
+    pub fn summarise_worlds(&mut self, eps: &[EpisodeRecord], worlds: usize) {
+        if worlds <= 1 {
+            self.worlds.clear();
+            return;
+        }
+        self.worlds = (0..worlds)
+            .map(|w| {
+                let mine: Vec<_> = eps.iter().filter(|e| e.world as usize == w).collect();
+                let k = mine.len();
+                let wins = mine
+                    .iter()
+                    .filter(|e| e.outcome == Outcome::Success)
+                    .count();
+                (
+                    k as u64,
+                    if k == 0 {
+                        f64::NAN
+                    } else {
+                        wins as f64 / k as f64
+                    },
+                )
+            })
+            .collect();
     }
 
     /// Fills the episode columns from the episodes that finished in this update.
@@ -158,6 +225,9 @@ pub struct EpisodeRecord {
     /// Sums of each reward term over the episode, in the order of
     /// [`reppo_sim::REWARD_TERMS`] (avoidance, step, navigation, progress).
     pub components: [f64; 4],
+    /// The index of its world in the run's mixture (0 for one world; not in
+    /// `episodes.csv`, whose rows read back with 0).
+    pub world: u16,
 }
 
 impl EpisodeRecord {
@@ -211,6 +281,7 @@ impl EpisodeRecord {
                 c[7].parse().ok()?,
                 progress,
             ],
+            world: 0,
         })
     }
 }
@@ -240,6 +311,45 @@ mod tests {
     }
 
     #[test]
+    fn a_mixture_adds_one_pair_of_columns_per_world() {
+        let names = vec!["b".to_string(), "city".to_string()];
+        assert_eq!(
+            UpdateMetrics::csv_header_for(&names[..1]),
+            UpdateMetrics::csv_header()
+        );
+        let header = UpdateMetrics::csv_header_for(&names);
+        assert!(
+            header.ends_with(",worlds/b/episodes,worlds/b/success_rate,worlds/city/episodes,worlds/city/success_rate"),
+            "{header}"
+        );
+        let ep = |world, outcome| EpisodeRecord {
+            global_step: 1,
+            env: 0,
+            ret: 0.0,
+            length: 1,
+            outcome,
+            components: [0.0; 4],
+            world,
+        };
+        let eps = [
+            ep(0, Outcome::Success),
+            ep(0, Outcome::Timeout),
+            ep(0, Outcome::Success),
+            ep(0, Outcome::Collision),
+        ];
+        let mut m = UpdateMetrics::default();
+        m.summarise_worlds(&eps, 2);
+        assert_eq!(m.worlds[0], (4, 0.5));
+        assert_eq!(m.worlds[1].0, 0);
+        assert!(m.worlds[1].1.is_nan());
+        let row = m.csv_row();
+        assert_eq!(row.split(',').count(), header.split(',').count());
+        assert!(row.ends_with(",4,0.5,0,NaN"), "{row}");
+        m.summarise_worlds(&eps, 1);
+        assert!(m.worlds.is_empty());
+    }
+
+    #[test]
     fn episode_rows_round_trip() {
         let e = EpisodeRecord {
             global_step: 96,
@@ -248,6 +358,7 @@ mod tests {
             length: 17,
             outcome: Outcome::Collision,
             components: [-1.0, -0.017, 0.0, 0.25],
+            world: 0,
         };
         assert_eq!(EpisodeRecord::parse_csv(&e.csv_row()), Some(e.clone()));
         assert_eq!(EpisodeRecord::parse_csv("96,3,-0.1"), None);

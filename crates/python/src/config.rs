@@ -185,6 +185,14 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
         cfg["noise"] = serde_json::to_value(reppo_sim::noise::NoiseConfig::default())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
     }
+    // And `[state]` (`state_position_scale=30.0`), not written at the paper's scale, and
+    // `layouts` (`layouts=100`), not written when unset.
+    if cfg.get("state").is_none() {
+        cfg["state"] = serde_json::json!({ "position_scale": null });
+    }
+    if cfg.get("layouts").is_none() {
+        cfg["layouts"] = Value::Null;
+    }
     let params = kind.world().params();
     if !params.is_empty() {
         let defaults = params

@@ -22,6 +22,7 @@
 mod error;
 mod fork;
 pub mod logs;
+pub mod mixture_file;
 pub mod overrides;
 pub mod recipe;
 pub mod report;
@@ -31,14 +32,18 @@ pub mod world;
 pub use error::RunError;
 pub use fork::{fixed_field_changed, FORKABLE};
 pub use logs::{read_episodes, read_metrics};
+pub use mixture_file::{parse_mixture, read_mixture, MixtureFileError};
 pub use overrides::{option_of, TrainOptions, TRAIN_OPTIONS};
 pub use recipe::{Recipe, BUILTIN_RECIPES};
 pub use world::{resolve_world, ConfigFileError, DEFAULT_SCENARIO, SCENE_CONFLICT};
 
 use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;
-use reppo_ppo::{evaluate, EpisodeRecord, EvalReport, Learner, TrainConfig, UpdateMetrics};
-use reppo_sim::{Outcome, SimConfig};
+use reppo_ppo::{
+    evaluate, evaluate_pilot_mixed, EpisodeRecord, EvalReport, Learner, NetPilot, TrainConfig,
+    UpdateMetrics,
+};
+use reppo_sim::{Outcome, SimConfig, WorldMix};
 use std::collections::VecDeque;
 use std::fs::File;
 use std::io::Write;
@@ -143,10 +148,24 @@ pub fn run_name(cfg: &TrainConfig) -> String {
     format!(
         "{}-{}-{}-s{}",
         cfg.method,
-        cfg.sim.world_label(),
+        cfg.world_label(),
         cfg.sim.reward.set,
         cfg.seed
     )
+}
+
+/// The `metrics.csv` header of a run: the fixed columns, and for a mixture of worlds a
+/// pair of columns per world ([`UpdateMetrics::csv_header_for`]).
+pub fn metrics_header(cfg: &TrainConfig) -> String {
+    UpdateMetrics::csv_header_for(&world_names(cfg))
+}
+
+/// The names of a run's worlds (its mixture's, or none for one world).
+fn world_names(cfg: &TrainConfig) -> Vec<String> {
+    cfg.worlds
+        .as_ref()
+        .map(|m| m.entries.iter().map(|e| e.name.clone()).collect())
+        .unwrap_or_default()
 }
 
 /// What a run will write, announced before it writes it (a config can ask for a lot).
@@ -269,7 +288,10 @@ impl Run {
     /// any file other than the lock (nothing of a user's is ever overwritten).
     pub fn create(cfg: TrainConfig, dir: &Path) -> Result<Run, RunError> {
         cfg.validate()
-            .and_then(|()| cfg.sim.check_feasible().map_err(|e| e.within("sim")))
+            .and_then(|()| match &cfg.worlds {
+                Some(mix) => mix.check_feasible(),
+                None => cfg.sim.check_feasible().map_err(|e| e.within("sim")),
+            })
             .map_err(|source| RunError::Config {
                 path: dir.join(CONFIG_FILE),
                 source,
@@ -295,13 +317,14 @@ impl Run {
                 files: found,
             });
         }
+        let header = metrics_header(&cfg);
         let learner = Learner::new(cfg).map_err(|source| RunError::Learner {
             source,
             latest: None,
         })?;
         let ckdir = dir.join(CHECKPOINTS_DIR);
         std::fs::create_dir_all(&ckdir).map_err(RunError::io("cannot create", &ckdir))?;
-        let metrics = logs::create_csv(&dir.join(METRICS_FILE), &UpdateMetrics::csv_header())?;
+        let metrics = logs::create_csv(&dir.join(METRICS_FILE), &header)?;
         let episodes = logs::create_csv(&dir.join(EPISODES_FILE), EpisodeRecord::CSV_HEADER)?;
         let events = tensorboard::EventWriter::open(dir, None)?;
         let run = Run {
@@ -388,6 +411,7 @@ impl Run {
             state.ok_or_else(|| mismatch("it has no learner state (a weights-only snapshot?)"))?;
         let adam = adam.ok_or_else(|| mismatch("it has no optimiser state"))?;
         let step = state.global_step;
+        let header = metrics_header(&cfg);
         let learner = Learner::restore(cfg, model, adam, state, hidden).map_err(|source| {
             RunError::Learner {
                 source,
@@ -395,7 +419,7 @@ impl Run {
             }
         })?;
         let kept = logs::truncate_episodes(&dir.join(EPISODES_FILE), step)?;
-        logs::truncate_csv(&dir.join(METRICS_FILE), &UpdateMetrics::csv_header(), step)?;
+        logs::truncate_csv(&dir.join(METRICS_FILE), &header, step)?;
         let mut recent = VecDeque::new();
         for line in kept.iter().rev().take(RECENT).rev() {
             if let Some(e) = EpisodeRecord::parse_csv(line) {
@@ -541,10 +565,20 @@ impl Run {
             .flush()
             .map_err(RunError::io("cannot write", &episodes_path))?;
         let cols = update.metrics.columns();
+        let world_names = match world_names(self.learner.config()) {
+            w if w.len() > 1 => UpdateMetrics::world_column_names(&w),
+            _ => Vec::new(),
+        };
         let mut scalars: Vec<(&str, f64)> = cols
             .iter()
             .filter(|(n, _)| *n != "global_step")
             .map(|(n, v)| (*n, v.as_f64()))
+            .chain(
+                world_names
+                    .iter()
+                    .map(String::as_str)
+                    .zip(update.metrics.world_columns().iter().map(|v| v.as_f64())),
+            )
             .collect();
         // Each reward term's mean sum over the episodes this update finished (none when
         // no episode finished), beside the metrics.csv scalars.
@@ -629,6 +663,18 @@ impl Run {
         )
     }
 
+    /// The final model's mean action over `episodes` held-out episodes of the mixture
+    /// `mix` (each world's share reported in `worlds`).
+    pub fn evaluate_mixed(&self, mix: &WorldMix, episodes: usize, seed: u64) -> EvalReport {
+        let cfg = self.config();
+        let mut pilot = NetPilot::mean(
+            self.learner.model(),
+            cfg.method.name(),
+            cfg.net_spec().obs_mode,
+        );
+        evaluate_pilot_mixed(&mut pilot, mix, episodes, seed, false)
+    }
+
     /// The end of a finished run: `curves.png`, the evaluation `eval.json` (when
     /// `eval_episodes > 0`) and `report.md`. Returns the evaluation.
     /// A [complete](Run::complete) run is left byte for byte alone: its `eval.json` is
@@ -651,8 +697,10 @@ impl Run {
             return Ok(Some(report));
         }
         report::plot_run_curves(&self.dir, cfg)?;
-        let eval = (cfg.eval_episodes > 0)
-            .then(|| self.evaluate(&cfg.sim, cfg.eval_episodes, cfg.eval_seed, false));
+        let eval = (cfg.eval_episodes > 0).then(|| match &cfg.worlds {
+            Some(mix) => self.evaluate_mixed(mix, cfg.eval_episodes, cfg.eval_seed),
+            None => self.evaluate(&cfg.sim, cfg.eval_episodes, cfg.eval_seed, false),
+        });
         if let Some(r) = &eval {
             write_json(&self.dir.join(EVAL_FILE), r)?;
             self.events.scalars(

@@ -120,14 +120,20 @@ pub fn read_metrics(dir: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), RunError
     let path = dir.join(crate::METRICS_FILE);
     let text = std::fs::read_to_string(&path).map_err(RunError::io("cannot read", &path))?;
     let mut lines = text.lines();
-    let header = UpdateMetrics::csv_header();
-    if lines.next() != Some(header.as_str()) {
+    let fixed = UpdateMetrics::csv_header();
+    // The fixed columns, then (a run on a mixture of worlds) `worlds/<name>/...` pairs.
+    let header = lines.next().unwrap_or_default();
+    let names: Vec<String> = header.split(',').map(String::from).collect();
+    let fixed_len = fixed.split(',').count();
+    if !header.starts_with(fixed.as_str())
+        || names.len() < fixed_len
+        || !names[fixed_len..].iter().all(|n| n.starts_with("worlds/"))
+    {
         return Err(RunError::BadLog {
             path,
             reason: "unexpected header (not a file reppo wrote?)".into(),
         });
     }
-    let names: Vec<String> = header.split(',').map(String::from).collect();
     let rows = lines
         .map(|l| {
             let v: Result<Vec<f64>, _> = l.split(',').map(str::parse::<f64>).collect();

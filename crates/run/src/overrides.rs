@@ -20,6 +20,7 @@ pub const TRAIN_OPTIONS: &[(&str, &str)] = &[
     ("scene.file", "scene"),
     ("reward.set", "rewards"),
     ("recipe", "recipe"),
+    ("worlds", "worlds"),
 ];
 
 /// The option that sets config field `field`, if one does.
@@ -59,6 +60,9 @@ pub struct TrainOptions {
     pub threads: Option<usize>,
     /// Evaluation episodes at the end.
     pub eval_episodes: Option<usize>,
+    /// A mixture file ([`crate::mixture_file`]): the run trains in its worlds, each
+    /// episode in one drawn by weight. Not with `scenario` or `scene`.
+    pub worlds: Option<std::path::PathBuf>,
 }
 
 impl TrainOptions {
@@ -79,6 +83,7 @@ impl TrainOptions {
             "scene" => self.scene.is_some(),
             "rewards" => self.rewards.is_some(),
             "recipe" => self.recipe.is_some(),
+            "worlds" => self.worlds.is_some(),
             _ => false,
         };
         given.then_some(option)
@@ -106,6 +111,20 @@ impl TrainOptions {
             cfg.sim.reward.set = set;
             cfg.total_steps = paper_budget(cfg.sim.scenario);
         }
+        if let Some(path) = &self.worlds {
+            if self.scenario.is_some() || self.scene.is_some() {
+                return Err(ConfigError::new(
+                    "worlds",
+                    path.display(),
+                    "a mixture names its own worlds; give it without a scenario or a scene",
+                ));
+            }
+            let mix = crate::mixture_file::load_mixture_option(path)?;
+            if !from_file {
+                cfg.total_steps = paper_budget(mix.first().scenario);
+            }
+            cfg.set_worlds(mix);
+        }
         if let Some(name) = &self.recipe {
             cfg = crate::recipe::Recipe::load(name)?.apply(&cfg)?;
         }
@@ -131,10 +150,18 @@ impl TrainOptions {
         if let Some(e) = self.eval_episodes {
             cfg.eval_episodes = e;
         }
+        if let (Some(mix), Some(_)) = (&mut cfg.worlds, &self.rewards) {
+            // The reward set is the option's in every world of a mixture.
+            let set = cfg.sim.reward.set;
+            mix.entries.iter_mut().for_each(|e| e.sim.reward.set = set);
+        }
         cfg.validate()?;
         // A config from the command line or Python is where a run is made: its world
         // must be able to place a start and a target.
-        cfg.sim.check_feasible().map_err(|e| e.within("sim"))?;
+        match &cfg.worlds {
+            Some(mix) => mix.check_feasible()?,
+            None => cfg.sim.check_feasible().map_err(|e| e.within("sim"))?,
+        }
         Ok(cfg)
     }
 }

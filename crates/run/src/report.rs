@@ -46,11 +46,14 @@ pub fn plot_run_curves(dir: &Path, cfg: &TrainConfig) -> Result<(), RunError> {
 /// The text of `report.md`.
 pub fn report_text(cfg: &TrainConfig, eval: Option<&EvalReport>) -> String {
     let net = cfg.net_spec();
+    let world = match &cfg.worlds {
+        Some(mix) => format!("the mixture `{}` of {} worlds", mix.name, mix.entries.len()),
+        None => format!("scenario {}", cfg.sim.scenario),
+    };
     let mut lines = vec![
         format!(
-            "# {} on scenario {} ({} rewards), seed {}",
+            "# {} on {world} ({} rewards), seed {}",
             cfg.method.label(),
-            cfg.sim.scenario,
             cfg.sim.reward.set,
             cfg.seed
         ),
@@ -87,6 +90,27 @@ pub fn report_text(cfg: &TrainConfig, eval: Option<&EvalReport>) -> String {
             r.mean_return,
             r.mean_length
         ));
+        if !r.worlds.is_empty() {
+            lines.push(String::new());
+            lines.push("Per world (each episode flies the world its seed picks; `metrics.csv` has each world's training success as `worlds/<name>/success_rate`):".into());
+            lines.push(String::new());
+            lines.push(
+                "| world | scenario | episodes | success | collision | timeout | SPL |".into(),
+            );
+            lines.push("|---|---|---|---|---|---|---|".into());
+            for w in &r.worlds {
+                lines.push(format!(
+                    "| {} | {} | {} | {:.0}% | {:.0}% | {:.0}% | {:.2} |",
+                    w.name,
+                    w.scenario,
+                    w.episodes,
+                    100.0 * w.success_rate,
+                    100.0 * w.collision_rate,
+                    100.0 * w.timeout_rate,
+                    w.spl
+                ));
+            }
+        }
     }
     lines.join("\n") + "\n"
 }

@@ -275,6 +275,28 @@ impl Default for EpisodeConfig {
     }
 }
 
+/// How the UAV's state is scaled in the observation (beyond the paper).
+///
+/// The paper divides `x` and `y` by the world's half size `H` (eq. 6), so the same
+/// number means 20 m in a 40 m world and 60 m in a 120 m one: a policy flown in worlds
+/// of several sizes (a mixture, `crate::mixture`) needs one scale for all of them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StateConfig {
+    /// Metres that `x` and `y` are divided by; unset (the default, not written), the
+    /// world's half size `H` as in the paper.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position_scale: Option<f32>,
+}
+
+impl StateConfig {
+    /// Whether this is the paper's scaling (nothing set), so configs without it are
+    /// written as before.
+    pub fn is_default(&self) -> bool {
+        self.position_scale.is_none()
+    }
+}
+
 /// Everything the simulator needs, with the defaults of `docs/ENVIRONMENT.md`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -283,6 +305,12 @@ pub struct SimConfig {
     pub scenario: ScenarioKind,
     /// When set, every episode uses the layout of this seed (spawns still vary).
     pub layout_seed: Option<u64>,
+    /// When set, episodes draw their layout from only this many distinct layouts (layout
+    /// `seed mod N`; Procgen's `num_levels`), so a policy can be trained on a fixed set of
+    /// layouts and tested on fresh ones (the generalisation gap). Spawns still vary.
+    /// Unset (the default, not written): a fresh layout every episode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layouts: Option<u64>,
     /// Scenarios A and B.
     pub arena: ArenaConfig,
     /// Scenario B.
@@ -318,6 +346,10 @@ pub struct SimConfig {
     /// not written, by default).
     #[serde(skip_serializing_if = "crate::noise::NoiseConfig::is_off")]
     pub noise: crate::noise::NoiseConfig,
+    /// The scale of the observed state (`[state]`; the paper's, and not written, by
+    /// default).
+    #[serde(skip_serializing_if = "StateConfig::is_default")]
+    pub state: StateConfig,
 }
 
 impl Default for SimConfig {
@@ -425,6 +457,7 @@ impl SimConfig {
         Self {
             scenario,
             layout_seed: None,
+            layouts: None,
             arena: ArenaConfig::default(),
             pillars: PillarConfig::default(),
             city: CityConfig::default(),
@@ -438,6 +471,7 @@ impl SimConfig {
             scene: None,
             world: Default::default(),
             noise: Default::default(),
+            state: Default::default(),
         }
     }
 
@@ -501,9 +535,26 @@ impl SimConfig {
         self.scenario.world().side(self)
     }
 
-    /// Half the world's side: the scale of x and y in the observation.
+    /// Half the world's side, metres.
     pub fn half_size(&self) -> f32 {
         0.5 * self.world_size()
+    }
+
+    /// Metres that the observed `x` and `y` are divided by: `state.position_scale`, or
+    /// the world's half size (eq. 6).
+    pub fn position_scale(&self) -> f32 {
+        self.state
+            .position_scale
+            .unwrap_or_else(|| self.half_size())
+    }
+
+    /// The bound on `|x / S|` and `|y / S|` in the absolute state (twice it relative to
+    /// the start): 1 at the paper's scale, else `H / S` rounded up to a whole number.
+    fn position_reach(&self) -> u32 {
+        match self.state.position_scale {
+            None => 1,
+            Some(s) => ((self.half_size() / s).ceil() as u32).max(1),
+        }
     }
 
     /// The observation and action contract of this world when observed in `mode`.
@@ -516,6 +567,7 @@ impl SimConfig {
                 state_dim: crate::spec::SPACE_STATE_DIM,
                 action_dim: crate::spec::SPACE_ACTION_DIM,
                 obs_mode: mode,
+                position_reach: self.position_reach(),
             };
         }
         crate::spec::EnvSpec {
@@ -525,6 +577,7 @@ impl SimConfig {
             state_dim: crate::spec::PLANAR_STATE_DIM,
             action_dim: crate::spec::PLANAR_ACTION_DIM,
             obs_mode: mode,
+            position_reach: self.position_reach(),
         }
     }
 
@@ -657,6 +710,21 @@ impl SimConfig {
                     "must be > uav.radius + target.radius + reward.d_min ({arrival}): a target that close is reached without flying"
                 ),
             ));
+        }
+        if let Some(n) = self.layouts {
+            if !(1..=1_000_000_000).contains(&n) {
+                return Err(ConfigError::new("layouts", n, "must be in 1..=1000000000"));
+            }
+            if self.layout_seed.is_some() {
+                return Err(ConfigError::new(
+                    "layouts",
+                    n,
+                    "layout_seed already fixes one layout; give one of the two",
+                ));
+            }
+        }
+        if let Some(scale) = self.state.position_scale {
+            within("state.position_scale", scale, 0.0, true, 10_000.0)?;
         }
         self.validate_world_params()?;
         self.noise.validate()?;

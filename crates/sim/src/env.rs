@@ -181,6 +181,9 @@ struct FallbackSpawn {
 /// Sub-stream indices for [`derive_seed`]: an episode seed drives its layout and spawn
 /// through unrelated streams.
 const LAYOUT_STREAM: u64 = 1;
+/// Salt of the layout indices of `layouts = N`: layout `k` of the pool is drawn as the
+/// episode of seed `derive_seed(LAYOUT_POOL, k)` would draw it.
+const LAYOUT_POOL: u64 = 0x6c61_796f_7574;
 const SPAWN_STREAM: u64 = 2;
 
 impl UavEnv {
@@ -404,7 +407,12 @@ impl Core {
             let layout_seed = match self.cfg.layout_seed {
                 Some(s) if attempt == 0 => s,
                 Some(s) => derive_seed(s, attempt),
-                None => derive_seed(episode_seed, LAYOUT_STREAM + 16 * attempt),
+                None => derive_seed(
+                    self.cfg
+                        .layouts
+                        .map_or(episode_seed, |n| derive_seed(LAYOUT_POOL, episode_seed % n)),
+                    LAYOUT_STREAM + 16 * attempt,
+                ),
             };
             if !self.draw_layout(layout_seed) {
                 continue;
@@ -615,7 +623,11 @@ impl Core {
             pose: self.pose,
             start: self.start,
             mode,
-            half: self.layout.half_size,
+            half: self
+                .cfg
+                .state
+                .position_scale
+                .unwrap_or(self.layout.half_size),
             max_speed: self.cfg.uav.max_speed,
         };
         flight.write_state(&frame, &mut out[rays..]);

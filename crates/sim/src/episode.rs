@@ -20,9 +20,11 @@
 
 use crate::config::SimConfig;
 use crate::env::{ObsMode, Outcome, Pose, RewardComponents, UavEnv};
+use crate::mixture::{pick, WorldMix};
 use crate::rng::SimRng;
 use rand::{RngCore, SeedableRng};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Every episode seed a [`Slot`] draws is below this; evaluation seeds are not.
 pub const TRAIN_SEED_LIMIT: u64 = 1 << 63;
@@ -65,6 +67,9 @@ pub struct SlotStep {
     /// other fields describe the ended step), under NEXT_STEP instead of a step (the
     /// action was ignored and the other fields describe the new episode's start).
     pub reset: bool,
+    /// The world of the episode the other fields describe: its index in the slot's
+    /// [`WorldMix`] (0 for a slot of one world).
+    pub world: u16,
 }
 
 impl SlotStep {
@@ -75,9 +80,17 @@ impl SlotStep {
 }
 
 /// An environment, its episode-seed stream and its running totals.
+///
+/// A slot of a [`WorldMix`] holds one environment per world and flies, in each
+/// episode, the one its seed picks ([`crate::mixture::pick`]).
 #[derive(Clone, Debug)]
 pub struct Slot {
-    env: UavEnv,
+    /// One env per world of the mixture (one for a single world).
+    envs: Vec<UavEnv>,
+    /// Which of `envs` flies the running episode.
+    active: usize,
+    /// The mixture's running weight sums (empty for a single world: nothing drawn).
+    cumulative: Arc<[f64]>,
     seeds: SimRng,
     ret: f32,
     path: f32,
@@ -114,8 +127,58 @@ impl Slot {
     /// the stream draws.
     pub fn new(cfg: &SimConfig, mut seeds: SimRng) -> Self {
         let first = seeds.next_u64() >> 1;
+        Self::of_envs(vec![UavEnv::new(cfg, first)], Arc::from([]), seeds)
+    }
+
+    /// A slot of a validated, feasible `mix` whose seed stream is `seeds`, in the first
+    /// episode the stream draws (flying the world that episode's seed picks).
+    pub fn new_mixed(mix: &WorldMix, mut seeds: SimRng) -> Self {
+        let first = seeds.next_u64() >> 1;
+        Self::mixed_in(mix, first, seeds)
+    }
+
+    /// A slot in the episode of `episode_seed` (evaluation, traces); its stream, used only
+    /// if it auto-resets, is seeded from the same number.
+    pub fn with_episode(cfg: &SimConfig, episode_seed: u64) -> Self {
+        Self::of_envs(
+            vec![UavEnv::new(cfg, episode_seed)],
+            Arc::from([]),
+            SimRng::seed_from_u64(episode_seed),
+        )
+    }
+
+    /// [`Slot::with_episode`] in a mixture: the episode of `episode_seed` in the world
+    /// the seed picks.
+    pub fn with_mixed_episode(mix: &WorldMix, episode_seed: u64) -> Self {
+        Self::mixed_in(mix, episode_seed, SimRng::seed_from_u64(episode_seed))
+    }
+
+    fn mixed_in(mix: &WorldMix, episode_seed: u64, seeds: SimRng) -> Self {
+        if mix.entries.len() == 1 {
+            return Self::of_envs(
+                vec![UavEnv::new(mix.first(), episode_seed)],
+                Arc::from([]),
+                seeds,
+            );
+        }
+        let cumulative: Arc<[f64]> = mix.cumulative_weights().into();
+        let active = pick(&cumulative, episode_seed);
+        // The other worlds wait in their own first episode until a seed picks them.
+        let envs = mix
+            .entries
+            .iter()
+            .map(|e| UavEnv::new(&e.sim, episode_seed))
+            .collect();
+        let mut slot = Self::of_envs(envs, cumulative, seeds);
+        slot.active = active;
+        slot
+    }
+
+    fn of_envs(envs: Vec<UavEnv>, cumulative: Arc<[f64]>, seeds: SimRng) -> Self {
         Self {
-            env: UavEnv::new(cfg, first),
+            envs,
+            active: 0,
+            cumulative,
             seeds,
             ret: 0.0,
             path: 0.0,
@@ -123,21 +186,29 @@ impl Slot {
         }
     }
 
-    /// A slot in the episode of `episode_seed` (evaluation, traces); its stream, used only
-    /// if it auto-resets, is seeded from the same number.
-    pub fn with_episode(cfg: &SimConfig, episode_seed: u64) -> Self {
-        Self {
-            env: UavEnv::new(cfg, episode_seed),
-            seeds: SimRng::seed_from_u64(episode_seed),
-            ret: 0.0,
-            path: 0.0,
-            pending_reset: false,
-        }
+    /// The environment of the running episode.
+    pub fn env(&self) -> &UavEnv {
+        &self.envs[self.active]
     }
 
-    /// The environment.
-    pub fn env(&self) -> &UavEnv {
-        &self.env
+    fn env_mut(&mut self) -> &mut UavEnv {
+        &mut self.envs[self.active]
+    }
+
+    /// The index, in the slot's mixture, of the running episode's world (0 for one world).
+    pub fn world(&self) -> usize {
+        self.active
+    }
+
+    /// The config of the world that episode `episode_seed` flies in this slot.
+    pub fn config_for(&self, episode_seed: u64) -> &SimConfig {
+        self.envs[pick(&self.cumulative, episode_seed)].config()
+    }
+
+    /// Resets to `seed` in the world the seed picks.
+    fn reset_env(&mut self, seed: u64) {
+        self.active = pick(&self.cumulative, seed);
+        self.env_mut().reset(seed);
     }
 
     /// Replaces the seed stream (Gymnasium's `reset(seed=...)`); the running episode is
@@ -149,7 +220,7 @@ impl Slot {
     /// Starts the stream's next episode (or `episode_seed`) now; returns its seed.
     pub fn start_next(&mut self, episode_seed: Option<u64>) -> u64 {
         let seed = episode_seed.unwrap_or_else(|| self.seeds.next_u64() >> 1);
-        self.env.reset(seed);
+        self.reset_env(seed);
         self.ret = 0.0;
         self.path = 0.0;
         self.pending_reset = false;
@@ -169,14 +240,15 @@ impl Slot {
     ) -> SlotStep {
         if self.pending_reset {
             let seed = self.start_next(None);
-            self.env.observe(mode, obs);
+            self.env().observe(mode, obs);
             return SlotStep {
                 episode_seed: seed,
                 reset: true,
+                world: self.active as u16,
                 ..SlotStep::default()
             };
         }
-        let info = self.env.step(action);
+        let info = self.env_mut().step(action);
         self.ret += info.reward;
         self.path += info.moved;
         let mut out = SlotStep {
@@ -185,16 +257,17 @@ impl Slot {
             terminated: info.terminated,
             truncated: info.truncated,
             outcome: info.outcome,
-            episode_seed: self.env.episode_seed(),
-            episode_steps: self.env.steps(),
+            episode_seed: self.env().episode_seed(),
+            episode_steps: self.env().steps(),
             episode_return: self.ret,
             episode_path: self.path,
             reset: false,
+            world: self.active as u16,
         };
         if out.ended() {
             match autoreset {
                 AutoReset::SameStep => {
-                    self.env.observe(mode, final_obs);
+                    self.env().observe(mode, final_obs);
                     self.start_next(None);
                     out.reset = true;
                 }
@@ -202,7 +275,7 @@ impl Slot {
                 AutoReset::Never => {}
             }
         }
-        self.env.observe(mode, obs);
+        self.env().observe(mode, obs);
         out
     }
 
@@ -210,13 +283,13 @@ impl Slot {
     pub fn snapshot(&self) -> SlotSnapshot {
         SlotSnapshot {
             seeds: self.seeds.clone(),
-            episode_seed: self.env.episode_seed(),
-            steps: self.env.steps(),
-            pose: self.env.pose(),
+            episode_seed: self.env().episode_seed(),
+            steps: self.env().steps(),
+            pose: self.env().pose(),
             ret: self.ret,
             path: self.path,
             pending_reset: self.pending_reset,
-            altitude: self.env.altitude().map(|(z, vz)| [z, vz]),
+            altitude: self.env().altitude().map(|(z, vz)| [z, vz]),
         }
     }
 
@@ -226,10 +299,11 @@ impl Slot {
         self.ret = snap.ret;
         self.path = snap.path;
         self.pending_reset = snap.pending_reset;
-        self.env.reset(snap.episode_seed);
-        self.env.restore_progress(snap.pose, snap.steps);
+        self.reset_env(snap.episode_seed);
+        let env = self.env_mut();
+        env.restore_progress(snap.pose, snap.steps);
         if let Some([z, vz]) = snap.altitude {
-            self.env.restore_altitude(z, vz);
+            env.restore_altitude(z, vz);
         }
     }
 }

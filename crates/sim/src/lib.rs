@@ -7,7 +7,8 @@
 //! layouts and spawns are pure functions of an episode seed.
 //!
 //! * [`SimConfig`]: every number, with the documented defaults, strict TOML.
-//! * [`UavEnv`]: one episode; [`VecEnv`]: N of them into contiguous buffers on threads.
+//! * [`UavEnv`]: one episode; [`VecEnv`]: N of them into contiguous buffers on threads;
+//!   [`WorldMix`]: a weighted list of worlds each episode draws from.
 //! * [`RaySensor`], [`Layout`], [`geometry`]: the world's parts.
 //! * [`Trace`]: a flown episode as data.
 //!
@@ -22,6 +23,7 @@ pub mod flight;
 pub mod geometry;
 pub mod geometry3;
 pub mod layout;
+pub mod mixture;
 pub mod noise;
 pub mod planner;
 pub mod ray_encoding;
@@ -33,11 +35,12 @@ pub mod trace;
 pub mod vec_env;
 pub mod world;
 
-pub use config::{ConfigError, RewardSet, ScenarioKind, SimConfig};
+pub use config::{ConfigError, RewardSet, ScenarioKind, SimConfig, StateConfig};
 pub use env::{clip_action, ObsMode, Outcome, Pose, RewardComponents, StepInfo, UavEnv};
 pub use episode::{AutoReset, Slot, SlotSnapshot, SlotStep, TRAIN_SEED_LIMIT};
 pub use geometry::{Shape, Vec2};
 pub use layout::{Layout, LayoutError};
+pub use mixture::{MixEntry, WorldMix, MAX_MIX_WORLDS};
 pub use ray_encoding::{
     register_ray_encoding, registered_ray_encodings, RayEncoding, RayEncodingKind,
 };

@@ -82,6 +82,15 @@ pub struct EnvSpec {
     pub obs_mode: ObsMode,
     /// How the ray readings are written (`ray_features` is its width).
     pub encoding: crate::ray_encoding::RayEncodingKind,
+    /// The bound on the absolute `|x / S|` and `|y / S|` (twice it relative to the start):
+    /// 1 at the paper's scale `S = H`, more when `state.position_scale` is below the
+    /// world's half size (see [`crate::SimConfig::position_scale`]). Not a width.
+    #[serde(default = "one")]
+    pub position_reach: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 /// Two contracts that should agree do not.
@@ -139,8 +148,9 @@ impl EnvSpec {
     }
 
     /// The bounds of every observation number, `(low, high)`, each [`Self::obs_dim`]
-    /// long: ray readings within their encoding's bounds (`[0, 1]` for the paper's); `x / H` and `y / H` in `[-1, 1]` (absolute) or
-    /// `[-2, 2]` (relative to the episode's start); `v / C` in `[0, 1]`; `theta / pi` in
+    /// long: ray readings within their encoding's bounds (`[0, 1]` for the paper's); `x / S` and `y / S` in `[-R, R]` (absolute) or
+    /// `[-2R, 2R]` (relative to the episode's start), `R` the [`Self::position_reach`]
+    /// (1 at the paper's scale `S = H`); `v / C` in `[0, 1]`; `theta / pi` in
     /// `[-1, 1]`; at free altitude `z / Z` in `[0, 1]` (absolute) or `[-1, 1]` (relative)
     /// and `v_z / C_z` in `[-1, 1]`. Every observation the env produces lies inside
     /// (tested over random flights in every world and mode).
@@ -152,7 +162,8 @@ impl EnvSpec {
             high.extend(per_ray.iter().map(|b| b.1));
         }
         let rel = self.obs_mode == ObsMode::Relative;
-        let xy = if rel { 2.0 } else { 1.0 };
+        let reach = self.position_reach as f32;
+        let xy = if rel { 2.0 * reach } else { reach };
         for name in self.state_names() {
             let (lo, hi) = match *name {
                 "x" | "y" => (-xy, xy),

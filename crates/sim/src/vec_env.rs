@@ -15,6 +15,7 @@
 use crate::config::SimConfig;
 use crate::env::{ObsMode, UavEnv};
 use crate::episode::{AutoReset, Slot, SlotSnapshot, SlotStep};
+use crate::mixture::WorldMix;
 use crate::rng::{derive_seed, SimRng};
 use crate::spec::EnvSpec;
 use rand::SeedableRng;
@@ -82,13 +83,39 @@ impl VecEnv {
         mode: ObsMode,
         threads: usize,
     ) -> Result<Self, VecEnvError> {
+        Self::of_slots(n, seed, cfg.spec(mode), threads, |seeds| {
+            Slot::new(cfg, seeds)
+        })
+    }
+
+    /// `n` environments of a validated, feasible mixture `mix` (each episode in the
+    /// world its seed picks, [`crate::mixture`]), otherwise as [`VecEnv::new`]. A
+    /// mixture of one world steps exactly as [`VecEnv::new`] of its config.
+    pub fn new_mixed(
+        mix: &WorldMix,
+        n: usize,
+        seed: u64,
+        mode: ObsMode,
+        threads: usize,
+    ) -> Result<Self, VecEnvError> {
+        Self::of_slots(n, seed, mix.spec(mode), threads, |seeds| {
+            Slot::new_mixed(mix, seeds)
+        })
+    }
+
+    fn of_slots(
+        n: usize,
+        seed: u64,
+        spec: EnvSpec,
+        threads: usize,
+        slot: impl Fn(SimRng) -> Slot,
+    ) -> Result<Self, VecEnvError> {
         if n == 0 || n > MAX_ENVS {
             return Err(VecEnvError::EnvCount(n));
         }
         let slots: Vec<Slot> = (0..n)
-            .map(|i| Slot::new(cfg, SimRng::seed_from_u64(derive_seed(seed, i as u64))))
+            .map(|i| slot(SimRng::seed_from_u64(derive_seed(seed, i as u64))))
             .collect();
-        let spec = cfg.spec(mode);
         let d = spec.obs_dim();
         let mut v = Self {
             slots,
@@ -188,9 +215,13 @@ impl VecEnv {
     pub fn done(&self, i: usize) -> bool {
         self.steps[i].ended()
     }
-    /// Env `i` (for pictures and traces).
+    /// Env `i` (for pictures and traces): the one flying its running episode.
     pub fn env(&self, i: usize) -> &UavEnv {
         self.slots[i].env()
+    }
+    /// The index, in the mixture, of env `i`'s running episode's world (0 for one world).
+    pub fn world(&self, i: usize) -> usize {
+        self.slots[i].world()
     }
     /// Threads used for stepping.
     pub fn threads(&self) -> usize {
@@ -210,6 +241,7 @@ impl VecEnv {
         let seed = self.slots[i].start_next(None);
         self.steps[i] = SlotStep {
             episode_seed: seed,
+            world: self.slots[i].world() as u16,
             ..SlotStep::default()
         };
         self.slots[i]
@@ -236,8 +268,8 @@ impl VecEnv {
                 envs: self.slots.len(),
             });
         }
-        let limit = self.slots[0].env().config().episode.max_steps;
         for (i, s) in snap.envs.iter().enumerate() {
+            let limit = self.slots[i].config_for(s.episode_seed).episode.max_steps;
             if s.steps > limit {
                 return Err(VecEnvError::SnapshotSteps {
                     env: i,

@@ -228,6 +228,7 @@ def train_config(
     recipe: Optional[str] = None,
     eval_seed: Optional[int] = None,
     eval_episodes: Optional[int] = None,
+    worlds: Optional[PathLike] = None,
 ) -> tuple[str, str]:
     """The training config :func:`train` would run with these arguments, as the TOML
     that ``reppo train --print-config`` prints for the same flags (byte for byte), and
@@ -248,6 +249,7 @@ def train_config(
         threads=threads,
         eval_episodes=eval_episodes,
         config_label=label,
+        worlds=os.fspath(worlds) if worlds is not None else None,
     )
 
 
@@ -265,6 +267,7 @@ def train(
     recipe: Optional[str] = None,
     eval_seed: Optional[int] = None,
     eval_episodes: Optional[int] = None,
+    worlds: Optional[PathLike] = None,
     callback: Optional[Callback] = None,
     progress: bool = True,
 ) -> Run:
@@ -275,7 +278,8 @@ def train(
     arguments are ``reppo train``'s flags and override it (``scenario`` without a
     config also sets the paper's budget; ``scene`` is a scene file, ``--scene``;
     ``recipe`` is ``--recipe``: ``"paper"``, ``"sb3"`` or a recipe ``.toml``, whose
-    learner settings are laid over ``config`` or the scenario's defaults). An
+    learner settings are laid over ``config`` or the scenario's defaults;
+    ``worlds`` is ``--worlds``: a mixture file, docs/WORLDS.md). An
     unknown key or a value out of range raises
     naming it. The run folder is ``out`` (default ``runs/<method>-<scenario>-<rewards>-
     s<seed>``, refused if it holds anything).
@@ -288,7 +292,7 @@ def train(
     """
     toml_text, name = train_config(
         scenario, method, rewards, steps, seed, threads, config, scene=scene, recipe=recipe,
-        eval_seed=eval_seed, eval_episodes=eval_episodes,
+        eval_seed=eval_seed, eval_episodes=eval_episodes, worlds=worlds,
     )
     folder = Path(out) if out is not None else Path("runs") / name
     trainer = _reppo.Trainer.create(toml_text, os.fspath(folder))

@@ -49,7 +49,8 @@ pub struct StateFrame {
     pub start: Pose,
     /// Absolute (eq. 6) or start-relative (DRPAR).
     pub mode: ObsMode,
-    /// Half the world's side, metres.
+    /// Metres `x` and `y` are divided by: half the world's side (eq. 6), or
+    /// `state.position_scale`.
     pub half: f32,
     /// Top speed, metres per second.
     pub max_speed: f32,

@@ -1,0 +1,144 @@
+//! A run on a mixture of worlds (`reppo train --worlds`): the options resolve it (the
+//! flags win over the file, the reward set holds in every world), it trains with a pair
+//! of per-world columns in `metrics.csv`, resumes to the same bytes as an unbroken run,
+//! and its evaluation reports each world's share.
+
+use reppo_run::{read_metrics, Run, TrainEnd, TrainOptions};
+use reppo_sim::RewardSet;
+use std::path::{Path, PathBuf};
+
+const MIX: &str = r#"
+name = "trio"
+[state]
+position_scale = 30.0
+
+[[worlds]]
+scenario = "b"
+
+[[worlds]]
+name = "far"
+scenario = "b"
+weight = 2
+spawn = { min_distance = 25.0 }
+
+[[worlds]]
+scenario = "city"
+"#;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("reppo-mix-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn options(mix: &Path) -> TrainOptions {
+    TrainOptions {
+        worlds: Some(mix.to_path_buf()),
+        method: Some("ppo".into()),
+        rewards: Some("AS".into()),
+        steps: Some(3 * 4 * 64),
+        threads: Some(1),
+        eval_episodes: Some(12),
+        ..Default::default()
+    }
+}
+
+fn small(mix: &Path) -> reppo_ppo::TrainConfig {
+    let mut cfg = options(mix).resolve(None).unwrap();
+    cfg.ppo.num_envs = 4;
+    cfg.ppo.num_steps = 64;
+    cfg.checkpoint_every = 1;
+    cfg
+}
+
+#[test]
+fn the_options_make_a_run_on_every_world_of_the_file() {
+    let dir = tmp("options");
+    let mix = dir.join("trio.toml");
+    std::fs::write(&mix, MIX).unwrap();
+    let cfg = options(&mix).resolve(None).unwrap();
+    let worlds = cfg.worlds.as_ref().unwrap();
+    assert_eq!(cfg.total_steps, 3 * 4 * 64, "--steps wins over the budget");
+    assert_eq!(worlds.entries.len(), 3);
+    let set = RewardSet::parse("AS").unwrap();
+    assert!(worlds.entries.iter().all(|e| e.sim.reward.set == set));
+    assert_eq!(&cfg.sim, worlds.first());
+    assert_eq!(reppo_run::run_name(&cfg), "ppo-trio-AS-s1");
+    // The config round-trips through config.toml.
+    let back = reppo_ppo::TrainConfig::from_toml(&cfg.to_toml()).unwrap();
+    assert_eq!(back.to_toml(), cfg.to_toml());
+    assert_eq!(back.worlds, cfg.worlds);
+    // Not with a scenario.
+    let bad = TrainOptions {
+        scenario: Some("b".into()),
+        ..options(&mix)
+    };
+    assert_eq!(bad.resolve(None).unwrap_err().field, "worlds");
+    let missing = TrainOptions {
+        worlds: Some(dir.join("missing.toml")),
+        ..Default::default()
+    };
+    let e = missing.resolve(None).unwrap_err();
+    assert_eq!(e.field, "worlds");
+    assert!(e.reason.contains("cannot read"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_mixture_run_logs_each_world_resumes_exactly_and_evaluates_each_world() {
+    let dir = tmp("run");
+    let mix = dir.join("trio.toml");
+    std::fs::write(&mix, MIX).unwrap();
+    let whole = dir.join("whole");
+    let mut run = Run::create(small(&mix), &whole).unwrap();
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    let eval = run.finish().unwrap().unwrap();
+    drop(run);
+    let (names, rows) = read_metrics(&whole).unwrap();
+    assert!(names.contains(&"worlds/far/success_rate".to_string()));
+    assert_eq!(rows.len(), 3);
+    assert_eq!(eval.scenario, "trio");
+    assert_eq!(eval.worlds.len(), 3);
+    assert_eq!(
+        eval.worlds.iter().map(|w| w.episodes).sum::<usize>(),
+        eval.episodes
+    );
+    assert!(eval.results.iter().all(|r| r.world.is_some()));
+    let report = std::fs::read_to_string(whole.join("report.md")).unwrap();
+    assert!(report.contains("| far | b |"), "{report}");
+
+    // Stopped after one update and resumed: the same files.
+    let broken = dir.join("broken");
+    let mut run = Run::create(small(&mix), &broken).unwrap();
+    assert_eq!(run.train(|_| false).unwrap(), TrainEnd::Stopped);
+    drop(run);
+    let mut run = Run::resume(&broken).unwrap();
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    for f in [
+        "config.toml",
+        "episodes.csv",
+        "eval.json",
+        "checkpoints/latest.safetensors",
+    ] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(broken.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let strip_sps = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut c: Vec<&str> = l.split(',').collect();
+                c[2] = "";
+                c.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(strip_sps(&whole), strip_sps(&broken));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
