@@ -79,6 +79,10 @@ DESIGN = {
         "noise_within": 0.05,
     },
     "bootstrap": {"resamples": 2000, "seed": 25, "levels": "seeds, then episodes within a seed"},
+    # Version 2, added after version 1's results (its generalist was below every
+    # specialist): the same generalist, each seed trained for the specialists' budget per
+    # world, 9 x 1.5M env steps, evaluated exactly as version 1's. Nothing else changes.
+    "v2": {"budget": 13_500_000, "layouts": None},
 }
 
 
@@ -89,14 +93,19 @@ def _reppo(binary, *args):
     return r.stdout
 
 
-def run_name(layouts, seed):
-    return f"generalist-l{layouts if layouts else 'all'}-s{seed}"
+def run_name(layouts, seed, budget=None):
+    """`generalist-l<N|all>-s<seed>`; version 2's runs `generalist-v2-lall-s<seed>`."""
+    v2 = "v2-" if budget == DESIGN["v2"]["budget"] else ""
+    return f"generalist-{v2}l{layouts if layouts else 'all'}-s{seed}"
 
 
 def runs():
-    """Every training run: the generalist's three seeds first."""
+    """Every training run as (layouts, seed, budget): version 1's (the generalist's three
+    seeds first), then version 2's."""
     order = [None] + [n for n in DESIGN["layouts"] if n is not None]
-    return [(n, s) for n in order for s in DESIGN["seeds"]]
+    v1 = [(n, s, DESIGN["budget"]) for n in order for s in DESIGN["seeds"]]
+    v2 = [(DESIGN["v2"]["layouts"], s, DESIGN["v2"]["budget"]) for s in DESIGN["seeds"]]
+    return v1 + v2
 
 
 def _toml_value(v):
@@ -129,7 +138,7 @@ def one_world_mixture(name, scenario, sections):
     return "\n".join(lines) + "\n"
 
 
-def config_text(binary, work, layouts, seed, steps=None):
+def config_text(binary, work, layouts, seed, budget, steps=None):
     """The run's config: the strong-ppo recipe over the mixture, DRPAR's method and state."""
     mix = os.path.join(work, f"mix-l{layouts if layouts else 'all'}.toml")
     with open(mix, "w") as f:
@@ -137,7 +146,7 @@ def config_text(binary, work, layouts, seed, steps=None):
     text = _reppo(
         binary, "train", "--recipe", DESIGN["recipe"], "--worlds", mix, "--seed", str(seed),
         "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
-        "--steps", str(steps or DESIGN["budget"]), "--print-config",
+        "--steps", str(steps or budget), "--print-config",
     )
     out, in_net = [], False
     for ln in text.splitlines():
@@ -214,8 +223,9 @@ def rates(e):
     return out
 
 
-def train_and_evaluate(binary, work, out, layouts, seed, commit, steps=None, episodes=None):
-    name = run_name(layouts, seed)
+def train_and_evaluate(binary, work, out, layouts, seed, budget, commit, steps=None, episodes=None):
+    name = run_name(layouts, seed, budget)
+    version = 2 if budget == DESIGN["v2"]["budget"] else DESIGN["version"]
     d = os.path.join(work, name)
     t0 = time.time()
     if not os.path.exists(os.path.join(d, "eval.json")):
@@ -223,7 +233,7 @@ def train_and_evaluate(binary, work, out, layouts, seed, commit, steps=None, epi
             _reppo(binary, "train", "--resume", d, "--quiet")
         else:
             cfg_path = os.path.join(work, f"{name}.toml")
-            text = config_text(binary, work, layouts, seed, steps)
+            text = config_text(binary, work, layouts, seed, budget, steps)
             check_settings_match_the_study(text)
             with open(cfg_path, "w") as f:
                 f.write(text)
@@ -242,12 +252,12 @@ def train_and_evaluate(binary, work, out, layouts, seed, commit, steps=None, epi
             os.remove(tmp)
         _reppo(binary, "eval", "--run", d, "--seed", str(1000 + seed), "--episodes", str(episodes), *args, "--out", tmp)
         write_json(path, {"run": name, "layouts": layouts, "seed": seed, "eval": ev,
-                          "design_version": DESIGN["version"], "commit": commit,
+                          "design_version": version, "commit": commit,
                           **rates(json.load(open(tmp)))})
     meta = os.path.join(out, "runs", name, "run.json")
     if not os.path.exists(meta):
         write_json(meta, {"run": name, "layouts": layouts, "seed": seed, "commit": commit,
-                          "design_version": DESIGN["version"], "train_seconds_last_invocation": train_seconds,
+                          "design_version": version, "budget": budget, "train_seconds_last_invocation": train_seconds,
                           "config": open(os.path.join(d, "config.toml")).read(),
                           "final_eval": rates(json.load(open(os.path.join(d, "eval.json"))))})
     return f"{name}: done in {time.time() - t0:.0f} s"
@@ -297,7 +307,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     if a.cmd == "design":
         print(json.dumps(DESIGN, indent=2))
-        print("\n".join(run_name(n, s) for n, s in runs()))
+        print("\n".join(run_name(*r) for r in runs()))
         return 0
     if a.cmd == "report":
         from report import write_report
@@ -312,7 +322,8 @@ def main(argv=None) -> int:
         todo = [t for t in todo if run_name(*t) in want]
     print(f"{len(todo)} runs, {a.jobs} at a time", flush=True)
     with cf.ThreadPoolExecutor(a.jobs) as ex:
-        futs = [ex.submit(train_and_evaluate, a.bin, a.work, a.out, n, s, a.commit, a.steps, a.episodes) for n, s in todo]
+        futs = [ex.submit(train_and_evaluate, a.bin, a.work, a.out, n, s, b, a.commit, a.steps, a.episodes)
+                for n, s, b in todo]
         if want is None or "baselines" in want:
             futs.append(ex.submit(baselines, a.bin, a.work, a.out, a.commit, a.episodes))
         for f in cf.as_completed(futs):

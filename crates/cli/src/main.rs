@@ -5,7 +5,10 @@
 
 mod bench_cmd;
 mod env_cmd;
+mod eval_cmd;
 mod export_cmd;
+mod models_cmd;
+mod render_cmd;
 mod reproduce_cmd;
 mod scene_cmd;
 mod study_cmd;
@@ -35,13 +38,16 @@ enum Command {
     /// Train a policy; writes a run folder (config, metrics, episodes, checkpoints,
     /// curves, evaluation, report).
     Train(train_cmd::TrainArgs),
-    /// Evaluate a trained policy on held-out episodes; writes eval.json.
-    Eval(train_cmd::EvalArgs),
+    /// Evaluate a trained policy, a pretrained model or a pilot on held-out episodes;
+    /// writes eval.json.
+    Eval(eval_cmd::EvalArgs),
+    /// List the pretrained models (`models/`: `reppo eval --model NAME`), with their cards.
+    Models,
     /// Export a trained policy's actor as an ONNX model (for onnxruntime, game engines,
     /// robots).
     Export(export_cmd::ExportArgs),
     /// Draw flown episodes of a trained policy or a pilot (4-frame figures, GIFs, traces, viewer.html).
-    Render(train_cmd::RenderArgs),
+    Render(render_cmd::RenderArgs),
     /// Write one self-contained HTML page that replays episodes in a browser.
     View(view_cmd::ViewArgs),
     /// Regenerate the paper's section 4 (Tables 4-7, Figures 7-10 and 12) with
@@ -61,8 +67,9 @@ fn main() {
         Command::Env(c) => env_cmd::run(c),
         Command::Scene(c) => scene_cmd::run(c),
         Command::Train(a) => train_cmd::train(a),
-        Command::Eval(a) => train_cmd::eval(a),
-        Command::Render(a) => train_cmd::render(a),
+        Command::Eval(a) => eval_cmd::eval(a),
+        Command::Models => models_cmd::run(),
+        Command::Render(a) => render_cmd::render(a),
         Command::Export(a) => export_cmd::run(a),
         Command::View(a) => view_cmd::run(a),
         Command::Bench(c) => bench_cmd::run(c),

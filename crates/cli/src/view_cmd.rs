@@ -12,12 +12,13 @@ use std::path::PathBuf;
 #[derive(Args)]
 pub struct ViewArgs {
     /// Trace files to replay (`reppo env trace` or `reppo render` wrote them); repeatable.
-    #[arg(long, conflicts_with_all = ["run", "policy"])]
+    #[arg(long, conflicts_with_all = ["run", "model", "policy"])]
     trace: Vec<PathBuf>,
-    /// Or a run (--run) or a hand-written pilot (--policy) flies fresh episodes.
+    /// Or a run (--run), a pretrained model (--model) or a hand-written pilot (--policy)
+    /// flies fresh episodes.
     #[command(flatten)]
-    fly: crate::train_cmd::FlyArgs,
-    /// Episodes to fly with --run or --policy (1 to 100).
+    fly: crate::render_cmd::FlyArgs,
+    /// Episodes to fly with --run, --model or --policy (1 to 100).
     #[arg(long, default_value_t = 4)]
     episodes: usize,
     /// The HTML file to write.
@@ -53,7 +54,7 @@ pub fn run(a: ViewArgs) -> Result<()> {
         if !a.fly.given() {
             bail!("give --trace FILE, --run DIR or --policy NAME");
         }
-        crate::train_cmd::fly_traces(&a.fly, a.episodes)?
+        crate::render_cmd::fly_traces(&a.fly, a.episodes)?
     };
     let html = reppo_viz::viewer_html(&traces)?;
     write_atomic(&a.out, html.as_bytes())?;

@@ -284,6 +284,15 @@ fn latest_checkpoint(run: std::path::PathBuf) -> std::path::PathBuf {
 
 /// The evaluation seed of the grids' held-out episodes for a run trained with
 /// `train_seed` (`1000 + train_seed`, as `reppo reproduce` and `reppo study` use).
+/// The checkpoint of pretrained model `name` (`models/<name>/model.safetensors`, found by
+/// `reppo_run::models::model_dir`), or a `ValueError` naming the models there are.
+#[pyfunction]
+fn model_path(name: &str) -> PyResult<std::path::PathBuf> {
+    reppo_run::models::model_dir(name)
+        .map(|d| d.join(reppo_run::models::MODEL_FILE))
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+}
+
 #[pyfunction]
 fn held_out_eval_seed(train_seed: u64) -> u64 {
     reppo_ppo::held_out_eval_seed(train_seed)
@@ -317,6 +326,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eval_episode_seeds, m)?)?;
     m.add_function(wrap_pyfunction!(held_out_eval_seed, m)?)?;
     m.add_function(wrap_pyfunction!(latest_checkpoint, m)?)?;
+    m.add_function(wrap_pyfunction!(model_path, m)?)?;
     m.add_function(wrap_pyfunction!(train::evaluate_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(train::run_summary, m)?)?;
     m.add_function(wrap_pyfunction!(train::train_config_json, m)?)?;

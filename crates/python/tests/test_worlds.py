@@ -47,3 +47,18 @@ def test_a_state_scale_keyword_sets_one_scale_for_every_world_size():
         assert env.observation_space.contains(obs)
         if terminated or truncated:
             obs, _ = env.reset()
+
+
+def test_a_pretrained_model_flies_from_python_with_its_card():
+    import subprocess
+    import sys
+
+    policy = reppo.Policy.pretrained("city")
+    assert policy.card["name"] == "city" and policy.card["evaluations"]
+    assert policy.method == "drpar-ppo"
+    with pytest.raises(ValueError, match="available"):
+        reppo.Policy.pretrained("no-such-model")
+    example = Path(__file__).resolve().parents[3] / "examples" / "fly_pretrained.py"
+    out = subprocess.run([sys.executable, str(example), "--model", "city", "--episodes", "2"],
+                         capture_output=True, text=True, check=True).stdout
+    assert "reached the target" in out

@@ -23,6 +23,7 @@ mod error;
 mod fork;
 pub mod logs;
 pub mod mixture_file;
+pub mod models;
 pub mod overrides;
 pub mod recipe;
 pub mod report;

@@ -33,6 +33,21 @@ class Policy:
     ``(mean, value, hidden)``. Methods without a GRU have ``hidden_size == 0``.
     """
 
+    #: A pretrained model's card (``models/<name>/card.json``); ``None`` for a checkpoint.
+    card: Optional[dict] = None
+
+    @classmethod
+    def pretrained(cls, name: str) -> "Policy":
+        """A pretrained model shipped in the repository's ``models/`` (``"generalist"``,
+        or the specialists ``"a"``, ``"b"``, ``"city"``), looked up in ``$REPPO_MODELS``,
+        ``./models`` and the repository the package was built from. ``card`` holds its
+        model card: how it was trained and its held-out scores."""
+        path = _reppo.model_path(name)
+        policy = cls(path)
+        with open(os.path.join(os.path.dirname(path), "card.json")) as f:
+            policy.card = json.load(f)
+        return policy
+
     def __init__(self, path: Union[str, "os.PathLike[str]"]) -> None:
         self._p = _reppo.Policy(os.fspath(path))
         self.method: str = self._p.method

@@ -1,0 +1,274 @@
+"""Builds the pretrained models in `models/` (issue 25, item 5): each model's checkpoint,
+its ONNX export, its full training config and its card (card.json, card.md), the card's
+figures flown with `reppo eval --model NAME` on the card's own evaluation seed.
+
+    python bench/models/make_models.py --bin BINARY [--only NAME,...] [--work DIR]
+
+Sources (fixed before the cards were made; the selection rule never reads the card's
+evaluation seed):
+- `b` and `city`: the strong study's runs (docs/results/strong-study, run folders under
+  /work/strong-study): the method with the highest IQM success on that rung, and of its
+  three seeds the one with the highest held-out success there (ties: the lower seed).
+- `a`: trained here, DRPAR-PPO under the strong-ppo recipe (the study has no `a` rung;
+  DRPAR-PPO is its best method over the rungs), seed 1, the recipe's 1.5M steps.
+- `generalist`: bench/generalist/generalist.py's unlimited-layout runs; of its three
+  seeds the one with the highest success on fresh layouts of its training worlds (the
+  `mixture-fresh` evaluation; not the held-out scenes).
+
+Every card evaluation flies 100 episodes of evaluation seed 7 (disjoint from the study's
+1001-1003 used to select); `crates/cli/tests/model_cards.rs` reflies them exactly and
+checks 200 fresh episodes (seed 8) of the first against its Wilson interval.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+STUDY_RUNS = "/work/strong-study/runs"
+GENERALIST_WORK = "/work/generalist-work"
+GENERALIST_OUT = "/work/generalist-out"
+CARD_SEED, CARD_EPISODES = 7, 100
+
+SCENES = [
+    ("the maze scene (held out)", ["--scene", "examples/scenes/maze.toml"]),
+    ("the forest scene (held out)", ["--scene", "examples/scenes/forest.toml"]),
+    ("the footprints scene (held out)", ["--scene", "examples/scenes/footprints.toml"]),
+    ("the grove scene (held out)", ["--scene", "examples/scenes/grove.toml"]),
+]
+
+COMMON_LIMITS = [
+    "Flies at fixed altitude with the paper's sensor (15 rays of 13 m, 140 degrees) and UAV; other sensors or bodies are out of its contract.",
+    "Trained and scored in simulation only: no sensor noise unless a card row says so, no dynamics beyond eq. 5.",
+    "Success is reaching the target within 1000 steps; paths are longer than the shortest (SPL well below 1).",
+]
+
+
+def _reppo(binary, *args):
+    r = subprocess.run([binary, *args], capture_output=True, text=True, cwd=REPO)
+    if r.returncode != 0:
+        raise RuntimeError(f"reppo {' '.join(args)} failed:\n{r.stderr}")
+    return r.stdout
+
+
+def best_seed(paths):
+    """(success, -seed, path) best first among eval.json files."""
+    scored = []
+    for p in paths:
+        e = json.load(open(p))
+        seed = int(os.path.basename(os.path.dirname(p)).rsplit("-s", 1)[1])
+        scored.append((e["success_rate"], -seed, os.path.dirname(p)))
+    return max(scored)
+
+
+def study_source(rung, method):
+    paths = [os.path.join(STUDY_RUNS, rung, f"{method}-{('b' if rung != 'city' else 'city')}-ASN-s{s}", "eval.json")
+             for s in (1, 2, 3)]
+    success, neg_seed, run = best_seed(paths)
+    return run, f"seed {-neg_seed} of 3 (held-out success {success:.2f} in the study, the highest)"
+
+
+def generalist_source():
+    paths = [os.path.join(GENERALIST_OUT, "runs", f"generalist-lall-s{s}", "mixture-fresh.json") for s in (1, 2, 3)]
+    scored = []
+    for s, p in zip((1, 2, 3), paths):
+        scored.append((json.load(open(p))["success_rate"], -s))
+    success, neg_seed = max(scored)
+    return (os.path.join(GENERALIST_WORK, f"generalist-lall-s{-neg_seed}"),
+            f"seed {-neg_seed} of 3 (success {success:.2f} on fresh layouts of its training worlds, the highest)")
+
+
+def train_a(binary, work):
+    run = os.path.join(work, "drpar-ppo-a-s1")
+    if os.path.exists(os.path.join(run, "eval.json")):
+        return run
+    text = _reppo(binary, "train", "--recipe", "strong-ppo", "--scenario", "a", "--seed", "1",
+                  "--eval-seed", "1001", "--print-config")
+    out, in_net = [], False
+    for ln in text.splitlines():
+        if ln.startswith("method = "):
+            ln = 'method = "drpar-ppo"'
+        if ln.startswith("["):
+            in_net = ln == "[net]"
+        if in_net and ln.startswith("obs_mode = "):
+            ln = 'obs_mode = "relative"'
+        out.append(ln)
+    cfg = os.path.join(work, "drpar-ppo-a-s1.toml")
+    os.makedirs(work, exist_ok=True)
+    with open(cfg, "w") as f:
+        f.write("\n".join(out) + "\n")
+    if os.path.exists(os.path.join(run, "config.toml")):
+        _reppo(binary, "train", "--resume", run, "--quiet")
+    else:
+        _reppo(binary, "train", "--config", cfg, "--out", run, "--quiet")
+    return run
+
+
+def specs(binary, work, want):
+    """The specs of the models in `want` (None: all); sources found only for those."""
+    out = []
+    if want is None or "generalist" in want:
+        g_run, g_sel = generalist_source()
+        out.append(generalist_spec(g_run, g_sel))
+    if want is None or "a" in want:
+        out.append(a_spec(train_a(binary, work)))
+    if want is None or "b" in want:
+        out.append(b_spec(*study_source("b", "re-ppo")))
+    if want is None or "city" in want:
+        out.append(city_spec(*study_source("city", "drpar-ppo")))
+    return out
+
+
+def generalist_spec(g_run, g_sel):
+    return {
+            "name": "generalist", "run": g_run, "method": "drpar-ppo", "recipe": "strong-ppo",
+            "summary": "One pilot for many worlds: DRPAR-PPO trained on nine worlds at once (bench/generalist/generalist.toml).",
+            "trained_on": "bench/generalist/generalist.toml: b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode; state scale 20 m",
+            "training": "python bench/generalist/generalist.py run (design version 1), 6,000,000 env steps",
+            "selection": g_sel,
+            "evaluations": SCENES + [
+                ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
+                ("Scenario B", ["--scenario", "b"]),
+                ("the City", ["--scenario", "city"]),
+            ],
+            "intended_use": "Flying a user's scene or a procedural world zero-shot, as a baseline to beat or a starting point; docs/results/generalist/GENERALIST.md has its full evaluation.",
+            "limits": ["Zero-shot success in the held-out example scenes is far below the issue's 0.85 (see the card's rows); it is not a pilot to trust in a new world."] + COMMON_LIMITS,
+        }
+
+
+def a_spec(a_run):
+    return {
+            "name": "a", "run": a_run, "method": "drpar-ppo", "recipe": "strong-ppo",
+            "summary": "Scenario A specialist: DRPAR-PPO in the paper's empty walled square.",
+            "trained_on": "Scenario A (40 m walled square, nothing inside), the paper's defaults",
+            "training": "reppo train --recipe strong-ppo --scenario a --seed 1 with method drpar-ppo and the start-relative state (bench/models/make_models.py), 1,500,000 env steps",
+            "selection": "the only run (seed 1)",
+            "evaluations": [("Scenario A", ["--scenario", "a"])] + SCENES[:1],
+            "intended_use": "The paper's easy world; a smoke test for a deployment (ONNX) pipeline.",
+            "limits": ["Never saw an obstacle other than the walls."] + COMMON_LIMITS,
+        }
+
+
+def b_spec(b_run, b_sel):
+    return {
+            "name": "b", "run": b_run, "method": "re-ppo", "recipe": "strong",
+            "summary": "Scenario B specialist: RE-PPO (GRU memory, start-relative state) among random pillars.",
+            "trained_on": "Scenario B (40 m square, 4-8 random pillars), the paper's defaults",
+            "training": "reppo study --recipe strong (docs/results/strong-study), 1,500,000 env steps",
+            "selection": f"RE-PPO, the highest IQM in b in the strong study; {b_sel}",
+            "evaluations": [("Scenario B", ["--scenario", "b"]),
+                            ("b-far (start and target 25 m apart)", ["--worlds", "bench/models/b-far.toml"])] + SCENES,
+            "intended_use": "The paper's main world; the paper's method at its best settings here.",
+            "limits": ["A recurrent policy: feed it its hidden state (ONNX inputs h / outputs h_out)."] + COMMON_LIMITS,
+        }
+
+
+def city_spec(c_run, c_sel):
+    return {
+            "name": "city", "run": c_run, "method": "drpar-ppo", "recipe": "strong-ppo",
+            "summary": "City specialist: DRPAR-PPO in the paper's section-4.4 streets, buildings and trees.",
+            "trained_on": "the City (120 m, box buildings along streets, trees), the paper's defaults",
+            "training": "reppo study --recipe strong (docs/results/strong-study), 1,500,000 env steps",
+            "selection": f"DRPAR-PPO, the highest IQM in the City in the strong study; {c_sel}",
+            "evaluations": [("the City", ["--scenario", "city"])] + SCENES,
+            "intended_use": "Urban-like worlds of streets and blocks.",
+            "limits": COMMON_LIMITS,
+        }
+
+
+def wilson95(k, n):
+    if n == 0:
+        return [0.0, 1.0]
+    z = 1.959963984540054
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return [max(0.0, c - h), min(1.0, c + h)]
+
+
+def card_md(card):
+    rows = "\n".join(
+        f"| {e['world']} | `reppo eval --model {card['name']} {' '.join(e['args'])} --seed {e['seed']} --episodes {e['episodes']}` "
+        f"| {e['success_rate']:.2f} [{e['success_wilson95'][0]:.2f}, {e['success_wilson95'][1]:.2f}] | {e['collision_rate']:.2f} | {e['spl']:.2f} |"
+        for e in card["evaluations"])
+    limits = "\n".join(f"- {x}" for x in card["limits"])
+    return f"""# Model card: `{card['name']}`
+
+{card['summary']}
+
+- **Method**: {card['method']} (recipe `{card['recipe']}`)
+- **Trained on**: {card['trained_on']}
+- **Training**: {card['training']}
+- **Chosen**: {card['selection']}
+- **Files**: `model.safetensors` (the checkpoint: `reppo eval --model {card['name']}`, `reppo.Policy.pretrained("{card['name']}")`), `model.onnx` (the actor), `config.toml` (the full training config), `card.json` (this card, read by the test).
+
+## Held-out scores (mean action, 100 episodes, success with Wilson 95% interval)
+
+| where | command | success | collision | SPL |
+|---|---|---|---|---|
+{rows}
+
+`crates/cli/tests/model_cards.rs` reflies every row exactly and 200 fresh episodes (seed {card['evaluations'][0]['seed'] + 1}) of the first, which must fall inside its interval.
+
+## Intended use
+
+{card['intended_use']}
+
+## Known limits
+
+{limits}
+"""
+
+
+def build(binary, spec):
+    name = spec["name"]
+    d = os.path.join(REPO, "models", name)
+    os.makedirs(d, exist_ok=True)
+    shutil.copyfile(os.path.join(spec["run"], "checkpoints", "latest.safetensors"), os.path.join(d, "model.safetensors"))
+    shutil.copyfile(os.path.join(spec["run"], "config.toml"), os.path.join(d, "config.toml"))
+    onnx = os.path.join(d, "model.onnx")
+    if os.path.exists(onnx):
+        os.remove(onnx)
+    _reppo(binary, "export", "--run", spec["run"], "--onnx", onnx)
+    evals = []
+    for world, args in spec["evaluations"]:
+        tmp = os.path.join(d, "eval.tmp.json")
+        _reppo(binary, "eval", "--model", name, *args, "--seed", str(CARD_SEED), "--episodes", str(CARD_EPISODES), "--out", tmp)
+        e = json.load(open(tmp))
+        os.remove(tmp)
+        wins = sum(1 for r in e["results"] if r["outcome"] == "success")
+        evals.append({"world": world, "args": args, "seed": CARD_SEED, "episodes": e["episodes"],
+                      "success_rate": e["success_rate"], "success_wilson95": wilson95(wins, e["episodes"]),
+                      "collision_rate": e["collision_rate"], "spl": e["spl"]})
+    card = {k: spec[k] for k in ("name", "summary", "method", "recipe", "trained_on", "training", "selection",
+                                 "intended_use", "limits")}
+    card["evaluations"] = evals
+    with open(os.path.join(d, "card.json"), "w") as f:
+        json.dump(card, f, indent=1, sort_keys=True)
+        f.write("\n")
+    with open(os.path.join(d, "card.md"), "w") as f:
+        f.write(card_md(card))
+    return f"{name}: " + ", ".join(f"{e['world']} {e['success_rate']:.2f}" for e in evals)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--bin", required=True)
+    p.add_argument("--only")
+    p.add_argument("--work", default="/work/models-work")
+    a = p.parse_args(argv)
+    want = set(a.only.split(",")) if a.only else None
+    for s in specs(a.bin, a.work, want):
+        print(build(a.bin, s), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
