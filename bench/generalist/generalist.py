@@ -24,6 +24,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 
 REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
@@ -141,8 +142,7 @@ def one_world_mixture(name, scenario, sections):
 def config_text(binary, work, layouts, seed, budget, steps=None):
     """The run's config: the strong-ppo recipe over the mixture, DRPAR's method and state."""
     mix = os.path.join(work, f"mix-l{layouts if layouts else 'all'}.toml")
-    with open(mix, "w") as f:
-        f.write(mixture_text(layouts))
+    _write_text(mix, mixture_text(layouts))
     text = _reppo(
         binary, "train", "--recipe", DESIGN["recipe"], "--worlds", mix, "--seed", str(seed),
         "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
@@ -198,18 +198,24 @@ def evaluations(layouts):
     return ev
 
 
+def _write_text(path, text):
+    """Writes `text` atomically (two invocations may write the same file at once)."""
+    tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
 def _files(work):
     """Writes the mixture files the evaluations name; returns name -> path."""
     files = {}
     for rung, (scenario, sections) in DESIGN["rungs"].items():
         p = os.path.join(work, f"rung-{rung}.toml")
-        with open(p, "w") as f:
-            f.write(one_world_mixture(rung, scenario, sections))
+        _write_text(p, one_world_mixture(rung, scenario, sections))
         files[f"@rung-{rung}"] = p
     for n in [None] + [x for x in DESIGN["layouts"] if x is not None]:
         p = os.path.join(work, f"eval-mix-l{n if n else 'fresh'}.toml")
-        with open(p, "w") as f:
-            f.write(mixture_text(n))
+        _write_text(p, mixture_text(n))
         files[f"@mix-l{n}" if n else "@mix-fresh"] = p
     return files
 

@@ -11,8 +11,9 @@ evaluation seed):
   three seeds the one with the highest held-out success there (ties: the lower seed).
 - `a`: trained here, DRPAR-PPO under the strong-ppo recipe (the study has no `a` rung;
   DRPAR-PPO is its best method over the rungs), seed 1, the recipe's 1.5M steps.
-- `generalist`: bench/generalist/generalist.py's unlimited-layout runs; of its three
-  seeds the one with the highest success on fresh layouts of its training worlds (the
+- `generalist`: bench/generalist/generalist.py's unlimited-layout runs of its latest design
+  version whose three seeds are done (version 2 where done, else 1); of the three seeds the
+  one with the highest success on fresh layouts of its training worlds (the
   `mixture-fresh` evaluation; not the held-out scenes).
 
 Every card evaluation flies 100 episodes of evaluation seed 7 (disjoint from the study's
@@ -32,7 +33,8 @@ import sys
 
 REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 STUDY_RUNS = "/work/strong-study/runs"
-GENERALIST_WORK = "/work/generalist-work"
+GENERALIST_WORK = {1: "/work/generalist-work", 2: "/work/generalist-work-v2"}
+GENERALIST_RUN = {1: "generalist-lall-s{}", 2: "generalist-v2-lall-s{}"}
 GENERALIST_OUT = "/work/generalist-out"
 CARD_SEED, CARD_EPISODES = 7, 100
 
@@ -75,13 +77,16 @@ def study_source(rung, method):
 
 
 def generalist_source():
-    paths = [os.path.join(GENERALIST_OUT, "runs", f"generalist-lall-s{s}", "mixture-fresh.json") for s in (1, 2, 3)]
-    scored = []
-    for s, p in zip((1, 2, 3), paths):
-        scored.append((json.load(open(p))["success_rate"], -s))
+    for version in (2, 1):
+        paths = [os.path.join(GENERALIST_OUT, "runs", GENERALIST_RUN[version].format(s), "mixture-fresh.json")
+                 for s in (1, 2, 3)]
+        if all(os.path.exists(p) for p in paths):
+            break
+    scored = [(json.load(open(p))["success_rate"], -s) for s, p in zip((1, 2, 3), paths)]
     success, neg_seed = max(scored)
-    return (os.path.join(GENERALIST_WORK, f"generalist-lall-s{-neg_seed}"),
-            f"seed {-neg_seed} of 3 (success {success:.2f} on fresh layouts of its training worlds, the highest)")
+    run = GENERALIST_RUN[version].format(-neg_seed)
+    return (os.path.join(GENERALIST_WORK[version], run), version,
+            f"design version {version}, seed {-neg_seed} of 3 (success {success:.2f} on fresh layouts of its training worlds, the highest)")
 
 
 def train_a(binary, work):
@@ -114,8 +119,8 @@ def specs(binary, work, want):
     """The specs of the models in `want` (None: all); sources found only for those."""
     out = []
     if want is None or "generalist" in want:
-        g_run, g_sel = generalist_source()
-        out.append(generalist_spec(g_run, g_sel))
+        g_run, version, g_sel = generalist_source()
+        out.append(generalist_spec(g_run, version, g_sel))
     if want is None or "a" in want:
         out.append(a_spec(train_a(binary, work)))
     if want is None or "b" in want:
@@ -125,12 +130,13 @@ def specs(binary, work, want):
     return out
 
 
-def generalist_spec(g_run, g_sel):
+def generalist_spec(g_run, version, g_sel):
+    budget = {1: "6,000,000", 2: "13,500,000"}[version]
     return {
             "name": "generalist", "run": g_run, "method": "drpar-ppo", "recipe": "strong-ppo",
             "summary": "One pilot for many worlds: DRPAR-PPO trained on nine worlds at once (bench/generalist/generalist.toml).",
             "trained_on": "bench/generalist/generalist.toml: b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode; state scale 20 m",
-            "training": "python bench/generalist/generalist.py run (design version 1), 6,000,000 env steps",
+            "training": f"python bench/generalist/generalist.py run (design version {version}), {budget} env steps",
             "selection": g_sel,
             "evaluations": SCENES + [
                 ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
