@@ -138,8 +138,9 @@ def generalist_spec(g_run, version, g_sel):
             "trained_on": "bench/generalist/generalist.toml: b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode; state scale 20 m",
             "training": f"python bench/generalist/generalist.py run (design version {version}), {budget} env steps",
             "selection": g_sel,
-            "evaluations": SCENES + [
+            "evaluations": [
                 ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
+            ] + SCENES + [
                 ("Scenario B", ["--scenario", "b"]),
                 ("the City", ["--scenario", "city"]),
             ],
@@ -196,7 +197,8 @@ def wilson95(k, n):
     d = 1 + z * z / n
     c = (p + z * z / (2 * n)) / d
     h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return [max(0.0, c - h), min(1.0, c + h)]
+    # Exact at the ends (c - h rounds to 1e-18, not 0, for k = 0).
+    return [0.0 if k == 0 else max(0.0, c - h), 1.0 if k == n else min(1.0, c + h)]
 
 
 def card_md(card):

@@ -6,7 +6,7 @@
 //! would fall outside by chance about one time in ten, and a card has up to seven rows.)
 //! So a card cannot drift from its model, nor a model from its card.
 
-use reppo_run::models::{ModelCard, CARD_FILE};
+use reppo_run::models::{wilson95, ModelCard, CARD_FILE};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -74,6 +74,16 @@ fn every_card_reproduces_exactly_and_fresh_episodes_fall_in_its_interval() {
                 "models/{}: `{}` does not reproduce",
                 card.name,
                 row.world
+            );
+            // The card's interval is the Wilson interval of its own count.
+            let wins = (row.success_rate * row.episodes as f64).round() as usize;
+            let want = wilson95(wins, row.episodes);
+            assert!(
+                (0..2).all(|i| (row.success_wilson95[i] - want[i]).abs() < 1e-9),
+                "models/{}: `{}` has interval {:?}, Wilson gives {want:?}",
+                card.name,
+                row.world,
+                row.success_wilson95
             );
         }
         let first = &card.evaluations[0];

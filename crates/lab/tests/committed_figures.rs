@@ -211,6 +211,38 @@ fn flat(text: &str) -> String {
 }
 
 #[test]
+fn readme_generalist_figures_disagree_with_generalist_md() {
+    let readme = flat(&read("README.md"));
+    let g = read("docs/results/generalist/GENERALIST.md");
+    let quotes: &[(&str, &[&str])] = &[
+        (
+            "zero-shot success 0.00 in the maze, 0.02 in the forest, 0.46 in the footprints and 0.35 in the grove (the `reactive` rule: 0.09, 0.10, 0.57, 0.16)",
+            &[
+                "| maze | 0.00 [0.00, 0.00] | 0.00 [0.00, 0.00] | 0.09 [",
+                "| forest | 0.02 [0.00, 0.06] | 0.02 [0.00, 0.05] | 0.10 [",
+                "| footprints | 0.41 [0.34, 0.50] | 0.46 [0.30, 0.63] | 0.57 [",
+                "| grove | 0.33 [0.17, 0.45] | 0.35 [0.26, 0.43] | 0.16 [",
+            ],
+        ),
+        (
+            "0.15-0.35 below the best specialist",
+            &["| -0.15 |", "| -0.35 |", "| -0.22 |", "| -0.17 |", "| -0.25 |", "| -0.18 |", "| -0.34 |"],
+        ),
+        ("the gap between training and fresh layouts is +0.06", &["| 10 | 90 | 0.52 [0.41, 0.66] | 0.47 [0.36, 0.60] | +0.06 |"]),
+        ("up to +0.34", &["| scene-footprints | 0.41 [0.34, 0.49] | 0.75 [0.66, 0.84] | +0.34 |", "| rung-b-dense | 0.39 [0.33, 0.45] | 0.73 [0.65, 0.81] | +0.34 |"]),
+    ];
+    for (said, rows) in quotes {
+        assert!(readme.contains(said), "README.md should say `{said}`");
+        for row in *rows {
+            assert!(
+                g.contains(row),
+                "GENERALIST.md should hold `{row}` behind `{said}`"
+            );
+        }
+    }
+}
+
+#[test]
 fn readme_parity_and_search_figures_disagreed_with_their_reports() {
     let readme = flat(&read("README.md"));
     let parity = read("docs/results/PARITY.md");

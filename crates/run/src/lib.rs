@@ -566,7 +566,7 @@ impl Run {
             .flush()
             .map_err(RunError::io("cannot write", &episodes_path))?;
         let cols = update.metrics.columns();
-        let world_names = match world_names(self.learner.config()) {
+        let world_tags = match world_names(self.learner.config()) {
             w if w.len() > 1 => UpdateMetrics::world_column_names(&w),
             _ => Vec::new(),
         };
@@ -575,7 +575,7 @@ impl Run {
             .filter(|(n, _)| *n != "global_step")
             .map(|(n, v)| (*n, v.as_f64()))
             .chain(
-                world_names
+                world_tags
                     .iter()
                     .map(String::as_str)
                     .zip(update.metrics.world_columns().iter().map(|v| v.as_f64())),

@@ -147,7 +147,19 @@ pub fn wilson95(successes: usize, n: usize) -> [f64; 2] {
     let denom = 1.0 + z * z / n_f;
     let centre = (p + z * z / (2.0 * n_f)) / denom;
     let half = z * ((p * (1.0 - p) / n_f) + z * z / (4.0 * n_f * n_f)).sqrt() / denom;
-    [(centre - half).max(0.0), (centre + half).min(1.0)]
+    // Exact at the ends (centre - half rounds to 1e-18, not 0, for no successes).
+    [
+        if successes == 0 {
+            0.0
+        } else {
+            (centre - half).max(0.0)
+        },
+        if successes == n {
+            1.0
+        } else {
+            (centre + half).min(1.0)
+        },
+    ]
 }
 
 #[cfg(test)]
@@ -165,6 +177,10 @@ mod tests {
             "{lo} {hi}"
         );
         assert_eq!(wilson95(0, 0), [0.0, 1.0]);
+        // Regression: 0 of 100 gave a lower end of 3.5e-18, so 0 fresh successes fell
+        // "outside" the card's interval.
+        assert_eq!(wilson95(0, 100)[0], 0.0);
+        assert_eq!(wilson95(100, 100)[1], 1.0);
     }
 
     #[test]
