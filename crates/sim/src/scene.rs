@@ -595,7 +595,8 @@ fn clean_ring(points: &[Point]) -> Vec<Vec2> {
     ring
 }
 
-fn push_edges(ring: &[Vec2], out: &mut Vec<Shape>) {
+/// The edges of `ring` (closed) as segments.
+pub(crate) fn push_edges(ring: &[Vec2], out: &mut Vec<Shape>) {
     for i in 0..ring.len() {
         out.push(Shape::Segment {
             a: ring[i],

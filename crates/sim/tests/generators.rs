@@ -132,6 +132,41 @@ fn every_clutter_target_is_reachable_and_objects_keep_their_gap() {
 }
 
 #[test]
+fn clutter_with_polygons_keeps_every_target_reachable_and_no_spawn_inside_one() {
+    let mixed = with(
+        ScenarioKind::Clutter,
+        &[("density", 3.0), ("polygon_share", 0.5), ("gap", 0.8)],
+    );
+    every_target_reachable(&mixed, 40);
+    let l = Layout::generate(&mixed, 5).unwrap();
+    assert!(!l.polygons.is_empty(), "polygons are drawn");
+    for ring in &l.polygons {
+        assert!((3..=6).contains(&ring.len()), "{} corners", ring.len());
+    }
+    // The UAV never starts, and no target lies, inside a polygon.
+    for seed in 0..40 {
+        let env = UavEnv::new(&mixed, seed);
+        let inside = |p: reppo_sim::Vec2| {
+            env.layout()
+                .polygons
+                .iter()
+                .any(|r| reppo_sim::geometry::point_in_polygon(p, r))
+        };
+        assert!(
+            !inside(env.start().pos) && !inside(env.target()),
+            "episode {seed}"
+        );
+    }
+    // Without polygons, the layouts are those of the clutter before the option.
+    let plain = SimConfig::for_scenario(ScenarioKind::Clutter);
+    let zero = with(ScenarioKind::Clutter, &[("polygon_share", 0.0)]);
+    assert_eq!(
+        Layout::generate(&plain, 9).unwrap().shapes,
+        Layout::generate(&zero, 9).unwrap().shapes
+    );
+}
+
+#[test]
 fn every_blocks_target_is_reachable_and_the_streets_stay_free() {
     every_target_reachable(&SimConfig::for_scenario(ScenarioKind::Blocks), 40);
     let mut big = with(ScenarioKind::Blocks, &[("density", 6.0)]);

@@ -1,5 +1,6 @@
-//! Clutter (issue 25's procedural generators): a mix of turned boxes and round pillars of
-//! random sizes scattered at a density, every object's bounding circle at least
+//! Clutter (issue 25's procedural generators): a mix of turned boxes, round pillars and
+//! (with `world.polygon_share` > 0) star-shaped polygons of random sizes scattered at a
+//! density, every object's bounding circle at least
 //! `world.gap` from every other and from the walls, so every target is reachable (see
 //! `scatter`).
 
@@ -14,7 +15,7 @@ use crate::rng::{uniform, SimRng};
 #[derive(Debug)]
 pub struct Clutter;
 
-static PARAMS: [WorldParam; 5] = [
+static PARAMS: [WorldParam; 6] = [
     WorldParam {
         name: "density",
         default: 1.0,
@@ -50,7 +51,37 @@ static PARAMS: [WorldParam; 5] = [
         high: 50.0,
         doc: "least free distance between two objects' bounding circles and from the walls, metres",
     },
+    WorldParam {
+        name: "polygon_share",
+        default: 0.0,
+        low: 0.0,
+        high: 1.0,
+        doc: "chance that an object is a polygon of 3 to 6 corners (else a box or a pillar by box_share); 0 draws none, and the layouts are those of before",
+    },
 ];
+
+/// One clutter object before it is placed (centred on the origin).
+enum Object {
+    /// A box or a round pillar.
+    Shape(Shape),
+    /// A simple star-shaped polygon, counter-clockwise.
+    Polygon(Vec<Vec2>),
+}
+
+/// A simple polygon of 3 to 6 corners around the origin, counter-clockwise, within
+/// `radius`: corner `i` at an angle in the `i`-th of `k` equal sectors, at 0.6 to 1 times
+/// the radius (so the ring never crosses itself).
+fn star_polygon(rng: &mut SimRng, radius: f32) -> Vec<Vec2> {
+    let k = 3 + ((uniform(rng, 0.0, 4.0) as usize).min(3));
+    let start = uniform(rng, -std::f32::consts::PI, std::f32::consts::PI);
+    let sector = std::f32::consts::TAU / k as f32;
+    (0..k)
+        .map(|i| {
+            let a = start + sector * (i as f32 + uniform(rng, 0.15, 0.85));
+            Vec2::from_angle(a).scale(radius * uniform(rng, 0.6, 1.0))
+        })
+        .collect()
+}
 
 impl World for Clutter {
     fn name(&self) -> &'static str {
@@ -63,7 +94,7 @@ impl World for Clutter {
         "the clutter"
     }
     fn summary(&self) -> &'static str {
-        "turned boxes and round pillars of mixed sizes (a procedural generator, [world] density, min_size, max_size, box_share, gap)"
+        "turned boxes, round pillars and polygons of mixed sizes (a procedural generator, [world] density, min_size, max_size, box_share, polygon_share, gap)"
     }
     fn side(&self, cfg: &SimConfig) -> f32 {
         cfg.arena.size
@@ -87,39 +118,52 @@ impl World for Clutter {
         let gap = cfg.world_param("gap");
         // The largest bounding radius: a box of side `hi` by `hi`.
         let max_bound = hi * std::f32::consts::FRAC_1_SQRT_2;
+        let polygons = cfg.world_param("polygon_share");
         let objects = scatter(layout.half_size, want, gap, max_bound, rng, |rng| {
+            // No draw at all without polygons, so the default layouts are unchanged.
+            if polygons > 0.0 && uniform(rng, 0.0, 1.0) < polygons {
+                let radius = 0.5 * uniform(rng, lo, hi);
+                return (Object::Polygon(star_polygon(rng, radius)), radius);
+            }
             if uniform(rng, 0.0, 1.0) < boxes {
                 let half = Vec2::new(0.5 * uniform(rng, lo, hi), 0.5 * uniform(rng, lo, hi));
                 let yaw = uniform(rng, -std::f32::consts::PI, std::f32::consts::PI);
                 (
-                    Shape::Box {
+                    Object::Shape(Shape::Box {
                         center: Vec2::default(),
                         half,
                         yaw,
-                    },
+                    }),
                     half.length(),
                 )
             } else {
                 let radius = 0.5 * uniform(rng, lo, hi);
                 (
-                    Shape::Circle {
+                    Object::Shape(Shape::Circle {
                         center: Vec2::default(),
                         radius,
-                    },
+                    }),
                     radius,
                 )
             }
         });
-        for (c, shape) in objects {
-            layout.shapes.push(match shape {
-                Shape::Box { half, yaw, .. } => Shape::Box {
+        for (c, object) in objects {
+            match object {
+                Object::Shape(Shape::Box { half, yaw, .. }) => layout.shapes.push(Shape::Box {
                     center: c,
                     half,
                     yaw,
-                },
-                Shape::Circle { radius, .. } => Shape::Circle { center: c, radius },
-                other => other,
-            });
+                }),
+                Object::Shape(Shape::Circle { radius, .. }) => {
+                    layout.shapes.push(Shape::Circle { center: c, radius })
+                }
+                Object::Shape(other) => layout.shapes.push(other),
+                Object::Polygon(ring) => {
+                    let ring: Vec<Vec2> = ring.into_iter().map(|p| p + c).collect();
+                    crate::scene::push_edges(&ring, &mut layout.shapes);
+                    layout.polygons.push(ring);
+                }
+            }
         }
         Ok(())
     }
