@@ -148,14 +148,21 @@ def config_text(binary, work, layouts, seed, budget, steps=None):
         "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
         "--steps", str(steps or budget), "--print-config",
     )
+    return as_method(text, DESIGN["method"], "relative")
+
+
+def as_method(text, method, obs_mode):
+    """A printed config with its method and its network's observation mode replaced: a
+    method trained under another method's recipe, as the study resolves it (`StudyRecipe`:
+    the recipe's network, the method's own state)."""
     out, in_net = [], False
     for ln in text.splitlines():
         if ln.startswith("method = "):
-            ln = f'method = "{DESIGN["method"]}"'
+            ln = f'method = "{method}"'
         if ln.startswith("["):
             in_net = ln == "[net]"
         if in_net and ln.startswith("obs_mode = "):
-            ln = 'obs_mode = "relative"'
+            ln = f'obs_mode = "{obs_mode}"'
         out.append(ln)
     return "\n".join(out) + "\n"
 

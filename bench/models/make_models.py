@@ -32,6 +32,8 @@ import subprocess
 import sys
 
 REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+sys.path.insert(0, os.path.join(REPO, "bench", "generalist"))
+from generalist import as_method  # noqa: E402  (the one rule for a method over a recipe)
 STUDY_RUNS = "/work/strong-study/runs"
 GENERALIST_WORK = {1: "/work/generalist-work", 2: "/work/generalist-work-v2"}
 GENERALIST_RUN = {1: "generalist-lall-s{}", 2: "generalist-v2-lall-s{}"}
@@ -95,19 +97,11 @@ def train_a(binary, work):
         return run
     text = _reppo(binary, "train", "--recipe", "strong-ppo", "--scenario", "a", "--seed", "1",
                   "--eval-seed", "1001", "--print-config")
-    out, in_net = [], False
-    for ln in text.splitlines():
-        if ln.startswith("method = "):
-            ln = 'method = "drpar-ppo"'
-        if ln.startswith("["):
-            in_net = ln == "[net]"
-        if in_net and ln.startswith("obs_mode = "):
-            ln = 'obs_mode = "relative"'
-        out.append(ln)
+    text = as_method(text, "drpar-ppo", "relative")
     cfg = os.path.join(work, "drpar-ppo-a-s1.toml")
     os.makedirs(work, exist_ok=True)
     with open(cfg, "w") as f:
-        f.write("\n".join(out) + "\n")
+        f.write(text)
     if os.path.exists(os.path.join(run, "config.toml")):
         _reppo(binary, "train", "--resume", run, "--quiet")
     else:

@@ -274,16 +274,13 @@ pub fn eval(a: EvalArgs) -> Result<()> {
                 )),
             };
             check_output_path(&out)?;
-            let mut pilot = if a.stochastic {
-                NetPilot::sampled(
-                    &ck.model,
-                    ck.method.name(),
-                    net.obs_mode,
-                    reppo_sim::derive_seed(a.seed, 0xac7),
-                )
-            } else {
-                NetPilot::mean(&ck.model, ck.method.name(), net.obs_mode)
-            };
+            let mut pilot = NetPilot::for_eval(
+                &ck.model,
+                ck.method.name(),
+                net.obs_mode,
+                a.seed,
+                a.stochastic,
+            );
             let r = match &mix {
                 Some(m) => evaluate_pilot_mixed(&mut pilot, m, a.episodes, a.seed, a.stochastic),
                 None => evaluate_pilot(&mut pilot, &sim, a.episodes, a.seed, a.stochastic),

@@ -77,6 +77,22 @@ impl<'m> NetPilot<'m> {
             ws: StepWorkspace::default(),
         }
     }
+    /// The pilot of an evaluation of `eval_seed`: the mean action, or (`stochastic`)
+    /// actions sampled from the one generator every evaluation of that seed uses, so
+    /// `reppo eval --stochastic` and the runs' `eval_sampled.json` fly the same actions.
+    pub fn for_eval(
+        model: &'m ActorCritic<f32>,
+        name: &str,
+        mode: ObsMode,
+        eval_seed: u64,
+        stochastic: bool,
+    ) -> Self {
+        if stochastic {
+            Self::sampled(model, name, mode, derive_seed(eval_seed, 0xac7))
+        } else {
+            Self::mean(model, name, mode)
+        }
+    }
     /// The network sampling its actions from a generator seeded by `seed`.
     pub fn sampled(model: &'m ActorCritic<f32>, name: &str, mode: ObsMode, seed: u64) -> Self {
         let mut p = Self::mean(model, name, mode);
@@ -388,11 +404,7 @@ pub fn evaluate(
     seed: u64,
     stochastic: bool,
 ) -> EvalReport {
-    let mut pilot = if stochastic {
-        NetPilot::sampled(model, name, mode, derive_seed(seed, 0xac7))
-    } else {
-        NetPilot::mean(model, name, mode)
-    };
+    let mut pilot = NetPilot::for_eval(model, name, mode, seed, stochastic);
     evaluate_pilot(&mut pilot, sim, episodes, seed, stochastic)
 }
 
