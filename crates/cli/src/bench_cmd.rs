@@ -1,10 +1,7 @@
 //! `reppo bench ...`: measurements, never assertions.
 
-use crate::util::check_range;
 use anyhow::{bail, Result};
 use clap::Subcommand;
-use reppo_ppo::{Learner, Method, TrainConfig};
-use reppo_sim::{ScenarioKind, SimConfig};
 
 /// Benchmark subcommands.
 #[derive(Subcommand)]
@@ -37,6 +34,14 @@ pub enum BenchCommand {
         /// Only this method (default: all four).
         #[arg(long)]
         method: Option<String>,
+        /// Train under this recipe (a built-in name such as `strong`, or a `.toml` file)
+        /// instead of the paper's settings.
+        #[arg(long)]
+        recipe: Option<String>,
+        /// Also print where each update's time went (rollout inference, env step, GAE,
+        /// the epochs' phases), their FLOPs and rates.
+        #[arg(long)]
+        phases: bool,
         /// Print JSON lines.
         #[arg(long)]
         json: bool,
@@ -78,49 +83,18 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
             steps,
             threads,
             method,
+            recipe,
+            phases,
             json,
-        } => {
-            let methods = match method {
-                Some(m) => vec![Method::parse(&m)?],
-                None => Method::ALL.to_vec(),
-            };
-            let kind = ScenarioKind::parse(&scenario)?;
-            check_range("--threads", threads, 1, 1024)?;
-            for m in methods {
-                let cfg = TrainConfig {
-                    method: m,
-                    total_steps: steps,
-                    threads,
-                    eval_episodes: 0,
-                    sim: SimConfig::for_scenario(kind),
-                    ..TrainConfig::default()
-                };
-                // The learner alone: what training costs without the run folder's files.
-                let mut t = Learner::new(cfg)?;
-                let t0 = std::time::Instant::now();
-                while !t.finished() {
-                    t.update()?;
-                }
-                let secs = t0.elapsed().as_secs_f64();
-                let sps = t.global_step() as f64 / secs;
-                if json {
-                    println!(
-                        "{}",
-                        serde_json::json!({"method": m.name(), "scenario": kind.name(), "threads": threads, "steps": t.global_step(), "seconds": secs, "steps_per_second": sps})
-                    );
-                } else {
-                    println!(
-                        "{:<10} scenario {}: {:>8.0} env steps/s ({} steps in {:.1} s, {} threads)",
-                        m.label(),
-                        kind,
-                        sps,
-                        t.global_step(),
-                        secs,
-                        threads
-                    );
-                }
-            }
-        }
+        } => crate::bench_train::run(crate::bench_train::TrainBench {
+            scenario,
+            steps,
+            threads,
+            method,
+            recipe,
+            phases,
+            json,
+        })?,
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 //! `reppo-sim` (the world), `reppo-viz` (pictures) and `reppo-ppo` (the learner).
 
 mod bench_cmd;
+mod bench_train;
 mod env_cmd;
 mod eval_cmd;
 mod export_cmd;

@@ -62,14 +62,16 @@ impl<T: Real> Adam<T> {
         let (b2, w2) = (T::from_f64(self.beta2), T::from_f64(1.0 - self.beta2));
         let step_size = T::from_f64(self.lr / bc1);
         let (bc2_sqrt, eps) = (T::from_f64(bc2_sqrt), T::from_f64(self.eps));
-        for i in 0..params.len() {
-            let g = grads[i];
-            let m = self.m[i] + w1 * (g - self.m[i]);
-            let v = b2 * self.v[i] + w2 * g * g;
-            self.m[i] = m;
-            self.v[i] = v;
-            let denom = v.sqrt() / bc2_sqrt + eps;
-            params[i] -= step_size * (m / denom);
+        // Zipped slices: no bounds checks, so the loop vectorises (the same operations on
+        // every element, so the same bits).
+        let moments = self.m.iter_mut().zip(self.v.iter_mut());
+        for ((p, &g), (m, v)) in params.iter_mut().zip(grads).zip(moments) {
+            let m1 = *m + w1 * (g - *m);
+            let v1 = b2 * *v + w2 * g * g;
+            *m = m1;
+            *v = v1;
+            let denom = v1.sqrt() / bc2_sqrt + eps;
+            *p -= step_size * (m1 / denom);
         }
     }
 }

@@ -80,6 +80,9 @@ pub fn gemm<T: Real>(
         }
         return;
     }
+    if T::gemm_thin(m, k, n, alpha, a, b, beta, c) {
+        return;
+    }
     // SAFETY: the asserts above bound every index the kernel reads or writes; `c` is a
     // unique borrow so it cannot alias `a` or `b`.
     unsafe {

@@ -60,10 +60,13 @@ impl GruCell {
     /// `gi` (`[b, 3H]`) is the precomputed input projection; `h_prev` (`[b, H]`) the previous
     /// state. Writes `gh = h_prev W_hh^T + b_hh` and the gates `[r | z | n]` (both `[b, 3H]`,
     /// kept for the backward pass) and the new state `h_out` (`[b, H]`).
+    /// `w_hh_t`, when given, is `weight_hh` transposed (`hidden_linear().transpose_weight`):
+    /// the same bits, faster for a few rows (a sequence transposes it once for all its steps).
     #[allow(clippy::too_many_arguments)]
     pub fn step<T: Real>(
         &self,
         params: &[T],
+        w_hh_t: Option<&[T]>,
         gi: &[T],
         h_prev: &[T],
         b: usize,
@@ -72,7 +75,12 @@ impl GruCell {
         h_out: &mut [T],
     ) {
         let hs = self.hidden;
-        self.hidden_linear().forward(params, h_prev, b, gh);
+        match w_hh_t {
+            Some(wt) => self
+                .hidden_linear()
+                .forward_transposed(params, wt, h_prev, b, gh),
+            None => self.hidden_linear().forward(params, h_prev, b, gh),
+        }
         // Row by row, with the gate blocks split into equal-length slices so the loop has no
         // bounds checks and vectorises.
         let rows = gi
@@ -193,10 +201,45 @@ mod tests {
                 vec![0.0; b * 3 * hs],
                 vec![0.0; b * hs],
             );
-            c.step(p, &gi, &h, b, &mut gh, &mut g, &mut out);
+            c.step(p, None, &gi, &h, b, &mut gh, &mut g, &mut out);
             h = out;
         }
         h
+    }
+
+    /// The transposed recurrent weight gives the step's outputs to the bit, at the row
+    /// counts a training shard uses and above them.
+    #[test]
+    fn a_step_with_the_transposed_weight_is_bit_identical() {
+        use rand::{Rng, SeedableRng};
+        let c = GruCell {
+            input: 0,
+            hidden: 128,
+            w_ih: 0,
+            w_hh: 0,
+            b_ih: 0,
+            b_hh: 3 * 128 * 128,
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let p: Vec<f32> = (0..3 * 128 * 128 + 3 * 128)
+            .map(|_| rng.random_range(-0.2..0.2))
+            .collect();
+        let mut wt = Vec::new();
+        c.hidden_linear().transpose_weight(&p, &mut wt);
+        for b in [1usize, 4, 8, 9, 32] {
+            let gi: Vec<f32> = (0..b * 384).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let h: Vec<f32> = (0..b * 128).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let run = |wt: Option<&[f32]>| {
+                let (mut gh, mut g, mut out) =
+                    (vec![0.0; b * 384], vec![0.0; b * 384], vec![0.0; b * 128]);
+                c.step(&p, wt, &gi, &h, b, &mut gh, &mut g, &mut out);
+                (gh, g, out)
+            };
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let (x, y) = (run(None), run(Some(&wt)));
+            assert_eq!(bits(&x.0), bits(&y.0), "gh, {b} rows");
+            assert_eq!(bits(&x.2), bits(&y.2), "h, {b} rows");
+        }
     }
 
     #[test]
@@ -241,7 +284,7 @@ mod tests {
             c.input_linear()
                 .forward(&p, &xs[t * b * input..(t + 1) * b * input], b, &mut gi);
             let (mut gh, mut g, mut out) = (vec![0.0; n3], vec![0.0; n3], vec![0.0; b * hs]);
-            c.step(&p, &gi, &hsv[t], b, &mut gh, &mut g, &mut out);
+            c.step(&p, None, &gi, &hsv[t], b, &mut gh, &mut g, &mut out);
             gis.push(gi);
             ghs.push(gh);
             gts.push(g);

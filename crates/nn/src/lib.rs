@@ -55,6 +55,7 @@ pub mod mlp;
 pub mod model;
 pub mod params;
 pub mod real;
+pub mod thin_gemm;
 
 pub use activation::Activation;
 pub use adam::{clip_grad_norm, Adam};

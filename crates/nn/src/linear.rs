@@ -48,6 +48,52 @@ impl Linear {
         }
     }
 
+    /// [`forward`](Self::forward) with the weight given transposed, `wt = W^T`
+    /// (`[in, out]`, row-major; [`transpose_weight`](Self::transpose_weight)): the same
+    /// bits, but a product of a few rows then reads contiguous rows instead of packing
+    /// `W` on every call ([`crate::thin_gemm`]). The bias is read from `params`.
+    pub fn forward_transposed<T: Real>(
+        &self,
+        params: &[T],
+        wt: &[T],
+        x: &[T],
+        n: usize,
+        y: &mut [T],
+    ) {
+        assert_eq!(
+            wt.len(),
+            self.weight_len(),
+            "forward_transposed: wt is not [in, out]"
+        );
+        let b = &params[self.bias..self.bias + self.out_dim];
+        gemm(
+            n,
+            self.in_dim,
+            self.out_dim,
+            T::ONE,
+            MatRef::rows(x, self.in_dim),
+            MatRef::rows(wt, self.out_dim),
+            T::ZERO,
+            y,
+        );
+        for row in y[..n * self.out_dim].chunks_exact_mut(self.out_dim) {
+            row.iter_mut().zip(b).for_each(|(y, b)| *y += *b);
+        }
+    }
+
+    /// Writes `W^T` (`[in, out]`) into `wt`, resized to fit.
+    pub fn transpose_weight<T: Real>(&self, params: &[T], wt: &mut Vec<T>) {
+        let (i, o) = (self.in_dim, self.out_dim);
+        let w = &params[self.weight..self.weight + o * i];
+        wt.clear();
+        wt.resize(o * i, T::ZERO);
+        for (r, row) in w.chunks_exact(i).enumerate() {
+            for (q, &x) in row.iter().enumerate() {
+                wt[q * o + r] = x;
+            }
+        }
+    }
+
     /// Backward pass given the forward input `x` and the output gradient `dy[n, out]`.
     ///
     /// Accumulates `dW += dy^T x` and `db += sum_rows dy` into `grads` (same layout as the

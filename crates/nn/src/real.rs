@@ -75,11 +75,43 @@ pub trait Real:
         rsc: isize,
         csc: isize,
     );
+
+    /// `C <- alpha * A B + beta * C` for a few rows without packing, when that gives the
+    /// same bits as [`Real::gemm_raw`] ([`crate::thin_gemm`]); `false`, with nothing
+    /// written, when the caller must use `gemm_raw`. Views already checked by the caller.
+    #[allow(clippy::too_many_arguments)]
+    fn gemm_thin(
+        _m: usize,
+        _k: usize,
+        _n: usize,
+        _alpha: Self,
+        _a: crate::gemm::MatRef<'_, Self>,
+        _b: crate::gemm::MatRef<'_, Self>,
+        _beta: Self,
+        _c: &mut [Self],
+    ) -> bool {
+        false
+    }
 }
 
 macro_rules! impl_real {
-    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path) => {
+    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path $(, $thin:path)?) => {
         impl Real for $t {
+            $(
+            #[inline]
+            fn gemm_thin(
+                m: usize,
+                k: usize,
+                n: usize,
+                alpha: Self,
+                a: crate::gemm::MatRef<'_, Self>,
+                b: crate::gemm::MatRef<'_, Self>,
+                beta: Self,
+                c: &mut [Self],
+            ) -> bool {
+                $thin(m, k, n, alpha, a, b, beta, c)
+            }
+            )?
             #[inline(always)]
             fn tanh(self) -> Self {
                 $tanh(self)
@@ -134,7 +166,13 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f32, matrixmultiply::sgemm, tanh_f32, sigmoid_f32);
+impl_real!(
+    f32,
+    matrixmultiply::sgemm,
+    tanh_f32,
+    sigmoid_f32,
+    crate::thin_gemm::sgemm_thin
+);
 impl_real!(f64, matrixmultiply::dgemm, f64::tanh, sigmoid_f64);
 
 /// The exact logistic function for `f64` (used by the finite-difference checks).

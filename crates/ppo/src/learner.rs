@@ -10,6 +10,7 @@ use crate::config::TrainConfig;
 use crate::loss::{loss_and_grad, LossCoefs, LossSums, Minibatch};
 use crate::metrics::{EpisodeRecord, UpdateMetrics};
 use crate::novelty::EpisodicNovelty;
+use crate::phases::{lap, PhaseTimes};
 use crate::rollout::RolloutBuffer;
 use rand::{Rng, SeedableRng};
 use reppo_nn::{
@@ -117,6 +118,7 @@ pub struct Learner {
     update: u64,
     episodes: u64,
     shards: Vec<Shard>,
+    times: PhaseTimes,
 }
 
 impl Learner {
@@ -166,6 +168,7 @@ impl Learner {
             episodes: 0,
             pool: Pool::new(cfg.threads, "reppo-learn"),
             shards: (0..p.grad_shards).map(|_| Shard::new(np)).collect(),
+            times: PhaseTimes::default(),
             spec,
             model,
             adam,
@@ -297,6 +300,12 @@ impl Learner {
     pub fn total_updates(&self) -> u64 {
         self.cfg.total_updates()
     }
+    /// Wall time of each phase, summed over the updates this learner ran (not saved in
+    /// checkpoints: a restored learner starts from zero).
+    pub fn phase_times(&self) -> &PhaseTimes {
+        &self.times
+    }
+
     /// Whether every update of the run is done.
     pub fn finished(&self) -> bool {
         self.update >= self.total_updates()
@@ -308,7 +317,9 @@ impl Learner {
         let start_step = self.global_step;
         let episodes = self.collect_rollout()?;
         let p = self.cfg.ppo.clone();
+        let t = Instant::now();
         self.buf.compute_gae(p.gamma as f32, p.gae_lambda as f32);
+        lap(t, &mut self.times.gae);
         let lr = p.learning_rate_at(self.update, self.total_updates());
         let ent = p.ent_coef_at(self.update, self.total_updates());
         let mut metrics = self.learn(lr, ent)?;
@@ -321,6 +332,7 @@ impl Learner {
         metrics.summarise_episodes(&episodes);
         let worlds = self.cfg.worlds.as_ref().map_or(1, |m| m.entries.len());
         metrics.summarise_worlds(&episodes, worlds);
+        self.times.updates += 1;
         Ok(Update { metrics, episodes })
     }
 
@@ -347,6 +359,7 @@ impl Learner {
         let mut finished = Vec::new();
         let log_std: Vec<f32> = self.model.log_std().to_vec();
         let (mut h1, mut m1, mut v1) = (vec![0.0f32; hs], vec![0.0f32; a], [0.0f32]);
+        let mut t = Instant::now();
         for s in 0..t_len {
             for i in 0..n {
                 if self.starts[i] {
@@ -362,6 +375,7 @@ impl Learner {
             for i in 0..n {
                 self.buf.starts[row + i] = if self.starts[i] { 1.0 } else { 0.0 };
             }
+            t = lap(t, &mut self.times.rollout_other);
             self.model.step(
                 self.envs.obs(),
                 &mut self.h,
@@ -370,6 +384,7 @@ impl Learner {
                 &mut value,
                 &mut ws,
             );
+            t = lap(t, &mut self.times.rollout_inference);
             for i in 0..n {
                 let m = &mean[i * a..(i + 1) * a];
                 let act = &mut actions[i * a..(i + 1) * a];
@@ -378,7 +393,9 @@ impl Learner {
                 self.buf.values[row + i] = value[i];
             }
             self.buf.actions[row * a..(row + n) * a].copy_from_slice(&actions);
+            t = lap(t, &mut self.times.rollout_other);
             self.envs.step(&actions);
+            t = lap(t, &mut self.times.env_step);
             self.global_step += n as u64;
             for i in 0..n {
                 let st = self.envs.steps()[i];
@@ -392,6 +409,7 @@ impl Learner {
                     // Bootstrap the cut-off future from the final observation's value,
                     // with the hidden state that follows this step.
                     h1.copy_from_slice(&self.h[i * hs..(i + 1) * hs]);
+                    t = lap(t, &mut self.times.rollout_other);
                     self.model.step(
                         &self.envs.final_obs()[i * d..(i + 1) * d],
                         &mut h1,
@@ -400,6 +418,7 @@ impl Learner {
                         &mut v1,
                         &mut ws,
                     );
+                    t = lap(t, &mut self.times.rollout_inference);
                     r += gamma * v1[0];
                 }
                 let done = st.ended();
@@ -440,6 +459,7 @@ impl Learner {
             }
         }
         let mut h_next = self.h.clone();
+        t = lap(t, &mut self.times.rollout_other);
         self.model.step(
             self.envs.obs(),
             &mut h_next,
@@ -448,6 +468,7 @@ impl Learner {
             &mut value,
             &mut ws,
         );
+        lap(t, &mut self.times.rollout_inference);
         self.buf.last_value.copy_from_slice(&value);
         Ok(finished)
     }
@@ -470,6 +491,7 @@ impl Learner {
         let mut total = LossSums::default();
         let (mut norm_sum, mut steps) = (0.0f64, 0usize);
         self.adam.lr = lr;
+        let mut t = Instant::now();
         for _ in 0..p.update_epochs {
             shuffle(&mut seqs, &mut self.rng);
             for mb in seqs.chunks(p.seqs_per_minibatch) {
@@ -485,6 +507,7 @@ impl Learner {
                     gather(&self.buf, part, adv_mean, adv_std, &mut self.shards[j].mb);
                 }
                 let used = mb.chunks(per).count();
+                t = lap(t, &mut self.times.gather);
                 let model = &self.model;
                 let work = |j: usize, s: &mut Shard| {
                     s.grads.fill(0.0);
@@ -500,6 +523,7 @@ impl Learner {
                 };
                 let parts: Vec<&mut Shard> = self.shards[..used].iter_mut().collect();
                 self.pool.for_each(parts, work);
+                t = lap(t, &mut self.times.shards);
                 // Fixed-order reduction: the result does not depend on the thread count.
                 grads.copy_from_slice(&self.shards[0].grads);
                 for s in &self.shards[1..used] {
@@ -508,7 +532,9 @@ impl Learner {
                 for s in &self.shards[..used] {
                     total.add(&s.sums);
                 }
+                t = lap(t, &mut self.times.reduce);
                 let norm = clip_grad_norm(&mut grads, p.max_grad_norm);
+                t = lap(t, &mut self.times.clip);
                 if !norm.is_finite() || !total.policy.is_finite() || !total.value.is_finite() {
                     return Err(self.non_finite("loss or gradient"));
                 }
@@ -518,6 +544,8 @@ impl Learner {
                 // A no-op in every run so far (log_std stays near 0); it keeps a run's
                 // checkpoints inside what `checkpoint::load` accepts.
                 self.model.clamp_log_std();
+                t = lap(t, &mut self.times.adam);
+                self.times.minibatches += 1;
             }
         }
         if !self.model.params().iter().all(|x| x.is_finite()) {

@@ -19,6 +19,7 @@ pub mod learner;
 pub mod loss;
 pub mod metrics;
 pub mod novelty;
+pub mod phases;
 pub mod rollout;
 
 pub use checkpoint::{Checkpoint, CheckpointError};
@@ -29,3 +30,4 @@ pub use eval::{
 };
 pub use learner::{Learner, LearnerError, LearnerState, Update};
 pub use metrics::{EpisodeRecord, MetricValue, UpdateMetrics};
+pub use phases::PhaseTimes;

@@ -224,6 +224,8 @@ struct OmiCache<T> {
     dgh: Vec<T>,
     dh: Vec<T>,
     dh_prev: Vec<T>,
+    /// `weight_hh` transposed, for sequences of a few rows (`GruCell::step`).
+    w_hh_t: Vec<T>,
 }
 
 impl Omi {
@@ -325,8 +327,16 @@ impl<T: Real> Body<T> for Omi {
         fit(&mut c.gh, n * g3);
         fit(&mut c.gates, n * g3);
         fit(&mut c.hs, n * hs);
-        self.gru
-            .step(p, &c.gi, &c.h_prev, n, &mut c.gh, &mut c.gates, &mut c.hs);
+        self.gru.step(
+            p,
+            None,
+            &c.gi,
+            &c.h_prev,
+            n,
+            &mut c.gh,
+            &mut c.gates,
+            &mut c.hs,
+        );
         h[..n * hs].copy_from_slice(&c.hs);
         (c.t, c.b) = (1, n);
     }
@@ -364,6 +374,11 @@ impl<T: Real> Body<T> for Omi {
         }
         fit(&mut c.h_prev, n * hs);
         fit(&mut c.hs, n * hs);
+        // A few sequences per step: read the recurrent weight transposed (same bits).
+        let thin = b <= crate::thin_gemm::THIN_ROWS;
+        if thin {
+            self.gru.hidden_linear().transpose_weight(p, &mut c.w_hh_t);
+        }
         for s in 0..t {
             let rows = s * b..(s + 1) * b;
             // The state entering step s: h0 or the previous output, zeroed on a start.
@@ -380,6 +395,7 @@ impl<T: Real> Body<T> for Omi {
             }
             self.gru.step(
                 p,
+                thin.then_some(&c.w_hh_t[..]),
                 &c.gi[rows.start * g3..rows.end * g3],
                 &c.h_prev[rows.start * hs..rows.end * hs],
                 b,

@@ -1,0 +1,174 @@
+//! `reppo bench train`: end-to-end training throughput, and with `--phases` the accounting
+//! of where an update's time goes (BENCHMARKS.md, issue 22).
+
+use crate::util::check_range;
+use anyhow::Result;
+use reppo_ppo::{Learner, Method, PhaseTimes, TrainConfig};
+use reppo_run::TrainOptions;
+use reppo_sim::{ScenarioKind, SimConfig};
+
+/// What `reppo bench train` was asked.
+pub struct TrainBench {
+    /// Scenario name.
+    pub scenario: String,
+    /// Env steps per method.
+    pub steps: u64,
+    /// Threads.
+    pub threads: usize,
+    /// One method, or all four (the paper's settings) / the recipe's own.
+    pub method: Option<String>,
+    /// A recipe instead of the paper's settings.
+    pub recipe: Option<String>,
+    /// Print the accounting.
+    pub phases: bool,
+    /// JSON lines instead of text.
+    pub json: bool,
+}
+
+/// The configs to time: with a recipe, the recipe's method (or `--method`) under it;
+/// without, each method with the paper's settings.
+fn configs(b: &TrainBench) -> Result<Vec<TrainConfig>> {
+    let kind = ScenarioKind::parse(&b.scenario)?;
+    if let Some(recipe) = &b.recipe {
+        let options = TrainOptions {
+            scenario: Some(b.scenario.clone()),
+            method: b.method.clone(),
+            recipe: Some(recipe.clone()),
+            steps: Some(b.steps),
+            threads: Some(b.threads),
+            eval_episodes: Some(0),
+            ..TrainOptions::default()
+        };
+        return Ok(vec![options.resolve(None)?]);
+    }
+    let methods = match &b.method {
+        Some(m) => vec![Method::parse(m)?],
+        None => Method::ALL.to_vec(),
+    };
+    Ok(methods
+        .into_iter()
+        .map(|m| TrainConfig {
+            method: m,
+            total_steps: b.steps,
+            threads: b.threads,
+            eval_episodes: 0,
+            sim: SimConfig::for_scenario(kind),
+            ..TrainConfig::default()
+        })
+        .collect())
+}
+
+/// FLOPs of one update's matrix products: the rollout's inference steps (one per step
+/// and one after the rollout, bootstraps of truncated episodes not counted) and the
+/// epochs' forward and backward passes.
+fn update_flops(t: &Learner) -> (u64, u64) {
+    let (p, m) = (&t.config().ppo, t.model());
+    let rows = p.num_envs * p.num_steps;
+    let inference = (p.num_steps as u64 + 1) * m.forward_flops(p.num_envs);
+    let learn = p.update_epochs as u64 * (m.forward_flops(rows) + m.backward_flops(rows));
+    (inference, learn)
+}
+
+/// Runs `reppo bench train`.
+pub fn run(b: TrainBench) -> Result<()> {
+    check_range("--threads", b.threads, 1, 1024)?;
+    for cfg in configs(&b)? {
+        let (m, kind) = (cfg.method, cfg.sim.scenario);
+        // The learner alone: what training costs without the run folder's files.
+        let mut t = Learner::new(cfg)?;
+        let t0 = std::time::Instant::now();
+        while !t.finished() {
+            t.update()?;
+        }
+        let secs = t0.elapsed().as_secs_f64();
+        let sps = t.global_step() as f64 / secs;
+        let times = *t.phase_times();
+        let (fi, fl) = update_flops(&t);
+        if b.json {
+            let mut j = serde_json::json!({"method": m.name(), "scenario": kind.name(), "threads": b.threads, "steps": t.global_step(), "seconds": secs, "steps_per_second": sps});
+            if b.phases {
+                j["phases_ms_per_update"] = phases_json(&times);
+                j["flops_per_update"] = serde_json::json!({"inference": fi, "learn": fl});
+            }
+            println!("{j}");
+            continue;
+        }
+        println!(
+            "{:<10} scenario {}: {:>8.0} env steps/s ({} steps in {:.1} s, {} threads)",
+            m.label(),
+            kind,
+            sps,
+            t.global_step(),
+            secs,
+            b.threads
+        );
+        if b.phases {
+            print_phases(&times, fi, fl, &t);
+        }
+    }
+    Ok(())
+}
+
+fn per_update_ms(d: std::time::Duration, t: &PhaseTimes) -> f64 {
+    d.as_secs_f64() * 1e3 / t.updates.max(1) as f64
+}
+
+fn phases_json(t: &PhaseTimes) -> serde_json::Value {
+    let mut j = serde_json::Map::new();
+    for (name, d) in t.named() {
+        j.insert(name.into(), per_update_ms(d, t).into());
+    }
+    j.insert("total".into(), per_update_ms(t.total(), t).into());
+    serde_json::Value::Object(j)
+}
+
+fn print_phases(t: &PhaseTimes, inference_flops: u64, learn_flops: u64, l: &Learner) {
+    let total = t.total().as_secs_f64().max(1e-12);
+    let p = &l.config().ppo;
+    println!(
+        "  per update ({} updates; {} envs x {} steps, {} epochs, {} minibatches of {} shards):",
+        t.updates,
+        p.num_envs,
+        p.num_steps,
+        p.update_epochs,
+        t.minibatches / t.updates.max(1),
+        p.grad_shards
+    );
+    let rate = |flops: u64, d: std::time::Duration| {
+        let s = d.as_secs_f64() / t.updates.max(1) as f64;
+        format!("{:>6.1} GFLOP/s", flops as f64 / s.max(1e-12) / 1e9)
+    };
+    for (name, d) in t.named() {
+        let extra = match name {
+            "rollout: inference" => {
+                format!(
+                    "{:>8.1} MFLOP {}",
+                    inference_flops as f64 / 1e6,
+                    rate(inference_flops, d)
+                )
+            }
+            "learn: shards fwd+bwd" => {
+                format!(
+                    "{:>8.1} MFLOP {}",
+                    learn_flops as f64 / 1e6,
+                    rate(learn_flops, d)
+                )
+            }
+            _ => String::new(),
+        };
+        println!(
+            "  {:<22} {:>9.2} ms {:>5.1}% {extra}",
+            name,
+            per_update_ms(d, t),
+            100.0 * d.as_secs_f64() / total
+        );
+    }
+    println!(
+        "  {:<22} {:>9.2} ms (rollout {:.2}, GAE {:.2}, learn {:.2})",
+        "total",
+        per_update_ms(t.total(), t),
+        per_update_ms(t.rollout(), t),
+        per_update_ms(t.gae, t),
+        per_update_ms(t.learn(), t)
+    );
+}
