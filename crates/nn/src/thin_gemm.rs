@@ -15,7 +15,7 @@
 //! `k`; the first block is combined as `C = alpha * chain + beta * C` and every later one
 //! as `C = C + chain`. With `alpha = 1` every one of its code paths (full and edge tiles)
 //! rounds that combination once, as `round(chain + round(beta * C))` (`C` not read when
-//! `beta` is zero). This kernel computes exactly those operations in that order, 16
+//! `beta` is zero). This kernel computes exactly those operations in that order, [`W`]
 //! columns at a time, so only the speed differs. It is used only when `alpha = 1` and the
 //! CPU has the FMA units those kernels use; otherwise `matrixmultiply` runs as before.
 //! The tests hold it bit for bit against `matrixmultiply` on random shapes.
@@ -78,7 +78,7 @@ pub(crate) fn sgemm_thin(
     }
 }
 
-/// The kernel, compiled with FMA so that `mul_add` is one instruction and the 16-lane
+/// The kernel, compiled with FMA so that `mul_add` is one instruction and the W-lane
 /// loops vectorise; rows go in blocks of up to [`R`] so each loaded row of `B` serves
 /// them all. Every index goes through a bounds-checked slice.
 #[cfg(target_arch = "x86_64")]
@@ -225,7 +225,7 @@ mod tests {
         let mut checked = 0;
         for &m in &[1usize, 2, 3, 4, 5, 7, 8, 16] {
             for &k in &[1usize, 7, 128, 255, 256, 257, 384, 600] {
-                for &n in &[1usize, 15, 16, 17, 64, 128, 130] {
+                for &n in &[1usize, 15, 16, 17, 31, 32, 33, 64, 128, 130] {
                     for &(beta, a_t) in &[(0.0f32, false), (1.0, false), (0.75, true)] {
                         let av: Vec<f32> =
                             (0..m * k).map(|_| rng.random_range(-2.0..2.0)).collect();
@@ -257,7 +257,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(checked, 8 * 8 * 7 * 3);
+        assert_eq!(checked, 8 * 8 * 10 * 3);
     }
 
     #[test]
