@@ -248,6 +248,7 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
     let parity = read("docs/results/PARITY.md");
     let search = read("docs/results/SEARCH.md");
     let strong = read("docs/results/strong-study/STUDY.md");
+    let aids = read("docs/results/STRONG.md");
     // (what the README says, the generated report, the rows of the report behind it)
     let quotes: &[(&str, &str, &[&str])] = &[
         (
@@ -269,6 +270,15 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             "rate (-0.42)",
             &parity,
             &["| paper-settings | 5 |", "| -0.42 ["],
+        ),
+        (
+            "lifts RE-PPO to 0.94 [0.90, 0.98] in `b-arena-80`, 0.80 [0.74, 0.85] in `b-dense` and 0.92 [0.87, 0.96] in the City (from 0.71, 0.42 and 0.52;",
+            &aids,
+            &[
+                "| `b-arena-80` | RE-PPO | 0.94 [0.90, 0.98] | 0.71 [0.53, 0.82] | 1.00 [1.00, 1.00] (holds) |",
+                "| `b-dense` | RE-PPO | 0.80 [0.74, 0.85] | 0.42 [0.39, 0.46] | 1.00 [1.00, 1.00] (holds) |",
+                "| `city` | RE-PPO | 0.92 [0.87, 0.96] | 0.52 [0.22, 0.69] | 1.00 [1.00, 1.00] (holds) |",
+            ],
         ),
         (
             "(`strong-ppo`) in 0.92 [0.85, 0.97]",

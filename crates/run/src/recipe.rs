@@ -23,6 +23,13 @@ pub const BUILTIN_RECIPES: &[(&str, &str)] = &[
         "strong-ppo",
         include_str!("../../../recipes/strong-ppo.toml"),
     ),
+    // `strong` plus the episodic novelty bonus: the learning aid its ablation kept
+    // (docs/results/STRONG.md, "Learning aids"); the ablation arm's own file, so what
+    // users get is exactly what was measured.
+    (
+        "strong-novelty",
+        include_str!("../../../recipes/aids/strong-novelty.toml"),
+    ),
 ];
 
 /// The top-level keys a recipe may set.
