@@ -300,6 +300,7 @@ impl Learner {
     pub fn total_updates(&self) -> u64 {
         self.cfg.total_updates()
     }
+
     /// Wall time of each phase, summed over the updates this learner ran (not saved in
     /// checkpoints: a restored learner starts from zero).
     pub fn phase_times(&self) -> &PhaseTimes {
