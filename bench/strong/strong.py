@@ -194,6 +194,15 @@ def section_aids(aids, md, out):
 GOAL_SPACE = {"b3d": 0.70, "city3d": 0.50}
 
 
+def _space_runs_missing(recs):
+    """The runs of bench/strong/space.py's design without a result file."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import space  # the design lives there
+
+    done = {(r["arm"], r["world"], r["seed"]) for r in recs}
+    return [f"{a}-{w}-s{x}" for a, w, x in space.runs() if (a, w, x) not in done]
+
+
 def section_space(space_dir, md, out):
     md += ["## Free altitude", ""]
     recs = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
@@ -216,6 +225,9 @@ def section_space(space_dir, md, out):
         sa = _reppo.stats_iqm_interval([[r["sampled"]["success_rate"] for r in rs]], SALT + 101 + 2 * k)
         md.append(f"| {arm} | `{world}` | {len(rs)} | {iv(m)} | {iv(sa)} |")
         res.setdefault(world, {})[arm] = {"mean_action": m, "sampled": sa, "runs": rs}
+    missing = _space_runs_missing(recs)
+    if missing:
+        md += ["", f"Not run yet ({len(missing)} of the design's runs): " + ", ".join(f"`{m}`" for m in missing) + "; the best arm below is the best of what ran."]
     md += ["", "| goal | best arm | met |", "|---|---|---|"]
     for world, want in GOAL_SPACE.items():
         if world not in res:

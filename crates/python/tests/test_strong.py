@@ -80,6 +80,7 @@ def test_the_free_altitude_runs_follow_their_design_and_skip_what_is_done(tmp_pa
     assert strong.main(["--study", str(tmp_path / "none"), "--space", str(tmp_path / "o"), "--md", md, "--json", js, "--notes", "none"]) == 0
     text = open(md).read()
     assert "| re-ppo-asnp | `b3d` | 1 |" in text and "`city3d` >= 0.5" in text
+    assert "Not run yet (16 of the design's runs)" in text and "`re-ppo-b3d-s1`" in text
     before = (tmp_path / "o" / "ppo-city3d-s2.json").read_bytes()
     assert space.main(args) == 0
     assert (tmp_path / "o" / "ppo-city3d-s2.json").read_bytes() == before
