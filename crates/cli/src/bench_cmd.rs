@@ -20,32 +20,8 @@ pub enum BenchCommand {
         json: bool,
     },
     /// End-to-end training throughput (env steps per second, rollout + learning) for
-    /// each method with the paper's settings.
-    Train {
-        /// Scenario.
-        #[arg(long, default_value = "a")]
-        scenario: String,
-        /// Steps per method.
-        #[arg(long, default_value_t = 20480)]
-        steps: u64,
-        /// Threads.
-        #[arg(long, default_value_t = 2)]
-        threads: usize,
-        /// Only this method (default: all four).
-        #[arg(long)]
-        method: Option<String>,
-        /// Train under this recipe (a built-in name such as `strong`, or a `.toml` file)
-        /// instead of the paper's settings.
-        #[arg(long)]
-        recipe: Option<String>,
-        /// Also print where each update's time went (rollout inference, env step, GAE,
-        /// the epochs' phases), their FLOPs and rates.
-        #[arg(long)]
-        phases: bool,
-        /// Print JSON lines.
-        #[arg(long)]
-        json: bool,
-    },
+    /// each method with the paper's settings, or for one recipe.
+    Train(crate::bench_train::TrainBench),
 }
 
 /// Runs a bench subcommand.
@@ -78,23 +54,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
                 println!("parameters: {}", r.num_params);
             }
         }
-        BenchCommand::Train {
-            scenario,
-            steps,
-            threads,
-            method,
-            recipe,
-            phases,
-            json,
-        } => crate::bench_train::run(crate::bench_train::TrainBench {
-            scenario,
-            steps,
-            threads,
-            method,
-            recipe,
-            phases,
-            json,
-        })?,
+        BenchCommand::Train(b) => crate::bench_train::run(b)?,
     }
     Ok(())
 }

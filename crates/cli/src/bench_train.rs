@@ -8,20 +8,30 @@ use reppo_run::TrainOptions;
 use reppo_sim::{ScenarioKind, SimConfig};
 
 /// What `reppo bench train` was asked.
+#[derive(clap::Args)]
 pub struct TrainBench {
-    /// Scenario name.
+    /// Scenario.
+    #[arg(long, default_value = "a")]
     pub scenario: String,
-    /// Env steps per method.
+    /// Steps per method.
+    #[arg(long, default_value_t = 20480)]
     pub steps: u64,
     /// Threads.
+    #[arg(long, default_value_t = 2)]
     pub threads: usize,
-    /// One method, or all four (the paper's settings) / the recipe's own.
+    /// Only this method (default: all four with the paper's settings, or the recipe's own).
+    #[arg(long)]
     pub method: Option<String>,
-    /// A recipe instead of the paper's settings.
+    /// Train under this recipe (a built-in name such as `strong`, or a `.toml` file)
+    /// instead of the paper's settings.
+    #[arg(long)]
     pub recipe: Option<String>,
-    /// Print the accounting.
+    /// Also print where each update's time went (rollout inference, env step, GAE,
+    /// the epochs' phases), their FLOPs and rates.
+    #[arg(long)]
     pub phases: bool,
-    /// JSON lines instead of text.
+    /// Print JSON lines.
+    #[arg(long)]
     pub json: bool,
 }
 

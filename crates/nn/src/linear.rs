@@ -32,6 +32,11 @@ impl Linear {
     /// `y[n, out] = x[n, in] W^T + b`; `y` is overwritten.
     pub fn forward<T: Real>(&self, params: &[T], x: &[T], n: usize, y: &mut [T]) {
         let w = &params[self.weight..self.weight + self.weight_len()];
+        self.affine(params, MatRef::rows_t(w, self.in_dim), x, n, y);
+    }
+
+    /// `y = x W^T + b` with `W^T` given as a view (`[in, out]`): the product, then the bias.
+    fn affine<T: Real>(&self, params: &[T], wt: MatRef<'_, T>, x: &[T], n: usize, y: &mut [T]) {
         let b = &params[self.bias..self.bias + self.out_dim];
         gemm(
             n,
@@ -39,7 +44,7 @@ impl Linear {
             self.out_dim,
             T::ONE,
             MatRef::rows(x, self.in_dim),
-            MatRef::rows_t(w, self.in_dim),
+            wt,
             T::ZERO,
             y,
         );
@@ -65,20 +70,7 @@ impl Linear {
             self.weight_len(),
             "forward_transposed: wt is not [in, out]"
         );
-        let b = &params[self.bias..self.bias + self.out_dim];
-        gemm(
-            n,
-            self.in_dim,
-            self.out_dim,
-            T::ONE,
-            MatRef::rows(x, self.in_dim),
-            MatRef::rows(wt, self.out_dim),
-            T::ZERO,
-            y,
-        );
-        for row in y[..n * self.out_dim].chunks_exact_mut(self.out_dim) {
-            row.iter_mut().zip(b).for_each(|(y, b)| *y += *b);
-        }
+        self.affine(params, MatRef::rows(wt, self.out_dim), x, n, y);
     }
 
     /// Writes `W^T` (`[in, out]`) into `wt`, resized to fit.
