@@ -26,6 +26,9 @@ pub struct TrainBench {
     /// instead of the paper's settings.
     #[arg(long)]
     pub recipe: Option<String>,
+    /// Arithmetic of the learner's products: f32 (default) or bf16.
+    #[arg(long)]
+    pub precision: Option<String>,
     /// Also print where each update's time went (rollout inference, env step, GAE,
     /// the epochs' phases), their FLOPs and rates.
     #[arg(long)]
@@ -35,15 +38,17 @@ pub struct TrainBench {
     pub json: bool,
 }
 
-/// The configs to time: with a recipe, the recipe's method (or `--method`) under it;
+/// The configs to time: with a recipe (or a precision), the recipe's method (or
+/// `--method`) under it;
 /// without, each method with the paper's settings.
 fn configs(b: &TrainBench) -> Result<Vec<TrainConfig>> {
     let kind = ScenarioKind::parse(&b.scenario)?;
-    if let Some(recipe) = &b.recipe {
+    if b.recipe.is_some() || b.precision.is_some() {
         let options = TrainOptions {
             scenario: Some(b.scenario.clone()),
             method: b.method.clone(),
-            recipe: Some(recipe.clone()),
+            recipe: b.recipe.clone(),
+            precision: b.precision.clone(),
             steps: Some(b.steps),
             threads: Some(b.threads),
             eval_episodes: Some(0),
@@ -95,7 +100,7 @@ pub fn run(b: TrainBench) -> Result<()> {
         let times = *t.phase_times();
         let (fi, fl) = update_flops(&t);
         if b.json {
-            let mut j = serde_json::json!({"method": m.name(), "scenario": kind.name(), "threads": b.threads, "steps": t.global_step(), "seconds": secs, "steps_per_second": sps});
+            let mut j = serde_json::json!({"method": m.name(), "scenario": kind.name(), "threads": b.threads, "steps": t.global_step(), "seconds": secs, "steps_per_second": sps, "arithmetic": t.arithmetic()});
             if b.phases {
                 j["phases_ms_per_update"] = phases_json(&times);
                 j["flops_per_update"] = serde_json::json!({"inference": fi, "learn": fl});
@@ -104,13 +109,14 @@ pub fn run(b: TrainBench) -> Result<()> {
             continue;
         }
         println!(
-            "{:<10} scenario {}: {:>8.0} env steps/s ({} steps in {:.1} s, {} threads)",
+            "{:<10} scenario {}: {:>8.0} env steps/s ({} steps in {:.1} s, {} threads, {})",
             m.label(),
             kind,
             sps,
             t.global_step(),
             secs,
-            b.threads
+            b.threads,
+            t.arithmetic()
         );
         if b.phases {
             print_phases(&times, fi, fl, &t);

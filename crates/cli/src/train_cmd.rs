@@ -54,12 +54,16 @@ pub struct TrainArgs {
     /// Evaluation episodes at the end (0 = none).
     #[arg(long)]
     eval_episodes: Option<usize>,
+    /// Arithmetic of the learner's products: f32 (default) or bf16 (bfloat16 operands,
+    /// f32 sums, where the CPU has avx512_bf16; f32 elsewhere or with REPPO_FORCE_F32=1).
+    #[arg(long)]
+    precision: Option<String>,
     /// Run folder (default runs/<method>-<scenario>-<rewards>-s<seed>).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Continue the run in this folder from its last checkpoint, with its own config.
     /// (--threads may be given: it changes no result.)
-    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "worlds", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "out", "print_config"])]
+    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "worlds", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "precision", "out", "print_config"])]
     resume: Option<PathBuf>,
     /// Print the resolved config and exit.
     #[arg(long)]
@@ -88,6 +92,7 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         threads: a.threads,
         eval_episodes: a.eval_episodes,
         worlds: a.worlds.clone(),
+        precision: a.precision.clone(),
     };
     // A flag is named only when the user gave it; a value from the file names the file.
     options
@@ -143,8 +148,12 @@ pub fn train(a: TrainArgs) -> Result<()> {
     let cfg = run.config().clone();
     let dir = run.dir().to_path_buf();
     if !a.quiet {
+        let arithmetic = match cfg.ppo.precision {
+            reppo_ppo::Precision::F32 => String::new(),
+            reppo_ppo::Precision::Bf16 => format!(", {}", run.learner().arithmetic()),
+        };
         eprintln!(
-            "training {} on scenario {} ({} rewards) for {} steps, seed {}, {} threads -> {}",
+            "training {} on scenario {} ({} rewards) for {} steps, seed {}, {} threads{arithmetic} -> {}",
             cfg.method.label(),
             cfg.sim.scenario,
             cfg.sim.reward.set,

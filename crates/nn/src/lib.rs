@@ -43,6 +43,7 @@ pub mod activation;
 pub mod adam;
 pub mod attention;
 pub mod bench;
+pub mod bf16;
 pub mod body;
 pub mod config;
 pub mod distribution;

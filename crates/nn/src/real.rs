@@ -92,12 +92,43 @@ pub trait Real:
     ) -> bool {
         false
     }
+
+    /// `C <- alpha * A B + beta * C` with bf16 operands when this thread is inside a
+    /// [`crate::bf16::with_bf16`] scope (`f32` only); `false`, with nothing written,
+    /// otherwise. Views already checked by the caller.
+    #[allow(clippy::too_many_arguments)]
+    fn gemm_bf16(
+        _m: usize,
+        _k: usize,
+        _n: usize,
+        _alpha: Self,
+        _a: crate::gemm::MatRef<'_, Self>,
+        _b: crate::gemm::MatRef<'_, Self>,
+        _beta: Self,
+        _c: &mut [Self],
+    ) -> bool {
+        false
+    }
 }
 
 macro_rules! impl_real {
-    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path $(, $thin:path)?) => {
+    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path $(, $thin:path, $bf16:path)?) => {
         impl Real for $t {
             $(
+            #[inline]
+            fn gemm_bf16(
+                m: usize,
+                k: usize,
+                n: usize,
+                alpha: Self,
+                a: crate::gemm::MatRef<'_, Self>,
+                b: crate::gemm::MatRef<'_, Self>,
+                beta: Self,
+                c: &mut [Self],
+            ) -> bool {
+                $bf16(m, k, n, alpha, a, b, beta, c)
+            }
+
             #[inline]
             fn gemm_thin(
                 m: usize,
@@ -171,7 +202,8 @@ impl_real!(
     matrixmultiply::sgemm,
     tanh_f32,
     sigmoid_f32,
-    crate::thin_gemm::sgemm_thin
+    crate::thin_gemm::sgemm_thin,
+    crate::bf16::gemm_in_scope
 );
 impl_real!(f64, matrixmultiply::dgemm, f64::tanh, sigmoid_f64);
 

@@ -247,6 +247,51 @@ pub struct PpoConfig {
     /// written only when it differs.
     #[serde(skip_serializing_if = "is_default_novelty_cell")]
     pub novelty_cell: f64,
+    /// The arithmetic of the epochs' products (forward and backward): `f32` (the
+    /// default, not written to `config.toml`), or `bf16`: operands rounded to bfloat16 and
+    /// summed in `f32` where the CPU has `avx512_bf16` ([`reppo_nn::bf16`]), `f32`
+    /// elsewhere. Weights, gradients, Adam and the rollout stay `f32`. Beyond the paper.
+    #[serde(skip_serializing_if = "Precision::is_f32")]
+    pub precision: Precision,
+}
+
+/// The arithmetic of the learner's products ([`PpoConfig::precision`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// `f32` products (bit-identical for any thread count).
+    #[default]
+    F32,
+    /// bf16 operands with `f32` sums, where the CPU has them.
+    Bf16,
+}
+
+impl Precision {
+    /// Whether this is the default, `f32`.
+    pub fn is_f32(&self) -> bool {
+        *self == Precision::F32
+    }
+
+    /// Parses `f32` or `bf16` (any case).
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        match s.to_ascii_lowercase().as_str() {
+            "f32" => Ok(Precision::F32),
+            "bf16" => Ok(Precision::Bf16),
+            _ => Err(ConfigError::new(
+                "ppo.precision",
+                s,
+                "expected `f32` or `bf16`",
+            )),
+        }
+    }
+
+    /// `f32` or `bf16`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::Bf16 => "bf16",
+        }
+    }
 }
 
 impl PpoConfig {
@@ -319,6 +364,7 @@ impl Default for PpoConfig {
             adam_eps: DEFAULT_ADAM_EPS,
             novelty_coef: 0.0,
             novelty_cell: DEFAULT_NOVELTY_CELL,
+            precision: Precision::F32,
         }
     }
 }

@@ -6,7 +6,7 @@
 //! Its whole state is [`Learner::state`] plus the network and the optimiser, so a
 //! learner rebuilt with [`Learner::restore`] continues bit-identically.
 
-use crate::config::TrainConfig;
+use crate::config::{Precision, TrainConfig};
 use crate::loss::{loss_and_grad, LossCoefs, LossSums, Minibatch};
 use crate::metrics::{EpisodeRecord, UpdateMetrics};
 use crate::novelty::EpisodicNovelty;
@@ -119,6 +119,9 @@ pub struct Learner {
     episodes: u64,
     shards: Vec<Shard>,
     times: PhaseTimes,
+    /// Whether the epochs' products run in bf16 (`ppo.precision = "bf16"` on a CPU that
+    /// has it and not forced off, [`reppo_nn::bf16::available`]).
+    bf16: bool,
 }
 
 impl Learner {
@@ -169,6 +172,7 @@ impl Learner {
             pool: Pool::new(cfg.threads, "reppo-learn"),
             shards: (0..p.grad_shards).map(|_| Shard::new(np)).collect(),
             times: PhaseTimes::default(),
+            bf16: cfg.ppo.precision == Precision::Bf16 && reppo_nn::bf16::available(),
             spec,
             model,
             adam,
@@ -287,6 +291,14 @@ impl Learner {
     /// Env steps so far.
     pub fn global_step(&self) -> u64 {
         self.global_step
+    }
+    /// The arithmetic the epochs' products use, in words: `f32`, or for
+    /// `ppo.precision = "bf16"` what this machine gives ([`reppo_nn::bf16::describe`]).
+    pub fn arithmetic(&self) -> &'static str {
+        match self.cfg.ppo.precision {
+            Precision::F32 => "f32",
+            Precision::Bf16 => reppo_nn::bf16::describe(),
+        }
     }
     /// Threads actually used (the config's, at most the machine's cores).
     pub fn threads(&self) -> usize {
@@ -510,17 +522,27 @@ impl Learner {
                 let used = mb.chunks(per).count();
                 t = lap(t, &mut self.times.gather);
                 let model = &self.model;
+                let bf16 = self.bf16;
                 let work = |j: usize, s: &mut Shard| {
                     s.grads.fill(0.0);
-                    s.sums = loss_and_grad(
-                        model,
-                        &s.mb,
-                        coefs,
-                        denom,
-                        j == 0,
-                        &mut s.cache,
-                        &mut s.grads,
-                    );
+                    let mut shard = || {
+                        loss_and_grad(
+                            model,
+                            &s.mb,
+                            coefs,
+                            denom,
+                            j == 0,
+                            &mut s.cache,
+                            &mut s.grads,
+                        )
+                    };
+                    s.sums = if bf16 {
+                        // Each thread enters the scope for its own shard; the weights
+                        // are borrowed for it, so their packed copies stay valid.
+                        reppo_nn::bf16::with_bf16(model.params(), shard)
+                    } else {
+                        shard()
+                    };
                 };
                 let parts: Vec<&mut Shard> = self.shards[..used].iter_mut().collect();
                 self.pool.for_each(parts, work);

@@ -23,7 +23,9 @@ pub mod phases;
 pub mod rollout;
 
 pub use checkpoint::{Checkpoint, CheckpointError};
-pub use config::{paper_budget, Method, MethodInfo, NetSpec, PpoConfig, TrainConfig, METHODS};
+pub use config::{
+    paper_budget, Method, MethodInfo, NetSpec, PpoConfig, Precision, TrainConfig, METHODS,
+};
 pub use eval::{
     eval_episode_seed, evaluate, evaluate_pilot, evaluate_pilot_mixed, held_out_eval_seed,
     EvalReport, NetPilot, Pilot, WorldSummary,

@@ -50,7 +50,7 @@ fn run_error(e: RunError) -> PyErr {
 /// F --scenario .. --steps ..` resolves them. Returns the run's full TOML and its
 /// default folder name. `config_label` names the config in errors (e.g. its file).
 #[pyfunction]
-#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`", scene=None, config_dir=None, recipe=None, worlds=None))]
+#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`", scene=None, config_dir=None, recipe=None, worlds=None, precision=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn resolve_train_config(
     config: Option<&Bound<'_, PyAny>>,
@@ -67,6 +67,7 @@ pub fn resolve_train_config(
     config_dir: Option<PathBuf>,
     recipe: Option<String>,
     worlds: Option<PathBuf>,
+    precision: Option<String>,
 ) -> PyResult<(String, String)> {
     let base = match config {
         None => None,
@@ -104,6 +105,7 @@ pub fn resolve_train_config(
         threads,
         eval_episodes,
         worlds,
+        precision,
     };
     let cfg = options
         .resolve(base)

@@ -21,6 +21,7 @@ pub const TRAIN_OPTIONS: &[(&str, &str)] = &[
     ("reward.set", "rewards"),
     ("recipe", "recipe"),
     ("worlds", "worlds"),
+    ("ppo.precision", "precision"),
 ];
 
 /// The option that sets config field `field`, if one does.
@@ -63,6 +64,9 @@ pub struct TrainOptions {
     /// A mixture file ([`crate::mixture_file`]): the run trains in its worlds, each
     /// episode in one drawn by weight. Not with `scenario` or `scene`.
     pub worlds: Option<std::path::PathBuf>,
+    /// `f32` or `bf16`: the arithmetic of the learner's products
+    /// (`reppo_ppo::PpoConfig::precision`).
+    pub precision: Option<String>,
 }
 
 impl TrainOptions {
@@ -84,6 +88,7 @@ impl TrainOptions {
             "rewards" => self.rewards.is_some(),
             "recipe" => self.recipe.is_some(),
             "worlds" => self.worlds.is_some(),
+            "precision" => self.precision.is_some(),
             _ => false,
         };
         given.then_some(option)
@@ -127,6 +132,9 @@ impl TrainOptions {
         }
         if let Some(name) = &self.recipe {
             cfg = crate::recipe::Recipe::load(name)?.apply(&cfg)?;
+        }
+        if let Some(p) = &self.precision {
+            cfg.ppo.precision = reppo_ppo::Precision::parse(p)?;
         }
         if let Some(m) = &self.method {
             cfg.method = Method::parse(m)?;

@@ -72,6 +72,15 @@ pub fn report_text(cfg: &TrainConfig, eval: Option<&EvalReport>) -> String {
         ),
         String::new(),
     ];
+    if cfg.ppo.precision == reppo_ppo::Precision::Bf16 {
+        // What this machine gave when the report was written (a resumed run records the
+        // machine that finished it).
+        lines.push(format!(
+            "Precision: `bf16` requested; the epochs' products ran in {}.",
+            reppo_nn::bf16::describe()
+        ));
+        lines.push(String::new());
+    }
     if let Some(r) = eval {
         lines.push(format!(
             "Evaluation (`eval.json`): {} held-out episodes (seed {}), {} action.",

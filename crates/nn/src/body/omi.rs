@@ -374,8 +374,9 @@ impl<T: Real> Body<T> for Omi {
         }
         fit(&mut c.h_prev, n * hs);
         fit(&mut c.hs, n * hs);
-        // A few sequences per step: read the recurrent weight transposed (same bits).
-        let thin = b <= crate::thin_gemm::THIN_ROWS;
+        // A few sequences per step: read the recurrent weight transposed (same bits). Not
+        // in a bf16 scope, which packs the weight itself once (`crate::bf16`).
+        let thin = b <= crate::thin_gemm::THIN_ROWS && !crate::bf16::active();
         if thin {
             self.gru.hidden_linear().transpose_weight(p, &mut c.w_hh_t);
         }

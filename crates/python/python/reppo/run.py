@@ -229,6 +229,7 @@ def train_config(
     eval_seed: Optional[int] = None,
     eval_episodes: Optional[int] = None,
     worlds: Optional[PathLike] = None,
+    precision: Optional[str] = None,
 ) -> tuple[str, str]:
     """The training config :func:`train` would run with these arguments, as the TOML
     that ``reppo train --print-config`` prints for the same flags (byte for byte), and
@@ -250,6 +251,7 @@ def train_config(
         eval_episodes=eval_episodes,
         config_label=label,
         worlds=os.fspath(worlds) if worlds is not None else None,
+        precision=precision,
     )
 
 
@@ -268,6 +270,7 @@ def train(
     eval_seed: Optional[int] = None,
     eval_episodes: Optional[int] = None,
     worlds: Optional[PathLike] = None,
+    precision: Optional[str] = None,
     callback: Optional[Callback] = None,
     progress: bool = True,
 ) -> Run:
@@ -279,7 +282,8 @@ def train(
     config also sets the paper's budget; ``scene`` is a scene file, ``--scene``;
     ``recipe`` is ``--recipe``: ``"paper"``, ``"sb3"`` or a recipe ``.toml``, whose
     learner settings are laid over ``config`` or the scenario's defaults;
-    ``worlds`` is ``--worlds``: a mixture file, docs/WORLDS.md). An
+    ``worlds`` is ``--worlds``: a mixture file, docs/WORLDS.md; ``precision`` is
+    ``--precision``: ``"f32"`` or ``"bf16"``). An
     unknown key or a value out of range raises
     naming it. The run folder is ``out`` (default ``runs/<method>-<scenario>-<rewards>-
     s<seed>``, refused if it holds anything).
@@ -292,7 +296,7 @@ def train(
     """
     toml_text, name = train_config(
         scenario, method, rewards, steps, seed, threads, config, scene=scene, recipe=recipe,
-        eval_seed=eval_seed, eval_episodes=eval_episodes, worlds=worlds,
+        eval_seed=eval_seed, eval_episodes=eval_episodes, worlds=worlds, precision=precision,
     )
     folder = Path(out) if out is not None else Path("runs") / name
     trainer = _reppo.Trainer.create(toml_text, os.fspath(folder))
