@@ -146,22 +146,24 @@ mod tests {
     /// A learning aid's ablation arm is its recipe plus the aid and nothing else, so the
     /// ablation measures the aid alone (and the file cannot drift from `strong`).
     #[test]
-    fn the_novelty_aid_recipe_is_strong_plus_the_bonus_only() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../recipes/aids/strong-novelty.toml"
-        );
-        let aid = Recipe::load(path)
-            .unwrap()
-            .apply(&TrainConfig::default())
-            .unwrap();
-        let mut strong = Recipe::load("strong")
-            .unwrap()
-            .apply(&TrainConfig::default())
-            .unwrap();
-        assert_eq!(aid.ppo.novelty_coef, 0.01);
-        strong.ppo.novelty_coef = 0.01;
-        assert_eq!(aid, strong);
+    fn the_novelty_aid_recipes_are_their_recipe_plus_the_bonus_only() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../recipes/aids/");
+        for (file, base) in [
+            ("strong-novelty.toml", "strong"),
+            ("strong-ppo-novelty.toml", "strong-ppo"),
+        ] {
+            let aid = Recipe::load(&format!("{dir}{file}"))
+                .unwrap()
+                .apply(&TrainConfig::default())
+                .unwrap();
+            let mut plain = Recipe::load(base)
+                .unwrap()
+                .apply(&TrainConfig::default())
+                .unwrap();
+            assert_eq!(aid.ppo.novelty_coef, 0.01, "{file}");
+            plain.ppo.novelty_coef = 0.01;
+            assert_eq!(aid, plain, "{file}");
+        }
     }
 
     #[test]
