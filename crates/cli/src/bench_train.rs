@@ -104,6 +104,8 @@ pub fn run(b: TrainBench) -> Result<()> {
             if b.phases {
                 j["phases_ms_per_update"] = phases_json(&times);
                 j["flops_per_update"] = serde_json::json!({"inference": fi, "learn": fl});
+                let (shared, alone) = t.pool_job_modes();
+                j["learner_pool_jobs"] = serde_json::json!({"shared": shared, "alone": alone});
             }
             println!("{j}");
             continue;
@@ -187,4 +189,12 @@ fn print_phases(t: &PhaseTimes, inference_flops: u64, learn_flops: u64, l: &Lear
         per_update_ms(t.gae, t),
         per_update_ms(t.learn(), t)
     );
+    let (shared, alone) = l.pool_job_modes();
+    if shared + alone > 0 {
+        println!(
+            "  learner pool: {shared} of {} shard jobs shared with the workers ({:.0}%), the rest on one thread (where the pool's tuner measured sharing slower)",
+            shared + alone,
+            100.0 * shared as f64 / (shared + alone) as f64
+        );
+    }
 }

@@ -149,6 +149,8 @@ struct Tuner {
     wall: f64,
     /// Latest wall nanoseconds per part of each mode (`[parallel, serial]`).
     mean: [Option<f64>; 2],
+    /// Jobs of more than one part run in each mode so far (`[parallel, serial]`).
+    jobs: [u64; 2],
 }
 
 /// Shortest window over which a mode is timed.
@@ -192,6 +194,7 @@ impl Tuner {
             parts: 0.0,
             wall: 0.0,
             mean: [None, None],
+            jobs: [0, 0],
         }
     }
 
@@ -205,6 +208,7 @@ impl Tuner {
 
     /// Records a job of `parts` parts that took `wall` nanoseconds in `mode`.
     fn record(&mut self, mode: Mode, parts: usize, wall: f64) {
+        self.jobs[slot(mode)] += 1;
         if mode != self.mode {
             return; // a job that started before the last switch
         }
@@ -312,6 +316,14 @@ impl Pool {
     /// Threads that run jobs: the workers and the caller.
     pub fn threads(&self) -> usize {
         self.handles.len() + 1
+    }
+
+    /// Jobs of more than one part this pool has run shared with its workers and on the
+    /// caller alone, in that order (the tuner's choices; a diagnostic of how much the
+    /// second core was used, printed by `reppo bench train --phases`).
+    pub fn job_modes(&self) -> (u64, u64) {
+        let t = self.tuner.lock().unwrap_or_else(|e| e.into_inner());
+        (t.jobs[0], t.jobs[1])
     }
 
     /// Runs `f(0)`, ..., `f(parts - 1)`, each exactly once, on this thread and the
@@ -576,6 +588,18 @@ mod tests {
             }
         }
         modes
+    }
+
+    #[test]
+    fn every_job_of_several_parts_is_counted_in_one_mode() {
+        let pool = Pool::with_exact_threads(2, "t");
+        for _ in 0..50 {
+            pool.run(3, &|_| {});
+        }
+        pool.run(1, &|_| {}); // a single part is never shared, and not counted
+        let (shared, alone) = pool.job_modes();
+        assert_eq!(shared + alone, 50);
+        assert_eq!(Pool::new(1, "t").job_modes(), (0, 0));
     }
 
     #[test]

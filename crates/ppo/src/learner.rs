@@ -300,6 +300,11 @@ impl Learner {
             Precision::Bf16 => reppo_nn::bf16::describe(),
         }
     }
+    /// Gradient-shard jobs the learner's pool ran shared with its workers and on the
+    /// calling thread alone (`Pool::job_modes` of `reppo-pool`).
+    pub fn pool_job_modes(&self) -> (u64, u64) {
+        self.pool.job_modes()
+    }
     /// Threads actually used (the config's, at most the machine's cores).
     pub fn threads(&self) -> usize {
         self.envs.threads().max(self.pool.threads())
