@@ -134,35 +134,57 @@ impl GruCell {
         dh_prev: &mut [T],
     ) {
         let hs = self.hidden;
-        for row in 0..b {
-            let o3 = row * 3 * hs;
-            let o1 = row * hs;
+        // Row by row, each gate block its own equal-length slice (as in `step`), so the
+        // inner loop has no bounds checks and vectorises; the arithmetic per element is
+        // unchanged.
+        let rows = gates
+            .chunks_exact(3 * hs)
+            .zip(gh.chunks_exact(3 * hs))
+            .zip(
+                dgi.chunks_exact_mut(3 * hs)
+                    .zip(dgh.chunks_exact_mut(3 * hs)),
+            )
+            .zip(h_prev.chunks_exact(hs).zip(dh.chunks_exact(hs)))
+            .take(b);
+        for (((g, gh), (dgi, dgh)), (hp, dh)) in rows {
+            let (g_r, g) = g.split_at(hs);
+            let (g_z, g_n) = g.split_at(hs);
+            let gh_n = &gh[2 * hs..];
+            let (dgi_r, dgi) = dgi.split_at_mut(hs);
+            let (dgi_z, dgi_n) = dgi.split_at_mut(hs);
+            let (dgh_r, dgh) = dgh.split_at_mut(hs);
+            let (dgh_z, dgh_n) = dgh.split_at_mut(hs);
             for j in 0..hs {
-                let (r, z, n) = (gates[o3 + j], gates[o3 + hs + j], gates[o3 + 2 * hs + j]);
-                let d = dh[o1 + j];
-                let hp = h_prev[o1 + j];
+                let (r, z, n) = (g_r[j], g_z[j], g_n[j]);
+                let d = dh[j];
+                let hp = hp[j];
                 // h' = (1 - z) n + z h
                 let dn = d * (T::ONE - z);
                 let dz = d * (hp - n);
                 // n = tanh(a_n), a_n = gi_n + r * gh_n
                 let da_n = dn * (T::ONE - n * n);
-                let dr = da_n * gh[o3 + 2 * hs + j];
+                let dr = da_n * gh_n[j];
                 let da_r = dr * r * (T::ONE - r);
                 let da_z = dz * z * (T::ONE - z);
-                dgi[o3 + j] = da_r;
-                dgi[o3 + hs + j] = da_z;
-                dgi[o3 + 2 * hs + j] = da_n;
-                dgh[o3 + j] = da_r;
-                dgh[o3 + hs + j] = da_z;
-                dgh[o3 + 2 * hs + j] = da_n * r;
+                dgi_r[j] = da_r;
+                dgi_z[j] = da_z;
+                dgi_n[j] = da_n;
+                dgh_r[j] = da_r;
+                dgh_z[j] = da_z;
+                dgh_n[j] = da_n * r;
             }
         }
         // dh_prev = dgh W_hh, then the direct path through `z * h`.
         self.hidden_linear()
             .backward_input(params, b, &dgh[..b * 3 * hs], dh_prev);
-        for row in 0..b {
+        let rows = dh_prev
+            .chunks_exact_mut(hs)
+            .zip(dh.chunks_exact(hs).zip(gates.chunks_exact(3 * hs)))
+            .take(b);
+        for (dp, (d, g)) in rows {
+            let z = &g[hs..2 * hs];
             for j in 0..hs {
-                dh_prev[row * hs + j] += dh[row * hs + j] * gates[row * 3 * hs + hs + j];
+                dp[j] += d[j] * z[j];
             }
         }
     }
