@@ -8,7 +8,8 @@ Inputs (defaults are the committed folders): the parity runs (``docs/results/par
 the recipe search (``docs/results/SEARCH.json``), the study under the recipe
 (``docs/results/strong-study``, written by ``reppo study --recipe strong`` and collected
 by ``bench/strong/collect.py``), the learning aids' ablation arms (``--aid NAME=DIR``,
-each a ``reppo study --recipe ... --control`` folder) and a hand-written reading
+each a ``reppo study --recipe ... --control`` folder; by default the committed ones,
+``DEFAULT_AIDS``) and a hand-written reading
 (``docs/results/strong_notes.md``). Statistics come from the study reports (Rust's
 ``reppo_lab::rliable``); the comparisons made here (ours against SB3 at equal budget) use
 the same code through ``reppo._reppo``. A part whose results are not there yet is said to
@@ -180,18 +181,85 @@ def section_aids(aids, md, out):
     res = {}
     for name, study in aids.items():
         cells = study.get("control", {}).get("cells", {})
-        verdicts = [c["verdict"] for r in cells.values() for c in r.values()]
-        keep = "holds" in verdicts and "reversed" not in verdicts
+        methods = sorted({m for r in cells.values() for m in r}, key=lambda m: list(LABELS).index(m) if m in LABELS else 99)
+        # The rule, per method: above 0.5 on at least one rung, below on none.
+        kept_by = {}
+        for m in methods:
+            verdicts = [r[m]["verdict"] for r in cells.values() if m in r]
+            kept_by[m] = "holds" in verdicts and "reversed" not in verdicts
+        keep = bool(kept_by) and all(kept_by.values())
         md += [f"### {name}", "", "| rung | method | with the aid | without | P(with > without) |", "|---|---|---|---|---|"]
         for rung, per in cells.items():
             for m, c in per.items():
                 md.append(f"| `{rung}` | {LABELS.get(m, m)} | {iv(c['this'])} | {iv(c['control'])} | {iv(c['p_better'])} ({c['verdict']}) |")
-        md += ["", f"By the rule fixed before the runs, the aid is **{'kept' if keep else 'not kept'}** in the recipe.", ""]
-        res[name] = {"cells": cells, "kept": keep, "runs": study["runs"]}
+        if len(methods) == 1:
+            md += ["", f"By the rule fixed before the runs, the aid is **{'kept' if keep else 'not kept'}** in the recipe.", ""]
+        else:
+            said = "; ".join(f"{LABELS.get(m, m)}: **{'kept' if k else 'not kept'}**" for m, k in kept_by.items())
+            md += ["", f"By the rule fixed before the runs, applied per method: {said}.", ""]
+        res[name] = {"cells": cells, "kept": keep, "kept_by_method": kept_by, "runs": study["runs"]}
     out["aids"] = res
 
 
+def aid_runs(d):
+    """Per (rung, method): the mean-action held-out success of each run of an aid's arm
+    (its ``runs/<rung>/<run>/eval.json``), by seed."""
+    out = {}
+    for path in sorted(glob.glob(os.path.join(d, "runs", "*", "*", "eval.json"))):
+        rung = os.path.basename(os.path.dirname(os.path.dirname(path)))
+        run = os.path.basename(os.path.dirname(path))
+        method = next((m for m in sorted(LABELS, key=len, reverse=True) if run.startswith(m + "-")), None)
+        if method is None:
+            continue
+        seed = int(run.rsplit("-s", 1)[1])
+        out.setdefault((rung, method), {})[seed] = load(path)["success_rate"]
+    return out
+
+
+def section_under_aid(dirs, md, out):
+    """The methods against each other with the bonus, from the aids' arms: exploratory,
+    not the committed study (3 rungs, the methods the arms ran)."""
+    runs = {}
+    for d in dirs:
+        runs.update(aid_runs(d))
+    rungs = sorted({r for r, _ in runs}, key=lambda r: list(GOAL_IQM).index(r) if r in GOAL_IQM else 99)
+    methods = [m for m in LABELS if any((r, m) in runs for r in rungs)]
+    if "re-ppo" not in methods or len(methods) < 2:
+        return
+    md += [
+        "### The methods with the bonus (exploratory)",
+        "",
+        "Not the committed study: the aids' arms compared across methods (the same seeds, budgets and held-out episodes; "
+        "OMI-PPO was not run with the bonus), success IQM with 95% intervals and `P(RE-PPO > X)`, mean action.",
+        "",
+        "| rung | " + " | ".join(LABELS[m] for m in methods) + " | " + " | ".join(f"P(RE-PPO > {LABELS[m]})" for m in methods if m != "re-ppo") + " |",
+        "|---|" + "---|" * (2 * len(methods) - 1),
+    ]
+    res = {}
+    for k, rung in enumerate(rungs):
+        cells, cols, ps = {}, [], []
+        for j, m in enumerate(methods):
+            x = [v for _, v in sorted(runs.get((rung, m), {}).items())]
+            cells[m] = {"success": x, "iqm": _reppo.stats_iqm_interval([x], SALT + 500 + 10 * k + j) if x else None}
+            cols.append(iv(cells[m]["iqm"]))
+        re = cells["re-ppo"]["success"]
+        for j, m in enumerate(methods):
+            if m == "re-ppo":
+                continue
+            y = cells[m]["success"]
+            p = _reppo.stats_poi_interval([re], [y], SALT + 700 + 10 * k + j) if re and y else None
+            cells[m]["p_re_ppo_better"] = p
+            verdict = "" if p is None else " (holds)" if p[1] > 0.5 else " (reversed)" if p[2] < 0.5 else ""
+            ps.append(iv(p) + verdict)
+        md.append(f"| `{rung}` | " + " | ".join(cols) + " | " + " | ".join(ps) + " |")
+        res[rung] = cells
+    md.append("")
+    out["methods_under_the_bonus"] = res
+
+
 GOAL_SPACE = {"b3d": 0.70, "city3d": 0.50}
+# The committed aids' arms (name, folder): what a bare `python bench/strong/strong.py` reads.
+DEFAULT_AIDS = [("novelty", "docs/results/aids-novelty"), ("novelty-memoryless", "docs/results/aids-novelty-ppo")]
 
 
 def _space_runs_missing(recs):
@@ -264,12 +332,14 @@ def main(argv=None) -> int:
     p.add_argument("--parity", default=os.path.join(REPO, "docs/results/parity"))
     p.add_argument("--search", default=os.path.join(REPO, "docs/results/SEARCH.json"))
     p.add_argument("--study", default=os.path.join(REPO, "docs/results/strong-study"))
-    p.add_argument("--aid", action="append", default=[], help="NAME=DIR of an aid's ablation arm")
+    p.add_argument("--aid", action="append", default=[], help="NAME=DIR of an aid's ablation arm (default: the committed arms, DEFAULT_AIDS)")
     p.add_argument("--space", default=os.path.join(REPO, "docs/results/strong-space"))
     p.add_argument("--notes", default=os.path.join(REPO, "docs/results/strong_notes.md"))
     p.add_argument("--md", default=os.path.join(REPO, "docs/results/STRONG.md"))
     p.add_argument("--json", default=os.path.join(REPO, "docs/results/STRONG.json"))
     a = p.parse_args(argv)
+    if not a.aid:
+        a.aid = [f"{n}={os.path.join(REPO, d)}" for n, d in DEFAULT_AIDS if os.path.exists(os.path.join(REPO, d, "study.json"))]
     sj = os.path.join(a.study, "study.json")
     study = load(sj) if os.path.exists(sj) else None
     aids = {}
@@ -290,6 +360,7 @@ def main(argv=None) -> int:
     section_search(load(a.search), md, out)
     section_study(study, md, out)
     section_aids(aids, md, out)
+    section_under_aid([spec.partition("=")[2] for spec in a.aid], md, out)
     section_space(a.space, md, out)
     section_compute(load(a.search), study, aids, a.space, md, out)
     if os.path.exists(a.notes):

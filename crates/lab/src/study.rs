@@ -653,3 +653,33 @@ pub fn run_study(
 
 /// The file of a run's sampled-action evaluation.
 pub const SAMPLED: &str = SAMPLED_EVAL_FILE;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `reppo study --recipe strong-novelty` gives the memoryless methods the bonus too
+    /// (`strong-novelty-ppo`, kept by its own ablation), each in its observation mode.
+    #[test]
+    fn the_novelty_recipe_resolves_to_its_memoryless_twin_for_ppo_and_drpar_ppo() {
+        let methods = [
+            Method::parse("re-ppo").unwrap(),
+            Method::parse("drpar-ppo").unwrap(),
+            Method::parse("ppo").unwrap(),
+        ];
+        let r = StudyRecipe::resolve("strong-novelty", &methods).unwrap();
+        for m in methods {
+            let x = r.of(m).unwrap();
+            assert_eq!(x.ppo.novelty_coef, 0.01, "{}", m.name());
+            assert_eq!(x.net.obs_mode, m.obs_mode());
+            let memoryless = m.body().kind == "mlp";
+            assert_eq!(x.net.body.kind == "mlp", memoryless);
+            let want = if memoryless {
+                "strong-novelty-ppo"
+            } else {
+                "strong-novelty"
+            };
+            assert_eq!(x.recipe, want);
+        }
+    }
+}

@@ -281,6 +281,17 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             ],
         ),
         (
+            "(its own ablation, 18 runs: PPO 0.97, 0.71 and 0.98 on those rungs,",
+            &aids,
+            &[
+                "| `b-arena-80` | PPO | 0.97 [0.96, 0.99] | 0.83 [0.71, 0.95] | 1.00 [1.00, 1.00] (holds) |",
+                "| `b-dense` | PPO | 0.71 [0.64, 0.75] | 0.37 [0.28, 0.46] | 1.00 [1.00, 1.00] (holds) |",
+                "| `city` | PPO | 0.98 [0.97, 0.99] | 0.68 [0.50, 0.83] | 1.00 [1.00, 1.00] (holds) |",
+                "DRPAR-PPO: **kept**; PPO: **kept**",
+                "| `city` | 0.92 [0.87, 0.96] | 0.95 [0.94, 0.96] | 0.98 [0.97, 0.99] | 0.22 [0.00, 0.67] | 0.00 [0.00, 0.00] (reversed) |",
+            ],
+        ),
+        (
             "(`strong-ppo`) in 0.92 [0.85, 0.97]",
             &search,
             &["mean action 0.92 [0.85, 0.97]"],

@@ -30,6 +30,12 @@ pub const BUILTIN_RECIPES: &[(&str, &str)] = &[
         "strong-novelty",
         include_str!("../../../recipes/aids/strong-novelty.toml"),
     ),
+    // `strong-ppo` plus the same bonus, which its own ablation kept for DRPAR-PPO and
+    // PPO; named so that `reppo study --recipe strong-novelty` gives it to those methods.
+    (
+        "strong-novelty-ppo",
+        include_str!("../../../recipes/aids/strong-ppo-novelty.toml"),
+    ),
 ];
 
 /// The top-level keys a recipe may set.
