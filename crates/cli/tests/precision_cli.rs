@@ -1,11 +1,10 @@
 //! `reppo train --precision`: the opt-in bf16 path (issue 22) and its forced f32 fallback.
 
+mod common;
+
+use common::{small, tensors, text};
 use std::path::Path;
 use std::process::Command;
-
-fn reppo() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_reppo"))
-}
 
 fn run(cmd: &mut Command) -> std::process::Output {
     cmd.output().expect("reppo runs")
@@ -20,39 +19,10 @@ fn ok(cmd: &mut Command) {
     );
 }
 
-fn text(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-/// The tensors of a checkpoint (names, shapes, bytes), without its metadata (which
-/// holds the config, and so the precision).
-fn tensors(p: &Path) -> Vec<(String, Vec<usize>, Vec<u8>)> {
-    let bytes = std::fs::read(p).unwrap();
-    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-    let mut v: Vec<_> = st
-        .tensors()
-        .into_iter()
-        .map(|(n, t)| (n, t.shape().to_vec(), t.data().to_vec()))
-        .collect();
-    v.sort_by(|a, b| a.0.cmp(&b.0));
-    v
-}
-
-/// A tiny RE-PPO run (3 updates) in `dir`.
-fn small(dir: &Path, extra: &[&str]) -> Command {
-    let cfg = dir.with_extension("toml");
-    std::fs::write(
-        &cfg,
-        "method = \"re-ppo\"\ntotal_steps = 1536\nseed = 3\neval_episodes = 3\n[ppo]\nnum_steps = 32\nupdate_epochs = 2\n[sim]\nscenario = \"b\"\n",
-    )
-    .unwrap();
-    let mut c = reppo();
-    c.args(["train", "--quiet", "--config"])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(dir)
-        .args(extra)
-        .env_remove(reppo_nn::bf16::FORCE_F32_ENV);
+/// [`small`] without the environment's `REPPO_FORCE_F32`, whatever the test runner has.
+fn run_in(dir: &Path, extra: &[&str]) -> Command {
+    let mut c = small(dir, extra);
+    c.env_remove(reppo_nn::bf16::FORCE_F32_ENV);
     c
 }
 
@@ -64,8 +34,8 @@ fn weights(dir: &Path) -> Vec<(String, Vec<usize>, Vec<u8>)> {
 fn bf16_forced_off_trains_bit_for_bit_as_f32_and_says_so() {
     let tmp = tempfile::tempdir().unwrap();
     let (f32_run, forced) = (tmp.path().join("f32"), tmp.path().join("forced"));
-    ok(&mut small(&f32_run, &[]));
-    ok(small(&forced, &["--precision", "bf16"]).env(reppo_nn::bf16::FORCE_F32_ENV, "1"));
+    ok(&mut run_in(&f32_run, &[]));
+    ok(run_in(&forced, &["--precision", "bf16"]).env(reppo_nn::bf16::FORCE_F32_ENV, "1"));
     assert_eq!(weights(&f32_run), weights(&forced));
     assert_eq!(
         text(&f32_run.join("episodes.csv")),
@@ -91,9 +61,15 @@ fn bf16_where_the_cpu_has_it_differs_from_f32_and_not_across_thread_counts() {
         tmp.path().join("one"),
         tmp.path().join("two"),
     );
-    ok(&mut small(&f32_run, &["--threads", "1"]));
-    ok(&mut small(&one, &["--precision", "bf16", "--threads", "1"]));
-    ok(&mut small(&two, &["--precision", "bf16", "--threads", "2"]));
+    ok(&mut run_in(&f32_run, &["--threads", "1"]));
+    ok(&mut run_in(
+        &one,
+        &["--precision", "bf16", "--threads", "1"],
+    ));
+    ok(&mut run_in(
+        &two,
+        &["--precision", "bf16", "--threads", "2"],
+    ));
     assert_eq!(
         weights(&one),
         weights(&two),
@@ -103,14 +79,14 @@ fn bf16_where_the_cpu_has_it_differs_from_f32_and_not_across_thread_counts() {
     let report = text(&one.join("report.md"));
     assert!(report.contains("bf16 products with f32 sums"), "{report}");
     let eval: serde_json::Value = serde_json::from_str(&text(&one.join("eval.json"))).unwrap();
-    assert_eq!(eval["episodes"], 3);
+    assert_eq!(eval["episodes"], 5);
 }
 
 #[test]
 fn an_unknown_precision_is_a_clear_error_naming_the_flag() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bad");
-    let out = run(&mut small(&dir, &["--precision", "f16"]));
+    let out = run(&mut run_in(&dir, &["--precision", "f16"]));
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--precision") && err.contains("bf16"), "{err}");

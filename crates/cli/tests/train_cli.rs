@@ -1,6 +1,9 @@
 //! Integration tests of `reppo train`, `eval` and `render`: run folders, resume after
 //! `kill -9`, determinism, bad input.
 
+mod common;
+
+use common::{small, tensors, text};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -18,23 +21,6 @@ fn run_ok(cmd: &mut Command) -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     so
-}
-
-fn text(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-/// The tensors of a checkpoint (names, shapes, bytes).
-fn tensors(p: &Path) -> Vec<(String, Vec<usize>, Vec<u8>)> {
-    let bytes = std::fs::read(p).unwrap();
-    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-    let mut v: Vec<_> = st
-        .tensors()
-        .into_iter()
-        .map(|(n, t)| (n, t.shape().to_vec(), t.data().to_vec()))
-        .collect();
-    v.sort_by(|a, b| a.0.cmp(&b.0));
-    v
 }
 
 fn run_err(cmd: &mut Command) -> String {
@@ -67,23 +53,6 @@ fn metrics_without_sps(dir: &Path) -> Vec<String> {
                 .join(",")
         })
         .collect()
-}
-
-/// A small, fast run: 3 updates of 16 envs x 32 steps.
-fn small(dir: &Path, extra: &[&str]) -> Command {
-    let cfg = dir.with_extension("toml");
-    std::fs::write(
-        &cfg,
-        "method = \"re-ppo\"\ntotal_steps = 1536\nseed = 3\neval_episodes = 5\ncheckpoint_every = 1\nsnapshot_every_steps = 1024\n[ppo]\nnum_steps = 32\nupdate_epochs = 2\n[sim]\nscenario = \"b\"\n",
-    )
-    .unwrap();
-    let mut c = reppo();
-    c.args(["train", "--quiet", "--config"])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(dir)
-        .args(extra);
-    c
 }
 
 #[test]

@@ -533,6 +533,19 @@ mod tests {
             .collect()
     }
 
+    /// Products `m x k x n`: odd and even sizes, a GRU step's (4 rows), the layers'.
+    const SHAPES: [(usize, usize, usize); 9] = [
+        (1, 1, 1),
+        (4, 128, 384),
+        (4, 384, 128),
+        (7, 33, 17),
+        (16, 64, 64),
+        (128, 60, 128),
+        (384, 128, 128),
+        (9, 2, 40),
+        (33, 31, 47),
+    ];
+
     #[test]
     fn rounding_is_to_nearest_even_and_keeps_specials() {
         assert_eq!(from_bf16(to_bf16(1.0)), 1.0);
@@ -563,18 +576,7 @@ mod tests {
             return;
         }
         let params = values(64 * 200, 11);
-        let shapes = [
-            (1, 1, 1),
-            (4, 128, 384),
-            (4, 384, 128),
-            (7, 33, 17),
-            (16, 64, 64),
-            (128, 60, 128),
-            (384, 128, 128),
-            (9, 2, 40),
-            (33, 31, 47),
-        ];
-        for &(m, k, n) in &shapes {
+        for &(m, k, n) in &SHAPES {
             for (ta, tb, b_in_params) in [
                 (false, false, false),
                 (true, false, false),
@@ -640,13 +642,9 @@ mod tests {
             return;
         }
         let params = values(1, 1);
+        // Larger and smaller products in turn, so a reused buffer holds stale words.
         let shapes = [
-            (33, 31, 47),
-            (4, 128, 384),
-            (3, 5, 7),
-            (16, 17, 33),
-            (1, 1, 1),
-            (9, 64, 20),
+            SHAPES[8], SHAPES[1], SHAPES[0], SHAPES[3], SHAPES[7], SHAPES[6],
         ];
         let run = |m: usize, k: usize, n: usize, ta: bool| {
             let a_data = values(m * k, (m + k) as u64);

@@ -80,7 +80,7 @@ pub fn gemm<T: Real>(
         }
         return;
     }
-    if T::gemm_bf16(m, k, n, alpha, a, b, beta, c) || T::gemm_thin(m, k, n, alpha, a, b, beta, c) {
+    if T::gemm_fast(m, k, n, alpha, a, b, beta, c) {
         return;
     }
     // SAFETY: the asserts above bound every index the kernel reads or writes; `c` is a

@@ -76,28 +76,13 @@ pub trait Real:
         csc: isize,
     );
 
-    /// `C <- alpha * A B + beta * C` for a few rows without packing, when that gives the
-    /// same bits as [`Real::gemm_raw`] ([`crate::thin_gemm`]); `false`, with nothing
-    /// written, when the caller must use `gemm_raw`. Views already checked by the caller.
+    /// `C <- alpha * A B + beta * C` by a faster path when one applies, `false`, with
+    /// nothing written, when the caller must use [`Real::gemm_raw`]. For `f32`: bf16
+    /// operands inside a [`crate::bf16::with_bf16`] scope, else a product of a few rows
+    /// without packing that gives `gemm_raw`'s bits ([`crate::thin_gemm`]). Views already
+    /// checked by the caller.
     #[allow(clippy::too_many_arguments)]
-    fn gemm_thin(
-        _m: usize,
-        _k: usize,
-        _n: usize,
-        _alpha: Self,
-        _a: crate::gemm::MatRef<'_, Self>,
-        _b: crate::gemm::MatRef<'_, Self>,
-        _beta: Self,
-        _c: &mut [Self],
-    ) -> bool {
-        false
-    }
-
-    /// `C <- alpha * A B + beta * C` with bf16 operands when this thread is inside a
-    /// [`crate::bf16::with_bf16`] scope (`f32` only); `false`, with nothing written,
-    /// otherwise. Views already checked by the caller.
-    #[allow(clippy::too_many_arguments)]
-    fn gemm_bf16(
+    fn gemm_fast(
         _m: usize,
         _k: usize,
         _n: usize,
@@ -111,12 +96,29 @@ pub trait Real:
     }
 }
 
+/// The fast paths of `f32` products ([`Real::gemm_fast`]), in order of precedence.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn sgemm_fast(
+    m: usize,
+    k: usize,
+    n: usize,
+    alpha: f32,
+    a: crate::gemm::MatRef<'_, f32>,
+    b: crate::gemm::MatRef<'_, f32>,
+    beta: f32,
+    c: &mut [f32],
+) -> bool {
+    crate::bf16::gemm_in_scope(m, k, n, alpha, a, b, beta, c)
+        || crate::thin_gemm::sgemm_thin(m, k, n, alpha, a, b, beta, c)
+}
+
 macro_rules! impl_real {
-    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path $(, $thin:path, $bf16:path)?) => {
+    ($t:ty, $gemm:path, $tanh:path, $sigmoid:path $(, $fast:path)?) => {
         impl Real for $t {
             $(
             #[inline]
-            fn gemm_bf16(
+            fn gemm_fast(
                 m: usize,
                 k: usize,
                 n: usize,
@@ -126,21 +128,7 @@ macro_rules! impl_real {
                 beta: Self,
                 c: &mut [Self],
             ) -> bool {
-                $bf16(m, k, n, alpha, a, b, beta, c)
-            }
-
-            #[inline]
-            fn gemm_thin(
-                m: usize,
-                k: usize,
-                n: usize,
-                alpha: Self,
-                a: crate::gemm::MatRef<'_, Self>,
-                b: crate::gemm::MatRef<'_, Self>,
-                beta: Self,
-                c: &mut [Self],
-            ) -> bool {
-                $thin(m, k, n, alpha, a, b, beta, c)
+                $fast(m, k, n, alpha, a, b, beta, c)
             }
             )?
             #[inline(always)]
@@ -202,8 +190,7 @@ impl_real!(
     matrixmultiply::sgemm,
     tanh_f32,
     sigmoid_f32,
-    crate::thin_gemm::sgemm_thin,
-    crate::bf16::gemm_in_scope
+    sgemm_fast
 );
 impl_real!(f64, matrixmultiply::dgemm, f64::tanh, sigmoid_f64);
 

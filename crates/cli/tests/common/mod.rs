@@ -3,6 +3,7 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// Parses `bytes` as strict JSON: `serde_json` refuses `NaN`, `Infinity` and every
 /// other token RFC 8259 does not define (Python's `json` would accept them).
@@ -115,4 +116,41 @@ pub fn tiny_run(
         reppo_ppo::NetPilot::mean(&ck.model, ck.method.name(), ck.config.net_spec().obs_mode);
     let traces = reppo_ppo::eval::fly(&mut pilot, sim, 7, episodes);
     (config, ck, traces)
+}
+
+/// A file's text, or a panic naming the file.
+pub fn text(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The tensors of a checkpoint (names, shapes, bytes), without its metadata (which
+/// holds the config), sorted by name.
+pub fn tensors(p: &Path) -> Vec<(String, Vec<usize>, Vec<u8>)> {
+    let bytes = std::fs::read(p).unwrap();
+    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+    let mut v: Vec<_> = st
+        .tensors()
+        .into_iter()
+        .map(|(n, t)| (n, t.shape().to_vec(), t.data().to_vec()))
+        .collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
+/// `reppo train` of a small, fast RE-PPO run in `dir` (3 updates of 16 envs x 32 steps, 5
+/// evaluation episodes), with `extra` flags.
+pub fn small(dir: &Path, extra: &[&str]) -> Command {
+    let cfg = dir.with_extension("toml");
+    std::fs::write(
+        &cfg,
+        "method = \"re-ppo\"\ntotal_steps = 1536\nseed = 3\neval_episodes = 5\ncheckpoint_every = 1\nsnapshot_every_steps = 1024\n[ppo]\nnum_steps = 32\nupdate_epochs = 2\n[sim]\nscenario = \"b\"\n",
+    )
+    .unwrap();
+    let mut c = Command::new(env!("CARGO_BIN_EXE_reppo"));
+    c.args(["train", "--quiet", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir)
+        .args(extra);
+    c
 }
