@@ -170,7 +170,7 @@ def markdown(s, commits):
         + ("not decided (runs missing)." if v is None else "**recommended** (within the rule in both worlds)." if v else "**not recommended** (outside the rule).")
     )
     arith = sorted({a for c in s["worlds"].values() for a in c["bf16"]["arithmetic"]})
-    lines += ["", "What the bf16 runs report they ran: " + "; ".join(f"`{a}`" for a in arith) + "."]
+    lines += ["", "What the bf16 runs report they ran: " + "; ".join(f'"{a}"' for a in arith)]
     lines += ["", "Per-run success (seeds in order):", ""]
     for w, c in s["worlds"].items():
         for p in DESIGN["precisions"]:
