@@ -679,46 +679,24 @@ mod tests {
         assert!(!active());
         let params = values(64 * 64, 2);
         let x = values(4 * 64, 9);
-        let (mut y1, mut y2) = (vec![0.0; 4 * 64], vec![0.0; 4 * 64]);
-        with_bf16(&params, || {
+        // x W^T with the weight inside the scope's parameters.
+        let product = || {
+            let mut y = vec![0.0; 4 * 64];
+            let (a, b) = (MatRef::rows(&x, 64), MatRef::rows(&params, 64));
+            gemm(4, 64, 64, 1.0, a, b, 0.0, &mut y);
+            y
+        };
+        let (y1, y2) = with_bf16(&params, || {
             assert!(active());
-            gemm(
-                4,
-                64,
-                64,
-                1.0,
-                MatRef::rows(&x, 64),
-                MatRef::rows(&params, 64),
-                0.0,
-                &mut y1,
-            );
-            gemm(
-                4,
-                64,
-                64,
-                1.0,
-                MatRef::rows(&x, 64),
-                MatRef::rows(&params, 64),
-                0.0,
-                &mut y2,
-            );
+            let (y1, y2) = (product(), product());
             let cached = SCOPE.with(|s| s.borrow().as_ref().map_or(0, |s| s.weights.len()));
             assert_eq!(cached, 1);
+            (y1, y2)
         });
         assert_eq!(y1, y2);
         assert!(!active());
         // Outside a scope the product is plain f32 again.
-        let mut y3 = vec![0.0; 4 * 64];
-        gemm(
-            4,
-            64,
-            64,
-            1.0,
-            MatRef::rows(&x, 64),
-            MatRef::rows(&params, 64),
-            0.0,
-            &mut y3,
-        );
+        let y3 = product();
         assert_ne!(y1, y3);
     }
 
