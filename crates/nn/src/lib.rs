@@ -59,7 +59,7 @@ pub mod real;
 pub mod thin_gemm;
 
 pub use activation::Activation;
-pub use adam::{clip_grad_norm, Adam};
+pub use adam::{clip_factor, clip_grad_norm, grad_norm, Adam, AdamStep};
 pub use body::{
     body_entries, body_kinds, find_body, register_body, AnyBody, Body, BodyCache, BodyConfig,
     BodyEntry, BodyInput, BodyOptions, BodyPlan, BodyScalar,

@@ -36,7 +36,8 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::{JoinHandle, Thread};
 use std::time::{Duration, Instant};
 
-/// How long an idle worker polls for the next job before it parks.
+/// How long an idle worker polls for the next job before it parks, unless the pool was
+/// given another time ([`Pool::with_spin`]).
 pub const SPIN: Duration = Duration::from_micros(200);
 
 /// How long a caller spins for parts claimed by other threads before it parks.
@@ -96,6 +97,8 @@ struct Shared {
     current: Mutex<Option<Arc<Job>>>,
     /// Workers parked on `wake`.
     sleeping: AtomicUsize,
+    /// How long an idle worker polls before it parks, in nanoseconds.
+    spin_ns: AtomicU64,
     stop: AtomicBool,
     lock: Mutex<()>,
     wake: Condvar,
@@ -130,6 +133,14 @@ enum Mode {
 /// each failed trial up to [`PROBE_EVERY`]. Which thread runs which part never changes a
 /// result, so all of this affects speed only. One pool should serve one kind of job (the
 /// vector env and the learner each have theirs), since times per part are compared.
+///
+/// In a pool whose workers poll longer than [`SPIN`] ([`Pool::with_spin`]), a job's time
+/// also counts the caller's work after it, up to the next job, for as long as the workers
+/// poll: polling workers compete for the cores with that work, which costs nothing on free
+/// cores and a lot when another process is busy on them (the caller's serial work then
+/// waits for a core a polling worker holds). Timing only the jobs would hide that cost and
+/// keep sharing where the caller alone is faster. (The default pool, whose jobs follow
+/// each other closely, times its jobs only, as it did before the option existed.)
 #[derive(Clone, Debug)]
 struct Tuner {
     mode: Mode,
@@ -151,6 +162,21 @@ struct Tuner {
     mean: [Option<f64>; 2],
     /// Jobs of more than one part run in each mode so far (`[parallel, serial]`).
     jobs: [u64; 2],
+    /// Whether a job's time includes the caller's work up to the next job (up to the
+    /// workers' polling time); set by [`Pool::with_spin`].
+    count_gaps: bool,
+    /// The latest job, recorded when the next one starts.
+    pending: Option<Pending>,
+}
+
+/// A finished job whose time is not recorded yet.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    mode: Mode,
+    parts: usize,
+    /// Wall nanoseconds of the job itself.
+    wall: f64,
+    end: Instant,
 }
 
 /// Shortest window over which a mode is timed.
@@ -195,7 +221,34 @@ impl Tuner {
             wall: 0.0,
             mean: [None, None],
             jobs: [0, 0],
+            count_gaps: false,
+            pending: None,
         }
+    }
+
+    /// A job starts at `now`: records the previous job, with the caller's work since it
+    /// ended up to `spin` (how long the workers polled after it) where gaps are counted.
+    fn start(&mut self, now: Instant, spin: Duration) {
+        if let Some(p) = self.pending.take() {
+            let gap = if self.count_gaps {
+                now.saturating_duration_since(p.end).min(spin)
+            } else {
+                Duration::ZERO
+            };
+            self.record(p.mode, p.parts, p.wall + gap.as_nanos() as f64);
+        }
+    }
+
+    /// A job of `parts` parts in `mode` ran from `start` to `end`.
+    fn finish(&mut self, mode: Mode, parts: usize, start: Instant, end: Instant) {
+        self.jobs[slot(mode)] += 1;
+        let wall = end.saturating_duration_since(start).as_nanos() as f64;
+        self.pending = Some(Pending {
+            mode,
+            parts,
+            wall,
+            end,
+        });
     }
 
     /// Whether serial beats parallel by the margin, given both means.
@@ -208,7 +261,6 @@ impl Tuner {
 
     /// Records a job of `parts` parts that took `wall` nanoseconds in `mode`.
     fn record(&mut self, mode: Mode, parts: usize, wall: f64) {
-        self.jobs[slot(mode)] += 1;
         if mode != self.mode {
             return; // a job that started before the last switch
         }
@@ -293,6 +345,7 @@ impl Pool {
             epoch: AtomicU64::new(0),
             current: Mutex::new(None),
             sleeping: AtomicUsize::new(0),
+            spin_ns: AtomicU64::new(SPIN.as_nanos() as u64),
             stop: AtomicBool::new(false),
             lock: Mutex::new(()),
             wake: Condvar::new(),
@@ -340,17 +393,46 @@ impl Pool {
             (0..parts).for_each(f);
             return;
         }
-        let mode = self.tuner.lock().unwrap_or_else(|e| e.into_inner()).mode;
         let t0 = Instant::now();
+        let mode = {
+            let mut t = self.tuner.lock().unwrap_or_else(|e| e.into_inner());
+            t.start(t0, self.spin());
+            t.mode
+        };
         match mode {
             Mode::Serial => (0..parts).for_each(f),
             Mode::Parallel => self.run_shared(parts, f),
         }
-        let wall = t0.elapsed().as_nanos() as f64;
+        let t1 = Instant::now();
         self.tuner
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .record(mode, parts, wall);
+            .finish(mode, parts, t0, t1);
+    }
+
+    /// How long idle workers poll for the next job before they park.
+    pub fn spin(&self) -> Duration {
+        Duration::from_nanos(self.shared.spin_ns.load(SeqCst))
+    }
+
+    /// This pool with workers that poll for `spin` before they park (default [`SPIN`]).
+    ///
+    /// For a caller whose jobs are separated by serial work longer than [`SPIN`] (the
+    /// learner: between two minibatches' gradient shards, their sum, clipping and Adam,
+    /// about a millisecond): a parked worker can take longer to wake than the next job
+    /// lasts, and the caller then does that job alone. The tuner counts the serial work
+    /// up to `spin` in each job's time, so where polling workers slow the caller (another
+    /// process busy on the cores) the pool stops sharing instead. Speed only: which thread
+    /// runs which part never changes a result.
+    pub fn with_spin(self, spin: Duration) -> Self {
+        self.shared
+            .spin_ns
+            .store(spin.as_nanos().min(u64::MAX as u128) as u64, SeqCst);
+        self.tuner
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .count_gaps = true;
+        self
     }
 
     /// [`Pool::run`] with the parts shared among all threads.
@@ -417,6 +499,7 @@ fn worker(s: &Shared) {
     loop {
         // Spin, then park, until a new epoch (or stop).
         let t0 = Instant::now();
+        let spin = Duration::from_nanos(s.spin_ns.load(SeqCst));
         let mut polls = 0u32;
         loop {
             if s.stop.load(SeqCst) {
@@ -426,7 +509,7 @@ fn worker(s: &Shared) {
                 break;
             }
             polls = polls.wrapping_add(1);
-            if polls.is_multiple_of(256) && t0.elapsed() >= SPIN {
+            if polls.is_multiple_of(256) && t0.elapsed() >= spin {
                 let mut g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
                 s.sleeping.fetch_add(1, SeqCst);
                 while s.epoch.load(SeqCst) == seen && !s.stop.load(SeqCst) {
@@ -479,6 +562,20 @@ mod tests {
         for c in &counts {
             assert_eq!(c.load(SeqCst), 20_000);
         }
+    }
+
+    #[test]
+    fn workers_that_poll_longer_still_park_and_wake() {
+        let pool = Pool::with_exact_threads(2, "t").with_spin(Duration::from_millis(2));
+        assert_eq!(pool.spin(), Duration::from_millis(2));
+        let hits = AtomicUsize::new(0);
+        for _ in 0..3 {
+            std::thread::sleep(Duration::from_millis(20)); // past the polling: parked
+            pool.run(2, &|i| {
+                hits.fetch_add(i + 1, SeqCst);
+            });
+        }
+        assert_eq!(hits.load(SeqCst), 3 * (1 + 2));
     }
 
     #[test]
@@ -588,6 +685,95 @@ mod tests {
             }
         }
         modes
+    }
+
+    /// Feeds the tuner jobs through `start` / `finish` with made-up instants: each job
+    /// takes `job_ns` in its mode and the caller then works `tail_ns` before the next.
+    fn feed_cycles(
+        t: &mut Tuner,
+        [parallel, serial]: [(u64, u64); 2],
+        spin: Duration,
+        windows: usize,
+    ) -> Vec<Mode> {
+        t.count_gaps = true;
+        let mut modes = Vec::new();
+        let mut now = Instant::now();
+        for _ in 0..windows {
+            let m = t.mode;
+            modes.push(m);
+            let (job, tail) = if m == Mode::Parallel {
+                parallel
+            } else {
+                serial
+            };
+            for _ in 0..WINDOW_RUNS {
+                t.since = Instant::now() - WINDOW;
+                t.start(now, spin);
+                let end = now + Duration::from_nanos(job);
+                t.finish(m, 2, now, end);
+                now = end + Duration::from_nanos(tail);
+            }
+        }
+        modes
+    }
+
+    #[test]
+    fn a_jobs_time_counts_the_callers_work_after_it_up_to_the_spin() {
+        let mut t = Tuner::new();
+        t.warmup = 0;
+        t.count_gaps = true;
+        let t0 = Instant::now();
+        let ms = Duration::from_millis(1);
+        t.finish(Mode::Parallel, 2, t0, t0 + ms);
+        assert_eq!(t.runs, 0, "recorded only when the next job starts");
+        t.start(t0 + 6 * ms, 2 * ms); // 5 ms of the caller's work, 2 ms of polling
+        assert_eq!((t.runs, t.wall), (1, 3e6));
+        t.finish(Mode::Parallel, 2, t0 + 6 * ms, t0 + 7 * ms);
+        t.start(t0 + 7 * ms + ms / 2, 2 * ms);
+        assert_eq!((t.runs, t.wall), (2, 3e6 + 1.5e6));
+        assert_eq!(t.jobs, [2, 0]);
+        // The default pool times the jobs alone.
+        let mut t = Tuner::new();
+        t.finish(Mode::Parallel, 2, t0, t0 + ms);
+        t.start(t0 + 6 * ms, SPIN);
+        assert_eq!((t.runs, t.wall), (1, 1e6));
+        assert!(
+            Pool::with_exact_threads(2, "t")
+                .with_spin(ms)
+                .tuner
+                .lock()
+                .unwrap()
+                .count_gaps
+        );
+    }
+
+    /// The longer polling tried for the learner (BENCHMARKS.md, 2026-12-21) made two
+    /// threads slower than one under a busy process: the jobs got shorter, but polling
+    /// workers slowed the caller's work between them, which the tuner did not time.
+    #[test]
+    fn regression_sharing_stops_when_polling_slows_the_callers_work_between_jobs() {
+        let spin = Duration::from_millis(3);
+        // Shared jobs are faster (1.0 against 1.6 ms) but the caller's 1 ms between them
+        // takes 2 ms while a worker polls: 3.0 against 2.6 per cycle.
+        let mut t = Tuner::new();
+        let modes = feed_cycles(
+            &mut t,
+            [(1_000_000, 2_000_000), (1_600_000, 1_000_000)],
+            spin,
+            300,
+        );
+        let parallel = modes[20..].iter().filter(|m| **m == Mode::Parallel).count();
+        assert!(parallel <= 12, "{parallel} shared windows out of 280");
+        // Free cores: the work between jobs takes as long either way, and sharing stays.
+        let mut t = Tuner::new();
+        let modes = feed_cycles(
+            &mut t,
+            [(1_000_000, 1_000_000), (1_600_000, 1_000_000)],
+            spin,
+            300,
+        );
+        let serial = modes[20..].iter().filter(|m| **m == Mode::Serial).count();
+        assert!(serial <= 6, "{serial} serial windows out of 280");
     }
 
     #[test]

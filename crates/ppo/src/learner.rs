@@ -14,14 +14,25 @@ use crate::phases::{lap, PhaseTimes};
 use crate::rollout::RolloutBuffer;
 use rand::{Rng, SeedableRng};
 use reppo_nn::{
-    clip_grad_norm, ActorCritic, Adam, DiagGaussian, NetError, SeqCache, StepWorkspace,
+    clip_factor, grad_norm, ActorCritic, Adam, DiagGaussian, NetError, SeqCache, StepWorkspace,
 };
 use reppo_sim::{
     derive_seed, ConfigError, EnvSpec, Pool, SimRng, SpecMismatch, VecEnv, VecEnvError,
     VecEnvSnapshot,
 };
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
+use std::time::{Duration, Instant};
+
+/// How long the learner's idle workers poll before they park: longer than a minibatch's
+/// serial tail (gradient sum, clipping, Adam: about 1 ms), so the worker is awake for the
+/// next minibatch's shards instead of waking later than they take (BENCHMARKS.md,
+/// 2026-12-21). The pool's tuner counts that polling, so it stops sharing where polling
+/// slows the caller.
+const LEARN_SPIN: Duration = Duration::from_millis(3);
+
+/// Elements per pool part in a minibatch's gradient sum and Adam step (a few tens of
+/// microseconds each; a network of fewer parameters runs them on the caller alone).
+const TAIL_RANGE: usize = 16_384;
 
 /// The learner's state besides the network and the optimiser (checkpointed as JSON;
 /// unknown keys are refused).
@@ -169,7 +180,7 @@ impl Learner {
             global_step: 0,
             update: 0,
             episodes: 0,
-            pool: Pool::new(cfg.threads, "reppo-learn"),
+            pool: Pool::new(cfg.threads, "reppo-learn").with_spin(LEARN_SPIN),
             shards: (0..p.grad_shards).map(|_| Shard::new(np)).collect(),
             times: PhaseTimes::default(),
             bf16: cfg.ppo.precision == Precision::Bf16 && reppo_nn::bf16::available(),
@@ -552,23 +563,49 @@ impl Learner {
                 let parts: Vec<&mut Shard> = self.shards[..used].iter_mut().collect();
                 self.pool.for_each(parts, work);
                 t = lap(t, &mut self.times.shards);
-                // Fixed-order reduction: the result does not depend on the thread count.
-                grads.copy_from_slice(&self.shards[0].grads);
-                for s in &self.shards[1..used] {
-                    grads.iter_mut().zip(&s.grads).for_each(|(g, x)| *g += x);
-                }
-                for s in &self.shards[..used] {
+                // Fixed-order reduction, in ranges shared by the pool: every element is
+                // summed in shard order, so the result depends neither on the thread
+                // count nor on the ranges.
+                let shards = &self.shards[..used];
+                let parts: Vec<&[f32]> = shards.iter().map(|s| &s.grads[..]).collect();
+                let ranges: Vec<&mut [f32]> = grads.chunks_mut(TAIL_RANGE).collect();
+                self.pool.for_each(ranges, |i, g| {
+                    let lo = i * TAIL_RANGE;
+                    let hi = lo + g.len();
+                    g.copy_from_slice(&parts[0][lo..hi]);
+                    for x in &parts[1..] {
+                        g.iter_mut().zip(&x[lo..hi]).for_each(|(g, x)| *g += x);
+                    }
+                });
+                for s in shards {
                     total.add(&s.sums);
                 }
                 t = lap(t, &mut self.times.reduce);
-                let norm = clip_grad_norm(&mut grads, p.max_grad_norm);
+                // The norm is one sum in index order (its bits fix the clipping); the
+                // scaling is folded into Adam's pass below, the same multiply per element.
+                let norm = grad_norm(&grads);
+                let scale = clip_factor(norm, p.max_grad_norm) as f32;
                 t = lap(t, &mut self.times.clip);
                 if !norm.is_finite() || !total.policy.is_finite() || !total.value.is_finite() {
                     return Err(self.non_finite("loss or gradient"));
                 }
                 norm_sum += norm;
                 steps += 1;
-                self.adam.step(self.model.params_mut(), &grads);
+                let step = self.adam.begin_step();
+                let ranges: Vec<_> = self
+                    .model
+                    .params_mut()
+                    .chunks_mut(TAIL_RANGE)
+                    .zip(grads.chunks(TAIL_RANGE))
+                    .zip(
+                        self.adam
+                            .m
+                            .chunks_mut(TAIL_RANGE)
+                            .zip(self.adam.v.chunks_mut(TAIL_RANGE)),
+                    )
+                    .collect();
+                self.pool
+                    .for_each(ranges, |_, ((w, g), (m, v))| step.apply(w, g, scale, m, v));
                 // A no-op in every run so far (log_std stays near 0); it keeps a run's
                 // checkpoints inside what `checkpoint::load` accepts.
                 self.model.clamp_log_std();
