@@ -6,7 +6,7 @@ use crate::flight::{with_flight, Flight, HeldFlight, StateFrame};
 use crate::geometry::{wrap_angle, Vec2};
 use crate::layout::Layout;
 use crate::rng::{derive_seed, uniform, SimRng};
-use crate::sensor::{HitKind, RayHit, RaySensor};
+use crate::sensor::{RayHit, RaySensor};
 use crate::spec::EnvSpec;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -532,7 +532,7 @@ impl Core {
         self.steps += 1;
         self.sense(flight);
         let dists = before.map(|b| (b, flight.target_distance(self.pose.pos, self.target)));
-        self.score(flight.hits(), outcome, dists, moved)
+        self.score(flight.nearest_obstacle(), outcome, dists, moved)
     }
 
     /// `action` with this step's actuation noise, in `buf`.
@@ -546,12 +546,13 @@ impl Core {
         buf
     }
 
-    /// The rewards of a step (eqs. 22-25 and the progressive term) from its outcome, the
-    /// distances to the target before and after it (needed by the progressive term
-    /// only), and how far the UAV moved.
+    /// The rewards of a step (eqs. 22-25 and the progressive term) from the nearest
+    /// obstacle reading (`Flight::nearest_obstacle`), its outcome, the distances to the
+    /// target before and after it (needed by the progressive term only), and how far the
+    /// UAV moved.
     fn score(
         &self,
-        hits: &[RayHit],
+        nearest: f32,
         outcome: Outcome,
         dists: Option<(f32, f32)>,
         moved: f32,
@@ -561,10 +562,6 @@ impl Core {
         let avoidance = if outcome == Outcome::Collision {
             -rw.lambda1 * rw.safe_distance
         } else {
-            let nearest = hits
-                .iter()
-                .filter(|h| h.kind == HitKind::Obstacle)
-                .fold(f32::INFINITY, |m, h| m.min(h.distance));
             if nearest.is_finite() {
                 rw.lambda1 * (nearest - rw.safe_distance).min(0.0)
             } else {

@@ -94,10 +94,18 @@ impl RaySensor {
     /// readings are unchanged to the bit). In a dense scene this skips the shapes behind
     /// the UAV, which would otherwise be tested against every ray.
     pub fn retain_in_fan(&self, pos: Vec2, heading: f32, shapes: &mut Vec<PreparedShape>) {
+        self.retain_in_fan_facing(pos, Vec2::from_angle(heading), shapes);
+    }
+
+    /// [`RaySensor::retain_in_fan`] given the heading's unit vector
+    /// (`Vec2::from_angle(heading)`), which the caller may already hold.
+    pub fn retain_in_fan_facing(&self, pos: Vec2, fwd: Vec2, shapes: &mut Vec<PreparedShape>) {
+        if shapes.is_empty() {
+            return;
+        }
         let (Some(&(c0, s0)), Some(&(c1, s1))) = (self.rot.first(), self.rot.last()) else {
             return;
         };
-        let fwd = Vec2::from_angle(heading);
         let (u0, u1) = (fwd.rotate_cs(c0, s0), fwd.rotate_cs(c1, s1));
         let reflex = self.offsets[self.offsets.len() - 1] - self.offsets[0] > std::f32::consts::PI;
         let r = self.cast_radius + 1e-3;
@@ -129,7 +137,26 @@ impl RaySensor {
         out: &mut [RayHit],
     ) {
         let fwd = Vec2::from_angle(heading);
+        self.sense_facing(pos, fwd, half_size, obstacles, target, target_radius, out);
+    }
+
+    /// [`RaySensor::sense`] given the heading's unit vector (`Vec2::from_angle(heading)`),
+    /// which the caller may already hold; the same readings to the bit. Returns the
+    /// distance of the nearest obstacle reading (infinite when no ray reads one), what the
+    /// avoidance reward needs, found in the same pass.
+    #[allow(clippy::too_many_arguments)] // the hot path: plain arguments, no bundling struct
+    pub fn sense_facing(
+        &self,
+        pos: Vec2,
+        fwd: Vec2,
+        half_size: f32,
+        obstacles: &[PreparedShape],
+        target: Vec2,
+        target_radius: f32,
+        out: &mut [RayHit],
+    ) -> f32 {
         let r = self.cast_radius;
+        let mut nearest = f32::INFINITY;
         let target_rel = pos - target;
         for (hit, &(c, s)) in out.iter_mut().zip(&self.rot) {
             let dir = fwd.rotate_cs(c, s);
@@ -154,11 +181,15 @@ impl RaySensor {
                     kind = HitKind::Target;
                 }
             }
+            if kind == HitKind::Obstacle {
+                nearest = nearest.min(best);
+            }
             *hit = RayHit {
                 kind,
                 distance: best,
             };
         }
+        nearest
     }
 
     /// Writes `hits` as observation numbers under the sensor's encoding
@@ -189,7 +220,8 @@ mod tests {
     }
 
     /// The fan's wedge filter drops only shapes no ray can hit: readings with and
-    /// without it are equal to the bit, for narrow, wide and reflex fans.
+    /// without it are equal to the bit, for narrow, wide and reflex fans; and
+    /// `sense_facing` reads what `sense` reads and returns the nearest obstacle reading.
     #[test]
     fn the_fan_filter_changes_no_reading() {
         use crate::rng::{uniform, SimRng};
@@ -249,11 +281,19 @@ mod tests {
                 s.retain_in_fan(pos, heading, &mut some);
                 dropped += shapes.len() - some.len();
                 kept += some.len();
-                s.sense(pos, heading, 20.0, &some, target, 0.5, &mut b);
+                let fwd = Vec2::from_angle(heading);
+                let nearest = s.sense_facing(pos, fwd, 20.0, &some, target, 0.5, &mut b);
                 for (x, y) in a.iter().zip(&b) {
                     assert_eq!(x.kind, y.kind);
                     assert_eq!(x.distance.to_bits(), y.distance.to_bits());
                 }
+                // The avoidance reward's input, found while sensing: the fold the
+                // reward computed over the readings before.
+                let folded = b
+                    .iter()
+                    .filter(|h| h.kind == HitKind::Obstacle)
+                    .fold(f32::INFINITY, |m, h| m.min(h.distance));
+                assert_eq!(nearest.to_bits(), folded.to_bits());
             }
         }
         assert!(

@@ -78,6 +78,16 @@ pub trait Flight: std::fmt::Debug + Send + Sync {
     );
     /// The latest readings (every fan's, in ray order).
     fn hits(&self) -> &[RayHit];
+    /// The distance of the nearest obstacle among the latest readings (infinite when none
+    /// reads one): the minimum over [`Flight::hits`] in ray order, which a flight may find
+    /// while sensing instead.
+    #[inline]
+    fn nearest_obstacle(&self) -> f32 {
+        self.hits()
+            .iter()
+            .filter(|h| h.kind == crate::sensor::HitKind::Obstacle)
+            .fold(f32::INFINITY, |m, h| m.min(h.distance))
+    }
     /// Sweeps the UAV's ball (radius `r`) from `pos` at the new `heading` and `speed` for
     /// `dt`, `extra` being the action numbers past speed and turn (as given: the flight
     /// clips them with [`crate::clip_action`]); `reach` is

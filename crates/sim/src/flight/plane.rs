@@ -20,6 +20,11 @@ pub struct Plane {
     /// Start and unit direction of the last sweep.
     p0: Vec2,
     dir: Vec2,
+    /// The nearest obstacle reading of `hits`, found while sensing.
+    nearest: f32,
+    /// The latest sweep's heading (its bits) and `Vec2::from_angle` of it, which the
+    /// sensing after that sweep reuses (one `sin_cos` per step instead of two).
+    facing: (u32, Vec2),
 }
 
 impl Plane {
@@ -34,6 +39,8 @@ impl Plane {
             near: Vec::new(),
             p0: Vec2::default(),
             dir: Vec2::default(),
+            nearest: f32::INFINITY,
+            facing: (f32::NAN.to_bits(), Vec2::default()),
         }
     }
 }
@@ -64,10 +71,14 @@ impl Flight for Plane {
     ) {
         let reach = sensor.length + sensor.cast_radius;
         layout.gather(pos, reach, &mut self.near);
-        sensor.retain_in_fan(pos, heading, &mut self.near);
-        sensor.sense(
+        let fwd = match self.facing {
+            (bits, fwd) if bits == heading.to_bits() => fwd,
+            _ => Vec2::from_angle(heading),
+        };
+        sensor.retain_in_fan_facing(pos, fwd, &mut self.near);
+        self.nearest = sensor.sense_facing(
             pos,
-            heading,
+            fwd,
             layout.half_size,
             &self.near,
             target,
@@ -79,6 +90,11 @@ impl Flight for Plane {
     #[inline]
     fn hits(&self) -> &[RayHit] {
         &self.hits
+    }
+
+    #[inline]
+    fn nearest_obstacle(&self) -> f32 {
+        self.nearest
     }
 
     #[inline]
@@ -95,7 +111,9 @@ impl Flight for Plane {
         target: Vec2,
         reach: f32,
     ) -> Sweep {
-        let (mut dist, mut dir) = (speed * dt, Vec2::from_angle(heading));
+        let facing = Vec2::from_angle(heading);
+        self.facing = (heading.to_bits(), facing);
+        let (mut dist, mut dir) = (speed * dt, facing);
         if drift != Vec2::default() {
             // Wind: the displacement is the flown one plus the drift (without wind the
             // paper's path above, bit for bit).
