@@ -10,7 +10,9 @@ Copies, for every finished run (its ``DONE`` marker) under ``SRC/runs/``, the fi
 evaluation under ``SRC/baselines/``; and the report (``STUDY.md``, ``study.json``,
 ``study.toml``, ``wall.json``, the figures). ``--commit`` records the commit the study's
 binary was built from in ``DST/COMMIT``. Files already in ``DST`` with other bytes are an
-error (a rerun must reproduce them), unless ``--replace`` is given.
+error (a rerun must reproduce them), unless ``--replace`` is given. ``--runs-only`` leaves
+the report out (a chunk run in a folder of its own, e.g. one method's, whose report covers
+that chunk only).
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ def _copy(src: str, dst: str, replace: bool, report: bool) -> str:
     return "replaced" if report else "new"
 
 
-def collect(src: str, dst: str, replace: bool = False, commit: str | None = None) -> dict:
+def collect(src: str, dst: str, replace: bool = False, commit: str | None = None, runs_only: bool = False) -> dict:
     counts = {"runs": 0, "new": 0, "same": 0, "replaced": 0}
     runs = os.path.join(src, "runs")
     for cell in sorted(os.listdir(runs)) if os.path.isdir(runs) else []:
@@ -59,13 +61,16 @@ def collect(src: str, dst: str, replace: bool = False, commit: str | None = None
             if f.endswith(".json"):
                 rel = os.path.relpath(os.path.join(root, f), src)
                 counts[_copy(os.path.join(src, rel), os.path.join(dst, rel), replace, False)] += 1
-    for f in sorted(os.listdir(src)):
+    for f in [] if runs_only else sorted(os.listdir(src)):
         if f in REPORT_FILES or f.endswith(".png"):
             counts[_copy(os.path.join(src, f), os.path.join(dst, f), replace, True)] += 1
     if commit:
         os.makedirs(dst, exist_ok=True)
-        with open(os.path.join(dst, "COMMIT"), "w") as fh:
-            fh.write(commit.strip() + "\n")
+        path = os.path.join(dst, "COMMIT")
+        lines = open(path).read().splitlines() if os.path.exists(path) else []
+        if commit.strip() not in lines:
+            with open(path, "a") as fh:
+                fh.write(commit.strip() + "\n")
     return counts
 
 
@@ -75,8 +80,9 @@ def main(argv=None) -> int:
     p.add_argument("dst")
     p.add_argument("--commit", help="the commit the study's binary was built from")
     p.add_argument("--replace", action="store_true", help="overwrite run files with other bytes")
+    p.add_argument("--runs-only", action="store_true", help="copy the runs and baselines, not the report")
     a = p.parse_args(argv)
-    c = collect(a.src, a.dst, a.replace, a.commit)
+    c = collect(a.src, a.dst, a.replace, a.commit, a.runs_only)
     print(f"{c['runs']} finished runs; files: {c['new']} new, {c['same']} unchanged, {c['replaced']} report files rewritten")
     return 0
 

@@ -257,6 +257,137 @@ def section_under_aid(dirs, md, out):
     out["methods_under_the_bonus"] = res
 
 
+def run_scores(d, kind="runs"):
+    """Per (rung, method): ``{seed: eval}`` of the finished runs under ``d/runs`` (their
+    mean-action ``eval.json`` and ``eval_sampled.json``), or of the baselines under
+    ``d/baselines`` (``kind="baselines"``)."""
+    out = {}
+    if kind == "runs":
+        paths = glob.glob(os.path.join(d, "runs", "*", "*", "eval.json"))
+    else:
+        paths = glob.glob(os.path.join(d, "baselines", "*", "*.json"))
+    for path in sorted(paths):
+        rung = os.path.basename(os.path.dirname(os.path.dirname(path))) if kind == "runs" else os.path.basename(os.path.dirname(path))
+        name = os.path.basename(os.path.dirname(path)) if kind == "runs" else os.path.basename(path)[: -len(".json")]
+        method = next((m for m in sorted(list(LABELS) + ["reactive", "astar-oracle"], key=len, reverse=True) if name.startswith(m + "-")), None)
+        if method is None:
+            continue
+        seed = int(name.rsplit("-s", 1)[1])
+        ev = {"mean": load(path)}
+        sampled = os.path.join(os.path.dirname(path), "eval_sampled.json")
+        if kind == "runs" and os.path.exists(sampled):
+            ev["sampled"] = load(sampled)
+        out.setdefault((rung, method), {})[seed] = ev
+    return out
+
+
+def section_novelty_study(d, parity_dir, md, out):
+    """The study under `strong-novelty` (design in docs/LEARNER.md), from its per-run files,
+    as far as its chunks have run: success IQM per cell, the paper's claims where RE-PPO and
+    the other method both have every seed, the goals, SB3 in `b-far`."""
+    md += ["## The paper's question under the kept aid (`strong-novelty`)", ""]
+    runs = run_scores(d) if os.path.isdir(d) else {}
+    if not runs:
+        md += ["Not run yet (`reppo study --recipe strong-novelty`, design in docs/LEARNER.md).", ""]
+        return
+    base = run_scores(d, "baselines")
+    rungs = [r for r in GOAL_IQM if any(k[0] == r for k in runs)]
+    methods = [m for m in LABELS if any(k[1] == m for k in runs)]
+    missing = [f"{LABELS[m]} on `{r}`" for r in GOAL_IQM for m in LABELS if len(runs.get((r, m), {})) < 3]
+    md += [
+        "`reppo study --recipe strong-novelty`: RE-PPO and OMI-PPO under `strong-novelty`, DRPAR-PPO and PPO under "
+        "`strong-novelty-ppo`; seeds 1-3, 1.5M steps, 100 held-out episodes per seed (the per-run files: "
+        "[novelty-study/](novelty-study/)). Success IQM over seeds with 95% intervals, mean action; "
+        "`reactive` and the oracle on the same episodes.",
+        "",
+    ]
+    if missing:
+        md += [f"Not run yet ({len(missing)} of {len(GOAL_IQM) * len(LABELS)} cells): " + ", ".join(missing) + ".", ""]
+    cols = methods + ["reactive", "astar-oracle"]
+    md += ["| rung | " + " | ".join(LABELS.get(c, f"`{c}`") for c in cols) + " |", "|---|" + "---|" * len(cols)]
+    res = {}
+    for k, rung in enumerate(rungs):
+        cells = {}
+        row = []
+        for j, c in enumerate(cols):
+            per = runs.get((rung, c)) or base.get((rung, c)) or {}
+            x = [per[s]["mean"]["success_rate"] for s in sorted(per)]
+            xs = [per[s]["sampled"]["success_rate"] for s in sorted(per) if "sampled" in per[s]]
+            spl = [per[s]["mean"].get("spl") for s in sorted(per)]
+            cell = {"seeds": sorted(per), "success": x, "success_sampled": xs, "spl": spl}
+            cell["iqm"] = _reppo.stats_iqm_interval([x], SALT + 1000 + 10 * k + j) if x else None
+            cell["iqm_sampled"] = _reppo.stats_iqm_interval([xs], SALT + 1500 + 10 * k + j) if xs else None
+            cells[c] = cell
+            row.append(iv(cell["iqm"]) + ("" if len(x) >= 3 or not x else f" ({len(x)} seeds)") if x else "-")
+        md.append(f"| `{rung}` | " + " | ".join(row) + " |")
+        res[rung] = cells
+    # The paper's claim, RE-PPO against each other method, where both have every seed.
+    md += ["", "`P(RE-PPO > X)`, mean action, where both have all three seeds (the interval above 0.5: holds; below: reversed):", ""]
+    others = [m for m in methods if m != "re-ppo"]
+    md += ["| rung | " + " | ".join(f"P(RE-PPO > {LABELS[m]})" for m in others) + " |", "|---|" + "---|" * len(others)]
+    verdict = {m: {"holds": [], "reversed": [], "undecided": []} for m in others}
+    for k, rung in enumerate(rungs):
+        re = res[rung].get("re-ppo", {}).get("success", [])
+        row = []
+        for j, m in enumerate(others):
+            y = res[rung].get(m, {}).get("success", [])
+            if len(re) < 3 or len(y) < 3:
+                row.append("-")
+                continue
+            p = _reppo.stats_poi_interval([re], [y], SALT + 2000 + 10 * k + j)
+            v = "holds" if p[1] > 0.5 else "reversed" if p[2] < 0.5 else "undecided"
+            verdict[m][v].append(rung)
+            res[rung][m]["p_re_ppo_better"] = p
+            row.append(f"{iv(p)} ({v})")
+        md.append(f"| `{rung}` | " + " | ".join(row) + " |")
+    md += ["", "| claim | holds on | reversed on | undecided on |", "|---|---|---|---|"]
+    fmt = lambda rs: ", ".join(f"`{r}`" for r in rs) or "-"
+    for m in others:
+        v = verdict[m]
+        md.append(f"| RE-PPO > {LABELS[m]} | {fmt(v['holds'])} | {fmt(v['reversed'])} | {fmt(v['undecided'])} |")
+    # The goals under this study.
+    md += ["", "The issue's goals under `strong-novelty` (best learned method per rung with all three seeds):", "", "| goal | measured | met |", "|---|---|---|"]
+    goals = []
+    for k, rung in enumerate(rungs):
+        full = [m for m in methods if len(res[rung].get(m, {}).get("success", [])) >= 3]
+        if not full:
+            continue
+        best = max(full, key=lambda m: res[rung][m]["iqm"][0])
+        got = res[rung][best]["iqm"]
+        want = GOAL_IQM[rung]
+        met = got[0] >= want
+        md.append(f"| `{rung}`: best learned IQM >= {want} | {LABELS[best]} {iv(got)} | {'yes' if met else 'no'} |")
+        goals.append({"goal": f"{rung} IQM >= {want}", "method": best, "measured": got, "met": met})
+        rx = res[rung].get("reactive", {}).get("success", [])
+        if rx:
+            p = _reppo.stats_poi_interval([res[rung][best]["success"]], [rx], SALT + 3000 + k)
+            met = p[1] > 0.5
+            md.append(f"| `{rung}`: the best learned method beats `reactive` (P above 0.5) | P({LABELS[best]} > reactive) {iv(p)} | {'yes' if met else 'no'} |")
+            goals.append({"goal": f"{rung} beats reactive", "method": best, "measured": p, "met": met})
+    if "b" in res:
+        full = [m for m in methods if len(res["b"].get(m, {}).get("spl", [])) >= 3]
+        if full:
+            spl = {m: _reppo.stats_iqm_interval([res["b"][m]["spl"]], SALT + 3500 + j) for j, m in enumerate(full)}
+            best = max(full, key=lambda m: spl[m][0])
+            met = spl[best][0] >= GOAL_SPL_B
+            md.append(f"| SPL >= {GOAL_SPL_B} in `b` | {LABELS[best]} {iv(spl[best])} | {'yes' if met else 'no'} |")
+            goals.append({"goal": "SPL >= 0.75 in b", "method": best, "measured": spl[best], "met": met})
+    sb3 = sb3_far(parity_dir)
+    if sb3 and "b-far" in res:
+        sb = [sb3[s] for s in sorted(sb3)]
+        md += ["", f"Against SB3's PPO in `b-far` at equal budget (1.5M steps; {len(sb)} seeds, success IQM {iv(_reppo.stats_iqm_interval([sb], SALT))}):", ""]
+        md += ["| method | success IQM | P(ours > SB3) |", "|---|---|---|"]
+        for j, m in enumerate(methods):
+            x = res["b-far"].get(m, {}).get("success", [])
+            if len(x) < 3:
+                continue
+            p = _reppo.stats_poi_interval([x], [sb], SALT + 4000 + j)
+            md.append(f"| {LABELS[m]} | {iv(res['b-far'][m]['iqm'])} | {iv(p)} |")
+            res["b-far"][m]["p_better_than_sb3"] = p
+    md.append("")
+    out["novelty_study"] = {"cells": res, "verdict": verdict, "goals": goals, "missing": missing}
+
+
 GOAL_SPACE = {"b3d": 0.70, "city3d": 0.50}
 # The committed aids' arms (name, folder): what a bare `python bench/strong/strong.py` reads.
 DEFAULT_AIDS = [("novelty", "docs/results/aids-novelty"), ("novelty-memoryless", "docs/results/aids-novelty-ppo")]
@@ -307,7 +438,7 @@ def section_space(space_dir, md, out):
     out["free_altitude"] = res
 
 
-def section_compute(search, study, aids, space_dir, md, out):
+def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None):
     """The compute each part cost, summed over runs (one core per run)."""
     hours = lambda sec: f"{sec / 3600:.1f} h"
     rows = []
@@ -317,6 +448,9 @@ def section_compute(search, study, aids, space_dir, md, out):
         rows.append(("the study under the recipe", study.get("compute_seconds") or 0.0, len(study["runs"])))
     for name, a in aids.items():
         rows.append((f"the aid `{name}`", a.get("compute_seconds") or 0.0, len(a["runs"])))
+    nov = [load(p)["seconds"] for p in sorted(glob.glob(os.path.join(novelty_dir or "", "runs", "*", "*", "timing.json")) if novelty_dir else [])]
+    if nov:
+        rows.append(("the study under `strong-novelty` so far (27 of its runs are the aids' above)", sum(nov), len(nov)))
     sp = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
     if sp:
         rows.append(("free altitude", sum(r.get("seconds_this_invocation", 0.0) for r in sp), len(sp)))
@@ -334,6 +468,7 @@ def main(argv=None) -> int:
     p.add_argument("--study", default=os.path.join(REPO, "docs/results/strong-study"))
     p.add_argument("--aid", action="append", default=[], help="NAME=DIR of an aid's ablation arm (default: the committed arms, DEFAULT_AIDS)")
     p.add_argument("--space", default=os.path.join(REPO, "docs/results/strong-space"))
+    p.add_argument("--novelty-study", default=os.path.join(REPO, "docs/results/novelty-study"), help="the per-run files of the study under `strong-novelty`")
     p.add_argument("--notes", default=os.path.join(REPO, "docs/results/strong_notes.md"))
     p.add_argument("--md", default=os.path.join(REPO, "docs/results/STRONG.md"))
     p.add_argument("--json", default=os.path.join(REPO, "docs/results/STRONG.json"))
@@ -361,8 +496,9 @@ def main(argv=None) -> int:
     section_study(study, md, out)
     section_aids(aids, md, out)
     section_under_aid([spec.partition("=")[2] for spec in a.aid], md, out)
+    section_novelty_study(a.novelty_study, a.parity, md, out)
     section_space(a.space, md, out)
-    section_compute(load(a.search), study, aids, a.space, md, out)
+    section_compute(load(a.search), study, aids, a.space, md, out, a.novelty_study)
     if os.path.exists(a.notes):
         md += ["## Reading", "", open(a.notes).read().rstrip(), ""]
     for path, text in ((a.md, "\n".join(md) + "\n"), (a.json, json.dumps(out, indent=2, sort_keys=True) + "\n")):

@@ -44,23 +44,39 @@ def test_the_report_has_every_part_and_the_json_every_run(studies):
     assert not os.path.exists(os.path.join(committed, "runs", "b-far", "re-ppo-b-ASN-s1", "checkpoints"))
     # A rerun of the collection finds the same bytes.
     assert collect.collect(study, committed)["new"] == 0
+    # A chunk in a folder of its own: its runs, not its report; each binary's commit kept.
+    only = str(d / "only")
+    assert collect.collect(study, only, commit="abc123", runs_only=True)["runs"] == 4
+    assert not os.path.exists(os.path.join(only, "STUDY.md"))
+    assert os.path.exists(os.path.join(only, "runs", "b-far", "re-ppo-b-ASN-s1", "eval.json"))
+    collect.collect(study, only, commit="def456", runs_only=True)
+    collect.collect(study, only, commit="abc123", runs_only=True)
+    assert open(os.path.join(only, "COMMIT")).read().split() == ["abc123", "def456"]
     md, js = str(d / "STRONG.md"), str(d / "STRONG.json")
-    assert strong.main(["--study", committed, "--aid", f"novelty={aid}", "--md", md, "--json", js, "--notes", "none"]) == 0
+    args = ["--study", committed, "--aid", f"novelty={aid}", "--novelty-study", only, "--md", md, "--json", js, "--notes", "none"]
+    assert strong.main(args) == 0
     text = open(md).read()
-    for part in ["## Goals", "## Against SB3 at equal budget", "## The recipe search", "## The paper's question under the recipe", "### novelty", "`abc123`"]:
+    for part in ["## Goals", "## Against SB3 at equal budget", "## The recipe search", "## The paper's question under the recipe", "### novelty", "`abc123`", "## The paper's question under the kept aid"]:
         assert part in text, part
     assert "is **not kept**" in text or "is **kept**" in text
     out = json.load(open(js))
     assert len(out["study"]["runs"]) == 4
     assert out["aids"]["novelty"]["cells"]["b-far"]["re-ppo"]["verdict"] in ("holds", "reversed", "undecided")
     assert [r["seed"] for r in out["aids"]["novelty"]["runs"]] == [1]
+    # One seed per cell: every cell is listed as missing seeds, and no claim is decided.
+    nov = out["novelty_study"]
+    assert "RE-PPO on `b-far`" in nov["missing"] and len(nov["missing"]) == 28
+    assert nov["cells"]["b-far"]["re-ppo"]["seeds"] == [1]
+    assert all(not v["holds"] and not v["reversed"] for v in nov["verdict"].values())
 
 
 def test_parts_not_run_yet_are_said_to_be_missing(tmp_path):
     md, js = str(tmp_path / "S.md"), str(tmp_path / "S.json")
-    assert strong.main(["--study", str(tmp_path / "none"), "--space", str(tmp_path / "none"), "--md", md, "--json", js, "--notes", "none"]) == 0
+    none = str(tmp_path / "none")
+    assert strong.main(["--study", none, "--space", none, "--novelty-study", none, "--md", md, "--json", js, "--notes", "none"]) == 0
     text = open(md).read()
     assert "not run yet" in text.lower() and "## Free altitude" in text
+    assert "Not run yet (`reppo study --recipe strong-novelty`" in text
 
 
 def test_the_free_altitude_runs_follow_their_design_and_skip_what_is_done(tmp_path):
