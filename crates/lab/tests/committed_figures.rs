@@ -292,6 +292,25 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             ],
         ),
         (
+            "in `b-far` PPO's 0.95 [0.94, 0.98] is above SB3's 0.84 at equal budget (`P(ours > SB3)` 0.73 [0.20, 1.00], not decisive). SPL in `b` is 0.55 at best.",
+            &aids,
+            &[
+                "| PPO | 0.95 [0.94, 0.98] | 0.73 [0.20, 1.00] |",
+                "(1.5M steps; 5 seeds, success IQM 0.84 [0.28, 0.96])",
+                "| SPL >= 0.75 in `b` | PPO 0.55 [0.54, 0.58] | no |",
+            ],
+        ),
+        (
+            "PPO 0.97 [0.96, 0.99] in `b-arena-80` and 0.98 [0.97, 0.99] in the City, so the IQM goal is met on six of the seven rungs (not `b-dense`: 0.80 at best)",
+            &aids,
+            &[
+                "| `b-arena-80`: best learned IQM >= 0.8 | PPO 0.97 [0.96, 0.99] | yes |",
+                "| `city`: best learned IQM >= 0.8 | PPO 0.98 [0.97, 0.99] | yes |",
+                "| `b-dense`: best learned IQM >= 0.9 | RE-PPO 0.80 [0.74, 0.85] | no |",
+                "| `b-far`: the best learned method beats `reactive` (P above 0.5) |",
+            ],
+        ),
+        (
             "(`strong-ppo`) in 0.92 [0.85, 0.97]",
             &search,
             &["mean action 0.92 [0.85, 0.97]"],
