@@ -318,7 +318,8 @@ def section_novelty_study(d, parity_dir, md, out):
             cell["iqm"] = _reppo.stats_iqm_interval([x], SALT + 1000 + 10 * k + j) if x else None
             cell["iqm_sampled"] = _reppo.stats_iqm_interval([xs], SALT + 1500 + 10 * k + j) if xs else None
             cells[c] = cell
-            row.append(iv(cell["iqm"]) + ("" if len(x) >= 3 or not x else f" ({len(x)} seeds)") if x else "-")
+            seeds = "" if len(x) >= 3 else f" ({len(x)} seed{'s' if len(x) > 1 else ''})"
+            row.append(iv(cell["iqm"]) + seeds if x else "-")
         md.append(f"| `{rung}` | " + " | ".join(row) + " |")
         res[rung] = cells
     # The paper's claim, RE-PPO against each other method, where both have every seed.
