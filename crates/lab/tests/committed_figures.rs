@@ -311,6 +311,16 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             ],
         ),
         (
+            "(0.95 [0.91, 0.98] in `b-far`, 0.99 [0.98, 1.00] with 5 m rays): the paper's claim holds on one rung (\"RE-PPO > DRPAR-PPO\" with 5 m rays) and is reversed in the City (\"RE-PPO > PPO\")",
+            &aids,
+            &[
+                "| RE-PPO | 0.95 [0.91, 0.98] | 0.80 [0.40, 1.00] |",
+                "| `b-sensor-5`: best learned IQM >= 0.8 | RE-PPO 0.99 [0.98, 1.00] | yes |",
+                "| RE-PPO > DRPAR-PPO | `b-sensor-5` | - |",
+                "| RE-PPO > PPO | - | `city` |",
+            ],
+        ),
+        (
             "(`strong-ppo`) in 0.92 [0.85, 0.97]",
             &search,
             &["mean action 0.92 [0.85, 0.97]"],
