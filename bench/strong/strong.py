@@ -73,7 +73,13 @@ def study_scores(study: dict, cell: str, method: str, key: str = "success_rate",
 
 
 def section_goals(study, md, out):
-    md += ["## Goals", "", "The issue's goals against what was measured (mean action, IQM over runs with 95% intervals):", ""]
+    md += [
+        "## Goals",
+        "",
+        "The issue's goals against what was measured under the searched recipe `strong` (mean action, IQM over runs with 95% intervals); "
+        "under the kept aid, `strong-novelty`, they are in the section \"The paper's question under the kept aid\" below.",
+        "",
+    ]
     md += ["| goal | measured | met |", "|---|---|---|"]
     goals = []
     if study is None:
