@@ -210,16 +210,7 @@ def section_aids(aids, md, out):
 def aid_runs(d):
     """Per (rung, method): the mean-action held-out success of each run of an aid's arm
     (its ``runs/<rung>/<run>/eval.json``), by seed."""
-    out = {}
-    for path in sorted(glob.glob(os.path.join(d, "runs", "*", "*", "eval.json"))):
-        rung = os.path.basename(os.path.dirname(os.path.dirname(path)))
-        run = os.path.basename(os.path.dirname(path))
-        method = next((m for m in sorted(LABELS, key=len, reverse=True) if run.startswith(m + "-")), None)
-        if method is None:
-            continue
-        seed = int(run.rsplit("-s", 1)[1])
-        out.setdefault((rung, method), {})[seed] = load(path)["success_rate"]
-    return out
+    return {k: {seed: ev["mean"]["success_rate"] for seed, ev in v.items()} for k, v in run_scores(d).items()}
 
 
 def section_under_aid(dirs, md, out):

@@ -752,27 +752,24 @@ mod tests {
     /// workers slowed the caller's work between them, which the tuner did not time.
     #[test]
     fn regression_sharing_stops_when_polling_slows_the_callers_work_between_jobs() {
-        let spin = Duration::from_millis(3);
+        // Windows (after the first 20 of 300) in `mode`, for cycles of (job, work after
+        // it) in ns, shared and alone.
+        let count = |cycles: [(u64, u64); 2], mode: Mode| {
+            let modes = feed_cycles(&mut Tuner::new(), cycles, Duration::from_millis(3), 300);
+            modes[20..].iter().filter(|m| **m == mode).count()
+        };
         // Shared jobs are faster (1.0 against 1.6 ms) but the caller's 1 ms between them
         // takes 2 ms while a worker polls: 3.0 against 2.6 per cycle.
-        let mut t = Tuner::new();
-        let modes = feed_cycles(
-            &mut t,
+        let parallel = count(
             [(1_000_000, 2_000_000), (1_600_000, 1_000_000)],
-            spin,
-            300,
+            Mode::Parallel,
         );
-        let parallel = modes[20..].iter().filter(|m| **m == Mode::Parallel).count();
         assert!(parallel <= 12, "{parallel} shared windows out of 280");
         // Free cores: the work between jobs takes as long either way, and sharing stays.
-        let mut t = Tuner::new();
-        let modes = feed_cycles(
-            &mut t,
+        let serial = count(
             [(1_000_000, 1_000_000), (1_600_000, 1_000_000)],
-            spin,
-            300,
+            Mode::Serial,
         );
-        let serial = modes[20..].iter().filter(|m| **m == Mode::Serial).count();
         assert!(serial <= 6, "{serial} serial windows out of 280");
     }
 
