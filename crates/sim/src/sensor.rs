@@ -4,6 +4,18 @@ use crate::config::SensorConfig;
 use crate::geometry::{cast_arena_walls, cast_circle, PreparedShape, Vec2};
 use serde::{Deserialize, Serialize};
 
+/// `nearest`, or the hit's distance when the hit is a nearer obstacle reading: what
+/// `f32::min` gives for these numbers (a NaN distance is ignored by both), written as one
+/// compare so it compiles to a single `minss`.
+#[inline(always)]
+fn nearer_obstacle(hit: RayHit, nearest: f32) -> f32 {
+    if hit.kind == HitKind::Obstacle && hit.distance < nearest {
+        hit.distance
+    } else {
+        nearest
+    }
+}
+
 /// Whether the circle of radius `reach` at `q` (relative to the apex) meets the wedge
 /// swept counter-clockwise from unit `u0` to unit `u1` (`reflex` when it spans more than
 /// a half turn): inside it, within `reach` of a boundary ray, or of the apex.
@@ -155,41 +167,75 @@ impl RaySensor {
         target_radius: f32,
         out: &mut [RayHit],
     ) -> f32 {
-        let r = self.cast_radius;
         let mut nearest = f32::INFINITY;
-        let target_rel = pos - target;
-        for (hit, &(c, s)) in out.iter_mut().zip(&self.rot) {
-            let dir = fwd.rotate_cs(c, s);
-            let mut best = self.length;
-            let mut kind = HitKind::Void;
-            let tw = cast_arena_walls(pos, dir, half_size, r);
-            if tw <= best {
-                best = tw;
-                kind = HitKind::Obstacle;
+        // Two copies of one loop: with no obstacle near (the walls-only Scenario A) the
+        // compiler drops the obstacle loop and keeps the ray's state in registers.
+        if obstacles.is_empty() {
+            for (hit, &(c, s)) in out.iter_mut().zip(&self.rot) {
+                *hit = self.cast_ray(
+                    pos,
+                    fwd.rotate_cs(c, s),
+                    half_size,
+                    &[],
+                    target,
+                    target_radius,
+                );
+                nearest = nearer_obstacle(*hit, nearest);
             }
-            for o in obstacles {
-                if let Some(t) = o.cast_disc(pos, dir, r, best) {
-                    if t < best || kind == HitKind::Void {
-                        best = t;
-                        kind = HitKind::Obstacle;
-                    }
-                }
+        } else {
+            for (hit, &(c, s)) in out.iter_mut().zip(&self.rot) {
+                *hit = self.cast_ray(
+                    pos,
+                    fwd.rotate_cs(c, s),
+                    half_size,
+                    obstacles,
+                    target,
+                    target_radius,
+                );
+                nearest = nearer_obstacle(*hit, nearest);
             }
-            if let Some(t) = cast_circle(target_rel, dir, target_radius + r, best) {
-                if t < best || kind == HitKind::Void {
-                    best = t;
-                    kind = HitKind::Target;
-                }
-            }
-            if kind == HitKind::Obstacle {
-                nearest = nearest.min(best);
-            }
-            *hit = RayHit {
-                kind,
-                distance: best,
-            };
         }
         nearest
+    }
+
+    /// One ray's reading along the unit direction `dir`: the walls, then the obstacles,
+    /// then the target (hidden by an obstacle in front of it).
+    #[inline(always)]
+    fn cast_ray(
+        &self,
+        pos: Vec2,
+        dir: Vec2,
+        half_size: f32,
+        obstacles: &[PreparedShape],
+        target: Vec2,
+        target_radius: f32,
+    ) -> RayHit {
+        let r = self.cast_radius;
+        let mut best = self.length;
+        let mut kind = HitKind::Void;
+        let tw = cast_arena_walls(pos, dir, half_size, r);
+        if tw <= best {
+            best = tw;
+            kind = HitKind::Obstacle;
+        }
+        for o in obstacles {
+            if let Some(t) = o.cast_disc(pos, dir, r, best) {
+                if t < best || kind == HitKind::Void {
+                    best = t;
+                    kind = HitKind::Obstacle;
+                }
+            }
+        }
+        if let Some(t) = cast_circle(pos - target, dir, target_radius + r, best) {
+            if t < best || kind == HitKind::Void {
+                best = t;
+                kind = HitKind::Target;
+            }
+        }
+        RayHit {
+            kind,
+            distance: best,
+        }
     }
 
     /// Writes `hits` as observation numbers under the sensor's encoding
@@ -300,6 +346,65 @@ mod tests {
             dropped > 10_000 && kept > 10_000,
             "{dropped} dropped, {kept} kept"
         );
+    }
+
+    /// The loop kept for an empty obstacle set reads what the general loop reads (given a
+    /// shape no ray reaches), walls-only and with the target in view; and the nearest-
+    /// obstacle compare agrees with `f32::min` (a NaN distance ignored, zeros equal).
+    #[test]
+    fn the_obstacle_free_loop_reads_what_the_general_loop_reads() {
+        use crate::rng::{uniform, SimRng};
+        use rand::SeedableRng;
+        let s = sensor();
+        let far = [Shape::Circle {
+            center: Vec2::new(500.0, 500.0),
+            radius: 1.0,
+        }
+        .prepare()];
+        let mut rng = SimRng::seed_from_u64(3);
+        let blank = RayHit {
+            kind: HitKind::Void,
+            distance: 0.0,
+        };
+        let (mut a, mut b) = (vec![blank; s.rays()], vec![blank; s.rays()]);
+        let mut walls_seen = 0;
+        for _ in 0..5000 {
+            let pos = Vec2::new(uniform(&mut rng, -9.8, 9.8), uniform(&mut rng, -9.8, 9.8));
+            let fwd = Vec2::from_angle(uniform(&mut rng, -3.2, 3.2));
+            let target = Vec2::new(uniform(&mut rng, -9.0, 9.0), uniform(&mut rng, -9.0, 9.0));
+            let na = s.sense_facing(pos, fwd, 10.0, &[], target, 0.5, &mut a);
+            let nb = s.sense_facing(pos, fwd, 10.0, &far, target, 0.5, &mut b);
+            assert_eq!(na.to_bits(), nb.to_bits());
+            walls_seen += usize::from(na.is_finite());
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!(x.kind, y.kind);
+                assert_eq!(x.distance.to_bits(), y.distance.to_bits());
+            }
+        }
+        assert!(walls_seen > 1000, "{walls_seen}");
+        for &(d, m) in &[
+            (1.0f32, 2.0f32),
+            (2.0, 1.0),
+            (f32::NAN, 3.0),
+            (0.0, -0.0),
+            (-0.0, 0.0),
+            (5.0, f32::INFINITY),
+        ] {
+            let hit = RayHit {
+                kind: HitKind::Obstacle,
+                distance: d,
+            };
+            let ours = nearer_obstacle(hit, m);
+            assert!(
+                ours == m.min(d) || (ours.is_nan() && m.min(d).is_nan()),
+                "{d} {m}"
+            );
+            let target = RayHit {
+                kind: HitKind::Target,
+                ..hit
+            };
+            assert_eq!(nearer_obstacle(target, m).to_bits(), m.to_bits());
+        }
     }
 
     #[test]
