@@ -18,21 +18,36 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let (Some(world), Some(steps)) = (args.get(1), args.get(2)) else {
-        eprintln!("usage: step_loop WORLD STEPS   (WORLD: a, b, city, b3d, city3d)");
+        eprintln!(
+            "usage: step_loop WORLD STEPS   (WORLD: a, b, city, b3d, city3d, or a scene file)"
+        );
         return ExitCode::FAILURE;
     };
-    let kind = match ScenarioKind::parse(world) {
-        Ok(k) => k,
-        Err(e) => {
-            eprintln!("step_loop: {e}");
-            return ExitCode::FAILURE;
+    let cfg = if world.ends_with(".toml") {
+        match reppo_sim::Scene::load(std::path::Path::new(world)) {
+            Ok(scene) => {
+                let mut cfg = SimConfig::for_scenario(ScenarioKind::Scene);
+                cfg.set_scene(scene);
+                cfg
+            }
+            Err(e) => {
+                eprintln!("step_loop: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        match ScenarioKind::parse(world) {
+            Ok(k) => SimConfig::for_scenario(k),
+            Err(e) => {
+                eprintln!("step_loop: {e}");
+                return ExitCode::FAILURE;
+            }
         }
     };
     let Ok(steps) = steps.parse::<usize>() else {
         eprintln!("step_loop: STEPS must be a whole number, got `{steps}`");
         return ExitCode::FAILURE;
     };
-    let cfg = SimConfig::for_scenario(kind);
     let spec = cfg.spec(ObsMode::Absolute);
     let mut env = UavEnv::new(&cfg, 1);
     let mut obs = vec![0.0f32; spec.obs_dim()];

@@ -61,9 +61,22 @@ struct Grid {
     n: usize,
     origin: f32,
     start: Vec<u32>,
-    items: Vec<u32>,
-    /// Each shape's first cell `(x, y)`: the low corner of the cells it is listed in.
-    first: Vec<(u32, u32)>,
+    items: Vec<GridItem>,
+}
+
+/// One listing of a shape in a cell, with what the walk's tests read inline: a walk then
+/// reads its cells' items in a row instead of two arrays as long as the layout at random
+/// places (at 40,000 shapes, the cache misses that dominated the walk).
+#[derive(Clone, Copy, Debug, Default)]
+struct GridItem {
+    /// The shape's bounding-circle centre (`PreparedShape::center`).
+    center: Vec2,
+    /// Its bounding-circle radius (`PreparedShape::bound`).
+    bound: f32,
+    /// Its index in the layout's shapes.
+    index: u32,
+    /// Its first cell `(x, y)`: the low corner of the cells it is listed in.
+    first: (u32, u32),
 }
 
 /// Why a layout or spawn could not be produced.
@@ -125,8 +138,14 @@ impl Layout {
             }
             None => self.prepared = Arc::new(self.shapes.iter().map(Shape::prepare).collect()),
         }
-        self.grid = (self.shapes.len() > GRID_MIN_SHAPES)
-            .then(|| Arc::new(Grid::build(&self.shapes, self.half_size, inflate)));
+        self.grid = (self.shapes.len() > GRID_MIN_SHAPES).then(|| {
+            Arc::new(Grid::build(
+                &self.shapes,
+                &self.prepared,
+                self.half_size,
+                inflate,
+            ))
+        });
         Ok(())
     }
 
@@ -141,13 +160,22 @@ impl Layout {
         if let Some(f) = all.iter().filter_map(Weak::upgrade).find(|f| same(f)) {
             return f;
         }
+        let prepared: Arc<Vec<PreparedShape>> =
+            Arc::new(self.shapes.iter().map(Shape::prepare).collect());
+        let grid = (self.shapes.len() > GRID_MIN_SHAPES).then(|| {
+            Arc::new(Grid::build(
+                &self.shapes,
+                &prepared,
+                self.half_size,
+                inflate,
+            ))
+        });
         let f = Arc::new(FixedScene {
             scene: scene.clone(),
             inflate,
             half_size: self.half_size,
-            prepared: Arc::new(self.shapes.iter().map(Shape::prepare).collect()),
-            grid: (self.shapes.len() > GRID_MIN_SHAPES)
-                .then(|| Arc::new(Grid::build(&self.shapes, self.half_size, inflate))),
+            prepared,
+            grid,
         });
         all.push(Arc::downgrade(&f));
         f
@@ -163,20 +191,44 @@ impl Layout {
     /// has one), each once, in the order of discovery.
     pub fn gather(&self, p: Vec2, radius: f32, out: &mut Vec<PreparedShape>) {
         out.clear();
-        self.for_each_near(p, radius, |i| out.push(self.prepared[i]));
+        self.for_each_near(p, radius, None, |i| out.push(self.prepared[i]));
+    }
+
+    /// As [`Layout::gather`], walking only the grid cells that also overlap the box
+    /// `(lo, hi)` that `bounds` gives: a superset of the shapes within `radius` of `p`
+    /// whose bounding boxes overlap the box (a sensor's fan passes the bounds of its
+    /// sector, about half of the circle's square). Without a grid it is
+    /// [`Layout::gather`] and `bounds` is not called.
+    pub fn gather_in_box(
+        &self,
+        p: Vec2,
+        radius: f32,
+        bounds: impl FnOnce() -> (Vec2, Vec2),
+        out: &mut Vec<PreparedShape>,
+    ) {
+        out.clear();
+        let within = self.grid.as_ref().map(|_| bounds());
+        self.for_each_near(p, radius, within, |i| out.push(self.prepared[i]));
     }
 
     /// As [`Layout::gather`], giving the shapes' indices (in [`Layout::shapes`] order of
     /// discovery) instead of copies.
     pub fn gather_indices(&self, p: Vec2, radius: f32, out: &mut Vec<u32>) {
         out.clear();
-        self.for_each_near(p, radius, |i| out.push(i as u32));
+        self.for_each_near(p, radius, None, |i| out.push(i as u32));
     }
 
     /// Calls `f` with the index of every shape whose bounding circle comes within
-    /// `radius` of `p`, each once.
+    /// `radius` of `p`, each once; with a grid and `within`, only of the cells that also
+    /// overlap that box.
     #[inline]
-    fn for_each_near(&self, p: Vec2, radius: f32, mut f: impl FnMut(usize)) {
+    fn for_each_near(
+        &self,
+        p: Vec2,
+        radius: f32,
+        within: Option<(Vec2, Vec2)>,
+        mut f: impl FnMut(usize),
+    ) {
         // Only shapes whose bounding circle comes within `radius`: most pillars of a
         // 40 m arena are out of a 13 m sensor's reach, and the sweep's reach is 3 m.
         let near = |s: &PreparedShape| {
@@ -190,21 +242,31 @@ impl Layout {
             }
             return;
         };
-        let (c0x, c1x) = g.span(p.x - radius, p.x + radius);
-        let (c0y, c1y) = g.span(p.y - radius, p.y + radius);
+        let (mut lo, mut hi) = (p - Vec2::new(radius, radius), p + Vec2::new(radius, radius));
+        if let Some((blo, bhi)) = within {
+            (lo, hi) = (
+                Vec2::new(lo.x.max(blo.x), lo.y.max(blo.y)),
+                Vec2::new(hi.x.min(bhi.x), hi.y.min(bhi.y)),
+            );
+            if lo.x > hi.x || lo.y > hi.y {
+                return;
+            }
+        }
+        let (c0x, c1x) = g.span(lo.x, hi.x);
+        let (c0y, c1y) = g.span(lo.y, hi.y);
         for cy in c0y..=c1y {
             for cx in c0x..=c1x {
                 let c = cy * g.n + cx;
-                for &i in &g.items[g.start[c] as usize..g.start[c + 1] as usize] {
+                for it in &g.items[g.start[c] as usize..g.start[c + 1] as usize] {
                     // A shape listed in several cells is taken in the first of them the
                     // scan meets (row by row): the order of discovery a mark per shape
                     // gave, without a per-env array as long as the layout.
-                    let (fx, fy) = g.first[i as usize];
+                    let (fx, fy) = it.first;
                     if cx == (fx as usize).max(c0x)
                         && cy == (fy as usize).max(c0y)
-                        && near(&self.prepared[i as usize])
+                        && (it.center - p).length_sq() <= (it.bound + radius) * (it.bound + radius)
                     {
-                        f(i as usize);
+                        f(it.index as usize);
                     }
                 }
             }
@@ -252,7 +314,7 @@ impl Layout {
                 let cell = cy * g.n + cx;
                 g.items[g.start[cell] as usize..g.start[cell + 1] as usize]
                     .iter()
-                    .all(|&i| self.prepared[i as usize].signed_distance(p) >= c)
+                    .all(|it| self.prepared[it.index as usize].signed_distance(p) >= c)
             })
         })
     }
@@ -380,14 +442,15 @@ impl Layout {
 }
 
 impl Grid {
-    fn build(shapes: &[Shape], half: f32, inflate: f32) -> Grid {
+    /// The grid of `shapes` (prepared as `prepared`, same order), each listed in every
+    /// cell its bounding box, grown by `inflate`, overlaps.
+    fn build(shapes: &[Shape], prepared: &[PreparedShape], half: f32, inflate: f32) -> Grid {
         let n = ((2.0 * half) / GRID_CELL).ceil().max(1.0) as usize;
         let mut g = Grid {
             n,
             origin: -half,
             start: vec![0; n * n + 1],
             items: Vec::new(),
-            first: Vec::with_capacity(shapes.len()),
         };
         // Two passes (count, then fill) give compressed rows without per-cell vectors.
         let mut spans = Vec::with_capacity(shapes.len());
@@ -396,7 +459,6 @@ impl Grid {
             let (x0, x1) = g.span(lo.x - inflate, hi.x + inflate);
             let (y0, y1) = g.span(lo.y - inflate, hi.y + inflate);
             spans.push((x0, x1, y0, y1));
-            g.first.push((x0 as u32, y0 as u32));
             for cy in y0..=y1 {
                 for cx in x0..=x1 {
                     g.start[cy * n + cx + 1] += 1;
@@ -407,12 +469,18 @@ impl Grid {
             g.start[c + 1] += g.start[c];
         }
         let mut fill = g.start.clone();
-        g.items = vec![0; g.start[n * n] as usize];
-        for (i, &(x0, x1, y0, y1)) in spans.iter().enumerate() {
+        g.items = vec![GridItem::default(); g.start[n * n] as usize];
+        for (i, (&(x0, x1, y0, y1), ps)) in spans.iter().zip(prepared).enumerate() {
+            let item = GridItem {
+                center: ps.center,
+                bound: ps.bound,
+                index: i as u32,
+                first: (x0 as u32, y0 as u32),
+            };
             for cy in y0..=y1 {
                 for cx in x0..=x1 {
                     let c = cy * n + cx;
-                    g.items[fill[c] as usize] = i as u32;
+                    g.items[fill[c] as usize] = item;
                     fill[c] += 1;
                 }
             }
@@ -650,7 +718,8 @@ mod tests {
             for cy in c0y..=c1y {
                 for cx in c0x..=c1x {
                     let c = cy * g.n + cx;
-                    for &i in &g.items[g.start[c] as usize..g.start[c + 1] as usize] {
+                    for it in &g.items[g.start[c] as usize..g.start[c + 1] as usize] {
+                        let i = it.index;
                         let s = &l.prepared()[i as usize];
                         if !std::mem::replace(&mut seen[i as usize], true)
                             && (s.center - p).length_sq() <= (s.bound + r) * (s.bound + r)
@@ -686,5 +755,78 @@ mod tests {
                 assert!(!out[i + 1..].contains(a));
             }
         }
+    }
+
+    /// The sensor's walk over the cells its fan's box overlaps reads what the walk over
+    /// the whole circle reads, to the bit: in the City and a random pillar field, for
+    /// fans narrow, wide, reflex and of one ray, from random poses (many next to walls).
+    #[test]
+    fn the_fan_box_walk_reads_what_the_circle_walk_reads() {
+        use crate::config::SensorConfig;
+        use crate::sensor::{HitKind, RayHit, RaySensor};
+        let city = Layout::generate(&SimConfig::for_scenario(ScenarioKind::City), 5).unwrap();
+        let mut rng = SimRng::seed_from_u64(4);
+        let mut field = city.clone();
+        field.shapes = (0..400)
+            .map(|_| Shape::Circle {
+                center: Vec2::new(
+                    uniform(&mut rng, -70.0, 70.0),
+                    uniform(&mut rng, -70.0, 70.0),
+                ),
+                radius: uniform(&mut rng, 0.2, 1.5),
+            })
+            .collect();
+        field.prepared = Arc::new(field.shapes.iter().map(Shape::prepare).collect());
+        field.grid = Some(Arc::new(Grid::build(
+            &field.shapes,
+            &field.prepared,
+            field.half_size,
+            0.0,
+        )));
+        let blank = RayHit {
+            kind: HitKind::Void,
+            distance: 0.0,
+        };
+        let (mut full, mut boxed) = (Vec::new(), Vec::new());
+        let mut differs_in_count = 0;
+        for l in [&city, &field] {
+            for &(rays, fov, length) in &[
+                (15u32, 70.0f32, 13.0f32),
+                (1, 0.0, 13.0),
+                (7, 120.0, 30.0),
+                (30, 180.0, 8.0),
+                (9, 100.0, 13.0),
+            ] {
+                let s = RaySensor::new(&SensorConfig {
+                    rays,
+                    half_fov_deg: fov,
+                    length,
+                    ..SensorConfig::default()
+                });
+                let (mut a, mut b) = (vec![blank; rays as usize], vec![blank; rays as usize]);
+                let reach = s.length + s.cast_radius;
+                for _ in 0..1500 {
+                    let h = l.half_size;
+                    let pos = Vec2::new(uniform(&mut rng, -h, h), uniform(&mut rng, -h, h));
+                    let fwd = Vec2::from_angle(uniform(&mut rng, -3.2, 3.2));
+                    let target =
+                        pos + Vec2::new(uniform(&mut rng, -9.0, 9.0), uniform(&mut rng, -9.0, 9.0));
+                    l.gather(pos, reach, &mut full);
+                    l.gather_in_box(pos, reach, || s.fan_bounds(pos, fwd), &mut boxed);
+                    differs_in_count += usize::from(full.len() != boxed.len());
+                    s.retain_in_fan_facing(pos, fwd, &mut full);
+                    s.retain_in_fan_facing(pos, fwd, &mut boxed);
+                    let na = s.sense_facing(pos, fwd, h, &full, target, 0.5, &mut a);
+                    let nb = s.sense_facing(pos, fwd, h, &boxed, target, 0.5, &mut b);
+                    assert_eq!(na.to_bits(), nb.to_bits(), "at {pos:?} facing {fwd:?}");
+                    for (x, y) in a.iter().zip(&b) {
+                        assert_eq!(x.kind, y.kind, "at {pos:?} facing {fwd:?}");
+                        assert_eq!(x.distance.to_bits(), y.distance.to_bits());
+                    }
+                }
+            }
+        }
+        // The box skips shapes (else the test would hold trivially).
+        assert!(differs_in_count > 5000, "{differs_in_count}");
     }
 }

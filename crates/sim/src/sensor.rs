@@ -124,6 +124,48 @@ impl RaySensor {
         shapes.retain(|sh| wedge_meets_circle(u0, u1, reflex, sh.center - pos, sh.bound + r));
     }
 
+    /// A box holding every point within the cast radius of a ray cast from `pos` facing
+    /// the unit `fwd`: the bounds of the fan's sector (its apex, the ends of its edge rays
+    /// and the arc's extremes along the axes it spans), grown by the cast radius and a
+    /// margin for rounding. A shape a ray can hit has its bounding box overlapping it.
+    pub fn fan_bounds(&self, pos: Vec2, fwd: Vec2) -> (Vec2, Vec2) {
+        let (Some(&(c0, s0)), Some(&(c1, s1))) = (self.rot.first(), self.rot.last()) else {
+            return (pos, pos);
+        };
+        let (u0, u1) = (fwd.rotate_cs(c0, s0), fwd.rotate_cs(c1, s1));
+        let reflex = self.offsets[self.offsets.len() - 1] - self.offsets[0] > std::f32::consts::PI;
+        // An axis direction the wedge spans (counter-clockwise from `u0` to `u1`) bounds
+        // the arc; a small tolerance takes one on an edge too (a larger box is safe).
+        let spans = |e: Vec2| {
+            let (a, b) = (u0.cross(e) >= -1e-4, e.cross(u1) >= -1e-4);
+            if reflex {
+                a || b
+            } else {
+                a && b
+            }
+        };
+        let l = self.length;
+        let (mut lo, mut hi) = (pos, pos);
+        let mut take = |q: Vec2| {
+            lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
+            hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
+        };
+        take(pos + u0.scale(l));
+        take(pos + u1.scale(l));
+        for e in [
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(-1.0, 0.0),
+            Vec2::new(0.0, -1.0),
+        ] {
+            if spans(e) {
+                take(pos + e.scale(l));
+            }
+        }
+        let m = self.cast_radius + 1e-3 + 1e-4 * l;
+        (lo - Vec2::new(m, m), hi + Vec2::new(m, m))
+    }
+
     /// Number of rays.
     pub fn rays(&self) -> usize {
         self.offsets.len()

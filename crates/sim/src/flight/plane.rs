@@ -70,11 +70,14 @@ impl Flight for Plane {
         target_radius: f32,
     ) {
         let reach = sensor.length + sensor.cast_radius;
-        layout.gather(pos, reach, &mut self.near);
         let fwd = match self.facing {
             (bits, fwd) if bits == heading.to_bits() => fwd,
             _ => Vec2::from_angle(heading),
         };
+        // The readings do not depend on the order of the shapes (each ray keeps its
+        // nearest hit, an obstacle before the target on a tie), so the walk may skip the
+        // cells behind the fan.
+        layout.gather_in_box(pos, reach, || sensor.fan_bounds(pos, fwd), &mut self.near);
         sensor.retain_in_fan_facing(pos, fwd, &mut self.near);
         self.nearest = sensor.sense_facing(
             pos,
