@@ -451,7 +451,7 @@ def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None):
         rows.append(("the study under `strong-novelty` so far (27 of its runs are the aids' above)", sum(nov), len(nov)))
     sp = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
     if sp:
-        rows.append(("free altitude", sum(r.get("seconds_this_invocation", 0.0) for r in sp), len(sp)))
+        rows.append(("free altitude (each run's last invocation only: resumed runs are undercounted)", sum(r.get("seconds_this_invocation", 0.0) for r in sp), len(sp)))
     md += ["## Compute", "", "Summed over runs, each on one core of the 2-core machine (two at a time):", "", "| part | runs | core-hours |", "|---|---|---|"]
     for what, sec, n in rows:
         md.append(f"| {what} | {n} | {hours(sec)} |")

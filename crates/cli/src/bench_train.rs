@@ -192,7 +192,7 @@ fn print_phases(t: &PhaseTimes, inference_flops: u64, learn_flops: u64, l: &Lear
     let (shared, alone) = l.pool_job_modes();
     if shared + alone > 0 {
         println!(
-            "  learner pool: {shared} of {} shard jobs shared with the workers ({:.0}%), the rest on one thread (where the pool's tuner measured sharing slower)",
+            "  learner pool: {shared} of {} jobs (gradient shards, their sum, Adam) shared with the workers ({:.0}%), the rest on one thread (where the pool's tuner measured sharing slower)",
             shared + alone,
             100.0 * shared as f64 / (shared + alone) as f64
         );

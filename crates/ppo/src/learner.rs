@@ -311,8 +311,9 @@ impl Learner {
             Precision::Bf16 => reppo_nn::bf16::describe(),
         }
     }
-    /// Gradient-shard jobs the learner's pool ran shared with its workers and on the
-    /// calling thread alone (`Pool::job_modes` of `reppo-pool`).
+    /// Jobs of more than one part (gradient shards, their sum and Adam, in ranges) the
+    /// learner's pool ran shared with its workers and on the calling thread alone
+    /// (`Pool::job_modes` of `reppo-pool`).
     pub fn pool_job_modes(&self) -> (u64, u64) {
         self.pool.job_modes()
     }
