@@ -319,6 +319,16 @@ def section_novelty_study(d, parity_dir, md, out):
             row.append(iv(cell["iqm"]) + seeds if x else "-")
         md.append(f"| `{rung}` | " + " | ".join(row) + " |")
         res[rung] = cells
+    # The same runs with sampled actions (the learned methods; the baselines are deterministic).
+    md += ["", "The same runs with sampled actions (`eval_sampled.json`, the same held-out episodes), success IQM:", ""]
+    md += ["| rung | " + " | ".join(LABELS[m] for m in methods) + " |", "|---|" + "---|" * len(methods)]
+    for rung in rungs:
+        row = []
+        for m in methods:
+            c = res[rung].get(m, {})
+            n = len(c.get("success_sampled", []))
+            row.append(iv(c["iqm_sampled"]) + ("" if n >= 3 else f" ({n} seed{'s' if n > 1 else ''})") if n else "-")
+        md.append(f"| `{rung}` | " + " | ".join(row) + " |")
     # The paper's claim, RE-PPO against each other method, where both have every seed.
     md += ["", "`P(RE-PPO > X)`, mean action, where both have all three seeds (the interval above 0.5: holds; below: reversed):", ""]
     others = [m for m in methods if m != "re-ppo"]
