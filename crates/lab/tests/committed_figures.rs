@@ -311,13 +311,15 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             ],
         ),
         (
-            "(0.95 [0.91, 0.98] in `b-far`, 0.99 [0.98, 1.00] with 5 m rays): the paper's claim holds on one rung (\"RE-PPO > DRPAR-PPO\" with 5 m rays) and is reversed in the City (\"RE-PPO > PPO\")",
+            "(0.97 [0.95, 0.99] in `b`, 0.95 [0.91, 0.98] in `b-far`, 0.99 with 8 m and with 5 m rays): \"RE-PPO > DRPAR-PPO\" holds on two rungs (8 m and 5 m rays) and is undecided on five; \"RE-PPO > PPO\" is reversed in the City and undecided on six",
             &aids,
             &[
+                "| `b` | 0.97 [0.95, 0.99] |",
                 "| RE-PPO | 0.95 [0.91, 0.98] | 0.80 [0.40, 1.00] |",
+                "| `b-sensor-8`: best learned IQM >= 0.9 | RE-PPO 0.99 [0.99, 1.00] | yes |",
                 "| `b-sensor-5`: best learned IQM >= 0.8 | RE-PPO 0.99 [0.98, 1.00] | yes |",
-                "| RE-PPO > DRPAR-PPO | `b-sensor-5` | - |",
-                "| RE-PPO > PPO | - | `city` |",
+                "| RE-PPO > DRPAR-PPO | `b-sensor-8`, `b-sensor-5` | - | `b`, `b-far`, `b-dense`, `b-arena-80`, `city` |",
+                "| RE-PPO > PPO | - | `city` | `b`, `b-sensor-8`, `b-far`, `b-dense`, `b-sensor-5`, `b-arena-80` |",
             ],
         ),
         (
