@@ -392,6 +392,12 @@ def section_novelty_study(d, parity_dir, md, out):
             p = _reppo.stats_poi_interval([x], [sb], SALT + 4000 + j)
             md.append(f"| {LABELS[m]} | {iv(res['b-far'][m]['iqm'])} | {iv(p)} |")
             res["b-far"][m]["p_better_than_sb3"] = p
+    figs = sorted(glob.glob(os.path.join(d, "study_fly_*.png")))
+    if figs:
+        md += ["", "Flown by the study's pilots (two held-out episodes each, drawn by `reppo study`'s report from the chunk folders):", ""]
+        for f in figs:
+            what = os.path.basename(f)[len("study_fly_"):-len(".png")]
+            md.append(f"![{what}](novelty-study/{os.path.basename(f)})")
     md.append("")
     out["novelty_study"] = {"cells": res, "verdict": verdict, "goals": goals, "missing": missing}
 
