@@ -8,8 +8,11 @@
 //!     target/release/examples/step_loop b 200000
 //! ```
 //!
-//! It prints a checksum of the rewards and observations (equal between two builds when
-//! their steps are bit-identical) and the time per step.
+//! WORLD is a built-in world (`a`, `b`, `city`, `b3d`, `city3d`) or a scene file
+//! (`bench/scaling/make_pillars.py` writes the scaling benchmark's); a run of 0 steps
+//! counts the world's set-up alone, to subtract. It prints a checksum of the rewards and
+//! observations (equal between two builds when their steps are bit-identical) and the
+//! time per step.
 
 use rand::SeedableRng;
 use reppo_sim::{ObsMode, Outcome, ScenarioKind, SimConfig, SimRng, UavEnv};
