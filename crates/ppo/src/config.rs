@@ -243,6 +243,13 @@ pub struct PpoConfig {
     /// current cell. 0 (the default, not written to `config.toml`) turns it off.
     #[serde(skip_serializing_if = "is_zero")]
     pub novelty_coef: f64,
+    /// A schedule for the novelty bonus: its coefficient moves linearly from
+    /// `novelty_coef` at the first update to this value at the last (as `ent_coef_final`
+    /// moves the entropy bonus), so that a pilot that searched early is trained late on
+    /// the env's rewards alone. `None` (the default, not written to `config.toml`): a
+    /// constant `novelty_coef`. Needs `novelty_coef > 0`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub novelty_coef_final: Option<f64>,
     /// The novelty bonus's cell side, metres (default 2, about one step at full speed);
     /// written only when it differs.
     #[serde(skip_serializing_if = "is_default_novelty_cell")]
@@ -309,16 +316,29 @@ impl PpoConfig {
     /// with `ent_coef_final` the straight line from `ent_coef` at the first update to
     /// `ent_coef_final` at the last.
     pub fn ent_coef_at(&self, update: u64, total: u64) -> f64 {
-        match self.ent_coef_final {
-            None => self.ent_coef,
-            Some(end) => {
-                let frac = if total <= 1 {
-                    1.0
-                } else {
-                    update.min(total - 1) as f64 / (total - 1) as f64
-                };
-                self.ent_coef + (end - self.ent_coef) * frac
-            }
+        linear_schedule(self.ent_coef, self.ent_coef_final, update, total)
+    }
+
+    /// The novelty bonus's coefficient at update `update` (0-based) of `total`:
+    /// `novelty_coef`, or with `novelty_coef_final` the straight line from `novelty_coef`
+    /// at the first update to `novelty_coef_final` at the last.
+    pub fn novelty_coef_at(&self, update: u64, total: u64) -> f64 {
+        linear_schedule(self.novelty_coef, self.novelty_coef_final, update, total)
+    }
+}
+
+/// `start`, or with `end` the straight line from `start` at update 0 to `end` at update
+/// `total - 1` (and `end` after it).
+fn linear_schedule(start: f64, end: Option<f64>, update: u64, total: u64) -> f64 {
+    match end {
+        None => start,
+        Some(end) => {
+            let frac = if total <= 1 {
+                1.0
+            } else {
+                update.min(total - 1) as f64 / (total - 1) as f64
+            };
+            start + (end - start) * frac
         }
     }
 }
@@ -363,6 +383,7 @@ impl Default for PpoConfig {
             grad_shards: 2,
             adam_eps: DEFAULT_ADAM_EPS,
             novelty_coef: 0.0,
+            novelty_coef_final: None,
             novelty_cell: DEFAULT_NOVELTY_CELL,
             precision: Precision::F32,
         }
@@ -601,6 +622,16 @@ impl TrainConfig {
         real("ppo.init_log_std", p.init_log_std, -10.0, false, 2.0)?;
         real("ppo.adam_eps", p.adam_eps, 0.0, true, 1.0)?;
         real("ppo.novelty_coef", p.novelty_coef, 0.0, false, 1.0)?;
+        if let Some(f) = p.novelty_coef_final {
+            real("ppo.novelty_coef_final", f, 0.0, false, 1.0)?;
+            if p.novelty_coef == 0.0 {
+                return Err(ConfigError::new(
+                    "ppo.novelty_coef_final",
+                    f.to_string(),
+                    "a schedule for the novelty bonus needs ppo.novelty_coef > 0 (its first value)",
+                ));
+            }
+        }
         real("ppo.novelty_cell", p.novelty_cell, 0.1, false, 100.0)?;
         if let Some(count) = self.planned_steps().checked_div(self.snapshot_every_steps) {
             if count > MAX_SNAPSHOTS {
@@ -687,6 +718,28 @@ mod tests {
         let mut cfg = TrainConfig::default();
         cfg.sim.sensor.rays = 0;
         assert_eq!(cfg.validate().unwrap_err().field, "sim.sensor.rays");
+    }
+
+    #[test]
+    fn a_novelty_schedule_runs_from_novelty_coef_to_its_final_value_and_needs_one() {
+        let mut p = PpoConfig {
+            novelty_coef: 0.01,
+            ..PpoConfig::default()
+        };
+        assert_eq!(p.novelty_coef_at(3, 5), 0.01, "no schedule: constant");
+        p.novelty_coef_final = Some(0.0);
+        assert_eq!(p.novelty_coef_at(0, 5), 0.01);
+        assert!((p.novelty_coef_at(2, 5) - 0.005).abs() < 1e-15);
+        assert_eq!(p.novelty_coef_at(4, 5), 0.0);
+        let mut cfg = TrainConfig::default();
+        cfg.ppo.novelty_coef_final = Some(0.0);
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.field, "ppo.novelty_coef_final");
+        assert!(err.to_string().contains("novelty_coef > 0"), "{err}");
+        cfg.ppo.novelty_coef = 0.01;
+        cfg.validate().unwrap();
+        cfg.ppo.novelty_coef_final = Some(2.0);
+        assert_eq!(cfg.validate().unwrap_err().field, "ppo.novelty_coef_final");
     }
 
     #[test]

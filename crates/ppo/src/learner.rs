@@ -345,6 +345,11 @@ impl Learner {
     pub fn update(&mut self) -> Result<Update, LearnerError> {
         let t0 = Instant::now();
         let start_step = self.global_step;
+        let novelty = self
+            .cfg
+            .ppo
+            .novelty_coef_at(self.update, self.total_updates());
+        self.novelty.set_coef(novelty);
         let episodes = self.collect_rollout()?;
         let p = self.cfg.ppo.clone();
         let t = Instant::now();

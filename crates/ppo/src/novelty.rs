@@ -22,6 +22,9 @@ pub type SavedCounts = Vec<(i32, i32, u32)>;
 /// The visit counts of every env's current episode.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodicNovelty {
+    /// Whether the bonus is on (the configured first coefficient is positive): counts are
+    /// kept, saved and loaded even while a schedule has brought `coef` to 0.
+    on: bool,
     coef: f32,
     cell: f32,
     counts: Vec<BTreeMap<(i32, i32), u32>>,
@@ -31,15 +34,22 @@ impl EpisodicNovelty {
     /// Counts for `envs` envs, bonus `coef`, cells of `cell` metres.
     pub fn new(envs: usize, coef: f64, cell: f64) -> Self {
         Self {
+            on: coef > 0.0,
             coef: coef as f32,
             cell: cell as f32,
             counts: vec![BTreeMap::new(); envs],
         }
     }
 
-    /// Whether the bonus is on (`coef > 0`).
+    /// Whether the bonus is on (the coefficient given to [`Self::new`] is positive).
     pub fn on(&self) -> bool {
-        self.coef > 0.0
+        self.on
+    }
+
+    /// Sets the coefficient of the steps that follow (a schedule's value for this
+    /// update, `ppo.novelty_coef_final`); the counts are kept.
+    pub fn set_coef(&mut self, coef: f64) {
+        self.coef = coef as f32;
     }
 
     /// Counts a step of env `env` that ended at `rel` (metres from the episode's start)

@@ -234,3 +234,40 @@ fn an_entropy_schedule_changes_training_only_when_it_moves() {
     // Its first update is the constant one's: ent_coef at update 0.
     assert_ne!(weights_with_entropy(0.0, None), constant);
 }
+
+/// The final weights of a short RE-PPO run in B with the novelty bonus and an optional
+/// schedule for it.
+fn weights_with_novelty(coef: f64, coef_final: Option<f64>) -> u64 {
+    let mut cfg = TrainConfig {
+        method: Method::RE_PPO,
+        total_steps: 3 * 4 * 32,
+        seed: 7,
+        threads: 1,
+        eval_episodes: 0,
+        sim: SimConfig::for_scenario(ScenarioKind::B),
+        ..TrainConfig::default()
+    };
+    cfg.ppo.num_envs = 4;
+    cfg.ppo.num_steps = 32;
+    cfg.ppo.seqs_per_minibatch = 4;
+    cfg.ppo.update_epochs = 2;
+    cfg.ppo.novelty_coef = coef;
+    cfg.ppo.novelty_coef_final = coef_final;
+    let mut t = Learner::new(cfg).unwrap();
+    while !t.finished() {
+        t.update().unwrap();
+    }
+    fnv(&floats(t.model().params()))
+}
+
+#[test]
+fn a_novelty_schedule_changes_training_only_when_it_moves() {
+    let constant = weights_with_novelty(0.05, None);
+    // A schedule that stays at novelty_coef is the constant bonus, bit for bit.
+    assert_eq!(weights_with_novelty(0.05, Some(0.05)), constant);
+    // One that decays to 0 trains differently (its later rollouts earn less bonus).
+    let decayed = weights_with_novelty(0.05, Some(0.0));
+    assert_ne!(decayed, constant);
+    // And it is not the run without the bonus (its first rollout had the bonus).
+    assert_ne!(decayed, weights_with_novelty(0.0, None));
+}

@@ -169,6 +169,15 @@ mod tests {
             assert_eq!(aid.ppo.novelty_coef, 0.01, "{file}");
             plain.ppo.novelty_coef = 0.01;
             assert_eq!(aid, plain, "{file}");
+            // The schedule's arm is the aid's arm plus the schedule and nothing else.
+            let anneal = format!("{dir}{}", file.replace(".toml", "-anneal.toml"));
+            let annealed = Recipe::load(&anneal)
+                .unwrap()
+                .apply(&TrainConfig::default())
+                .unwrap();
+            assert_eq!(annealed.ppo.novelty_coef_final, Some(0.0), "{anneal}");
+            plain.ppo.novelty_coef_final = Some(0.0);
+            assert_eq!(annealed, plain, "{anneal}");
         }
     }
 

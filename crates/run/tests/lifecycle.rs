@@ -242,6 +242,27 @@ fn a_novelty_bonus_run_resumes_byte_identical_and_leaves_the_envs_returns_alone(
     assert_eq!(with, without);
 }
 
+/// A schedule that takes the novelty bonus to 0 keeps counting (the counts still travel
+/// in the checkpoint), so a run stopped after the bonus's coefficient moved resumes to
+/// the same bytes, and `config.toml` records the schedule.
+#[test]
+fn a_novelty_schedule_run_resumes_byte_identical() {
+    let sched = || {
+        let mut cfg = small();
+        cfg.ppo.novelty_coef = 0.05;
+        cfg.ppo.novelty_coef_final = Some(0.0);
+        cfg
+    };
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), sched());
+    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
+    assert!(toml.contains("novelty_coef_final = 0.0"), "{toml}");
+    let b = tempfile::tempdir().unwrap();
+    stopped_after(sched(), b.path(), 2);
+    resume_to_the_end(b.path());
+    assert_eq!(files(a.path()), files(b.path()));
+}
+
 #[test]
 fn two_runs_with_one_seed_write_identical_checkpoints() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
