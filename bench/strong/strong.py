@@ -402,6 +402,74 @@ def section_novelty_study(d, parity_dir, md, out):
     out["novelty_study"] = {"cells": res, "verdict": verdict, "goals": goals, "missing": missing}
 
 
+ANNEAL_RUNGS = ["b", "b-dense", "b-far"]
+ANNEAL_METHODS = ["re-ppo", "ppo"]
+
+
+def section_anneal(d, novelty_dir, md, out):
+    """The novelty bonus annealed (design in docs/LEARNER.md, "The novelty bonus annealed"):
+    each method's annealed arm against the study under the kept aid, the same seeds, by the
+    rule fixed before the runs."""
+    md += ["## The novelty bonus annealed", ""]
+    runs = run_scores(d) if os.path.isdir(d) else {}
+    if not runs:
+        md += ["Not run yet (`reppo study --recipe recipes/aids/strong-novelty-anneal.toml --methods re-ppo --rungs "
+               "b,b-dense,b-far`, and the PPO file with `--methods ppo`; design in docs/LEARNER.md).", ""]
+        return
+    const = run_scores(novelty_dir)
+    md += [
+        "RE-PPO under `recipes/aids/strong-novelty-anneal.toml`, PPO under `recipes/aids/strong-ppo-novelty-anneal.toml` "
+        "(the kept aid with the bonus's coefficient going from 0.01 to 0 over training), against the study under the kept "
+        "aid's runs of the same seeds; success IQM (mean action) and `P(anneal > constant)` with 95% intervals.",
+        "",
+        "| rung | method | annealed | constant | P(annealed > constant) |",
+        "|---|---|---|---|---|",
+    ]
+    verdict = lambda p: "holds" if p[1] > 0.5 else "reversed" if p[2] < 0.5 else "undecided"
+    res, kept = {}, {}
+    for j, m in enumerate(ANNEAL_METHODS):
+        complete = True
+        worse = False
+        for k, rung in enumerate(ANNEAL_RUNGS):
+            a = runs.get((rung, m), {})
+            c = const.get((rung, m), {})
+            seeds = sorted(set(a) & set(c))
+            x = [a[s]["mean"]["success_rate"] for s in seeds]
+            y = [c[s]["mean"]["success_rate"] for s in seeds]
+            if len(seeds) < 3:
+                complete = False
+                md.append(f"| `{rung}` | {LABELS[m]} | {len(a)} of 3 seeds run | | |")
+                continue
+            p = _reppo.stats_poi_interval([x], [y], SALT + 6000 + 10 * k + j)
+            v = verdict(p)
+            worse |= v == "reversed"
+            cell = {"seeds": seeds, "annealed": x, "constant": y, "p_better": p, "verdict": v,
+                    "iqm_annealed": _reppo.stats_iqm_interval([x], SALT + 6100 + 10 * k + j),
+                    "iqm_constant": _reppo.stats_iqm_interval([y], SALT + 6200 + 10 * k + j)}
+            res.setdefault(rung, {})[m] = cell
+            md.append(f"| `{rung}` | {LABELS[m]} | {iv(cell['iqm_annealed'])} | {iv(cell['iqm_constant'])} | {iv(p)} ({v}) |")
+        spl = None
+        a, c = runs.get(("b", m), {}), const.get(("b", m), {})
+        seeds = sorted(set(a) & set(c))
+        if len(seeds) >= 3:
+            x = [a[s]["mean"].get("spl", 0.0) for s in seeds]
+            y = [c[s]["mean"].get("spl", 0.0) for s in seeds]
+            p = _reppo.stats_poi_interval([x], [y], SALT + 6300 + j)
+            spl = {"annealed": x, "constant": y, "p_better": p, "verdict": verdict(p),
+                   "iqm_annealed": _reppo.stats_iqm_interval([x], SALT + 6400 + j),
+                   "iqm_constant": _reppo.stats_iqm_interval([y], SALT + 6500 + j)}
+            res.setdefault("b", {}).setdefault(m, {})["spl"] = spl
+            md.append(f"| `b`, SPL | {LABELS[m]} | {iv(spl['iqm_annealed'])} | {iv(spl['iqm_constant'])} | {iv(p)} ({spl['verdict']}) |")
+        if complete and spl is not None:
+            kept[m] = spl["verdict"] == "holds" and not worse
+    if kept:
+        said = "; ".join(f"{LABELS[m]}: **{'kept' if k else 'not kept'}**" for m, k in kept.items())
+        md += ["", f"By the rule fixed before the runs (SPL in `b` better, success worse on none of the three rungs), per method: {said}.", ""]
+    else:
+        md += ["", "Not every cell has its three seeds yet: no decision.", ""]
+    out["novelty_anneal"] = {"cells": res, "kept": kept}
+
+
 GOAL_SPACE = {"b3d": 0.70, "city3d": 0.50}
 # The committed aids' arms (name, folder): what a bare `python bench/strong/strong.py` reads.
 DEFAULT_AIDS = [("novelty", "docs/results/aids-novelty"), ("novelty-memoryless", "docs/results/aids-novelty-ppo")]
@@ -483,6 +551,7 @@ def main(argv=None) -> int:
     p.add_argument("--aid", action="append", default=[], help="NAME=DIR of an aid's ablation arm (default: the committed arms, DEFAULT_AIDS)")
     p.add_argument("--space", default=os.path.join(REPO, "docs/results/strong-space"))
     p.add_argument("--novelty-study", default=os.path.join(REPO, "docs/results/novelty-study"), help="the per-run files of the study under `strong-novelty`")
+    p.add_argument("--anneal", default=os.path.join(REPO, "docs/results/novelty-anneal"), help="the per-run files of the annealed bonus's ablation")
     p.add_argument("--notes", default=os.path.join(REPO, "docs/results/strong_notes.md"))
     p.add_argument("--md", default=os.path.join(REPO, "docs/results/STRONG.md"))
     p.add_argument("--json", default=os.path.join(REPO, "docs/results/STRONG.json"))
@@ -511,6 +580,7 @@ def main(argv=None) -> int:
     section_aids(aids, md, out)
     section_under_aid([spec.partition("=")[2] for spec in a.aid], md, out)
     section_novelty_study(a.novelty_study, a.parity, md, out)
+    section_anneal(a.anneal, a.novelty_study, md, out)
     section_space(a.space, md, out)
     section_compute(load(a.search), study, aids, a.space, md, out, a.novelty_study)
     if os.path.exists(a.notes):
