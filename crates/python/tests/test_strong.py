@@ -53,7 +53,7 @@ def test_the_report_has_every_part_and_the_json_every_run(studies):
     collect.collect(study, only, commit="abc123", runs_only=True)
     assert open(os.path.join(only, "COMMIT")).read().split() == ["abc123", "def456"]
     md, js = str(d / "STRONG.md"), str(d / "STRONG.json")
-    args = ["--study", committed, "--aid", f"novelty={aid}", "--novelty-study", only, "--md", md, "--json", js, "--notes", "none"]
+    args = ["--study", committed, "--aid", f"novelty={aid}", "--novelty-study", only, "--anneal", only, "--md", md, "--json", js, "--notes", "none"]
     assert strong.main(args) == 0
     text = open(md).read()
     for part in ["## Goals", "## Against SB3 at equal budget", "## The recipe search", "## The paper's question under the recipe", "### novelty", "`abc123`", "## The paper's question under the kept aid"]:
@@ -68,15 +68,19 @@ def test_the_report_has_every_part_and_the_json_every_run(studies):
     assert "RE-PPO on `b-far`" in nov["missing"] and len(nov["missing"]) == 28
     assert nov["cells"]["b-far"]["re-ppo"]["seeds"] == [1]
     assert all(not v["holds"] and not v["reversed"] for v in nov["verdict"].values())
+    # The annealed bonus's section (here the chunk against itself): one seed, no decision.
+    assert "## The novelty bonus annealed" in text and "no decision" in text
+    assert out["novelty_anneal"]["kept"] == {}
 
 
 def test_parts_not_run_yet_are_said_to_be_missing(tmp_path):
     md, js = str(tmp_path / "S.md"), str(tmp_path / "S.json")
     none = str(tmp_path / "none")
-    assert strong.main(["--study", none, "--space", none, "--novelty-study", none, "--md", md, "--json", js, "--notes", "none"]) == 0
+    assert strong.main(["--study", none, "--space", none, "--novelty-study", none, "--anneal", none, "--md", md, "--json", js, "--notes", "none"]) == 0
     text = open(md).read()
     assert "not run yet" in text.lower() and "## Free altitude" in text
     assert "Not run yet (`reppo study --recipe strong-novelty`" in text
+    assert "Not run yet (`reppo study --recipe recipes/aids/strong-novelty-anneal.toml" in text
 
 
 def test_the_free_altitude_runs_follow_their_design_and_skip_what_is_done(tmp_path):
