@@ -520,7 +520,7 @@ def section_space(space_dir, md, out):
     out["free_altitude"] = res
 
 
-def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None):
+def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None, anneal_dir=None):
     """The compute each part cost, summed over runs (one core per run)."""
     hours = lambda sec: f"{sec / 3600:.1f} h"
     rows = []
@@ -533,6 +533,9 @@ def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None):
     nov = [load(p)["seconds"] for p in sorted(glob.glob(os.path.join(novelty_dir or "", "runs", "*", "*", "timing.json")) if novelty_dir else [])]
     if nov:
         rows.append(("the study under `strong-novelty` so far (27 of its runs are the aids' above)", sum(nov), len(nov)))
+    ann = [load(p)["seconds"] for p in sorted(glob.glob(os.path.join(anneal_dir or "", "runs", "*", "*", "timing.json")) if anneal_dir else [])]
+    if ann:
+        rows.append(("the annealed novelty bonus's ablation so far", sum(ann), len(ann)))
     sp = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
     if sp:
         rows.append(("free altitude (each run's last invocation only: resumed runs are undercounted)", sum(r.get("seconds_this_invocation", 0.0) for r in sp), len(sp)))
@@ -582,7 +585,7 @@ def main(argv=None) -> int:
     section_novelty_study(a.novelty_study, a.parity, md, out)
     section_anneal(a.anneal, a.novelty_study, md, out)
     section_space(a.space, md, out)
-    section_compute(load(a.search), study, aids, a.space, md, out, a.novelty_study)
+    section_compute(load(a.search), study, aids, a.space, md, out, a.novelty_study, a.anneal)
     if os.path.exists(a.notes):
         md += ["## Reading", "", open(a.notes).read().rstrip(), ""]
     for path, text in ((a.md, "\n".join(md) + "\n"), (a.json, json.dumps(out, indent=2, sort_keys=True) + "\n")):
