@@ -68,7 +68,8 @@ def collect(src: str, dst: str, replace: bool = False, commit: str | None = None
         os.makedirs(dst, exist_ok=True)
         path = os.path.join(dst, "COMMIT")
         lines = open(path).read().splitlines() if os.path.exists(path) else []
-        if commit.strip() not in lines:
+        # A line names its commit first; what follows it (which runs it made) is a note.
+        if commit.strip() not in [ln.split()[0] for ln in lines if ln.split()]:
             with open(path, "a") as fh:
                 fh.write(commit.strip() + "\n")
     return counts
