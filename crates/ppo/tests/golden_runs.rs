@@ -200,10 +200,10 @@ fn attention_scene_and_space_runs_match_their_pinned_hashes() {
     assert_eq!(got, want, "weights/episodes/eval hashes changed");
 }
 
-/// The final weights of a short PPO run in B with `ent_coef` and an optional schedule.
-fn weights_with_entropy(ent: f64, ent_final: Option<f64>) -> u64 {
+/// The final weights of a short run of `method` in B, its PPO settings changed by `set`.
+fn short_run_weights(method: Method, set: impl FnOnce(&mut reppo_ppo::PpoConfig)) -> u64 {
     let mut cfg = TrainConfig {
-        method: Method::PPO,
+        method,
         total_steps: 3 * 4 * 32,
         seed: 7,
         threads: 1,
@@ -215,13 +215,20 @@ fn weights_with_entropy(ent: f64, ent_final: Option<f64>) -> u64 {
     cfg.ppo.num_steps = 32;
     cfg.ppo.seqs_per_minibatch = 4;
     cfg.ppo.update_epochs = 2;
-    cfg.ppo.ent_coef = ent;
-    cfg.ppo.ent_coef_final = ent_final;
+    set(&mut cfg.ppo);
     let mut t = Learner::new(cfg).unwrap();
     while !t.finished() {
         t.update().unwrap();
     }
     fnv(&floats(t.model().params()))
+}
+
+/// A short PPO run with `ent_coef` and an optional schedule.
+fn weights_with_entropy(ent: f64, ent_final: Option<f64>) -> u64 {
+    short_run_weights(Method::PPO, |p| {
+        p.ent_coef = ent;
+        p.ent_coef_final = ent_final;
+    })
 }
 
 #[test]
@@ -235,29 +242,12 @@ fn an_entropy_schedule_changes_training_only_when_it_moves() {
     assert_ne!(weights_with_entropy(0.0, None), constant);
 }
 
-/// The final weights of a short RE-PPO run in B with the novelty bonus and an optional
-/// schedule for it.
+/// A short RE-PPO run with the novelty bonus and an optional schedule for it.
 fn weights_with_novelty(coef: f64, coef_final: Option<f64>) -> u64 {
-    let mut cfg = TrainConfig {
-        method: Method::RE_PPO,
-        total_steps: 3 * 4 * 32,
-        seed: 7,
-        threads: 1,
-        eval_episodes: 0,
-        sim: SimConfig::for_scenario(ScenarioKind::B),
-        ..TrainConfig::default()
-    };
-    cfg.ppo.num_envs = 4;
-    cfg.ppo.num_steps = 32;
-    cfg.ppo.seqs_per_minibatch = 4;
-    cfg.ppo.update_epochs = 2;
-    cfg.ppo.novelty_coef = coef;
-    cfg.ppo.novelty_coef_final = coef_final;
-    let mut t = Learner::new(cfg).unwrap();
-    while !t.finished() {
-        t.update().unwrap();
-    }
-    fnv(&floats(t.model().params()))
+    short_run_weights(Method::RE_PPO, |p| {
+        p.novelty_coef = coef;
+        p.novelty_coef_final = coef_final;
+    })
 }
 
 #[test]
