@@ -13,9 +13,15 @@ of its runs.
 sampled actions, and writes one JSON per run into ``--out`` (its scores, budget, compute
 time, config and commit). Run folders live under ``--work`` (outside the repository);
 the JSON files are what is committed. Stop it at any time; rerunning continues.
-Not tried, and why: a curriculum from the plane and the planar policy as initialisation
-need a climb-frozen mode and a transfer of weights between observation widths that the
-learner does not have.
+Version 2 (2026-12-21) adds one arm, ``re-ppo-plane``, after the version-1 arms' results
+(its design fixed before its own runs): a curriculum from the plane in three stages of
+the same total budget, each a run that starts from the previous stage's network
+(``init_from``, ``reppo train --init-from``): first the start and the target at one
+altitude (3 m: the plane's task with the free-altitude sensor and actions), then both in
+the flying band (1.5-6 m), then `b3d` itself, whose final model is the arm's score on the
+held-out episodes; each stage's own evaluation is kept beside it. The planar policy as
+initialisation is not tried: a planar network's widths (15 rays, 4 state entries) are
+not free altitude's, and no weight transfer between widths exists.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ import sys
 import time
 
 DESIGN = {
-    "version": 1,
+    "version": 2,
     "seeds": [1, 2, 3],
     "budget": "the recipe's (1.5M env steps)",
     "eval": {"episodes": 100, "seed": "1000 + the training seed", "actions": ["mean", "sampled"]},
@@ -39,6 +45,18 @@ DESIGN = {
         "ppo": {"recipe": "strong-ppo", "rewards": "ASN", "worlds": ["b3d", "city3d"]},
         "re-ppo-asnp": {"recipe": "strong", "rewards": "ASNP", "worlds": ["b3d"]},
         "re-ppo-novelty": {"recipe": "recipes/aids/strong-novelty.toml", "rewards": "ASN", "worlds": ["b3d"]},
+        # Version 2. Stages run in order, each from the previous one's network; their
+        # steps add up to the recipe's budget; `space` overrides the world's [sim.space].
+        "re-ppo-plane": {
+            "recipe": "strong",
+            "rewards": "ASN",
+            "worlds": ["b3d"],
+            "stages": [
+                {"steps": 500_000, "space": {"start_min_altitude": 3.0, "start_max_altitude": 3.0, "target_min_altitude": 3.0, "target_max_altitude": 3.0}},
+                {"steps": 500_000, "space": {"start_min_altitude": 1.5, "start_max_altitude": 6.0, "target_min_altitude": 1.5, "target_max_altitude": 6.0}},
+                {"steps": 500_000, "space": {}},
+            ],
+        },
     },
 }
 REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
@@ -62,9 +80,11 @@ def _reppo(binary, *args, capture=True):
     return r.stdout
 
 
-def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None = None, episodes: int = 100) -> str:
+def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None = None, episodes: int = 100,
+                space: dict | None = None, init_from: str | None = None) -> str:
     """The run's whole config: the recipe over the world, the seed, the held-out
-    evaluation seed; for ASNP the shaping's discount set to the learner's."""
+    evaluation seed; for ASNP the shaping's discount set to the learner's; for a stage
+    of a curriculum its ``[sim.space]`` values and the network it starts from."""
     a = DESIGN["arms"][arm]
     recipe = a["recipe"]
     if recipe.endswith(".toml"):
@@ -75,7 +95,10 @@ def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None 
         binary, "train", "--recipe", recipe, "--scenario", world, "--rewards", "ASN",
         "--seed", str(seed), "--eval-seed", str(1000 + seed), "--eval-episodes", str(episodes),
         "--print-config", *(["--steps", str(steps)] if steps else []),
+        *(["--init-from", init_from] if init_from else []),
     )
+    if space:
+        text = set_space(text, space)
     if a["rewards"] != "ASN":
         import tomllib
 
@@ -91,6 +114,41 @@ def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None 
     return text
 
 
+def set_space(text: str, values: dict) -> str:
+    """``text`` (a printed config) with the given keys of its ``[sim.space]`` table set;
+    every key must be there."""
+    out, section, left = [], None, dict(values)
+    for ln in text.splitlines():
+        if ln.startswith("["):
+            section = ln.strip()
+        key = ln.split(" = ", 1)[0]
+        if section == "[sim.space]" and key in left:
+            ln = f"{key} = {float(left.pop(key))}"
+        out.append(ln)
+    if left:
+        raise ValueError(f"[sim.space] has no {sorted(left)}")
+    return "\n".join(out) + "\n"
+
+
+def stage_dirs(work: str, name: str, arm: str) -> list[str]:
+    """The run folders of an arm's stages, the last one the run's own folder."""
+    n = len(DESIGN["arms"][arm].get("stages", [None]))
+    return [os.path.join(work, f"{name}-stage{i + 1}") for i in range(n - 1)] + [os.path.join(work, name)]
+
+
+def train_one(binary: str, d: str, config: str) -> None:
+    """Trains the run of folder ``d`` (resuming it if it was started) under ``config``."""
+    if os.path.exists(os.path.join(d, "eval.json")):
+        return
+    if os.path.exists(os.path.join(d, "config.toml")):
+        _reppo(binary, "train", "--resume", d, "--quiet")
+    else:
+        cfg = d + ".toml"
+        with open(cfg, "w") as f:
+            f.write(config)
+        _reppo(binary, "train", "--config", cfg, "--out", d, "--quiet")
+
+
 def rates(e: dict) -> dict:
     return {k: e[k] for k in ("episodes", "success_rate", "collision_rate", "timeout_rate", "mean_length")}
 
@@ -100,17 +158,20 @@ def one(binary: str, work: str, out: str, arm: str, world: str, seed: int, commi
     result = os.path.join(out, f"{name}.json")
     if os.path.exists(result):
         return f"{name}: done before"
-    d = os.path.join(work, name)
+    os.makedirs(work, exist_ok=True)
+    dirs = stage_dirs(work, name, arm)
+    d = dirs[-1]
     t0 = time.time()
-    if not os.path.exists(os.path.join(d, "eval.json")):
-        if os.path.exists(os.path.join(d, "config.toml")):
-            _reppo(binary, "train", "--resume", d, "--quiet")
-        else:
-            os.makedirs(work, exist_ok=True)
-            cfg = os.path.join(work, f"{name}.toml")
-            with open(cfg, "w") as f:
-                f.write(config_text(binary, arm, world, seed, steps, episodes))
-            _reppo(binary, "train", "--config", cfg, "--out", d, "--quiet")
+    stages = DESIGN["arms"][arm].get("stages")
+    if stages is None:
+        train_one(binary, d, config_text(binary, arm, world, seed, steps, episodes))
+    else:
+        # `steps` (tests only) scales every stage alike.
+        total = sum(st["steps"] for st in stages)
+        for i, (st, sd) in enumerate(zip(stages, dirs)):
+            n = st["steps"] if steps is None else max(1, steps * st["steps"] // total)
+            prev = dirs[i - 1] if i > 0 else None
+            train_one(binary, sd, config_text(binary, arm, world, seed, n, episodes, st["space"], prev))
     sampled = os.path.join(d, "eval_sampled.json")
     if not os.path.exists(sampled):
         _reppo(binary, "eval", "--run", d, "--episodes", str(episodes), "--seed", str(1000 + seed), "--stochastic", "--out", sampled)
@@ -128,6 +189,12 @@ def one(binary: str, work: str, out: str, arm: str, world: str, seed: int, commi
         "seconds_this_invocation": time.time() - t0,
         "config": open(os.path.join(d, "config.toml")).read(),
     }
+    if stages is not None:
+        rec["stages"] = [
+            {"steps": st["steps"], "space": st["space"], "mean": rates(json.load(open(os.path.join(sd, "eval.json")))),
+             "config": open(os.path.join(sd, "config.toml")).read()}
+            for st, sd in zip(stages, dirs)
+        ]
     os.makedirs(out, exist_ok=True)
     tmp = result + ".tmp"
     with open(tmp, "w") as f:

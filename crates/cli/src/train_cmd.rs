@@ -58,12 +58,17 @@ pub struct TrainArgs {
     /// f32 sums, where the CPU has avx512_bf16; f32 elsewhere or with REPPO_FORCE_F32=1).
     #[arg(long)]
     precision: Option<String>,
+    /// Start from the network of this run folder (its latest checkpoint) or checkpoint
+    /// file instead of the seed's initialisation, e.g. to fine-tune a pilot in a new
+    /// world (same method and widths; optimiser and step count start fresh).
+    #[arg(long)]
+    init_from: Option<String>,
     /// Run folder (default runs/<method>-<scenario>-<rewards>-s<seed>).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Continue the run in this folder from its last checkpoint, with its own config.
     /// (--threads may be given: it changes no result.)
-    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "worlds", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "precision", "out", "print_config"])]
+    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "worlds", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "precision", "init_from", "out", "print_config"])]
     resume: Option<PathBuf>,
     /// Print the resolved config and exit.
     #[arg(long)]
@@ -93,6 +98,7 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         eval_episodes: a.eval_episodes,
         worlds: a.worlds.clone(),
         precision: a.precision.clone(),
+        init_from: a.init_from.clone(),
     };
     // A flag is named only when the user gave it; a value from the file names the file.
     options

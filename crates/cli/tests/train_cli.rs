@@ -512,3 +512,66 @@ fn assert_run_folder(dir: &Path, what: &str) {
         assert!(dir.join(f).exists(), "{what}: missing {f}");
     }
 }
+
+#[test]
+fn init_from_fine_tunes_a_run_in_another_world_and_a_wrong_one_is_refused() {
+    // A pilot trained in B, then trained on in the City from its weights (the same
+    // sensor, so the same widths): a normal run folder whose config says where the
+    // weights came from.
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("b");
+    let tiny = [
+        "--quiet",
+        "--method",
+        "ppo",
+        "--steps",
+        "2048",
+        "--eval-episodes",
+        "2",
+    ];
+    run_ok(
+        reppo()
+            .args(["train", "--scenario", "b"])
+            .args(tiny)
+            .arg("--out")
+            .arg(&src),
+    );
+    let dst = tmp.path().join("city");
+    run_ok(
+        reppo()
+            .args(["train", "--scenario", "city"])
+            .args(tiny)
+            .arg("--init-from")
+            .arg(&src)
+            .arg("--out")
+            .arg(&dst),
+    );
+    assert_run_folder(&dst, "init-from");
+    let cfg = text(&dst.join("config.toml"));
+    assert!(
+        cfg.contains(&format!("init_from = {:?}", src.display().to_string())),
+        "{cfg}"
+    );
+    // Another method's network: refused, naming the option, nothing written.
+    let bad = tmp.path().join("bad");
+    let err = run_err(
+        reppo()
+            .args(["train", "--scenario", "b", "--method", "re-ppo"])
+            .args(&tiny[3..])
+            .arg("--init-from")
+            .arg(&src)
+            .arg("--out")
+            .arg(&bad),
+    );
+    assert!(err.contains("init_from") && err.contains("method"), "{err}");
+    assert!(!bad.exists());
+    let err = run_err(
+        reppo()
+            .arg("train")
+            .arg("--resume")
+            .arg(&dst)
+            .arg("--init-from")
+            .arg(&src),
+    );
+    assert!(err.contains("--init-from"), "{err}");
+}

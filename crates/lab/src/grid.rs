@@ -370,6 +370,7 @@ pub fn train_config(cfg: &ReproduceConfig, r: &RunSpec, threads: usize) -> Train
         snapshot_every_steps: r.snapshot_every,
         eval_episodes: cfg.eval_episodes,
         eval_seed: reppo_ppo::held_out_eval_seed(r.seed),
+        init_from: None,
         ppo: r
             .learner
             .as_ref()

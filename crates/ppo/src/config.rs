@@ -436,6 +436,14 @@ pub struct TrainConfig {
     pub eval_episodes: usize,
     /// Seed of the evaluation episodes (disjoint from training seeds by construction).
     pub eval_seed: u64,
+    /// Start from another run's network (`reppo train --init-from`): a run folder (its
+    /// latest checkpoint) or a checkpoint file whose weights replace the seed's
+    /// initialisation. The optimiser, the environments and the step count start fresh;
+    /// the network must be this run's (method, widths, observation width). Read once,
+    /// when the run is created (a resumed run has the weights in its own checkpoint);
+    /// absent, and not written, for a run that starts from its seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_from: Option<String>,
     /// PPO hyperparameters.
     pub ppo: PpoConfig,
     /// The simulator: the world, or with `worlds` the mixture's first world (which gives
@@ -459,6 +467,7 @@ impl Default for TrainConfig {
             snapshot_every_steps: 0,
             eval_episodes: 100,
             eval_seed: 1,
+            init_from: None,
             ppo: PpoConfig::default(),
             sim: SimConfig::default(),
             worlds: None,
@@ -563,6 +572,17 @@ impl TrainConfig {
             1_000_000,
         )?;
         int("eval_episodes", self.eval_episodes as u64, 0, 100_000)?;
+        if self
+            .init_from
+            .as_deref()
+            .is_some_and(|p| p.trim().is_empty())
+        {
+            return Err(ConfigError::new(
+                "init_from",
+                "\"\"",
+                "must name a run folder or a checkpoint file",
+            ));
+        }
         int("ppo.num_envs", p.num_envs as u64, 1, 4096)?;
         int("ppo.seq_len", p.seq_len as u64, 1, 1024)?;
         int("ppo.num_steps", p.num_steps as u64, 1, 65_536)?;

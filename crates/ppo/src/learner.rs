@@ -146,6 +146,22 @@ impl Learner {
         Self::assemble(cfg, model, adam)
     }
 
+    /// A fresh learner whose network starts from `model` (another run's weights,
+    /// `TrainConfig::init_from`) instead of the seed's initialisation: the optimiser,
+    /// the environments, the generators and the step count are those of
+    /// [`Learner::new`]. `model` must be the network `cfg` describes.
+    pub fn with_weights(cfg: TrainConfig, model: ActorCritic<f32>) -> Result<Self, LearnerError> {
+        cfg.validate()?;
+        if model.config() != &cfg.net_config() {
+            return Err(LearnerError::State(
+                "the network differs from the one the config describes".into(),
+            ));
+        }
+        let mut adam = Adam::<f32>::new(model.num_params(), cfg.ppo.learning_rate);
+        adam.eps = cfg.ppo.adam_eps;
+        Self::assemble(cfg, model, adam)
+    }
+
     fn assemble(
         cfg: TrainConfig,
         model: ActorCritic<f32>,

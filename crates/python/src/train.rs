@@ -40,7 +40,7 @@ fn keyword_error(e: &ConfigError, config_label: &str, keyword: Option<&str>) -> 
 fn run_error(e: RunError) -> PyErr {
     match e {
         RunError::Io { .. } => PyIOError::new_err(e.to_string()),
-        RunError::Config { .. } => PyValueError::new_err(e.to_string()),
+        RunError::Config { .. } | RunError::InitFrom { .. } => PyValueError::new_err(e.to_string()),
         _ => PyRuntimeError::new_err(e.to_string()),
     }
 }
@@ -50,7 +50,7 @@ fn run_error(e: RunError) -> PyErr {
 /// F --scenario .. --steps ..` resolves them. Returns the run's full TOML and its
 /// default folder name. `config_label` names the config in errors (e.g. its file).
 #[pyfunction]
-#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`", scene=None, config_dir=None, recipe=None, worlds=None, precision=None))]
+#[pyo3(signature = (config=None, scenario=None, method=None, rewards=None, steps=None, seed=None, eval_seed=None, threads=None, eval_episodes=None, config_label="`config`", scene=None, config_dir=None, recipe=None, worlds=None, precision=None, init_from=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn resolve_train_config(
     config: Option<&Bound<'_, PyAny>>,
@@ -68,6 +68,7 @@ pub fn resolve_train_config(
     recipe: Option<String>,
     worlds: Option<PathBuf>,
     precision: Option<String>,
+    init_from: Option<PathBuf>,
 ) -> PyResult<(String, String)> {
     let base = match config {
         None => None,
@@ -106,6 +107,7 @@ pub fn resolve_train_config(
         eval_episodes,
         worlds,
         precision,
+        init_from: init_from.map(|p| p.to_string_lossy().into_owned()),
     };
     let cfg = options
         .resolve(base)

@@ -64,6 +64,8 @@ def table(tmp):
         ({"recipe": "recipes/strong-ppo.toml", "method": "ppo"}, None),
         ({"recipe": "strong", "precision": "bf16"}, None),
         ({"precision": "F32"}, None),
+        ({"recipe": "strong", "init_from": "runs/a-b-run"}, None),
+        ({"init_from": " "}, "must name a run folder or a checkpoint file"),
         ({"precision": "f16"}, "expected `f32` or `bf16`"),
         ({"scenario": "nowhere"}, "expected one of a, b, city, scene, b3d, city3d"),
         ({"method": "nope"}, "nope"),

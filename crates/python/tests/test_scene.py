@@ -2,6 +2,7 @@
 the vector env, copies, training and zero-shot evaluation."""
 
 import copy
+import os
 import pickle
 import warnings
 from pathlib import Path
@@ -87,3 +88,16 @@ def test_train_in_a_scene_and_evaluate_a_run_zero_shot(tmp_path):
     assert report["episodes"] == 3 and report["scenario"] == "scene"
     with pytest.raises(ValueError, match="scene"):
         b.evaluate(episodes=3, scene=tmp_path / "missing.toml")
+
+
+def test_fine_tune_a_b_pilot_in_a_scene_from_its_weights(tmp_path):
+    b = reppo.train(scenario="b", steps=1024, seed=2, out=tmp_path / "b", eval_episodes=2,
+                    threads=1, progress=False)
+    tuned = reppo.train(scene=EXAMPLES / "footprints.toml", steps=1024, seed=3,
+                        out=tmp_path / "tuned", eval_episodes=2, threads=1, progress=False,
+                        init_from=b.path)
+    assert tuned.config["init_from"] == os.fspath(b.path)
+    with pytest.raises(ValueError, match="init_from"):
+        reppo.train(scene=EXAMPLES / "footprints.toml", steps=1024, method="ppo",
+                    out=tmp_path / "bad", progress=False, init_from=b.path)
+    assert not (tmp_path / "bad").exists()

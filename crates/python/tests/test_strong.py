@@ -87,7 +87,7 @@ def test_the_free_altitude_runs_follow_their_design_and_skip_what_is_done(tmp_pa
     if not os.path.exists(BIN):
         pytest.skip("the reppo binary is not built")
     names = {f"{a}-{w}-s{s}" for a, w, s in space.runs()}
-    assert len(names) == 3 * (2 + 2 + 1 + 1)
+    assert len(names) == 3 * (2 + 2 + 1 + 1 + 1)
     assert space.runs()[0][0].startswith("re-ppo")
     only = "re-ppo-asnp-b3d-s1,ppo-city3d-s2"
     args = ["run", "--bin", BIN, "--work", str(tmp_path / "w"), "--out", str(tmp_path / "o"), "--only", only, "--steps", "2048", "--episodes", "2", "--commit", "abc"]
@@ -100,7 +100,26 @@ def test_the_free_altitude_runs_follow_their_design_and_skip_what_is_done(tmp_pa
     assert strong.main(["--study", str(tmp_path / "none"), "--space", str(tmp_path / "o"), "--md", md, "--json", js, "--notes", "none"]) == 0
     text = open(md).read()
     assert "| re-ppo-asnp | `b3d` | 1 |" in text and "`city3d` >= 0.5" in text
-    assert "Not run yet (16 of the design's runs)" in text and "`re-ppo-b3d-s1`" in text
+    assert "Not run yet (19 of the design's runs)" in text and "`re-ppo-b3d-s1`" in text
     before = (tmp_path / "o" / "ppo-city3d-s2.json").read_bytes()
     assert space.main(args) == 0
     assert (tmp_path / "o" / "ppo-city3d-s2.json").read_bytes() == before
+
+
+def test_a_curriculum_arm_trains_its_stages_in_order_each_from_the_last(tmp_path):
+    if not os.path.exists(BIN):
+        pytest.skip("the reppo binary is not built")
+    stages = space.DESIGN["arms"]["re-ppo-plane"]["stages"]
+    assert sum(st["steps"] for st in stages) == 1_500_000, "the recipe's budget, split"
+    args = ["run", "--bin", BIN, "--work", str(tmp_path / "w"), "--out", str(tmp_path / "o"), "--only", "re-ppo-plane-b3d-s2", "--steps", "6144", "--episodes", "2"]
+    assert space.main(args) == 0
+    rec = json.load(open(tmp_path / "o" / "re-ppo-plane-b3d-s2.json"))
+    assert [st["mean"]["episodes"] for st in rec["stages"]] == [2, 2, 2]
+    first, second, last = (st["config"] for st in rec["stages"])
+    assert "init_from" not in first and "target_max_altitude = 3.0" in first
+    assert f'init_from = "{tmp_path / "w" / "re-ppo-plane-b3d-s2-stage1"}"' in second
+    assert "target_max_altitude = 6.0" in second
+    assert f'init_from = "{tmp_path / "w" / "re-ppo-plane-b3d-s2-stage2"}"' in last
+    assert "target_max_altitude = 12.0" in last and last == rec["config"]
+    with pytest.raises(ValueError, match="no_such"):
+        space.set_space(first, {"no_such": 1.0})

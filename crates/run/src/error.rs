@@ -73,6 +73,14 @@ pub enum RunError {
         /// What differs.
         reason: String,
     },
+    /// `init_from` names weights this run cannot start from.
+    #[error("init_from = {}: {reason}", path.display())]
+    InitFrom {
+        /// The run folder or checkpoint it names.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// Reading or writing a checkpoint failed.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),

@@ -284,6 +284,56 @@ fn lock(dir: &Path) -> Result<File, RunError> {
     }
 }
 
+/// The network `cfg.init_from` names (a run folder's latest checkpoint, or a checkpoint
+/// file), checked to be the network `cfg` describes.
+fn init_weights(cfg: &TrainConfig, path: &Path) -> Result<reppo_nn::ActorCritic<f32>, RunError> {
+    let bad = |reason: String| RunError::InitFrom {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = if path.is_dir() {
+        latest_checkpoint(path)
+    } else {
+        path.to_path_buf()
+    };
+    if !file.exists() {
+        return Err(bad(if path.is_dir() {
+            format!(
+                "the folder holds no run checkpoint ({} is missing)",
+                file.display()
+            )
+        } else {
+            "no such run folder or checkpoint file".into()
+        }));
+    }
+    let model = checkpoint::load(&file)?.model;
+    let (have, want) = (model.config(), cfg.net_config());
+    if have != &want {
+        let field = if (have.ray_dim, have.state_dim, have.action_dim)
+            != (want.ray_dim, want.state_dim, want.action_dim)
+        {
+            format!(
+                "its widths (rays {}, state {}, actions {}) are not this world's ({}, {}, {})",
+                have.ray_dim,
+                have.state_dim,
+                have.action_dim,
+                want.ray_dim,
+                want.state_dim,
+                want.action_dim
+            )
+        } else if have.init_log_std != want.init_log_std {
+            format!(
+                "its ppo.init_log_std ({}) is not this run's ({}); give the same",
+                have.init_log_std, want.init_log_std
+            )
+        } else {
+            "its network (body, heads or critic) is not this run's method's; give the same method and [net]".into()
+        };
+        return Err(bad(field));
+    }
+    Ok(model)
+}
+
 impl Run {
     /// Starts a new run in `dir` (created if missing). Refused if `dir` holds a run, or
     /// any file other than the lock (nothing of a user's is ever overwritten).
@@ -297,6 +347,12 @@ impl Run {
                 path: dir.join(CONFIG_FILE),
                 source,
             })?;
+        // Read before anything is written, so a bad `init_from` leaves no folder behind.
+        let weights = cfg
+            .init_from
+            .as_deref()
+            .map(|p| init_weights(&cfg, Path::new(p)))
+            .transpose()?;
         std::fs::create_dir_all(dir).map_err(RunError::io("cannot create", dir))?;
         let lock = lock(dir)?;
         if dir.join(CONFIG_FILE).exists() {
@@ -319,7 +375,11 @@ impl Run {
             });
         }
         let header = metrics_header(&cfg);
-        let learner = Learner::new(cfg).map_err(|source| RunError::Learner {
+        let learner = match weights {
+            Some(model) => Learner::with_weights(cfg, model),
+            None => Learner::new(cfg),
+        }
+        .map_err(|source| RunError::Learner {
             source,
             latest: None,
         })?;

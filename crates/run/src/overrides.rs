@@ -22,6 +22,7 @@ pub const TRAIN_OPTIONS: &[(&str, &str)] = &[
     ("recipe", "recipe"),
     ("worlds", "worlds"),
     ("ppo.precision", "precision"),
+    ("init_from", "init_from"),
 ];
 
 /// The option that sets config field `field`, if one does.
@@ -67,6 +68,9 @@ pub struct TrainOptions {
     /// `f32` or `bf16`: the arithmetic of the learner's products
     /// (`reppo_ppo::PpoConfig::precision`).
     pub precision: Option<String>,
+    /// A run folder or checkpoint file whose network the run starts from
+    /// (`TrainConfig::init_from`).
+    pub init_from: Option<String>,
 }
 
 impl TrainOptions {
@@ -89,6 +93,7 @@ impl TrainOptions {
             "recipe" => self.recipe.is_some(),
             "worlds" => self.worlds.is_some(),
             "precision" => self.precision.is_some(),
+            "init_from" => self.init_from.is_some(),
             _ => false,
         };
         given.then_some(option)
@@ -157,6 +162,9 @@ impl TrainOptions {
         }
         if let Some(e) = self.eval_episodes {
             cfg.eval_episodes = e;
+        }
+        if let Some(p) = &self.init_from {
+            cfg.init_from = Some(p.clone());
         }
         if let (Some(mix), Some(_)) = (&mut cfg.worlds, &self.rewards) {
             // The reward set is the option's in every world of a mixture.

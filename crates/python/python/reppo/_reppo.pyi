@@ -136,6 +136,9 @@ def resolve_train_config(
     scene: Optional[str] = None,
     config_dir: Optional[str] = None,
     recipe: Optional[str] = None,
+    worlds: Optional[str] = None,
+    precision: Optional[str] = None,
+    init_from: Optional[str] = None,
 ) -> tuple[str, str]: ...
 def train_config_json(config_toml: str) -> str: ...
 def eval_episode_seeds(eval_seed: int, episodes: int) -> list[int]: ...

@@ -230,6 +230,7 @@ def train_config(
     eval_episodes: Optional[int] = None,
     worlds: Optional[PathLike] = None,
     precision: Optional[str] = None,
+    init_from: Optional[PathLike] = None,
 ) -> tuple[str, str]:
     """The training config :func:`train` would run with these arguments, as the TOML
     that ``reppo train --print-config`` prints for the same flags (byte for byte), and
@@ -252,6 +253,7 @@ def train_config(
         config_label=label,
         worlds=os.fspath(worlds) if worlds is not None else None,
         precision=precision,
+        init_from=os.fspath(init_from) if init_from is not None else None,
     )
 
 
@@ -271,6 +273,7 @@ def train(
     eval_episodes: Optional[int] = None,
     worlds: Optional[PathLike] = None,
     precision: Optional[str] = None,
+    init_from: Optional[PathLike] = None,
     callback: Optional[Callback] = None,
     progress: bool = True,
 ) -> Run:
@@ -283,7 +286,8 @@ def train(
     ``recipe`` is ``--recipe``: ``"paper"``, ``"sb3"`` or a recipe ``.toml``, whose
     learner settings are laid over ``config`` or the scenario's defaults;
     ``worlds`` is ``--worlds``: a mixture file, docs/WORLDS.md; ``precision`` is
-    ``--precision``: ``"f32"`` or ``"bf16"``). An
+    ``--precision``: ``"f32"`` or ``"bf16"``; ``init_from`` is ``--init-from``: a run
+    folder or checkpoint whose network the run starts from, e.g. to fine-tune). An
     unknown key or a value out of range raises
     naming it. The run folder is ``out`` (default ``runs/<method>-<scenario>-<rewards>-
     s<seed>``, refused if it holds anything).
@@ -297,6 +301,7 @@ def train(
     toml_text, name = train_config(
         scenario, method, rewards, steps, seed, threads, config, scene=scene, recipe=recipe,
         eval_seed=eval_seed, eval_episodes=eval_episodes, worlds=worlds, precision=precision,
+        init_from=init_from,
     )
     folder = Path(out) if out is not None else Path("runs") / name
     trainer = _reppo.Trainer.create(toml_text, os.fspath(folder))
