@@ -98,13 +98,19 @@ fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ConfigErr
 }
 
 /// A training config from TOML text, a relative `sim.scene.file` read from folder `dir`
-/// (the config file's folder; the working directory when `None`). Not validated: the
-/// options a front end lays over it come first ([`crate::TrainOptions::resolve`]).
+/// (the config file's folder; the working directory when `None`) and a relative
+/// `init_from` made relative to it too. Not validated: the options a front end lays over
+/// it come first ([`crate::TrainOptions::resolve`]).
 pub fn parse_train_config(text: &str, dir: Option<&Path>) -> Result<TrainConfig, ConfigError> {
     let mut cfg: TrainConfig = parse_toml(text)?;
     cfg.sim
         .resolve_scene_file(dir)
         .map_err(|e| e.within("sim"))?;
+    if let (Some(from), Some(dir)) = (&cfg.init_from, dir) {
+        if Path::new(from).is_relative() && !from.trim().is_empty() {
+            cfg.init_from = Some(dir.join(from).display().to_string());
+        }
+    }
     Ok(cfg)
 }
 
@@ -149,6 +155,16 @@ mod tests {
             "name = \"box\"\n[arena]\nsize = [20.0, 20.0]\n[[obstacles]]\nkind = \"circle\"\ncenter = [0.0, 0.0]\nradius = 1.0\n",
         )
         .unwrap()
+    }
+
+    #[test]
+    fn a_relative_init_from_in_a_config_file_is_read_from_its_folder() {
+        let rel = parse_train_config("init_from = \"runs/x\"\n", Some(Path::new("cfgs"))).unwrap();
+        assert_eq!(rel.init_from.as_deref(), Some("cfgs/runs/x"));
+        let abs = parse_train_config("init_from = \"/r/x\"\n", Some(Path::new("cfgs"))).unwrap();
+        assert_eq!(abs.init_from.as_deref(), Some("/r/x"));
+        let here = parse_train_config("init_from = \"runs/x\"\n", None).unwrap();
+        assert_eq!(here.init_from.as_deref(), Some("runs/x"));
     }
 
     #[test]
