@@ -309,7 +309,7 @@ fn init_weights(cfg: &TrainConfig, path: &Path) -> Result<reppo_nn::ActorCritic<
     let model = checkpoint::load(&file)?.model;
     let (have, want) = (model.config(), cfg.net_config());
     if have != &want {
-        let field = if (have.ray_dim, have.state_dim, have.action_dim)
+        let reason = if (have.ray_dim, have.state_dim, have.action_dim)
             != (want.ray_dim, want.state_dim, want.action_dim)
         {
             format!(
@@ -329,7 +329,7 @@ fn init_weights(cfg: &TrainConfig, path: &Path) -> Result<reppo_nn::ActorCritic<
         } else {
             "its network (body, heads or critic) is not this run's method's; give the same method and [net]".into()
         };
-        return Err(bad(field));
+        return Err(bad(reason));
     }
     Ok(model)
 }
