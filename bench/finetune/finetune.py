@@ -175,6 +175,7 @@ def report(out: str, md_path: str) -> int:
     from reppo import _reppo
 
     recs = {os.path.basename(p)[:-5]: json.load(open(p)) for p in sorted(glob.glob(os.path.join(out, "*.json")))}
+    # `notes.md` in the folder (hand-written, after the results) is appended as the reading.
     seeds = DESIGN["seeds"]
     iv = lambda t: f"{t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}]"
     md = [
@@ -217,6 +218,9 @@ def report(out: str, md_path: str) -> int:
                 verdict = "helps" if p[1] > 0.5 else ("hurts" if p[2] < 0.5 else "undecided")
             md.append(f"| {sc} | {b // 1000}k | {f(zs, 1)} | {f(cells['scratch'], 2)} | {f(cells['finetune'], 3)} | {poi} | {verdict} | {f(ra, 4)} |")
     md.append("")
+    notes = os.path.join(out, "notes.md")
+    if os.path.exists(notes):
+        md += ["## Reading", "", open(notes).read().strip(), ""]
     os.makedirs(os.path.dirname(md_path), exist_ok=True)
     with open(md_path + ".tmp", "w") as fh:
         fh.write("\n".join(md))
