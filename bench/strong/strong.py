@@ -295,7 +295,9 @@ def section_novelty_study(d, parity_dir, md, out):
         "`reppo study --recipe strong-novelty`: RE-PPO and OMI-PPO under `strong-novelty`, DRPAR-PPO and PPO under "
         "`strong-novelty-ppo`; seeds 1-3, 1.5M steps, 100 held-out episodes per seed (the per-run files: "
         "[novelty-study/](novelty-study/)). Success IQM over seeds with 95% intervals, mean action; "
-        "`reactive` and the oracle on the same episodes.",
+        "`reactive` and the oracle on the same episodes."
+        + (" The study's own report (`reppo study` over every run; SPL, profiles, sample efficiency, curves): "
+           "[novelty-study/STUDY.md](novelty-study/STUDY.md)." if os.path.exists(os.path.join(d, "STUDY.md")) and not missing else ""),
         "",
     ]
     if missing:
@@ -394,7 +396,7 @@ def section_novelty_study(d, parity_dir, md, out):
             res["b-far"][m]["p_better_than_sb3"] = p
     figs = sorted(glob.glob(os.path.join(d, "study_fly_*.png")))
     if figs:
-        md += ["", "Flown by the study's pilots (two held-out episodes each, drawn by `reppo study`'s report from the chunk folders):", ""]
+        md += ["", "Flown by the study's pilots (two held-out episodes each, drawn by `reppo study`'s report):", ""]
         for f in figs:
             what = os.path.basename(f)[len("study_fly_"):-len(".png")]
             md.append(f"![{what}](novelty-study/{os.path.basename(f)})")
@@ -532,7 +534,8 @@ def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None, a
         rows.append((f"the aid `{name}`", a.get("compute_seconds") or 0.0, len(a["runs"])))
     nov = [load(p)["seconds"] for p in sorted(glob.glob(os.path.join(novelty_dir or "", "runs", "*", "*", "timing.json")) if novelty_dir else [])]
     if nov:
-        rows.append(("the study under `strong-novelty` so far (27 of its runs are the aids' above)", sum(nov), len(nov)))
+        whole = len(nov) >= 84
+        rows.append((f"the study under `strong-novelty`{'' if whole else ' so far'} (27 of its runs are the aids' above)", sum(nov), len(nov)))
     ann = [load(p)["seconds"] for p in sorted(glob.glob(os.path.join(anneal_dir or "", "runs", "*", "*", "timing.json")) if anneal_dir else [])]
     if ann:
         rows.append(("the annealed novelty bonus's ablation so far", sum(ann), len(ann)))

@@ -249,6 +249,7 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
     let search = read("docs/results/SEARCH.md");
     let strong = read("docs/results/strong-study/STUDY.md");
     let aids = read("docs/results/STRONG.md");
+    let novelty = read("docs/results/novelty-study/STUDY.md");
     // (what the README says, the generated report, the rows of the report behind it)
     let quotes: &[(&str, &str, &[&str])] = &[
         (
@@ -301,25 +302,42 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             ],
         ),
         (
-            "PPO 0.97 [0.96, 0.99] in `b-arena-80` and 0.98 [0.97, 0.99] in the City, so the IQM goal is met on six of the seven rungs (not `b-dense`: 0.80 at best)",
+            "every method reaches 0.94-0.99 on `b`, `b-sensor-8`, `b-sensor-5`, `b-far` and `b-arena-80`, PPO 0.98 [0.97, 0.99] in the City, so the IQM goal is met on six of the seven rungs (not `b-dense`: 0.81 at best, OMI-PPO)",
             &aids,
             &[
-                "| `b-arena-80`: best learned IQM >= 0.8 | PPO 0.97 [0.96, 0.99] | yes |",
+                "| `b-arena-80` | 0.94 [0.90, 0.98] | 0.94 [0.91, 0.97] | 0.96 [0.93, 0.98] | 0.97 [0.96, 0.99] |",
+                "| `b` | 0.97 [0.95, 0.99] | 0.97 [0.96, 0.99] | 0.98 [0.96, 0.99] | 0.97 [0.96, 0.99] |",
+                "| `b-sensor-8` | 0.99 [0.99, 1.00] | 0.98 [0.97, 1.00] | 0.97 [0.96, 0.99] | 0.98 [0.96, 1.00] |",
+                "| `b-sensor-5` | 0.99 [0.98, 1.00] | 0.98 [0.96, 0.99] | 0.98 [0.97, 0.98] | 0.97 [0.96, 1.00] |",
+                "| `b-far` | 0.95 [0.91, 0.98] | 0.95 [0.91, 0.97] | 0.95 [0.92, 0.97] | 0.95 [0.94, 0.98] |",
                 "| `city`: best learned IQM >= 0.8 | PPO 0.98 [0.97, 0.99] | yes |",
-                "| `b-dense`: best learned IQM >= 0.9 | RE-PPO 0.80 [0.74, 0.85] | no |",
+                "| `b-dense`: best learned IQM >= 0.9 | OMI-PPO 0.81 [0.78, 0.87] | no |",
                 "| `b-far`: the best learned method beats `reactive` (P above 0.5) |",
             ],
         ),
         (
-            "(0.97 [0.95, 0.99] in `b`, 0.95 [0.91, 0.98] in `b-far`, 0.99 with 8 m and with 5 m rays): \"RE-PPO > DRPAR-PPO\" holds on two rungs (8 m and 5 m rays) and is undecided on five; \"RE-PPO > PPO\" is reversed in the City and undecided on six",
+            "\"RE-PPO > DRPAR-PPO\" holds on two rungs (8 m and 5 m rays) and is undecided on five; \"RE-PPO > OMI-PPO\" is undecided on all seven; \"RE-PPO > PPO\" is reversed in the City and undecided on six; memory alone (\"OMI-PPO > PPO\") pays in `b-dense` (0.81 against 0.71) and costs in the City (0.89 against 0.98)",
             &aids,
             &[
-                "| `b` | 0.97 [0.95, 0.99] |",
-                "| RE-PPO | 0.95 [0.91, 0.98] | 0.80 [0.40, 1.00] |",
-                "| `b-sensor-8`: best learned IQM >= 0.9 | RE-PPO 0.99 [0.99, 1.00] | yes |",
-                "| `b-sensor-5`: best learned IQM >= 0.8 | RE-PPO 0.99 [0.98, 1.00] | yes |",
                 "| RE-PPO > DRPAR-PPO | `b-sensor-8`, `b-sensor-5` | - | `b`, `b-far`, `b-dense`, `b-arena-80`, `city` |",
+                "| RE-PPO > OMI-PPO | - | - | `b`, `b-sensor-8`, `b-far`, `b-dense`, `b-sensor-5`, `b-arena-80`, `city` |",
                 "| RE-PPO > PPO | - | `city` | `b`, `b-sensor-8`, `b-far`, `b-dense`, `b-sensor-5`, `b-arena-80` |",
+                "| `b-dense` | 0.80 [0.74, 0.85] | 0.81 [0.78, 0.87] | 0.77 [0.67, 0.83] | 0.71 [0.64, 0.75] |",
+                "| `city` | 0.92 [0.87, 0.96] | 0.89 [0.84, 0.92] | 0.95 [0.94, 0.96] | 0.98 [0.97, 0.99] |",
+            ],
+        ),
+        (
+            "memory alone (\"OMI-PPO > PPO\") pays in `b-dense`",
+            &novelty,
+            &["| OMI-PPO > PPO | `b-dense` | `city` |"],
+        ),
+        (
+            "(short of the goals in dense clutter, 0.81, in path length, SPL 0.55, and at free altitude, 0.12)",
+            &aids,
+            &[
+                "| `b-dense`: best learned IQM >= 0.9 | OMI-PPO 0.81 [0.78, 0.87] | no |",
+                "| SPL >= 0.75 in `b` | PPO 0.55 [0.54, 0.58] | no |",
+                "| `b3d` >= 0.7 | re-ppo-asnp 0.12 [0.05, 0.24] | no |",
             ],
         ),
         (
@@ -407,5 +425,42 @@ fn readme_parity_and_search_figures_disagreed_with_their_reports() {
             report.contains(read(notes).trim()),
             "{notes} is not the report's Reading"
         );
+    }
+}
+
+#[test]
+fn readme_finetune_figures_disagree_with_finetune_md() {
+    let readme = flat(&read("README.md"));
+    let f = read("docs/results/finetune/FINETUNE.md");
+    let quotes: &[(&str, &[&str])] = &[
+        (
+            "flies the footprints at 0.95 and the grove at 0.38 zero-shot (the rule: 0.57, 0.16)",
+            &[
+                "| footprints | 300k | 0.95 [",
+                "| grove | 300k | 0.38 [",
+                "| 0.57 [0.54, 0.60] |",
+                "| 0.16 [0.14, 0.17] |",
+            ],
+        ),
+        (
+            "decisively in the forest and the grove (grove 0.38 against 0.25)",
+            &[
+                "| forest | 300k | 0.06 [0.05, 0.06] | 0.00 [0.00, 0.01] | 0.06 [0.06, 0.06] | 1.00 [1.00, 1.00] | helps |",
+                "| grove | 300k | 0.38 [0.32, 0.42] | 0.25 [0.16, 0.31] | 0.38 [0.28, 0.47] | 0.89 [0.56, 1.00] | helps |",
+            ],
+        ),
+        (
+            "scratch catches up (grove 0.63 against 0.52, undecided)",
+            &["| grove | 1500k | 0.38 [0.32, 0.42] | 0.63 [0.53, 0.69] | 0.52 [0.36, 0.60] | 0.22 [0.00, 0.67] | undecided |"],
+        ),
+    ];
+    for (said, rows) in quotes {
+        assert!(readme.contains(said), "README.md should say `{said}`");
+        for row in *rows {
+            assert!(
+                f.contains(row),
+                "FINETUNE.md should hold `{row}` behind `{said}`"
+            );
+        }
     }
 }
