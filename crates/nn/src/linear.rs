@@ -74,14 +74,26 @@ impl Linear {
     }
 
     /// Writes `W^T` (`[in, out]`) into `wt`, resized to fit.
+    ///
+    /// In square tiles, so that both the rows read and the rows written stay in cache (a
+    /// sequence of the recurrent recipe transposes its 384 x 128 weight once; done element
+    /// by element with one side strided it took 4% of training, `perf` 2026-12-23).
     pub fn transpose_weight<T: Real>(&self, params: &[T], wt: &mut Vec<T>) {
+        const TILE: usize = 16;
         let (i, o) = (self.in_dim, self.out_dim);
         let w = &params[self.weight..self.weight + o * i];
-        wt.clear();
+        // Every element is overwritten below, so only a change of length needs a resize.
         wt.resize(o * i, T::ZERO);
-        for (r, row) in w.chunks_exact(i).enumerate() {
-            for (q, &x) in row.iter().enumerate() {
-                wt[q * o + r] = x;
+        for r0 in (0..o).step_by(TILE) {
+            let r1 = (r0 + TILE).min(o);
+            for q0 in (0..i).step_by(TILE) {
+                let q1 = (q0 + TILE).min(i);
+                for r in r0..r1 {
+                    let row = &w[r * i + q0..r * i + q1];
+                    for (q, &x) in (q0..q1).zip(row) {
+                        wt[q * o + r] = x;
+                    }
+                }
             }
         }
     }
@@ -173,5 +185,39 @@ mod tests {
         // Parameters outside the layer get no gradient.
         assert_eq!(grads[0], 0.0);
         assert_eq!(grads[params.len() - 1], 0.0);
+    }
+
+    /// The tiled transpose writes every element of `W^T`, for shapes that are not
+    /// multiples of its tile, into a buffer that held something else before.
+    #[test]
+    fn transpose_weight_is_the_transpose_for_any_shape() {
+        for &(i, o) in &[
+            (1usize, 1usize),
+            (5, 3),
+            (16, 16),
+            (17, 33),
+            (128, 384),
+            (60, 7),
+        ] {
+            let lin = Linear {
+                in_dim: i,
+                out_dim: o,
+                weight: 3,
+                bias: 3 + i * o,
+            };
+            let params = rand_vec(3 + i * o + o, 9);
+            let mut wt = vec![f64::NAN; (i * o) / 2 + 1];
+            lin.transpose_weight(&params, &mut wt);
+            assert_eq!(wt.len(), i * o);
+            for r in 0..o {
+                for q in 0..i {
+                    assert_eq!(
+                        wt[q * o + r],
+                        params[3 + r * i + q],
+                        "{i} x {o} at {r}, {q}"
+                    );
+                }
+            }
+        }
     }
 }

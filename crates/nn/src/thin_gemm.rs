@@ -15,8 +15,8 @@
 //! `k`; the first block is combined as `C = alpha * chain + beta * C` and every later one
 //! as `C = C + chain`. With `alpha = 1` every one of its code paths (full and edge tiles)
 //! rounds that combination once, as `round(chain + round(beta * C))` (`C` not read when
-//! `beta` is zero). This kernel computes exactly those operations in that order, [`W`]
-//! columns at a time, so only the speed differs. It is used only when `alpha = 1` and the
+//! `beta` is zero). This kernel computes exactly those operations in that order, eight
+//! columns to a vector register, so only the speed differs. It is used only when `alpha = 1` and the
 //! CPU has the FMA units those kernels use; otherwise `matrixmultiply` runs as before.
 //! The tests hold it bit for bit against `matrixmultiply` on random shapes.
 
@@ -27,9 +27,6 @@ pub const THIN_ROWS: usize = 16;
 
 /// `matrixmultiply`'s block along `k` for `f32` (`archparam_defaults::S_KC`).
 const KC: usize = 256;
-
-/// Columns per register block.
-const W: usize = 16;
 
 /// Whether this CPU runs `matrixmultiply`'s FMA kernels (and so this one).
 fn has_fma() -> bool {
@@ -67,7 +64,8 @@ pub(crate) fn sgemm_thin(
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: `has_fma` found AVX2 and FMA (or AVX-512F, which implies both), the
-        // features this function is compiled for; it indexes only through slices.
+        // features this function is compiled for; every unchecked read is below a bound
+        // asserted first (see `block`).
         unsafe { thin_fma(m, k, n, a, b.data, b.rs, beta, c) };
         true
     }
@@ -78,9 +76,12 @@ pub(crate) fn sgemm_thin(
     }
 }
 
-/// The kernel, compiled with FMA so that `mul_add` is one instruction and the W-lane
-/// loops vectorise; rows go in blocks of up to [`R`] so each loaded row of `B` serves
-/// them all. Every index goes through a bounds-checked slice.
+/// The kernel, in AVX2 vectors of eight FMA chains; rows go in blocks of up to [`R`] so
+/// each loaded row of `B` serves them all. Written with explicit intrinsics because the
+/// compiler's own vectorisation of the same loops ran at 30-45% of one core's FMA peak
+/// and these at 70-80% (`cargo run --release -p reppo-nn --example thin_products`,
+/// BENCHMARKS.md 2026-12-23); a block checks its largest indices once, then reads
+/// without checks.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
@@ -104,11 +105,14 @@ fn thin_fma(
             rsb,
             beta,
         };
+        // Fewer rows get wider column blocks, so that every block keeps at least eight
+        // independent FMA chains in flight (AVX2's two FMA pipes of latency four); the
+        // chain of each element, and so its bits, does not depend on the block's shape.
         i += match m - i {
-            1 => rows::<1>(&v, i, c),
-            2 => rows::<2>(&v, i, c),
-            3 => rows::<3>(&v, i, c),
-            _ => rows::<R>(&v, i, c),
+            1 => rows::<1, 8>(&v, i, c),
+            2 => rows::<2, 4>(&v, i, c),
+            3 => rows::<3, 2>(&v, i, c),
+            _ => rows::<R, 2>(&v, i, c),
         };
     }
 }
@@ -127,53 +131,140 @@ struct View<'a> {
     beta: f32,
 }
 
-/// Rows `i0 .. i0 + Q` of `C`; returns `Q`.
+/// Rows `i0 .. i0 + Q` of `C`, in column blocks of `8 V`, then of 8, then the rest;
+/// returns `Q`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-fn rows<const Q: usize>(v: &View<'_>, i0: usize, c: &mut [f32]) -> usize {
-    let (k, n, a) = (v.k, v.n, v.a);
-    let a_at = |i: usize, p: usize| a.data[(i0 + i) * a.rs + p * a.cs];
+fn rows<const Q: usize, const V: usize>(v: &View<'_>, i0: usize, c: &mut [f32]) -> usize {
     let mut j = 0;
-    while j < n {
-        let w = W.min(n - j);
-        let mut out = [[0.0f32; W]; Q];
-        for (kb, p0) in (0..k).step_by(KC).enumerate() {
-            let mut acc = [[0.0f32; W]; Q];
-            for p in p0..(p0 + KC).min(k) {
-                let row = &v.b[p * v.rsb + j..p * v.rsb + j + w];
-                for (q, acc) in acc.iter_mut().enumerate() {
-                    let x = a_at(q, p);
-                    if w == W {
-                        for l in 0..W {
-                            acc[l] = x.mul_add(row[l], acc[l]);
-                        }
-                    } else {
-                        for l in 0..w {
-                            acc[l] = x.mul_add(row[l], acc[l]);
-                        }
-                    }
-                }
-            }
-            for (q, (out, acc)) in out.iter_mut().zip(&acc).enumerate() {
-                let c_row = &c[(i0 + q) * n + j..(i0 + q) * n + j + w];
-                for l in 0..w {
-                    out[l] = if kb > 0 {
-                        out[l] + acc[l]
-                    } else if v.beta == 0.0 {
-                        acc[l]
-                    } else {
-                        acc[l] + v.beta * c_row[l]
-                    };
-                }
-            }
-        }
-        for (q, out) in out.iter().enumerate() {
-            c[(i0 + q) * n + j..(i0 + q) * n + j + w].copy_from_slice(&out[..w]);
-        }
-        j += w;
+    while v.n - j >= 8 * V {
+        block::<Q, V>(v, i0, j, c);
+        j += 8 * V;
+    }
+    while v.n - j >= 8 {
+        block::<Q, 1>(v, i0, j, c);
+        j += 8;
+    }
+    if j < v.n {
+        tail::<Q>(v, i0, j, c);
     }
     Q
+}
+
+/// Columns `j .. j + 8 V` of rows `i0 .. i0 + Q`: `Q x V` vectors of eight FMA chains,
+/// each loaded row of `B` serving all `Q` rows.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn block<const Q: usize, const V: usize>(v: &View<'_>, i0: usize, j: usize, c: &mut [f32]) {
+    use std::arch::x86_64::{
+        _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_set1_ps, _mm256_setzero_ps, _mm256_storeu_ps,
+    };
+    let (k, n, a) = (v.k, v.n, v.a);
+    // The largest indices read below, checked once (without overflow) so the loop can
+    // read unchecked: A's `(i0 + Q - 1, k - 1)`, B's `(k - 1, j + 8 V - 1)`.
+    let bound = |rows: usize, rs: usize, cols: usize, cs: usize| {
+        rows.checked_mul(rs)
+            .and_then(|x| cols.checked_mul(cs).and_then(|y| x.checked_add(y)))
+    };
+    assert!(Q > 0 && k > 0, "thin product of an empty block");
+    assert!(bound(i0 + Q - 1, a.rs, k - 1, a.cs).is_some_and(|i| i < a.data.len()));
+    assert!(bound(k - 1, v.rsb, j + 8 * V - 1, 1).is_some_and(|i| i < v.b.len()));
+    let (ap, bp) = (a.data.as_ptr(), v.b.as_ptr());
+    let mut out = [[_mm256_setzero_ps(); V]; Q];
+    for (kb, p0) in (0..k).step_by(KC).enumerate() {
+        let mut acc = [[_mm256_setzero_ps(); V]; Q];
+        for p in p0..(p0 + KC).min(k) {
+            let mut row = [_mm256_setzero_ps(); V];
+            for (t, r) in row.iter_mut().enumerate() {
+                // SAFETY: `p < k`, so this is below the second assert's bound.
+                *r = unsafe { _mm256_loadu_ps(bp.add(p * v.rsb + j + 8 * t)) };
+            }
+            for (q, acc) in acc.iter_mut().enumerate() {
+                // SAFETY: `q < Q` and `p < k`: below the first assert's bound.
+                let x = _mm256_set1_ps(unsafe { *ap.add((i0 + q) * a.rs + p * a.cs) });
+                for (acc, r) in acc.iter_mut().zip(&row) {
+                    *acc = _mm256_fmadd_ps(x, *r, *acc);
+                }
+            }
+        }
+        for (q, (out, acc)) in out.iter_mut().zip(&acc).enumerate() {
+            for (t, (out, acc)) in out.iter_mut().zip(acc).enumerate() {
+                *out = combine(*out, *acc, kb, v.beta, &c[(i0 + q) * n + j + 8 * t..][..8]);
+            }
+        }
+    }
+    for (q, out) in out.iter().enumerate() {
+        for (t, out) in out.iter().enumerate() {
+            let dst = &mut c[(i0 + q) * n + j + 8 * t..][..8];
+            // SAFETY: `dst` holds eight floats (the slice above checked it).
+            unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), *out) };
+        }
+    }
+}
+
+/// `matrixmultiply`'s combination of a block's chains with what is already there: the
+/// first block as `chain + beta * C` (`C` not read when `beta` is zero), later ones as
+/// `out + chain`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn combine(
+    out: std::arch::x86_64::__m256,
+    acc: std::arch::x86_64::__m256,
+    kb: usize,
+    beta: f32,
+    c: &[f32],
+) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::{_mm256_add_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_set1_ps};
+    if kb > 0 {
+        _mm256_add_ps(out, acc)
+    } else if beta == 0.0 {
+        acc
+    } else {
+        assert!(c.len() >= 8);
+        // SAFETY: `c` holds at least eight floats.
+        let cv = unsafe { _mm256_loadu_ps(c.as_ptr()) };
+        _mm256_add_ps(acc, _mm256_mul_ps(_mm256_set1_ps(beta), cv))
+    }
+}
+
+/// The last `n - j < 8` columns of rows `i0 .. i0 + Q`, one element at a time.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn tail<const Q: usize>(v: &View<'_>, i0: usize, j: usize, c: &mut [f32]) {
+    let (k, n, a) = (v.k, v.n, v.a);
+    let w = n - j;
+    let mut out = [[0.0f32; 8]; Q];
+    for (kb, p0) in (0..k).step_by(KC).enumerate() {
+        let mut acc = [[0.0f32; 8]; Q];
+        for p in p0..(p0 + KC).min(k) {
+            let row = &v.b[p * v.rsb + j..p * v.rsb + j + w];
+            for (q, acc) in acc.iter_mut().enumerate() {
+                let x = a.data[(i0 + q) * a.rs + p * a.cs];
+                for l in 0..w {
+                    acc[l] = x.mul_add(row[l], acc[l]);
+                }
+            }
+        }
+        for (q, (out, acc)) in out.iter_mut().zip(&acc).enumerate() {
+            let c_row = &c[(i0 + q) * n + j..(i0 + q) * n + j + w];
+            for l in 0..w {
+                out[l] = if kb > 0 {
+                    out[l] + acc[l]
+                } else if v.beta == 0.0 {
+                    acc[l]
+                } else {
+                    acc[l] + v.beta * c_row[l]
+                };
+            }
+        }
+    }
+    for (q, out) in out.iter().enumerate() {
+        c[(i0 + q) * n + j..(i0 + q) * n + j + w].copy_from_slice(&out[..w]);
+    }
 }
 
 #[cfg(test)]
@@ -225,7 +316,7 @@ mod tests {
         let mut checked = 0;
         for &m in &[1usize, 2, 3, 4, 5, 7, 8, 16] {
             for &k in &[1usize, 7, 128, 255, 256, 257, 384, 600] {
-                for &n in &[1usize, 15, 16, 17, 31, 32, 33, 64, 128, 130] {
+                for &n in &[1usize, 15, 16, 17, 31, 32, 33, 64, 72, 100, 128, 130] {
                     for &(beta, a_t) in &[(0.0f32, false), (1.0, false), (0.75, true)] {
                         let av: Vec<f32> =
                             (0..m * k).map(|_| rng.random_range(-2.0..2.0)).collect();
@@ -257,7 +348,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(checked, 8 * 8 * 10 * 3);
+        assert_eq!(checked, 8 * 8 * 12 * 3);
     }
 
     #[test]
