@@ -713,6 +713,77 @@ mod tests {
         assert_step_matches_forward_seq(&net, &obs, &starts, &h0, t, b);
     }
 
+    /// The learner splits a rollout's inference step into blocks of rows, one per thread
+    /// (`reppo-ppo`'s `infer_rows`): a step over some rows must give those rows the bits
+    /// of a step over all of them, for every registered body and the paper's network.
+    #[test]
+    fn a_step_over_a_block_of_rows_gives_those_rows_the_same_bits() {
+        let mut configs: Vec<NetConfig> = crate::body::body_entries()
+            .iter()
+            .map(|e| {
+                small_config(BodyConfig {
+                    kind: e.kind.into(),
+                    options: (e.example)(),
+                })
+            })
+            .collect();
+        configs.push(NetConfig::default());
+        configs.push(NetConfig {
+            separate_critic: true,
+            ..NetConfig::default()
+        });
+        for cfg in &configs {
+            let net = ActorCritic::<f32>::new(cfg, 4).unwrap();
+            let (d, hs, a) = (net.obs_dim(), net.hidden_size(), net.action_dim());
+            for &n in &[5usize, 20, 40] {
+                let obs: Vec<f32> = rand_vec(n * d, 1).iter().map(|&x| x as f32).collect();
+                let h0: Vec<f32> = rand_vec(n * hs, 2).iter().map(|&x| x as f32).collect();
+                let step = |r: std::ops::Range<usize>| {
+                    let mut h = h0[r.start * hs..r.end * hs].to_vec();
+                    let (mut m, mut v) = (vec![0.0f32; r.len() * a], vec![0.0f32; r.len()]);
+                    let o = &obs[r.start * d..r.end * d];
+                    net.step(
+                        o,
+                        &mut h,
+                        r.len(),
+                        &mut m,
+                        &mut v,
+                        &mut StepWorkspace::default(),
+                    );
+                    (h, m, v)
+                };
+                let all = step(0..n);
+                for cut in [1, n / 2, n - 1] {
+                    let (x, y) = (step(0..cut), step(cut..n));
+                    let joined = (
+                        [x.0, y.0].concat(),
+                        [x.1, y.1].concat(),
+                        [x.2, y.2].concat(),
+                    );
+                    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(
+                        bits(&joined.0),
+                        bits(&all.0),
+                        "{:?} n {n} cut {cut}: h",
+                        cfg.body.kind
+                    );
+                    assert_eq!(
+                        bits(&joined.1),
+                        bits(&all.1),
+                        "{:?} n {n} cut {cut}: means",
+                        cfg.body.kind
+                    );
+                    assert_eq!(
+                        bits(&joined.2),
+                        bits(&all.2),
+                        "{:?} n {n} cut {cut}: values",
+                        cfg.body.kind
+                    );
+                }
+            }
+        }
+    }
+
     /// Steps `net` one step at a time over `t x b` observations (64 wide, 2 actions),
     /// zeroing the state where an episode starts, and checks every mean, value and the
     /// final state against `forward_seq`; returns the sequence's cache.

@@ -34,6 +34,9 @@ const LEARN_SPIN: Duration = Duration::from_millis(3);
 /// microseconds each; a network of fewer parameters runs them on the caller alone).
 const TAIL_RANGE: usize = 16_384;
 
+/// Fewest envs per block of a rollout's inference step shared by the pool ([`infer_rows`]).
+const INFER_ROWS: usize = 8;
+
 /// The learner's state besides the network and the optimiser (checkpointed as JSON;
 /// unknown keys are refused).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -404,6 +407,9 @@ impl Learner {
         let gamma = self.cfg.ppo.gamma as f32;
         let (l, t_len) = (self.buf.seq_len, self.buf.t);
         let mut ws = StepWorkspace::default();
+        let mut wss: Vec<StepWorkspace<f32>> = (0..self.pool.threads())
+            .map(|_| StepWorkspace::default())
+            .collect();
         let mut mean = vec![0.0f32; n * a];
         let mut value = vec![0.0f32; n];
         let mut actions = vec![0.0f32; n * a];
@@ -427,13 +433,14 @@ impl Learner {
                 self.buf.starts[row + i] = if self.starts[i] { 1.0 } else { 0.0 };
             }
             t = lap(t, &mut self.times.rollout_other);
-            self.model.step(
+            infer_rows(
+                &self.pool,
+                &self.model,
                 self.envs.obs(),
                 &mut self.h,
-                n,
                 &mut mean,
                 &mut value,
-                &mut ws,
+                &mut wss,
             );
             t = lap(t, &mut self.times.rollout_inference);
             for i in 0..n {
@@ -511,13 +518,14 @@ impl Learner {
         }
         let mut h_next = self.h.clone();
         t = lap(t, &mut self.times.rollout_other);
-        self.model.step(
+        infer_rows(
+            &self.pool,
+            &self.model,
             self.envs.obs(),
             &mut h_next,
-            n,
             &mut mean,
             &mut value,
-            &mut ws,
+            &mut wss,
         );
         lap(t, &mut self.times.rollout_inference);
         self.buf.last_value.copy_from_slice(&value);
@@ -792,4 +800,45 @@ pub fn check_net_fits(spec: &EnvSpec, net: &reppo_nn::NetConfig) -> Result<(), S
         }
     }
     Ok(())
+}
+
+/// One inference step of the rollout for all envs, their rows split into one block per
+/// thread of `pool` (each with its own workspace in `wss`): every row's arithmetic is the
+/// same whatever rows it is computed with (`ActorCritic::step`'s rows are independent;
+/// a test in `reppo-nn` holds it bit for bit), so the split changes no result, and the
+/// rollout's inference no longer leaves the second core idle.
+fn infer_rows(
+    pool: &Pool,
+    model: &ActorCritic<f32>,
+    obs: &[f32],
+    h: &mut [f32],
+    mean: &mut [f32],
+    value: &mut [f32],
+    wss: &mut [StepWorkspace<f32>],
+) {
+    let n = value.len();
+    let (d, hs, a) = (model.obs_dim(), model.hidden_size(), model.action_dim());
+    // Blocks of at least INFER_ROWS rows: fewer rows would cost more in smaller products
+    // than the second core gives back.
+    let blocks = wss.len().min(n / INFER_ROWS).max(1);
+    let rows = n.div_ceil(blocks);
+    // Cut row by row counts (not `chunks`, which refuses the zero width of a memoryless
+    // body's state).
+    let mut parts = Vec::with_capacity(blocks);
+    let (mut obs, mut h, mut mean, mut value) = (obs, h, mean, value);
+    for ws in wss.iter_mut() {
+        let r = rows.min(value.len());
+        if r == 0 {
+            break;
+        }
+        let (o, o_rest) = obs.split_at(r * d);
+        let (hh, h_rest) = h.split_at_mut(r * hs);
+        let (m, m_rest) = mean.split_at_mut(r * a);
+        let (v, v_rest) = value.split_at_mut(r);
+        parts.push((((o, hh), (m, v)), ws));
+        (obs, h, mean, value) = (o_rest, h_rest, m_rest, v_rest);
+    }
+    pool.for_each(parts, |_, (((obs, h), (mean, value)), ws)| {
+        model.step(obs, h, value.len(), mean, value, ws);
+    });
 }
