@@ -407,7 +407,7 @@ impl Learner {
         let gamma = self.cfg.ppo.gamma as f32;
         let (l, t_len) = (self.buf.seq_len, self.buf.t);
         let mut ws = StepWorkspace::default();
-        let mut wss: Vec<StepWorkspace<f32>> = (0..self.pool.threads())
+        let mut wss: Vec<StepWorkspace<f32>> = (0..self.envs.threads())
             .map(|_| StepWorkspace::default())
             .collect();
         let mut mean = vec![0.0f32; n * a];
@@ -434,7 +434,7 @@ impl Learner {
             }
             t = lap(t, &mut self.times.rollout_other);
             infer_rows(
-                &self.pool,
+                self.envs.pool(),
                 &self.model,
                 self.envs.obs(),
                 &mut self.h,
@@ -519,7 +519,7 @@ impl Learner {
         let mut h_next = self.h.clone();
         t = lap(t, &mut self.times.rollout_other);
         infer_rows(
-            &self.pool,
+            self.envs.pool(),
             &self.model,
             self.envs.obs(),
             &mut h_next,
@@ -806,7 +806,9 @@ pub fn check_net_fits(spec: &EnvSpec, net: &reppo_nn::NetConfig) -> Result<(), S
 /// thread of `pool` (each with its own workspace in `wss`): every row's arithmetic is the
 /// same whatever rows it is computed with (`ActorCritic::step`'s rows are independent;
 /// a test in `reppo-nn` holds it bit for bit), so the split changes no result, and the
-/// rollout's inference no longer leaves the second core idle.
+/// rollout's inference no longer leaves the second core idle. `pool` is the env's: its
+/// workers are the ones awake between steps (the learner's poll 3 ms after each job,
+/// which under a competing process slowed the rollout when they ran these blocks).
 fn infer_rows(
     pool: &Pool,
     model: &ActorCritic<f32>,

@@ -227,6 +227,12 @@ impl VecEnv {
     pub fn threads(&self) -> usize {
         self.pool.threads()
     }
+    /// The pool that steps the envs, for other per-step work of the same loop (the
+    /// learner's rollout inference): its workers are awake between steps, and its tuner
+    /// already measures jobs of this size on this machine.
+    pub fn pool(&self) -> &Pool {
+        &self.pool
+    }
 
     /// Replaces env `i`'s episode-seed stream with the one of `stream_seed`
     /// (`SimRng::seed_from_u64(stream_seed)`); see [`VecEnv::start_next`].
