@@ -125,9 +125,12 @@ enum Mode {
 /// waits for it for a whole time slice (milliseconds, for a job of microseconds). So the
 /// pool measures the wall time per part of both modes, in windows of at least [`WINDOW`]
 /// and [`WINDOW_RUNS`] jobs (longer than a scheduler's time slice), and uses the faster.
-/// Sharing is the default: the caller alone must be clearly faster
-/// ([`SERIAL_MARGIN`]) to be chosen, and the first windows (thread start-up, first page
-/// faults) are not measured. While sharing, the caller alone is tried for one window
+/// Sharing is the mode a pool starts in, but it must pay to be kept: it must take less
+/// than 1 / [`SERIAL_MARGIN`] of the caller's time alone (be more than 5% faster). Where the
+/// two are closer (cores that another process keeps busy), the caller works alone, so two
+/// threads cost what one does instead of up to a fifth more (BENCHMARKS.md, 2026-12-23);
+/// on free cores sharing is 1.3-2x faster and stays. The first windows (thread start-up,
+/// first page faults) are not measured. While sharing, the caller alone is tried for one window
 /// every [`PROBE_EVERY`] windows (about 1% of the time uncontended); while alone, sharing
 /// is tried again after a spell that starts at [`SPELL_MIN`] windows and doubles after
 /// each failed trial up to [`PROBE_EVERY`]. Which thread runs which part never changes a
@@ -187,9 +190,11 @@ const WINDOW_RUNS: u32 = 16;
 const PROBE_EVERY: u32 = 100;
 /// Shortest spell of the caller alone, in windows.
 const SPELL_MIN: u32 = 5;
-/// The caller alone is chosen only when it takes less than this fraction of the time
-/// sharing takes.
-const SERIAL_MARGIN: f64 = 0.9;
+/// The caller alone is chosen when it takes less than this multiple of the time sharing
+/// takes: above 1, so that sharing is kept only where it is clearly faster. (It was 0.9,
+/// which kept sharing up to 11% slower than the caller alone: two threads were 5-30%
+/// slower than one under a competing process.)
+const SERIAL_MARGIN: f64 = 1.05;
 /// Windows not measured at the start.
 const WARMUP_WINDOWS: u32 = 2;
 
@@ -805,10 +810,24 @@ mod tests {
             late.iter().filter(|m| **m == Mode::Serial).count() <= 2,
             "{late:?}"
         );
-        // A small advantage of the caller alone is not enough to stop sharing.
+        // Sharing that barely pays (3% faster) is not kept; sharing 20% faster is.
         let mut t = Tuner::new();
-        feed(&mut t, 1.0, 0.95, 500);
+        feed(&mut t, 1.0, 1.03, 500);
+        assert_eq!(t.mode, Mode::Serial);
+        let mut t = Tuner::new();
+        feed(&mut t, 1.0, 1.2, 500);
         assert_eq!(t.mode, Mode::Parallel);
+    }
+
+    /// Regression: with the old margin (0.9) sharing was kept while up to 11% slower than
+    /// the caller alone, so two threads lost to one under a competing process.
+    #[test]
+    fn sharing_a_little_slower_than_the_caller_alone_is_not_kept() {
+        let mut t = Tuner::new();
+        let modes = feed(&mut t, 1.05, 1.0, 500);
+        let parallel = modes[10..].iter().filter(|m| **m == Mode::Parallel).count();
+        assert!(parallel <= 25, "{parallel} parallel windows out of 490");
+        assert_eq!(t.mode, Mode::Serial);
     }
 
     #[test]
