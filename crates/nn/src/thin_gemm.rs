@@ -78,8 +78,8 @@ pub(crate) fn sgemm_thin(
 
 /// The kernel, in AVX2 vectors of eight FMA chains; rows go in blocks of up to [`R`] so
 /// each loaded row of `B` serves them all. Written with explicit intrinsics because the
-/// compiler's own vectorisation of the same loops ran at 30-45% of one core's FMA peak
-/// and these at 70-80% (`cargo run --release -p reppo-nn --example thin_products`,
+/// compiler's own vectorisation of the same loops ran at 20-44% of one core's FMA peak
+/// and these run at 45-78% (`cargo run --release -p reppo-nn --example thin_products`,
 /// BENCHMARKS.md 2026-12-23); a block checks its largest indices once, then reads
 /// without checks.
 #[cfg(target_arch = "x86_64")]

@@ -808,7 +808,9 @@ pub fn check_net_fits(spec: &EnvSpec, net: &reppo_nn::NetConfig) -> Result<(), S
 /// a test in `reppo-nn` holds it bit for bit), so the split changes no result, and the
 /// rollout's inference no longer leaves the second core idle. `pool` is the env's: its
 /// workers are the ones awake between steps (the learner's poll 3 ms after each job,
-/// which under a competing process slowed the rollout when they ran these blocks).
+/// which under a competing process slowed the rollout when they ran these blocks). Its
+/// tuner then times steps and inference blocks together; they alternate, so each of its
+/// windows holds both in the same proportion whichever mode it tries.
 fn infer_rows(
     pool: &Pool,
     model: &ActorCritic<f32>,
