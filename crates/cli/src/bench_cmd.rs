@@ -52,6 +52,13 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
                     r.w2.gflops
                 );
                 println!("parameters: {}", r.num_params);
+                if let Some(peak) = r.fma_peak_gflops {
+                    println!(
+                        "one core's FMA peak (measured): {peak:.1} GFLOP/s; W1 at {:.0}% of it, W2 at {:.0}%",
+                        100.0 * r.w1.gflops / peak,
+                        100.0 * r.w2.gflops / peak
+                    );
+                }
             }
         }
         BenchCommand::Train(b) => crate::bench_train::run(b)?,

@@ -152,9 +152,15 @@ fn print_phases(t: &PhaseTimes, inference_flops: u64, learn_flops: u64, l: &Lear
         t.minibatches / t.updates.max(1),
         p.grad_shards
     );
+    // The ceiling: one core's measured FMA rate times the threads the learner ran on.
+    let peak = reppo_nn::bench::fma_peak_gflops(0.2).map(|g| g * l.threads() as f64);
     let rate = |flops: u64, d: std::time::Duration| {
         let s = d.as_secs_f64() / t.updates.max(1) as f64;
-        format!("{:>6.1} GFLOP/s", flops as f64 / s.max(1e-12) / 1e9)
+        let g = flops as f64 / s.max(1e-12) / 1e9;
+        match peak {
+            Some(p) => format!("{g:>6.1} GFLOP/s ({:.0}% of the peak)", 100.0 * g / p),
+            None => format!("{g:>6.1} GFLOP/s"),
+        }
     };
     for (name, d) in t.named() {
         let extra = match name {
@@ -189,10 +195,16 @@ fn print_phases(t: &PhaseTimes, inference_flops: u64, learn_flops: u64, l: &Lear
         per_update_ms(t.gae, t),
         per_update_ms(t.learn(), t)
     );
+    if let Some(p) = peak {
+        println!(
+            "  peak: {p:.1} GFLOP/s (one core's FMA rate, measured, x {} threads)",
+            l.threads()
+        );
+    }
     let (shared, alone) = l.pool_job_modes();
     if shared + alone > 0 {
         println!(
-            "  learner pool: {shared} of {} jobs (gradient shards, their sum, Adam) shared with the workers ({:.0}%), the rest on one thread (where the pool's tuner measured sharing slower)",
+            "  learner pool: {shared} of {} jobs (gradient shards, their sum, Adam) shared with the workers ({:.0}%), the rest on one thread (where the pool's tuner did not measure sharing more than 5% faster)",
             shared + alone,
             100.0 * shared as f64 / (shared + alone) as f64
         );

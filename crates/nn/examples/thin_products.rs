@@ -7,8 +7,10 @@ use reppo_nn::gemm::{gemm, MatRef};
 use std::time::Instant;
 
 fn main() {
-    #[cfg(target_arch = "x86_64")]
-    print_peak();
+    match reppo_nn::bench::fma_peak_gflops(1.0) {
+        Some(g) => println!("FMA peak, one thread: {g:.1} GFLOP/s"),
+        None => println!("FMA peak: not measurable here (no AVX2 + FMA)"),
+    }
     let shapes = [
         (1usize, 128usize, 384usize, false),
         (2, 128, 384, false),
@@ -65,42 +67,4 @@ fn main() {
             rounds[3]
         );
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn peak(iters: usize) -> f32 {
-    let mut acc = [[0.0f32; 8]; 12];
-    let (x, y) = (
-        std::hint::black_box(0.999f32),
-        std::hint::black_box(0.001f32),
-    );
-    for _ in 0..iters {
-        for a in acc.iter_mut() {
-            for l in a.iter_mut() {
-                *l = l.mul_add(x, y);
-            }
-        }
-    }
-    acc.iter().flatten().sum()
-}
-
-/// One core's FMA rate (twelve independent chains of eight lanes), the accounting's peak.
-#[cfg(target_arch = "x86_64")]
-fn print_peak() {
-    let iters = 20_000_000;
-    let mut best = 0.0f64;
-    for _ in 0..5 {
-        let t = Instant::now();
-        assert!(
-            std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma"),
-            "this example needs AVX2 and FMA"
-        );
-        // SAFETY: AVX2 and FMA were detected just above.
-        let s = unsafe { peak(iters) };
-        std::hint::black_box(s);
-        best = best.max(iters as f64 * 12.0 * 8.0 * 2.0 / t.elapsed().as_secs_f64() / 1e9);
-    }
-    println!("FMA peak, one thread: {best:.1} GFLOP/s");
 }

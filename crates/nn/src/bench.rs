@@ -3,6 +3,9 @@
 //! * W1: one PPO minibatch of 32 sequences x 16 steps: `forward_seq`, `backward_seq` (full
 //!   BPTT), gradient clipping and one Adam step.
 //! * W2: one inference `step` for 16 environments.
+//! * The peak they are measured against: one core's FMA rate, measured
+//!   ([`fma_peak_gflops`]), since a VM does not report the clock a peak would be
+//!   computed from.
 //!
 //! `matrixmultiply` is built without its `threading` feature, so everything runs on the
 //! calling thread.
@@ -49,6 +52,66 @@ pub struct NnBench {
     pub w2: Timing,
     /// Parameters of the benchmarked network.
     pub num_params: usize,
+    /// One core's measured `f32` FMA rate, GFLOP/s ([`fma_peak_gflops`]; absent where
+    /// it cannot be measured).
+    pub fma_peak_gflops: Option<f64>,
+}
+
+/// Independent FMA chains of eight lanes in [`fma_peak_gflops`]: more than the FMA pipes
+/// times their latency on current x86 cores (2 x 4 on Zen 3 and 4, 2 x 4 on Intel's).
+const PEAK_CHAINS: usize = 12;
+
+/// One core's `f32` fused multiply-add rate in GFLOP/s, measured: [`PEAK_CHAINS`]
+/// independent chains of 8-lane FMAs for about `seconds` (the best of five slices), 2
+/// FLOP per lane. The ceiling the products' GFLOP/s are compared with (BENCHMARKS.md's
+/// accounting). `None` where the CPU has no AVX2 and FMA (or is not x86-64).
+pub fn fma_peak_gflops(seconds: f64) -> Option<f64> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            return None;
+        }
+        let flop_per_iter = (PEAK_CHAINS * 8 * 2) as f64;
+        // Size a slice from a short calibration run.
+        let t0 = Instant::now();
+        // SAFETY: AVX2 and FMA were detected above.
+        black_box(unsafe { fma_chains(100_000) });
+        let per_iter = t0.elapsed().as_secs_f64().max(1e-9) / 100_000.0;
+        let iters = ((seconds / 5.0 / per_iter) as usize).max(1000);
+        let best = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                // SAFETY: as above.
+                black_box(unsafe { fma_chains(iters) });
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min);
+        Some(iters as f64 * flop_per_iter / best.max(1e-12) / 1e9)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = seconds;
+        None
+    }
+}
+
+/// `iters` rounds of one FMA on each lane of each chain (compiled for FMA, so `mul_add`
+/// is one instruction and each chain one vector register).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn fma_chains(iters: usize) -> f32 {
+    let mut acc = [[0.0f32; 8]; PEAK_CHAINS];
+    let (x, y) = (black_box(0.999f32), black_box(0.001f32));
+    for _ in 0..iters {
+        for chain in acc.iter_mut() {
+            for lane in chain.iter_mut() {
+                *lane = lane.mul_add(x, y);
+            }
+        }
+    }
+    acc.iter().flatten().sum()
 }
 
 fn time(iters: usize, flops: u64, mut f: impl FnMut()) -> Timing {
@@ -143,6 +206,7 @@ pub fn bench_all(w1_iters: usize, w2_iters: usize) -> NnBench {
         w1,
         w2,
         num_params,
+        fma_peak_gflops: fma_peak_gflops(0.2),
     }
 }
 
@@ -155,5 +219,14 @@ mod tests {
         // Forward per row of the re-ppo net: 2 * 147_648 MACs.
         assert_eq!(r.w2.flops, 16 * 2 * 147_648);
         assert_eq!(r.num_params, 149_061);
+    }
+
+    #[test]
+    fn the_fma_peak_is_a_rate_where_the_cpu_has_fma() {
+        match super::fma_peak_gflops(0.01) {
+            // Any working x86-64 core with FMA does more than 1 GFLOP/s; none does 10,000.
+            Some(g) => assert!(g > 1.0 && g < 10_000.0, "{g}"),
+            None => eprintln!("no AVX2 + FMA here: no peak measured"),
+        }
     }
 }
