@@ -63,10 +63,13 @@ pub fn available() -> bool {
 
 /// Why the bf16 path is or is not used here, in words (for run logs and reports).
 pub fn describe() -> &'static str {
-    if !hardware_supported() {
-        "f32 (this CPU lacks avx512_bf16)"
-    } else if forced_f32() {
+    // The user's explicit switch first: it is why the run was f32 on any CPU. (It came
+    // second, so on a CPU without avx512_bf16 a forced run's report named the CPU, and
+    // `precision_cli`'s test of the switch failed there.)
+    if forced_f32() {
         "f32 (forced by REPPO_FORCE_F32)"
+    } else if !hardware_supported() {
+        "f32 (this CPU lacks avx512_bf16)"
     } else {
         "bf16 products with f32 sums (avx512_bf16)"
     }
