@@ -128,9 +128,10 @@ enum Mode {
 /// Sharing is the mode a pool starts in, but it must pay to be kept: it must take less
 /// than 1 / [`SERIAL_MARGIN`] of the caller's time alone (be more than 5% faster). Where the
 /// two are closer (cores that another process keeps busy), the caller works alone, so two
-/// threads cost what one does instead of up to a fifth more (BENCHMARKS.md, 2026-12-23);
-/// on free cores sharing is 1.3-2x faster and stays. The first windows (thread start-up,
-/// first page faults) are not measured. While sharing, the caller alone is tried for one window
+/// threads cost about what one does (BENCHMARKS.md, 2026-12-23: the systematic loss of up
+/// to a fifth went; single short runs on a shared host still vary that much); on free
+/// cores sharing is 1.3-2x faster and stays. The first windows (thread start-up, first
+/// page faults) are not measured. While sharing, the caller alone is tried for one window
 /// every [`PROBE_EVERY`] windows (about 1% of the time uncontended); while alone, sharing
 /// is tried again after a spell that starts at [`SPELL_MIN`] windows and doubles after
 /// each failed trial up to [`PROBE_EVERY`]. Which thread runs which part never changes a
