@@ -538,7 +538,8 @@ def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None, a
         rows.append((f"the study under `strong-novelty`{'' if whole else ' so far'} (27 of its runs are the aids' above)", sum(nov), len(nov)))
     ann = [load(p)["seconds"] for p in sorted(glob.glob(os.path.join(anneal_dir or "", "runs", "*", "*", "timing.json")) if anneal_dir else [])]
     if ann:
-        rows.append(("the annealed novelty bonus's ablation so far", sum(ann), len(ann)))
+        # Two methods x three rungs x three seeds.
+        rows.append((f"the annealed novelty bonus's ablation{'' if len(ann) >= 18 else ' so far'}", sum(ann), len(ann)))
     sp = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
     if sp:
         rows.append(("free altitude (each run's last invocation only: resumed runs are undercounted)", sum(r.get("seconds_this_invocation", 0.0) for r in sp), len(sp)))
