@@ -87,6 +87,8 @@ fn update_flops(t: &Learner) -> (u64, u64) {
 /// Runs `reppo bench train`.
 pub fn run(b: TrainBench) -> Result<()> {
     check_range("--threads", b.threads, 1, 1024)?;
+    // The products' own share of the shards' time (a few nanoseconds per product).
+    reppo_nn::product_clock::run(b.phases);
     for cfg in configs(&b)? {
         let (m, kind) = (cfg.method, cfg.sim.scenario);
         // The learner alone: what training costs without the run folder's files.
@@ -104,6 +106,16 @@ pub fn run(b: TrainBench) -> Result<()> {
             if b.phases {
                 j["phases_ms_per_update"] = phases_json(&times);
                 j["flops_per_update"] = serde_json::json!({"inference": fi, "learn": fl});
+                let products = |time, flops: u64| {
+                    serde_json::json!({
+                        "thread_ms": per_update_ms(time, &times),
+                        "flops": flops / times.updates.max(1),
+                    })
+                };
+                j["products_per_update"] = serde_json::json!({
+                    "inference": products(times.inference_products, times.inference_product_flops),
+                    "shards": products(times.shard_products, times.shard_product_flops),
+                });
                 let (shared, alone) = t.pool_job_modes();
                 j["learner_pool_jobs"] = serde_json::json!({"shared": shared, "alone": alone});
             }
@@ -138,6 +150,36 @@ fn phases_json(t: &PhaseTimes) -> serde_json::Value {
     }
     j.insert("total".into(), per_update_ms(t.total(), t).into());
     serde_json::Value::Object(j)
+}
+
+/// The products inside a phase: their thread time against the phase's (wall time x
+/// threads), and their own rate per thread against one core's peak, which is what the
+/// kernels can be held to (the rest of the shards is activations, the GRU's gates,
+/// losses and copies; of the inference, the same for one step).
+fn print_products(
+    t: &PhaseTimes,
+    time: std::time::Duration,
+    flops: u64,
+    phase: std::time::Duration,
+    threads: usize,
+    peak: Option<f64>,
+) {
+    let thread_s = time.as_secs_f64();
+    let share = thread_s / (phase.as_secs_f64() * threads as f64).max(1e-12);
+    let g = flops as f64 / thread_s.max(1e-12) / 1e9;
+    let of_peak = match peak {
+        Some(p) => format!(
+            " ({:.0}% of one core's peak)",
+            100.0 * g * threads as f64 / p
+        ),
+        None => String::new(),
+    };
+    println!(
+        "    of which products  {:>9.2} ms of thread time ({:.0}% of {threads} x the phase), {:.1} MFLOP, {g:.1} GFLOP/s per thread{of_peak}",
+        per_update_ms(time, t),
+        100.0 * share,
+        flops as f64 / t.updates.max(1) as f64 / 1e6,
+    );
 }
 
 fn print_phases(t: &PhaseTimes, inference_flops: u64, learn_flops: u64, l: &Learner) {
@@ -186,6 +228,14 @@ fn print_phases(t: &PhaseTimes, inference_flops: u64, learn_flops: u64, l: &Lear
             per_update_ms(d, t),
             100.0 * d.as_secs_f64() / total
         );
+        let products = match name {
+            "rollout: inference" => Some((t.inference_products, t.inference_product_flops)),
+            "learn: shards fwd+bwd" => Some((t.shard_products, t.shard_product_flops)),
+            _ => None,
+        };
+        if let Some((time, flops)) = products.filter(|p| p.0 > std::time::Duration::ZERO) {
+            print_products(t, time, flops, d, l.threads(), peak);
+        }
     }
     println!(
         "  {:<22} {:>9.2} ms (rollout {:.2}, GAE {:.2}, learn {:.2})",

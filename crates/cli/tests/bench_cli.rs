@@ -81,3 +81,37 @@ fn bench_train_phases_prints_each_phase_and_the_share_of_the_peak() {
     assert_eq!(out.contains("% of the peak"), has_fma(), "{out}");
     assert_eq!(out.contains("peak: "), has_fma(), "{out}");
 }
+
+/// The products timed inside the inference and the shards (`reppo_nn::product_clock`)
+/// add up to exactly the FLOPs the accounting computes from the network's shapes, for a
+/// recurrent and a memoryless network (one update of 128 steps: no episode is truncated,
+/// so no bootstrap step adds products), and the text names them under both phases.
+#[test]
+fn bench_train_phases_times_exactly_the_products_it_counts() {
+    for method in ["re-ppo", "ppo"] {
+        let args = [
+            "bench",
+            "train",
+            "--scenario",
+            "a",
+            "--method",
+            method,
+            "--steps",
+            "2048",
+            "--threads",
+            "2",
+            "--phases",
+        ];
+        let line = run_ok(reppo().args(args).arg("--json"));
+        let j: serde_json::Value = serde_json::from_str(line.trim()).expect("one JSON line");
+        let counted = &j["products_per_update"];
+        let computed = &j["flops_per_update"];
+        assert_eq!(counted["inference"]["flops"], computed["inference"], "{j}");
+        assert_eq!(counted["shards"]["flops"], computed["learn"], "{j}");
+        for phase in ["inference", "shards"] {
+            assert!(counted[phase]["thread_ms"].as_f64().unwrap() > 0.0, "{j}");
+        }
+        let text = run_ok(reppo().args(args));
+        assert_eq!(text.matches("of which products").count(), 2, "{text}");
+    }
+}

@@ -46,12 +46,30 @@ impl<'a, T> MatRef<'a, T> {
 
 /// `C (m x n, row-major) <- alpha * A (m x k) * B (k x n) + beta * C`.
 ///
-/// When `beta` is zero `C` is not read, so it need not be initialised.
+/// When `beta` is zero `C` is not read, so it need not be initialised. While
+/// [`crate::product_clock`] runs, the product's time and FLOPs are added to its totals.
 ///
 /// # Panics
 /// If a view is too short for the requested shape.
 #[allow(clippy::too_many_arguments)]
 pub fn gemm<T: Real>(
+    m: usize,
+    k: usize,
+    n: usize,
+    alpha: T,
+    a: MatRef<'_, T>,
+    b: MatRef<'_, T>,
+    beta: T,
+    c: &mut [T],
+) {
+    let flops = 2 * (m as u64) * (k as u64) * (n as u64);
+    crate::product_clock::time(flops, || product(m, k, n, alpha, a, b, beta, c));
+}
+
+/// [`gemm`], untimed.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn product<T: Real>(
     m: usize,
     k: usize,
     n: usize,

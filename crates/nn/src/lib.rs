@@ -55,6 +55,7 @@ pub mod linear;
 pub mod mlp;
 pub mod model;
 pub mod params;
+pub mod product_clock;
 pub mod real;
 pub mod thin_gemm;
 

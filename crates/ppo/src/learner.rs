@@ -369,7 +369,12 @@ impl Learner {
             .ppo
             .novelty_coef_at(self.update, self.total_updates());
         self.novelty.set_coef(novelty);
+        // The rollout's only products are its inference steps.
+        let products = reppo_nn::product_clock::totals();
         let episodes = self.collect_rollout()?;
+        let products = reppo_nn::product_clock::totals() - products;
+        self.times.inference_products += products.time;
+        self.times.inference_product_flops += products.flops;
         let p = self.cfg.ppo.clone();
         let t = Instant::now();
         self.buf.compute_gae(p.gamma as f32, p.gae_lambda as f32);
@@ -591,8 +596,12 @@ impl Learner {
                     };
                 };
                 let parts: Vec<&mut Shard> = self.shards[..used].iter_mut().collect();
+                let products = reppo_nn::product_clock::totals();
                 self.pool.for_each(parts, work);
                 t = lap(t, &mut self.times.shards);
+                let products = reppo_nn::product_clock::totals() - products;
+                self.times.shard_products += products.time;
+                self.times.shard_product_flops += products.flops;
                 // Fixed-order reduction, in ranges shared by the pool: every element is
                 // summed in shard order, so the result depends neither on the thread
                 // count nor on the ranges.

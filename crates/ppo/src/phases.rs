@@ -34,6 +34,16 @@ pub struct PhaseTimes {
     pub clip: Duration,
     /// Adam and the log-std clamp.
     pub adam: Duration,
+    /// Of the rollouts' inference, the time inside matrix products, summed over the
+    /// threads that ran them (zero unless `reppo_nn::product_clock` ran).
+    pub inference_products: Duration,
+    /// The FLOPs of those products (`2 m k n` each; bootstrap steps included).
+    pub inference_product_flops: u64,
+    /// Of the shards' phase, the time inside matrix products, summed over the threads
+    /// that ran them (zero unless `reppo_nn::product_clock` ran).
+    pub shard_products: Duration,
+    /// The FLOPs of those products (`2 m k n` each).
+    pub shard_product_flops: u64,
 }
 
 impl PhaseTimes {
