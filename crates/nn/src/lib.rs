@@ -72,6 +72,7 @@ pub use linear::Linear;
 pub use mlp::{Mlp, MlpCache};
 pub use model::{param_count, ActorCritic, SeqCache, StepWorkspace};
 pub use params::LayoutBuilder;
+pub use params::StepParams;
 pub use params::TensorInfo;
 pub use real::Real;
 

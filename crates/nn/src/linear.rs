@@ -5,7 +5,33 @@
 //! `backward(params, x, n, dy, dx, grads)`).
 
 use crate::gemm::{gemm, MatRef};
+use crate::params::StepParams;
 use crate::real::Real;
+
+/// Writes the transpose of `w` (`[o, i]`, row-major) into `wt` (`[i, o]`).
+///
+/// In square tiles, so that both the rows read and the rows written stay in cache (a
+/// sequence of the recurrent recipe transposes its 384 x 128 weight once; done element
+/// by element with one side strided it took 4% of training, `perf` 2026-12-23).
+pub(crate) fn transpose<T: Copy>(w: &[T], o: usize, i: usize, wt: &mut [T]) {
+    const TILE: usize = 16;
+    assert!(
+        w.len() == o * i && wt.len() == o * i,
+        "transpose: not [o, i]"
+    );
+    for r0 in (0..o).step_by(TILE) {
+        let r1 = (r0 + TILE).min(o);
+        for q0 in (0..i).step_by(TILE) {
+            let q1 = (q0 + TILE).min(i);
+            for r in r0..r1 {
+                let row = &w[r * i + q0..r * i + q1];
+                for (q, &x) in (q0..q1).zip(row) {
+                    wt[q * o + r] = x;
+                }
+            }
+        }
+    }
+}
 
 /// A Linear layer: a view into a flat parameter buffer, holding only shapes and offsets.
 ///
@@ -73,29 +99,20 @@ impl Linear {
         self.affine(params, MatRef::rows(wt, self.out_dim), x, n, y);
     }
 
-    /// Writes `W^T` (`[in, out]`) into `wt`, resized to fit.
-    ///
-    /// In square tiles, so that both the rows read and the rows written stay in cache (a
-    /// sequence of the recurrent recipe transposes its 384 x 128 weight once; done element
-    /// by element with one side strided it took 4% of training, `perf` 2026-12-23).
+    /// Writes `W^T` (`[in, out]`) into `wt`, resized to fit (in tiles: [`transpose`]).
     pub fn transpose_weight<T: Real>(&self, params: &[T], wt: &mut Vec<T>) {
-        const TILE: usize = 16;
         let (i, o) = (self.in_dim, self.out_dim);
-        let w = &params[self.weight..self.weight + o * i];
         // Every element is overwritten below, so only a change of length needs a resize.
         wt.resize(o * i, T::ZERO);
-        for r0 in (0..o).step_by(TILE) {
-            let r1 = (r0 + TILE).min(o);
-            for q0 in (0..i).step_by(TILE) {
-                let q1 = (q0 + TILE).min(i);
-                for r in r0..r1 {
-                    let row = &w[r * i + q0..r * i + q1];
-                    for (q, &x) in (q0..q1).zip(row) {
-                        wt[q * o + r] = x;
-                    }
-                }
-            }
-        }
+        transpose(&params[self.weight..self.weight + o * i], o, i, wt);
+    }
+
+    /// [`forward`](Self::forward) in an inference step: the weight is read transposed
+    /// from [`StepParams::transposed`] ([`forward_transposed`](Self::forward_transposed),
+    /// the same bits), the bias from the parameters.
+    pub fn forward_step<T: Real>(&self, p: StepParams<'_, T>, x: &[T], n: usize, y: &mut [T]) {
+        let wt = &p.transposed[self.weight..self.weight + self.weight_len()];
+        self.affine(p.params, MatRef::rows(wt, self.out_dim), x, n, y);
     }
 
     /// Backward pass given the forward input `x` and the output gradient `dy[n, out]`.

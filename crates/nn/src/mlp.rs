@@ -3,7 +3,7 @@
 use crate::activation::Activation;
 use crate::init::orthogonal;
 use crate::linear::Linear;
-use crate::params::LayoutBuilder;
+use crate::params::{LayoutBuilder, StepParams};
 use crate::real::Real;
 use rand_pcg::Pcg64Mcg;
 
@@ -104,6 +104,27 @@ impl Mlp {
             let out = &mut rest[0];
             fit(out, n * layer.out_dim);
             layer.forward(params, input, n, out);
+            act.forward(out);
+        }
+    }
+
+    /// [`forward`](Self::forward) in an inference step, each layer's weight read
+    /// transposed ([`Linear::forward_step`]; the same bits).
+    pub fn forward_step<T: Real>(
+        &self,
+        p: StepParams<'_, T>,
+        x: &[T],
+        n: usize,
+        cache: &mut MlpCache<T>,
+    ) {
+        cache.outs.resize_with(self.layers.len(), Vec::new);
+        cache.grads.resize_with(self.layers.len(), Vec::new);
+        for (i, (layer, act)) in self.layers.iter().zip(&self.acts).enumerate() {
+            let (done, rest) = cache.outs.split_at_mut(i);
+            let input: &[T] = if i == 0 { x } else { &done[i - 1] };
+            let out = &mut rest[0];
+            fit(out, n * layer.out_dim);
+            layer.forward_step(p, input, n, out);
             act.forward(out);
         }
     }

@@ -7,12 +7,12 @@ use crate::activation::Activation;
 use crate::body::{AnyBody, BodyCache, BodyInput, BodyScalar};
 use crate::config::NetConfig;
 use crate::mlp::{fit, Mlp, MlpCache};
-use crate::params::{LayoutBuilder, TensorInfo};
+use crate::params::{transpose_matrices, LayoutBuilder, StepParams, TensorInfo};
 use crate::real::Real;
 use crate::NetError;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// The actor-critic network with its parameters in one flat buffer.
 #[derive(Clone, Debug)]
@@ -26,6 +26,9 @@ pub struct ActorCritic<T> {
     actor: Mlp,
     critic: Mlp,
     log_std: usize,
+    /// [`StepParams::transposed`] of `params`, built by the first inference step after
+    /// the parameters last changed: every `&mut` access to them drops it.
+    transposed: OnceLock<Vec<T>>,
 }
 
 impl<T: PartialEq> PartialEq for ActorCritic<T> {
@@ -142,6 +145,7 @@ impl<T: BodyScalar> ActorCritic<T> {
             actor: plan.actor,
             critic: plan.critic,
             log_std: plan.log_std,
+            transposed: OnceLock::new(),
         })
     }
 
@@ -160,6 +164,7 @@ impl<T: BodyScalar> ActorCritic<T> {
             actor: self.actor.clone(),
             critic: self.critic.clone(),
             log_std: self.log_std,
+            transposed: OnceLock::new(),
         }
     }
 
@@ -204,7 +209,19 @@ impl<T: BodyScalar> ActorCritic<T> {
     }
     /// The flat parameter buffer, mutable (e.g. for the optimiser or loading a checkpoint).
     pub fn params_mut(&mut self) -> &mut [T] {
+        self.transposed.take();
         &mut self.params
+    }
+    /// The parameters as an inference step reads them: the transposed weights are built
+    /// on the first call after the parameters changed (a copy of the buffer, once per
+    /// update in training) and kept until the next change.
+    pub fn step_params(&self) -> StepParams<'_, T> {
+        StepParams {
+            params: &self.params,
+            transposed: self
+                .transposed
+                .get_or_init(|| transpose_matrices(&self.params, &self.tensors)),
+        }
     }
     /// The named-tensor table, in layout order.
     pub fn tensors(&self) -> &[TensorInfo] {
@@ -230,6 +247,7 @@ impl<T: BodyScalar> ActorCritic<T> {
             T::from_f64(crate::LOG_STD_RANGE.1),
         );
         let mut clamped = false;
+        self.transposed.take();
         for v in &mut self.params[self.log_std..self.log_std + self.config.action_dim] {
             if *v < lo {
                 *v = lo;
@@ -308,7 +326,7 @@ impl<T: BodyScalar> ActorCritic<T> {
             "step: mean is not [batch, action_dim]"
         );
         assert_eq!(value_out.len(), batch, "step: value is not [batch]");
-        let p = &self.params;
+        let p = self.step_params();
         let body = T::body(&*self.body);
         if let Some(cb) = &self.critic_body {
             let cb = T::body(&**cb);
@@ -318,14 +336,14 @@ impl<T: BodyScalar> ActorCritic<T> {
             cb.step(p, obs, &mut ws.h_critic, batch, &mut ws.critic_body);
             join_columns(&ws.h_actor, &ws.h_critic, batch, ha, hc, h);
             self.actor
-                .forward(p, body.features(&ws.body), batch, &mut ws.actor);
+                .forward_step(p, body.features(&ws.body), batch, &mut ws.actor);
             self.critic
-                .forward(p, cb.features(&ws.critic_body), batch, &mut ws.critic);
+                .forward_step(p, cb.features(&ws.critic_body), batch, &mut ws.critic);
         } else {
             body.step(p, obs, h, batch, &mut ws.body);
             let feat = body.features(&ws.body);
-            self.actor.forward(p, feat, batch, &mut ws.actor);
-            self.critic.forward(p, feat, batch, &mut ws.critic);
+            self.actor.forward_step(p, feat, batch, &mut ws.actor);
+            self.critic.forward_step(p, feat, batch, &mut ws.critic);
         }
         mean_out.copy_from_slice(ws.actor.output());
         value_out.copy_from_slice(ws.critic.output());
@@ -718,21 +736,7 @@ mod tests {
     /// of a step over all of them, for every registered body and the paper's network.
     #[test]
     fn a_step_over_a_block_of_rows_gives_those_rows_the_same_bits() {
-        let mut configs: Vec<NetConfig> = crate::body::body_entries()
-            .iter()
-            .map(|e| {
-                small_config(BodyConfig {
-                    kind: e.kind.into(),
-                    options: (e.example)(),
-                })
-            })
-            .collect();
-        configs.push(NetConfig::default());
-        configs.push(NetConfig {
-            separate_critic: true,
-            ..NetConfig::default()
-        });
-        for cfg in &configs {
+        for cfg in &every_config() {
             let net = ActorCritic::<f32>::new(cfg, 4).unwrap();
             let (d, hs, a) = (net.obs_dim(), net.hidden_size(), net.action_dim());
             for &n in &[5usize, 20, 40] {
@@ -782,6 +786,104 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Every network configuration a test builds: each registered body's example, the
+    /// paper's network, and the paper's with a separate critic.
+    fn every_config() -> Vec<NetConfig> {
+        let mut configs: Vec<NetConfig> = crate::body::body_entries()
+            .iter()
+            .map(|e| {
+                small_config(BodyConfig {
+                    kind: e.kind.into(),
+                    options: (e.example)(),
+                })
+            })
+            .collect();
+        configs.push(NetConfig::default());
+        configs.push(NetConfig {
+            separate_critic: true,
+            ..NetConfig::default()
+        });
+        configs
+    }
+
+    /// One step over `n` rows of `obs` from `h0`: the new state, the means, the values.
+    fn one_step(
+        net: &ActorCritic<f32>,
+        obs: &[f32],
+        h0: &[f32],
+        n: usize,
+    ) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let mut h = h0.to_vec();
+        let (mut m, mut v) = (vec![0.0f32; n * net.action_dim()], vec![0.0f32; n]);
+        net.step(
+            obs,
+            &mut h,
+            n,
+            &mut m,
+            &mut v,
+            &mut StepWorkspace::default(),
+        );
+        (h, m, v)
+    }
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// An inference step reads the weights transposed (`ActorCritic::step_params`); it
+    /// must give the bits of `forward_seq` over one step, which reads them as stored,
+    /// for every body, for row counts on both sides of the thin products' limit.
+    #[test]
+    fn a_step_gives_the_bits_of_a_one_step_sequence() {
+        for cfg in &every_config() {
+            let net = ActorCritic::<f32>::new(cfg, 5).unwrap();
+            let (d, hs) = (net.obs_dim(), net.hidden_size());
+            for &n in &[1usize, 5, 8, 16, 17, 40] {
+                let obs: Vec<f32> = rand_vec(n * d, 3).iter().map(|&x| x as f32).collect();
+                let h0: Vec<f32> = rand_vec(n * hs, 4).iter().map(|&x| x as f32).collect();
+                let (h, m, v) = one_step(&net, &obs, &h0, n);
+                let mut cache = SeqCache::default();
+                net.forward_seq(&obs, &h0, &vec![0.0; n], 1, n, &mut cache);
+                let kind = &cfg.body.kind;
+                assert_eq!(bits(&m), bits(cache.means()), "{kind} n {n}: means");
+                assert_eq!(bits(&v), bits(cache.values()), "{kind} n {n}: values");
+                assert_eq!(bits(&h), bits(net.final_hidden(&cache)), "{kind} n {n}: h");
+            }
+        }
+    }
+
+    /// Regression guard for the transposed weights an inference step reads: they are
+    /// built from the parameters once, so a change through `params_mut` (the optimiser,
+    /// a checkpoint) must reach the next step: after a change the step equals a fresh
+    /// network's built from the changed parameters, and after undoing it the first step.
+    #[test]
+    fn a_step_after_the_parameters_change_reads_the_new_weights() {
+        let mut net = ActorCritic::<f32>::new(&NetConfig::default(), 6).unwrap();
+        let (d, hs, n) = (net.obs_dim(), net.hidden_size(), 4);
+        let obs: Vec<f32> = rand_vec(n * d, 7).iter().map(|&x| x as f32).collect();
+        let h0: Vec<f32> = rand_vec(n * hs, 8).iter().map(|&x| x as f32).collect();
+        let before = one_step(&net, &obs, &h0, n);
+        let fresh = |net: &ActorCritic<f32>| {
+            let mut f = ActorCritic::<f32>::new(&NetConfig::default(), 99).unwrap();
+            f.params_mut().copy_from_slice(net.params());
+            one_step(&f, &obs, &h0, n)
+        };
+        for v in net.params_mut().iter_mut() {
+            *v *= 0.5;
+        }
+        let after = one_step(&net, &obs, &h0, n);
+        assert_ne!(bits(&after.1), bits(&before.1), "the step did not change");
+        assert_eq!(bits(&after.1), bits(&fresh(&net).1));
+        assert_eq!(bits(&after.0), bits(&fresh(&net).0));
+        // A second change, after the step above built the transposed copy again.
+        for v in net.params_mut().iter_mut() {
+            *v *= 2.0;
+        }
+        let again = one_step(&net, &obs, &h0, n);
+        assert_eq!(bits(&again.1), bits(&before.1));
+        assert_eq!(bits(&again.0), bits(&before.0));
     }
 
     /// Steps `net` one step at a time over `t x b` observations (64 wide, 2 actions),

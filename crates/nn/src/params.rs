@@ -2,6 +2,31 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The parameters as an inference step reads them ([`crate::ActorCritic::step`]): the
+/// flat buffer, and the same buffer with every matrix transposed in place, so that a
+/// product of a few rows (one row per environment) reads contiguous rows of `W^T`
+/// instead of packing `W` on every call ([`crate::Linear::forward_step`]; the same bits).
+#[derive(Clone, Copy, Debug)]
+pub struct StepParams<'a, T> {
+    /// The flat buffer.
+    pub params: &'a [T],
+    /// The same buffer with every two-dimensional tensor `W` (`[out, in]`) replaced by
+    /// `W^T` (`[in, out]`, row-major) at the same offset, the rest as stored
+    /// ([`transpose_matrices`]).
+    pub transposed: &'a [T],
+}
+
+/// [`StepParams::transposed`] of `params`, whose tensors `tensors` lists.
+pub fn transpose_matrices<T: Copy>(params: &[T], tensors: &[TensorInfo]) -> Vec<T> {
+    let mut out = params.to_vec();
+    for t in tensors {
+        if let [o, i] = t.shape[..] {
+            crate::linear::transpose(&params[t.range()], o, i, &mut out[t.range()]);
+        }
+    }
+    out
+}
+
 /// One named tensor inside a flat parameter buffer.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TensorInfo {

@@ -9,7 +9,7 @@ use super::{
 };
 use crate::activation::Activation;
 use crate::mlp::{fit, Mlp, MlpCache};
-use crate::params::LayoutBuilder;
+use crate::params::{LayoutBuilder, StepParams};
 use crate::real::Real;
 use crate::NetError;
 use rand_pcg::Pcg64Mcg;
@@ -128,14 +128,15 @@ impl BodyPlan for MlpBody {
 }
 
 impl<T: Real> Body<T> for MlpBody {
-    fn step(&self, p: &[T], obs: &[T], _h: &mut [T], n: usize, cache: &mut BodyCache) {
+    fn step(&self, p: StepParams<'_, T>, obs: &[T], _h: &mut [T], n: usize, cache: &mut BodyCache) {
         let c = cache.get::<Cache<T>>();
         if self.is_identity() {
             fit(&mut c.obs, n * self.in_dim);
             c.obs.copy_from_slice(&obs[..n * self.in_dim]);
             return;
         }
-        self.mlp.forward(p, &obs[..n * self.in_dim], n, &mut c.mlp);
+        self.mlp
+            .forward_step(p, &obs[..n * self.in_dim], n, &mut c.mlp);
     }
 
     fn forward_seq(

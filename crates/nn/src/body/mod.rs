@@ -20,7 +20,7 @@
 pub mod mlp;
 pub mod omi;
 
-use crate::params::LayoutBuilder;
+use crate::params::{LayoutBuilder, StepParams};
 use crate::real::Real;
 use crate::NetError;
 use rand_pcg::Pcg64Mcg;
@@ -105,11 +105,20 @@ pub trait BodyPlan: Send + Sync + std::fmt::Debug {
 pub trait Body<T: Real>: BodyPlan {
     /// One inference step for `n` rows of `obs` (`[n, obs_dim]`); `h` (`[n, hidden]`)
     /// is replaced by the new state. The features are then [`Body::features`]. The
-    /// default runs [`Body::forward_seq`] for one step (memory bodies override it to
-    /// keep inference lean).
-    fn step(&self, params: &[T], obs: &[T], h: &mut [T], n: usize, cache: &mut BodyCache) {
+    /// default runs [`Body::forward_seq`] for one step on the stored weights (bodies
+    /// override it to keep inference lean: the transposed weights of `params` make the
+    /// products of a few rows cheaper, [`StepParams`]). A step must give the bits of a
+    /// one-step `forward_seq`.
+    fn step(
+        &self,
+        params: StepParams<'_, T>,
+        obs: &[T],
+        h: &mut [T],
+        n: usize,
+        cache: &mut BodyCache,
+    ) {
         let starts = vec![T::ZERO; if self.hidden_size() > 0 { n } else { 0 }];
-        self.forward_seq(params, obs, h, &starts, 1, n, cache);
+        self.forward_seq(params.params, obs, h, &starts, 1, n, cache);
         let next = self.final_hidden(cache);
         if !next.is_empty() {
             h.copy_from_slice(next);

@@ -15,7 +15,7 @@ use crate::attention::{AttentionCache, AttentionFusion};
 use crate::gru::GruCell;
 use crate::init::orthogonal;
 use crate::mlp::{fit, Mlp, MlpCache};
-use crate::params::LayoutBuilder;
+use crate::params::{LayoutBuilder, StepParams};
 use crate::real::Real;
 use crate::NetError;
 use rand_pcg::Pcg64Mcg;
@@ -231,7 +231,16 @@ struct OmiCache<T> {
 impl Omi {
     /// Splits `n` observations, runs both MLPs and concatenates (perception first) into
     /// `c.feat` (`[n, P + S]`).
-    fn features_in<T: Real>(&self, p: &[T], obs: &[T], n: usize, c: &mut OmiCache<T>) {
+    /// `step`: an inference step's parameters, whose transposed weights the embeddings
+    /// then read (the same bits).
+    fn features_in<T: Real>(
+        &self,
+        p: &[T],
+        step: Option<StepParams<'_, T>>,
+        obs: &[T],
+        n: usize,
+        c: &mut OmiCache<T>,
+    ) {
         let (rd, sd) = (self.ray_dim, self.state.in_dim());
         let od = rd + sd;
         fit(&mut c.rays, n * rd);
@@ -240,8 +249,14 @@ impl Omi {
             c.rays[row * rd..(row + 1) * rd].copy_from_slice(&o[..rd]);
             c.state_in[row * sd..(row + 1) * sd].copy_from_slice(&o[rd..]);
         }
-        self.perception.forward(p, &c.rays, n, &mut c.perception);
-        self.state.forward(p, &c.state_in, n, &mut c.state);
+        if let Some(sp) = step {
+            self.perception
+                .forward_step(sp, &c.rays, n, &mut c.perception);
+            self.state.forward_step(sp, &c.state_in, n, &mut c.state);
+        } else {
+            self.perception.forward(p, &c.rays, n, &mut c.perception);
+            self.state.forward(p, &c.state_in, n, &mut c.state);
+        }
         let (po, so) = (self.perception.out_dim(), self.state.out_dim());
         fit(&mut c.feat, n * (po + so));
         for row in 0..n {
@@ -310,26 +325,31 @@ impl BodyPlan for Omi {
 }
 
 impl<T: Real> Body<T> for Omi {
-    fn step(&self, p: &[T], obs: &[T], h: &mut [T], n: usize, cache: &mut BodyCache) {
+    fn step(&self, sp: StepParams<'_, T>, obs: &[T], h: &mut [T], n: usize, cache: &mut BodyCache) {
+        // The embeddings and the GRU read their weights transposed (the attention
+        // fusion, where there is one, as stored).
+        let p = sp.params;
         let c = cache.get::<OmiCache<T>>();
         let hs = self.gru.hidden;
         let g3 = 3 * hs;
-        self.features_in(p, obs, n, c);
+        self.features_in(p, Some(sp), obs, n, c);
         fit(&mut c.gi, n * g3);
         let fused = self.fusion.is_some();
         let mut gi_buf = std::mem::take(&mut c.gi);
         self.gru
             .input_linear()
-            .forward(p, c.gru_input(fused), n, &mut gi_buf);
+            .forward_step(sp, c.gru_input(fused), n, &mut gi_buf);
         c.gi = gi_buf;
         fit(&mut c.h_prev, n * hs);
         c.h_prev.copy_from_slice(&h[..n * hs]);
         fit(&mut c.gh, n * g3);
         fit(&mut c.gates, n * g3);
         fit(&mut c.hs, n * hs);
+        let hidden = self.gru.hidden_linear();
+        let w_hh_t = &sp.transposed[hidden.weight..hidden.weight + hidden.weight_len()];
         self.gru.step(
             p,
-            None,
+            Some(w_hh_t),
             &c.gi,
             &c.h_prev,
             n,
@@ -359,7 +379,7 @@ impl<T: Real> Body<T> for Omi {
             "Omi::forward_seq: h0 or starts too short"
         );
         (c.t, c.b) = (t, b);
-        self.features_in(p, obs, n, c);
+        self.features_in(p, None, obs, n, c);
         fit(&mut c.gi, n * g3);
         let fused = self.fusion.is_some();
         let mut gi_buf = std::mem::take(&mut c.gi);
