@@ -111,8 +111,18 @@ impl Linear {
     /// from [`StepParams::transposed`] ([`forward_transposed`](Self::forward_transposed),
     /// the same bits), the bias from the parameters.
     pub fn forward_step<T: Real>(&self, p: StepParams<'_, T>, x: &[T], n: usize, y: &mut [T]) {
-        let wt = &p.transposed[self.weight..self.weight + self.weight_len()];
-        self.affine(p.params, MatRef::rows(wt, self.out_dim), x, n, y);
+        self.affine(
+            p.params,
+            MatRef::rows(self.weight_t(p), self.out_dim),
+            x,
+            n,
+            y,
+        );
+    }
+
+    /// `W^T` (`[in, out]`, row-major) in an inference step's parameters.
+    pub fn weight_t<'a, T>(&self, p: StepParams<'a, T>) -> &'a [T] {
+        &p.transposed[self.weight..self.weight + self.weight_len()]
     }
 
     /// Backward pass given the forward input `x` and the output gradient `dy[n, out]`.

@@ -230,8 +230,7 @@ struct OmiCache<T> {
 
 impl Omi {
     /// Splits `n` observations, runs both MLPs and concatenates (perception first) into
-    /// `c.feat` (`[n, P + S]`).
-    /// `step`: an inference step's parameters, whose transposed weights the embeddings
+    /// `c.feat` (`[n, P + S]`). `step`: an inference step's parameters, whose transposed weights the embeddings
     /// then read (the same bits).
     fn features_in<T: Real>(
         &self,
@@ -345,11 +344,9 @@ impl<T: Real> Body<T> for Omi {
         fit(&mut c.gh, n * g3);
         fit(&mut c.gates, n * g3);
         fit(&mut c.hs, n * hs);
-        let hidden = self.gru.hidden_linear();
-        let w_hh_t = &sp.transposed[hidden.weight..hidden.weight + hidden.weight_len()];
         self.gru.step(
             p,
-            Some(w_hh_t),
+            Some(self.gru.hidden_linear().weight_t(sp)),
             &c.gi,
             &c.h_prev,
             n,
