@@ -96,16 +96,9 @@ impl Mlp {
 
     /// Forward pass of `n` rows of `x` (`[n, in]`); outputs are left in `cache.outs`.
     pub fn forward<T: Real>(&self, params: &[T], x: &[T], n: usize, cache: &mut MlpCache<T>) {
-        cache.outs.resize_with(self.layers.len(), Vec::new);
-        cache.grads.resize_with(self.layers.len(), Vec::new);
-        for (i, (layer, act)) in self.layers.iter().zip(&self.acts).enumerate() {
-            let (done, rest) = cache.outs.split_at_mut(i);
-            let input: &[T] = if i == 0 { x } else { &done[i - 1] };
-            let out = &mut rest[0];
-            fit(out, n * layer.out_dim);
-            layer.forward(params, input, n, out);
-            act.forward(out);
-        }
+        self.forward_layers(x, n, cache, |layer, input, out| {
+            layer.forward(params, input, n, out)
+        });
     }
 
     /// [`forward`](Self::forward) in an inference step, each layer's weight read
@@ -117,6 +110,20 @@ impl Mlp {
         n: usize,
         cache: &mut MlpCache<T>,
     ) {
+        self.forward_layers(x, n, cache, |layer, input, out| {
+            layer.forward_step(p, input, n, out)
+        });
+    }
+
+    /// The layers in order, each through `affine` (`input` to `out`, sized `n` rows),
+    /// then its activation.
+    fn forward_layers<T: Real>(
+        &self,
+        x: &[T],
+        n: usize,
+        cache: &mut MlpCache<T>,
+        affine: impl Fn(&Linear, &[T], &mut [T]),
+    ) {
         cache.outs.resize_with(self.layers.len(), Vec::new);
         cache.grads.resize_with(self.layers.len(), Vec::new);
         for (i, (layer, act)) in self.layers.iter().zip(&self.acts).enumerate() {
@@ -124,7 +131,7 @@ impl Mlp {
             let input: &[T] = if i == 0 { x } else { &done[i - 1] };
             let out = &mut rest[0];
             fit(out, n * layer.out_dim);
-            layer.forward_step(p, input, n, out);
+            affine(layer, input, out);
             act.forward(out);
         }
     }
