@@ -23,7 +23,7 @@ use crate::activation::Activation;
 use crate::init::orthogonal;
 use crate::linear::Linear;
 use crate::mlp::fit;
-use crate::params::LayoutBuilder;
+use crate::params::{LayoutBuilder, StepParams};
 use crate::real::Real;
 use rand_pcg::Pcg64Mcg;
 
@@ -112,12 +112,38 @@ impl AttentionFusion {
 
     /// Forward over `n` rows of `x` (`[n, K * E]`); the result is [`AttentionCache::output`].
     pub fn forward<T: Real>(&self, p: &[T], x: &[T], n: usize, c: &mut AttentionCache<T>) {
+        self.forward_with(p, None, x, n, c);
+    }
+
+    /// [`forward`](Self::forward) in an inference step: the projection reads its weight
+    /// transposed ([`Linear::forward_step`]; the same bits, faster for a few rows).
+    pub fn forward_step<T: Real>(
+        &self,
+        sp: StepParams<'_, T>,
+        x: &[T],
+        n: usize,
+        c: &mut AttentionCache<T>,
+    ) {
+        self.forward_with(sp.params, Some(sp), x, n, c);
+    }
+
+    fn forward_with<T: Real>(
+        &self,
+        p: &[T],
+        step: Option<StepParams<'_, T>>,
+        x: &[T],
+        n: usize,
+        c: &mut AttentionCache<T>,
+    ) {
         let (k, e, a) = (self.tokens, self.width, self.proj.out_dim);
         let rows = n * k;
         fit(&mut c.x, rows * e);
         c.x.copy_from_slice(&x[..rows * e]);
         fit(&mut c.u, rows * a);
-        self.proj.forward(p, &c.x, rows, &mut c.u);
+        match step {
+            Some(sp) => self.proj.forward_step(sp, &c.x, rows, &mut c.u),
+            None => self.proj.forward(p, &c.x, rows, &mut c.u),
+        }
         Activation::Tanh.forward(&mut c.u);
         let w = &p[self.score..self.score + a];
         fit(&mut c.alpha, rows);

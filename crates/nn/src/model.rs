@@ -789,7 +789,7 @@ mod tests {
     }
 
     /// Every network configuration a test builds: each registered body's example, the
-    /// paper's network, and the paper's with a separate critic.
+    /// paper's network, the paper's with a separate critic, and `re-ppo-attn`'s.
     fn every_config() -> Vec<NetConfig> {
         let mut configs: Vec<NetConfig> = crate::body::body_entries()
             .iter()
@@ -803,6 +803,11 @@ mod tests {
         configs.push(NetConfig::default());
         configs.push(NetConfig {
             separate_critic: true,
+            ..NetConfig::default()
+        });
+        // The attention-fused OMI (`re-ppo-attn`): the registry's example is concatenated.
+        configs.push(NetConfig {
+            body: crate::body::omi::attention_default(),
             ..NetConfig::default()
         });
         configs

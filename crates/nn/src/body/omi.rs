@@ -231,7 +231,7 @@ struct OmiCache<T> {
 impl Omi {
     /// Splits `n` observations, runs both MLPs and concatenates (perception first) into
     /// `c.feat` (`[n, P + S]`). `step`: an inference step's parameters, whose transposed weights the embeddings
-    /// then read (the same bits).
+    /// and the fusion then read (the same bits).
     fn features_in<T: Real>(
         &self,
         p: &[T],
@@ -263,8 +263,10 @@ impl Omi {
             f[..po].copy_from_slice(&c.perception.output()[row * po..(row + 1) * po]);
             f[po..].copy_from_slice(&c.state.output()[row * so..(row + 1) * so]);
         }
-        if let Some(f) = &self.fusion {
-            f.forward(p, &c.feat, n, &mut c.att);
+        match (&self.fusion, step) {
+            (Some(f), Some(sp)) => f.forward_step(sp, &c.feat, n, &mut c.att),
+            (Some(f), None) => f.forward(p, &c.feat, n, &mut c.att),
+            (None, _) => {}
         }
     }
 }
@@ -325,8 +327,8 @@ impl BodyPlan for Omi {
 
 impl<T: Real> Body<T> for Omi {
     fn step(&self, sp: StepParams<'_, T>, obs: &[T], h: &mut [T], n: usize, cache: &mut BodyCache) {
-        // The embeddings and the GRU read their weights transposed (the attention
-        // fusion, where there is one, as stored).
+        // The embeddings, the attention fusion (where there is one) and the GRU read their
+        // weights transposed.
         let p = sp.params;
         let c = cache.get::<OmiCache<T>>();
         let hs = self.gru.hidden;
