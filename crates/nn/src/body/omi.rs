@@ -230,8 +230,9 @@ struct OmiCache<T> {
 
 impl Omi {
     /// Splits `n` observations, runs both MLPs and concatenates (perception first) into
-    /// `c.feat` (`[n, P + S]`). `step`: an inference step's parameters, whose transposed weights the embeddings
-    /// and the fusion then read (the same bits).
+    /// `c.feat` (`[n, P + S]`), then the fusion where there is one. `step`: an inference
+    /// step's parameters, whose transposed weights the embeddings and the fusion then read
+    /// (the same bits).
     fn features_in<T: Real>(
         &self,
         p: &[T],
