@@ -63,64 +63,50 @@ pub fn gemm<T: Real>(
     c: &mut [T],
 ) {
     let flops = 2 * (m as u64) * (k as u64) * (n as u64);
-    crate::product_clock::time(flops, || product(m, k, n, alpha, a, b, beta, c));
-}
-
-/// [`gemm`], untimed.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn product<T: Real>(
-    m: usize,
-    k: usize,
-    n: usize,
-    alpha: T,
-    a: MatRef<'_, T>,
-    b: MatRef<'_, T>,
-    beta: T,
-    c: &mut [T],
-) {
-    assert!(
-        a.data.len() >= extent(m, k, a.rs, a.cs),
-        "gemm: A too short"
-    );
-    assert!(
-        b.data.len() >= extent(k, n, b.rs, b.cs),
-        "gemm: B too short"
-    );
-    assert!(c.len() >= m * n, "gemm: C too short");
-    if m == 0 || n == 0 {
-        return;
-    }
-    if k == 0 {
-        // An empty sum: C <- beta * C (and 0 when beta is 0, without reading C).
-        for x in &mut c[..m * n] {
-            *x = if beta == T::ZERO { T::ZERO } else { beta * *x };
-        }
-        return;
-    }
-    if T::gemm_fast(m, k, n, alpha, a, b, beta, c) {
-        return;
-    }
-    // SAFETY: the asserts above bound every index the kernel reads or writes; `c` is a
-    // unique borrow so it cannot alias `a` or `b`.
-    unsafe {
-        T::gemm_raw(
-            m,
-            k,
-            n,
-            alpha,
-            a.data.as_ptr(),
-            a.rs as isize,
-            a.cs as isize,
-            b.data.as_ptr(),
-            b.rs as isize,
-            b.cs as isize,
-            beta,
-            c.as_mut_ptr(),
-            n as isize,
-            1,
+    crate::product_clock::time(flops, || {
+        assert!(
+            a.data.len() >= extent(m, k, a.rs, a.cs),
+            "gemm: A too short"
         );
-    }
+        assert!(
+            b.data.len() >= extent(k, n, b.rs, b.cs),
+            "gemm: B too short"
+        );
+        assert!(c.len() >= m * n, "gemm: C too short");
+        if m == 0 || n == 0 {
+            return;
+        }
+        if k == 0 {
+            // An empty sum: C <- beta * C (and 0 when beta is 0, without reading C).
+            for x in &mut c[..m * n] {
+                *x = if beta == T::ZERO { T::ZERO } else { beta * *x };
+            }
+            return;
+        }
+        if T::gemm_fast(m, k, n, alpha, a, b, beta, c) {
+            return;
+        }
+        // SAFETY: the asserts above bound every index the kernel reads or writes; `c` is a
+        // unique borrow so it cannot alias `a` or `b`.
+        unsafe {
+            T::gemm_raw(
+                m,
+                k,
+                n,
+                alpha,
+                a.data.as_ptr(),
+                a.rs as isize,
+                a.cs as isize,
+                b.data.as_ptr(),
+                b.rs as isize,
+                b.cs as isize,
+                beta,
+                c.as_mut_ptr(),
+                n as isize,
+                1,
+            );
+        }
+    });
 }
 
 #[cfg(test)]
