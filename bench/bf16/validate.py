@@ -3,28 +3,28 @@ the paper's settings in Scenarios A and B, 10 seeds each, trained once in f32 an
 in bf16 by the same binary, every final model flown on the same 100 held-out episodes
 with the mean action. The design below is fixed before any of its runs.
 
-    python bench/bf16/validate.py run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
-    python bench/bf16/validate.py report [--md docs/results/BF16.md]
-    python bench/bf16/validate.py design
+    python -m bench.bf16.validate run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
+    python -m bench.bf16.validate report [--md docs/results/BF16.md]
+    python -m bench.bf16.validate design
 
 ``run`` trains every run not yet finished (resuming interrupted ones), and writes one JSON
 per run into ``--out`` (default docs/results/bf16): its evaluation, the arithmetic the
 run reports (``report.md``), its wall time, config and commit. Run folders live under
 ``--work`` (outside the repository). Stop it at any time; rerunning continues.
 ``report`` writes the comparison (IQM with 95% stratified-bootstrap intervals, the
-project's ``reppo_lab::rliable`` through ``reppo._reppo``) and applies the rule.
+project's ``reppo_lab::rliable`` through ``reppo.stats``) and applies the rule.
 """
 
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import glob
 import json
 import os
-import subprocess
 import sys
 import time
+
+from bench.common import load_json, rates, read_text, repo_path, run_parallel, selected, train_run, write_json, write_text
 
 DESIGN = {
     "version": 1,
@@ -38,8 +38,7 @@ DESIGN = {
     "rule": "recommend bf16 when, in both worlds, the success IQM of the bf16 runs is within "
     "0.05 of the f32 runs' (point estimates; the intervals are reported beside them)",
 }
-REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-OUT = os.path.join(REPO, "docs", "results", "bf16")
+OUT = repo_path("docs", "results", "bf16")
 SALT = 2212
 
 
@@ -51,13 +50,6 @@ def name(p, w, s):
     return f"{p}-{w}-s{s}"
 
 
-def _reppo(binary, *args):
-    r = subprocess.run([binary, *args], capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"reppo {' '.join(args)} failed:\n{r.stderr}")
-    return r.stdout
-
-
 def one(binary, work, out, p, w, s, commit, steps=None, episodes=100):
     n = name(p, w, s)
     result = os.path.join(out, f"{n}.json")
@@ -65,18 +57,15 @@ def one(binary, work, out, p, w, s, commit, steps=None, episodes=100):
         return f"{n}: done before"
     d = os.path.join(work, n)
     t0 = time.time()
-    if not os.path.exists(os.path.join(d, "eval.json")):
-        if os.path.exists(os.path.join(d, "config.toml")):
-            _reppo(binary, "train", "--resume", d, "--quiet", "--threads", str(DESIGN["threads"]))
-        else:
-            _reppo(
-                binary, "train", "--method", DESIGN["method"], "--scenario", w, "--seed", str(s),
-                "--eval-seed", str(1000 + s), "--eval-episodes", str(episodes), "--precision", p,
-                "--threads", str(DESIGN["threads"]), "--out", d, "--quiet",
-                *(["--steps", str(steps)] if steps else []),
-            )
-    e = json.load(open(os.path.join(d, "eval.json")))
-    report = open(os.path.join(d, "report.md")).read()
+    threads = ["--threads", str(DESIGN["threads"])]
+    train_run(
+        binary, d,
+        ["--method", DESIGN["method"], "--scenario", w, "--seed", str(s), "--eval-seed", str(1000 + s),
+         "--eval-episodes", str(episodes), "--precision", p, *threads, *(["--steps", str(steps)] if steps else [])],
+        resume_args=threads,
+    )
+    e = load_json(os.path.join(d, "eval.json"))
+    report = read_text(os.path.join(d, "report.md"))
     arithmetic = "f32"
     for line in report.splitlines():
         if line.startswith("Precision:"):
@@ -89,27 +78,23 @@ def one(binary, work, out, p, w, s, commit, steps=None, episodes=100):
         "commit": commit,
         "eval_seed": 1000 + s,
         "arithmetic": arithmetic,
-        "eval": {k: e[k] for k in ("episodes", "success_rate", "collision_rate", "timeout_rate", "mean_length")},
+        "eval": rates(e),
         "seconds_this_invocation": time.time() - t0,
-        "config": open(os.path.join(d, "config.toml")).read(),
+        "config": read_text(os.path.join(d, "config.toml")),
     }
-    os.makedirs(out, exist_ok=True)
-    tmp = result + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(rec, f, indent=1, sort_keys=True)
-    os.replace(tmp, result)
+    write_json(result, rec)
     return f"{n}: success {e['success_rate']:.2f}"
 
 
 def load(out):
-    recs = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(out, "*.json")))]
+    recs = [load_json(p) for p in sorted(glob.glob(os.path.join(out, "*.json")))]
     return [r for r in recs if r.get("design_version") == DESIGN["version"]]
 
 
 def summary(recs):
     """Per world: each precision's success per seed, its IQM interval, the difference and
     whether the rule holds; `None` for a world whose runs are not all there."""
-    from reppo import _reppo
+    from reppo import stats
 
     res = {}
     for k, w in enumerate(DESIGN["worlds"]):
@@ -121,7 +106,7 @@ def summary(recs):
             cell[p] = {
                 "seeds": [r["seed"] for r in rs],
                 "success": scores,
-                "iqm": _reppo.stats_iqm_interval([scores], SALT + 10 * k + j) if scores else None,
+                "iqm": stats.iqm_interval([scores], SALT + 10 * k + j) if scores else None,
                 "mean_seconds": sum(secs) / len(secs) if secs else None,
                 "arithmetic": sorted({r["arithmetic"] for r in rs}),
             }
@@ -129,7 +114,7 @@ def summary(recs):
         if complete:
             diff = cell["bf16"]["iqm"][0] - cell["f32"]["iqm"][0]
             cell["iqm_difference"] = diff
-            cell["p_bf16_better"] = _reppo.stats_poi([cell["bf16"]["success"]], [cell["f32"]["success"]])
+            cell["p_bf16_better"] = stats.probability_of_improvement([cell["bf16"]["success"]], [cell["f32"]["success"]])
             cell["within_rule"] = abs(diff) <= 0.05
         cell["complete"] = complete
         res[w] = cell
@@ -143,7 +128,7 @@ def markdown(s, commits):
     lines = [
         "# bf16 against f32: RE-PPO with the paper's settings (issue 22)",
         "",
-        "Generated by `python bench/bf16/validate.py report` from the per-run files in "
+        "Generated by `python -m bench.bf16.validate report` from the per-run files in "
         "`docs/results/bf16/` (binary of commit " + ", ".join(commits) + "). Design, fixed before "
         "the runs: " + DESIGN["settings"] + "; worlds " + ", ".join(DESIGN["worlds"]) + f"; seeds "
         f"{DESIGN['seeds'][0]}-{DESIGN['seeds'][-1]}; {DESIGN['eval']['episodes']} held-out episodes "
@@ -179,7 +164,7 @@ def markdown(s, commits):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="bench/bf16/validate.py", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m bench.bf16.validate", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="train and evaluate every run not yet done")
     r.add_argument("--bin", required=True, help="a copy of the reppo binary")
@@ -192,8 +177,8 @@ def main(argv=None):
     r.add_argument("--episodes", type=int, default=100, help=argparse.SUPPRESS)
     rep = sub.add_parser("report", help="the comparison and the verdict")
     rep.add_argument("--out", default=OUT, help="the per-run files")
-    rep.add_argument("--md", default=os.path.join(REPO, "docs", "results", "BF16.md"))
-    rep.add_argument("--json", default=os.path.join(REPO, "docs", "results", "BF16.json"))
+    rep.add_argument("--md", default=repo_path("docs", "results", "BF16.md"))
+    rep.add_argument("--json", default=repo_path("docs", "results", "BF16.json"))
     sub.add_parser("design", help="print the design")
     a = ap.parse_args(argv)
     if a.cmd == "design":
@@ -206,22 +191,13 @@ def main(argv=None):
             return 1
         s = summary(recs)
         commits = sorted({str(r["commit"]) for r in recs})
-        for path, text in ((a.md, markdown(s, commits)), (a.json, json.dumps(s, indent=1, sort_keys=True) + "\n")):
-            tmp = path + ".tmp"
-            with open(tmp, "w") as f:
-                f.write(text)
-            os.replace(tmp, path)
+        write_text(a.md, markdown(s, commits))
+        write_json(a.json, s, newline=True)
         print(markdown(s, commits))
         return 0
-    todo = runs()
-    if a.only:
-        want = set(a.only.split(","))
-        todo = [t for t in todo if name(*t) in want]
+    todo = selected(runs(), a.only, name)
     print(f"{len(todo)} runs, {a.jobs} at a time", flush=True)
-    with cf.ThreadPoolExecutor(a.jobs) as ex:
-        futs = [ex.submit(one, a.bin, a.work, a.out, *t, a.commit, a.steps, a.episodes) for t in todo]
-        for f in cf.as_completed(futs):
-            print(f.result(), flush=True)
+    run_parallel([lambda t=t: one(a.bin, a.work, a.out, *t, a.commit, a.steps, a.episodes) for t in todo], a.jobs)
     return 0
 
 

@@ -8,9 +8,9 @@ study under the kept aid; cheap enough for 3 seeds x 4 scenes x 2 budgets x 2 ar
 Nothing is tuned: the recipe is the committed one, the scenes are the committed examples,
 and every number is on held-out episodes (evaluation seed 1000 + the training seed).
 
-    python bench/finetune/finetune.py run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
-    python bench/finetune/finetune.py report        # docs/results/finetune/FINETUNE.md
-    python bench/finetune/finetune.py design
+    python -m bench.finetune.finetune run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
+    python -m bench.finetune.finetune report        # docs/results/finetune/FINETUNE.md
+    python -m bench.finetune.finetune design
 
 ``run`` trains (or resumes) every run not yet finished and writes one JSON per result
 into ``--out`` (default docs/results/finetune/): each source pilot (1.5M steps in B), the
@@ -22,15 +22,13 @@ fine-tuned and scratch run (mean and sampled actions). Run folders live under ``
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import glob
 import json
 import os
-import subprocess
 import sys
 import time
 
-REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+from bench.common import load_json, rates, read_text, repo_path, reppo, run_parallel, train_run, write_json, write_text
 
 DESIGN = {
     "version": 1,
@@ -52,7 +50,7 @@ DESIGN = {
 
 
 def scene_file(scene: str) -> str:
-    return os.path.join(REPO, "examples", "scenes", f"{scene}.toml")
+    return repo_path("examples", "scenes", f"{scene}.toml")
 
 
 def jobs():
@@ -77,36 +75,6 @@ def name(kind, scene, budget, seed) -> str:
     return f"{kind}-{scene}-{budget // 1000}k-s{seed}"
 
 
-def _reppo(binary, *args):
-    r = subprocess.run([binary, *args], capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"reppo {' '.join(args)} failed:\n{r.stderr}")
-    return r.stdout
-
-
-def rates(e: dict) -> dict:
-    keys = ("episodes", "success_rate", "collision_rate", "timeout_rate", "mean_length", "spl")
-    return {k: e[k] for k in keys if k in e}
-
-
-def write_json(path: str, rec: dict) -> None:
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(rec, f, indent=1, sort_keys=True)
-    os.replace(tmp, path)
-
-
-def train(binary, d, args):
-    """Trains run folder ``d`` with ``reppo train`` flags ``args`` (resuming a started run)."""
-    if os.path.exists(os.path.join(d, "eval.json")):
-        return
-    if os.path.exists(os.path.join(d, "config.toml")):
-        _reppo(binary, "train", "--resume", d, "--quiet")
-    else:
-        _reppo(binary, "train", *args, "--out", d, "--quiet")
-
-
 def one(binary, work, out, kind, scene, budget, seed, commit, steps=None, episodes=100) -> str:
     n = name(kind, scene, budget, seed)
     result = os.path.join(out, f"{n}.json")
@@ -116,38 +84,38 @@ def one(binary, work, out, kind, scene, budget, seed, commit, steps=None, episod
     ev = ["--episodes", str(episodes), "--seed", str(1000 + seed)]
     rec = {"kind": kind, "scene": scene, "budget": budget, "seed": seed, "design_version": DESIGN["version"],
            "commit": commit, "eval_seed": 1000 + seed}
-    common = ["--recipe", os.path.join(REPO, DESIGN["recipe"]), "--method", DESIGN["method"],
+    common = ["--recipe", repo_path(DESIGN["recipe"]), "--method", DESIGN["method"],
               "--rewards", DESIGN["rewards"], "--seed", str(seed), "--eval-seed", str(1000 + seed),
               "--eval-episodes", str(episodes)]
     src = os.path.join(work, name("source", None, None, seed))
     if kind == "reactive":
         path = os.path.join(work, f"{n}.json")
-        _reppo(binary, "eval", "--policy", "reactive", "--scene", scene_file(scene), *ev, "--out", path)
-        rec["mean"] = rates(json.load(open(path)))
+        reppo(binary, "eval", "--policy", "reactive", "--scene", scene_file(scene), *ev, "--out", path)
+        rec["mean"] = rates(load_json(path), "spl")
     else:
         if kind == "source":
             d = src
             s = steps or DESIGN["source"]["steps"]
-            train(binary, d, [*common, "--scenario", DESIGN["source"]["scenario"], "--steps", str(s)])
+            train_run(binary, d, [*common, "--scenario", DESIGN["source"]["scenario"], "--steps", str(s)])
         else:
             d = os.path.join(work, n)
             s = str(steps or budget)
             init = ["--init-from", src] if kind == "finetune" else []
-            train(binary, d, [*common, "--scene", scene_file(scene), "--steps", s, *init])
+            train_run(binary, d, [*common, "--scene", scene_file(scene), "--steps", s, *init])
         sampled = os.path.join(d, "eval_sampled.json")
         if not os.path.exists(sampled):
-            _reppo(binary, "eval", "--run", d, *ev, "--stochastic", "--out", sampled)
-        rec["mean"] = rates(json.load(open(os.path.join(d, "eval.json"))))
-        rec["sampled"] = rates(json.load(open(sampled)))
-        rec["config"] = open(os.path.join(d, "config.toml")).read()
+            reppo(binary, "eval", "--run", d, *ev, "--stochastic", "--out", sampled)
+        rec["mean"] = rates(load_json(os.path.join(d, "eval.json")), "spl")
+        rec["sampled"] = rates(load_json(sampled), "spl")
+        rec["config"] = read_text(os.path.join(d, "config.toml"))
         if kind == "source":
             # The source flown zero-shot in every scene (the same held-out episodes).
             rec["zero_shot"] = {}
             for sc in DESIGN["scenes"]:
                 path = os.path.join(work, f"{name('zero-shot', sc, None, seed)}.json")
                 if not os.path.exists(path):
-                    _reppo(binary, "eval", "--run", d, "--scene", scene_file(sc), *ev, "--out", path)
-                rec["zero_shot"][sc] = rates(json.load(open(path)))
+                    reppo(binary, "eval", "--run", d, "--scene", scene_file(sc), *ev, "--out", path)
+                rec["zero_shot"][sc] = rates(load_json(path), "spl")
     rec["seconds_this_invocation"] = time.time() - t0
     write_json(result, rec)
     return f"{n}: success {rec['mean']['success_rate']:.2f} (mean)"
@@ -163,31 +131,27 @@ def run(a) -> int:
     print(f"{len(todo)} results, {a.jobs} at a time", flush=True)
     # Sources first (the fine-tuned runs start from them), then the rest.
     for group in ([t for t in todo if t[0] == "source"], [t for t in todo if t[0] != "source"]):
-        with cf.ThreadPoolExecutor(a.jobs) as ex:
-            futs = [ex.submit(one, a.bin, a.work, a.out, *t, a.commit, a.steps, a.episodes) for t in group]
-            for f in cf.as_completed(futs):
-                print(f.result(), flush=True)
+        run_parallel([lambda t=t: one(a.bin, a.work, a.out, *t, a.commit, a.steps, a.episodes) for t in group], a.jobs)
     return 0
 
 
 def report(out: str, md_path: str) -> int:
-    sys.path.insert(0, os.path.join(REPO, "bench", "strong"))
-    from reppo import _reppo
+    from reppo import stats
 
-    recs = {os.path.basename(p)[:-5]: json.load(open(p)) for p in sorted(glob.glob(os.path.join(out, "*.json")))}
+    recs = {os.path.basename(p)[:-5]: load_json(p) for p in sorted(glob.glob(os.path.join(out, "*.json")))}
     # `notes.md` in the folder (hand-written, after the results) is appended as the reading.
     seeds = DESIGN["seeds"]
     iv = lambda t: f"{t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}]"
     md = [
         "# Fine-tuning a B pilot in a user's scene",
         "",
-        "Generated by `python bench/finetune/finetune.py report` from the per-run files in this folder "
+        "Generated by `python -m bench.finetune.finetune report` from the per-run files in this folder "
         "(design: `DESIGN` in bench/finetune/finetune.py, fixed before the runs). "
         f"{DESIGN['method'].upper()} under `{DESIGN['recipe']}`: the source pilots trained {DESIGN['source']['steps']:,} steps in B "
         "(seeds 1-3); *finetune* starts from the source of its seed (`reppo train --init-from`), *scratch* from its seed's "
         "initialisation, both for the budget's steps in the scene; *zero-shot* is the source flown there. Success on 100 "
         "held-out episodes per seed (evaluation seed 1000 + seed), mean action; IQM over seeds with 95% intervals; "
-        "`P(finetune > scratch)` is the probability of improvement with its 95% interval (rliable's, through `reppo._reppo`).",
+        "`P(finetune > scratch)` is the probability of improvement with its 95% interval (rliable's, through `reppo.stats`).",
         "",
     ]
     missing = [name(*t) for t in jobs() if name(*t) not in recs]
@@ -196,7 +160,7 @@ def report(out: str, md_path: str) -> int:
                + (" ..." if len(missing) > 12 else ""), ""]
     src = [recs.get(name("source", None, None, s)) for s in seeds]
     if all(src):
-        md += [f"The sources in B: success IQM {iv(_reppo.stats_iqm_interval([[r['mean']['success_rate'] for r in src]], 5100))}.", ""]
+        md += [f"The sources in B: success IQM {iv(stats.iqm_interval([[r['mean']['success_rate'] for r in src]], 5100))}.", ""]
     md += ["| scene | budget | zero-shot | scratch | finetune | P(finetune > scratch) | verdict | reactive |",
            "|---|---|---|---|---|---|---|---|"]
     salt = 5200
@@ -210,40 +174,37 @@ def report(out: str, md_path: str) -> int:
                 rs = [recs.get(name(arm, sc, b, s)) for s in seeds]
                 cells[arm] = [r["mean"]["success_rate"] for r in rs] if all(rs) else None
             salt += 10
-            f = lambda x, k: iv(_reppo.stats_iqm_interval([x], salt + k)) if x else "not run"
+            f = lambda x, k: iv(stats.iqm_interval([x], salt + k)) if x else "not run"
             verdict, poi = "-", "-"
             if cells["finetune"] and cells["scratch"]:
-                p = _reppo.stats_poi_interval([cells["finetune"]], [cells["scratch"]], salt + 5)
+                p = stats.poi_interval([cells["finetune"]], [cells["scratch"]], salt + 5)
                 poi = iv(p)
                 verdict = "helps" if p[1] > 0.5 else ("hurts" if p[2] < 0.5 else "undecided")
             md.append(f"| {sc} | {b // 1000}k | {f(zs, 1)} | {f(cells['scratch'], 2)} | {f(cells['finetune'], 3)} | {poi} | {verdict} | {f(ra, 4)} |")
     md.append("")
     notes = os.path.join(out, "notes.md")
     if os.path.exists(notes):
-        md += ["## Reading", "", open(notes).read().strip(), ""]
-    os.makedirs(os.path.dirname(md_path), exist_ok=True)
-    with open(md_path + ".tmp", "w") as fh:
-        fh.write("\n".join(md))
-    os.replace(md_path + ".tmp", md_path)
+        md += ["## Reading", "", read_text(notes).strip(), ""]
+    write_text(md_path, "\n".join(md))
     print(f"wrote {md_path}")
     return 0
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="bench/finetune/finetune.py", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m bench.finetune.finetune", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="train and evaluate every result not yet done")
     r.add_argument("--bin", required=True, help="a copy of the reppo binary")
     r.add_argument("--work", required=True, help="folder for the run folders (outside the repository)")
-    r.add_argument("--out", default=os.path.join(REPO, "docs", "results", "finetune"))
+    r.add_argument("--out", default=repo_path("docs", "results", "finetune"))
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--commit", help="the commit the binary was built from")
     r.add_argument("--only", help="comma-separated result names (e.g. finetune-maze-300k-s1), for a tiny test")
     r.add_argument("--steps", type=int, help=argparse.SUPPRESS)  # tests only: every run this long
     r.add_argument("--episodes", type=int, default=100, help=argparse.SUPPRESS)
     rp = sub.add_parser("report", help="write FINETUNE.md from the per-run files")
-    rp.add_argument("--out", default=os.path.join(REPO, "docs", "results", "finetune"))
-    rp.add_argument("--md", default=os.path.join(REPO, "docs", "results", "finetune", "FINETUNE.md"))
+    rp.add_argument("--out", default=repo_path("docs", "results", "finetune"))
+    rp.add_argument("--md", default=repo_path("docs", "results", "finetune", "FINETUNE.md"))
     sub.add_parser("design", help="print the design")
     a = p.parse_args(argv)
     if a.cmd == "design":

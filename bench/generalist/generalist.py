@@ -4,9 +4,9 @@ never saw, on the study's ladder rungs beside the specialists trained there, and
 noise; and the generalisation gap against the number of distinct training layouts
 (Procgen's measure). The design below is fixed, and committed, before any of its runs.
 
-    python bench/generalist/generalist.py design
-    python bench/generalist/generalist.py run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
-    python bench/generalist/generalist.py report [--out docs/results/generalist]
+    python -m bench.generalist.generalist design
+    python -m bench.generalist.generalist run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
+    python -m bench.generalist.generalist report [--out docs/results/generalist]
 
 ``run`` trains every run not yet finished (resuming interrupted ones with ``reppo train
 --resume``), then flies every evaluation not yet written; each result is one JSON file
@@ -19,15 +19,13 @@ specialists), so anyone can recompute it.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import json
 import os
-import subprocess
 import sys
-import threading
 import time
 
-REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+from bench.common import load_json, rates, read_text, repo_path, reppo, run_parallel, train_run, write_json, write_text
+
 MIXTURE = "bench/generalist/generalist.toml"
 STUDY = "docs/results/strong-study"
 
@@ -87,13 +85,6 @@ DESIGN = {
 }
 
 
-def _reppo(binary, *args):
-    r = subprocess.run([binary, *args], capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"reppo {' '.join(args)} failed:\n{r.stderr}")
-    return r.stdout
-
-
 def run_name(layouts, seed, budget=None):
     """`generalist-l<N|all>-s<seed>`; version 2's runs `generalist-v2-lall-s<seed>`."""
     v2 = "v2-" if budget == DESIGN["v2"]["budget"] else ""
@@ -123,7 +114,7 @@ def _inline(d):
 
 def mixture_text(layouts=None):
     """The training mixture, with `layouts` distinct layouts per world when given."""
-    text = open(os.path.join(REPO, MIXTURE)).read()
+    text = read_text(repo_path(MIXTURE))
     if layouts is not None:
         # A top-level key applies to every world (docs/WORLDS.md); it goes before the
         # first table.
@@ -142,8 +133,8 @@ def one_world_mixture(name, scenario, sections):
 def config_text(binary, work, layouts, seed, budget, steps=None):
     """The run's config: the strong-ppo recipe over the mixture, DRPAR's method and state."""
     mix = os.path.join(work, f"mix-l{layouts if layouts else 'all'}.toml")
-    _write_text(mix, mixture_text(layouts))
-    text = _reppo(
+    write_text(mix, mixture_text(layouts))
+    text = reppo(
         binary, "train", "--recipe", DESIGN["recipe"], "--worlds", mix, "--seed", str(seed),
         "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
         "--steps", str(steps or budget), "--print-config",
@@ -172,28 +163,20 @@ def check_settings_match_the_study(text):
     import tomllib
 
     cfg = tomllib.loads(text)
-    study = tomllib.loads(open(os.path.join(REPO, STUDY, "study.toml")).read())
+    study = tomllib.loads(read_text(repo_path(STUDY, "study.toml")))
     pinned = next(m for m in study["recipe"]["methods"] if m["method"] == DESIGN["method"])
     for key in ("ppo", "net"):
         if cfg[key] != pinned[key]:
             raise SystemExit(f"the generalist's [{key}] differs from the study's {DESIGN['method']}:\n{cfg[key]}\n{pinned[key]}")
 
 
-def write_json(path, value):
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(value, f, indent=1, sort_keys=True)
-    os.replace(tmp, path)
-
-
 def evaluations(layouts):
     """(name, eval args) of one run's evaluations, not counting --run/--seed/--out."""
     ev = []
     for scene, path in DESIGN["held_out_scenes"].items():
-        ev.append((f"scene-{scene}", ["--scene", os.path.join(REPO, path)]))
+        ev.append((f"scene-{scene}", ["--scene", repo_path(path)]))
         if layouts is None:
-            ev.append((f"scene-{scene}-noise", ["--scene", os.path.join(REPO, path), "--noise", DESIGN["noise"]]))
+            ev.append((f"scene-{scene}-noise", ["--scene", repo_path(path), "--noise", DESIGN["noise"]]))
     for rung in DESIGN["rungs"]:
         ev.append((f"rung-{rung}", ["--worlds", f"@rung-{rung}"]))
         if layouts is None:
@@ -205,31 +188,24 @@ def evaluations(layouts):
     return ev
 
 
-def _write_text(path, text):
-    """Writes `text` atomically (two invocations may write the same file at once)."""
-    tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
-
-
 def _files(work):
     """Writes the mixture files the evaluations name; returns name -> path."""
     files = {}
     for rung, (scenario, sections) in DESIGN["rungs"].items():
         p = os.path.join(work, f"rung-{rung}.toml")
-        _write_text(p, one_world_mixture(rung, scenario, sections))
+        write_text(p, one_world_mixture(rung, scenario, sections))
         files[f"@rung-{rung}"] = p
     for n in [None] + [x for x in DESIGN["layouts"] if x is not None]:
         p = os.path.join(work, f"eval-mix-l{n if n else 'fresh'}.toml")
-        _write_text(p, mixture_text(n))
+        write_text(p, mixture_text(n))
         files[f"@mix-l{n}" if n else "@mix-fresh"] = p
     return files
 
 
-def rates(e):
-    keep = ("episodes", "success_rate", "collision_rate", "timeout_rate", "mean_length", "spl")
-    out = {k: e[k] for k in keep}
+def eval_record(e):
+    """The scores kept of an evaluation, with every episode's outcome, world, path length
+    and shortest path (what the report's bootstrap resamples) and the per-world scores."""
+    out = rates(e, "spl")
     out["results"] = [[r["outcome"], r.get("world"), r["path_length"], r.get("shortest")] for r in e["results"]]
     if e.get("worlds"):
         out["worlds"] = e["worlds"]
@@ -241,16 +217,15 @@ def train_and_evaluate(binary, work, out, layouts, seed, budget, commit, steps=N
     version = 2 if budget == DESIGN["v2"]["budget"] else DESIGN["version"]
     d = os.path.join(work, name)
     t0 = time.time()
-    if not os.path.exists(os.path.join(d, "eval.json")):
-        if os.path.exists(os.path.join(d, "config.toml")):
-            _reppo(binary, "train", "--resume", d, "--quiet")
-        else:
-            cfg_path = os.path.join(work, f"{name}.toml")
-            text = config_text(binary, work, layouts, seed, budget, steps)
-            check_settings_match_the_study(text)
-            with open(cfg_path, "w") as f:
-                f.write(text)
-            _reppo(binary, "train", "--config", cfg_path, "--out", d, "--quiet")
+
+    def config():
+        cfg_path = os.path.join(work, f"{name}.toml")
+        text = config_text(binary, work, layouts, seed, budget, steps)
+        check_settings_match_the_study(text)
+        write_text(cfg_path, text)
+        return ["--config", cfg_path]
+
+    train_run(binary, d, config)
     train_seconds = time.time() - t0
     files = _files(work)
     episodes = episodes or DESIGN["eval"]["episodes"]
@@ -263,16 +238,16 @@ def train_and_evaluate(binary, work, out, layouts, seed, budget, commit, steps=N
         os.makedirs(os.path.dirname(tmp), exist_ok=True)
         if os.path.exists(tmp):
             os.remove(tmp)
-        _reppo(binary, "eval", "--run", d, "--seed", str(1000 + seed), "--episodes", str(episodes), *args, "--out", tmp)
+        reppo(binary, "eval", "--run", d, "--seed", str(1000 + seed), "--episodes", str(episodes), *args, "--out", tmp)
         write_json(path, {"run": name, "layouts": layouts, "seed": seed, "eval": ev,
                           "design_version": version, "commit": commit,
-                          **rates(json.load(open(tmp)))})
+                          **eval_record(load_json(tmp))})
     meta = os.path.join(out, "runs", name, "run.json")
     if not os.path.exists(meta):
         write_json(meta, {"run": name, "layouts": layouts, "seed": seed, "commit": commit,
                           "design_version": version, "budget": budget, "train_seconds_last_invocation": train_seconds,
-                          "config": open(os.path.join(d, "config.toml")).read(),
-                          "final_eval": rates(json.load(open(os.path.join(d, "eval.json"))))})
+                          "config": read_text(os.path.join(d, "config.toml")),
+                          "final_eval": eval_record(load_json(os.path.join(d, "eval.json")))})
     return f"{name}: done in {time.time() - t0:.0f} s"
 
 
@@ -283,8 +258,8 @@ def baselines(binary, work, out, commit, episodes=None):
     done = []
     for pilot in DESIGN["baselines"]:
         for seed in DESIGN["seeds"]:
-            targets = [(f"scene-{s}", ["--scene", os.path.join(REPO, p)]) for s, p in DESIGN["held_out_scenes"].items()]
-            targets += [(f"scene-{s}-noise", ["--scene", os.path.join(REPO, p), "--noise", DESIGN["noise"]])
+            targets = [(f"scene-{s}", ["--scene", repo_path(p)]) for s, p in DESIGN["held_out_scenes"].items()]
+            targets += [(f"scene-{s}-noise", ["--scene", repo_path(p), "--noise", DESIGN["noise"]])
                         for s, p in DESIGN["held_out_scenes"].items()]
             targets += [(f"rung-{r}", ["--worlds", files[f"@rung-{r}"]]) for r in DESIGN["rungs"]]
             for ev, args in targets:
@@ -295,27 +270,27 @@ def baselines(binary, work, out, commit, episodes=None):
                 os.makedirs(os.path.dirname(tmp), exist_ok=True)
                 if os.path.exists(tmp):
                     os.remove(tmp)
-                _reppo(binary, "eval", "--policy", pilot, "--seed", str(1000 + seed), "--episodes", str(episodes), *args, "--out", tmp)
+                reppo(binary, "eval", "--policy", pilot, "--seed", str(1000 + seed), "--episodes", str(episodes), *args, "--out", tmp)
                 write_json(path, {"pilot": pilot, "seed": seed, "eval": ev, "commit": commit,
-                                  "design_version": DESIGN["version"], **rates(json.load(open(tmp)))})
+                                  "design_version": DESIGN["version"], **eval_record(load_json(tmp))})
                 done.append(ev)
     return f"baselines: {len(done)} evaluations"
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="bench/generalist/generalist.py", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m bench.generalist.generalist", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="train and evaluate everything not yet done")
     r.add_argument("--bin", required=True, help="a copy of the reppo binary")
     r.add_argument("--work", required=True, help="folder for run folders (outside the repository)")
-    r.add_argument("--out", default=os.path.join(REPO, "docs", "results", "generalist"))
+    r.add_argument("--out", default=repo_path("docs", "results", "generalist"))
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--commit", help="the commit the binary was built from")
     r.add_argument("--only", help="comma-separated run names, or `baselines`")
     r.add_argument("--steps", type=int, help=argparse.SUPPRESS)
     r.add_argument("--episodes", type=int, help=argparse.SUPPRESS)
     rep = sub.add_parser("report", help="write GENERALIST.md and generalist.json")
-    rep.add_argument("--out", default=os.path.join(REPO, "docs", "results", "generalist"))
+    rep.add_argument("--out", default=repo_path("docs", "results", "generalist"))
     sub.add_parser("design", help="print the design and the runs")
     a = p.parse_args(argv)
     if a.cmd == "design":
@@ -323,7 +298,7 @@ def main(argv=None) -> int:
         print("\n".join(run_name(*r) for r in runs()))
         return 0
     if a.cmd == "report":
-        from report import write_report
+        from .report import write_report
 
         write_report(a.out, DESIGN)
         return 0
@@ -334,13 +309,10 @@ def main(argv=None) -> int:
     if want:
         todo = [t for t in todo if run_name(*t) in want]
     print(f"{len(todo)} runs, {a.jobs} at a time", flush=True)
-    with cf.ThreadPoolExecutor(a.jobs) as ex:
-        futs = [ex.submit(train_and_evaluate, a.bin, a.work, a.out, n, s, b, a.commit, a.steps, a.episodes)
-                for n, s, b in todo]
-        if want is None or "baselines" in want:
-            futs.append(ex.submit(baselines, a.bin, a.work, a.out, a.commit, a.episodes))
-        for f in cf.as_completed(futs):
-            print(f.result(), flush=True)
+    calls = [lambda t=t: train_and_evaluate(a.bin, a.work, a.out, *t, a.commit, a.steps, a.episodes) for t in todo]
+    if want is None or "baselines" in want:
+        calls.append(lambda: baselines(a.bin, a.work, a.out, a.commit, a.episodes))
+    run_parallel(calls, a.jobs)
     return 0
 
 

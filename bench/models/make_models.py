@@ -2,19 +2,24 @@
 its ONNX export, its full training config and its card (card.json, card.md), the card's
 figures flown with `reppo eval --model NAME` on the card's own evaluation seed.
 
-    python bench/models/make_models.py --bin BINARY [--only NAME,...] [--work DIR]
+    python -m bench.models.make_models --bin BINARY --work DIR [--only NAME,...]
+        [--study STUDY_DIR] [--generalist-work DIR] [--generalist-work-v2 DIR]
+        [--generalist-out DIR]
 
 Sources (fixed before the cards were made; the selection rule never reads the card's
 evaluation seed):
-- `b` and `city`: the strong study's runs (docs/results/strong-study, run folders under
-  /work/strong-study): the method with the highest IQM success on that rung, and of its
-  three seeds the one with the highest held-out success there (ties: the lower seed).
+- `b` and `city`: the strong study's runs (docs/results/strong-study; the run folders,
+  with their checkpoints, under ``--study``'s ``runs/``): the method with the highest IQM
+  success on that rung, and of its three seeds the one with the highest held-out success
+  there (ties: the lower seed).
 - `a`: trained here, DRPAR-PPO under the strong-ppo recipe (the study has no `a` rung;
   DRPAR-PPO is its best method over the rungs), seed 1, the recipe's 1.5M steps.
 - `generalist`: bench/generalist/generalist.py's unlimited-layout runs of its latest design
   version whose three seeds are done (version 2 where done, else 1); of the three seeds the
   one with the highest success on fresh layouts of its training worlds (the
-  `mixture-fresh` evaluation; not the held-out scenes).
+  `mixture-fresh` evaluation; not the held-out scenes), read from ``--generalist-out``
+  (default: the committed per-run files, docs/results/generalist); the run folders are
+  under ``--generalist-work`` (version 1's ``--work``) and ``--generalist-work-v2``.
 
 Every card evaluation flies 100 episodes of evaluation seed 7 (disjoint from the study's
 1001-1003 used to select); `crates/cli/tests/model_cards.rs` reflies them exactly and
@@ -28,16 +33,12 @@ import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 
-REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-sys.path.insert(0, os.path.join(REPO, "bench", "generalist"))
-from generalist import as_method  # noqa: E402  (the one rule for a method over a recipe)
-STUDY_RUNS = "/work/strong-study/runs"
-GENERALIST_WORK = {1: "/work/generalist-work", 2: "/work/generalist-work-v2"}
+from bench.common import REPO, load_json, repo_path, reppo, train_run, write_text
+from bench.generalist.generalist import as_method  # the one rule for a method over a recipe
+
 GENERALIST_RUN = {1: "generalist-lall-s{}", 2: "generalist-v2-lall-s{}"}
-GENERALIST_OUT = "/work/generalist-out"
 CARD_SEED, CARD_EPISODES = 7, 100
 
 SCENES = [
@@ -54,40 +55,47 @@ COMMON_LIMITS = [
 ]
 
 
-def _reppo(binary, *args):
-    r = subprocess.run([binary, *args], capture_output=True, text=True, cwd=REPO)
-    if r.returncode != 0:
-        raise RuntimeError(f"reppo {' '.join(args)} failed:\n{r.stderr}")
-    return r.stdout
+def _at_root(binary, *args):
+    """``reppo`` run from the repository's root (the cards' commands name files under it)."""
+    return reppo(binary, *args, cwd=REPO)
+
+
+def _needed(folder, flag):
+    if not folder:
+        raise SystemExit(f"{flag} is needed for this model (see the module's docs)")
+    return folder
 
 
 def best_seed(paths):
     """(success, -seed, path) best first among eval.json files."""
     scored = []
     for p in paths:
-        e = json.load(open(p))
+        e = load_json(p)
         seed = int(os.path.basename(os.path.dirname(p)).rsplit("-s", 1)[1])
         scored.append((e["success_rate"], -seed, os.path.dirname(p)))
     return max(scored)
 
 
-def study_source(rung, method):
-    paths = [os.path.join(STUDY_RUNS, rung, f"{method}-{('b' if rung != 'city' else 'city')}-ASN-s{s}", "eval.json")
+def study_source(study, rung, method):
+    runs = os.path.join(_needed(study, "--study"), "runs")
+    paths = [os.path.join(runs, rung, f"{method}-{('b' if rung != 'city' else 'city')}-ASN-s{s}", "eval.json")
              for s in (1, 2, 3)]
     success, neg_seed, run = best_seed(paths)
     return run, f"seed {-neg_seed} of 3 (held-out success {success:.2f} in the study, the highest)"
 
 
-def generalist_source():
+def generalist_source(out, work):
+    """``out``: the generalist's per-run files; ``work``: version -> its run folders."""
     for version in (2, 1):
-        paths = [os.path.join(GENERALIST_OUT, "runs", GENERALIST_RUN[version].format(s), "mixture-fresh.json")
+        paths = [os.path.join(out, "runs", GENERALIST_RUN[version].format(s), "mixture-fresh.json")
                  for s in (1, 2, 3)]
         if all(os.path.exists(p) for p in paths):
             break
-    scored = [(json.load(open(p))["success_rate"], -s) for s, p in zip((1, 2, 3), paths)]
+    scored = [(load_json(p)["success_rate"], -s) for s, p in zip((1, 2, 3), paths)]
     success, neg_seed = max(scored)
     run = GENERALIST_RUN[version].format(-neg_seed)
-    return (os.path.join(GENERALIST_WORK[version], run), version,
+    flag = "--generalist-work-v2" if version == 2 else "--generalist-work"
+    return (os.path.join(_needed(work[version], flag), run), version,
             f"design version {version}, seed {-neg_seed} of 3 (success {success:.2f} on fresh layouts of its training worlds, the highest)")
 
 
@@ -95,32 +103,28 @@ def train_a(binary, work):
     run = os.path.join(work, "drpar-ppo-a-s1")
     if os.path.exists(os.path.join(run, "eval.json")):
         return run
-    text = _reppo(binary, "train", "--recipe", "strong-ppo", "--scenario", "a", "--seed", "1",
+    text = _at_root(binary, "train", "--recipe", "strong-ppo", "--scenario", "a", "--seed", "1",
                   "--eval-seed", "1001", "--print-config")
     text = as_method(text, "drpar-ppo", "relative")
     cfg = os.path.join(work, "drpar-ppo-a-s1.toml")
-    os.makedirs(work, exist_ok=True)
-    with open(cfg, "w") as f:
-        f.write(text)
-    if os.path.exists(os.path.join(run, "config.toml")):
-        _reppo(binary, "train", "--resume", run, "--quiet")
-    else:
-        _reppo(binary, "train", "--config", cfg, "--out", run, "--quiet")
+    write_text(cfg, text)
+    train_run(binary, run, ["--config", cfg], cwd=REPO)
     return run
 
 
-def specs(binary, work, want):
-    """The specs of the models in `want` (None: all); sources found only for those."""
+def specs(binary, work, want, a):
+    """The specs of the models in `want` (None: all); sources found only for those
+    (``a``: the command line's source folders)."""
     out = []
     if want is None or "generalist" in want:
-        g_run, version, g_sel = generalist_source()
+        g_run, version, g_sel = generalist_source(a.generalist_out, {1: a.generalist_work, 2: a.generalist_work_v2})
         out.append(generalist_spec(g_run, version, g_sel))
     if want is None or "a" in want:
         out.append(a_spec(train_a(binary, work)))
     if want is None or "b" in want:
-        out.append(b_spec(*study_source("b", "re-ppo")))
+        out.append(b_spec(*study_source(a.study, "b", "re-ppo")))
     if want is None or "city" in want:
-        out.append(city_spec(*study_source("city", "drpar-ppo")))
+        out.append(city_spec(*study_source(a.study, "city", "drpar-ppo")))
     return out
 
 
@@ -130,7 +134,7 @@ def generalist_spec(g_run, version, g_sel):
             "name": "generalist", "run": g_run, "method": "drpar-ppo", "recipe": "strong-ppo",
             "summary": "One pilot for many worlds: DRPAR-PPO trained on nine worlds at once (bench/generalist/generalist.toml).",
             "trained_on": "bench/generalist/generalist.toml: b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode; state scale 20 m",
-            "training": f"python bench/generalist/generalist.py run (design version {version}), {budget} env steps",
+            "training": f"python -m bench.generalist.generalist run (design version {version}), {budget} env steps",
             "selection": g_sel,
             "evaluations": [
                 ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
@@ -231,19 +235,19 @@ def card_md(card):
 
 def build(binary, spec):
     name = spec["name"]
-    d = os.path.join(REPO, "models", name)
+    d = repo_path("models", name)
     os.makedirs(d, exist_ok=True)
     shutil.copyfile(os.path.join(spec["run"], "checkpoints", "latest.safetensors"), os.path.join(d, "model.safetensors"))
     shutil.copyfile(os.path.join(spec["run"], "config.toml"), os.path.join(d, "config.toml"))
     onnx = os.path.join(d, "model.onnx")
     if os.path.exists(onnx):
         os.remove(onnx)
-    _reppo(binary, "export", "--run", spec["run"], "--onnx", onnx)
+    _at_root(binary, "export", "--run", spec["run"], "--onnx", onnx)
     evals = []
     for world, args in spec["evaluations"]:
         tmp = os.path.join(d, "eval.tmp.json")
-        _reppo(binary, "eval", "--model", name, *args, "--seed", str(CARD_SEED), "--episodes", str(CARD_EPISODES), "--out", tmp)
-        e = json.load(open(tmp))
+        _at_root(binary, "eval", "--model", name, *args, "--seed", str(CARD_SEED), "--episodes", str(CARD_EPISODES), "--out", tmp)
+        e = load_json(tmp)
         os.remove(tmp)
         wins = sum(1 for r in e["results"] if r["outcome"] == "success")
         evals.append({"world": world, "args": args, "seed": CARD_SEED, "episodes": e["episodes"],
@@ -261,13 +265,19 @@ def build(binary, spec):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m bench.models.make_models", description=__doc__.split("\n\n")[0])
     p.add_argument("--bin", required=True)
     p.add_argument("--only")
-    p.add_argument("--work", default="/work/models-work")
+    p.add_argument("--work", required=True, help="folder for the run folders trained here (outside the repository)")
+    p.add_argument("--study", help="the strong study's folder (its runs/ with their checkpoints): models b and city")
+    p.add_argument("--generalist-work", help="bench.generalist's --work of design version 1: model generalist")
+    p.add_argument("--generalist-work-v2", help="bench.generalist's --work of design version 2: model generalist")
+    p.add_argument("--generalist-out", default=repo_path("docs", "results", "generalist"),
+                   help="the generalist's per-run files (default: the committed ones)")
     a = p.parse_args(argv)
+    a.work = os.path.abspath(a.work)
     want = set(a.only.split(",")) if a.only else None
-    for s in specs(a.bin, a.work, want):
+    for s in specs(a.bin, a.work, want, a):
         print(build(a.bin, s), flush=True)
     return 0
 

@@ -4,11 +4,11 @@ evaluated on the same held-out episodes.
 
     # one cell (a learner, a world, a seed) -> <out>/<learner>-<world>-s<seed>.json
     # (learners: sb3, reppo, reppo-<ablation>, re-ppo-sb3, re-ppo-sb3-separate)
-    python bench/parity/parity.py run --learner sb3 --world b-far --seed 1 --out docs/results/parity
+    python -m bench.parity.parity run --learner sb3 --world b-far --seed 1 --out docs/results/parity
     # every missing cell of the committed design, in order (resumable: done cells skip)
-    python bench/parity/parity.py design --out docs/results/parity [--only sb3] [--max-cells N]
+    python -m bench.parity.parity design --out docs/results/parity [--only sb3] [--max-cells N]
     # docs/results/PARITY.md from the per-run files
-    python bench/parity/parity.py report --out docs/results/parity --md docs/results/PARITY.md
+    python -m bench.parity.parity report --out docs/results/parity --md docs/results/PARITY.md
 
 Needs a venv with `stable-baselines3` (and torch) and this project's `reppo` package
 (`maturin build` of crates/python, installed as a wheel so that a running experiment
@@ -21,7 +21,7 @@ eps 1e-5, and SB3's default `MlpPolicy`: separate actor and critic MLPs of two 6
 tanh layers, orthogonal init (gains sqrt 2, 0.01 for the action mean, 1 for the value),
 log-std 0. On our side that is `--recipe sb3` (recipes/sb3.toml). Observations carry the
 start-relative state (DRPAR), the Gymnasium env's default. Evaluation: the 100 held-out
-episodes of eval seed 1000 + seed (`_reppo.eval_episode_seeds`), mean and sampled
+episodes of eval seed 1000 + seed (`reppo.eval_episode_seeds`), mean and sampled
 actions, each learner's own policy flown in the same worlds.
 """
 
@@ -32,10 +32,11 @@ import json
 import math
 import os
 import subprocess
-import sys
 import time
 import tomllib
 from pathlib import Path
+
+from bench.common import write_json
 
 #: The committed design, fixed before any of its results were seen (2026-12-17).
 DESIGN = {
@@ -121,9 +122,7 @@ def _commit() -> str:
 
 
 def _write_json(path: Path, value: dict) -> None:
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(value, indent=1, sort_keys=True, allow_nan=False) + "\n")
-    os.replace(tmp, path)
+    write_json(os.fspath(path), value, newline=True, allow_nan=False)
 
 
 def _finite(x):
@@ -218,10 +217,9 @@ def run_sb3(world: str, seed: int, steps: int, seeds) -> dict:
 
 def run_reppo(world: str, seed: int, steps: int, seeds, out: Path, variant: str = "") -> dict:
     import reppo
-    from reppo import _reppo
 
-    toml_text, _ = _reppo.resolve_train_config(
-        None, scenario="b", recipe="sb3", steps=steps, seed=seed, eval_episodes=0,
+    toml_text, _ = reppo.train_config(
+        scenario="b", recipe="sb3", steps=steps, seed=seed, eval_episodes=0,
         threads=int(os.environ.get("PARITY_THREADS", "2")),
     )
     cfg = tomllib.loads(toml_text)
@@ -301,11 +299,11 @@ def _fly_policy(env, policy, stochastic: bool, seed: int, seeds) -> dict:
 
 
 def cell(learner: str, world: str, seed: int, steps: int, out: Path) -> Path:
-    from reppo import _reppo
+    import reppo
 
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{learner}-{world}-s{seed}.json"
-    seeds = _reppo.eval_episode_seeds(DESIGN["eval_seed_offset"] + seed, DESIGN["eval_episodes"])
+    seeds = reppo.eval_episode_seeds(DESIGN["eval_seed_offset"] + seed, DESIGN["eval_episodes"])
     t0 = time.perf_counter()
     if learner == "sb3":
         r = run_sb3(world, seed, steps, seeds)
@@ -327,7 +325,7 @@ def cell(learner: str, world: str, seed: int, steps: int, out: Path) -> Path:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(prog="python -m bench.parity.parity", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run")
     r.add_argument("--learner", required=True)
@@ -370,10 +368,9 @@ def main() -> None:
                     done += 1
                     print(f"{path} ({time.perf_counter() - t0:.0f} s)", flush=True)
     else:
-        from report import write_report  # bench/parity/report.py
+        from .report import write_report
         write_report(a.out, a.md, DESIGN)
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     main()

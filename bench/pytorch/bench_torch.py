@@ -4,17 +4,14 @@ W1: one PPO minibatch of 32 sequences x 16 steps of the re-ppo net (forward thro
 step by step with episode-start masking, backward through time, grad clipping, Adam step).
 W2: one inference step for 16 environments (no autograd). Prints JSON {w1_ms, w2_us}.
 
-    python bench/pytorch/bench_torch.py
+    python -m bench.pytorch.bench_torch
 """
 import json
-import os
-import sys
 import time
 
 import torch
 
-sys.path.insert(0, os.path.dirname(__file__))
-from model import ActorCritic  # noqa: E402
+from .model import ActorCritic
 
 torch.set_num_threads(1)
 CFG = {

@@ -3,16 +3,16 @@ batch with episode starts, the outputs, the gradients of a fixed scalar loss and
 parameters after 3 Adam steps, all in float64. Run by hand (`pip install torch numpy`); the
 Rust test `crates/nn/tests/torch_golden.rs` only reads the JSON.
 
-    python bench/pytorch/golden.py
+    python -m bench.pytorch.golden
 """
 import json
 import os
-import sys
 
 import torch
 
-sys.path.insert(0, os.path.dirname(__file__))
-from model import ActorCritic  # noqa: E402
+from bench.common import repo_path
+
+from .model import ActorCritic
 
 torch.set_default_dtype(torch.float64)
 torch.manual_seed(1234)
@@ -100,9 +100,7 @@ def golden(name, body):
         "grads": grads,
         "adam": {"lr": LR, "steps": STEPS, "params": adam_params},
     }
-    path = os.path.join(
-        os.path.dirname(__file__), "..", "..", "crates", "nn", "tests", "data", f"torch_golden_{name}.json"
-    )
+    path = repo_path("crates", "nn", "tests", "data", f"torch_golden_{name}.json")
     with open(path, "w") as f:
         json.dump(out, f)
         f.write("\n")

@@ -2,7 +2,7 @@
 the size of the world"): N round pillars of radius 0.5 m at about one per 36 m^2, in a
 square arena of side 6 sqrt(N) m (at least 20 m), seeded by N.
 
-    python bench/scaling/make_pillars.py OUT_DIR [N ...]
+    python -m bench.scaling.make_pillars OUT_DIR [N ...]
 
 then, per scene: ``reppo env bench --scene OUT_DIR/pN.toml --envs 64 --threads 2``.
 """

@@ -3,7 +3,7 @@ folder into the repository, so that each chunk of a long study commits its per-r
 files (and a lost scratch folder can be checked against them after a rerun: the same
 binary and seeds give the same bytes).
 
-    python bench/strong/collect.py SRC DST [--commit SHA]
+    python -m bench.strong.collect SRC DST [--commit SHA]
 
 Copies, for every finished run (its ``DONE`` marker) under ``SRC/runs/``, the files
 ``eval.json``, ``eval_sampled.json``, ``config.toml`` and ``timing.json``; every baseline
@@ -20,6 +20,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+
+from bench.common import add_commit
 
 RUN_FILES = ("eval.json", "eval_sampled.json", "config.toml", "timing.json")
 REPORT_FILES = ("STUDY.md", "study.json", "study.toml", "wall.json")
@@ -65,18 +67,12 @@ def collect(src: str, dst: str, replace: bool = False, commit: str | None = None
         if f in REPORT_FILES or f.endswith(".png"):
             counts[_copy(os.path.join(src, f), os.path.join(dst, f), replace, True)] += 1
     if commit:
-        os.makedirs(dst, exist_ok=True)
-        path = os.path.join(dst, "COMMIT")
-        lines = open(path).read().splitlines() if os.path.exists(path) else []
-        # A line names its commit first; what follows it (which runs it made) is a note.
-        if commit.strip() not in [ln.split()[0] for ln in lines if ln.split()]:
-            with open(path, "a") as fh:
-                fh.write(commit.strip() + "\n")
+        add_commit(dst, commit)
     return counts
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m bench.strong.collect", description=__doc__.split("\n\n")[0])
     p.add_argument("src")
     p.add_argument("dst")
     p.add_argument("--commit", help="the commit the study's binary was built from")

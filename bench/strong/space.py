@@ -5,8 +5,8 @@ recipes in ``b3d`` and ``city3d``, and in ``b3d`` the two changes the diagnosis
 and more exploration (the episodic novelty bonus). The design below is fixed before any
 of its runs.
 
-    python bench/strong/space.py run --bin BINARY --work DIR --out docs/results/strong-space [--jobs 2] [--commit SHA]
-    python bench/strong/space.py design
+    python -m bench.strong.space run --bin BINARY --work DIR --out docs/results/strong-space [--jobs 2] [--commit SHA]
+    python -m bench.strong.space design
 
 ``run`` trains every run not yet finished (resuming interrupted ones with ``reppo train
 --resume``), flies each final model on its held-out episodes with the mean and with
@@ -27,12 +27,12 @@ not free altitude's, and no weight transfer between widths exists.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import json
 import os
-import subprocess
 import sys
 import time
+
+from bench.common import load_json, rates, read_text, repo_path, reppo, run_parallel, selected, train_run, write_json, write_text
 
 DESIGN = {
     "version": 2,
@@ -59,7 +59,6 @@ DESIGN = {
         },
     },
 }
-REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 
 
 def runs():
@@ -73,13 +72,6 @@ def runs():
     return out
 
 
-def _reppo(binary, *args, capture=True):
-    r = subprocess.run([binary, *args], capture_output=capture, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"reppo {' '.join(args)} failed:\n{r.stderr}")
-    return r.stdout
-
-
 def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None = None, episodes: int = 100,
                 space: dict | None = None, init_from: str | None = None) -> str:
     """The run's whole config: the recipe over the world, the seed, the held-out
@@ -88,10 +80,10 @@ def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None 
     a = DESIGN["arms"][arm]
     recipe = a["recipe"]
     if recipe.endswith(".toml"):
-        recipe = os.path.join(REPO, recipe)
+        recipe = repo_path(recipe)
     # The config is printed with ASN (it validates; ASNP needs the discount fixed first),
     # then the reward set and the shaping's discount are set.
-    text = _reppo(
+    text = reppo(
         binary, "train", "--recipe", recipe, "--scenario", world, "--rewards", "ASN",
         "--seed", str(seed), "--eval-seed", str(1000 + seed), "--eval-episodes", str(episodes),
         "--print-config", *(["--steps", str(steps)] if steps else []),
@@ -136,21 +128,15 @@ def stage_dirs(work: str, name: str, arm: str) -> list[str]:
     return [os.path.join(work, f"{name}-stage{i + 1}") for i in range(n - 1)] + [os.path.join(work, name)]
 
 
-def train_one(binary: str, d: str, config: str) -> None:
-    """Trains the run of folder ``d`` (resuming it if it was started) under ``config``."""
-    if os.path.exists(os.path.join(d, "eval.json")):
-        return
-    if os.path.exists(os.path.join(d, "config.toml")):
-        _reppo(binary, "train", "--resume", d, "--quiet")
-    else:
-        cfg = d + ".toml"
-        with open(cfg, "w") as f:
-            f.write(config)
-        _reppo(binary, "train", "--config", cfg, "--out", d, "--quiet")
+def train_one(binary: str, d: str, config) -> None:
+    """Trains the run of folder ``d`` (resuming it if it was started) under the config
+    ``config()`` returns (printed only for a new run)."""
 
+    def args():
+        write_text(d + ".toml", config())
+        return ["--config", d + ".toml"]
 
-def rates(e: dict) -> dict:
-    return {k: e[k] for k in ("episodes", "success_rate", "collision_rate", "timeout_rate", "mean_length")}
+    train_run(binary, d, args)
 
 
 def one(binary: str, work: str, out: str, arm: str, world: str, seed: int, commit: str | None, steps=None, episodes=100) -> str:
@@ -164,19 +150,19 @@ def one(binary: str, work: str, out: str, arm: str, world: str, seed: int, commi
     t0 = time.time()
     stages = DESIGN["arms"][arm].get("stages")
     if stages is None:
-        train_one(binary, d, config_text(binary, arm, world, seed, steps, episodes))
+        train_one(binary, d, lambda: config_text(binary, arm, world, seed, steps, episodes))
     else:
         # `steps` (tests only) scales every stage alike.
         total = sum(st["steps"] for st in stages)
         for i, (st, sd) in enumerate(zip(stages, dirs)):
             n = st["steps"] if steps is None else max(1, steps * st["steps"] // total)
             prev = dirs[i - 1] if i > 0 else None
-            train_one(binary, sd, config_text(binary, arm, world, seed, n, episodes, st["space"], prev))
+            train_one(binary, sd, lambda: config_text(binary, arm, world, seed, n, episodes, st["space"], prev))
     sampled = os.path.join(d, "eval_sampled.json")
     if not os.path.exists(sampled):
-        _reppo(binary, "eval", "--run", d, "--episodes", str(episodes), "--seed", str(1000 + seed), "--stochastic", "--out", sampled)
-    mean = json.load(open(os.path.join(d, "eval.json")))
-    samp = json.load(open(sampled))
+        reppo(binary, "eval", "--run", d, "--episodes", str(episodes), "--seed", str(1000 + seed), "--stochastic", "--out", sampled)
+    mean = load_json(os.path.join(d, "eval.json"))
+    samp = load_json(sampled)
     rec = {
         "arm": arm,
         "world": world,
@@ -187,29 +173,25 @@ def one(binary: str, work: str, out: str, arm: str, world: str, seed: int, commi
         "mean": rates(mean),
         "sampled": rates(samp),
         "seconds_this_invocation": time.time() - t0,
-        "config": open(os.path.join(d, "config.toml")).read(),
+        "config": read_text(os.path.join(d, "config.toml")),
     }
     if stages is not None:
         rec["stages"] = [
-            {"steps": st["steps"], "space": st["space"], "mean": rates(json.load(open(os.path.join(sd, "eval.json")))),
-             "config": open(os.path.join(sd, "config.toml")).read()}
+            {"steps": st["steps"], "space": st["space"], "mean": rates(load_json(os.path.join(sd, "eval.json"))),
+             "config": read_text(os.path.join(sd, "config.toml"))}
             for st, sd in zip(stages, dirs)
         ]
-    os.makedirs(out, exist_ok=True)
-    tmp = result + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(rec, f, indent=1, sort_keys=True)
-    os.replace(tmp, result)
+    write_json(result, rec)
     return f"{name}: success {mean['success_rate']:.2f} (mean) / {samp['success_rate']:.2f} (sampled)"
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="bench/strong/space.py", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m bench.strong.space", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="train and evaluate every run not yet done")
     r.add_argument("--bin", required=True, help="a copy of the reppo binary")
     r.add_argument("--work", required=True, help="folder for the run folders (outside the repository)")
-    r.add_argument("--out", default=os.path.join(REPO, "docs", "results", "strong-space"))
+    r.add_argument("--out", default=repo_path("docs", "results", "strong-space"))
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--commit", help="the commit the binary was built from")
     r.add_argument("--only", help="comma-separated run names (arm-world-sSEED), e.g. for a tiny test")
@@ -221,15 +203,9 @@ def main(argv=None) -> int:
         print(json.dumps(DESIGN, indent=2))
         print("\n".join(f"{x}-{w}-s{s}" for x, w, s in runs()))
         return 0
-    todo = runs()
-    if a.only:
-        want = set(a.only.split(","))
-        todo = [t for t in todo if f"{t[0]}-{t[1]}-s{t[2]}" in want]
+    todo = selected(runs(), a.only, lambda arm, world, seed: f"{arm}-{world}-s{seed}")
     print(f"{len(todo)} runs, {a.jobs} at a time", flush=True)
-    with cf.ThreadPoolExecutor(a.jobs) as ex:
-        futs = [ex.submit(one, a.bin, a.work, a.out, *t, a.commit, a.steps, a.episodes) for t in todo]
-        for f in cf.as_completed(futs):
-            print(f.result(), flush=True)
+    run_parallel([lambda t=t: one(a.bin, a.work, a.out, *t, a.commit, a.steps, a.episodes) for t in todo], a.jobs)
     return 0
 
 

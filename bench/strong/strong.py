@@ -2,17 +2,17 @@
 assembled from the committed results of each part, so that it is regenerated, never
 edited:
 
-    python bench/strong/strong.py --md docs/results/STRONG.md --json docs/results/STRONG.json
+    python -m bench.strong.strong --md docs/results/STRONG.md --json docs/results/STRONG.json
 
 Inputs (defaults are the committed folders): the parity runs (``docs/results/parity``),
 the recipe search (``docs/results/SEARCH.json``), the study under the recipe
 (``docs/results/strong-study``, written by ``reppo study --recipe strong`` and collected
-by ``bench/strong/collect.py``), the learning aids' ablation arms (``--aid NAME=DIR``,
+by ``python -m bench.strong.collect``), the learning aids' ablation arms (``--aid NAME=DIR``,
 each a ``reppo study --recipe ... --control`` folder; by default the committed ones,
 ``DEFAULT_AIDS``) and a hand-written reading
 (``docs/results/strong_notes.md``). Statistics come from the study reports (Rust's
 ``reppo_lab::rliable``); the comparisons made here (ours against SB3 at equal budget) use
-the same code through ``reppo._reppo``. A part whose results are not there yet is said to
+the same code through ``reppo.stats``. A part whose results are not there yet is said to
 be missing, not left out silently.
 """
 
@@ -24,7 +24,9 @@ import json
 import os
 import sys
 
-from reppo import _reppo
+from reppo import stats
+
+from bench.common import commit_note, load_json, read_text, repo_path, write_json, write_text
 
 # The issue's goals (moonshots): per rung, the least IQM of the best learned method.
 GOAL_IQM = {
@@ -40,7 +42,6 @@ GOAL_SPL_B = 0.75
 METHODS = ["RE-PPO", "OMI-PPO", "DRPAR-PPO", "PPO"]
 LABELS = {"re-ppo": "RE-PPO", "omi-ppo": "OMI-PPO", "drpar-ppo": "DRPAR-PPO", "ppo": "PPO"}
 SALT = 900_000
-REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 
 
 def iv(t) -> str:
@@ -51,9 +52,7 @@ def iv(t) -> str:
     return f"{t[0]:.2f} [{t[1]:.2f}, {t[2]:.2f}]"
 
 
-def load(path):
-    with open(path) as f:
-        return json.load(f)
+load = load_json
 
 
 def sb3_far(parity_dir: str):
@@ -121,7 +120,7 @@ def section_sb3(study, parity_dir, md, out):
         return
     sb = [sb3[s] for s in sorted(sb3)]
     md.append(
-        f"SB3's PPO with its common settings (docs/results/PARITY.md, {len(sb)} seeds, the same held-out episodes per seed): success IQM {iv(_reppo.stats_iqm_interval([sb], SALT))}."
+        f"SB3's PPO with its common settings (docs/results/PARITY.md, {len(sb)} seeds, the same held-out episodes per seed): success IQM {iv(stats.iqm_interval([sb], SALT))}."
     )
     res = {"sb3": {"seeds": sorted(sb3), "success": sb}}
     if study is not None and any(r["cell"] == "b-far" for r in study["runs"]):
@@ -130,8 +129,8 @@ def section_sb3(study, parity_dir, md, out):
             x = study_scores(study, "b-far", m)
             if not x:
                 continue
-            a = _reppo.stats_iqm_interval([x], SALT + 10 + k)
-            p = _reppo.stats_poi_interval([x], [sb], SALT + 20 + k)
+            a = stats.iqm_interval([x], SALT + 10 + k)
+            p = stats.poi_interval([x], [sb], SALT + 20 + k)
             md.append(f"| {m} | {iv(a)} | {iv(p)} |")
             res[m] = {"success": x, "iqm": a, "p_better_than_sb3": p}
     else:
@@ -237,14 +236,14 @@ def section_under_aid(dirs, md, out):
         cells, cols, ps = {}, [], []
         for j, m in enumerate(methods):
             x = [v for _, v in sorted(runs.get((rung, m), {}).items())]
-            cells[m] = {"success": x, "iqm": _reppo.stats_iqm_interval([x], SALT + 500 + 10 * k + j) if x else None}
+            cells[m] = {"success": x, "iqm": stats.iqm_interval([x], SALT + 500 + 10 * k + j) if x else None}
             cols.append(iv(cells[m]["iqm"]))
         re = cells["re-ppo"]["success"]
         for j, m in enumerate(methods):
             if m == "re-ppo":
                 continue
             y = cells[m]["success"]
-            p = _reppo.stats_poi_interval([re], [y], SALT + 700 + 10 * k + j) if re and y else None
+            p = stats.poi_interval([re], [y], SALT + 700 + 10 * k + j) if re and y else None
             cells[m]["p_re_ppo_better"] = p
             verdict = "" if p is None else " (holds)" if p[1] > 0.5 else " (reversed)" if p[2] < 0.5 else ""
             ps.append(iv(p) + verdict)
@@ -314,8 +313,8 @@ def section_novelty_study(d, parity_dir, md, out):
             xs = [per[s]["sampled"]["success_rate"] for s in sorted(per) if "sampled" in per[s]]
             spl = [per[s]["mean"].get("spl") for s in sorted(per)]
             cell = {"seeds": sorted(per), "success": x, "success_sampled": xs, "spl": spl}
-            cell["iqm"] = _reppo.stats_iqm_interval([x], SALT + 1000 + 10 * k + j) if x else None
-            cell["iqm_sampled"] = _reppo.stats_iqm_interval([xs], SALT + 1500 + 10 * k + j) if xs else None
+            cell["iqm"] = stats.iqm_interval([x], SALT + 1000 + 10 * k + j) if x else None
+            cell["iqm_sampled"] = stats.iqm_interval([xs], SALT + 1500 + 10 * k + j) if xs else None
             cells[c] = cell
             seeds = "" if len(x) >= 3 else f" ({len(x)} seed{'s' if len(x) > 1 else ''})"
             row.append(iv(cell["iqm"]) + seeds if x else "-")
@@ -344,7 +343,7 @@ def section_novelty_study(d, parity_dir, md, out):
             if len(re) < 3 or len(y) < 3:
                 row.append("-")
                 continue
-            p = _reppo.stats_poi_interval([re], [y], SALT + 2000 + 10 * k + j)
+            p = stats.poi_interval([re], [y], SALT + 2000 + 10 * k + j)
             v = "holds" if p[1] > 0.5 else "reversed" if p[2] < 0.5 else "undecided"
             verdict[m][v].append(rung)
             res[rung][m]["p_re_ppo_better"] = p
@@ -370,14 +369,14 @@ def section_novelty_study(d, parity_dir, md, out):
         goals.append({"goal": f"{rung} IQM >= {want}", "method": best, "measured": got, "met": met})
         rx = res[rung].get("reactive", {}).get("success", [])
         if rx:
-            p = _reppo.stats_poi_interval([res[rung][best]["success"]], [rx], SALT + 3000 + k)
+            p = stats.poi_interval([res[rung][best]["success"]], [rx], SALT + 3000 + k)
             met = p[1] > 0.5
             md.append(f"| `{rung}`: the best learned method beats `reactive` (P above 0.5) | P({LABELS[best]} > reactive) {iv(p)} | {'yes' if met else 'no'} |")
             goals.append({"goal": f"{rung} beats reactive", "method": best, "measured": p, "met": met})
     if "b" in res:
         full = [m for m in methods if len(res["b"].get(m, {}).get("spl", [])) >= 3]
         if full:
-            spl = {m: _reppo.stats_iqm_interval([res["b"][m]["spl"]], SALT + 3500 + j) for j, m in enumerate(full)}
+            spl = {m: stats.iqm_interval([res["b"][m]["spl"]], SALT + 3500 + j) for j, m in enumerate(full)}
             best = max(full, key=lambda m: spl[m][0])
             met = spl[best][0] >= GOAL_SPL_B
             md.append(f"| SPL >= {GOAL_SPL_B} in `b` | {LABELS[best]} {iv(spl[best])} | {'yes' if met else 'no'} |")
@@ -385,13 +384,13 @@ def section_novelty_study(d, parity_dir, md, out):
     sb3 = sb3_far(parity_dir)
     if sb3 and "b-far" in res:
         sb = [sb3[s] for s in sorted(sb3)]
-        md += ["", f"Against SB3's PPO in `b-far` at equal budget (1.5M steps; {len(sb)} seeds, success IQM {iv(_reppo.stats_iqm_interval([sb], SALT))}):", ""]
+        md += ["", f"Against SB3's PPO in `b-far` at equal budget (1.5M steps; {len(sb)} seeds, success IQM {iv(stats.iqm_interval([sb], SALT))}):", ""]
         md += ["| method | success IQM | P(ours > SB3) |", "|---|---|---|"]
         for j, m in enumerate(methods):
             x = res["b-far"].get(m, {}).get("success", [])
             if len(x) < 3:
                 continue
-            p = _reppo.stats_poi_interval([x], [sb], SALT + 4000 + j)
+            p = stats.poi_interval([x], [sb], SALT + 4000 + j)
             md.append(f"| {LABELS[m]} | {iv(res['b-far'][m]['iqm'])} | {iv(p)} |")
             res["b-far"][m]["p_better_than_sb3"] = p
     figs = sorted(glob.glob(os.path.join(d, "study_fly_*.png")))
@@ -442,12 +441,12 @@ def section_anneal(d, novelty_dir, md, out):
                 complete = False
                 md.append(f"| `{rung}` | {LABELS[m]} | {len(a)} of 3 seeds run | | |")
                 continue
-            p = _reppo.stats_poi_interval([x], [y], SALT + 6000 + 10 * k + j)
+            p = stats.poi_interval([x], [y], SALT + 6000 + 10 * k + j)
             v = verdict(p)
             worse |= v == "reversed"
             cell = {"seeds": seeds, "annealed": x, "constant": y, "p_better": p, "verdict": v,
-                    "iqm_annealed": _reppo.stats_iqm_interval([x], SALT + 6100 + 10 * k + j),
-                    "iqm_constant": _reppo.stats_iqm_interval([y], SALT + 6200 + 10 * k + j)}
+                    "iqm_annealed": stats.iqm_interval([x], SALT + 6100 + 10 * k + j),
+                    "iqm_constant": stats.iqm_interval([y], SALT + 6200 + 10 * k + j)}
             res.setdefault(rung, {})[m] = cell
             md.append(f"| `{rung}` | {LABELS[m]} | {iv(cell['iqm_annealed'])} | {iv(cell['iqm_constant'])} | {iv(p)} ({v}) |")
         spl = None
@@ -456,10 +455,10 @@ def section_anneal(d, novelty_dir, md, out):
         if len(seeds) >= 3:
             x = [a[s]["mean"].get("spl", 0.0) for s in seeds]
             y = [c[s]["mean"].get("spl", 0.0) for s in seeds]
-            p = _reppo.stats_poi_interval([x], [y], SALT + 6300 + j)
+            p = stats.poi_interval([x], [y], SALT + 6300 + j)
             spl = {"annealed": x, "constant": y, "p_better": p, "verdict": verdict(p),
-                   "iqm_annealed": _reppo.stats_iqm_interval([x], SALT + 6400 + j),
-                   "iqm_constant": _reppo.stats_iqm_interval([y], SALT + 6500 + j)}
+                   "iqm_annealed": stats.iqm_interval([x], SALT + 6400 + j),
+                   "iqm_constant": stats.iqm_interval([y], SALT + 6500 + j)}
             res.setdefault("b", {}).setdefault(m, {})["spl"] = spl
             md.append(f"| `b`, SPL | {LABELS[m]} | {iv(spl['iqm_annealed'])} | {iv(spl['iqm_constant'])} | {iv(p)} ({spl['verdict']}) |")
         if complete and spl is not None:
@@ -473,14 +472,13 @@ def section_anneal(d, novelty_dir, md, out):
 
 
 GOAL_SPACE = {"b3d": 0.70, "city3d": 0.50}
-# The committed aids' arms (name, folder): what a bare `python bench/strong/strong.py` reads.
+# The committed aids' arms (name, folder): what a bare `python -m bench.strong.strong` reads.
 DEFAULT_AIDS = [("novelty", "docs/results/aids-novelty"), ("novelty-memoryless", "docs/results/aids-novelty-ppo")]
 
 
 def _space_runs_missing(recs):
     """The runs of bench/strong/space.py's design without a result file."""
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import space  # the design lives there
+    from . import space  # the design lives there
 
     done = {(r["arm"], r["world"], r["seed"]) for r in recs}
     return [f"{a}-{w}-s{x}" for a, w, x in space.runs() if (a, w, x) not in done]
@@ -490,7 +488,7 @@ def section_space(space_dir, md, out):
     md += ["## Free altitude", ""]
     recs = [load(p) for p in sorted(glob.glob(os.path.join(space_dir, "*.json")))]
     if not recs:
-        md += ["Not run yet (`python bench/strong/space.py run`, its design in that file).", ""]
+        md += ["Not run yet (`python -m bench.strong.space run`, its design in that file).", ""]
         return
     md += [
         "`bench/strong/space.py` (design fixed in that file before its runs): success IQM over seeds with 95% intervals on 100 held-out episodes per seed.",
@@ -504,8 +502,8 @@ def section_space(space_dir, md, out):
     res = {}
     for k, ((arm, world), rs) in enumerate(sorted(cells.items())):
         rs.sort(key=lambda r: r["seed"])
-        m = _reppo.stats_iqm_interval([[r["mean"]["success_rate"] for r in rs]], SALT + 100 + 2 * k)
-        sa = _reppo.stats_iqm_interval([[r["sampled"]["success_rate"] for r in rs]], SALT + 101 + 2 * k)
+        m = stats.iqm_interval([[r["mean"]["success_rate"] for r in rs]], SALT + 100 + 2 * k)
+        sa = stats.iqm_interval([[r["sampled"]["success_rate"] for r in rs]], SALT + 101 + 2 * k)
         md.append(f"| {arm} | `{world}` | {len(rs)} | {iv(m)} | {iv(sa)} |")
         res.setdefault(world, {})[arm] = {"mean_action": m, "sampled": sa, "runs": rs}
     missing = _space_runs_missing(recs)
@@ -552,31 +550,31 @@ def section_compute(search, study, aids, space_dir, md, out, novelty_dir=None, a
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--parity", default=os.path.join(REPO, "docs/results/parity"))
-    p.add_argument("--search", default=os.path.join(REPO, "docs/results/SEARCH.json"))
-    p.add_argument("--study", default=os.path.join(REPO, "docs/results/strong-study"))
+    p.add_argument("--parity", default=repo_path("docs/results/parity"))
+    p.add_argument("--search", default=repo_path("docs/results/SEARCH.json"))
+    p.add_argument("--study", default=repo_path("docs/results/strong-study"))
     p.add_argument("--aid", action="append", default=[], help="NAME=DIR of an aid's ablation arm (default: the committed arms, DEFAULT_AIDS)")
-    p.add_argument("--space", default=os.path.join(REPO, "docs/results/strong-space"))
-    p.add_argument("--novelty-study", default=os.path.join(REPO, "docs/results/novelty-study"), help="the per-run files of the study under `strong-novelty`")
-    p.add_argument("--anneal", default=os.path.join(REPO, "docs/results/novelty-anneal"), help="the per-run files of the annealed bonus's ablation")
-    p.add_argument("--notes", default=os.path.join(REPO, "docs/results/strong_notes.md"))
-    p.add_argument("--md", default=os.path.join(REPO, "docs/results/STRONG.md"))
-    p.add_argument("--json", default=os.path.join(REPO, "docs/results/STRONG.json"))
+    p.add_argument("--space", default=repo_path("docs/results/strong-space"))
+    p.add_argument("--novelty-study", default=repo_path("docs/results/novelty-study"), help="the per-run files of the study under `strong-novelty`")
+    p.add_argument("--anneal", default=repo_path("docs/results/novelty-anneal"), help="the per-run files of the annealed bonus's ablation")
+    p.add_argument("--notes", default=repo_path("docs/results/strong_notes.md"))
+    p.add_argument("--md", default=repo_path("docs/results/STRONG.md"))
+    p.add_argument("--json", default=repo_path("docs/results/STRONG.json"))
     a = p.parse_args(argv)
     if not a.aid:
-        a.aid = [f"{n}={os.path.join(REPO, d)}" for n, d in DEFAULT_AIDS if os.path.exists(os.path.join(REPO, d, "study.json"))]
+        a.aid = [f"{n}={repo_path(d)}" for n, d in DEFAULT_AIDS if os.path.exists(repo_path(d, "study.json"))]
     sj = os.path.join(a.study, "study.json")
     study = load(sj) if os.path.exists(sj) else None
     aids = {}
     for spec in a.aid:
         name, _, d = spec.partition("=")
         aids[name] = load(os.path.join(d, "study.json"))
-    commit = os.path.join(a.study, "COMMIT")
+    commit = commit_note(a.study)
     md = [
         "# Pilots that search: the strong recipe",
         "",
-        "Generated by `python bench/strong/strong.py` from the committed results of each part; do not edit by hand.",
-        f"The study's binary was built from commit `{open(commit).read().strip()}`." if os.path.exists(commit) else "",
+        "Generated by `python -m bench.strong.strong` from the committed results of each part; do not edit by hand.",
+        f"The study's binary was built from commit `{commit}`." if commit is not None else "",
         "",
     ]
     out: dict = {}
@@ -591,12 +589,9 @@ def main(argv=None) -> int:
     section_space(a.space, md, out)
     section_compute(load(a.search), study, aids, a.space, md, out, a.novelty_study, a.anneal)
     if os.path.exists(a.notes):
-        md += ["## Reading", "", open(a.notes).read().rstrip(), ""]
-    for path, text in ((a.md, "\n".join(md) + "\n"), (a.json, json.dumps(out, indent=2, sort_keys=True) + "\n")):
-        tmp = path + ".tmp"
-        with open(tmp, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
+        md += ["## Reading", "", read_text(a.notes).rstrip(), ""]
+    write_text(a.md, "\n".join(md) + "\n")
+    write_json(a.json, out, indent=2, newline=True)
     print(f"wrote {a.md} and {a.json}")
     return 0
 

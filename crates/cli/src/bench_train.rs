@@ -10,8 +10,8 @@ use reppo_sim::{ScenarioKind, SimConfig};
 /// What `reppo bench train` was asked.
 #[derive(clap::Args)]
 pub struct TrainBench {
-    /// Scenario.
-    #[arg(long, default_value = "a")]
+    // The world's name; the help lists the registry.
+    #[arg(long, default_value = "a", help = crate::help::env_scenario("default a"))]
     pub scenario: String,
     /// Steps per method.
     #[arg(long, default_value_t = 20480)]
@@ -22,9 +22,8 @@ pub struct TrainBench {
     /// Only this method (default: all four with the paper's settings, or the recipe's own).
     #[arg(long)]
     pub method: Option<String>,
-    /// Train under this recipe (a built-in name such as `strong`, or a `.toml` file)
-    /// instead of the paper's settings.
-    #[arg(long)]
+    // The help lists the built-in recipes.
+    #[arg(long, help = crate::help::recipe_short("Train under this recipe instead of the paper's settings"))]
     pub recipe: Option<String>,
     /// Arithmetic of the learner's products: f32 (default) or bf16.
     #[arg(long)]

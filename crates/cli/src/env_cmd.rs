@@ -15,16 +15,16 @@ pub enum EnvCommand {
     /// Print the complete default config of a scenario as TOML (to edit and pass back
     /// with --config).
     Config {
-        /// a, b, city, b3d or city3d, any case (default b, as everywhere).
-        #[arg(long)]
+        // The world's name; the help lists the registry.
+        #[arg(long, help = crate::help::env_scenario("default b, as everywhere"))]
         scenario: Option<String>,
     },
     /// List the worlds a config's `scenario` can name, with one line on each.
     Worlds,
     /// Render a top-down picture of one episode's start: layout, target, UAV, ray fan.
     Render {
-        /// a, b, city, b3d or city3d, any case (default b; or `--scene FILE`).
-        #[arg(long)]
+        // The world's name; the help lists the registry.
+        #[arg(long, help = crate::help::env_scenario("default b; or `--scene FILE`"))]
         scenario: Option<String>,
         /// A config TOML (see `reppo env config`); --scenario overrides its scenario.
         #[arg(long)]
@@ -42,8 +42,8 @@ pub enum EnvCommand {
     /// Fly one episode and write the scene and every step as JSON (schema in the
     /// `reppo_sim::trace` docs and docs/TRACE.md).
     Trace {
-        /// a, b, city, b3d or city3d, any case (default b; or `--scene FILE`).
-        #[arg(long)]
+        // The world's name; the help lists the registry.
+        #[arg(long, help = crate::help::env_scenario("default b; or `--scene FILE`"))]
         scenario: Option<String>,
         /// A config TOML; --scenario overrides its scenario.
         #[arg(long)]
@@ -64,8 +64,8 @@ pub enum EnvCommand {
     },
     /// Measure env steps per second with random actions.
     Bench {
-        /// a, b, city, b3d or city3d, any case.
-        #[arg(long, default_value = "b")]
+        // The world's name; the help lists the registry.
+        #[arg(long, default_value = "b", help = crate::help::env_scenario("default b"))]
         scenario: String,
         /// A scene file (docs/SCENES.md) to measure instead of --scenario.
         #[arg(long)]
@@ -85,12 +85,31 @@ pub enum EnvCommand {
     },
 }
 
+/// The `[world]` table of a generator's own numbers, each at its default with its meaning
+/// and range in a comment; empty for a world without any. (`to_toml` writes only the keys
+/// a config sets, and a default config sets none, so `reppo env config --scenario maze`
+/// showed none of the maze's numbers: issue 41.)
+fn world_table(cfg: &reppo_sim::SimConfig) -> String {
+    let params = cfg.scenario.world().params();
+    if params.is_empty() || !cfg.world.is_empty() {
+        return String::new();
+    }
+    let mut out = String::from("\n[world]\n");
+    for p in params {
+        out.push_str(&format!(
+            "# {}; {:?} to {:?}\n{} = {:?}\n",
+            p.doc, p.low, p.high, p.name, p.default
+        ));
+    }
+    out
+}
+
 /// Runs an env subcommand.
 pub fn run(cmd: EnvCommand) -> Result<()> {
     match cmd {
         EnvCommand::Config { scenario } => {
             let cfg = load_sim_config(None, scenario.as_deref(), None)?;
-            print!("# reppo simulator config, scenario {}; every field shown is the default.\n# Edit and pass with --config FILE.toml. `layout_seed = N` fixes one layout.\n{}", cfg.scenario, cfg.to_toml());
+            print!("# reppo simulator config, scenario {}; every field shown is the default.\n# Edit and pass with --config FILE.toml. `layout_seed = N` fixes one layout.\n{}{}", cfg.scenario, cfg.to_toml(), world_table(&cfg));
         }
         EnvCommand::Worlds => {
             for w in reppo_sim::registered_worlds() {

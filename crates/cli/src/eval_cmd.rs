@@ -51,9 +51,8 @@ pub struct EvalArgs {
     /// the specialists `a`, `b`, `city`.
     #[arg(long, conflicts_with_all = ["policy", "checkpoint"])]
     model: Option<String>,
-    /// A hand-written pilot instead of a run: astar-oracle (knows the map: the ceiling)
-    /// or reactive (the observation only, no learning: the floor).
-    #[arg(long)]
+    // A hand-written pilot; the help lists `reppo_pilots::PILOTS`.
+    #[arg(long, help = crate::help::policy())]
     policy: Option<String>,
     /// With --policy: a simulator config TOML (see `reppo env config`).
     #[arg(long, requires = "policy")]
@@ -61,9 +60,12 @@ pub struct EvalArgs {
     /// Checkpoint (default: the run's checkpoints/latest.safetensors).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// Scenario to evaluate in (default: the run's, its other settings kept; with
-    /// --policy: a, b, city, ..., default b; with --scene only `scene`).
-    #[arg(long)]
+    // The world's name; the help lists the registry.
+    #[arg(long, help = format!(
+        "Scenario to evaluate in (default: the run's, its other settings kept; with --policy: \
+         {}, default b; with --scene only `scene`)",
+        crate::help::scenarios()
+    ))]
     scenario: Option<String>,
     /// A scene file to evaluate in (zero-shot for a run trained elsewhere; the run's
     /// sensor, UAV and reward settings are kept).
@@ -134,13 +136,13 @@ pub(crate) fn scenario_config(
     scenario: Option<&str>,
     scene: Option<&Path>,
 ) -> Result<SimConfig> {
-    reppo_run::world::requested_scenario(scenario, scene.is_some()).map_err(train_flag_error)?;
+    let kind = reppo_run::world::requested_scenario(scenario, scene.is_some())
+        .map_err(train_flag_error)?;
     let scene = scene
         .map(reppo_sim::Scene::load)
         .transpose()
         .map_err(crate::util::scene_flag_error)?;
-    let sim =
-        reppo_run::resolve_world(Some(base.clone()), scenario, scene).map_err(train_flag_error)?;
+    let sim = reppo_run::resolve_world_kind(Some(base.clone()), kind, scene);
     sim.check_feasible()?;
     Ok(sim)
 }
@@ -149,6 +151,7 @@ pub(crate) fn scenario_config(
 /// naming the key.
 fn noise_flag(spec: &str) -> Result<reppo_sim::noise::NoiseConfig> {
     let mut noise = reppo_sim::noise::NoiseConfig::default();
+    let mut seen: Vec<&str> = Vec::new();
     for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let Some((key, value)) = item.split_once('=') else {
             bail!(
@@ -156,6 +159,12 @@ fn noise_flag(spec: &str) -> Result<reppo_sim::noise::NoiseConfig> {
                 reppo_sim::noise::NOISE_FIELDS.join(", ")
             );
         };
+        // A key given twice is refused rather than one value silently winning (issue 41).
+        let key_name = key.trim();
+        if seen.contains(&key_name) {
+            bail!("--noise: `{key_name}` is given twice (in `{spec}`); give each key once");
+        }
+        seen.push(key_name);
         let v: f32 = value
             .trim()
             .parse()

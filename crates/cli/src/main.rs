@@ -8,6 +8,7 @@ mod bench_train;
 mod env_cmd;
 mod eval_cmd;
 mod export_cmd;
+mod help;
 mod models_cmd;
 mod render_cmd;
 mod reproduce_cmd;

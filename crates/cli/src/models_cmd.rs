@@ -4,8 +4,21 @@
 use anyhow::{Context, Result};
 use reppo_run::models::{available_models, model_dir, ModelCard, CARD_FILE};
 
-/// Runs `reppo models`.
+/// Runs `reppo models`: the pretrained models, then the hand-written pilots.
 pub fn run() -> Result<()> {
+    pretrained()?;
+    println!("\nhand-written pilots (--policy NAME; no training, no files):");
+    for name in reppo_pilots::PILOTS {
+        println!(
+            "{name:<12} {}",
+            reppo_pilots::pilot_summary(name).unwrap_or_default()
+        );
+    }
+    Ok(())
+}
+
+/// The pretrained models found, each with its card's summary and first score.
+fn pretrained() -> Result<()> {
     let names = available_models();
     if names.is_empty() {
         println!(

@@ -18,15 +18,18 @@ pub struct FlyArgs {
     /// A pretrained model by name (`models/<name>/`): `generalist`, `a`, `b`, `city`.
     #[arg(long, conflicts_with_all = ["policy", "checkpoint"])]
     model: Option<String>,
-    /// A hand-written pilot instead: astar-oracle or reactive.
-    #[arg(long)]
+    // A hand-written pilot; the help lists `reppo_pilots::PILOTS`.
+    #[arg(long, help = crate::help::policy())]
     policy: Option<String>,
     /// Checkpoint of --run (default: the run's latest).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// Scenario to fly in (default: the run's; with --policy default b; with --scene
-    /// only `scene`).
-    #[arg(long)]
+    // The world's name; the help lists the registry.
+    #[arg(long, help = format!(
+        "Scenario to fly in: {} (default: the run's; with --policy default b; with --scene \
+         only `scene`)",
+        crate::help::scenarios()
+    ))]
     scenario: Option<String>,
     /// A scene file to fly in (docs/SCENES.md).
     #[arg(long)]

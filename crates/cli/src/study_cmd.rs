@@ -34,11 +34,13 @@ pub struct StudyArgs {
     /// The long-budget column's factor (default 5, --quick 3; 0 = none).
     #[arg(long)]
     long_factor: Option<f64>,
-    /// Train the learned methods with this recipe (a built-in name such as `strong`, or a
-    /// `.toml` file): the paper's four methods with the recipe's network and PPO settings
-    /// (memoryless ones with `<NAME>-ppo` where it is built in) and its budget, on every
-    /// rung but `a`, 3 seeds, no reward study or long-budget column.
-    #[arg(long)]
+    // The help lists the built-in recipes.
+    #[arg(long, help = format!(
+        "{}: the paper's four methods with the recipe's network and PPO settings (memoryless \
+         ones with `<NAME>-ppo` where it is built in) and its budget, on every rung but `a`, \
+         3 seeds, no reward study or long-budget column",
+        crate::help::recipe_short("Train the learned methods with this recipe")
+    ))]
     recipe: Option<String>,
     /// Run only these rungs (comma-separated), e.g. to run a study in chunks into one
     /// folder; the report covers the rungs run.

@@ -14,9 +14,8 @@ pub struct TrainArgs {
     /// A training config TOML (see `reppo train --print-config`); flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Scenario: a, b, city, b3d or city3d, any case (sets its defaults and the paper's
-    /// budget; default b, or `scene` when --scene is given).
-    #[arg(long)]
+    // The world's name; the help lists the registry (`crate::help`).
+    #[arg(long, help = crate::help::train_scenario())]
     scenario: Option<String>,
     /// A scene file (TOML or JSON, docs/SCENES.md): train in that world (scenario
     /// `scene`; its content is copied into the run's config.toml).
@@ -26,18 +25,12 @@ pub struct TrainArgs {
     /// episode in one drawn by its seed (not with --scenario or --scene).
     #[arg(long, conflicts_with_all = ["scenario", "scene"])]
     worlds: Option<PathBuf>,
-    /// Method: re-ppo, omi-ppo, drpar-ppo or ppo (sets its network, dropping a [net]
-    /// table of --config).
-    #[arg(long)]
+    // The method, reward set and recipe; the help lists the registries.
+    #[arg(long, help = crate::help::method())]
     method: Option<String>,
-    /// Reward combination: ASN, AS, AN or SN.
-    #[arg(long)]
+    #[arg(long, help = crate::help::rewards())]
     rewards: Option<String>,
-    /// A recipe of learner settings laid over --config or the scenario's defaults (its
-    /// settings replace the file's; flags override it): `paper` (the defaults), `sb3`
-    /// (Stable-Baselines3's common PPO settings and network, the parity check), or a
-    /// recipe file (.toml; `recipes/` in the repository).
-    #[arg(long)]
+    #[arg(long, help = crate::help::recipe())]
     recipe: Option<String>,
     /// Environment steps (rounded up to whole updates of num_envs x num_steps).
     #[arg(long)]
@@ -78,8 +71,9 @@ pub struct TrainArgs {
     quiet: bool,
 }
 
-/// Resolves the training config from a file and flags.
-fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
+/// Resolves the training config from a file and flags, with the sentence that says how a
+/// recipe given with a method was resolved (`TrainOptions::recipe_note`).
+fn resolve(a: &TrainArgs) -> Result<(TrainConfig, Option<String>)> {
     let base = a
         .config
         .as_deref()
@@ -101,8 +95,10 @@ fn resolve(a: &TrainArgs) -> Result<TrainConfig> {
         init_from: a.init_from.clone(),
     };
     // A flag is named only when the user gave it; a value from the file names the file.
+    let note = options.recipe_note();
     options
         .resolve(base)
+        .map(|cfg| (cfg, note))
         .map_err(|e| match (options.given_option(&e.field), &a.config) {
             _ if a.worlds.is_some() && crate::util::is_mixture_field(&e.field) => {
                 crate::util::worlds_flag_error(e)
@@ -132,10 +128,16 @@ pub fn train(a: TrainArgs) -> Result<()> {
             r
         }
         None => {
-            let cfg = resolve(&a)?;
+            let (cfg, note) = resolve(&a)?;
             if a.print_config {
+                if let Some(note) = &note {
+                    println!("# {note}");
+                }
                 print!("{}", cfg.to_toml());
                 return Ok(());
+            }
+            if let Some(note) = &note {
+                eprintln!("{note}");
             }
             let dir = a
                 .out

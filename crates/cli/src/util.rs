@@ -17,14 +17,14 @@ pub fn load_sim_config(
     scene: Option<&Path>,
 ) -> Result<SimConfig> {
     let flags = [("scenario", "--scenario")];
-    reppo_run::world::requested_scenario(scenario, scene.is_some())
+    let kind = reppo_run::world::requested_scenario(scenario, scene.is_some())
         .map_err(|e| flag_error(e, &flags))?;
     let base = config.map(reppo_run::world::read_sim_config).transpose()?;
     let scene = scene
         .map(reppo_sim::Scene::load)
         .transpose()
         .map_err(scene_flag_error)?;
-    let cfg = reppo_run::resolve_world(base, scenario, scene).map_err(|e| flag_error(e, &flags))?;
+    let cfg = reppo_run::resolve_world_kind(base, kind, scene);
     match config {
         Some(path) => cfg
             .check_feasible()

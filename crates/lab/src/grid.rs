@@ -233,7 +233,7 @@ impl BaselineSpec {
 pub fn baselines(cfg: &ReproduceConfig) -> Vec<BaselineSpec> {
     let mut out = Vec::new();
     for scenario in [ScenarioKind::A, ScenarioKind::B, ScenarioKind::City] {
-        for pilot in reppo_pilots::PILOTS {
+        for pilot in reppo_pilots::GRID_BASELINES {
             for seed in 1..=cfg.seeds as u64 {
                 out.push(BaselineSpec {
                     pilot,
@@ -257,7 +257,7 @@ pub fn write_baselines(
     file: impl Fn(&'static str, u64) -> PathBuf,
 ) -> Result<usize, LabError> {
     let mut made = 0;
-    for pilot in reppo_pilots::PILOTS {
+    for pilot in reppo_pilots::GRID_BASELINES {
         for seed in 1..=seeds as u64 {
             let path = file(pilot, seed);
             if path.exists() {

@@ -30,7 +30,7 @@
 use crate::error::LabError;
 use crate::grid::{run_all, run_dir, LearnerSettings, ReproduceConfig, RunSpec, SAMPLED_EVAL_FILE};
 use reppo_ppo::{EvalReport, Method, NetSpec, PpoConfig, TrainConfig};
-use reppo_run::recipe::{Recipe, BUILTIN_RECIPES};
+use reppo_run::recipe::Recipe;
 use reppo_sim::{ConfigError, RewardSet, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -189,40 +189,23 @@ impl StudyRecipe {
     /// itself; the recipe's body must be the method's kind of body (a recurrent recipe
     /// cannot stand for PPO), and the method keeps its own observation mode.
     pub fn resolve(name: &str, methods: &[Method]) -> Result<Self, ConfigError> {
-        let memoryless_name = format!("{}-ppo", name.to_ascii_lowercase());
-        let has_memoryless = BUILTIN_RECIPES.iter().any(|(n, _)| *n == memoryless_name);
         let mut out = Vec::new();
         for &m in methods {
-            let memoryless = m.body().kind == "mlp";
-            let recipe_name = if memoryless && has_memoryless {
-                memoryless_name.as_str()
-            } else {
-                name
-            };
-            let recipe = Recipe::load(recipe_name)?;
-            let tc = recipe.apply(&TrainConfig {
-                method: m,
-                ..TrainConfig::default()
-            })?;
-            let mut net = tc.net.clone().unwrap_or_else(|| m.net());
-            if net.body.kind != m.body().kind {
-                return Err(ConfigError::new(
-                    "recipe",
-                    recipe_name,
-                    format!(
-                        "its network body is `{}`, but {} needs a `{}` body",
-                        net.body.kind,
-                        m.label(),
-                        m.body().kind
-                    ),
-                ));
-            }
-            net.obs_mode = m.obs_mode();
+            // The one rule of a recipe for a method (`reppo_run::recipe`), as `reppo train
+            // --recipe R --method M` resolves it.
+            let recipe = Recipe::for_method(name, m)?;
+            let tc = recipe.apply_for_method(
+                &TrainConfig {
+                    method: m,
+                    ..TrainConfig::default()
+                },
+                m,
+            )?;
             out.push(MethodRecipe {
                 method: m,
                 recipe: recipe.name.clone(),
                 total_steps: tc.total_steps,
-                net,
+                net: tc.net.clone().unwrap_or_else(|| m.net()),
                 ppo: tc.ppo,
             });
         }

@@ -186,7 +186,7 @@ impl Ladder<'_> {
             }
             per_method.push((m.label().to_string(), mean_a, sampled));
         }
-        for p in reppo_pilots::PILOTS {
+        for p in reppo_pilots::GRID_BASELINES {
             let mut v = Vec::new();
             for r in rungs {
                 let salt = salts.take(1);

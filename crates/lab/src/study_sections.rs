@@ -214,7 +214,7 @@ pub fn spl_section(
     let methods = cfg.methods();
     let mut salt = 600_000u64;
     let mut labels: Vec<String> = methods.iter().map(|m| m.label().to_string()).collect();
-    labels.extend(reppo_pilots::PILOTS.iter().map(|p| format!("`{p}`")));
+    labels.extend(reppo_pilots::GRID_BASELINES.iter().map(|p| format!("`{p}`")));
     let mut md = vec![
         "## Path efficiency (SPL)".into(),
         String::new(),
@@ -231,7 +231,7 @@ pub fn spl_section(
             let ev = evals(cfg, root, r.name, m, RewardSet::ASN, "eval.json")?;
             runs.push((m.name().to_string(), spl(&ev)));
         }
-        for p in reppo_pilots::PILOTS {
+        for p in reppo_pilots::GRID_BASELINES {
             runs.push((p.to_string(), spl(&baseline_evals(cfg, root, r, p)?)));
         }
         for (name, v) in runs {

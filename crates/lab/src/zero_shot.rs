@@ -143,7 +143,7 @@ pub fn section(
         }
         rows.push((m.label().to_string(), m.name().to_string(), per_scene));
     }
-    for pilot in reppo_pilots::PILOTS {
+    for pilot in reppo_pilots::GRID_BASELINES {
         let mut per_scene = Vec::new();
         for (name, _) in EXAMPLE_SCENES {
             let files: Vec<_> = (1..=cfg.seeds as u64)

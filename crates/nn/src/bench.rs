@@ -76,14 +76,16 @@ pub fn fma_peak_gflops(seconds: f64) -> Option<f64> {
         let flop_per_iter = (PEAK_CHAINS * 8 * 2) as f64;
         // Size a slice from a short calibration run.
         let t0 = Instant::now();
-        // SAFETY: AVX2 and FMA were detected above.
+        // SAFETY: `fma_chains` is compiled for `avx2,fma` and touches no memory but its
+        // registers; both features were detected at the top of this block.
         black_box(unsafe { fma_chains(100_000) });
         let per_iter = t0.elapsed().as_secs_f64().max(1e-9) / 100_000.0;
         let iters = ((seconds / 5.0 / per_iter) as usize).max(1000);
         let best = (0..5)
             .map(|_| {
                 let t = Instant::now();
-                // SAFETY: as above.
+                // SAFETY: the same call with another count: `avx2` and `fma` were
+                // detected at the top of this block, and no memory is touched.
                 black_box(unsafe { fma_chains(iters) });
                 t.elapsed().as_secs_f64()
             })

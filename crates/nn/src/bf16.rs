@@ -241,8 +241,11 @@ fn pack_b(k: usize, n: usize, b: MatRef<'_, f32>, out: &mut PackedB) {
     }
     if b.cs == 1 {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `gemm_in_scope` runs only inside a scope, which exists only when
-        // `available()` found the features `pack_rows_pairwise` is compiled for.
+        // SAFETY: `pack_rows_pairwise` is compiled for `avx512f,avx512bw,avx512bf16`;
+        // `pack_b` is called only from `gemm_in_scope` with a scope present, and
+        // `with_bf16` creates a scope only when `available()` detected all three (the
+        // `SCOPE` cell is private to this module, so no other code can create one). Its
+        // memory accesses are within the slices passed (checked slicing here and there).
         unsafe {
             for p in 0..kp {
                 let r0 = &b.data[2 * p * b.rs..][..n];
@@ -256,7 +259,10 @@ fn pack_b(k: usize, n: usize, b: MatRef<'_, f32>, out: &mut PackedB) {
         // A transposed view (a weight `W` read as `W^T`): column j is contiguous, so it
         // converts into pairs with vector loads, then goes to column j of the pairs.
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
+        // SAFETY: `pack_contiguous_pairs` has the target features of
+        // `pack_rows_pairwise`, present for the reason given there (a scope exists only
+        // where `available()` detected them); it reads and writes only inside the slices
+        // passed, which are bounds-checked here.
         unsafe {
             let mut col = vec![0u32; kp];
             for j in 0..n {
@@ -287,7 +293,10 @@ fn pack_a<'b>(m: usize, k: usize, a: MatRef<'_, f32>, buf: &'b mut Vec<u32>) -> 
     #[cfg(target_arch = "x86_64")]
     {
         if a.cs == 1 {
-            // SAFETY: as in `pack_b`: only reached inside an available scope.
+            // SAFETY: `pack_contiguous_pairs` needs `avx512f,avx512bw,avx512bf16`;
+            // `pack_a` is called only from `gemm_in_scope` with a scope present, and a
+            // scope exists only where `available()` detected them. Its accesses stay in
+            // the slices passed, which are bounds-checked here.
             unsafe {
                 for i in 0..m {
                     pack_contiguous_pairs(&a.data[i * a.rs..][..k], &mut buf[i * kp..(i + 1) * kp]);
@@ -302,7 +311,9 @@ fn pack_a<'b>(m: usize, k: usize, a: MatRef<'_, f32>, buf: &'b mut Vec<u32>) -> 
         }
         if a.rs == 1 {
             // Rows 2p and 2p + 1 of the stored matrix are columns 2p and 2p + 1 of `A`.
-            // SAFETY: as above.
+            // SAFETY: `pack_rows_pairwise` has the same three target features, present
+            // for the same reason (only reached with a scope, created only where
+            // `available()` detected them); its accesses stay in the checked slices.
             unsafe {
                 for p in 0..kp {
                     let r0 = &a.data[2 * p * a.cs..][..m];
@@ -406,7 +417,11 @@ fn pack_contiguous_pairs(x: &[f32], out: &mut [u32]) {
 fn product(m: usize, n: usize, alpha: f32, a: &PackedA<'_>, b: &PackedB, beta: f32, c: &mut [f32]) {
     debug_assert_eq!(a.kp, b.kp);
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: only reached inside an available scope (see `pack_b`).
+    // SAFETY: `product_avx512` needs `avx512f,avx512bw,avx512bf16`; `product` is called
+    // only from `gemm_in_scope` with a scope present, and `with_bf16` creates one only
+    // where `available()` detected the three. Every access it makes to `a`, `b` and `c`
+    // goes through checked slices (its vector loads and stores take pointers from
+    // slices of exactly the lanes they touch).
     unsafe {
         product_avx512(m, n, alpha, a, b, beta, c)
     }

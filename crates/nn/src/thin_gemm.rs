@@ -28,13 +28,18 @@ pub const THIN_ROWS: usize = 16;
 /// `matrixmultiply`'s block along `k` for `f32` (`archparam_defaults::S_KC`).
 const KC: usize = 256;
 
-/// Whether this CPU runs `matrixmultiply`'s FMA kernels (and so this one).
+/// Whether this CPU has the two features this kernel is compiled for (`avx2`, `fma`).
+///
+/// Both are checked, whatever else the CPU has: it once accepted `avx512f` alone on the
+/// grounds that AVX-512F implies both, which holds for every CPU sold but not for what
+/// CPUID may report (a hypervisor can mask features one by one), and running this kernel
+/// without them would be undefined behaviour (issue 41). Where `avx512f` is present
+/// `matrixmultiply` runs its AVX-512 kernel, whose sums are the same FMA chains in the same
+/// order (see the module docs), so the bits do not depend on which of the two runs.
 fn has_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx512f")
-            || (std::arch::is_x86_feature_detected!("fma")
-                && std::arch::is_x86_feature_detected!("avx2"))
+        std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -63,9 +68,11 @@ pub(crate) fn sgemm_thin(
     }
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: `has_fma` found AVX2 and FMA (or AVX-512F, which implies both), the
-        // features this function is compiled for; every unchecked read is below a bound
-        // asserted first (see `block`).
+        // SAFETY: `thin_fma` is compiled for `avx2,fma`, and `has_fma` detected both at
+        // run time, so its instructions exist on this CPU. Its memory accesses need no
+        // precondition from here: `block` asserts the largest index it reads of A and B
+        // (with checked arithmetic) before reading unchecked, and everything else,
+        // `tail` and every access to `c`, goes through checked slices.
         unsafe { thin_fma(m, k, n, a, b.data, b.rs, beta, c) };
         true
     }

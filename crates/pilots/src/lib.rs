@@ -6,21 +6,33 @@
 //! * [`Reactive`] (`reactive`): no learning, no map, no memory: the learner's own
 //!   observation (rays and state) through a hand-written rule. Whether learning is needed
 //!   at all.
+//! * [`Frontier`] (`frontier`): the classical explorer a robotics user deploys: an
+//!   occupancy map built from the same observation, the nearest frontier, a planned path;
+//!   the target once a ray labels it. The bar a learned searcher must clear; its SPL is
+//!   the honest reference for a searcher (the oracle knows where the target is).
 //!
-//! Both implement [`reppo_ppo::Pilot`], so `reppo eval`, the grids and Python fly them
+//! All implement [`reppo_ppo::Pilot`], so `reppo eval`, the grids and Python fly them
 //! exactly like a trained network.
 #![warn(missing_docs)]
 
+mod frontier;
 mod oracle;
 mod reactive;
 
+pub use frontier::Frontier;
 pub use oracle::AStarOracle;
 pub use reactive::Reactive;
 
 use reppo_ppo::Pilot;
 
-/// The names of the hand-written pilots.
-pub const PILOTS: [&str; 2] = ["astar-oracle", "reactive"];
+/// The names of the hand-written pilots (what `--policy` and `reppo.policies` take).
+pub const PILOTS: [&str; 3] = ["astar-oracle", "reactive", "frontier"];
+
+/// The pilots every grid and study flies beside the learned methods (`reppo reproduce`,
+/// `reppo study`): the ceiling and the floor their committed designs fixed. `frontier`
+/// is not among them, so that every committed report regenerates as it was; it is flown
+/// wherever it is asked for (`--policy frontier`) and in the studies that name it.
+pub const GRID_BASELINES: [&str; 2] = ["astar-oracle", "reactive"];
 
 /// The world check of the hand-written pilots (`Pilot::check_world`): they fly the
 /// plane only.
@@ -35,11 +47,29 @@ pub(crate) fn planar_only(name: &str, sim: &reppo_sim::SimConfig) -> Result<(), 
     }
 }
 
+/// One line on the hand-written pilot `name` (what `reppo models` lists beside the
+/// pretrained models), `None` for another name.
+pub fn pilot_summary(name: &str) -> Option<&'static str> {
+    match name {
+        "astar-oracle" => Some(
+            "the ceiling: knows the layout and the target, flies the exact shortest path (SPL's reference)",
+        ),
+        "reactive" => Some(
+            "the floor: no learning, no memory; steers away from the nearest ray hit, toward a seen target",
+        ),
+        "frontier" => Some(
+            "the classical explorer: a map of what its rays saw, the nearest frontier, a planned path; the bar to clear",
+        ),
+        _ => None,
+    }
+}
+
 /// The hand-written pilot of `name`, if there is one.
 pub fn pilot_by_name(name: &str) -> Option<Box<dyn Pilot>> {
     match name {
         "astar-oracle" => Some(Box::new(AStarOracle::default())),
         "reactive" => Some(Box::new(Reactive)),
+        "frontier" => Some(Box::new(Frontier::default())),
         _ => None,
     }
 }

@@ -10,7 +10,7 @@ use crate::config::{Precision, TrainConfig};
 use crate::loss::{loss_and_grad, LossCoefs, LossSums, Minibatch};
 use crate::metrics::{EpisodeRecord, UpdateMetrics};
 use crate::novelty::EpisodicNovelty;
-use crate::phases::{lap, PhaseTimes};
+use crate::phases::{timed, PhaseTimes};
 use crate::rollout::RolloutBuffer;
 use rand::{Rng, SeedableRng};
 use reppo_nn::{
@@ -369,19 +369,12 @@ impl Learner {
             .ppo
             .novelty_coef_at(self.update, self.total_updates());
         self.novelty.set_coef(novelty);
-        // The rollout's only products are its inference steps.
-        let products = reppo_nn::product_clock::totals();
-        let episodes = self.collect_rollout()?;
-        let products = reppo_nn::product_clock::totals() - products;
-        self.times.inference_products += products.time;
-        self.times.inference_product_flops += products.flops;
-        let p = self.cfg.ppo.clone();
-        let t = Instant::now();
-        self.buf.compute_gae(p.gamma as f32, p.gae_lambda as f32);
-        lap(t, &mut self.times.gae);
-        let lr = p.learning_rate_at(self.update, self.total_updates());
-        let ent = p.ent_coef_at(self.update, self.total_updates());
-        let mut metrics = self.learn(lr, ent)?;
+        // The phases are timed into a local copy (returned to `self.times` even when a
+        // step fails), so each step below can borrow the learner whole.
+        let mut times = std::mem::take(&mut self.times);
+        let result = self.rollout_and_learn(&mut times);
+        self.times = times;
+        let (episodes, lr, mut metrics) = result?;
         self.update += 1;
         metrics.update = self.update;
         metrics.global_step = self.global_step;
@@ -395,6 +388,28 @@ impl Learner {
         Ok(Update { metrics, episodes })
     }
 
+    /// The update's work: the rollout, GAE and the epochs; returns the finished episodes,
+    /// the learning rate used and the epochs' metrics.
+    fn rollout_and_learn(
+        &mut self,
+        times: &mut PhaseTimes,
+    ) -> Result<(Vec<EpisodeRecord>, f64, UpdateMetrics), LearnerError> {
+        // The rollout's only products are its inference steps.
+        let products = reppo_nn::product_clock::totals();
+        let episodes = self.collect_rollout(times)?;
+        let products = reppo_nn::product_clock::totals() - products;
+        times.inference_products += products.time;
+        times.inference_product_flops += products.flops;
+        let p = &self.cfg.ppo;
+        timed(&mut times.gae, || {
+            self.buf.compute_gae(p.gamma as f32, p.gae_lambda as f32)
+        });
+        let lr = p.learning_rate_at(self.update, self.total_updates());
+        let ent = p.ent_coef_at(self.update, self.total_updates());
+        let metrics = self.learn(lr, ent, times)?;
+        Ok((episodes, lr, metrics))
+    }
+
     fn non_finite(&self, what: &'static str) -> LearnerError {
         LearnerError::NonFinite {
             what,
@@ -403,146 +418,188 @@ impl Learner {
         }
     }
 
-    /// Steps the envs for one rollout; returns the episodes that finished.
-    fn collect_rollout(&mut self) -> Result<Vec<EpisodeRecord>, LearnerError> {
+    /// Steps the envs for one rollout; returns the episodes that finished. Each step of
+    /// the loop is one line, timed into its phase of `times` (the phases only measure).
+    fn collect_rollout(
+        &mut self,
+        times: &mut PhaseTimes,
+    ) -> Result<Vec<EpisodeRecord>, LearnerError> {
         let n = self.cfg.ppo.num_envs;
-        let d = self.spec.obs_dim();
-        let hs = self.model.hidden_size();
-        let a = self.spec.action_dim;
-        let gamma = self.cfg.ppo.gamma as f32;
-        let (l, t_len) = (self.buf.seq_len, self.buf.t);
-        let mut ws = StepWorkspace::default();
-        let mut wss: Vec<StepWorkspace<f32>> = (0..self.envs.threads())
-            .map(|_| StepWorkspace::default())
-            .collect();
-        let mut mean = vec![0.0f32; n * a];
-        let mut value = vec![0.0f32; n];
-        let mut actions = vec![0.0f32; n * a];
+        let mut io = StepIo::new(n, self.spec.action_dim, self.envs.threads());
         let mut finished = Vec::new();
-        let log_std: Vec<f32> = self.model.log_std().to_vec();
-        let (mut h1, mut m1, mut v1) = (vec![0.0f32; hs], vec![0.0f32; a], [0.0f32]);
-        let mut t = Instant::now();
-        for s in 0..t_len {
-            for i in 0..n {
-                if self.starts[i] {
-                    self.h[i * hs..(i + 1) * hs].fill(0.0);
-                }
-            }
-            if s % l == 0 {
-                let c = s / l;
-                self.buf.chunk_h[c * n * hs..(c + 1) * n * hs].copy_from_slice(&self.h);
-            }
+        for s in 0..self.buf.t {
             let row = s * n;
-            self.buf.obs[row * d..(row + n) * d].copy_from_slice(self.envs.obs());
-            for i in 0..n {
-                self.buf.starts[row + i] = if self.starts[i] { 1.0 } else { 0.0 };
-            }
-            t = lap(t, &mut self.times.rollout_other);
-            infer_rows(
-                self.envs.pool(),
-                &self.model,
-                self.envs.obs(),
-                &mut self.h,
-                &mut mean,
-                &mut value,
-                &mut wss,
-            );
-            t = lap(t, &mut self.times.rollout_inference);
-            for i in 0..n {
-                let m = &mean[i * a..(i + 1) * a];
-                let act = &mut actions[i * a..(i + 1) * a];
-                DiagGaussian::sample(m, &log_std, &mut self.rng, act);
-                self.buf.logp[row + i] = DiagGaussian::log_prob(m, &log_std, act);
-                self.buf.values[row + i] = value[i];
-            }
-            self.buf.actions[row * a..(row + n) * a].copy_from_slice(&actions);
-            t = lap(t, &mut self.times.rollout_other);
-            self.envs.step(&actions);
-            t = lap(t, &mut self.times.env_step);
+            timed(&mut times.rollout_other, || self.record_observation(s));
+            timed(&mut times.rollout_inference, || {
+                infer_rows(
+                    self.envs.pool(),
+                    &self.model,
+                    self.envs.obs(),
+                    &mut self.h,
+                    &mut io.mean,
+                    &mut io.value,
+                    &mut io.workspaces,
+                )
+            });
+            timed(&mut times.rollout_other, || self.sample_actions(row, &mut io));
+            timed(&mut times.env_step, || self.envs.step(&io.actions));
             self.global_step += n as u64;
-            for i in 0..n {
-                let st = self.envs.steps()[i];
-                let mut r = st.reward;
-                let (c, acc) = (st.components, &mut self.components[i]);
-                acc[0] += c.avoidance as f64;
-                acc[1] += c.step as f64;
-                acc[2] += c.navigation as f64;
-                acc[3] += c.progress as f64;
-                if st.truncated {
-                    // Bootstrap the cut-off future from the final observation's value,
-                    // with the hidden state that follows this step.
-                    h1.copy_from_slice(&self.h[i * hs..(i + 1) * hs]);
-                    t = lap(t, &mut self.times.rollout_other);
-                    self.model.step(
-                        &self.envs.final_obs()[i * d..(i + 1) * d],
-                        &mut h1,
-                        1,
-                        &mut m1,
-                        &mut v1,
-                        &mut ws,
-                    );
-                    t = lap(t, &mut self.times.rollout_inference);
-                    r += gamma * v1[0];
-                }
-                let done = st.ended();
-                if self.novelty.on() {
-                    if done {
-                        self.novelty.end_episode(i);
-                    } else {
-                        let env = self.envs.env(i);
-                        let rel = env.pose().pos - env.start().pos;
-                        r += self.novelty.visit(i, [rel.x, rel.y]);
-                    }
-                }
-                self.buf.rewards[row + i] = r;
-                self.buf.dones[row + i] = if done { 1.0 } else { 0.0 };
-                if done {
-                    finished.push(EpisodeRecord {
-                        global_step: self.global_step,
-                        env: i,
-                        ret: st.episode_return as f64,
-                        length: st.episode_steps,
-                        outcome: st.outcome,
-                        components: *acc,
-                        world: st.world,
-                    });
-                    *acc = [0.0; 4];
-                    self.episodes += 1;
-                }
-                self.starts[i] = done;
-            }
-            if !value.iter().all(|v| v.is_finite()) {
+            timed(&mut times.rollout_other, || self.record_rewards(row));
+            timed(&mut times.rollout_inference, || {
+                self.bootstrap_truncated(row, &mut io)
+            });
+            timed(&mut times.rollout_other, || self.add_novelty_bonus(row));
+            timed(&mut times.rollout_other, || {
+                self.finish_episodes(row, &mut finished)
+            });
+            if !io.value.iter().all(|v| v.is_finite()) {
                 return Err(self.non_finite("value estimate"));
             }
         }
         // Value of the observation after the rollout, for GAE's last step.
-        for i in 0..n {
-            if self.starts[i] {
-                self.h[i * hs..(i + 1) * hs].fill(0.0);
-            }
-        }
-        let mut h_next = self.h.clone();
-        t = lap(t, &mut self.times.rollout_other);
-        infer_rows(
-            self.envs.pool(),
-            &self.model,
-            self.envs.obs(),
-            &mut h_next,
-            &mut mean,
-            &mut value,
-            &mut wss,
-        );
-        lap(t, &mut self.times.rollout_inference);
-        self.buf.last_value.copy_from_slice(&value);
+        timed(&mut times.rollout_inference, || {
+            self.reset_started_hidden();
+            let mut h_next = self.h.clone();
+            infer_rows(
+                self.envs.pool(),
+                &self.model,
+                self.envs.obs(),
+                &mut h_next,
+                &mut io.mean,
+                &mut io.value,
+                &mut io.workspaces,
+            );
+            self.buf.last_value.copy_from_slice(&io.value);
+        });
         Ok(finished)
     }
 
-    /// Epochs of minibatch updates over the rollout's sequence chunks.
-    fn learn(&mut self, lr: f64, ent: f64) -> Result<UpdateMetrics, LearnerError> {
+    /// Zeroes the hidden state of every env whose next observation starts an episode.
+    fn reset_started_hidden(&mut self) {
+        let hs = self.model.hidden_size();
+        for (i, &start) in self.starts.iter().enumerate() {
+            if start {
+                self.h[i * hs..(i + 1) * hs].fill(0.0);
+            }
+        }
+    }
+
+    /// Rollout step `s`'s observations into the buffer: the hidden states at the start of
+    /// a sequence chunk, the observations and which rows start an episode.
+    fn record_observation(&mut self, s: usize) {
+        let (n, d, hs) = (self.cfg.ppo.num_envs, self.spec.obs_dim(), self.model.hidden_size());
+        self.reset_started_hidden();
+        if s % self.buf.seq_len == 0 {
+            let c = s / self.buf.seq_len;
+            self.buf.chunk_h[c * n * hs..(c + 1) * n * hs].copy_from_slice(&self.h);
+        }
+        let row = s * n;
+        self.buf.obs[row * d..(row + n) * d].copy_from_slice(self.envs.obs());
+        for i in 0..n {
+            self.buf.starts[row + i] = if self.starts[i] { 1.0 } else { 0.0 };
+        }
+    }
+
+    /// Samples every env's action from the policy's Gaussian and records it with its
+    /// log-probability and the value estimate.
+    fn sample_actions(&mut self, row: usize, io: &mut StepIo) {
+        let a = self.spec.action_dim;
+        let log_std = self.model.log_std();
+        for i in 0..self.cfg.ppo.num_envs {
+            let m = &io.mean[i * a..(i + 1) * a];
+            let act = &mut io.actions[i * a..(i + 1) * a];
+            DiagGaussian::sample(m, log_std, &mut self.rng, act);
+            self.buf.logp[row + i] = DiagGaussian::log_prob(m, log_std, act);
+            self.buf.values[row + i] = io.value[i];
+        }
+        self.buf.actions[row * a..(row + self.cfg.ppo.num_envs) * a].copy_from_slice(&io.actions);
+    }
+
+    /// The env's rewards into the buffer, and each term into its episode's running sums.
+    fn record_rewards(&mut self, row: usize) {
+        for (i, st) in self.envs.steps().iter().enumerate() {
+            let (c, acc) = (st.components, &mut self.components[i]);
+            acc[0] += c.avoidance as f64;
+            acc[1] += c.step as f64;
+            acc[2] += c.navigation as f64;
+            acc[3] += c.progress as f64;
+            self.buf.rewards[row + i] = st.reward;
+        }
+    }
+
+    /// A truncated episode's cut-off future, bootstrapped from its final observation's
+    /// value (with the hidden state that follows this step): `r += gamma V(final)`.
+    fn bootstrap_truncated(&mut self, row: usize, io: &mut StepIo) {
+        let (d, hs) = (self.spec.obs_dim(), self.model.hidden_size());
+        let gamma = self.cfg.ppo.gamma as f32;
+        for i in 0..self.cfg.ppo.num_envs {
+            if !self.envs.steps()[i].truncated {
+                continue;
+            }
+            io.h1.copy_from_slice(&self.h[i * hs..(i + 1) * hs]);
+            self.model.step(
+                &self.envs.final_obs()[i * d..(i + 1) * d],
+                &mut io.h1,
+                1,
+                &mut io.m1,
+                &mut io.v1,
+                &mut io.workspace,
+            );
+            self.buf.rewards[row + i] += gamma * io.v1[0];
+        }
+    }
+
+    /// The episodic novelty bonus (`ppo.novelty_coef`, a learning aid on the env's reward):
+    /// each step's cell counted and rewarded; an ended episode's counts forgotten.
+    fn add_novelty_bonus(&mut self, row: usize) {
+        if !self.novelty.on() {
+            return;
+        }
+        for i in 0..self.cfg.ppo.num_envs {
+            if self.envs.steps()[i].ended() {
+                self.novelty.end_episode(i);
+            } else {
+                let env = self.envs.env(i);
+                let rel = env.pose().pos - env.start().pos;
+                self.buf.rewards[row + i] += self.novelty.visit(i, [rel.x, rel.y]);
+            }
+        }
+    }
+
+    /// Done flags into the buffer; every ended episode's record, its sums restarted.
+    fn finish_episodes(&mut self, row: usize, finished: &mut Vec<EpisodeRecord>) {
+        for (i, st) in self.envs.steps().iter().enumerate() {
+            let done = st.ended();
+            self.buf.dones[row + i] = if done { 1.0 } else { 0.0 };
+            if done {
+                let acc = &mut self.components[i];
+                finished.push(EpisodeRecord {
+                    global_step: self.global_step,
+                    env: i,
+                    ret: st.episode_return as f64,
+                    length: st.episode_steps,
+                    outcome: st.outcome,
+                    components: *acc,
+                    world: st.world,
+                });
+                *acc = [0.0; 4];
+                self.episodes += 1;
+            }
+            self.starts[i] = done;
+        }
+    }
+
+    /// Epochs of minibatch updates over the rollout's sequence chunks: for each
+    /// minibatch, the shards' gradients, their fixed-order sum, the clipped norm and Adam.
+    fn learn(
+        &mut self,
+        lr: f64,
+        ent: f64,
+        times: &mut PhaseTimes,
+    ) -> Result<UpdateMetrics, LearnerError> {
         let p = self.cfg.ppo.clone();
-        let n = p.num_envs;
         let chunks = self.buf.chunks();
-        let mut seqs: Vec<(usize, usize)> = (0..n)
+        let mut seqs: Vec<(usize, usize)> = (0..p.num_envs)
             .flat_map(|i| (0..chunks).map(move |c| (i, c)))
             .collect();
         let coefs = LossCoefs {
@@ -550,106 +607,36 @@ impl Learner {
             vf: p.vf_coef,
             ent,
         };
-        let np = self.model.num_params();
-        let mut grads = vec![0.0f32; np];
+        let mut grads = vec![0.0f32; self.model.num_params()];
         let mut total = LossSums::default();
         let (mut norm_sum, mut steps) = (0.0f64, 0usize);
         self.adam.lr = lr;
-        let mut t = Instant::now();
         for _ in 0..p.update_epochs {
-            shuffle(&mut seqs, &mut self.rng);
+            timed(&mut times.gather, || shuffle(&mut seqs, &mut self.rng));
             for mb in seqs.chunks(p.seqs_per_minibatch) {
-                let (adv_mean, adv_std) = if p.norm_adv {
-                    adv_moments(&self.buf, mb)
-                } else {
-                    (0.0, 1.0)
-                };
-                let k = p.grad_shards.min(mb.len());
-                let per = mb.len().div_ceil(k);
+                let used = timed(&mut times.gather, || self.gather_shards(mb));
                 let denom = mb.len() * self.buf.seq_len;
-                for (j, part) in mb.chunks(per).enumerate() {
-                    gather(&self.buf, part, adv_mean, adv_std, &mut self.shards[j].mb);
-                }
-                let used = mb.chunks(per).count();
-                t = lap(t, &mut self.times.gather);
-                let model = &self.model;
-                let bf16 = self.bf16;
-                let work = |j: usize, s: &mut Shard| {
-                    s.grads.fill(0.0);
-                    let mut shard = || {
-                        loss_and_grad(
-                            model,
-                            &s.mb,
-                            coefs,
-                            denom,
-                            j == 0,
-                            &mut s.cache,
-                            &mut s.grads,
-                        )
-                    };
-                    s.sums = if bf16 {
-                        // Each thread enters the scope for its own shard; the weights
-                        // are borrowed for it, so their packed copies stay valid.
-                        reppo_nn::bf16::with_bf16(model.params(), shard)
-                    } else {
-                        shard()
-                    };
-                };
-                let parts: Vec<&mut Shard> = self.shards[..used].iter_mut().collect();
                 let products = reppo_nn::product_clock::totals();
-                self.pool.for_each(parts, work);
-                t = lap(t, &mut self.times.shards);
+                timed(&mut times.shards, || self.shard_gradients(used, coefs, denom));
                 let products = reppo_nn::product_clock::totals() - products;
-                self.times.shard_products += products.time;
-                self.times.shard_product_flops += products.flops;
-                // Fixed-order reduction, in ranges shared by the pool: every element is
-                // summed in shard order, so the result depends neither on the thread
-                // count nor on the ranges.
-                let shards = &self.shards[..used];
-                let parts: Vec<&[f32]> = shards.iter().map(|s| &s.grads[..]).collect();
-                let ranges: Vec<&mut [f32]> = grads.chunks_mut(TAIL_RANGE).collect();
-                self.pool.for_each(ranges, |i, g| {
-                    let lo = i * TAIL_RANGE;
-                    let hi = lo + g.len();
-                    g.copy_from_slice(&parts[0][lo..hi]);
-                    for x in &parts[1..] {
-                        g.iter_mut().zip(&x[lo..hi]).for_each(|(g, x)| *g += x);
-                    }
+                times.shard_products += products.time;
+                times.shard_product_flops += products.flops;
+                timed(&mut times.reduce, || {
+                    self.sum_shards(used, &mut grads, &mut total)
                 });
-                for s in shards {
-                    total.add(&s.sums);
-                }
-                t = lap(t, &mut self.times.reduce);
                 // The norm is one sum in index order (its bits fix the clipping); the
-                // scaling is folded into Adam's pass below, the same multiply per element.
-                let norm = grad_norm(&grads);
-                let scale = clip_factor(norm, p.max_grad_norm) as f32;
-                t = lap(t, &mut self.times.clip);
+                // scaling is folded into Adam's pass, the same multiply per element.
+                let (norm, scale) = timed(&mut times.clip, || {
+                    let norm = grad_norm(&grads);
+                    (norm, clip_factor(norm, p.max_grad_norm) as f32)
+                });
                 if !norm.is_finite() || !total.policy.is_finite() || !total.value.is_finite() {
                     return Err(self.non_finite("loss or gradient"));
                 }
                 norm_sum += norm;
                 steps += 1;
-                let step = self.adam.begin_step();
-                let ranges: Vec<_> = self
-                    .model
-                    .params_mut()
-                    .chunks_mut(TAIL_RANGE)
-                    .zip(grads.chunks(TAIL_RANGE))
-                    .zip(
-                        self.adam
-                            .m
-                            .chunks_mut(TAIL_RANGE)
-                            .zip(self.adam.v.chunks_mut(TAIL_RANGE)),
-                    )
-                    .collect();
-                self.pool
-                    .for_each(ranges, |_, ((w, g), (m, v))| step.apply(w, g, scale, m, v));
-                // A no-op in every run so far (log_std stays near 0); it keeps a run's
-                // checkpoints inside what `checkpoint::load` accepts.
-                self.model.clamp_log_std();
-                t = lap(t, &mut self.times.adam);
-                self.times.minibatches += 1;
+                timed(&mut times.adam, || self.adam_step(&grads, scale));
+                times.minibatches += 1;
             }
         }
         if !self.model.params().iter().all(|x| x.is_finite()) {
@@ -673,6 +660,123 @@ impl Learner {
             grad_norm: norm_sum / steps.max(1) as f64,
             ..Default::default()
         })
+    }
+
+    /// Minibatch `mb`'s sequences split into up to `ppo.grad_shards` shards, each copied
+    /// out of the buffer with the minibatch's advantage moments; returns the shards used.
+    fn gather_shards(&mut self, mb: &[(usize, usize)]) -> usize {
+        let (adv_mean, adv_std) = if self.cfg.ppo.norm_adv {
+            adv_moments(&self.buf, mb)
+        } else {
+            (0.0, 1.0)
+        };
+        let per = mb.len().div_ceil(self.cfg.ppo.grad_shards.min(mb.len()));
+        for (j, part) in mb.chunks(per).enumerate() {
+            gather(&self.buf, part, adv_mean, adv_std, &mut self.shards[j].mb);
+        }
+        mb.chunks(per).count()
+    }
+
+    /// Each shard's loss and gradient (the shards in parallel on the learner's pool; each
+    /// divides by the whole minibatch's `denom` rows, so their sum is the minibatch's).
+    fn shard_gradients(&mut self, used: usize, coefs: LossCoefs, denom: usize) {
+        let model = &self.model;
+        let bf16 = self.bf16;
+        let work = |j: usize, s: &mut Shard| {
+            s.grads.fill(0.0);
+            let mut shard = || {
+                loss_and_grad(
+                    model,
+                    &s.mb,
+                    coefs,
+                    denom,
+                    j == 0,
+                    &mut s.cache,
+                    &mut s.grads,
+                )
+            };
+            s.sums = if bf16 {
+                // Each thread enters the scope for its own shard; the weights are
+                // borrowed for it, so their packed copies stay valid.
+                reppo_nn::bf16::with_bf16(model.params(), shard)
+            } else {
+                shard()
+            };
+        };
+        let parts: Vec<&mut Shard> = self.shards[..used].iter_mut().collect();
+        self.pool.for_each(parts, work);
+    }
+
+    /// The shards' gradients summed into `grads` and their loss sums into `total`, in
+    /// shard order: ranges of elements are shared by the pool, but every element is
+    /// summed in the same order, so the result depends neither on the thread count nor on
+    /// the ranges.
+    fn sum_shards(&mut self, used: usize, grads: &mut [f32], total: &mut LossSums) {
+        let shards = &self.shards[..used];
+        let parts: Vec<&[f32]> = shards.iter().map(|s| &s.grads[..]).collect();
+        let ranges: Vec<&mut [f32]> = grads.chunks_mut(TAIL_RANGE).collect();
+        self.pool.for_each(ranges, |i, g| {
+            let lo = i * TAIL_RANGE;
+            let hi = lo + g.len();
+            g.copy_from_slice(&parts[0][lo..hi]);
+            for x in &parts[1..] {
+                g.iter_mut().zip(&x[lo..hi]).for_each(|(g, x)| *g += x);
+            }
+        });
+        for s in shards {
+            total.add(&s.sums);
+        }
+    }
+
+    /// Adam with the clip factor `scale` folded in (ranges on the pool; the same bits as
+    /// one piece), then the log-std clamp.
+    fn adam_step(&mut self, grads: &[f32], scale: f32) {
+        let step = self.adam.begin_step();
+        let ranges: Vec<_> = self
+            .model
+            .params_mut()
+            .chunks_mut(TAIL_RANGE)
+            .zip(grads.chunks(TAIL_RANGE))
+            .zip(
+                self.adam
+                    .m
+                    .chunks_mut(TAIL_RANGE)
+                    .zip(self.adam.v.chunks_mut(TAIL_RANGE)),
+            )
+            .collect();
+        self.pool
+            .for_each(ranges, |_, ((w, g), (m, v))| step.apply(w, g, scale, m, v));
+        // A no-op in every run so far (log_std stays near 0); it keeps a run's
+        // checkpoints inside what `checkpoint::load` accepts.
+        self.model.clamp_log_std();
+    }
+}
+
+/// A rollout step's scratch: the policy's means and values for every env, the sampled
+/// actions, per-thread inference workspaces, and one env's bootstrap step.
+struct StepIo {
+    mean: Vec<f32>,
+    value: Vec<f32>,
+    actions: Vec<f32>,
+    workspaces: Vec<StepWorkspace<f32>>,
+    workspace: StepWorkspace<f32>,
+    h1: Vec<f32>,
+    m1: Vec<f32>,
+    v1: [f32; 1],
+}
+
+impl StepIo {
+    fn new(n: usize, a: usize, threads: usize) -> Self {
+        Self {
+            mean: vec![0.0; n * a],
+            value: vec![0.0; n],
+            actions: vec![0.0; n * a],
+            workspaces: (0..threads).map(|_| StepWorkspace::default()).collect(),
+            workspace: StepWorkspace::default(),
+            h1: Vec::new(),
+            m1: vec![0.0; a],
+            v1: [0.0],
+        }
     }
 }
 

@@ -78,13 +78,15 @@ impl PhaseTimes {
     }
 }
 
-/// Adds the time since `t0` to `slot` and returns now, so consecutive phases chain:
-/// `t = lap(t, &mut times.gae);`.
+/// Runs `f` and adds its wall time to `slot`: each step of an update is one call, so the
+/// algorithm reads top to bottom with the stopwatch outside it (issue 41: it had been
+/// threaded through thirteen `t = lap(t, ..)` calls).
 #[inline]
-pub(crate) fn lap(t0: Instant, slot: &mut Duration) -> Instant {
-    let now = Instant::now();
-    *slot += now - t0;
-    now
+pub(crate) fn timed<R>(slot: &mut Duration, f: impl FnOnce() -> R) -> R {
+    let t0 = Instant::now();
+    let out = f();
+    *slot += t0.elapsed();
+    out
 }
 
 #[cfg(test)]

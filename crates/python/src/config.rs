@@ -10,13 +10,18 @@
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use reppo_sim::{ConfigError, ScenarioKind, SimConfig};
+use reppo_sim::{ConfigError, EnvSpec, ObsMode, ScenarioKind, SimConfig, WorldMix};
 use serde_json::{Map, Value};
+use std::path::PathBuf;
 
-/// The keyword of a dotted config field (`sensor.rays` -> `sensor_rays`).
+/// The keyword of a dotted config field (`sensor.rays` -> `sensor_rays`); a field of a
+/// scene is keyword `scene`'s, one of a mixture of worlds keyword `worlds`'s.
 pub fn keyword_of(field: &str) -> String {
     if field == "scene" || field.starts_with("scene.") {
         return "scene".to_string();
+    }
+    if field == "worlds" || field.starts_with("worlds.") || field.starts_with("worlds[") {
+        return "worlds".to_string();
     }
     field.replacen('.', "_", 1)
 }
@@ -32,14 +37,115 @@ pub fn config_error(e: &ConfigError) -> PyErr {
     ))
 }
 
-/// Parses a scenario name (`a`, `b`, `city`) into a `ValueError` on failure.
+/// Parses a scenario name (`a`, `b`, `city`, any case) into a `ValueError` on failure.
 pub fn scenario(name: &str) -> PyResult<ScenarioKind> {
-    ScenarioKind::parse(name).map_err(|e| {
-        PyValueError::new_err(format!(
-            "unknown scenario `{name}`: {} (keyword `scenario`)",
+    ScenarioKind::parse(name).map_err(|e| scenario_error(&e))
+}
+
+/// An error of [`reppo_run::world::requested_scenario`] as a Python `ValueError`: an
+/// unknown name as `unknown scenario ...`, the scene conflict as a field error; both
+/// name keyword `scenario`.
+pub fn scenario_error(e: &ConfigError) -> PyErr {
+    if e.field == "scenario" && e.reason != reppo_run::SCENE_CONFLICT {
+        return PyValueError::new_err(format!(
+            "unknown scenario `{}`: {} (keyword `scenario`)",
+            e.value, e.reason
+        ));
+    }
+    config_error(e)
+}
+
+/// The world an env flies: one simulator config, or a mixture of worlds (keyword
+/// `worlds`, a mixture file: docs/WORLDS.md), each episode in the world its seed picks.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per env, built once
+pub enum EnvWorld {
+    /// One world.
+    One(SimConfig),
+    /// A validated, feasible mixture.
+    Mix(WorldMix),
+}
+
+impl EnvWorld {
+    /// The contract of the world (of a mixture: its first world's, with the widest
+    /// position bound, [`WorldMix::spec`]).
+    pub fn spec(&self, mode: ObsMode) -> EnvSpec {
+        match self {
+            Self::One(c) => c.spec(mode),
+            Self::Mix(m) => m.spec(mode),
+        }
+    }
+
+    /// The config (of a mixture: its first world's, the one the others match).
+    pub fn config(&self) -> &SimConfig {
+        match self {
+            Self::One(c) => c,
+            Self::Mix(m) => m.first(),
+        }
+    }
+
+    /// The mixture, when it is one.
+    pub fn mixture(&self) -> Option<&WorldMix> {
+        match self {
+            Self::One(_) => None,
+            Self::Mix(m) => Some(m),
+        }
+    }
+}
+
+/// The world of an env's request: the mixture file `worlds` when given (then no
+/// scenario, scene or config keyword may be), else [`resolve`] of the scenario (the
+/// front ends' default when `None`) and the keywords.
+pub fn resolve_env(
+    scenario: Option<&str>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    worlds: Option<&Bound<'_, PyAny>>,
+) -> PyResult<EnvWorld> {
+    let Some(worlds) = worlds.filter(|w| !w.is_none()) else {
+        let name = scenario.unwrap_or(reppo_run::DEFAULT_SCENARIO.name());
+        return resolve(name, overrides).map(EnvWorld::One);
+    };
+    let path: PathBuf = worlds.extract().map_err(|_| {
+        PyTypeError::new_err("keyword `worlds` takes a mixture file path (docs/WORLDS.md)")
+    })?;
+    let keywords: Vec<String> = match overrides {
+        Some(kw) => kw
+            .keys()
+            .iter()
+            .map(|k| k.extract::<String>())
+            .collect::<PyResult<_>>()?,
+        None => Vec::new(),
+    };
+    if scenario.is_some() || keywords.iter().any(|k| k == "scene") {
+        return Err(config_error(&ConfigError::new(
+            "worlds",
+            path.display(),
+            "a mixture names its own worlds; give it without a scenario or a scene",
+        )));
+    }
+    if let Some(k) = keywords.first() {
+        return Err(PyTypeError::new_err(format!(
+            "config keyword `{k}` does not apply to a mixture of worlds (keyword `worlds`): set it in \
+             the mixture file, whose top-level sections apply to every world (docs/WORLDS.md)"
+        )));
+    }
+    let shown = path.display().to_string();
+    // Every field of a mixture is the mixture file's: the error names keyword `worlds`.
+    let err = |e: ConfigError| {
+        let file = format!("in mixture file {shown}");
+        let reason = if e.reason.contains(&file) {
             e.reason
+        } else {
+            format!("{} ({file})", e.reason)
+        };
+        PyValueError::new_err(format!(
+            "invalid config field `{}` (keyword `worlds`) = {}: {reason}",
+            e.field, e.value
         ))
-    })
+    };
+    let mix = reppo_run::mixture_file::load_mixture_option(&path).map_err(err)?;
+    mix.check_feasible().map_err(err)?;
+    Ok(EnvWorld::Mix(mix))
 }
 
 /// A Python value as JSON (bool, int, float, str, None, dict); `name` is the keyword
@@ -161,23 +267,26 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
         .map(|kw| kw.get_item("scene"))
         .transpose()?
         .flatten();
-    // The scenario by the rule of every front end (`reppo_run::world`): any case, and a
-    // scene only with scenario `scene`.
-    scenario(scenario_name)?;
+    // The world by the rule of every front end (`reppo_run::world`, as the CLI's): the
+    // scenario parsed once (any case) and checked against a scene before the scene's file
+    // is read, then the world of that kind and scene.
     let kind = reppo_run::world::requested_scenario(Some(scenario_name), scene_value.is_some())
-        .map_err(|e| config_error(&e))?
-        .unwrap_or(reppo_run::DEFAULT_SCENARIO);
+        .map_err(|e| scenario_error(&e))?;
     let scene = match scene_value {
         Some(v) => Some(scene_of(&v)?),
-        None if kind == ScenarioKind::Scene => {
+        None if kind == Some(ScenarioKind::Scene) => {
             return Err(PyTypeError::new_err(
                 "scenario `scene` needs scene=\"file.toml\" or scene={...} (the scene as a dict, docs/SCENES.md)",
             ))
         }
         None => None,
     };
-    let mut cfg = serde_json::to_value(SimConfig::for_scenario(kind))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let mut world = reppo_run::resolve_world_kind(None, kind, scene);
+    let kind = world.scenario;
+    // The keywords are laid over that world's config below, field by field; the scene is
+    // not a keyword section (`scene=` gives it whole), so it is kept aside meanwhile.
+    let scene = world.scene.take();
+    let mut cfg = serde_json::to_value(world).map_err(|e| PyValueError::new_err(e.to_string()))?;
     // A world with `[world]` numbers (the procedural generators) offers them as a section,
     // so `world_cell=5.0` and `world={"cell": 5.0}` work like any other field.
     // The same for `[noise]`, which is not written when off.

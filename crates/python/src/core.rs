@@ -11,8 +11,10 @@
 use pyo3::exceptions::PyValueError;
 use pyo3::PyResult;
 use rand::SeedableRng;
+use crate::config::EnvWorld;
 use reppo_sim::{
     derive_seed, AutoReset, ObsMode, Outcome, SimConfig, SimRng, Slot, SlotStep, UavEnv, Vec2,
+    WorldMix,
 };
 use reppo_viz::SceneView;
 
@@ -59,13 +61,17 @@ pub struct InfoVals {
     pub episode_seed: u64,
     /// Steps taken in the running episode.
     pub steps: u32,
+    /// The index of the episode's world in a mixture (0 for one world).
+    pub world: u16,
 }
 
 /// One env with its seed stream: a [`Slot`], the episode core every reppo loop uses.
 #[derive(Clone, Debug)]
 pub struct EnvCore {
-    /// The world and its stream.
+    /// The world (one env per world of a mixture) and its stream.
     pub slot: Slot,
+    /// The mixture the slot flies, when it flies one.
+    mix: Option<WorldMix>,
     /// Observation mode.
     pub mode: ObsMode,
     seeded: bool,
@@ -75,20 +81,30 @@ pub struct EnvCore {
 }
 
 impl EnvCore {
-    /// A core for a validated config (the episode is a placeholder until a reset).
-    pub fn new(cfg: &SimConfig, mode: ObsMode, record_path: bool) -> Self {
+    /// A core for a validated world (the episode is a placeholder until a reset).
+    pub fn new(world: &EnvWorld, mode: ObsMode, record_path: bool) -> Self {
+        let slot = match world {
+            EnvWorld::One(cfg) => Slot::with_episode(cfg, 0),
+            EnvWorld::Mix(mix) => Slot::with_mixed_episode(mix, 0),
+        };
         Self {
-            slot: Slot::with_episode(cfg, 0),
+            slot,
+            mix: world.mixture().cloned(),
             mode,
             seeded: false,
             path: record_path.then(Vec::new),
-            obs: vec![0.0; cfg.spec(mode).obs_dim()],
+            obs: vec![0.0; world.spec(mode).obs_dim()],
         }
     }
 
-    /// The world.
+    /// The world of the running episode.
     pub fn env(&self) -> &UavEnv {
         self.slot.env()
+    }
+
+    /// The mixture of worlds the core flies, when it flies one.
+    pub fn mixture(&self) -> Option<&WorldMix> {
+        self.mix.as_ref()
     }
 
     /// Whether a seed stream has been set.
@@ -115,6 +131,7 @@ impl EnvCore {
             comps: [0.0; 4],
             episode_seed: s,
             steps: 0,
+            world: self.slot.world() as u16,
         }
     }
 
@@ -145,8 +162,11 @@ impl EnvCore {
 /// determines the future exactly.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct CoreState {
-    /// The simulator config.
+    /// The simulator config (of a mixture: its first world's).
     pub config: SimConfig,
+    /// The mixture of worlds, when the env flies one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worlds: Option<WorldMix>,
     /// Observation mode.
     pub mode: ObsMode,
     /// Whether the stream was seeded.
@@ -161,7 +181,11 @@ impl EnvCore {
     /// The state to pickle.
     pub fn state(&self) -> CoreState {
         CoreState {
-            config: self.env().config().clone(),
+            config: match &self.mix {
+                Some(m) => m.first().clone(),
+                None => self.env().config().clone(),
+            },
+            worlds: self.mix.clone(),
             mode: self.mode,
             seeded: self.seeded,
             slot: self.slot.snapshot(),
@@ -169,13 +193,23 @@ impl EnvCore {
         }
     }
 
+    /// The world of a pickled state.
+    pub fn world_of(state: &CoreState) -> EnvWorld {
+        match &state.worlds {
+            Some(m) => EnvWorld::Mix(m.clone()),
+            None => EnvWorld::One(state.config.clone()),
+        }
+    }
+
     /// A core in `state` (a validated config is re-checked first).
     pub fn from_state(state: CoreState) -> PyResult<Self> {
-        state
-            .config
-            .validate()
-            .map_err(|e| PyValueError::new_err(format!("pickled env: {e}")))?;
-        let mut core = EnvCore::new(&state.config, state.mode, state.path.is_some());
+        match &state.worlds {
+            Some(m) => m.validate(),
+            None => state.config.validate(),
+        }
+        .map_err(|e| PyValueError::new_err(format!("pickled env: {e}")))?;
+        let world = Self::world_of(&state);
+        let mut core = EnvCore::new(&world, state.mode, state.path.is_some());
         core.slot.restore(&state.slot);
         core.seeded = state.seeded;
         core.path = state.path;
@@ -196,6 +230,7 @@ impl InfoVals {
             comps: st.components.terms(),
             episode_seed: st.episode_seed,
             steps: st.episode_steps,
+            world: st.world,
         }
     }
 }

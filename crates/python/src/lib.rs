@@ -40,35 +40,45 @@ pub struct Env {
     obs_dim: usize,
     state_dim: usize,
     action_dim: usize,
-    spec_json: String,
+    contract_json: String,
     config_json: String,
+}
+
+impl Env {
+    /// The env of a resolved world.
+    fn of(world: &config::EnvWorld, mode: reppo_sim::ObsMode, nan: NanAction, record_path: bool) -> Self {
+        let spec = world.spec(mode);
+        Self {
+            obs_dim: spec.obs_dim(),
+            state_dim: spec.state_dim,
+            action_dim: spec.action_dim,
+            contract_json: crate::core::spec_json(&spec),
+            config_json: serde_json::to_string(world.config()).expect("config serialises"),
+            core: EnvCore::new(world, mode, record_path),
+            nan,
+        }
+    }
 }
 
 #[pymethods]
 impl Env {
-    /// `Env(scenario, overrides, obs_mode, nan_action, record_path)`: `overrides` are
-    /// the config keyword arguments (see the package README for the scheme).
+    /// `Env(scenario, overrides, obs_mode, nan_action, record_path, worlds)`: `overrides`
+    /// are the config keyword arguments (see the package README for the scheme);
+    /// `worlds` a mixture file (then no scenario, scene or keyword; docs/WORLDS.md).
     #[new]
-    #[pyo3(signature = (scenario, overrides=None, obs_mode="relative", nan_action="zero", record_path=false))]
+    #[pyo3(signature = (scenario=None, overrides=None, obs_mode="relative", nan_action="zero", record_path=false, worlds=None))]
     fn new(
-        scenario: &str,
+        scenario: Option<&str>,
         overrides: Option<&Bound<'_, PyDict>>,
         obs_mode: &str,
         nan_action: &str,
         record_path: bool,
+        worlds: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let cfg = config::resolve(scenario, overrides)?;
+        let world = config::resolve_env(scenario, overrides, worlds)?;
         let mode = crate::core::obs_mode(obs_mode)?;
         let nan = NanAction::parse(nan_action)?;
-        Ok(Self {
-            obs_dim: cfg.spec(mode).obs_dim(),
-            state_dim: cfg.spec(mode).state_dim,
-            action_dim: cfg.spec(mode).action_dim,
-            spec_json: crate::core::spec_json(&cfg.spec(mode)),
-            config_json: serde_json::to_string(&cfg).expect("config serialises"),
-            core: EnvCore::new(&cfg, mode, record_path),
-            nan,
-        })
+        Ok(Self::of(&world, mode, nan, record_path))
     }
 
     /// A copy with the same state (`copy.deepcopy`; Gymnasium and SB3 wrappers use it).
@@ -198,18 +208,31 @@ impl Env {
     }
     /// The world's contract as JSON (`crate::core::spec_json`): bounds and names.
     #[getter]
-    fn spec(&self) -> String {
-        self.spec_json.clone()
+    fn contract_json(&self) -> &str {
+        &self.contract_json
     }
     /// Numbers per action (2 in the plane, 3 at free altitude).
     #[getter]
     fn action_dim(&self) -> usize {
         self.action_dim
     }
-    /// The resolved simulator config as JSON.
+    /// The resolved simulator config as JSON (of a mixture: its first world's).
     #[getter]
     fn config_json(&self) -> &str {
         &self.config_json
+    }
+    /// The mixture of worlds as JSON (`name`, `entries`: each world's `name`, `weight`
+    /// and `sim` config), or None for one world.
+    #[getter]
+    fn mixture_json(&self) -> Option<String> {
+        self.core
+            .mixture()
+            .map(|m| serde_json::to_string(m).expect("mixture serialises"))
+    }
+    /// The index, in the mixture, of the running episode's world (0 for one world).
+    #[getter]
+    fn world(&self) -> usize {
+        self.core.slot.world()
     }
     /// Steps taken in the running episode.
     #[getter]
@@ -248,16 +271,12 @@ fn _env_from_state(state: &str, nan: &str) -> PyResult<Env> {
         .map_err(|e| PyValueError::new_err(format!("pickled env state: {e}")))?;
     let nan: NanAction = serde_json::from_str(nan)
         .map_err(|e| PyValueError::new_err(format!("pickled env state: {e}")))?;
-    let spec = state.config.spec(state.mode);
-    let config_json = serde_json::to_string(&state.config).expect("config serialises");
+    let world = EnvCore::world_of(&state);
+    let mode = state.mode;
+    let core = EnvCore::from_state(state)?;
     Ok(Env {
-        core: EnvCore::from_state(state)?,
-        nan,
-        obs_dim: spec.obs_dim(),
-        state_dim: spec.state_dim,
-        action_dim: spec.action_dim,
-        spec_json: crate::core::spec_json(&spec),
-        config_json,
+        core,
+        ..Env::of(&world, mode, nan, false)
     })
 }
 
@@ -282,8 +301,6 @@ fn latest_checkpoint(run: std::path::PathBuf) -> std::path::PathBuf {
     reppo_run::latest_checkpoint(&run)
 }
 
-/// The evaluation seed of the grids' held-out episodes for a run trained with
-/// `train_seed` (`1000 + train_seed`, as `reppo reproduce` and `reppo study` use).
 /// The checkpoint of pretrained model `name` (`models/<name>/model.safetensors`, found by
 /// `reppo_run::models::model_dir`), or a `ValueError` naming the models there are.
 #[pyfunction]
@@ -293,6 +310,8 @@ fn model_path(name: &str) -> PyResult<std::path::PathBuf> {
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
 }
 
+/// The evaluation seed of the grids' held-out episodes for a run trained with
+/// `train_seed` (`1000 + train_seed`, as `reppo reproduce` and `reppo study` use).
 #[pyfunction]
 fn held_out_eval_seed(train_seed: u64) -> u64 {
     reppo_ppo::held_out_eval_seed(train_seed)
@@ -344,6 +363,7 @@ fn _reppo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stats::stats_percentile_interval, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_iqm_interval, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_poi_interval, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::stats_bootstrap, m)?)?;
     m.add_function(wrap_pyfunction!(check_obs_mode, m)?)?;
     m.add_function(wrap_pyfunction!(policy::write_init_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(policy::export_onnx, m)?)?;

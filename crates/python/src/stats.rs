@@ -1,5 +1,6 @@
-//! The study's statistics (`reppo_lab::rliable`) for Python, so the test suite can
-//! check them against `rliable` itself.
+//! The study's statistics (`reppo_lab::rliable`, `reppo_lab::stats`) for Python: the
+//! public `reppo.stats` wraps them (the bench scripts' reports use them), and the test
+//! suite checks them against `rliable` itself.
 
 use pyo3::prelude::*;
 
@@ -41,4 +42,14 @@ pub fn stats_iqm_interval(runs: Vec<Vec<f64>>, seed: u64) -> (f64, f64, f64) {
 pub fn stats_poi_interval(x: Vec<Vec<f64>>, y: Vec<Vec<f64>>, seed: u64) -> (f64, f64, f64) {
     let i = reppo_lab::rliable::poi_interval(&x, &y, seed);
     (i.point, i.lo, i.hi)
+}
+
+/// The two-level bootstrap of the reproduction report (`reppo_lab::stats::bootstrap`:
+/// seeds, then episodes within each drawn seed; 4000 resamples): the mean over seeds of
+/// the per-seed means of `per_seed` with its 95% interval `(mean, lo, hi)` (NaN when no
+/// seed has a value).
+#[pyfunction]
+pub fn stats_bootstrap(per_seed: Vec<Vec<f64>>, seed: u64) -> (f64, f64, f64) {
+    let e = reppo_lab::stats::bootstrap(&per_seed, seed);
+    (e.mean, e.lo, e.hi)
 }

@@ -337,19 +337,17 @@ pub fn evaluate_checkpoint(
         )));
     }
     let ck = reppo_ppo::checkpoint::load(&path).map_err(|e| PyIOError::new_err(e.to_string()))?;
-    // The world by the rule of every front end (`reppo_run::world`), as `reppo eval`.
-    if let Some(s) = scenario {
-        crate::config::scenario(s)?;
-    }
+    // The world by the rule of every front end (`reppo_run::world`), as `reppo eval`: the
+    // scenario parsed once, and checked against the scene before its file is read.
     let err = |e: ConfigError| crate::config::config_error(&e);
-    reppo_run::world::requested_scenario(scenario, scene.is_some()).map_err(err)?;
+    let kind = reppo_run::world::requested_scenario(scenario, scene.is_some())
+        .map_err(|e| crate::config::scenario_error(&e))?;
     let scene = scene
         .as_deref()
         .map(reppo_sim::Scene::load)
         .transpose()
         .map_err(err)?;
-    let sim =
-        reppo_run::resolve_world(Some(ck.config.sim.clone()), scenario, scene).map_err(err)?;
+    let sim = reppo_run::resolve_world_kind(Some(ck.config.sim.clone()), kind, scene);
     sim.check_feasible()
         .map_err(|e| crate::config::config_error(&e))?;
     let report = py.detach(|| {

@@ -15,6 +15,7 @@
 //!   episode's first observation, `final_obs`/`final_*` hold the ended episode's last
 //!   observation and step info, and `flag[i]` marks the envs whose episode ended.
 
+use crate::config::EnvWorld;
 use crate::core::{check_nan, InfoVals, NanAction};
 use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -24,8 +25,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use reppo_sim::{derive_seed, AutoReset, Outcome, Vec2, VecEnv};
 
-/// The keys of `info`, in the order `UavEnv` writes them.
-const INFO_KEYS: [&str; 8] = [
+/// The keys of `info`, in the order `UavEnv` writes them; an env over a mixture of
+/// worlds adds `world` (the name of the episode's world).
+const INFO_KEYS: [&str; 9] = [
     "outcome",
     "is_success",
     "reward_avoidance",
@@ -34,6 +36,7 @@ const INFO_KEYS: [&str; 8] = [
     "reward_progress",
     "episode_seed",
     "steps",
+    "world",
 ];
 
 /// The info values of each env after the latest call.
@@ -59,7 +62,12 @@ pub struct VecCore {
     obs_dim: usize,
     action_dim: usize,
     rays_dim: usize,
-    spec_json: String,
+    contract_json: String,
+    config_json: String,
+    /// The mixture as JSON, when the envs fly one.
+    mixture_json: Option<String>,
+    /// The names of the mixture's worlds (empty for one world: no `world` key).
+    world_names: Vec<Py<PyString>>,
     /// `[n, obs_dim]` float32: current observations.
     #[pyo3(get)]
     obs: Py<PyArray2<f32>>,
@@ -91,13 +99,13 @@ macro_rules! rw {
 #[pymethods]
 impl VecCore {
     /// `VecCore(scenario, num_envs, overrides, obs_mode, nan_action, threads,
-    /// same_step, record_path)`.
+    /// same_step, record_path, worlds)`.
     #[new]
-    #[pyo3(signature = (scenario, num_envs, overrides=None, obs_mode="relative", nan_action="zero", threads=1, same_step=false, record_path=false))]
+    #[pyo3(signature = (scenario, num_envs, overrides=None, obs_mode="relative", nan_action="zero", threads=1, same_step=false, record_path=false, worlds=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        scenario: &str,
+        scenario: Option<&str>,
         num_envs: usize,
         overrides: Option<&Bound<'_, PyDict>>,
         obs_mode: &str,
@@ -105,6 +113,7 @@ impl VecCore {
         threads: usize,
         same_step: bool,
         record_path: bool,
+        worlds: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         if num_envs == 0 || num_envs > reppo_sim::MAX_ENVS {
             return Err(PyValueError::new_err(format!(
@@ -115,20 +124,24 @@ impl VecCore {
         if threads == 0 || threads > 1024 {
             return Err(PyValueError::new_err("threads must be in 1..=1024"));
         }
-        let cfg = crate::config::resolve(scenario, overrides)?;
+        let world = crate::config::resolve_env(scenario, overrides, worlds)?;
         let mode = crate::core::obs_mode(obs_mode)?;
         let nan = NanAction::parse(nan_action)?;
         let n = num_envs;
-        let spec = cfg.spec(mode);
+        let spec = world.spec(mode);
         let d = spec.obs_dim();
         let autoreset = if same_step {
             AutoReset::SameStep
         } else {
             AutoReset::NextStep
         };
-        let venv = VecEnv::new(&cfg, n, 0, mode, threads)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?
-            .with_autoreset(autoreset);
+        let venv = match &world {
+            EnvWorld::One(cfg) => VecEnv::new(cfg, n, 0, mode, threads),
+            EnvWorld::Mix(mix) => VecEnv::new_mixed(mix, n, 0, mode, threads),
+        }
+        .map_err(|e| PyValueError::new_err(e.to_string()))?
+        .with_autoreset(autoreset);
+        let mixture = world.mixture();
         Ok(Self {
             venv,
             seeded: vec![false; n],
@@ -139,7 +152,17 @@ impl VecCore {
             obs_dim: d,
             action_dim: spec.action_dim,
             rays_dim: spec.ray_dim(),
-            spec_json: crate::core::spec_json(&spec),
+            contract_json: crate::core::spec_json(&spec),
+            config_json: serde_json::to_string(world.config()).expect("config serialises"),
+            mixture_json: mixture.map(|m| serde_json::to_string(m).expect("mixture serialises")),
+            world_names: mixture
+                .map(|m| {
+                    m.entries
+                        .iter()
+                        .map(|e| PyString::intern(py, &e.name).unbind())
+                        .collect()
+                })
+                .unwrap_or_default(),
             obs: PyArray2::zeros(py, [n, d], false).unbind(),
             final_obs: PyArray2::zeros(py, [n, d], false).unbind(),
             reward: PyArray1::zeros(py, n, false).unbind(),
@@ -195,8 +218,18 @@ impl VecCore {
     }
     /// The world's contract as JSON (`crate::core::spec_json`): bounds and names.
     #[getter]
-    fn spec(&self) -> String {
-        self.spec_json.clone()
+    fn contract_json(&self) -> &str {
+        &self.contract_json
+    }
+    /// The resolved simulator config as JSON (of a mixture: its first world's).
+    #[getter]
+    fn config_json(&self) -> &str {
+        &self.config_json
+    }
+    /// The mixture of worlds as JSON, or None for one world.
+    #[getter]
+    fn mixture_json(&self) -> Option<String> {
+        self.mixture_json.clone()
     }
     /// Threads used for stepping.
     #[getter]
@@ -235,6 +268,7 @@ impl VecCore {
             self.outs[i] = Out {
                 info: InfoVals {
                     episode_seed: seed,
+                    world: self.venv.world(i) as u16,
                     ..InfoVals::default()
                 },
                 ..Out::default()
@@ -299,6 +333,7 @@ impl VecCore {
                     flag: true,
                     info: InfoVals {
                         episode_seed: self.venv.env(i).episode_seed(),
+                        world: self.venv.world(i) as u16,
                         ..InfoVals::default()
                     },
                     fin: info,
@@ -375,6 +410,16 @@ impl VecCore {
             .map(|v| v.map_or(0, |v| v.steps as i64))
             .collect();
         put(7, PyArray1::from_slice(py, &steps).into_any())?;
+        if !self.world_names.is_empty() {
+            let world: Vec<Py<PyAny>> = vals
+                .iter()
+                .map(|v| match v {
+                    Some(v) => self.world_names[v.world as usize].clone_ref(py).into_any(),
+                    None => py.None(),
+                })
+                .collect();
+            put(8, PyArray1::from_vec(py, world).into_any())?;
+        }
         Ok(d)
     }
 

@@ -3,14 +3,13 @@ arithmetic each run used, skips what is done, and decides only on a complete des
 
 import json
 import os
-import sys
 
 import pytest
 
+from bench.bf16 import validate
+
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..", "..")
 BIN = os.environ.get("REPPO_BIN", os.path.join(ROOT, "target", "release", "reppo"))
-sys.path.insert(0, os.path.join(ROOT, "bench", "bf16"))
-import validate  # noqa: E402
 
 
 def test_the_design_pairs_every_seed_and_world_in_both_precisions():

@@ -51,7 +51,7 @@ def test_the_spaces_and_names_come_from_the_native_contract():
     ]:
         for mode in ["relative", "absolute"]:
             env = reppo.UavEnv(scenario, obs_mode=mode)
-            spec = env.spec
+            spec = env.contract
             assert (spec["state"], spec["actions"]) == (state, actions)
             assert spec["ray_features"] == ["void", "obstacle", "target", "distance"]
             assert spec["reward_terms"] == ["avoidance", "step", "navigation", "progress"]
@@ -60,11 +60,32 @@ def test_the_spaces_and_names_come_from_the_native_contract():
             np.testing.assert_array_equal(env.observation_space.high, spec["obs_high"])
             assert env.action_space.shape == (len(actions),)
             vec = reppo.UavVectorEnv(2, scenario, obs_mode=mode)
-            assert vec.spec == spec and vec.single_observation_space == env.observation_space
+            assert vec.contract == spec and vec.single_observation_space == env.observation_space
     # The state of a free-altitude world relative to its start: z in [-1, 1].
-    spec = reppo.UavEnv("b3d").spec
+    spec = reppo.UavEnv("b3d").contract
     z = spec["obs_dim"] - 6 + 2
     assert (spec["obs_low"][z], spec["obs_high"][z]) == (-1.0, 1.0)
+
+
+def test_spec_is_gymnasiums_and_the_contract_has_its_own_attribute():
+    """Issue 41 item 2: ``spec`` is Gymnasium's ``EnvSpec`` (``None`` on an env built
+    directly, the registration's after ``gym.make``), never the env contract, which is
+    ``contract`` on both paths."""
+    direct = reppo.UavEnv("b", obs_mode="absolute")
+    assert direct.spec is None
+    made = gym.make("reppo/UAV-B-v0", obs_mode="absolute")
+    assert isinstance(made.spec, gym.envs.registration.EnvSpec)
+    assert made.spec.id == "reppo/UAV-B-v0" and made.spec.max_episode_steps is None
+    assert made.unwrapped.spec.kwargs["obs_mode"] == "absolute"
+    assert made.unwrapped.contract == direct.contract
+    assert direct.contract["state"] == ["x", "y", "v", "theta"] and direct.contract["obs_mode"] == "absolute"
+    # gym.make over a directly built env's spec round-trips (what tools that rebuild do).
+    again = gym.make(made.spec)
+    assert again.unwrapped.contract == direct.contract
+    vec = reppo.UavVectorEnv(2, "b", obs_mode="absolute")
+    assert vec.spec is None and vec.contract == direct.contract
+    made_vec = gym.make_vec("reppo/UAV-B-v0", num_envs=2, obs_mode="absolute")
+    assert made_vec.spec.id == "reppo/UAV-B-v0" and made_vec.contract == direct.contract
 
 
 def test_the_progressive_term_reaches_info_and_sums_to_the_reward(rng):

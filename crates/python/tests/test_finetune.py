@@ -3,13 +3,12 @@ fine-tuned run from its own seed's source, and its report says what is missing."
 
 import json
 import os
-import sys
 
 import pytest
 
+from bench.finetune import finetune
+
 ROOT = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
-sys.path.insert(0, os.path.join(ROOT, "bench", "finetune"))
-import finetune  # noqa: E402
 
 BIN = os.environ.get("REPPO_BIN", os.path.join(ROOT, "target", "release", "reppo"))
 

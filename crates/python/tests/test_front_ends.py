@@ -107,3 +107,49 @@ def test_a_request_naming_nothing_is_the_default_scenario_everywhere():
     assert reppo.UavEnv().scenario == reppo._reppo.DEFAULT_SCENARIO
     o = cli([])
     assert o.returncode == 0 and 'scenario = "b"' in o.stdout
+
+
+def test_the_env_resolves_its_world_by_the_front_ends_rule(tmp_path):
+    """Issue 41 item 6: `reppo.UavEnv` makes its world with the CLI's function
+    (`reppo_run::world`: the scenario parsed once and checked against the scene before the
+    scene's file is read), so every request gives the env the `[sim]` of the training
+    config `reppo train` resolves, and the same errors (from `reppo.Run.evaluate` too)."""
+    import json
+
+    from reppo import _reppo
+
+    requests = [
+        ({}, None),
+        ({"scenario": "city"}, None),
+        ({"scenario": "CiTy"}, None),
+        ({"scenario": "b3d"}, None),
+        ({"scenario": "Maze"}, None),
+        ({"scene": FOREST}, None),
+        ({"scenario": "Scene", "scene": FOREST}, None),
+        ({"scenario": "b", "scene": FOREST}, "a scene sets the scenario to `scene`; give one of the two"),
+        ({"scenario": "city", "scene": tmp_path / "missing.toml"}, "a scene sets the scenario to `scene`"),
+        ({"scene": tmp_path / "missing.toml"}, "missing.toml"),
+        ({"scenario": "nowhere"}, "expected one of a, b, city, scene, b3d, city3d"),
+    ]
+    ck = tmp_path / "init.safetensors"
+    _reppo.write_init_checkpoint(ck, "ppo")
+    for request, error in requests:
+        if error is None:
+            env = reppo.UavEnv(**request)
+            toml_text, _ = reppo.train_config(**request)
+            sim = json.loads(_reppo.train_config_json(toml_text))["sim"]
+            assert env.config == sim, request
+            continue
+        for make in (
+            lambda: reppo.UavEnv(**request),
+            lambda: reppo.UavVectorEnv(2, **request),
+            lambda: reppo.train_config(**request),
+            lambda: _reppo.evaluate_checkpoint(
+                ck, 1, 1, False, request.get("scenario"), None if "scene" not in request else str(request["scene"])
+            ),
+        ):
+            with pytest.raises((ValueError, OSError)) as e:
+                make()
+            assert error in str(e.value), (request, str(e.value))
+            # The message names the keyword (or the file it could not read).
+            assert "`scenario`" in str(e.value) or "missing.toml" in str(e.value), (request, str(e.value))

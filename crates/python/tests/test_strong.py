@@ -4,16 +4,13 @@ ablation arm held against it; a part not run yet is said to be missing."""
 import json
 import os
 import subprocess
-import sys
 
 import pytest
 
+from bench.strong import collect, space, strong
+
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..", "..")
 BIN = os.environ.get("REPPO_BIN", os.path.join(ROOT, "target", "release", "reppo"))
-sys.path.insert(0, os.path.join(ROOT, "bench", "strong"))
-import collect  # noqa: E402
-import space  # noqa: E402
-import strong  # noqa: E402
 
 TINY = ["--scale", "0.001", "--eval-episodes", "2", "--seeds", "1", "--jobs", "2"]
 

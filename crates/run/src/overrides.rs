@@ -2,7 +2,7 @@
 //! keywords) applied to a config: one rule, so a run made from Python and one made from
 //! the command line with the same options have the same config, byte for byte.
 
-use crate::world::resolve_world;
+use crate::world::resolve_world_kind;
 use reppo_ppo::paper_budget;
 use reppo_ppo::{Method, TrainConfig};
 use reppo_sim::{ConfigError, RewardSet};
@@ -99,6 +99,31 @@ impl TrainOptions {
         given.then_some(option)
     }
 
+    /// What resolving a recipe together with a method did, in a sentence for the user
+    /// (`None` unless both are given): which recipe the method trains under and that it
+    /// keeps the recipe's network in its own observation mode.
+    pub fn recipe_note(&self) -> Option<String> {
+        let (name, m) = (self.recipe.as_deref()?, self.method.as_deref()?);
+        let m = Method::parse(m).ok()?;
+        let r = crate::recipe::Recipe::for_method(name, m).ok()?;
+        let sets_net = r.table.contains_key("net");
+        Some(if r.name != name {
+            format!(
+                "recipe `{name}` with method {}: trained under `{}`, the recipe's variant for memoryless methods{}",
+                m.name(),
+                r.name,
+                if sets_net { ", with its network in the method's own observation mode" } else { "" }
+            )
+        } else if sets_net {
+            format!(
+                "recipe `{name}` with method {}: the recipe's network in the method's own observation mode",
+                m.name()
+            )
+        } else {
+            format!("recipe `{name}` with method {}: the method's own network", m.name())
+        })
+    }
+
     /// The config: `base` (or the defaults) with these options applied, validated.
     /// The error's field is the config field; [`option_of`] names the option.
     pub fn resolve(&self, base: Option<TrainConfig>) -> Result<TrainConfig, ConfigError> {
@@ -106,18 +131,19 @@ impl TrainOptions {
         let mut cfg = base.unwrap_or_default();
         // The world by the one rule of every front end (`crate::world`); the scenario
         // and scene conflict is told before a scene file is read.
-        crate::world::requested_scenario(self.scenario.as_deref(), self.scene.is_some())?;
+        let kind =
+            crate::world::requested_scenario(self.scenario.as_deref(), self.scene.is_some())?;
         let scene = self
             .scene
             .as_deref()
             .map(reppo_sim::Scene::load)
             .transpose()?;
         if from_file {
-            cfg.sim = resolve_world(Some(cfg.sim), self.scenario.as_deref(), scene)?;
+            cfg.sim = resolve_world_kind(Some(cfg.sim), kind, scene);
         } else {
             // Without a base config: the world's defaults and the paper's budget for it.
             let set = cfg.sim.reward.set;
-            cfg.sim = resolve_world(None, self.scenario.as_deref(), scene)?;
+            cfg.sim = resolve_world_kind(None, kind, scene);
             cfg.sim.reward.set = set;
             cfg.total_steps = paper_budget(cfg.sim.scenario);
         }
@@ -135,15 +161,22 @@ impl TrainOptions {
             }
             cfg.set_worlds(mix);
         }
-        if let Some(name) = &self.recipe {
-            cfg = crate::recipe::Recipe::load(name)?.apply(&cfg)?;
+        let method = self.method.as_deref().map(Method::parse).transpose()?;
+        match (&self.recipe, method) {
+            // A recipe and a method: the one rule of the CLI, Python and the study
+            // (`Recipe::for_method`), which `recipe_note` tells the user.
+            (Some(name), Some(m)) => {
+                cfg = crate::recipe::Recipe::for_method(name, m)?.apply_for_method(&cfg, m)?;
+            }
+            (Some(name), None) => cfg = crate::recipe::Recipe::load(name)?.apply(&cfg)?,
+            (None, Some(m)) => {
+                cfg.method = m;
+                cfg.net = None;
+            }
+            (None, None) => {}
         }
         if let Some(p) = &self.precision {
             cfg.ppo.precision = reppo_ppo::Precision::parse(p)?;
-        }
-        if let Some(m) = &self.method {
-            cfg.method = Method::parse(m)?;
-            cfg.net = None;
         }
         if let Some(r) = &self.rewards {
             cfg.sim.reward.set = RewardSet::parse(r)?;
@@ -267,13 +300,15 @@ mod tests {
         assert_eq!(cfg.sim.scenario, ScenarioKind::B);
         assert_eq!((cfg.ppo.gamma, cfg.total_steps), (0.99, 4096));
         assert!(cfg.net.is_some());
-        // --method drops the recipe's network, as it drops a config file's.
+        // A method of the recipe's kind keeps the recipe's network, in its own state.
         let o = TrainOptions {
-            method: Some("re-ppo".into()),
+            method: Some("ppo".into()),
             ..o
         };
         let cfg = o.resolve(None).unwrap();
-        assert!(cfg.net.is_none() && cfg.method == Method::RE_PPO);
+        let net = cfg.net.clone().unwrap();
+        assert_eq!((cfg.method, net.obs_mode), (Method::PPO, Method::PPO.obs_mode()));
+        assert_eq!(net.body.kind, "mlp");
         assert_eq!(cfg.ppo.gamma, 0.99);
         // Over a config file: the file's world, the recipe's learner settings.
         let mut base = TrainConfig::default();
@@ -306,5 +341,65 @@ mod tests {
         };
         let e = o.resolve(Some(base)).unwrap_err();
         assert_eq!(o.given_option(&e.field), Some("steps"));
+    }
+
+    /// Issue 41: `--recipe strong --method ppo` trained PPO with the recurrent recipe's
+    /// minibatching (`seq_len = 32`) and the method's default network. Now the memoryless
+    /// method takes the recipe's `-ppo` variant, with its network, and says so.
+    #[test]
+    fn a_recurrent_recipe_with_a_memoryless_method_takes_its_ppo_variant() {
+        let o = TrainOptions {
+            scenario: Some("b".into()),
+            recipe: Some("strong".into()),
+            method: Some("ppo".into()),
+            ..Default::default()
+        };
+        let cfg = o.resolve(None).unwrap();
+        let variant = crate::recipe::Recipe::load("strong-ppo")
+            .unwrap()
+            .apply(&TrainOptions {
+                scenario: Some("b".into()),
+                ..Default::default()
+            }
+            .resolve(None)
+            .unwrap())
+            .unwrap();
+        assert_eq!(cfg.method, Method::PPO);
+        assert_eq!(cfg.ppo, variant.ppo);
+        assert_eq!(cfg.ppo.seq_len, 1);
+        assert_eq!(cfg.net, variant.net);
+        let note = o.recipe_note().unwrap();
+        assert!(note.contains("`strong-ppo`"), "{note}");
+        // DRPAR-PPO: the same recipe, its own (relative) state.
+        let o = TrainOptions {
+            method: Some("drpar-ppo".into()),
+            ..o
+        };
+        let cfg = o.resolve(None).unwrap();
+        assert_eq!(cfg.net.unwrap().obs_mode, Method::DRPAR_PPO.obs_mode());
+    }
+
+    /// A recipe file whose network is of another kind than the method's is refused, and
+    /// the error names both the recipe and the method.
+    #[test]
+    fn a_recipe_of_another_body_kind_than_the_method_is_refused_naming_both() {
+        let o = TrainOptions {
+            recipe: Some("sb3".into()),
+            method: Some("re-ppo".into()),
+            ..Default::default()
+        };
+        let e = o.resolve(None).unwrap_err();
+        assert_eq!(e.field, "recipe");
+        assert_eq!(o.given_option(&e.field), Some("recipe"));
+        let text = e.to_string();
+        assert!(text.contains("sb3") && text.contains("re-ppo"), "{text}");
+        // A recipe without a network (`paper`) leaves the method its own.
+        let o = TrainOptions {
+            recipe: Some("paper".into()),
+            method: Some("ppo".into()),
+            ..Default::default()
+        };
+        let cfg = o.resolve(None).unwrap();
+        assert!(cfg.net.is_none() && cfg.method == Method::PPO);
     }
 }

@@ -6,10 +6,14 @@
 //! A recipe sets learner settings only: `method`, `net`, `ppo` and `total_steps`. It never
 //! sets the world (`sim`), the seeds or the thread count, which are the run's own. The
 //! order is: the config file (or the scenario's or scene's defaults), then the recipe,
-//! whose settings replace the file's, then the flags (`--method` drops the recipe's
-//! `[net]`, as it drops a config file's).
+//! whose settings replace the file's, then the flags. A method given with a recipe is
+//! resolved by one rule ([`Recipe::for_method`], [`Recipe::apply_for_method`]): a
+//! memoryless method takes the recipe's `-ppo` variant where one is built in, keeps the
+//! recipe's network in its own observation mode, and a recipe whose network is of another
+//! kind than the method's is refused (without a recipe, `--method` drops a config file's
+//! `[net]` for the method's own).
 
-use reppo_ppo::TrainConfig;
+use reppo_ppo::{Method, TrainConfig};
 use reppo_sim::ConfigError;
 use std::path::Path;
 
@@ -115,6 +119,61 @@ impl Recipe {
             .try_into()
             .map_err(|e: toml::de::Error| bad(e.to_string().trim().to_string()))?;
         out.threads = cfg.threads;
+        Ok(out)
+    }
+}
+
+impl Recipe {
+    /// Recipe `name` as it applies to method `m`: the one rule of `reppo train --recipe R
+    /// --method M`, `reppo.train(recipe=, method=)` and `reppo study --recipe R`. A method
+    /// with a memoryless (`mlp`) body takes the built-in recipe `<name>-ppo` where there is
+    /// one (so `--recipe strong --method ppo` trains under `strong-ppo`), every other method
+    /// `name` itself.
+    pub fn for_method(name: &str, m: Method) -> Result<Recipe, ConfigError> {
+        let memoryless_name = format!("{}-ppo", name.to_ascii_lowercase());
+        let memoryless = m.body().kind == "mlp";
+        if memoryless && BUILTIN_RECIPES.iter().any(|(n, _)| *n == memoryless_name) {
+            Recipe::load(&memoryless_name)
+        } else {
+            Recipe::load(name)
+        }
+    }
+
+    /// `cfg` with this recipe laid over it for method `m`: the recipe's learner settings
+    /// and network, with the method and the method's own observation mode (what DRPAR
+    /// means); a recipe without a network gives the method's default one. Refused, naming
+    /// both, when the recipe's network body is not the method's kind: a recurrent recipe's
+    /// minibatching (`seq_len = 32`) and network cannot stand for a memoryless method.
+    pub fn apply_for_method(&self, cfg: &TrainConfig, m: Method) -> Result<TrainConfig, ConfigError> {
+        let mut out = self.apply(cfg)?;
+        let recipe_sets_net = self.table.contains_key("net");
+        out.method = m;
+        match (&mut out.net, recipe_sets_net) {
+            (Some(net), true) => {
+                if net.body.kind != m.body().kind {
+                    return Err(ConfigError::new(
+                        "recipe",
+                        &self.name,
+                        format!(
+                            "its network body is `{}`, but method {} needs a `{}` body; give \
+                             a recipe made for {} or leave the method to the recipe (`{}`)",
+                            net.body.kind,
+                            m.name(),
+                            m.body().kind,
+                            m.name(),
+                            self.table
+                                .get("method")
+                                .and_then(|v| v.as_str())
+                                .unwrap_or("its own"),
+                        ),
+                    ));
+                }
+                net.obs_mode = m.obs_mode();
+            }
+            // The recipe leaves the network to the method (`paper`): the method's own,
+            // as `--method` gives without a recipe (a config file's [net] is dropped).
+            _ => out.net = None,
+        }
         Ok(out)
     }
 }

@@ -46,12 +46,27 @@ pub fn requested_scenario(
 
 /// The simulator config of a request: `base` (or the defaults the request implies) with
 /// the scenario and the scene applied by the module's rule. Not checked for feasibility.
+///
+/// For a caller that holds the scene already; a front end that reads the scene from a
+/// file calls [`requested_scenario`] first (so a conflict is told before the file is
+/// read) and then [`resolve_world_kind`] with the kind it returned, parsing the name once.
 pub fn resolve_world(
     base: Option<SimConfig>,
     scenario: Option<&str>,
     scene: Option<Scene>,
 ) -> Result<SimConfig, ConfigError> {
     let kind = requested_scenario(scenario, scene.is_some())?;
+    Ok(resolve_world_kind(base, kind, scene))
+}
+
+/// [`resolve_world`] for a scenario already parsed and checked by [`requested_scenario`]
+/// (with `scene_given` equal to `scene.is_some()`).
+pub fn resolve_world_kind(
+    base: Option<SimConfig>,
+    kind: Option<ScenarioKind>,
+    scene: Option<Scene>,
+) -> SimConfig {
+    debug_assert!(scene.is_none() || kind == Some(ScenarioKind::Scene));
     let mut sim = match base {
         Some(mut b) => {
             if let Some(k) = kind {
@@ -64,7 +79,7 @@ pub fn resolve_world(
     if let Some(s) = scene {
         sim.set_scene(s);
     }
-    Ok(sim)
+    sim
 }
 
 /// Why a config file could not be read, naming the file.

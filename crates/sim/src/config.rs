@@ -7,7 +7,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ray_encoding::RayEncodingKind;
+use crate::error::{count, within};
+pub use crate::error::{ConfigError, MAX_SHAPES};
+pub use crate::sensor::SensorConfig;
 pub use crate::world::{CityConfig, PillarConfig, ScenarioKind, SpaceConfig};
 
 /// Which reward terms are summed: the paper's three step-wise rewards (eqs. 22-24, its
@@ -49,13 +51,29 @@ impl RewardSet {
         }
     }
 
+    /// The letters of the terms, in the order they are written, with each term's name
+    /// (what [`RewardSet::parse`] reads and help texts list).
+    pub const LETTERS: [(char, &'static str); 4] = [
+        ('A', "avoidance"),
+        ('S', "step"),
+        ('N', "navigation"),
+        ('P', "progress"),
+    ];
+
     /// Parses a set of the letters A, S, N, P (case-insensitive, each at most once, at
     /// least one).
     pub fn parse(s: &str) -> Result<Self, ConfigError> {
-        let bad = |why: &str| ConfigError::new("reward.set", s, why.to_string());
+        let expected = || {
+            let letters: Vec<String> = Self::LETTERS
+                .iter()
+                .map(|(c, term)| format!("{c} ({term})"))
+                .collect();
+            format!("expected letters of {}, e.g. ASN or ASNP", letters.join(", "))
+        };
+        let bad = |why: String| ConfigError::new("reward.set", s, why);
         let mut set = RewardSet::of(false, false, false, false);
         if s.is_empty() {
-            return Err(bad("expected letters of A (avoidance), S (step), N (navigation), P (progress), e.g. ASN or ASNP"));
+            return Err(bad(expected()));
         }
         for c in s.chars() {
             let slot = match c.to_ascii_uppercase() {
@@ -63,10 +81,10 @@ impl RewardSet {
                 'S' => &mut set.step,
                 'N' => &mut set.navigation,
                 'P' => &mut set.progress,
-                _ => return Err(bad("expected letters of A (avoidance), S (step), N (navigation), P (progress), e.g. ASN or ASNP")),
+                _ => return Err(bad(expected())),
             };
             if *slot {
-                return Err(bad("a letter is given twice"));
+                return Err(bad("a letter is given twice".to_string()));
             }
             *slot = true;
         }
@@ -184,37 +202,6 @@ impl Default for SpawnConfig {
             clearance: 1.5,
             min_distance: 5.0,
             max_attempts: 2000,
-        }
-    }
-}
-
-/// The ray perception sensor (ML-Agents' RayPerceptionSensor, as the paper used).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SensorConfig {
-    /// Number of rays, spread evenly over `[-half_fov_deg, +half_fov_deg]`.
-    pub rays: u32,
-    /// Half the fan's angle, degrees.
-    pub half_fov_deg: f32,
-    /// Ray length, metres; distances are reported divided by it.
-    pub length: f32,
-    /// Radius of each sphere cast, metres.
-    pub cast_radius: f32,
-    /// How each ray's reading is written into the observation: `paper` (eq. 2, the
-    /// default, not written) or an encoding registered with
-    /// [`crate::ray_encoding::register_ray_encoding`].
-    #[serde(default, skip_serializing_if = "RayEncodingKind::is_paper")]
-    pub encoding: RayEncodingKind,
-}
-
-impl Default for SensorConfig {
-    fn default() -> Self {
-        Self {
-            rays: 15,
-            half_fov_deg: 70.0,
-            length: 13.0,
-            cast_radius: 0.5,
-            encoding: RayEncodingKind::PAPER,
         }
     }
 }
@@ -355,86 +342,6 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         Self::for_scenario(ScenarioKind::A)
-    }
-}
-
-/// An invalid configuration value, naming the field.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("invalid config field `{field}` = {value}: {reason}")]
-pub struct ConfigError {
-    /// Dotted path of the field, e.g. `sensor.rays`.
-    pub field: String,
-    /// The offending value as text.
-    pub value: String,
-    /// Why it is rejected.
-    pub reason: String,
-}
-
-impl ConfigError {
-    /// The same error with its field placed inside section `prefix` (`sim` makes
-    /// `sensor.rays` into `sim.sensor.rays`).
-    pub fn within(mut self, prefix: &str) -> Self {
-        self.field = format!("{prefix}.{}", self.field);
-        self
-    }
-
-    /// A new error for `field` holding `value`.
-    pub fn new(field: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            value: value.to_string(),
-            reason: reason.into(),
-        }
-    }
-}
-
-/// Most obstacles one layout may hold (a bound on memory and time per episode).
-pub const MAX_SHAPES: usize = 50_000;
-
-/// Checks `lo <= v <= hi` (or `lo < v` when `open_lo`), naming the field.
-pub(crate) fn within(
-    field: &str,
-    v: f32,
-    lo: f32,
-    open_lo: bool,
-    hi: f32,
-) -> Result<(), ConfigError> {
-    let above = if open_lo { v > lo } else { v >= lo };
-    if v.is_finite() && above && v <= hi {
-        Ok(())
-    } else {
-        let bracket = if open_lo { "(" } else { "[" };
-        Err(ConfigError::new(
-            field,
-            v,
-            format!("must be in {bracket}{lo}, {hi}]"),
-        ))
-    }
-}
-
-/// Checks an integer range, naming the field.
-pub(crate) fn count(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), ConfigError> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            field,
-            v,
-            format!("must be in {lo}..={hi}"),
-        ))
-    }
-}
-
-/// A field that must not exceed another.
-pub(crate) fn ordered(field: &str, v: f32, other: &str, w: f32) -> Result<(), ConfigError> {
-    if v <= w {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            field,
-            v,
-            format!("must be <= {other} ({w})"),
-        ))
     }
 }
 
@@ -738,18 +645,6 @@ impl SimConfig {
             crate::world::validate_space(self)?;
         }
         Ok(())
-    }
-
-    /// [`SimConfig::validate`], then whether the world can place a start and a target
-    /// under its spawn rules: a few layouts are generated for real, and a scene's fixed
-    /// pairs are checked by the exact planner. Far more expensive than `validate`, so it
-    /// is done once where a run or an env is made from a user's config (the CLI's config
-    /// loading, `reppo train`, Python's env constructors), not on every check. An env of
-    /// a config that passed it can always start its episodes.
-    pub fn check_feasible(&self) -> Result<(), ConfigError> {
-        self.validate()?;
-        self.scenario.world().check_spawn_rules(self)?;
-        crate::layout::check_spawnable(self)
     }
 }
 

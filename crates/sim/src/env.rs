@@ -2,9 +2,11 @@
 //! segment, and score the step with eqs. 22-25.
 
 use crate::config::{ScenarioKind, SimConfig};
+pub use crate::flight::clip_action;
 use crate::flight::{with_flight, Flight, HeldFlight, StateFrame};
 use crate::geometry::{wrap_angle, Vec2};
 use crate::layout::Layout;
+pub use crate::pose::Pose;
 use crate::rng::{derive_seed, uniform, SimRng};
 use crate::sensor::{RayHit, RaySensor};
 use crate::spec::EnvSpec;
@@ -86,17 +88,6 @@ impl RewardComponents {
     }
 }
 
-/// The UAV's kinematic state.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Pose {
-    /// Position, metres.
-    pub pos: Vec2,
-    /// Heading, radians in `[-pi, pi)`, counter-clockwise from +x.
-    pub heading: f32,
-    /// Speed set by the last action, metres per second (0 at reset).
-    pub speed: f32,
-}
-
 /// What one step produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInfo {
@@ -115,17 +106,6 @@ pub struct StepInfo {
 }
 
 pub use crate::spec::ObsMode;
-
-/// Clips an action component to `[-1, 1]`; NaN counts as 0 (half speed / keep heading), so
-/// a broken policy cannot put NaN into the world.
-#[inline]
-pub fn clip_action(a: f32) -> f32 {
-    if a.is_nan() {
-        0.0
-    } else {
-        a.clamp(-1.0, 1.0)
-    }
-}
 
 /// One UAV world with its current episode.
 #[derive(Clone, Debug)]
@@ -204,7 +184,7 @@ impl UavEnv {
     /// error naming the field to change when its spawn rules place no start and target in
     /// the layouts [`SimConfig::check_feasible`] tries (cheaper than that check: it stops
     /// at the first layout that places one). Every later [`UavEnv::reset`] succeeds.
-    pub fn try_new(cfg: &SimConfig, episode_seed: u64) -> Result<Self, crate::ConfigError> {
+    pub fn try_new(cfg: &SimConfig, episode_seed: u64) -> Result<Self, crate::error::ConfigError> {
         let sensor = RaySensor::new(&cfg.sensor);
         let flight = HeldFlight::for_config(cfg, sensor.offsets());
         let mut core = Core {

@@ -11,7 +11,8 @@
 //! episode is still a pure function of its seed and a rerun is bit-identical. A mixture
 //! of one world draws nothing, so it flies exactly as that world's config alone.
 
-use crate::config::{ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::ConfigError;
 use crate::rng::{derive_seed, SimRng};
 use crate::spec::{EnvSpec, ObsMode};
 use rand::{RngCore, SeedableRng};

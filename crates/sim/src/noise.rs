@@ -19,7 +19,7 @@
 //! The rewards are the world's: the avoidance term reads the true distances, not the
 //! noisy observation.
 
-use crate::config::{within, ConfigError};
+use crate::error::{within, ConfigError};
 use crate::geometry::Vec2;
 use crate::rng::{derive_seed, standard_normal, uniform, SimRng};
 use crate::sensor::{HitKind, RayHit};

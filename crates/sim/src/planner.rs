@@ -408,103 +408,173 @@ pub fn shortest_path(
     }
 }
 
-/// Dijkstra over the tangent graph of the circles of obstacles `relevant`.
+/// Dijkstra over the tangent graph of the circles of obstacles `relevant`: the graph
+/// ([`Graph::build`]), the straight approaches to the arrival disc of radius `rho`
+/// ([`goal_approaches`]), the search ([`search`]) and the path back ([`trace_back`]).
 fn plan(free: &Free<'_>, relevant: &[usize], s: P, g: P, rho: f64) -> Option<PlannedPath> {
-    let r = free.r;
-    let circles: Vec<(P, f64)> = relevant
-        .iter()
-        .flat_map(|&i| free.obs[i].circles(r))
-        .collect();
-    let mut nodes = vec![Node { p: s, angle: 0.0 }];
-    let mut edges: Vec<Vec<(usize, f64, Edge)>> = vec![Vec::new()];
-    let mut on_circle: Vec<Vec<usize>> = vec![Vec::new(); circles.len()];
-    let mut add_node = |nodes: &mut Vec<Node>,
-                        edges: &mut Vec<Vec<(usize, f64, Edge)>>,
-                        p: P,
-                        c: usize,
-                        a: f64| {
-        nodes.push(Node { p, angle: a });
-        edges.push(Vec::new());
-        on_circle[c].push(nodes.len() - 1);
-        nodes.len() - 1
-    };
-    let seg = |edges: &mut Vec<Vec<(usize, f64, Edge)>>, a: usize, b: usize, len: f64| {
-        edges[a].push((b, len, Edge::Segment));
-        edges[b].push((a, len, Edge::Segment));
-    };
-    // Tangents from the start.
-    for (ci, &(c, rad)) in circles.iter().enumerate() {
-        for (p, a) in point_tangents(s, c, rad) {
-            if free.point(p) && free.segment(s, p) {
-                let k = add_node(&mut nodes, &mut edges, p, ci, a);
-                seg(&mut edges, 0, k, s.sub(p).len());
-            }
-        }
+    let graph = Graph::build(free, relevant, s, g);
+    let to_goal = goal_approaches(free, &graph.nodes, g, rho);
+    let (dist, prev) = search(&graph.edges, &to_goal);
+    let goal_id = graph.nodes.len();
+    if !dist[goal_id].is_finite() {
+        return None;
     }
-    // Tangents towards the goal's centre: where a straight approach leaves a circle.
-    for (ci, &(c, rad)) in circles.iter().enumerate() {
-        for (p, a) in point_tangents(g, c, rad) {
-            if free.point(p) {
-                add_node(&mut nodes, &mut edges, p, ci, a);
-            }
-        }
+    Some(PlannedPath {
+        length: dist[goal_id],
+        waypoints: trace_back(&graph, &to_goal, &prev, s),
+    })
+}
+
+/// An edge of the graph: to the node it leads to, its length and its kind.
+type Adjacent = (usize, f64, Edge);
+
+/// The tangent visibility graph of one query. Node 0 is the start; the order in which
+/// nodes and edges are added is the order the search breaks ties by.
+struct Graph {
+    /// The circles of the relevant obstacles grown by the disc's radius.
+    circles: Vec<(P, f64)>,
+    /// The start, then tangent points.
+    nodes: Vec<Node>,
+    /// Each node's edges, in the order they were added.
+    edges: Vec<Vec<Adjacent>>,
+    /// The nodes on each circle.
+    on_circle: Vec<Vec<usize>>,
+}
+
+impl Graph {
+    /// The graph of the circles of obstacles `relevant` between start `s` and goal `g`:
+    /// tangents from the start, tangent points towards the goal, the free bitangents of
+    /// every pair of circles, then the free arcs along each circle.
+    fn build(free: &Free<'_>, relevant: &[usize], s: P, g: P) -> Graph {
+        let r = free.r;
+        let circles: Vec<(P, f64)> = relevant
+            .iter()
+            .flat_map(|&i| free.obs[i].circles(r))
+            .collect();
+        let mut graph = Graph {
+            on_circle: vec![Vec::new(); circles.len()],
+            circles,
+            nodes: vec![Node { p: s, angle: 0.0 }],
+            edges: vec![Vec::new()],
+        };
+        graph.add_start_tangents(free, s);
+        graph.add_goal_tangents(free, g);
+        graph.add_bitangents(free);
+        graph.add_arcs(free);
+        graph
     }
-    // Bitangents of every pair of circles.
-    for i in 0..circles.len() {
-        for j in i + 1..circles.len() {
-            let ((c1, r1), (c2, r2)) = (circles[i], circles[j]);
-            for (p1, a1, p2, a2) in bitangents(c1, r1, c2, r2) {
-                if free.point(p1) && free.point(p2) && free.segment(p1, p2) {
-                    let k1 = add_node(&mut nodes, &mut edges, p1, i, a1);
-                    let k2 = add_node(&mut nodes, &mut edges, p2, j, a2);
-                    seg(&mut edges, k1, k2, p1.sub(p2).len());
+
+    /// A node at `p`, on circle `c` at angle `a`; returns its index.
+    fn add_node(&mut self, p: P, c: usize, a: f64) -> usize {
+        self.nodes.push(Node { p, angle: a });
+        self.edges.push(Vec::new());
+        self.on_circle[c].push(self.nodes.len() - 1);
+        self.nodes.len() - 1
+    }
+
+    /// A straight edge of length `len` between nodes `a` and `b`, both ways.
+    fn add_segment(&mut self, a: usize, b: usize, len: f64) {
+        self.edges[a].push((b, len, Edge::Segment));
+        self.edges[b].push((a, len, Edge::Segment));
+    }
+
+    /// Tangents from the start (node 0) to every circle, where free.
+    fn add_start_tangents(&mut self, free: &Free<'_>, s: P) {
+        for ci in 0..self.circles.len() {
+            let (c, rad) = self.circles[ci];
+            for (p, a) in point_tangents(s, c, rad) {
+                if free.point(p) && free.segment(s, p) {
+                    let k = self.add_node(p, ci, a);
+                    self.add_segment(0, k, s.sub(p).len());
                 }
             }
         }
     }
-    // Arcs between angularly consecutive nodes of each circle (nodes at one point, from
-    // different tangents, are joined by arcs of length 0).
-    let tau = std::f64::consts::TAU;
-    for (ci, ks) in on_circle.iter_mut().enumerate() {
-        let (c, rad) = circles[ci];
-        let ang = |k: usize| nodes[k].angle.rem_euclid(tau);
-        ks.sort_by(|&a, &b| ang(a).total_cmp(&ang(b)));
-        let m = ks.len();
-        if m < 2 {
-            continue;
-        }
-        for w in 0..m {
-            let (a, b) = (ks[w], ks[(w + 1) % m]);
-            let from = ang(a);
-            let to = if w + 1 == m { ang(b) + tau } else { ang(b) };
-            if w + 1 == m && m == 2 && to - from >= tau - 1e-12 {
-                continue; // two nodes at one point: the arc of length 0 is already there
-            }
-            let len = (to - from) * rad;
-            if free.arc(c, rad, from, to) {
-                edges[a].push((
-                    b,
-                    len,
-                    Edge::Arc {
-                        circle: ci,
-                        from,
-                        to,
-                    },
-                ));
-                edges[b].push((
-                    a,
-                    len,
-                    Edge::Arc {
-                        circle: ci,
-                        from: to,
-                        to: from,
-                    },
-                ));
+
+    /// Tangents towards the goal's centre: where a straight approach leaves a circle
+    /// (nodes only; their approaches are [`goal_approaches`]).
+    fn add_goal_tangents(&mut self, free: &Free<'_>, g: P) {
+        for ci in 0..self.circles.len() {
+            let (c, rad) = self.circles[ci];
+            for (p, a) in point_tangents(g, c, rad) {
+                if free.point(p) {
+                    self.add_node(p, ci, a);
+                }
             }
         }
     }
-    // Straight approaches to the arrival disc: from a node, towards the goal's centre,
-    // until the disc's edge.
+
+    /// Bitangents of every pair of circles, where free.
+    fn add_bitangents(&mut self, free: &Free<'_>) {
+        for i in 0..self.circles.len() {
+            for j in i + 1..self.circles.len() {
+                let ((c1, r1), (c2, r2)) = (self.circles[i], self.circles[j]);
+                for (p1, a1, p2, a2) in bitangents(c1, r1, c2, r2) {
+                    if free.point(p1) && free.point(p2) && free.segment(p1, p2) {
+                        let k1 = self.add_node(p1, i, a1);
+                        let k2 = self.add_node(p2, j, a2);
+                        self.add_segment(k1, k2, p1.sub(p2).len());
+                    }
+                }
+            }
+        }
+    }
+
+    /// Arcs between angularly consecutive nodes of each circle, where free (nodes at one
+    /// point, from different tangents, are joined by arcs of length 0).
+    fn add_arcs(&mut self, free: &Free<'_>) {
+        let tau = std::f64::consts::TAU;
+        let Graph {
+            circles,
+            nodes,
+            edges,
+            on_circle,
+        } = self;
+        for (ci, ks) in on_circle.iter_mut().enumerate() {
+            let (c, rad) = circles[ci];
+            let ang = |k: usize| nodes[k].angle.rem_euclid(tau);
+            ks.sort_by(|&a, &b| ang(a).total_cmp(&ang(b)));
+            let m = ks.len();
+            if m < 2 {
+                continue;
+            }
+            for w in 0..m {
+                let (a, b) = (ks[w], ks[(w + 1) % m]);
+                let from = ang(a);
+                let to = if w + 1 == m { ang(b) + tau } else { ang(b) };
+                if w + 1 == m && m == 2 && to - from >= tau - 1e-12 {
+                    continue; // two nodes at one point: the arc of length 0 is already there
+                }
+                let len = (to - from) * rad;
+                if free.arc(c, rad, from, to) {
+                    edges[a].push((
+                        b,
+                        len,
+                        Edge::Arc {
+                            circle: ci,
+                            from,
+                            to,
+                        },
+                    ));
+                    edges[b].push((
+                        a,
+                        len,
+                        Edge::Arc {
+                            circle: ci,
+                            from: to,
+                            to: from,
+                        },
+                    ));
+                }
+            }
+        }
+    }
+}
+
+/// Straight approaches to the arrival disc (radius `rho` around `g`): from each node,
+/// towards the goal's centre, until the disc's edge, where free; the length and the
+/// point reached.
+fn goal_approaches(free: &Free<'_>, nodes: &[Node], g: P, rho: f64) -> Vec<Option<(f64, P)>> {
     let goal_edge = |p: P| -> Option<(f64, P)> {
         let d = g.sub(p);
         let dist = d.len();
@@ -518,8 +588,16 @@ fn plan(free: &Free<'_>, relevant: &[usize], s: P, g: P, rho: f64) -> Option<Pla
     for (k, n) in nodes.iter().enumerate() {
         to_goal[k] = goal_edge(n.p);
     }
-    // Dijkstra; the goal is a virtual node reached through `to_goal`.
-    let n = nodes.len();
+    to_goal
+}
+
+/// Dijkstra from node 0; the goal is a virtual node (index `edges.len()`) reached
+/// through `to_goal`. Returns every node's distance and the edge it was reached by.
+fn search(
+    edges: &[Vec<Adjacent>],
+    to_goal: &[Option<(f64, P)>],
+) -> (Vec<f64>, Vec<Option<(usize, Edge)>>) {
+    let n = edges.len();
     let goal_id = n;
     let mut dist = vec![f64::INFINITY; n + 1];
     let mut prev: Vec<Option<(usize, Edge)>> = vec![None; n + 1];
@@ -550,18 +628,27 @@ fn plan(free: &Free<'_>, relevant: &[usize], s: P, g: P, rho: f64) -> Option<Pla
             }
         }
     }
-    if !dist[goal_id].is_finite() {
-        return None;
-    }
-    // The path back from the goal, arcs split into chords.
+    (dist, prev)
+}
+
+/// The path from the start `s` to the goal the search reached, as waypoints: walked
+/// back from the goal through `prev`, arcs split into chords (at most [`MAX_ARC_STEP`],
+/// sagging at most [`MAX_CHORD_SAG`]), repeated points dropped.
+fn trace_back(
+    graph: &Graph,
+    to_goal: &[Option<(f64, P)>],
+    prev: &[Option<(usize, Edge)>],
+    s: P,
+) -> Vec<Vec2> {
+    let goal_id = graph.nodes.len();
     let mut rev = Vec::new();
     let (last, _) = prev[goal_id].expect("reached");
     rev.push(to_goal[last].expect("an approach").1);
     let mut at = last;
     while let Some((u, e)) = prev[at] {
-        rev.push(nodes[at].p);
+        rev.push(graph.nodes[at].p);
         if let Edge::Arc { circle, from, to } = e {
-            let (c, rad) = circles[circle];
+            let (c, rad) = graph.circles[circle];
             // `e` leads from `u` to `at`: walk back from `to` to `from`.
             let sag_step = 2.0 * (1.0 - MAX_CHORD_SAG / rad).clamp(-1.0, 1.0).acos();
             let step = MAX_ARC_STEP.min(sag_step.max(1e-3));
@@ -576,10 +663,7 @@ fn plan(free: &Free<'_>, relevant: &[usize], s: P, g: P, rho: f64) -> Option<Pla
     rev.push(s);
     rev.reverse();
     rev.dedup_by(|a, b| a.sub(*b).len() < 1e-9);
-    Some(PlannedPath {
-        length: dist[goal_id],
-        waypoints: rev.into_iter().map(P::v).collect(),
-    })
+    rev.into_iter().map(P::v).collect()
 }
 
 #[cfg(test)]

@@ -90,14 +90,14 @@ impl RayEncodingKind {
     }
 
     /// The registered encoding of this name.
-    pub fn parse(name: &str) -> Result<Self, crate::ConfigError> {
+    pub fn parse(name: &str) -> Result<Self, crate::error::ConfigError> {
         let all = registered_ray_encodings();
         all.iter()
             .find(|e| e.name() == name)
             .map(|e| Self(*e))
             .ok_or_else(|| {
                 let names: Vec<&str> = all.iter().map(|e| e.name()).collect();
-                crate::ConfigError::new(
+                crate::error::ConfigError::new(
                     "sensor.encoding",
                     name,
                     format!("expected one of {}", names.join(", ")),

@@ -13,7 +13,7 @@
 //! fixed altitude a courtyard enclosed by its building cannot be flown into, so the world
 //! treats the polygon as its outer ring.
 
-use crate::config::ConfigError;
+use crate::error::ConfigError;
 use crate::geometry::{point_in_polygon, segment_distance, Shape, Vec2};
 use crate::rng::{uniform, SimRng};
 use serde::{Deserialize, Serialize};
@@ -298,14 +298,34 @@ impl Scene {
     /// [`MAX_EXTENT`]), every obstacle (finite, positive sizes, simple polygons, inside
     /// the arena), the spawn regions and pairs (inside the arena), the randomisation
     /// ranges, and the total count of primitives ([`crate::config::MAX_SHAPES`]).
+    ///
+    /// The parts run in this order, and the first fault found is the one reported:
+    /// `check_resolved`, `check_arena`, `check_obstacles`, `check_spawn` (fixed pairs or
+    /// regions, then `check_regions`, `check_pairs`), `check_randomize`.
     pub fn check(&self) -> Result<(), ConfigError> {
-        if let Some(f) = &self.file {
-            return Err(ConfigError::new(
+        self.check_resolved()?;
+        let arena = self.check_arena()?;
+        self.check_obstacles(&arena)?;
+        self.check_spawn(&arena)?;
+        self.check_randomize()
+    }
+
+    /// The scene is content, not a `file` still to be read.
+    fn check_resolved(&self) -> Result<(), ConfigError> {
+        match &self.file {
+            Some(f) => Err(ConfigError::new(
                 "scene.file",
                 f,
                 "the scene file was not read (load the config through a loader that resolves scene.file)",
-            ));
+            )),
+            None => Ok(()),
         }
+    }
+
+    /// The arena: exactly one of `size` (each side in `[5, 2 MAX_EXTENT]` metres) and
+    /// `polygon` (simple, at least 5 m across in x and y), within [`MAX_EXTENT`] of the
+    /// origin. Returns its polygon, which the other parts check against.
+    fn check_arena(&self) -> Result<Vec<Vec2>, ConfigError> {
         let arena = match (&self.arena.size, &self.arena.polygon) {
             (Some(_), Some(_)) => {
                 return Err(err(
@@ -361,57 +381,36 @@ impl Scene {
                 ),
             ));
         }
+        Ok(arena)
+    }
+
+    /// Every obstacle in order: its own shape ([`check_obstacle`]), then the running
+    /// count of primitives (the arena's edges and each obstacle's outline, at most
+    /// [`crate::config::MAX_SHAPES`]), then [`check_inside_arena`].
+    fn check_obstacles(&self, arena: &[Vec2]) -> Result<(), ConfigError> {
         let mut primitives = arena.len();
         for (i, o) in self.obstacles.iter().enumerate() {
             let field = format!("obstacles[{i}]");
             let outline = check_obstacle(&field, o)?;
             primitives += outline.len().max(1);
-            if primitives > crate::config::MAX_SHAPES {
+            if primitives > crate::error::MAX_SHAPES {
                 return Err(err(
                     "obstacles".into(),
                     format!("{} obstacles", self.obstacles.len()),
                     format!(
                         "the scene holds more than {} primitives (boxes, circles and polygon edges)",
-                        crate::config::MAX_SHAPES
+                        crate::error::MAX_SHAPES
                     ),
                 ));
             }
-            match *o {
-                Obstacle::Circle { center, radius } => {
-                    let c = v(center);
-                    if !point_in_polygon(c, &arena) || ring_distance(c, &arena) < radius - 1e-3 {
-                        return Err(err(
-                            field,
-                            format!("circle at {}", fmt_point(c)),
-                            "reaches outside the arena",
-                        ));
-                    }
-                }
-                _ => {
-                    // Touching the walls is allowed (a maze's walls meet the arena's).
-                    let out = |p: &Vec2| {
-                        !point_in_polygon(*p, &arena) && ring_distance(*p, &arena) > 1e-3
-                    };
-                    if let Some(p) = outline.iter().find(|p| out(p)) {
-                        return Err(err(
-                            field,
-                            format!("{} with vertex {}", o.kind(), fmt_point(*p)),
-                            format!(
-                                "reaches {:.3} m outside the arena",
-                                ring_distance(*p, &arena)
-                            ),
-                        ));
-                    }
-                    if let Some((a, b)) = rings_cross(&outline, &arena) {
-                        return Err(err(
-                            field,
-                            format!("{} edge {a} crosses arena edge {b}", o.kind()),
-                            "reaches outside the arena",
-                        ));
-                    }
-                }
-            }
+            check_inside_arena(field, o, &outline, arena)?;
         }
+        Ok(())
+    }
+
+    /// Where starts and targets go: fixed pairs or regions, not both, then
+    /// [`Scene::check_regions`] and [`Scene::check_pairs`].
+    fn check_spawn(&self, arena: &[Vec2]) -> Result<(), ConfigError> {
         let sp = &self.spawn;
         let has_regions = !(sp.start_regions.is_empty() && sp.target_regions.is_empty());
         if !sp.pairs.is_empty() && has_regions {
@@ -421,6 +420,15 @@ impl Scene {
                 "give either fixed pairs or start/target regions, not both",
             ));
         }
+        self.check_regions(arena)?;
+        self.check_pairs(arena)
+    }
+
+    /// The start regions, then the target regions: at most [`MAX_SPAWN_ITEMS`] each,
+    /// every one with finite corners, `min < max`, and overlapping the arena's bounding
+    /// box.
+    fn check_regions(&self, arena: &[Vec2]) -> Result<(), ConfigError> {
+        let sp = &self.spawn;
         for (name, list) in [
             ("start_regions", &sp.start_regions),
             ("target_regions", &sp.target_regions),
@@ -442,7 +450,7 @@ impl Scene {
                         "must have finite corners with min < max in x and y",
                     ));
                 }
-                let (lo, hi) = bounds(&arena);
+                let (lo, hi) = bounds(arena);
                 if r.max[0] <= lo.x || r.min[0] >= hi.x || r.max[1] <= lo.y || r.min[1] >= hi.y {
                     return Err(err(
                         field,
@@ -452,6 +460,13 @@ impl Scene {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The fixed pairs: at most [`MAX_SPAWN_ITEMS`], each with its start and then its
+    /// target a finite point inside the arena, and a finite heading when one is given.
+    fn check_pairs(&self, arena: &[Vec2]) -> Result<(), ConfigError> {
+        let sp = &self.spawn;
         if sp.pairs.len() > MAX_SPAWN_ITEMS {
             return Err(err(
                 "spawn.pairs".into(),
@@ -462,7 +477,7 @@ impl Scene {
         for (i, p) in sp.pairs.iter().enumerate() {
             for (what, q) in [("start", p.start), ("target", p.target)] {
                 let q = v(q);
-                let inside = q.x.is_finite() && q.y.is_finite() && point_in_polygon(q, &arena);
+                let inside = q.x.is_finite() && q.y.is_finite() && point_in_polygon(q, arena);
                 if !inside {
                     return Err(err(
                         format!("spawn.pairs[{i}].{what}"),
@@ -481,6 +496,12 @@ impl Scene {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The randomisation ranges: `jitter` in `[0, 100]` m, `yaw_jitter_deg` in
+    /// `[0, 180]`, `drop_probability` in `[0, 1)`, in that order.
+    fn check_randomize(&self) -> Result<(), ConfigError> {
         let r = &self.randomize;
         for (name, val, hi) in [
             ("jitter", r.jitter, 100.0),
@@ -821,6 +842,51 @@ pub fn check_polygon(field: &str, points: &[Point]) -> Result<Vec<Vec2>, ConfigE
         ));
     }
     Ok(ring)
+}
+
+/// Obstacle `field` (`o`, with the outline [`check_obstacle`] returned) lies inside the
+/// arena: a circle with its whole disc (to 1 mm), a box or polygon with every vertex
+/// (touching the walls is allowed) and no edge crossing a wall.
+fn check_inside_arena(
+    field: String,
+    o: &Obstacle,
+    outline: &[Vec2],
+    arena: &[Vec2],
+) -> Result<(), ConfigError> {
+    match *o {
+        Obstacle::Circle { center, radius } => {
+            let c = v(center);
+            if !point_in_polygon(c, arena) || ring_distance(c, arena) < radius - 1e-3 {
+                return Err(err(
+                    field,
+                    format!("circle at {}", fmt_point(c)),
+                    "reaches outside the arena",
+                ));
+            }
+        }
+        _ => {
+            // Touching the walls is allowed (a maze's walls meet the arena's).
+            let out = |p: &Vec2| !point_in_polygon(*p, arena) && ring_distance(*p, arena) > 1e-3;
+            if let Some(p) = outline.iter().find(|p| out(p)) {
+                return Err(err(
+                    field,
+                    format!("{} with vertex {}", o.kind(), fmt_point(*p)),
+                    format!(
+                        "reaches {:.3} m outside the arena",
+                        ring_distance(*p, arena)
+                    ),
+                ));
+            }
+            if let Some((a, b)) = rings_cross(outline, arena) {
+                return Err(err(
+                    field,
+                    format!("{} edge {a} crosses arena edge {b}", o.kind()),
+                    "reaches outside the arena",
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Checks one obstacle's numbers and returns its outline (corners of a box, the ring of a

@@ -1,8 +1,39 @@
 //! The ray perception sensor: a fan of sphere casts and the paper's eq. 2 encoding.
 
-use crate::config::SensorConfig;
 use crate::geometry::{cast_arena_walls, cast_circle, PreparedShape, Vec2};
+use crate::ray_encoding::RayEncodingKind;
 use serde::{Deserialize, Serialize};
+
+/// The ray perception sensor (ML-Agents' RayPerceptionSensor, as the paper used).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Number of rays, spread evenly over `[-half_fov_deg, +half_fov_deg]`.
+    pub rays: u32,
+    /// Half the fan's angle, degrees.
+    pub half_fov_deg: f32,
+    /// Ray length, metres; distances are reported divided by it.
+    pub length: f32,
+    /// Radius of each sphere cast, metres.
+    pub cast_radius: f32,
+    /// How each ray's reading is written into the observation: `paper` (eq. 2, the
+    /// default, not written) or an encoding registered with
+    /// [`crate::ray_encoding::register_ray_encoding`].
+    #[serde(default, skip_serializing_if = "RayEncodingKind::is_paper")]
+    pub encoding: RayEncodingKind,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        Self {
+            rays: 15,
+            half_fov_deg: 70.0,
+            length: 13.0,
+            cast_radius: 0.5,
+            encoding: RayEncodingKind::PAPER,
+        }
+    }
+}
 
 /// `nearest`, or the hit's distance when the hit is a nearer obstacle reading: what
 /// `f32::min` gives for these numbers (a NaN distance is ignored by both), written as one

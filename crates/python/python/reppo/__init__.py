@@ -6,6 +6,11 @@
   without ``scene=`` it plays the embedded example maze, ``reppo.env.DEFAULT_SCENE``).
 * :class:`UavVectorEnv`: N worlds stepped natively in Rust, a
   ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("reppo/UAV-B-v0", num_envs=64)``).
+* A mixture of worlds (docs/WORLDS.md): ``UavEnv(worlds="mix.toml")``, also vectorised,
+  and ``gymnasium.make("reppo/UAV-Mix-v0")`` (the embedded example mixture
+  ``reppo.env.DEFAULT_WORLDS`` without ``worlds=``).
+* :mod:`reppo.sb3`: the native vector env as a Stable-Baselines3 ``VecEnv`` (needs
+  ``stable-baselines3``).
 * :class:`Policy`: a ``reppo train`` checkpoint acting from Python (Rust inference);
   :mod:`reppo.torch_policy` loads the same checkpoint into ``torch.nn`` modules.
 * :func:`train` / :class:`Run`: the trainer of ``reppo train`` (Rust, GIL released),
@@ -13,6 +18,8 @@
   would run (``reppo train --print-config``).
 * :mod:`reppo.ray` (a Ray Tune ``Trainable``) and ``python -m reppo.sweep`` (the
   reproduce / study grids as Ray tasks) need ``ray`` installed.
+* :mod:`reppo.stats`: the reports' statistics (IQM, probability of improvement, their
+  stratified-bootstrap intervals, the two-level bootstrap), computed in Rust.
 
 The package does not require PyTorch.
 """
@@ -24,7 +31,7 @@ import os
 import gymnasium
 
 from . import _reppo, policies
-from .env import OUTCOMES, UavEnv
+from .env import DEFAULT_WORLDS, OUTCOMES, UavEnv
 from .policy import Policy, write_init_checkpoint
 from .run import Run, train, train_config
 
@@ -39,6 +46,15 @@ def export_onnx(path, out) -> None:
         path = os.fspath(_reppo.latest_checkpoint(path))
     _reppo.export_onnx(path, os.fspath(out))
 from .vector import UavVectorEnv
+
+
+def eval_episode_seeds(eval_seed: int, episodes: int) -> list[int]:
+    """The episode seeds of ``episodes`` held-out evaluation episodes under ``eval_seed``:
+    exactly those ``reppo eval --seed`` and ``eval.json`` fly (each >= 2**63, so never a
+    training episode). ``UavEnv.reset(options={"episode_seed": s})`` plays one, so another
+    learner can be flown on the same episodes."""
+    return _reppo.eval_episode_seeds(int(eval_seed), int(episodes))
+
 
 __version__ = _reppo.__version__
 
@@ -60,16 +76,21 @@ ENV_IDS = {
     "reppo/UAV-Blocks-v0": "blocks",
 }
 
+#: The registered id of a mixture of worlds: ``gymnasium.make(MIX_ID, worlds="mix.toml")``
+#: (without ``worlds=``, the embedded example mixture :data:`reppo.env.DEFAULT_WORLDS`).
+MIX_ID = "reppo/UAV-Mix-v0"
+
 
 def _register() -> None:
-    for env_id, scenario in ENV_IDS.items():
+    ids = [(env_id, {"scenario": scenario}) for env_id, scenario in ENV_IDS.items()]
+    for env_id, kwargs in ids + [(MIX_ID, {"worlds": DEFAULT_WORLDS})]:
         if env_id in gymnasium.registry:
             continue
         gymnasium.register(
             id=env_id,
             entry_point="reppo.env:UavEnv",
             vector_entry_point="reppo.vector:UavVectorEnv",
-            kwargs={"scenario": scenario},
+            kwargs=kwargs,
         )
 
 
@@ -77,11 +98,13 @@ _register()
 
 __all__ = [
     "ENV_IDS",
+    "MIX_ID",
     "OUTCOMES",
     "Policy",
     "Run",
     "UavEnv",
     "UavVectorEnv",
+    "eval_episode_seeds",
     "export_onnx",
     "policies",
     "train",

@@ -22,7 +22,7 @@ OUTCOMES = tuple(_reppo.OUTCOMES)
 _OUTCOME_ARRAY = np.array(OUTCOMES, dtype=object)
 
 #: Keyword arguments that are env options rather than config fields.
-ENV_OPTIONS = ("obs_mode", "nan_action", "render_mode", "render_width", "render_height")
+ENV_OPTIONS = ("obs_mode", "nan_action", "render_mode", "render_width", "render_height", "worlds")
 
 #: Keys `reset(options=...)` understands.
 RESET_OPTIONS = ("episode_seed",)
@@ -38,6 +38,10 @@ _U64 = 1 << 64
 #: given: the corridor maze of ``examples/scenes/maze.toml``, shipped in the package.
 DEFAULT_SCENE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "scenes", "maze.toml")
 
+#: The mixture of ``reppo/UAV-Mix-v0`` when no ``worlds=`` is given: the five worlds of
+#: ``examples/worlds/mix.toml`` (b, b-far, maze, forest, city), shipped in the package.
+DEFAULT_WORLDS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "worlds", "mix.toml")
+
 
 def _check_seed(seed: Any, what: str = "seed") -> int:
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
@@ -48,20 +52,21 @@ def _check_seed(seed: Any, what: str = "seed") -> int:
     return seed
 
 
-def spaces_of(spec_json: str) -> tuple[spaces.Box, spaces.Box]:
+def spaces_of(contract: dict) -> tuple[spaces.Box, spaces.Box]:
     """The observation and action spaces of a world, built from its native contract
-    (``EnvSpec``, as JSON): every observation number's bounds as the simulator states
-    them (per ray ``(void, obstacle, target, d)`` in [0, 1], then the state, e.g. ``x/H,
-    y/H`` in [-1, 1] absolute or [-2, 2] relative to the episode start, ``v/C`` in [0, 1],
-    ``theta/pi`` in [-1, 1]; docs/ENVIRONMENT.md), and one [-1, 1] number per action
-    component (``speed``, ``turn``, at free altitude ``climb``)."""
-    spec = json.loads(spec_json)
+    (``EnvSpec``, :attr:`UavEnv.contract`): every observation number's bounds as the
+    simulator states them (per ray ``(void, obstacle, target, d)`` in [0, 1], then the
+    state, e.g. ``x/H, y/H`` in [-1, 1] absolute or [-2, 2] relative to the episode start,
+    ``v/C`` in [0, 1], ``theta/pi`` in [-1, 1]; docs/ENVIRONMENT.md), and one [-1, 1]
+    number per action component (``speed``, ``turn``, at free altitude ``climb``)."""
+    if isinstance(contract, str):
+        contract = json.loads(contract)
     obs = spaces.Box(
-        low=np.asarray(spec["obs_low"], dtype=np.float32),
-        high=np.asarray(spec["obs_high"], dtype=np.float32),
+        low=np.asarray(contract["obs_low"], dtype=np.float32),
+        high=np.asarray(contract["obs_high"], dtype=np.float32),
         dtype=np.float32,
     )
-    act = spaces.Box(low=-1.0, high=1.0, shape=(len(spec["actions"]),), dtype=np.float32)
+    act = spaces.Box(low=-1.0, high=1.0, shape=(len(contract["actions"]),), dtype=np.float32)
     return obs, act
 
 
@@ -75,6 +80,20 @@ def _info(outcome: int, terms: tuple, episode_seed: int, steps: int) -> dict:
     info["episode_seed"] = episode_seed
     info["steps"] = steps
     return info
+
+
+def _worlds(worlds: Any) -> Optional[str]:
+    """A ``worlds`` keyword (a mixture file's path, ``str`` or ``os.PathLike``) as
+    ``str``; ``None`` is not given."""
+    if worlds is None:
+        return None
+    if isinstance(worlds, os.PathLike):
+        return os.fspath(worlds)
+    if not isinstance(worlds, str):
+        raise TypeError(
+            f"keyword `worlds` takes a mixture file path (docs/WORLDS.md), got {type(worlds).__name__}"
+        )
+    return worlds
 
 
 def _scenario(scenario: Optional[str], config: dict) -> str:
@@ -126,7 +145,8 @@ class UavEnv(gym.Env):
 
     Args:
         scenario: ``"a"`` (empty arena), ``"b"`` (pillars, the default), ``"city"`` or
-            ``"scene"`` (the default when ``scene`` is given).
+            ``"scene"`` (the default when ``scene`` is given), or any other registered
+            world (``reppo env worlds``).
         scene: for scenario ``"scene"``: a scene file path (TOML or JSON) or the scene
             as a dict (the file's schema, ``docs/SCENES.md``). Without it (or with
             ``scene=None``), scenario ``"scene"`` (``reppo/UAV-Scene-v0``) plays the
@@ -138,10 +158,25 @@ class UavEnv(gym.Env):
             simulator's ``clip_action``) or ``"raise"`` (``ValueError``, env unchanged).
         render_mode: ``None`` or ``"rgb_array"``.
         render_width, render_height: picture size in pixels.
+        worlds: a mixture file (docs/WORLDS.md, as ``reppo train --worlds``): every
+            episode flies the world its seed picks, in proportion to the weights. It names
+            its own worlds: no ``scenario``, ``scene`` or config keyword goes with it.
+            ``info["world"]`` names the episode's world; :attr:`mixture` lists them.
         **config: simulator config fields as ``section_field=value`` (``sensor_rays=15``,
             ``reward_lambda2=0.01``, ``episode_max_steps=500``, ``layout_seed=3``) or a
             whole section as a dict (``sensor={"rays": 15}``). Unknown names raise
             ``TypeError``; invalid values ``ValueError`` naming the field.
+
+    Attributes:
+        contract: the world's contract (the simulator's ``EnvSpec``): widths, every
+            observation number's bounds (``obs_low``, ``obs_high``) and the names of the
+            ray features, state numbers, action components and reward terms; the spaces
+            and ``info`` are built from it. (``spec`` is Gymnasium's ``EnvSpec``: ``None``
+            for an env built directly, the registration's after ``gymnasium.make``.)
+        config: the resolved simulator config (a dict of sections; of a mixture, its
+            first world's, whose contract every other world matches).
+        mixture: the mixture of worlds (``name``, ``entries``: each world's ``name``,
+            ``weight`` and ``sim`` config), or ``None``.
 
     Actions outside [-1, 1] are clipped; an action that is not numbers (``None``, a
     string, ``None`` components) raises ``TypeError`` and one with the wrong number of
@@ -168,23 +203,34 @@ class UavEnv(gym.Env):
         render_mode: Optional[str] = None,
         render_width: int = 600,
         render_height: int = 630,
+        worlds: Any = None,
         **config: Any,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        scenario = _scenario(scenario, config)
-        self._core = _reppo.Env(str(scenario), config, obs_mode, nan_action, render_mode is not None)
-        self.scenario = str(scenario).lower()
+        worlds = _worlds(worlds)
+        if worlds is None:
+            scenario = _scenario(scenario, config)
+        record = render_mode is not None
+        self._core = _reppo.Env(
+            None if scenario is None else str(scenario), config, obs_mode, nan_action, record, worlds
+        )
+        #: The scenario (``None`` for a mixture of worlds: see :attr:`mixture`).
+        self.scenario: Optional[str] = None if worlds is not None else str(scenario).lower()
         self.obs_mode = obs_mode
         self.render_mode = render_mode
         self.render_width = int(render_width)
         self.render_height = int(render_height)
         #: The resolved simulator config (a dict of sections, as `reppo` TOML).
         self.config: dict = json.loads(self._core.config_json)
+        mixture = self._core.mixture_json
+        #: The mixture of worlds, or ``None``.
+        self.mixture: Optional[dict] = None if mixture is None else json.loads(mixture)
+        self._world_names = None if self.mixture is None else [e["name"] for e in self.mixture["entries"]]
         #: The world's contract: widths, bounds, and the names of the ray features,
         #: state numbers, action components and reward terms.
-        self.spec: dict = json.loads(self._core.spec)
-        self.observation_space, self.action_space = spaces_of(self._core.spec)
+        self.contract: dict = json.loads(self._core.contract_json)
+        self.observation_space, self.action_space = spaces_of(self.contract)
         # Order enforcement: whether reset() was called, and whether the running
         # episode has ended (terminated or truncated) and been warned about.
         self._has_reset = False
@@ -212,7 +258,13 @@ class UavEnv(gym.Env):
         self._has_reset = True
         self._ended = False
         self._warned_ended = False
-        return obs, _info(0, (0.0,) * len(REWARD_TERMS), ep, 0)
+        return obs, self._with_world(_info(0, (0.0,) * len(REWARD_TERMS), ep, 0))
+
+    def _with_world(self, info: dict) -> dict:
+        """``info`` with the name of the episode's world, in a mixture."""
+        if self._world_names is not None:
+            info["world"] = self._world_names[self._core.world]
+        return info
 
     def step(
         self, action: Any
@@ -235,7 +287,8 @@ class UavEnv(gym.Env):
         obs, r, term, trunc, oc, av, st, nav, prog, steps = self._core.step(*(float(x) for x in a))
         if term or trunc:
             self._ended = True
-        return obs, r, term, trunc, _info(oc, (av, st, nav, prog), self._core.episode_seed, steps)
+        info = _info(oc, (av, st, nav, prog), self._core.episode_seed, steps)
+        return obs, r, term, trunc, self._with_world(info)
 
     def render(self) -> Optional[np.ndarray]:
         if self.render_mode is None:
@@ -243,7 +296,9 @@ class UavEnv(gym.Env):
             return None
         if not self._has_reset:
             raise ResetNeeded("Cannot call env.render() before calling env.reset()")
-        if self.scenario == "scene":
+        if self.mixture is not None:
+            label = f"Mixture {self.mixture['name']}: {self.world}"
+        elif self.scenario == "scene":
             label = f"Scene {self.config.get('scene', {}).get('name', '')}".rstrip()
         elif self.scenario == "city":
             label = "Scenario City"
@@ -267,3 +322,8 @@ class UavEnv(gym.Env):
     def episode_seed(self) -> int:
         """The running episode's seed."""
         return self._core.episode_seed
+
+    @property
+    def world(self) -> Optional[str]:
+        """The name of the running episode's world in a mixture (``None`` for one world)."""
+        return None if self._world_names is None else self._world_names[self._core.world]

@@ -22,6 +22,7 @@ from .env import (
     _action_array,
     _check_seed,
     _scenario,
+    _worlds,
     spaces_of,
 )
 
@@ -55,8 +56,9 @@ class UavVectorEnv(VectorEnv):
 
     Args:
         num_envs: number of worlds.
-        scenario, obs_mode, nan_action, render_mode, render_width, render_height,
-            **config: as for :class:`reppo.UavEnv`.
+        scenario, obs_mode, nan_action, render_mode, render_width, render_height, worlds,
+            **config: as for :class:`reppo.UavEnv` (``worlds``: a mixture file; each env's
+            episodes fly the worlds their seeds pick, ``info["world"]`` names them).
         threads: stepping threads (results do not depend on it).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default, as Gymnasium's own) or
             ``AutoresetMode.SAME_STEP`` (``info["final_obs"]``, ``info["final_info"]``).
@@ -88,15 +90,18 @@ class UavVectorEnv(VectorEnv):
         threads: int = 1,
         autoreset_mode: Union[str, AutoresetMode] = AutoresetMode.NEXT_STEP,
         copy: bool = True,
+        worlds: Any = None,
         **config: Any,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        scenario = _scenario(scenario, config)
+        worlds = _worlds(worlds)
+        if worlds is None:
+            scenario = _scenario(scenario, config)
         mode = _autoreset_mode(autoreset_mode)
         self._same_step = mode == AutoresetMode.SAME_STEP
         c = _reppo.VecCore(
-            str(scenario),
+            None if scenario is None else str(scenario),
             int(num_envs),
             config,
             obs_mode,
@@ -104,10 +109,11 @@ class UavVectorEnv(VectorEnv):
             int(threads),
             self._same_step,
             render_mode is not None,
+            worlds,
         )
         self._core = c
         self.num_envs = c.num_envs
-        self.scenario = str(scenario).lower()
+        self.scenario = None if worlds is not None else str(scenario).lower()
         self.render_mode = render_mode
         self.render_width = int(render_width)
         self.render_height = int(render_height)
@@ -118,10 +124,15 @@ class UavVectorEnv(VectorEnv):
             "render_fps": 4,
         }
         self._cfg_kwargs = dict(config)
-        self.config: dict = json.loads(_reppo.resolve_config(str(scenario), config))
-        #: The world's contract (as :attr:`reppo.UavEnv.spec`).
-        self.spec: dict = json.loads(c.spec)
-        self.single_observation_space, self.single_action_space = spaces_of(c.spec)
+        #: The resolved simulator config (as :attr:`reppo.UavEnv.config`).
+        self.config: dict = json.loads(c.config_json)
+        mixture = c.mixture_json
+        #: The mixture of worlds, or ``None`` (as :attr:`reppo.UavEnv.mixture`).
+        self.mixture: Optional[dict] = None if mixture is None else json.loads(mixture)
+        #: The world's contract (as :attr:`reppo.UavEnv.contract`; ``spec`` is
+        #: Gymnasium's ``EnvSpec``, set by ``gymnasium.make_vec``).
+        self.contract: dict = json.loads(c.contract_json)
+        self.single_observation_space, self.single_action_space = spaces_of(self.contract)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         # The native buffers (the same arrays for the env's lifetime).

@@ -20,13 +20,24 @@ pub use plane::Plane;
 pub use space::Space;
 
 use crate::config::SimConfig;
-use crate::env::Pose;
 use crate::geometry::Vec2;
 use crate::geometry3::Solid;
 use crate::layout::Layout;
+use crate::pose::Pose;
 use crate::rng::SimRng;
 use crate::sensor::{RayHit, RaySensor};
 use crate::spec::ObsMode;
+
+/// Clips an action component to `[-1, 1]`; NaN counts as 0 (half speed / keep heading), so
+/// a broken policy cannot put NaN into the world.
+#[inline]
+pub fn clip_action(a: f32) -> f32 {
+    if a.is_nan() {
+        0.0
+    } else {
+        a.clamp(-1.0, 1.0)
+    }
+}
 
 /// The distances a step's sweep found along its displacement (metres, along the unit
 /// direction the flight keeps until [`Flight::advance`]).

@@ -364,7 +364,7 @@ impl Flight for Space {
         target: Vec2,
         reach: f32,
     ) -> Sweep {
-        let climb = crate::env::clip_action(extra[0]);
+        let climb = super::clip_action(extra[0]);
         self.sweep_ball(
             layout, pos, heading, speed, climb, drift, dt, r, target, reach,
         )

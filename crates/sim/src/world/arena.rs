@@ -1,7 +1,8 @@
 //! Scenario A: the walled square, nothing inside (paper section 4.1).
 
 use super::World;
-use crate::config::{ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::ConfigError;
 use crate::layout::{Layout, LayoutError};
 use crate::rng::SimRng;
 

@@ -1,7 +1,8 @@
 //! The City: streets between box buildings, with trees (paper section 4.4).
 
 use super::World;
-use crate::config::{ordered, within, ConfigError, SimConfig, MAX_SHAPES};
+use crate::config::SimConfig;
+use crate::error::{ordered, within, ConfigError, MAX_SHAPES};
 use crate::geometry::{Shape, Vec2};
 use crate::layout::{Layout, LayoutError};
 use crate::rng::{uniform, SimRng};

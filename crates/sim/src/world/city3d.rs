@@ -2,7 +2,8 @@
 
 use super::city::{city_infeasible, draw_city};
 use super::{ScenarioKind, World};
-use crate::config::{ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::ConfigError;
 use crate::layout::{Layout, LayoutError};
 use crate::rng::SimRng;
 

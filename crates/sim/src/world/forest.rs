@@ -5,7 +5,8 @@
 
 use super::scatter::{check_scattered, scatter};
 use super::{World, WorldParam};
-use crate::config::{ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::ConfigError;
 use crate::geometry::Shape;
 use crate::layout::{Layout, LayoutError};
 use crate::rng::{uniform, SimRng};

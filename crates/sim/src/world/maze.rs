@@ -4,7 +4,8 @@
 //! loops. Every cell is reachable from every other (a spanning tree), so every target is.
 
 use super::{World, WorldParam};
-use crate::config::{ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::ConfigError;
 use crate::geometry::{Shape, Vec2};
 use crate::layout::{Layout, LayoutError};
 use crate::rng::{uniform, SimRng};

@@ -11,7 +11,7 @@
 //! 1. A file with a unit struct implementing [`World`] (its name, its layout drawn from
 //!    the episode's layout RNG, its spawn rules if they differ from the square's).
 //! 2. One line in [`builtin_worlds`] (or a call of [`register_world`] from outside the
-//!    crate, as `crates/run/tests/toy_world.rs` does).
+//!    crate, as `crates/cli/tests/toy_world.rs` does).
 
 mod arena;
 mod blocks;
@@ -26,7 +26,8 @@ mod scatter;
 mod scene_world;
 mod space_section;
 
-use crate::config::{ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::ConfigError;
 use crate::geometry::Vec2;
 use crate::layout::{Layout, LayoutError};
 use crate::rng::SimRng;

@@ -1,7 +1,8 @@
 //! Scenario B: the walled square with random cuboid pillars (paper section 4.1).
 
 use super::{ScenarioKind, World};
-use crate::config::{count, ordered, within, ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::{count, ordered, within, ConfigError};
 use crate::geometry::{Shape, Vec2};
 use crate::layout::{rng_count, Layout, LayoutError};
 use crate::rng::{uniform, SimRng};

@@ -2,7 +2,8 @@
 
 use super::pillars::{check_pillars_fit, draw_pillars, pillars_infeasible};
 use super::{ScenarioKind, World};
-use crate::config::{ConfigError, SimConfig, SpaceConfig};
+use crate::config::{SimConfig, SpaceConfig};
+use crate::error::ConfigError;
 use crate::layout::{Layout, LayoutError};
 use crate::rng::SimRng;
 

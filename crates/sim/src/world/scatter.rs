@@ -5,7 +5,8 @@
 //! touch each other or the walls, so the free space is connected and every target is
 //! reachable.
 
-use crate::config::{ConfigError, SimConfig, MAX_SHAPES};
+use crate::config::SimConfig;
+use crate::error::{ConfigError, MAX_SHAPES};
 use crate::geometry::Vec2;
 use crate::rng::{uniform, SimRng};
 

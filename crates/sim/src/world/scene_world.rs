@@ -1,9 +1,11 @@
 //! `scene`: a user's world from a scene file (`docs/SCENES.md`).
 
 use super::World;
-use crate::config::{ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::ConfigError;
+use crate::feasible::{check_scene_spawns, scene_name};
 use crate::geometry::{wrap_angle, Vec2};
-use crate::layout::{check_scene_spawns, scene_name, Layout, LayoutError};
+use crate::layout::{Layout, LayoutError};
 use crate::rng::SimRng;
 
 /// The world of a config's `[scene]`: its shapes, polygons and arena, optionally

@@ -1,7 +1,8 @@
 //! The free-altitude worlds' config section (`[space]`, shared by `b3d` and `city3d`):
 //! the solids' heights, the ceiling, the climb and the sensor's elevations.
 
-use crate::config::{count, ordered, within, ConfigError, SimConfig};
+use crate::config::SimConfig;
+use crate::error::{count, ordered, within, ConfigError};
 use serde::{Deserialize, Serialize};
 
 /// Free altitude (`b3d`, `city3d`): heights of the solids, the ceiling, the climb action

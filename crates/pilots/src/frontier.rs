@@ -1,0 +1,490 @@
+//! The classical frontier explorer (Yamauchi 1997; what ROS's `explore_lite` deploys), as
+//! a pilot: the bar a learned searcher must clear.
+//!
+//! It reads only what a learned pilot observes, the absolute observation (each ray's
+//! label and distance at its known angle in the fan, and the pose in the state), and the
+//! config's fixed facts (the sensor's geometry, the UAV's radius and limits, the world's
+//! size). Never the layout or the target. Each step:
+//!
+//! 1. **Map.** The rays go into an occupancy grid of [`CELL`]-metre cells
+//!    ([`reppo_sim::map::OccupancyMap`], the same module the map observation uses).
+//! 2. **Target.** Once a ray has labelled the target, fly to where it was seen: straight
+//!    along the ray while one sees it now (its sphere's path is free and wider than the
+//!    UAV), else along a planned path to the remembered sighting.
+//! 3. **Frontier.** Otherwise choose a frontier, a *traversable* cell (seen free, and no
+//!    occupied cell within the UAV's radius plus [`MARGIN`]) next to an unknown one (four
+//!    neighbours), by this rule: the nearest by path length over traversable cells
+//!    (Dijkstra from the UAV's cell, 8-connected, no corner cutting), skipping frontiers
+//!    given up on. The goal is kept until it is no longer a frontier, cannot be reached,
+//!    or is reached; a goal reached that stays a frontier (its unknown side is out of the
+//!    fan) is looked at once by turning towards it, and given up on if that does not
+//!    clear it; so is a goal not reached in [`GOAL_PATIENCE`] steps past its path's length.
+//! 4. **Fly.** The path (re-planned every step on what is known, A*) is shortened to the
+//!    farthest of its cells in straight traversable sight; the pilot turns towards it and
+//!    flies the rest of the way or the largest step, whichever is shorter, turning on the
+//!    spot (speed 0) when the turn is larger than the largest turn, as the oracle does.
+//!
+//! With no frontier left and no target seen it falls back on the `reactive` rule. It is a
+//! planner over what it has seen: it loses SPL to what it had to look at, never to luck.
+
+use crate::Reactive;
+use pathfinding::directed::astar::astar;
+use pathfinding::directed::dijkstra::dijkstra_partial;
+use reppo_ppo::Pilot;
+use reppo_sim::geometry::wrap_angle;
+use reppo_sim::map::{OccupancyMap, Scan, FREE, OCCUPIED};
+use reppo_sim::spec::{PLANAR_STATE_DIM, RAY_FEATURES};
+use reppo_sim::{HitKind, ObsMode, RayHit, SimConfig, UavEnv, Vec2};
+use std::collections::HashSet;
+
+/// Map cell, metres: fine enough for the corridors of a maze and the gaps of a forest.
+pub const CELL: f32 = 0.5;
+
+/// Clearance kept beyond the UAV's radius when planning, metres: the map places an
+/// obstacle within a cell, and a contact is read at the sphere's front.
+pub const MARGIN: f32 = 0.35;
+
+/// Steps a goal may take beyond its path's length in largest steps before it is given up.
+pub const GOAL_PATIENCE: usize = 20;
+
+/// A grid cell `(column, row)`.
+type Cell = (usize, usize);
+
+/// The frontier explorer (module docs).
+#[derive(Clone, Debug, Default)]
+pub struct Frontier {
+    slots: Vec<Slot>,
+    fallback: Reactive,
+}
+
+/// One episode's memory.
+#[derive(Clone, Debug)]
+struct Slot {
+    map: OccupancyMap,
+    /// Cells within the inflated radius of an occupied cell, recomputed when the map's
+    /// occupied cells change.
+    blocked: Vec<bool>,
+    occupied: usize,
+    goal: Option<Goal>,
+    given_up: HashSet<Cell>,
+}
+
+/// The frontier being flown to.
+#[derive(Clone, Copy, Debug)]
+struct Goal {
+    cell: Cell,
+    /// Steps left before it is given up.
+    budget: usize,
+    /// Whether the pilot has already turned to look at it from there.
+    looked: bool,
+}
+
+/// The absolute pose decoded from an observation's state.
+#[derive(Clone, Copy, Debug)]
+struct Pose {
+    pos: Vec2,
+    heading: f32,
+}
+
+impl Frontier {
+    /// The observation's rays and pose (absolute mode), decoded with the config's facts.
+    fn decode(cfg: &SimConfig, offsets: &[f32], o: &[f32]) -> (Vec<RayHit>, Pose) {
+        let n = offsets.len();
+        let length = cfg.sensor.length;
+        let hits = (0..n)
+            .map(|k| {
+                let r = &o[RAY_FEATURES * k..RAY_FEATURES * (k + 1)];
+                let kind = if r[2] > 0.5 {
+                    HitKind::Target
+                } else if r[1] > 0.5 {
+                    HitKind::Obstacle
+                } else {
+                    HitKind::Void
+                };
+                RayHit {
+                    kind,
+                    distance: if kind == HitKind::Void {
+                        length
+                    } else {
+                        r[3] * length
+                    },
+                }
+            })
+            .collect();
+        let s = &o[RAY_FEATURES * n..];
+        let scale = cfg.position_scale();
+        let pose = Pose {
+            pos: Vec2::new(s[0] * scale, s[1] * scale),
+            heading: s[3] * std::f32::consts::PI,
+        };
+        (hits, pose)
+    }
+}
+
+impl Slot {
+    fn new(cfg: &SimConfig) -> Self {
+        let map = OccupancyMap::new(cfg.half_size(), CELL);
+        let n = map.side() * map.side();
+        Self {
+            map,
+            blocked: vec![false; n],
+            occupied: 0,
+            goal: None,
+            given_up: HashSet::new(),
+        }
+    }
+
+    fn side(&self) -> usize {
+        self.map.side()
+    }
+
+    /// Recomputes the inflated obstacles when the occupied cells changed.
+    fn refresh_blocked(&mut self, radius: f32) {
+        let occupied = self
+            .map
+            .cells()
+            .iter()
+            .filter(|&&c| c & OCCUPIED != 0)
+            .count();
+        if occupied == self.occupied && occupied > 0 {
+            return;
+        }
+        self.occupied = occupied;
+        let side = self.side() as isize;
+        let reach = (radius / CELL).ceil() as isize;
+        let r2 = (radius / CELL) * (radius / CELL);
+        self.blocked.fill(false);
+        let mark = |c: isize, r: isize, blocked: &mut Vec<bool>| {
+            for dr in -reach..=reach {
+                for dc in -reach..=reach {
+                    if ((dr * dr + dc * dc) as f32) > r2 {
+                        continue;
+                    }
+                    let (cc, rr) = (c + dc, r + dr);
+                    if cc >= 0 && rr >= 0 && cc < side && rr < side {
+                        blocked[(rr * side + cc) as usize] = true;
+                    }
+                }
+            }
+        };
+        for (i, &v) in self.map.cells().iter().enumerate() {
+            if v & OCCUPIED != 0 {
+                let (c, r) = ((i as isize) % side, (i as isize) / side);
+                mark(c, r, &mut self.blocked);
+            }
+        }
+        // The world's edge is a wall too.
+        for k in 0..side {
+            for (c, r) in [(k, -1), (k, side), (-1, k), (side, k)] {
+                mark(c, r, &mut self.blocked);
+            }
+        }
+    }
+
+    fn traversable(&self, (c, r): Cell) -> bool {
+        let i = r * self.side() + c;
+        self.map.cells()[i] & FREE != 0 && !self.blocked[i]
+    }
+
+    fn unknown(&self, c: isize, r: isize) -> bool {
+        let n = self.side() as isize;
+        c >= 0 && r >= 0 && c < n && r < n && self.map.get(c, r) & (FREE | OCCUPIED) == 0
+    }
+
+    fn is_frontier(&self, cell: Cell) -> bool {
+        let (c, r) = (cell.0 as isize, cell.1 as isize);
+        self.traversable(cell)
+            && [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                .iter()
+                .any(|(dc, dr)| self.unknown(c + dc, r + dr))
+    }
+
+    /// The traversable 8-neighbours of `cell` with their costs (10 straight, 14
+    /// diagonal; a diagonal needs both of its sides). `start` and `end` count as
+    /// traversable, so a UAV inside an inflated margin can still leave it and a goal
+    /// inside one (the target's cell) can be entered.
+    fn neighbours(&self, cell: Cell, start: Cell, end: Option<Cell>) -> Vec<(Cell, u32)> {
+        let n = self.side() as isize;
+        let ok = |c: isize, r: isize| {
+            c >= 0 && r >= 0 && c < n && r < n && {
+                let cell = (c as usize, r as usize);
+                cell == start || Some(cell) == end || self.traversable(cell)
+            }
+        };
+        let (c, r) = (cell.0 as isize, cell.1 as isize);
+        let mut out = Vec::with_capacity(8);
+        for (dc, dr) in [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ] {
+            if !ok(c + dc, r + dr) {
+                continue;
+            }
+            let diagonal = dc != 0 && dr != 0;
+            if diagonal && !(ok(c + dc, r) && ok(c, r + dr)) {
+                continue;
+            }
+            out.push((
+                ((c + dc) as usize, (r + dr) as usize),
+                if diagonal { 14 } else { 10 },
+            ));
+        }
+        out
+    }
+
+    /// The nearest frontier not given up on, by path length (Dijkstra).
+    fn nearest_frontier(&self, start: Cell) -> Option<Cell> {
+        let (_, found) = dijkstra_partial(
+            &start,
+            |&c| self.neighbours(c, start, None),
+            |&c| c != start && self.is_frontier(c) && !self.given_up.contains(&c),
+        );
+        found
+    }
+
+    /// The shortest path from `start` to `end` over traversable cells (A*).
+    fn path(&self, start: Cell, end: Cell) -> Option<Vec<Cell>> {
+        let h = |&(c, r): &Cell| {
+            let (dc, dr) = (c.abs_diff(end.0) as u32, r.abs_diff(end.1) as u32);
+            10 * dc.max(dr) + 4 * dc.min(dr)
+        };
+        astar(
+            &start,
+            |&c| self.neighbours(c, start, Some(end)),
+            h,
+            |&c| c == end,
+        )
+        .map(|(p, _)| p)
+    }
+
+    /// Whether the straight segment from `a` to `b` stays in traversable cells (or the
+    /// cells of `a` and `b`).
+    fn clear_line(&self, a: Vec2, b: Vec2) -> bool {
+        let (ca, cb) = (self.map.cell_of(a), self.map.cell_of(b));
+        let d = (b - a).length();
+        let samples = (d / (0.25 * CELL)).ceil() as usize;
+        (0..=samples).all(|k| {
+            let p = a + (b - a).scale(k as f32 / samples.max(1) as f32);
+            match self.map.cell_of(p) {
+                Some(c) => Some(c) == ca || Some(c) == cb || self.traversable(c),
+                None => false,
+            }
+        })
+    }
+
+    /// The farthest point of `path` in straight traversable sight of `pos`.
+    fn aim(&self, pos: Vec2, path: &[Cell]) -> Vec2 {
+        let mut best = path
+            .get(1)
+            .map(|&(c, r)| self.map.centre(c, r))
+            .unwrap_or(pos);
+        for &(c, r) in path.iter().skip(2) {
+            let p = self.map.centre(c, r);
+            if self.clear_line(pos, p) {
+                best = p;
+            } else {
+                break;
+            }
+        }
+        best
+    }
+
+    /// Gives up on `cell` and its neighbours within a metre.
+    fn give_up(&mut self, cell: Cell) {
+        let reach = (1.0 / CELL).round() as isize;
+        let n = self.side() as isize;
+        for dr in -reach..=reach {
+            for dc in -reach..=reach {
+                let (c, r) = (cell.0 as isize + dc, cell.1 as isize + dr);
+                if c >= 0 && r >= 0 && c < n && r < n {
+                    self.given_up.insert((c as usize, r as usize));
+                }
+            }
+        }
+        self.goal = None;
+    }
+}
+
+/// The action that turns towards `to` and flies there (or the largest step), turning on
+/// the spot when the turn is beyond the largest one.
+fn fly_towards(cfg: &SimConfig, pose: Pose, to: Vec2, out: &mut [f32]) {
+    let d = to - pose.pos;
+    let turn = wrap_angle(d.y.atan2(d.x) - pose.heading);
+    let max_turn = cfg.uav.max_turn_deg.to_radians();
+    let step = cfg.uav.max_speed * cfg.uav.dt;
+    if turn.abs() > max_turn + 1e-6 || step <= 0.0 {
+        out[0] = -1.0;
+        out[1] = turn.signum();
+    } else {
+        let dist = d.length().min(step);
+        out[0] = 2.0 * dist / step - 1.0;
+        out[1] = if max_turn > 0.0 {
+            (turn / max_turn).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+    }
+}
+
+/// A turn on the spot towards `to`.
+fn look_towards(cfg: &SimConfig, pose: Pose, to: Vec2, out: &mut [f32]) {
+    let d = to - pose.pos;
+    let turn = wrap_angle(d.y.atan2(d.x) - pose.heading);
+    let max_turn = cfg.uav.max_turn_deg.to_radians().max(1e-6);
+    out[0] = -1.0;
+    out[1] = (turn / max_turn).clamp(-1.0, 1.0);
+}
+
+impl Pilot for Frontier {
+    fn name(&self) -> String {
+        "frontier".into()
+    }
+
+    fn obs_mode(&self) -> ObsMode {
+        ObsMode::Absolute
+    }
+
+    fn check_world(&self, sim: &SimConfig) -> Result<(), String> {
+        crate::planar_only("frontier", sim)?;
+        if !sim.sensor.encoding.is_paper() {
+            return Err(format!(
+                "the pilot `frontier` reads the paper's ray encoding (eq. 2); this world's sensor.encoding is `{}`",
+                sim.sensor.encoding.name()
+            ));
+        }
+        Ok(())
+    }
+
+    fn begin(&mut self, envs: &[&UavEnv]) {
+        self.slots = envs.iter().map(|e| Slot::new(e.config())).collect();
+    }
+
+    fn act(&mut self, active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]) {
+        let Some(first) = envs.first() else { return };
+        let n = first.sensor().offsets().len();
+        let d = RAY_FEATURES * n + PLANAR_STATE_DIM;
+        for (row, (&k, env)) in active.iter().zip(envs).enumerate() {
+            let cfg = env.config();
+            let offsets = env.sensor().offsets();
+            let o = &obs[row * d..(row + 1) * d];
+            let out = &mut actions[row * 2..row * 2 + 2];
+            let (hits, pose) = Self::decode(cfg, offsets, o);
+            let slot = &mut self.slots[k];
+            slot.map.integrate(&Scan {
+                pos: pose.pos,
+                heading: pose.heading,
+                offsets,
+                hits: &hits,
+                length: cfg.sensor.length,
+                cast_radius: cfg.sensor.cast_radius,
+                target_radius: cfg.target.radius,
+            });
+            slot.refresh_blocked(cfg.uav.radius + MARGIN);
+            // 2. A target in sight now: along its nearest ray.
+            let seen = offsets
+                .iter()
+                .zip(&hits)
+                .filter(|(_, h)| h.kind == HitKind::Target)
+                .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance));
+            if let Some((off, h)) = seen {
+                let a = pose.heading + off;
+                let reach = h.distance + cfg.sensor.cast_radius + cfg.target.radius;
+                let to = pose.pos + Vec2::new(a.cos(), a.sin()).scale(reach);
+                fly_towards(cfg, pose, to, out);
+                continue;
+            }
+            let Some(here) = slot.map.cell_of(pose.pos) else {
+                self.fallback_act(env, o, out);
+                continue;
+            };
+            // 2b. A target seen before: plan to the sighting.
+            if let Some(t) = slot.map.target() {
+                if let Some(cell) = slot.map.cell_of(t.pos) {
+                    if let Some(path) = slot.path(here, cell) {
+                        let to = if path.len() <= 2 {
+                            t.pos
+                        } else {
+                            slot.aim(pose.pos, &path)
+                        };
+                        fly_towards(cfg, pose, to, out);
+                        continue;
+                    }
+                }
+            }
+            // 3. A frontier.
+            let step = (cfg.uav.max_speed * cfg.uav.dt).max(1e-3);
+            let mut flown = false;
+            for _attempt in 0..4 {
+                let goal = match slot.goal {
+                    Some(g) if slot.is_frontier(g.cell) && g.budget > 0 => g,
+                    _ => {
+                        slot.goal = None;
+                        match slot.nearest_frontier(here) {
+                            Some(cell) => Goal {
+                                cell,
+                                budget: usize::MAX,
+                                looked: false,
+                            },
+                            None => break,
+                        }
+                    }
+                };
+                let Some(path) = slot.path(here, goal.cell) else {
+                    slot.give_up(goal.cell);
+                    continue;
+                };
+                let budget = if goal.budget == usize::MAX {
+                    let metres = path.len() as f32 * CELL * std::f32::consts::SQRT_2;
+                    (metres / step).ceil() as usize + GOAL_PATIENCE
+                } else {
+                    goal.budget - 1
+                };
+                let target = slot.map.centre(goal.cell.0, goal.cell.1);
+                if here == goal.cell || (pose.pos - target).length() < 0.5 * step.min(CELL * 2.0) {
+                    if goal.looked {
+                        slot.give_up(goal.cell);
+                        continue;
+                    }
+                    // Look at its unknown side.
+                    let unknown = [(1isize, 0isize), (-1, 0), (0, 1), (0, -1)]
+                        .into_iter()
+                        .find(|(dc, dr)| {
+                            slot.unknown(goal.cell.0 as isize + dc, goal.cell.1 as isize + dr)
+                        })
+                        .unwrap_or((1, 0));
+                    let look = target + Vec2::new(unknown.0 as f32, unknown.1 as f32).scale(CELL * 4.0);
+                    look_towards(cfg, pose, look, out);
+                    slot.goal = Some(Goal {
+                        looked: true,
+                        budget,
+                        ..goal
+                    });
+                    flown = true;
+                    break;
+                }
+                slot.goal = Some(Goal { budget, ..goal });
+                let to = slot.aim(pose.pos, &path);
+                fly_towards(cfg, pose, to, out);
+                flown = true;
+                break;
+            }
+            if !flown {
+                self.fallback_act(env, o, out);
+            }
+        }
+    }
+}
+
+impl Frontier {
+    /// The reactive rule on one observation (absolute mode: the rule reads only the rays,
+    /// which are the same in both modes).
+    fn fallback_act(&mut self, env: &UavEnv, o: &[f32], out: &mut [f32]) {
+        self.fallback.act(&[0], &[env], o, out);
+    }
+}
