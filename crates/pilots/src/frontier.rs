@@ -10,7 +10,9 @@
 //!    ([`reppo_sim::map::OccupancyMap`], the same module the map observation uses).
 //! 2. **Target.** Once a ray has labelled the target, fly to where it was seen: straight
 //!    along the ray while one sees it now (its sphere's path is free and wider than the
-//!    UAV), else along a planned path to the remembered sighting.
+//!    UAV), else along a planned path to the remembered sighting. Arrived at the sighting
+//!    with no target in sight (a grazing ray misplaces the estimate), it turns on the spot
+//!    for one full turn, and then forgets the sighting and explores on.
 //! 3. **Frontier.** Otherwise choose a frontier, a *traversable* cell (seen free, and no
 //!    occupied cell within the UAV's radius plus [`MARGIN`]) next to an unknown one (four
 //!    neighbours), by this rule: the nearest by path length over traversable cells
@@ -67,6 +69,8 @@ struct Slot {
     occupied: usize,
     goal: Option<Goal>,
     given_up: HashSet<Cell>,
+    /// Steps spent turning on the spot at the remembered sighting.
+    searched: usize,
 }
 
 /// The frontier being flown to.
@@ -131,6 +135,7 @@ impl Slot {
             occupied: 0,
             goal: None,
             given_up: HashSet::new(),
+            searched: 0,
         }
     }
 
@@ -405,7 +410,22 @@ impl Pilot for Frontier {
             };
             // 2b. A target seen before: plan to the sighting.
             if let Some(t) = slot.map.target() {
-                if let Some(cell) = slot.map.cell_of(t.pos) {
+                // At the sighting and no target in sight: the estimate was off (a
+                // grazing ray) and the target is near, so turn on the spot to find it;
+                // after a full turn without it, forget the sighting and explore.
+                if (t.pos - pose.pos).length() <= CELL {
+                    let full_turn = (std::f32::consts::TAU
+                        / cfg.uav.max_turn_deg.to_radians().max(1e-3))
+                    .ceil() as usize;
+                    if slot.searched <= full_turn {
+                        slot.searched += 1;
+                        out[0] = -1.0;
+                        out[1] = 1.0;
+                        continue;
+                    }
+                    slot.searched = 0;
+                    slot.map.forget_target();
+                } else if let Some(cell) = slot.map.cell_of(t.pos) {
                     if let Some(path) = slot.path(here, cell) {
                         let to = if path.len() <= 2 {
                             t.pos

@@ -1,11 +1,11 @@
-//! The hand-written pilots (`reppo.policies`): the shortest-path oracle and the reactive
-//! rule, acting on one `reppo.UavEnv`.
+//! The hand-written pilots (`reppo.policies`): the shortest-path oracle, the reactive
+//! rule and the frontier explorer, acting on one `reppo.UavEnv`.
 
 use crate::Env;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// A hand-written pilot by name (`astar-oracle` or `reactive`).
+/// A hand-written pilot by name (`reppo_pilots::PILOTS`).
 #[pyclass(module = "reppo._reppo", unsendable)]
 pub struct Pilot {
     pilot: Box<dyn reppo_ppo::Pilot>,

@@ -33,6 +33,15 @@ def test_the_reactive_rule_flies_and_never_needs_the_map():
     assert a.shape == (2,) and np.all(np.abs(a) <= 1)
 
 
+def test_the_frontier_explorer_finds_targets_in_a_maze_it_maps_itself():
+    env = reppo.UavEnv("maze")
+    pilot = reppo.policies.Frontier(env)
+    outcomes = [_fly(env, pilot, s)["outcome"] for s in range(10)]
+    assert outcomes.count("success") >= 9, outcomes
+    floor = reppo.policies.Reactive(env)
+    assert [_fly(env, floor, s)["outcome"] for s in range(10)].count("success") < 9
+
+
 def test_pilots_refuse_other_envs():
     with pytest.raises(TypeError):
         reppo.policies.AStarOracle(gym.make("CartPole-v1"))

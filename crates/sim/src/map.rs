@@ -131,6 +131,13 @@ impl OccupancyMap {
         self.target
     }
 
+    /// Drops the target sighting (a pilot that reached it without finding the target
+    /// looks again; the next reading of the target sets a fresh one). The cells flagged
+    /// [`TARGET`] stay: they are what was seen.
+    pub fn forget_target(&mut self) {
+        self.target = None;
+    }
+
     /// The cell `(column, row)` holding `p`, `None` outside the square.
     pub fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
         let c = ((p.x + self.half) / self.cell).floor();
@@ -358,11 +365,11 @@ mod tests {
         m.window(Vec2::new(0.5, 0.5), std::f32::consts::FRAC_PI_2, k, 1.0, &mut out);
         // Row 4 + 3 = 7 is 3 m ahead (row r is (r + 0.5 - 4) m ahead); the UAV's cell
         // straddles columns 3 and 4.
-        let occ = |row: usize, col: usize| out[row * k + col];
-        assert!(occ(7, 3) == 1.0 || occ(7, 4) == 1.0, "{:?}", &out[..k * k]);
+        let occ = |out: &[f32], row: usize, col: usize| out[row * k + col];
+        assert!(occ(&out, 7, 3) == 1.0 || occ(&out, 7, 4) == 1.0, "{:?}", &out[..k * k]);
         // Facing east instead, the same cell is to the left.
         m.window(Vec2::new(0.5, 0.5), 0.0, k, 1.0, &mut out);
-        let left: f32 = (0..k).map(|r| occ(r, 7)).sum();
+        let left: f32 = (0..k).map(|r| occ(&out, r, 7)).sum();
         assert!(left >= 1.0, "{:?}", &out[..k * k]);
         // Visited is channel 2 at the centre.
         assert_eq!(out[2 * k * k + 4 * k + 4], 1.0);

@@ -6,8 +6,11 @@
 * :class:`Reactive`: no map, no learning, no memory: the env's own observation through
   a hand-written rule (steer to the target when a ray sees it, else to the freest
   direction; the floor).
+* :class:`Frontier`: the classical frontier explorer (Yamauchi 1997): an occupancy map
+  built from the same observation, the nearest frontier, a planned path, the target once
+  a ray labels it (the bar a learned searcher must clear; it never reads the layout).
 
-Both act on a :class:`reppo.UavEnv` (or a wrapper around one)::
+All act on a :class:`reppo.UavEnv` (or a wrapper around one)::
 
     env = gymnasium.make("reppo/UAV-B-v0")
     pilot = reppo.policies.AStarOracle(env)
@@ -54,4 +57,11 @@ class Reactive(_Pilot):
     _name = "reactive"
 
 
-__all__ = ["AStarOracle", "Reactive"]
+class Frontier(_Pilot):
+    """The frontier explorer on the observation alone (see the module docs). It keeps a
+    map of the episode, so call it once per step."""
+
+    _name = "frontier"
+
+
+__all__ = ["AStarOracle", "Frontier", "Reactive"]

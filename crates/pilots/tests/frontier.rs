@@ -1,0 +1,122 @@
+//! The frontier explorer (issue 42): it reads only what a learned pilot observes, solves a
+//! hand-made maze it has never seen, and flies the same bytes twice.
+
+use reppo_pilots::{AStarOracle, Frontier, Reactive};
+use reppo_ppo::eval::evaluate_pilot;
+use reppo_ppo::Pilot;
+use reppo_sim::{ObsMode, ScenarioKind, Scene, SimConfig, UavEnv};
+
+/// A world of one scene, from TOML text.
+fn scene_world(text: &str) -> SimConfig {
+    let mut sim = SimConfig::for_scenario(ScenarioKind::Scene);
+    sim.set_scene(Scene::from_toml(text).expect("the test's scene parses"));
+    sim
+}
+
+/// A serpentine of three bands in a 40 m arena, a fixed start in the south-west facing
+/// east and the target in the north-east: the target is out of every ray's reach from the
+/// start and the way to it turns twice.
+const MAZE: &str = r#"
+name = "hand-made maze"
+[arena]
+size = [40.0, 40.0]
+[[obstacles]]
+kind = "box"
+center = [4.0, -7.0]
+size = [32.0, 1.0]
+[[obstacles]]
+kind = "box"
+center = [-4.0, 7.0]
+size = [32.0, 1.0]
+[[obstacles]]
+kind = "circle"
+center = [0.0, -14.0]
+radius = 1.5
+[spawn]
+pairs = [{ start = [-15.0, -15.0], target = [15.0, 15.0], heading_deg = 0.0 }]
+"#;
+
+/// Flies `pilot` alone in `env` for at most `steps` steps, returning each step's
+/// observation and action.
+fn fly(pilot: &mut dyn Pilot, env: &mut UavEnv, steps: usize) -> Vec<(Vec<f32>, [f32; 2])> {
+    let d = env.config().spec(ObsMode::Absolute).obs_dim();
+    pilot.begin(&[&*env]);
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let mut obs = vec![0.0; d];
+        env.observe(ObsMode::Absolute, &mut obs);
+        let mut action = [0.0f32; 2];
+        pilot.act(&[0], &[&*env], &obs, &mut action);
+        out.push((obs, action));
+        let st = env.step(&action);
+        if st.terminated || st.truncated {
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn frontier_solves_a_hand_made_maze_without_colliding() {
+    let sim = scene_world(MAZE);
+    let r = evaluate_pilot(&mut Frontier::default(), &sim, 20, 3, false);
+    eprintln!(
+        "frontier in the hand-made maze: SR {:.2} TR {:.2} CR {:.2} SPL {:.3}",
+        r.success_rate, r.timeout_rate, r.collision_rate, r.spl
+    );
+    assert_eq!(r.success_rate, 1.0, "{r:?}");
+    // The floor does not: the way leads away from the target twice.
+    let floor = evaluate_pilot(&mut Reactive, &sim, 20, 3, false);
+    assert!(floor.success_rate < r.success_rate, "reactive {floor:?}");
+    // The ceiling knows the way: a searcher's path is longer, never shorter.
+    let ceiling = evaluate_pilot(&mut AStarOracle::default(), &sim, 20, 3, false);
+    assert!(r.spl < ceiling.spl && r.spl > 0.2, "SPL {} vs oracle {}", r.spl, ceiling.spl);
+}
+
+#[test]
+fn frontier_acts_only_on_what_its_rays_saw() {
+    // Two worlds that differ only in a pillar in the north band. Until a ray reaches it,
+    // the observations are the same, so the actions must be too: the pilot is handed
+    // the env (as every pilot is), and this shows it does not read the layout from it.
+    let with_pillar = MAZE.replace(
+        "[spawn]",
+        "[[obstacles]]\nkind = \"circle\"\ncenter = [-8.0, 14.0]\nradius = 1.0\n[spawn]",
+    );
+    let (a, b) = (scene_world(MAZE), scene_world(&with_pillar));
+    let seed = 5;
+    let (mut ea, mut eb) = (UavEnv::new(&a, seed), UavEnv::new(&b, seed));
+    assert_eq!(ea.pose(), eb.pose(), "the same fixed start");
+    let fa = fly(&mut Frontier::default(), &mut ea, 1000);
+    let fb = fly(&mut Frontier::default(), &mut eb, 1000);
+    let same_obs = fa
+        .iter()
+        .zip(&fb)
+        .take_while(|(x, y)| x.0 == y.0)
+        .count();
+    assert!(
+        same_obs >= 30,
+        "the pillar is seen only after the pilot has flown a while: {same_obs} steps"
+    );
+    for (t, (x, y)) in fa.iter().zip(&fb).take(same_obs).enumerate() {
+        assert_eq!(x.1, y.1, "step {t}: the same observations, different actions");
+    }
+}
+
+#[test]
+fn frontier_flies_the_same_episodes_twice_and_in_any_batch() {
+    let sim = SimConfig::for_scenario(ScenarioKind::Maze);
+    let once = evaluate_pilot(&mut Frontier::default(), &sim, 12, 9, false);
+    let twice = evaluate_pilot(&mut Frontier::default(), &sim, 12, 9, false);
+    assert_eq!(once.results, twice.results);
+    // A batch of one flies each episode as the batch of twelve does: a slot's map is its
+    // own.
+    let alone = evaluate_pilot(&mut Frontier::default(), &sim, 1, 9, false);
+    assert_eq!(alone.results[0], once.results[0]);
+}
+
+#[test]
+fn frontier_is_refused_in_a_space_world() {
+    let sim = SimConfig::for_scenario(ScenarioKind::B3d);
+    let err = Frontier::default().check_world(&sim).unwrap_err();
+    assert!(err.contains("frontier") && err.contains("plane"), "{err}");
+}
