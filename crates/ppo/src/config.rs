@@ -512,7 +512,8 @@ impl TrainConfig {
         let net = self.net_spec();
         NetConfig {
             ray_dim: spec.ray_dim(),
-            state_dim: spec.state_dim,
+            // The map window (`[map]`) is read with the state.
+            state_dim: spec.net_state_dim(),
             action_dim: spec.action_dim,
             body: net.body,
             actor: net.actor,

@@ -425,7 +425,7 @@ impl Learner {
         times: &mut PhaseTimes,
     ) -> Result<Vec<EpisodeRecord>, LearnerError> {
         let n = self.cfg.ppo.num_envs;
-        let mut io = StepIo::new(n, self.spec.action_dim, self.envs.threads());
+        let mut io = StepIo::new(n, self.spec.action_dim, self.model.hidden_size(), self.envs.threads());
         let mut finished = Vec::new();
         for s in 0..self.buf.t {
             let row = s * n;
@@ -766,14 +766,15 @@ struct StepIo {
 }
 
 impl StepIo {
-    fn new(n: usize, a: usize, threads: usize) -> Self {
+    /// Scratch for `n` envs of `a` action numbers and `hs` hidden-state numbers.
+    fn new(n: usize, a: usize, hs: usize, threads: usize) -> Self {
         Self {
             mean: vec![0.0; n * a],
             value: vec![0.0; n],
             actions: vec![0.0; n * a],
             workspaces: (0..threads).map(|_| StepWorkspace::default()).collect(),
             workspace: StepWorkspace::default(),
-            h1: Vec::new(),
+            h1: vec![0.0; hs],
             m1: vec![0.0; a],
             v1: [0.0],
         }
@@ -896,7 +897,11 @@ pub fn check_net_fits(spec: &EnvSpec, net: &reppo_nn::NetConfig) -> Result<(), S
             spec.ray_dim(),
             net.ray_dim,
         ),
-        ("state width of the network", spec.state_dim, net.state_dim),
+        (
+            "state (and map window) width of the network",
+            spec.net_state_dim(),
+            net.state_dim,
+        ),
         (
             "action width of the network",
             spec.action_dim,

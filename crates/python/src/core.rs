@@ -210,6 +210,9 @@ impl EnvCore {
         .map_err(|e| PyValueError::new_err(format!("pickled env: {e}")))?;
         let world = Self::world_of(&state);
         let mut core = EnvCore::new(&world, state.mode, state.path.is_some());
+        core.slot
+            .check_snapshot_map(&state.slot)
+            .map_err(|e| PyValueError::new_err(format!("pickled env: its snapshot holds {e}")))?;
         core.slot.restore(&state.slot);
         core.seeded = state.seeded;
         core.path = state.path;
@@ -240,7 +243,7 @@ impl InfoVals {
 /// of the ray features, state numbers, action numbers and reward terms.
 pub fn spec_json(spec: &reppo_sim::EnvSpec) -> String {
     let (low, high) = spec.obs_bounds();
-    serde_json::json!({
+    let mut contract = serde_json::json!({
         "rays": spec.rays,
         "ray_features": spec.ray_feature_names(),
         "state": spec.state_names(),
@@ -250,8 +253,13 @@ pub fn spec_json(spec: &reppo_sim::EnvSpec) -> String {
         "obs_dim": spec.obs_dim(),
         "obs_low": low,
         "obs_high": high,
-    })
-    .to_string()
+    });
+    // Only a world with a map observation names it, so every other contract is as before.
+    if spec.map_window > 0 {
+        contract["map_window"] = spec.map_window.into();
+        contract["map_channels"] = reppo_sim::map::WINDOW_CHANNELS.as_slice().into();
+    }
+    contract.to_string()
 }
 
 /// The top-down picture of `env` with the flown `path`, RGB8 rows from the top-left.

@@ -337,6 +337,11 @@ pub struct SimConfig {
     /// default).
     #[serde(skip_serializing_if = "StateConfig::is_default")]
     pub state: StateConfig,
+    /// The map observation (`[map]`, [`crate::map::MapObsConfig`]): a window of the
+    /// UAV's own map after the state in every observation. Off, and not written, when
+    /// absent (the paper's observation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<crate::map::MapObsConfig>,
 }
 
 impl Default for SimConfig {
@@ -379,6 +384,7 @@ impl SimConfig {
             world: Default::default(),
             noise: Default::default(),
             state: Default::default(),
+            map: None,
         }
     }
 
@@ -475,6 +481,7 @@ impl SimConfig {
                 action_dim: crate::spec::SPACE_ACTION_DIM,
                 obs_mode: mode,
                 position_reach: self.position_reach(),
+                map_window: 0,
             };
         }
         crate::spec::EnvSpec {
@@ -485,6 +492,7 @@ impl SimConfig {
             action_dim: crate::spec::PLANAR_ACTION_DIM,
             obs_mode: mode,
             position_reach: self.position_reach(),
+            map_window: self.map.map_or(0, |m| m.window),
         }
     }
 
@@ -643,6 +651,16 @@ impl SimConfig {
         }
         if self.scenario.is_space() {
             crate::world::validate_space(self)?;
+        }
+        if let Some(map) = &self.map {
+            map.validate()?;
+            if self.scenario.is_space() {
+                return Err(ConfigError::new(
+                    "map.window",
+                    map.window,
+                    "the map observation is planar; a free-altitude world has none yet",
+                ));
+            }
         }
         Ok(())
     }

@@ -6,6 +6,7 @@ pub use crate::flight::clip_action;
 use crate::flight::{with_flight, Flight, HeldFlight, StateFrame};
 use crate::geometry::{wrap_angle, Vec2};
 use crate::layout::Layout;
+use crate::map::{OccupancyMap, Scan};
 pub use crate::pose::Pose;
 use crate::rng::{derive_seed, uniform, SimRng};
 use crate::sensor::{RayHit, RaySensor};
@@ -148,6 +149,9 @@ struct Core {
     /// paper's step tests one bool each.
     noisy_sensor: bool,
     noisy_action: bool,
+    /// The UAV's own map of this episode (`[map]`; `None` when off): built in
+    /// [`Core::sense`] from the readings the observation shows, windowed into it.
+    map: Option<Box<OccupancyMap>>,
 }
 
 /// See [`UavEnv`]'s `fallback`.
@@ -203,6 +207,7 @@ impl UavEnv {
             observed: Vec::new(),
             noisy_sensor: cfg.noise.senses(),
             noisy_action: cfg.noise.action_sd > 0.0,
+            map: None,
         };
         core.fallback = core
             .find_fallback()
@@ -334,13 +339,29 @@ impl UavEnv {
         with_flight!(&mut self.flight, f => self.core.sense(f));
     }
 
-    /// Places the UAV and target by hand (tests and figures). The layout is kept.
+    /// Places the UAV and target by hand (tests and figures). The layout is kept; the
+    /// map (`[map]`) starts again.
     pub fn set_state(&mut self, start: Pose, target: Vec2) {
         self.core.start = start;
         self.core.pose = start;
         self.core.target = target;
         self.core.steps = 0;
+        self.core.clear_map();
         with_flight!(&mut self.flight, f => self.core.sense(f));
+    }
+
+    /// The UAV's own map of this episode (`[map]`; `None` when the config has none).
+    pub fn map(&self) -> Option<&OccupancyMap> {
+        self.core.map.as_deref()
+    }
+
+    /// Puts the episode's map back in the state of `snap` (checkpoint restore, after
+    /// [`UavEnv::restore_progress`]), or says why it cannot be this env's.
+    pub fn restore_map(&mut self, snap: &crate::map::MapSnapshot) -> Result<(), String> {
+        match &mut self.core.map {
+            Some(m) => m.restore(snap),
+            None => Err("a map, in a world without a map observation".into()),
+        }
     }
 }
 
@@ -432,7 +453,18 @@ impl Core {
         self.steps = 0;
         self.drift = self.cfg.noise.wind_of(episode_seed);
         flight.begin(&self.cfg, &self.layout, used_seed, &mut spawn_rng);
+        self.clear_map();
         self.sense(flight);
+    }
+
+    /// Starts a new, empty map (`[map]`) over the episode's world.
+    fn clear_map(&mut self) {
+        let Some(cfg) = self.cfg.map else { return };
+        let half = self.layout.half_size;
+        match &mut self.map {
+            Some(m) if m.half() == half && m.cell() == cfg.cell => m.clear(),
+            m => *m = Some(Box::new(OccupancyMap::new(half, cfg.cell))),
+        }
     }
 
     /// Reads the sensor at the current pose.
@@ -448,6 +480,22 @@ impl Core {
         );
         if self.noisy_sensor {
             self.perturb_observed(flight.hits());
+        }
+        if let Some(map) = &mut self.map {
+            let hits = if self.noisy_sensor {
+                &self.observed[..]
+            } else {
+                flight.hits()
+            };
+            map.integrate(&Scan {
+                pos: self.pose.pos,
+                heading: self.pose.heading,
+                offsets: self.sensor.offsets(),
+                hits,
+                length: self.cfg.sensor.length,
+                cast_radius: self.cfg.sensor.cast_radius,
+                target_radius: self.cfg.target.radius,
+            });
         }
     }
 
@@ -590,9 +638,11 @@ impl Core {
             flight.hits()
         };
         let rays = self.sensor.features() * hits.len();
+        let state_end = rays + flight.state_dim();
+        let map_dim = self.cfg.map.map_or(0, |m| m.dim());
         assert_eq!(
             out.len(),
-            rays + flight.state_dim(),
+            state_end + map_dim,
             "UavEnv::observe writes one whole observation"
         );
         self.sensor.encode(hits, &mut out[..rays]);
@@ -607,7 +657,11 @@ impl Core {
                 .unwrap_or(self.layout.half_size),
             max_speed: self.cfg.uav.max_speed,
         };
-        flight.write_state(&frame, &mut out[rays..]);
+        flight.write_state(&frame, &mut out[rays..state_end]);
+        if let (Some(map), Some(cfg)) = (&self.map, self.cfg.map) {
+            let p = self.pose;
+            map.window(p.pos, p.heading, cfg.window as usize, cfg.cell, &mut out[state_end..]);
+        }
     }
 }
 

@@ -120,6 +120,9 @@ pub struct SlotSnapshot {
     /// Altitude and climb speed `[z, v_z]` in a space world (absent in the plane).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub altitude: Option<[f32; 2]>,
+    /// The episode's map so far, in a world with a map observation (`[map]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map: Option<crate::map::MapSnapshot>,
 }
 
 impl Slot {
@@ -290,10 +293,27 @@ impl Slot {
             path: self.path,
             pending_reset: self.pending_reset,
             altitude: self.env().altitude().map(|(z, vz)| [z, vz]),
+            map: self.env().map().map(|m| m.snapshot()),
+        }
+    }
+
+    /// Whether [`Slot::restore`] can take `snap`'s map: one exactly where the episode's
+    /// world has a map observation, of that world's size, in hex digits; else why not.
+    pub fn check_snapshot_map(&self, snap: &SlotSnapshot) -> Result<(), String> {
+        let env = &self.envs[pick(&self.cumulative, snap.episode_seed)];
+        match (env.map(), &snap.map) {
+            (None, None) => Ok(()),
+            (Some(_), None) => Err("no map, in a world with a map observation ([map])".into()),
+            (None, Some(_)) => Err("a map, in a world without a map observation ([map])".into()),
+            (Some(m), Some(s)) => m.clone().restore(s),
         }
     }
 
     /// Puts the slot back in the state of `snap` (taken from a slot of the same config).
+    ///
+    /// # Panics
+    /// If `snap`'s map does not fit (a snapshot of another config): check untrusted ones
+    /// with [`Slot::check_snapshot_map`] first, as [`crate::VecEnv::restore`] does.
     pub fn restore(&mut self, snap: &SlotSnapshot) {
         self.seeds = snap.seeds.clone();
         self.ret = snap.ret;
@@ -304,6 +324,10 @@ impl Slot {
         env.restore_progress(snap.pose, snap.steps);
         if let Some([z, vz]) = snap.altitude {
             env.restore_altitude(z, vz);
+        }
+        if let Some(map) = &snap.map {
+            env.restore_map(map)
+                .unwrap_or_else(|e| panic!("Slot::restore: the snapshot's map: {e}"));
         }
     }
 }

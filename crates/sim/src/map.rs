@@ -39,6 +39,53 @@ pub const TARGET: u8 = 8;
 /// The channels of a map window ([`OccupancyMap::window`]), in order.
 pub const WINDOW_CHANNELS: [&str; 4] = ["occupied", "free", "visited", "target"];
 
+/// The map observation (`[map]` in the config; off when the section is absent, so the
+/// paper's observation and every existing config are unchanged): a `window x window`
+/// view of the UAV's own [`OccupancyMap`] (cells of `cell` metres, in its heading frame,
+/// [`OccupancyMap::window`]) appended to every observation after the state, as
+/// [`WINDOW_CHANNELS`] channel-major 0/1 numbers. Built only from the observation's own
+/// readings (under sensor noise, the perturbed ones) and poses, so it holds nothing a
+/// recurrent pilot could not have remembered; it does not fade.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MapObsConfig {
+    /// Cells a side of the window (odd, so the UAV sits in its centre cell; 3 to 31).
+    pub window: u32,
+    /// Side of a map cell and of a window cell, metres (0.5 to 4).
+    pub cell: f32,
+}
+
+impl Default for MapObsConfig {
+    /// A 9 x 9 window of 2 m cells: 18 m a side, a little more than the paper's 13 m rays
+    /// reach ahead, 324 numbers.
+    fn default() -> Self {
+        Self {
+            window: 9,
+            cell: 2.0,
+        }
+    }
+}
+
+impl MapObsConfig {
+    /// Numbers the window adds to an observation: 4 channels of `window^2` cells.
+    pub fn dim(&self) -> usize {
+        WINDOW_CHANNELS.len() * (self.window as usize).pow(2)
+    }
+
+    /// Checks the fields, naming the first bad one (`map.window`, `map.cell`).
+    pub fn validate(&self) -> Result<(), crate::error::ConfigError> {
+        crate::error::count("map.window", self.window, 3, 31)?;
+        if self.window % 2 == 0 {
+            return Err(crate::error::ConfigError::new(
+                "map.window",
+                self.window,
+                "must be odd (the UAV sits in the window's centre cell)",
+            ));
+        }
+        crate::error::within("map.cell", self.cell, 0.5, false, 4.0)
+    }
+}
+
 /// Where the target was seen.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TargetSighting {
@@ -65,6 +112,18 @@ pub struct Scan<'a> {
     pub cast_radius: f32,
     /// The target's radius, metres (its centre lies this much beyond the contact).
     pub target_radius: f32,
+}
+
+/// What a checkpoint keeps of an [`OccupancyMap`] (a slot's map observation, resumed
+/// byte-identical): its cells as one hex digit each (the flags' sum), row by row, and
+/// the nearest target sighting.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapSnapshot {
+    /// One hex digit per cell, `side * side` of them.
+    pub cells: String,
+    /// The nearest target sighting, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetSighting>,
 }
 
 /// An occupancy grid over the world's square, built from scans (module docs).
@@ -97,6 +156,36 @@ impl OccupancyMap {
             cells: vec![0; side * side],
             target: None,
         }
+    }
+
+    /// The map as a checkpoint keeps it.
+    pub fn snapshot(&self) -> MapSnapshot {
+        const HEX: &[u8; 16] = b"0123456789abcdef";
+        MapSnapshot {
+            cells: self.cells.iter().map(|&c| HEX[usize::from(c & 15)] as char).collect(),
+            target: self.target,
+        }
+    }
+
+    /// Puts the map back in the state of `snap`, or says why it cannot be this map's
+    /// (another size, or a character that is not a hex digit); nothing changes then.
+    pub fn restore(&mut self, snap: &MapSnapshot) -> Result<(), String> {
+        if snap.cells.len() != self.cells.len() {
+            return Err(format!(
+                "a map of {} cells, this world's has {}",
+                snap.cells.len(),
+                self.cells.len()
+            ));
+        }
+        let cells = snap
+            .cells
+            .chars()
+            .map(|c| c.to_digit(16).map(|d| d as u8))
+            .collect::<Option<Vec<u8>>>()
+            .ok_or("a map cell that is not a hex digit")?;
+        self.cells = cells;
+        self.target = snap.target;
+        Ok(())
     }
 
     /// Forgets everything (a new episode); the grid is kept.

@@ -66,8 +66,9 @@ pub const REWARD_TERMS: [&str; 4] = ["avoidance", "step", "navigation", "progres
 
 /// Shapes of what a world observes and accepts.
 ///
-/// An observation is `[rays * ray_features | state_dim]`: the ray readings first (ray
-/// order in [`crate::RaySensor`]), then the UAV state. An action is `action_dim` numbers.
+/// An observation is `[rays * ray_features | state_dim | map_dim]`: the ray readings
+/// first (ray order in [`crate::RaySensor`]), then the UAV state, then (with `[map]`)
+/// the map window. An action is `action_dim` numbers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct EnvSpec {
     /// Rays of the sensor.
@@ -87,6 +88,14 @@ pub struct EnvSpec {
     /// world's half size (see [`crate::SimConfig::position_scale`]). Not a width.
     #[serde(default = "one")]
     pub position_reach: u32,
+    /// Cells a side of the map window after the state (`[map]`,
+    /// [`crate::map::MapObsConfig`]); 0, and not written, without one.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub map_window: u32,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 fn one() -> u32 {
@@ -112,7 +121,18 @@ impl EnvSpec {
     }
     /// Numbers per observation.
     pub fn obs_dim(&self) -> usize {
-        self.ray_dim() + self.state_dim
+        self.ray_dim() + self.state_dim + self.map_dim()
+    }
+
+    /// Numbers of the map window (`4 * map_window^2`; 0 without a map observation).
+    pub fn map_dim(&self) -> usize {
+        crate::map::WINDOW_CHANNELS.len() * (self.map_window as usize).pow(2)
+    }
+
+    /// Numbers a network reads after the rays: the state, then the map window (a body
+    /// embeds them together, so a map-reading pilot needs no new body).
+    pub fn net_state_dim(&self) -> usize {
+        self.state_dim + self.map_dim()
     }
 
     /// Whether this is the free-altitude contract (state `(x, y, z, v, theta, v_z)`,
@@ -174,6 +194,9 @@ impl EnvSpec {
             low.push(lo);
             high.push(hi);
         }
+        // The map window's flags are 0 or 1.
+        low.resize(low.len() + self.map_dim(), 0.0);
+        high.resize(high.len() + self.map_dim(), 1.0);
         (low, high)
     }
 
@@ -183,6 +206,7 @@ impl EnvSpec {
         let pairs = [
             ("ray readings", self.ray_dim(), other.ray_dim()),
             ("state", self.state_dim, other.state_dim),
+            ("map window", self.map_dim(), other.map_dim()),
             ("action", self.action_dim, other.action_dim),
         ];
         for (what, want, got) in pairs {

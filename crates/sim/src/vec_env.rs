@@ -70,6 +70,14 @@ pub enum VecEnvError {
     /// A snapshot with a non-finite number.
     #[error("env {0} of the snapshot has a non-finite pose or return")]
     SnapshotNotFinite(usize),
+    /// A snapshot whose map does not fit the env's world (`[map]`).
+    #[error("env {env} of the snapshot holds {reason}")]
+    SnapshotMap {
+        /// Env index.
+        env: usize,
+        /// What does not fit.
+        reason: String,
+    },
 }
 
 impl VecEnv {
@@ -290,6 +298,9 @@ impl VecEnv {
             {
                 return Err(VecEnvError::SnapshotNotFinite(i));
             }
+            self.slots[i]
+                .check_snapshot_map(s)
+                .map_err(|reason| VecEnvError::SnapshotMap { env: i, reason })?;
         }
         for (slot, s) in self.slots.iter_mut().zip(&snap.envs) {
             slot.restore(s);
