@@ -14,17 +14,27 @@ use std::collections::HashMap;
 /// A checkpoint as `reppo.write_init_checkpoint(method, seed, "b", separate_critic)`
 /// writes it: a fresh network with every parameter nudged.
 fn init_checkpoint(method: Method, seed: u64, separate: bool) -> checkpoint::Checkpoint {
+    init_checkpoint_in(method, seed, separate, SimConfig::for_scenario(ScenarioKind::B))
+}
+
+/// [`init_checkpoint`] for a network of world `sim`.
+fn init_checkpoint_in(
+    method: Method,
+    seed: u64,
+    separate: bool,
+    sim: SimConfig,
+) -> checkpoint::Checkpoint {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("init.safetensors");
-    reppo_ppo::checkpoint::write_perturbed_init(
-        &path,
-        method,
-        seed,
-        SimConfig::for_scenario(ScenarioKind::B),
-        separate,
-    )
-    .unwrap();
+    reppo_ppo::checkpoint::write_perturbed_init(&path, method, seed, sim, separate).unwrap();
     checkpoint::load(&path).unwrap()
+}
+
+/// Scenario B with the map observation (`[map]`): the window is read with the state.
+fn b_with_map() -> SimConfig {
+    let mut sim = SimConfig::for_scenario(ScenarioKind::B);
+    sim.map = Some(reppo_sim::map::MapObsConfig::default());
+    sim
 }
 
 #[derive(Clone, Debug)]
@@ -262,8 +272,18 @@ fn cases() -> Vec<(Method, bool)> {
 
 #[test]
 fn every_methods_model_is_well_formed_and_computes_the_rust_policy() {
-    for (method, separate) in cases() {
-        let ck = init_checkpoint(method, 7, separate);
+    let mut all: Vec<_> = cases().into_iter().map(|(m, s)| (m, s, false)).collect();
+    // A map-reading pilot exports like every other: its observation is wider.
+    all.extend([(Method::RE_PPO, false, true), (Method::PPO, false, true)]);
+    for (method, separate, map) in all {
+        let ck = if map {
+            init_checkpoint_in(method, 7, separate, b_with_map())
+        } else {
+            init_checkpoint(method, 7, separate)
+        };
+        if map {
+            assert_eq!(ck.model.obs_dim(), 60 + 4 + 324, "{method}");
+        }
         let bytes = reppo_export::to_onnx(&ck).unwrap();
         let m = ModelProto::decode(bytes.as_slice()).unwrap();
         assert_eq!(m.opset_import[0].version, reppo_export::OPSET);

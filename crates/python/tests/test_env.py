@@ -233,3 +233,33 @@ def test_bad_action_shape():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="2 components"):
         env.step(np.zeros(3, np.float32))
+
+
+def test_the_map_observation_reaches_the_spaces_and_survives_a_pickle():
+    """``map={...}`` (the config's ``[map]``, issue 42): the window follows the state in
+    the observation, its flags inside the space's bounds, and a pickled env resumes with
+    its map."""
+    import pickle
+
+    env = reppo.UavEnv("b", map={"window": 7, "cell": 2.0})
+    spec = env.contract
+    assert spec["map_window"] == 7 and spec["map_channels"] == ["occupied", "free", "visited", "target"]
+    assert env.observation_space.shape == (60 + 4 + 4 * 49,)
+    assert "map_window" not in reppo.UavEnv("b").contract
+    obs, _ = env.reset(seed=3)
+    for k in range(60):
+        obs, _, term, trunc, _ = env.step(np.array([0.4, ((k % 9) - 4) / 4], dtype=np.float32))
+        assert env.observation_space.contains(obs)
+        if term or trunc:
+            obs, _ = env.reset()
+    window = obs[64:]
+    assert set(np.unique(window)) <= {0.0, 1.0} and window.sum() > 0
+    other = pickle.loads(pickle.dumps(env))
+    for _ in range(30):
+        a = np.array([0.3, 0.2], dtype=np.float32)
+        o1, r1, *_ = env.step(a)
+        o2, r2, *_ = other.step(a)
+        np.testing.assert_array_equal(o1, o2)
+        assert r1 == r2
+    with pytest.raises(ValueError, match="map.window"):
+        reppo.UavEnv("b", map={"window": 4})

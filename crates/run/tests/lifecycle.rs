@@ -351,3 +351,28 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+/// The map observation (`[map]`, issue 42): its maps travel in the checkpoint with the
+/// in-flight episodes, so a run stopped mid-episode resumes to the same bytes; the
+/// network reads the window with the state, and the run's config keeps the section.
+#[test]
+fn a_map_observation_run_resumes_byte_identical() {
+    let mapped = || {
+        let mut cfg = small();
+        cfg.sim.map = Some(reppo_sim::map::MapObsConfig::default());
+        cfg
+    };
+    assert_eq!(mapped().net_config().state_dim, 4 + 324);
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), mapped());
+    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
+    assert!(toml.contains("[sim.map]"), "{toml}");
+    let b = tempfile::tempdir().unwrap();
+    stopped_after(mapped(), b.path(), 2);
+    resume_to_the_end(b.path());
+    assert_eq!(files(a.path()), files(b.path()));
+    // The window changes what the network sees, so the run is not the plain one.
+    let c = tempfile::tempdir().unwrap();
+    complete(c.path(), small());
+    assert_ne!(files(a.path())[3], files(c.path())[3]);
+}
