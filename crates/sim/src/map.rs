@@ -449,17 +449,18 @@ mod tests {
             &[0.0],
             &wall,
         ));
-        let k = 8;
+        let k = 9;
         let mut out = vec![0.0; 4 * k * k];
         m.window(Vec2::new(0.5, 0.5), std::f32::consts::FRAC_PI_2, k, 1.0, &mut out);
-        // Row 4 + 3 = 7 is 3 m ahead (row r is (r + 0.5 - 4) m ahead); the UAV's cell
-        // straddles columns 3 and 4.
+        // Window cells are centred on the UAV's (row 4, column 4): row r is r - 4 m
+        // ahead, so the obstacle 3 m ahead is row 7, straight ahead column 4, and no
+        // other cell is occupied.
         let occ = |out: &[f32], row: usize, col: usize| out[row * k + col];
-        assert!(occ(&out, 7, 3) == 1.0 || occ(&out, 7, 4) == 1.0, "{:?}", &out[..k * k]);
-        // Facing east instead, the same cell is to the left.
+        assert_eq!(occ(&out, 7, 4), 1.0, "{:?}", &out[..k * k]);
+        assert_eq!(out[..k * k].iter().sum::<f32>(), 1.0);
+        // Facing east instead, the same cell is 3 m to the left: column 4 + 3.
         m.window(Vec2::new(0.5, 0.5), 0.0, k, 1.0, &mut out);
-        let left: f32 = (0..k).map(|r| occ(&out, r, 7)).sum();
-        assert!(left >= 1.0, "{:?}", &out[..k * k]);
+        assert_eq!(occ(&out, 4, 7), 1.0, "{:?}", &out[..k * k]);
         // Visited is channel 2 at the centre.
         assert_eq!(out[2 * k * k + 4 * k + 4], 1.0);
     }
