@@ -35,7 +35,7 @@ use pathfinding::directed::dijkstra::dijkstra_partial;
 use reppo_ppo::Pilot;
 use reppo_sim::geometry::wrap_angle;
 use reppo_sim::map::{OccupancyMap, Scan, FREE, OCCUPIED};
-use reppo_sim::spec::{PLANAR_STATE_DIM, RAY_FEATURES};
+use reppo_sim::spec::RAY_FEATURES;
 use reppo_sim::{HitKind, ObsMode, RayHit, SimConfig, UavEnv, Vec2};
 use std::collections::HashSet;
 
@@ -372,8 +372,8 @@ impl Pilot for Frontier {
 
     fn act(&mut self, active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]) {
         let Some(first) = envs.first() else { return };
-        let n = first.sensor().offsets().len();
-        let d = RAY_FEATURES * n + PLANAR_STATE_DIM;
+        // The whole row: a world with a map observation ([map]) has more after the state.
+        let d = first.spec(self.obs_mode()).obs_dim();
         for (row, (&k, env)) in active.iter().zip(envs).enumerate() {
             let cfg = env.config();
             let offsets = env.sensor().offsets();

@@ -16,7 +16,7 @@
 //! it can circle, which is what the learned memory is meant to fix.
 
 use reppo_ppo::Pilot;
-use reppo_sim::spec::{PLANAR_STATE_DIM, RAY_FEATURES};
+use reppo_sim::spec::RAY_FEATURES;
 use reppo_sim::{ObsMode, UavEnv};
 
 /// The reactive rule (see the module docs).
@@ -49,7 +49,8 @@ impl Pilot for Reactive {
         let Some(first) = envs.first() else { return };
         let offsets = first.sensor().offsets().to_vec();
         let n = offsets.len();
-        let d = RAY_FEATURES * n + PLANAR_STATE_DIM;
+        // The whole row: a world with a map observation ([map]) has more after the state.
+        let d = first.spec(self.obs_mode()).obs_dim();
         let length = first.sensor().length;
         let cfg = first.config();
         let max_turn = cfg.uav.max_turn_deg.to_radians().max(1e-6);

@@ -120,3 +120,22 @@ fn frontier_is_refused_in_a_space_world() {
     let err = Frontier::default().check_world(&sim).unwrap_err();
     assert!(err.contains("frontier") && err.contains("plane"), "{err}");
 }
+
+/// Regression: the hand-written pilots read each observation row as rays plus the
+/// plane's state, so in a world with a map observation (`[map]`: a window after the
+/// state) they read every row after the first at the wrong place. They now take the row
+/// width from the world's spec, and the window changes none of their actions.
+#[test]
+fn regression_hand_written_pilots_read_rows_of_a_world_with_a_map_observation() {
+    let plain = SimConfig::for_scenario(ScenarioKind::B);
+    let mut mapped = plain.clone();
+    mapped.map = Some(reppo_sim::map::MapObsConfig::default());
+    let strip = |mut r: reppo_ppo::EvalReport| {
+        r.scenario.clear();
+        r.results
+    };
+    let f = |sim: &SimConfig| strip(evaluate_pilot(&mut Frontier::default(), sim, 8, 4, false));
+    assert_eq!(f(&plain), f(&mapped));
+    let r = |sim: &SimConfig| strip(evaluate_pilot(&mut Reactive, sim, 8, 4, false));
+    assert_eq!(r(&plain), r(&mapped));
+}
