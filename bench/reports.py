@@ -1,5 +1,5 @@
 """Regenerates every committed report that is made from committed per-run files alone:
-docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md and PARITY.md
+docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md and FRONTIER.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -28,6 +28,7 @@ REPORTS = {
     "robustness": ["docs/results/robustness/ROBUSTNESS.md", "docs/results/robustness/robustness.json"],
     "strong": ["docs/results/STRONG.md", "docs/results/STRONG.json"],
     "parity": ["docs/results/PARITY.md", "docs/results/parity_curves.png"],
+    "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json"],
 }
 
 
@@ -82,6 +83,11 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
         # The hand-written reading is read from beside the report.
         _copy_into(root, "docs/results/parity_notes.md")
         parity_report.write_report(Path(_in(REPO, "docs/results/parity")), Path(out("docs/results/PARITY.md")), parity.DESIGN)
+    elif name == "frontier":
+        from bench.frontier import frontier
+
+        _copy_into(root, "docs/results/frontier")
+        frontier.report(out("docs/results/frontier"))
     else:
         raise ValueError(f"unknown report {name!r}: expected one of {', '.join(REPORTS)}")
     return [out(rel) for rel in REPORTS[name]]

@@ -143,12 +143,13 @@ def _cell(res):
     return f"{res['success_rate']:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
-def report(args):
+def report(out):
+    """Writes the report into ``out``, the folder of its per-run files."""
     table, rows = {}, []
     for world, _, _ in worlds():
         row = {}
         for p in DESIGN["pilots"]:
-            path = result_path(args.out, world, p)
+            path = result_path(out, world, p)
             row[p] = load_json(path) if os.path.exists(path) else None
         table[world] = row
     goal = DESIGN["goals"]["frontier_success_every_planar_world"]
@@ -186,11 +187,11 @@ def report(args):
         + ("" if len(met) == done else f" (not in {', '.join(w for w in table if w not in met and table[w]['frontier'])})") + ".",
         f"- Frontier above `reactive`: in {len(beats)} of {done} worlds.",
     ]
-    note = commit_note(args.out)
+    note = commit_note(out)
     if note:
         lines += ["", f"Flown by the binary of commit {note.split()[0]}."]
-    write_text(os.path.join(args.out, "FRONTIER.md"), "\n".join(lines) + "\n")
-    write_json(os.path.join(args.out, "frontier.json"), {"design": DESIGN, "rows": rows}, newline=True)
+    write_text(os.path.join(out, "FRONTIER.md"), "\n".join(lines) + "\n")
+    write_json(os.path.join(out, "frontier.json"), {"design": DESIGN, "rows": rows}, newline=True)
     print("\n".join(lines))
 
 
@@ -212,7 +213,7 @@ def main():
     elif args.cmd == "run":
         run(args)
     else:
-        report(args)
+        report(args.out)
 
 
 if __name__ == "__main__":

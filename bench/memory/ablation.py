@@ -138,7 +138,8 @@ def _interval(res):
     return bootstrap([[1.0 if c == "s" else 0.0 for c in res["outcomes"]]], DESIGN["bootstrap_seed"])
 
 
-def report(args):
+def report(out):
+    """Writes the report into ``out``, the folder of its per-run files."""
     places = [(world, where_name(world, w)) for world in DESIGN["worlds"] for w in DESIGN["eval"]["where"][world]]
     lines = [
         "# Memory ablation, round one (one seed per arm)",
@@ -157,8 +158,8 @@ def report(args):
     for world, place in places:
         cells = []
         for who in [f"{a}-{world}" for a in DESIGN["arms"]] + DESIGN["baselines"]:
-            vals = [load_json(result_path(args.out, who, s, place)) for s in DESIGN["seeds"]
-                    if os.path.exists(result_path(args.out, who, s, place))]
+            vals = [load_json(result_path(out, who, s, place)) for s in DESIGN["seeds"]
+                    if os.path.exists(result_path(out, who, s, place))]
             if not vals:
                 cells.append("(not run)")
                 continue
@@ -183,10 +184,10 @@ def report(args):
             behind.append(arm)
     lines += ["", "## The drop rule (from the design)", "", f"Rule: {DESIGN['drop_rule']}.",
               "Clearly behind: " + (", ".join(behind) if behind else "none") + "."]
-    note = commit_note(args.out)
+    note = commit_note(out)
     if note:
         lines += ["", f"Trained and flown by the binary of commit {note.split()[0]}."]
-    write_text(os.path.join(args.out, "MEMORY.md"), "\n".join(lines) + "\n")
+    write_text(os.path.join(out, "MEMORY.md"), "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
@@ -208,7 +209,7 @@ def main():
     elif args.cmd == "run":
         run(args)
     else:
-        report(args)
+        report(args.out)
 
 
 if __name__ == "__main__":
