@@ -464,3 +464,40 @@ fn readme_finetune_figures_disagree_with_finetune_md() {
         }
     }
 }
+
+#[test]
+fn readme_frontier_figures_disagree_with_frontier_md() {
+    let readme = flat(&read("README.md"));
+    let f = read("docs/results/frontier/FRONTIER.md");
+    let quotes: &[(&str, &[&str])] = &[
+        (
+            "it succeeds in 16 of 17 planar worlds at 0.97-1.00, with no collision anywhere",
+            &["met in 16 of 17 worlds flown (not in scene-forest)"],
+        ),
+        (
+            "the maze generator 1.00 (`reactive` 0.22), the example maze 1.00 (`reactive` 0.10), the grove 0.97, the City 0.99",
+            &[
+                "| scenario-maze | 1.00 [1.00, 1.00] | 0.52 | 0.22 [",
+                "| scene-maze | 1.00 [1.00, 1.00] | 0.49 | 0.10 [",
+                "| scene-grove | 0.97 [",
+                "| rung-city | 0.99 [",
+            ],
+        ),
+        (
+            "0.93 [0.88, 0.97], where its 7 failures are timeouts",
+            &["| scene-forest | 0.93 [0.88, 0.97] | 0.31 | 0.07 [0.03, 0.12] | 0.06 | 1.00 [1.00, 1.00] | 1.00 | 0.00 collisions, 0.07 timeouts |"],
+        ),
+    ];
+    for (said, rows) in quotes {
+        assert!(readme.contains(said), "README.md should say `{said}`");
+        for row in *rows {
+            assert!(f.contains(row), "FRONTIER.md should hold `{row}` behind `{said}`");
+        }
+    }
+    // No collision anywhere, and the SPL range quoted.
+    assert_eq!(f.matches("0.00 collisions").count(), 17);
+    assert!(readme.contains("Its SPL (0.25-0.61)"));
+    for spl in ["| 0.25 |", "| 0.61 |"] {
+        assert!(f.contains(spl), "FRONTIER.md should hold SPL `{spl}`");
+    }
+}
