@@ -96,17 +96,16 @@ fn resolve(a: &TrainArgs) -> Result<(TrainConfig, Option<String>)> {
     };
     // A flag is named only when the user gave it; a value from the file names the file.
     let note = options.recipe_note();
-    options
-        .resolve(base)
-        .map(|cfg| (cfg, note))
-        .map_err(|e| match (options.given_option(&e.field), &a.config) {
+    options.resolve(base).map(|cfg| (cfg, note)).map_err(|e| {
+        match (options.given_option(&e.field), &a.config) {
             _ if a.worlds.is_some() && crate::util::is_mixture_field(&e.field) => {
                 crate::util::worlds_flag_error(e)
             }
             (Some(flag), _) => crate::util::option_flag_error(e, Some(flag)),
             (None, Some(p)) => anyhow::Error::new(e).context(format!("in {}", p.display())),
             (None, None) => anyhow::Error::new(e),
-        })
+        }
+    })
 }
 
 /// Runs `reppo train`.

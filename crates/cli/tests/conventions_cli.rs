@@ -56,15 +56,24 @@ fn help_lists_every_registered_world_method_recipe_and_pilot() {
     ] {
         assert!(flat.contains(&format!("{r},")) || flat.contains(&format!("{r} ")));
     }
-    assert!(flat.contains("P (progress)") && flat.contains("ASNP"), "{flat}");
+    assert!(
+        flat.contains("P (progress)") && flat.contains("ASNP"),
+        "{flat}"
+    );
     let (eval, _) = run_ok(reppo().args(["eval", "--help"]));
     let (models, _) = run_ok(reppo().args(["models"]));
     for p in ["astar-oracle", "reactive"] {
         assert!(eval.contains(p), "eval --help lacks {p}");
-        assert!(models.contains(p), "`reppo models` lacks the pilot {p}: {models}");
+        assert!(
+            models.contains(p),
+            "`reppo models` lacks the pilot {p}: {models}"
+        );
     }
     let (env_help, _) = run_ok(reppo().args(["env", "config", "--help"]));
-    assert!(env_help.contains("blocks") && env_help.contains("maze"), "{env_help}");
+    assert!(
+        env_help.contains("blocks") && env_help.contains("maze"),
+        "{env_help}"
+    );
 }
 
 /// `reppo env config --scenario maze` printed no `[world]` table, so the generator's
@@ -134,17 +143,35 @@ fn recipe_with_a_method_of_another_kind_is_resolved_and_said_or_refused() {
         "ppo",
         "--print-config",
     ]));
-    assert!(out.starts_with("# recipe `strong` with method ppo: trained under `strong-ppo`"), "{out}");
+    assert!(
+        out.starts_with("# recipe `strong` with method ppo: trained under `strong-ppo`"),
+        "{out}"
+    );
     let (variant, _) = run_ok(reppo().args(["train", "--recipe", "strong-ppo", "--print-config"]));
     let body = |s: &str| {
         s.lines()
-            .filter(|l| !l.starts_with('#') && !l.starts_with("method") && !l.starts_with("obs_mode"))
+            .filter(|l| {
+                !l.starts_with('#') && !l.starts_with("method") && !l.starts_with("obs_mode")
+            })
             .collect::<Vec<_>>()
             .join("\n")
     };
     assert_eq!(body(&out), body(&variant));
     assert!(out.contains("seq_len = 1\n"), "{out}");
-    let recipe = concat!(env!("CARGO_MANIFEST_DIR"), "/../../recipes/aids/strong-novelty.toml");
-    let err = run_err(reppo().args(["train", "--recipe", recipe, "--method", "ppo", "--print-config"]));
-    assert!(err.contains("--recipe") && err.contains("method ppo"), "{err}");
+    let recipe = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../recipes/aids/strong-novelty.toml"
+    );
+    let err = run_err(reppo().args([
+        "train",
+        "--recipe",
+        recipe,
+        "--method",
+        "ppo",
+        "--print-config",
+    ]));
+    assert!(
+        err.contains("--recipe") && err.contains("method ppo"),
+        "{err}"
+    );
 }

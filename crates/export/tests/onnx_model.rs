@@ -14,7 +14,12 @@ use std::collections::HashMap;
 /// A checkpoint as `reppo.write_init_checkpoint(method, seed, "b", separate_critic)`
 /// writes it: a fresh network with every parameter nudged.
 fn init_checkpoint(method: Method, seed: u64, separate: bool) -> checkpoint::Checkpoint {
-    init_checkpoint_in(method, seed, separate, SimConfig::for_scenario(ScenarioKind::B))
+    init_checkpoint_in(
+        method,
+        seed,
+        separate,
+        SimConfig::for_scenario(ScenarioKind::B),
+    )
 }
 
 /// [`init_checkpoint`] for a network of world `sim`.

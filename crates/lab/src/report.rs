@@ -124,7 +124,11 @@ fn policy_rows(scenario: ScenarioKind) -> Vec<PolicyRow> {
     if scenario == ScenarioKind::City {
         rows.push(PolicyRow::ZeroShotFromB);
     }
-    rows.extend(reppo_pilots::GRID_BASELINES.iter().map(|p| PolicyRow::Pilot(p)));
+    rows.extend(
+        reppo_pilots::GRID_BASELINES
+            .iter()
+            .map(|p| PolicyRow::Pilot(p)),
+    );
     rows
 }
 

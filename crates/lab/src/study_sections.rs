@@ -214,7 +214,11 @@ pub fn spl_section(
     let methods = cfg.methods();
     let mut salt = 600_000u64;
     let mut labels: Vec<String> = methods.iter().map(|m| m.label().to_string()).collect();
-    labels.extend(reppo_pilots::GRID_BASELINES.iter().map(|p| format!("`{p}`")));
+    labels.extend(
+        reppo_pilots::GRID_BASELINES
+            .iter()
+            .map(|p| format!("`{p}`")),
+    );
     let mut md = vec![
         "## Path efficiency (SPL)".into(),
         String::new(),

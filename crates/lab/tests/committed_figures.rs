@@ -491,7 +491,10 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
     for (said, rows) in quotes {
         assert!(readme.contains(said), "README.md should say `{said}`");
         for row in *rows {
-            assert!(f.contains(row), "FRONTIER.md should hold `{row}` behind `{said}`");
+            assert!(
+                f.contains(row),
+                "FRONTIER.md should hold `{row}` behind `{said}`"
+            );
         }
     }
     // No collision anywhere, and the SPL range quoted.

@@ -478,7 +478,8 @@ impl Pilot for Frontier {
                             slot.unknown(goal.cell.0 as isize + dc, goal.cell.1 as isize + dr)
                         })
                         .unwrap_or((1, 0));
-                    let look = target + Vec2::new(unknown.0 as f32, unknown.1 as f32).scale(CELL * 4.0);
+                    let look =
+                        target + Vec2::new(unknown.0 as f32, unknown.1 as f32).scale(CELL * 4.0);
                     look_towards(cfg, pose, look, out);
                     slot.goal = Some(Goal {
                         looked: true,

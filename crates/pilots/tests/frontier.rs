@@ -70,7 +70,12 @@ fn frontier_solves_a_hand_made_maze_without_colliding() {
     assert!(floor.success_rate < r.success_rate, "reactive {floor:?}");
     // The ceiling knows the way: a searcher's path is longer, never shorter.
     let ceiling = evaluate_pilot(&mut AStarOracle::default(), &sim, 20, 3, false);
-    assert!(r.spl < ceiling.spl && r.spl > 0.2, "SPL {} vs oracle {}", r.spl, ceiling.spl);
+    assert!(
+        r.spl < ceiling.spl && r.spl > 0.2,
+        "SPL {} vs oracle {}",
+        r.spl,
+        ceiling.spl
+    );
 }
 
 #[test]
@@ -88,17 +93,16 @@ fn frontier_acts_only_on_what_its_rays_saw() {
     assert_eq!(ea.pose(), eb.pose(), "the same fixed start");
     let fa = fly(&mut Frontier::default(), &mut ea, 1000);
     let fb = fly(&mut Frontier::default(), &mut eb, 1000);
-    let same_obs = fa
-        .iter()
-        .zip(&fb)
-        .take_while(|(x, y)| x.0 == y.0)
-        .count();
+    let same_obs = fa.iter().zip(&fb).take_while(|(x, y)| x.0 == y.0).count();
     assert!(
         same_obs >= 30,
         "the pillar is seen only after the pilot has flown a while: {same_obs} steps"
     );
     for (t, (x, y)) in fa.iter().zip(&fb).take(same_obs).enumerate() {
-        assert_eq!(x.1, y.1, "step {t}: the same observations, different actions");
+        assert_eq!(
+            x.1, y.1,
+            "step {t}: the same observations, different actions"
+        );
     }
 }
 

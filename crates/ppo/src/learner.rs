@@ -425,7 +425,12 @@ impl Learner {
         times: &mut PhaseTimes,
     ) -> Result<Vec<EpisodeRecord>, LearnerError> {
         let n = self.cfg.ppo.num_envs;
-        let mut io = StepIo::new(n, self.spec.action_dim, self.model.hidden_size(), self.envs.threads());
+        let mut io = StepIo::new(
+            n,
+            self.spec.action_dim,
+            self.model.hidden_size(),
+            self.envs.threads(),
+        );
         let mut finished = Vec::new();
         for s in 0..self.buf.t {
             let row = s * n;
@@ -441,7 +446,9 @@ impl Learner {
                     &mut io.workspaces,
                 )
             });
-            timed(&mut times.rollout_other, || self.sample_actions(row, &mut io));
+            timed(&mut times.rollout_other, || {
+                self.sample_actions(row, &mut io)
+            });
             timed(&mut times.env_step, || self.envs.step(&io.actions));
             self.global_step += n as u64;
             timed(&mut times.rollout_other, || self.record_rewards(row));
@@ -487,7 +494,11 @@ impl Learner {
     /// Rollout step `s`'s observations into the buffer: the hidden states at the start of
     /// a sequence chunk, the observations and which rows start an episode.
     fn record_observation(&mut self, s: usize) {
-        let (n, d, hs) = (self.cfg.ppo.num_envs, self.spec.obs_dim(), self.model.hidden_size());
+        let (n, d, hs) = (
+            self.cfg.ppo.num_envs,
+            self.spec.obs_dim(),
+            self.model.hidden_size(),
+        );
         self.reset_started_hidden();
         if s % self.buf.seq_len == 0 {
             let c = s / self.buf.seq_len;
@@ -617,7 +628,9 @@ impl Learner {
                 let used = timed(&mut times.gather, || self.gather_shards(mb));
                 let denom = mb.len() * self.buf.seq_len;
                 let products = reppo_nn::product_clock::totals();
-                timed(&mut times.shards, || self.shard_gradients(used, coefs, denom));
+                timed(&mut times.shards, || {
+                    self.shard_gradients(used, coefs, denom)
+                });
                 let products = reppo_nn::product_clock::totals() - products;
                 times.shard_products += products.time;
                 times.shard_product_flops += products.flops;

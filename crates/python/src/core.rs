@@ -8,10 +8,10 @@
 //! does), through the same [`Slot`] the learner steps. Gymnasium's `reset(seed=s)` is
 //! `reseed(s)` followed by an episode start.
 
+use crate::config::EnvWorld;
 use pyo3::exceptions::PyValueError;
 use pyo3::PyResult;
 use rand::SeedableRng;
-use crate::config::EnvWorld;
 use reppo_sim::{
     derive_seed, AutoReset, ObsMode, Outcome, SimConfig, SimRng, Slot, SlotStep, UavEnv, Vec2,
     WorldMix,

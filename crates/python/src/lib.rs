@@ -46,7 +46,12 @@ pub struct Env {
 
 impl Env {
     /// The env of a resolved world.
-    fn of(world: &config::EnvWorld, mode: reppo_sim::ObsMode, nan: NanAction, record_path: bool) -> Self {
+    fn of(
+        world: &config::EnvWorld,
+        mode: reppo_sim::ObsMode,
+        nan: NanAction,
+        record_path: bool,
+    ) -> Self {
         let spec = world.spec(mode);
         Self {
             obs_dim: spec.obs_dim(),

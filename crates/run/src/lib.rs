@@ -36,7 +36,9 @@ pub use logs::{read_episodes, read_metrics};
 pub use mixture_file::{parse_mixture, read_mixture, MixtureFileError};
 pub use overrides::{option_of, TrainOptions, TRAIN_OPTIONS};
 pub use recipe::{Recipe, BUILTIN_RECIPES};
-pub use world::{resolve_world, resolve_world_kind, ConfigFileError, DEFAULT_SCENARIO, SCENE_CONFLICT};
+pub use world::{
+    resolve_world, resolve_world_kind, ConfigFileError, DEFAULT_SCENARIO, SCENE_CONFLICT,
+};
 
 use reppo_ppo::checkpoint::{self, Checkpoint};
 use reppo_ppo::io::write_atomic;

@@ -120,7 +120,10 @@ impl TrainOptions {
                 m.name()
             )
         } else {
-            format!("recipe `{name}` with method {}: the method's own network", m.name())
+            format!(
+                "recipe `{name}` with method {}: the method's own network",
+                m.name()
+            )
         })
     }
 
@@ -307,7 +310,10 @@ mod tests {
         };
         let cfg = o.resolve(None).unwrap();
         let net = cfg.net.clone().unwrap();
-        assert_eq!((cfg.method, net.obs_mode), (Method::PPO, Method::PPO.obs_mode()));
+        assert_eq!(
+            (cfg.method, net.obs_mode),
+            (Method::PPO, Method::PPO.obs_mode())
+        );
         assert_eq!(net.body.kind, "mlp");
         assert_eq!(cfg.ppo.gamma, 0.99);
         // Over a config file: the file's world, the recipe's learner settings.
@@ -357,12 +363,14 @@ mod tests {
         let cfg = o.resolve(None).unwrap();
         let variant = crate::recipe::Recipe::load("strong-ppo")
             .unwrap()
-            .apply(&TrainOptions {
-                scenario: Some("b".into()),
-                ..Default::default()
-            }
-            .resolve(None)
-            .unwrap())
+            .apply(
+                &TrainOptions {
+                    scenario: Some("b".into()),
+                    ..Default::default()
+                }
+                .resolve(None)
+                .unwrap(),
+            )
             .unwrap();
         assert_eq!(cfg.method, Method::PPO);
         assert_eq!(cfg.ppo, variant.ppo);

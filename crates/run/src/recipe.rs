@@ -144,7 +144,11 @@ impl Recipe {
     /// means); a recipe without a network gives the method's default one. Refused, naming
     /// both, when the recipe's network body is not the method's kind: a recurrent recipe's
     /// minibatching (`seq_len = 32`) and network cannot stand for a memoryless method.
-    pub fn apply_for_method(&self, cfg: &TrainConfig, m: Method) -> Result<TrainConfig, ConfigError> {
+    pub fn apply_for_method(
+        &self,
+        cfg: &TrainConfig,
+        m: Method,
+    ) -> Result<TrainConfig, ConfigError> {
         let mut out = self.apply(cfg)?;
         let recipe_sets_net = self.table.contains_key("net");
         out.method = m;

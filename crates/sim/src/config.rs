@@ -68,7 +68,10 @@ impl RewardSet {
                 .iter()
                 .map(|(c, term)| format!("{c} ({term})"))
                 .collect();
-            format!("expected letters of {}, e.g. ASN or ASNP", letters.join(", "))
+            format!(
+                "expected letters of {}, e.g. ASN or ASNP",
+                letters.join(", ")
+            )
         };
         let bad = |why: String| ConfigError::new("reward.set", s, why);
         let mut set = RewardSet::of(false, false, false, false);

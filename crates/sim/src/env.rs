@@ -660,7 +660,13 @@ impl Core {
         flight.write_state(&frame, &mut out[rays..state_end]);
         if let (Some(map), Some(cfg)) = (&self.map, self.cfg.map) {
             let p = self.pose;
-            map.window(p.pos, p.heading, cfg.window as usize, cfg.cell, &mut out[state_end..]);
+            map.window(
+                p.pos,
+                p.heading,
+                cfg.window as usize,
+                cfg.cell,
+                &mut out[state_end..],
+            );
         }
     }
 }

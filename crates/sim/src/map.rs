@@ -162,7 +162,11 @@ impl OccupancyMap {
     pub fn snapshot(&self) -> MapSnapshot {
         const HEX: &[u8; 16] = b"0123456789abcdef";
         MapSnapshot {
-            cells: self.cells.iter().map(|&c| HEX[usize::from(c & 15)] as char).collect(),
+            cells: self
+                .cells
+                .iter()
+                .map(|&c| HEX[usize::from(c & 15)] as char)
+                .collect(),
             target: self.target,
         }
     }
@@ -304,9 +308,10 @@ impl OccupancyMap {
             }
             match hit.kind {
                 HitKind::Void => {}
-                HitKind::Obstacle => {
-                    self.mark(scan.pos + dir.scale(hit.distance + scan.cast_radius), OCCUPIED)
-                }
+                HitKind::Obstacle => self.mark(
+                    scan.pos + dir.scale(hit.distance + scan.cast_radius),
+                    OCCUPIED,
+                ),
                 HitKind::Target => {
                     let pos =
                         scan.pos + dir.scale(hit.distance + scan.cast_radius + scan.target_radius);
@@ -429,7 +434,11 @@ mod tests {
         let t = m.target().unwrap();
         assert_eq!((t.pos, t.range), (Vec2::new(9.0, 0.5), 2.0));
         m.integrate(&scan(Vec2::new(0.0, 0.0), 0.0, &[0.0], &far));
-        assert_eq!(m.target().unwrap().range, 2.0, "a farther sighting does not win");
+        assert_eq!(
+            m.target().unwrap().range,
+            2.0,
+            "a farther sighting does not win"
+        );
         assert_ne!(m.at(Vec2::new(9.0, 0.5)) & TARGET, 0);
         m.clear();
         assert!(m.target().is_none() && m.cells().iter().all(|&c| c == 0));
@@ -451,7 +460,13 @@ mod tests {
         ));
         let k = 9;
         let mut out = vec![0.0; 4 * k * k];
-        m.window(Vec2::new(0.5, 0.5), std::f32::consts::FRAC_PI_2, k, 1.0, &mut out);
+        m.window(
+            Vec2::new(0.5, 0.5),
+            std::f32::consts::FRAC_PI_2,
+            k,
+            1.0,
+            &mut out,
+        );
         // Window cells are centred on the UAV's (row 4, column 4): row r is r - 4 m
         // ahead, so the obstacle 3 m ahead is row 7, straight ahead column 4, and no
         // other cell is occupied.

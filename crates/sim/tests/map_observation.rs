@@ -28,12 +28,18 @@ fn the_map_observation_is_off_by_default_and_the_paper_observation_unchanged() {
     let cfg = SimConfig::for_scenario(ScenarioKind::B);
     assert!(cfg.map.is_none());
     let spec = cfg.spec(ObsMode::Absolute);
-    assert_eq!((spec.map_window, spec.map_dim(), spec.obs_dim()), (0, 0, 64));
+    assert_eq!(
+        (spec.map_window, spec.map_dim(), spec.obs_dim()),
+        (0, 0, 64)
+    );
     assert!(!cfg.to_toml().contains("[map]"));
     assert!(!serde_json::to_string(&spec).unwrap().contains("map"));
     // With it, the window follows the state: 4 channels of 9 x 9 cells.
     let spec = with_map(ScenarioKind::B).spec(ObsMode::Absolute);
-    assert_eq!((spec.map_window, spec.map_dim(), spec.obs_dim()), (9, 324, 388));
+    assert_eq!(
+        (spec.map_window, spec.map_dim(), spec.obs_dim()),
+        (9, 324, 388)
+    );
     assert_eq!(spec.net_state_dim(), 4 + 324);
 }
 
@@ -180,7 +186,9 @@ fn the_first_window_shows_only_the_start_visited() {
         }
     }
     // Nothing is occupied, free or a target but what the first scan reached.
-    assert!(obs[spec.ray_dim() + spec.state_dim..][..2 * k * k].iter().any(|&v| v == 1.0));
+    assert!(obs[spec.ray_dim() + spec.state_dim..][..2 * k * k]
+        .iter()
+        .any(|&v| v == 1.0));
     assert_eq!(WINDOW_CHANNELS[2], "visited");
 }
 
@@ -241,14 +249,22 @@ fn a_snapshot_whose_map_does_not_fit_is_refused_naming_the_env() {
     let mut snap = v.snapshot();
     snap.envs[1].map = None;
     let err = v.restore(&snap).unwrap_err();
-    assert!(matches!(err, VecEnvError::SnapshotMap { env: 1, .. }), "{err}");
+    assert!(
+        matches!(err, VecEnvError::SnapshotMap { env: 1, .. }),
+        "{err}"
+    );
     assert!(err.to_string().contains("[map]"), "{err}");
     let mut snap = v.snapshot();
     snap.envs[0].map.as_mut().unwrap().cells.pop();
     let err = v.restore(&snap).unwrap_err();
     assert!(err.to_string().contains("cells"), "{err}");
     let mut snap = v.snapshot();
-    snap.envs[0].map.as_mut().unwrap().cells.replace_range(0..1, "z");
+    snap.envs[0]
+        .map
+        .as_mut()
+        .unwrap()
+        .cells
+        .replace_range(0..1, "z");
     assert!(v.restore(&snap).unwrap_err().to_string().contains("hex"));
     // A world without a map refuses a snapshot that has one.
     let plain = SimConfig::for_scenario(ScenarioKind::B);
@@ -260,7 +276,11 @@ fn a_snapshot_whose_map_does_not_fit_is_refused_naming_the_env() {
 #[test]
 fn a_bad_map_setting_is_refused_naming_its_field() {
     let mut cfg = SimConfig::for_scenario(ScenarioKind::B);
-    for (window, cell, field) in [(4, 2.0, "map.window"), (1, 2.0, "map.window"), (9, 0.1, "map.cell")] {
+    for (window, cell, field) in [
+        (4, 2.0, "map.window"),
+        (1, 2.0, "map.window"),
+        (9, 0.1, "map.cell"),
+    ] {
         cfg.map = Some(MapObsConfig { window, cell });
         let e = cfg.validate().unwrap_err();
         assert_eq!(e.field, field, "{e}");
@@ -273,6 +293,12 @@ fn a_bad_map_setting_is_refused_naming_its_field() {
     // From a file, the section's own names.
     let toml = "scenario = \"b\"\n[map]\nwindow = 7\ncell = 1.5\n";
     let cfg = SimConfig::from_toml(toml).unwrap();
-    assert_eq!(cfg.map, Some(MapObsConfig { window: 7, cell: 1.5 }));
+    assert_eq!(
+        cfg.map,
+        Some(MapObsConfig {
+            window: 7,
+            cell: 1.5
+        })
+    );
     assert!(SimConfig::from_toml("scenario = \"b\"\n[map]\nsize = 7\n").is_err());
 }
