@@ -71,7 +71,7 @@ def map_config(work):
     return path
 
 
-def train(binary, work, arm, world, seed):
+def train_arm(binary, work, arm, world, seed):
     method, recipe, mapped = DESIGN["arms"][arm]
     folder = os.path.join(work, run_name(arm, world, seed))
     args = ["--recipe", recipe, "--scenario", world, "--method", method, "--seed", str(seed),
@@ -118,7 +118,7 @@ def run(args):
     jobs = []
     for (arm, world, seed) in runs():
         def job(arm=arm, world=world, seed=seed):
-            folder = train(args.bin, args.work, arm, world, seed)
+            folder = train_arm(args.bin, args.work, arm, world, seed)
             msgs = [evaluate(args.bin, args.out, args.work, f"{arm}-{world}", seed, world, w, folder)
                     for w in DESIGN["eval"]["where"][world]]
             return "\n".join(msgs)

@@ -500,7 +500,7 @@ impl Learner {
             self.model.hidden_size(),
         );
         self.reset_started_hidden();
-        if s % self.buf.seq_len == 0 {
+        if s.is_multiple_of(self.buf.seq_len) {
             let c = s / self.buf.seq_len;
             self.buf.chunk_h[c * n * hs..(c + 1) * n * hs].copy_from_slice(&self.h);
         }

@@ -302,6 +302,13 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
     if cfg.get("layouts").is_none() {
         cfg["layouts"] = Value::Null;
     }
+    // And `[map]` (`map_window=9`, `map={"window": 9}`), off when absent: offered with its
+    // defaults, kept only when a keyword sets one of its fields.
+    let map_offered = cfg.get("map").is_none_or(Value::is_null);
+    if map_offered {
+        cfg["map"] = serde_json::to_value(reppo_sim::map::MapObsConfig::default())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
     let params = kind.world().params();
     if !params.is_empty() {
         let defaults = params
@@ -383,6 +390,9 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
                 }
             }
         }
+    }
+    if map_offered && !set_by.keys().any(|f| f.starts_with("map.")) {
+        cfg["map"] = Value::Null;
     }
     let mut cfg: SimConfig =
         serde_json::from_value(cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -112,7 +112,13 @@ pub fn resolve_train_config(
     let cfg = options
         .resolve(base)
         .map_err(|e| keyword_error(&e, config_label, options.given_option(&e.field)))?;
-    Ok((cfg.to_toml(), reppo_run::run_name(&cfg)))
+    // How a recipe given with a method was resolved, said as `reppo train --print-config`
+    // says it: a comment line above the config.
+    let text = match options.recipe_note() {
+        Some(note) => format!("# {note}\n{}", cfg.to_toml()),
+        None => cfg.to_toml(),
+    };
+    Ok((text, reppo_run::run_name(&cfg)))
 }
 
 /// A training config's TOML (as [`resolve_train_config`] returns it) as JSON, validated.

@@ -85,7 +85,8 @@ def test_reppo_stats_is_the_rust_statistics():
     # The reproduction report's two-level bootstrap (crates/lab/src/stats.rs).
     per_seed = [[1.0] * 8 + [0.0] * 2, [1.0] * 5 + [0.0] * 5, [1.0] * 9 + [0.0]]
     mean, lo, hi = reppo.stats.bootstrap(per_seed, 3)
-    assert mean == pytest.approx(0.8) and lo < mean < hi
+    # The mean over seeds of each seed's mean: (0.8 + 0.5 + 0.9) / 3.
+    assert mean == pytest.approx(2.2 / 3) and lo < mean < hi
     assert reppo.stats.bootstrap(per_seed, 3) == (mean, lo, hi)
     assert reppo.stats.bootstrap([[0.5] * 4] * 3, 1) == (0.5, 0.5, 0.5)
     assert all(math.isnan(v) for v in reppo.stats.bootstrap([[], []], 1))

@@ -25,7 +25,8 @@ def _scene_content(config):
 
 def _reppo_ids():
     ids = sorted(i for i in gym.registry if i.startswith("reppo/"))
-    assert set(ids) == set(reppo.ENV_IDS)
+    # One id per world, and the mixture's (it makes the embedded example mixture).
+    assert set(ids) == set(reppo.ENV_IDS) | {reppo.MIX_ID}
     return ids
 
 

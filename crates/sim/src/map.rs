@@ -75,7 +75,7 @@ impl MapObsConfig {
     /// Checks the fields, naming the first bad one (`map.window`, `map.cell`).
     pub fn validate(&self) -> Result<(), crate::error::ConfigError> {
         crate::error::count("map.window", self.window, 3, 31)?;
-        if self.window % 2 == 0 {
+        if self.window.is_multiple_of(2) {
             return Err(crate::error::ConfigError::new(
                 "map.window",
                 self.window,
