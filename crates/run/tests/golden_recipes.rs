@@ -37,7 +37,10 @@ fn run(recipe: &str, threads: usize) -> (u64, u64) {
             csv.push('\n');
         }
     }
-    assert!(!csv.is_empty(), "{recipe}: some episodes end in two updates");
+    assert!(
+        !csv.is_empty(),
+        "{recipe}: some episodes end in two updates"
+    );
     let weights: Vec<u8> = t
         .model()
         .params()
@@ -50,7 +53,12 @@ fn run(recipe: &str, threads: usize) -> (u64, u64) {
 #[test]
 fn recipe_runs_match_their_pinned_hashes_at_one_and_two_threads() {
     let mut got = Vec::new();
-    for recipe in ["strong", "strong-novelty", "strong-ppo", "strong-novelty-ppo"] {
+    for recipe in [
+        "strong",
+        "strong-novelty",
+        "strong-ppo",
+        "strong-novelty-ppo",
+    ] {
         let one = run(recipe, 1);
         let two = run(recipe, 2);
         assert_eq!(one, two, "{recipe}: 1 and 2 threads differ");

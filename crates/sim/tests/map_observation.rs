@@ -186,9 +186,7 @@ fn the_first_window_shows_only_the_start_visited() {
         }
     }
     // Nothing is occupied, free or a target but what the first scan reached.
-    assert!(obs[spec.ray_dim() + spec.state_dim..][..2 * k * k]
-        .iter()
-        .any(|&v| v == 1.0));
+    assert!(obs[spec.ray_dim() + spec.state_dim..][..2 * k * k].contains(&1.0));
     assert_eq!(WINDOW_CHANNELS[2], "visited");
 }
 
