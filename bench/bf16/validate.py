@@ -86,7 +86,8 @@ def one(binary, work, out, p, w, s, commit, steps=None, episodes=100):
     return f"{n}: success {e['success_rate']:.2f}"
 
 
-def load(out):
+def design_records(out):
+    """The result files under ``out`` of this design's version."""
     recs = [load_json(p) for p in sorted(glob.glob(os.path.join(out, "*.json")))]
     return [r for r in recs if r.get("design_version") == DESIGN["version"]]
 
@@ -185,7 +186,7 @@ def main(argv=None):
         print(json.dumps(DESIGN, indent=2))
         return 0
     if a.cmd == "report":
-        recs = load(a.out)
+        recs = design_records(a.out)
         if not recs:
             print(f"no per-run files in {a.out}", file=sys.stderr)
             return 1
