@@ -1,5 +1,5 @@
 """Regenerates every committed report that is made from committed per-run files alone:
-docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md and FRONTIER.md
+docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md and MEMORY.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -29,6 +29,7 @@ REPORTS = {
     "strong": ["docs/results/STRONG.md", "docs/results/STRONG.json"],
     "parity": ["docs/results/PARITY.md", "docs/results/parity_curves.png"],
     "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json"],
+    "memory": ["docs/results/memory/MEMORY.md"],
 }
 
 
@@ -88,6 +89,11 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
 
         _copy_into(root, "docs/results/frontier")
         frontier.report(out("docs/results/frontier"))
+    elif name == "memory":
+        from bench.memory import ablation
+
+        _copy_into(root, "docs/results/memory")
+        ablation.report(out("docs/results/memory"))
     else:
         raise ValueError(f"unknown report {name!r}: expected one of {', '.join(REPORTS)}")
     return [out(rel) for rel in REPORTS[name]]
