@@ -504,3 +504,40 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
         assert!(f.contains(spl), "FRONTIER.md should hold SPL `{spl}`");
     }
 }
+
+#[test]
+fn readme_memory_figures_disagree_with_memory_md() {
+    let readme = flat(&read("README.md"));
+    let m = read("docs/results/memory/MEMORY.md");
+    // (what the README says, rows of MEMORY.md behind it)
+    let quotes: &[(&str, &[&str])] = &[
+        (
+            "no memory 0.98 and 0.94 on fresh mazes and forests, the map 0.95 and 0.85, the GRU 0.95 and 0.93, both 0.84 and 0.90",
+            &[
+                "| maze | maze-fresh | 0.98 [0.95, 1.00] (c 0.00, t 0.02; SPL 0.36) | 0.95 [0.91, 0.99] (c 0.01, t 0.04; SPL 0.38) | 0.95 [0.91, 0.99] (c 0.01, t 0.04; SPL 0.34) | 0.84 [",
+                "| forest | forest-fresh | 0.94 [0.89, 0.98] (c 0.01, t 0.05; SPL 0.39) | 0.85 [0.78, 0.92] (c 0.10, t 0.05; SPL 0.44) | 0.93 [0.88, 0.97] (c 0.05, t 0.02; SPL 0.43) | 0.90 [",
+            ],
+        ),
+        (
+            "`reactive` 0.16-0.48), still below `frontier` (1.00)",
+            &["| 1.00 [1.00, 1.00] (c 0.00, t 0.00; SPL 0.52) | 0.16 [", "| 1.00 [1.00, 1.00] (c 0.00, t 0.00; SPL 0.59) | 0.48 ["],
+        ),
+        (
+            "zero-shot in the example maze the GRU flies 0.86 and the map drops its pilots to 0.37 and 0.56",
+            &["| maze | scene-maze | 0.68 [0.59, 0.77] (c 0.32, t 0.00; SPL 0.18) | 0.37 [0.28, 0.47] (c 0.41, t 0.22; SPL 0.12) | 0.86 [0.79, 0.92] (c 0.14, t 0.00; SPL 0.34) | 0.56 ["],
+        ),
+        (
+            "(at most 0.11, against `frontier`'s 0.95)",
+            &["| forest | scene-forest | 0.11 [0.05, 0.17] (c 0.00, t 0.89; SPL 0.06) | 0.03 [", "| 0.95 [0.91, 0.99] (c 0.01, t 0.04; SPL 0.32) |"],
+        ),
+    ];
+    for (said, rows) in quotes {
+        assert!(readme.contains(said), "README.md should say `{said}`");
+        for row in *rows {
+            assert!(
+                m.contains(row),
+                "MEMORY.md should hold `{row}` behind `{said}`"
+            );
+        }
+    }
+}

@@ -66,9 +66,15 @@ fn recipe_runs_match_their_pinned_hashes_at_one_and_two_threads() {
     }
     let want: Vec<(String, (u64, u64))> = [
         ("strong", (13716936723069077925, 3369094368190479551)),
-        ("strong-novelty", (10628367881290329631, 16114356864190681086)),
+        (
+            "strong-novelty",
+            (10628367881290329631, 16114356864190681086),
+        ),
         ("strong-ppo", (2008753859521582602, 1772762046563576133)),
-        ("strong-novelty-ppo", (7393323568567375055, 18395604381055204104)),
+        (
+            "strong-novelty-ppo",
+            (7393323568567375055, 18395604381055204104),
+        ),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v))
