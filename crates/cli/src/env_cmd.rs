@@ -65,8 +65,12 @@ pub enum EnvCommand {
     /// Measure env steps per second with random actions.
     Bench {
         // The world's name; the help lists the registry.
-        #[arg(long, default_value = "b", help = crate::help::env_scenario("default b"))]
-        scenario: String,
+        #[arg(long, help = crate::help::env_scenario("default b"))]
+        scenario: Option<String>,
+        /// A config TOML (see `reppo env config`; e.g. with a `[map]` section, to measure
+        /// the map observation's cost); --scenario overrides its scenario.
+        #[arg(long)]
+        config: Option<PathBuf>,
         /// A scene file (docs/SCENES.md) to measure instead of --scenario.
         #[arg(long)]
         scene: Option<PathBuf>,
@@ -186,6 +190,7 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
         }
         EnvCommand::Bench {
             scenario,
+            config,
             scene,
             envs,
             threads,
@@ -197,10 +202,12 @@ pub fn run(cmd: EnvCommand) -> Result<()> {
             if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
                 bail!("invalid --seconds {seconds}: must be in (0, 3600]");
             }
-            let cfg = match &scene {
-                Some(path) => load_sim_config(None, None, Some(path))?,
-                None => load_sim_config(None, Some(&scenario), None)?,
+            // The paper's B unless a config, a scenario or a scene says otherwise.
+            let scenario = match (&scenario, &config, &scene) {
+                (None, None, None) => Some("b".to_string()),
+                _ => scenario,
             };
+            let cfg = load_sim_config(config.as_deref(), scenario.as_deref(), scene.as_deref())?;
             let r = reppo_sim::bench::bench_env(&cfg, envs, threads, seconds, 0)?;
             let casts = reppo_sim::bench::bench_casts(2_000_000);
             let load = reppo_sim::bench::sensor_load(&cfg, 20_000, 0);
