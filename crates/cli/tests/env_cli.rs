@@ -149,6 +149,43 @@ fn env_bench_json_has_the_documented_keys() {
     assert_eq!(v["scenario"], "b");
 }
 
+/// `env bench --config`: a config's world is measured (here the maze generator with the
+/// map observation), and a bad `[map]` is refused naming its field and file.
+#[test]
+fn env_bench_measures_a_config_s_world_and_names_its_bad_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("map.toml");
+    std::fs::write(&p, "scenario = \"maze\"\n[map]\nwindow = 7\n").unwrap();
+    let (so, _) = run_ok(
+        reppo()
+            .args([
+                "env",
+                "bench",
+                "--seconds",
+                "0.1",
+                "--envs",
+                "4",
+                "--json",
+                "--config",
+            ])
+            .arg(&p),
+    );
+    let v: serde_json::Value = serde_json::from_str(so.trim()).unwrap();
+    assert_eq!(v["scenario"], "maze");
+    assert!(v["steps_per_second"].as_f64().unwrap() > 0.0);
+    // Without a config or a scenario it is still Scenario B.
+    let (so, _) =
+        run_ok(reppo().args(["env", "bench", "--seconds", "0.05", "--envs", "2", "--json"]));
+    let v: serde_json::Value = serde_json::from_str(so.trim()).unwrap();
+    assert_eq!(v["scenario"], "b");
+    std::fs::write(&p, "scenario = \"maze\"\n[map]\nwindow = 8\n").unwrap();
+    let err = run_err(reppo().args(["env", "bench", "--config"]).arg(&p));
+    assert!(
+        err.contains("map.window") && err.contains("map.toml"),
+        "{err}"
+    );
+}
+
 #[test]
 fn bad_input_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
