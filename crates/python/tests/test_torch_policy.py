@@ -31,6 +31,16 @@ def _checkpoints(tmp_path):
         p = tmp_path / f"{method}-separate-critic.safetensors"
         reppo.write_init_checkpoint(p, method=method, seed=11, separate_critic=True)
         out.append(p)
+    # The map observation (`[map]`): its window read with the state, 4 + 4 * 25 numbers
+    # after the rays (a short trained run's checkpoint: the init writer has no map).
+    for method in ("re-ppo", "drpar-ppo"):
+        run = tmp_path / f"{method}-map"
+        reppo.train(
+            config={"sim": {"map": {"window": 5, "cell": 2.0}},
+                    "ppo": {"num_envs": 4, "num_steps": 32, "seqs_per_minibatch": 4, "update_epochs": 1}},
+            scenario="b", method=method, steps=256, out=str(run), eval_episodes=1,
+        )
+        out.append(run / "checkpoints" / "latest.safetensors")
     if os.environ.get("REPPO_TEST_CHECKPOINT"):
         out.append(os.environ["REPPO_TEST_CHECKPOINT"])
     return out
