@@ -4,8 +4,10 @@
     python examples/sb3_ppo.py [--env reppo/UAV-A-v0] [--steps 50000] [--eval-episodes 100]
 
 SB3's PPO has no recurrent policy (this is the paper's "PPO"/"DRPAR-PPO" baseline with an
-MLP, not RE-PPO's GRU); the default small budget only shows the plumbing. Success comes
-from ``info["is_success"]``, which SB3 also logs as ``rollout/success_rate``.
+MLP, not RE-PPO's GRU); the default small budget only shows the plumbing. It trains on
+``reppo.sb3.UavVecEnv``, SB3's ``VecEnv`` over the native vector env (every env stepped
+in Rust, the same data as ``make_vec_env`` over single envs). Success comes from
+``info["is_success"]``, which SB3 also logs as ``rollout/success_rate``.
 """
 
 import argparse
@@ -13,9 +15,10 @@ import argparse
 import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO
-from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecMonitor
 
 import reppo  # noqa: F401  (registers the env ids)
+from reppo.sb3 import UavVecEnv
 
 
 def main() -> None:
@@ -28,8 +31,9 @@ def main() -> None:
     ap.add_argument("--obs-mode", default="relative", choices=["relative", "absolute"])
     args = ap.parse_args()
 
-    venv = make_vec_env(args.env, n_envs=args.envs, seed=args.seed,
-                        env_kwargs={"obs_mode": args.obs_mode})
+    # The env id's world (its scenario, or the mixture of worlds it makes).
+    world = gym.spec(args.env).kwargs
+    venv = VecMonitor(UavVecEnv(args.envs, seed=args.seed, obs_mode=args.obs_mode, **world))
     model = PPO("MlpPolicy", venv, n_steps=256, batch_size=256, learning_rate=3e-4,
                 gamma=0.99, seed=args.seed, verbose=0, device="cpu")
     model.learn(total_timesteps=args.steps)
