@@ -1,5 +1,5 @@
 """Regenerates every committed report that is made from committed per-run files alone:
-docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md and MEMORY.md
+docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md, MEMORY.md and TIME.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -30,6 +30,7 @@ REPORTS = {
     "parity": ["docs/results/PARITY.md", "docs/results/parity_curves.png"],
     "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json"],
     "memory": ["docs/results/memory/MEMORY.md"],
+    "time": ["docs/results/time/TIME.md"],
 }
 
 
@@ -94,6 +95,11 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
 
         _copy_into(root, "docs/results/memory")
         ablation.report(out("docs/results/memory"))
+    elif name == "time":
+        from bench.time import time_to_quality
+
+        _copy_into(root, "docs/results/time")
+        time_to_quality.report(out("docs/results/time"))
     else:
         raise ValueError(f"unknown report {name!r}: expected one of {', '.join(REPORTS)}")
     return [out(rel) for rel in REPORTS[name]]

@@ -541,3 +541,48 @@ fn readme_memory_figures_disagree_with_memory_md() {
         }
     }
 }
+
+#[test]
+fn readme_time_figures_disagree_with_time_md() {
+    let readme = flat(&read("README.md"));
+    let t = read("docs/results/time/TIME.md");
+    let quotes: &[(&str, &[&str])] = &[
+        (
+            "RE-PPO under `strong-novelty` reaches 0.9 success in 16-28 s (seeds 1-3;",
+            &[
+                "| reppo-strong-novelty | 1 | 24 (200k steps) | 24 (200k steps) |",
+                "| reppo-strong-novelty | 2 | 16 (100k steps) | 16 (100k steps) |",
+                "| reppo-strong-novelty | 3 | 14 (100k steps) | 28 (200k steps) |",
+            ],
+        ),
+        (
+            "memoryless PPO under `strong-novelty-ppo` reaches 0.9 in 1-3 s",
+            &[
+                "| reppo-strong-novelty-ppo | 1 | 1 (100k steps) | 1 (100k steps) |",
+                "| reppo-strong-novelty-ppo | 2 | 3 (200k steps) | 3 (200k steps) |",
+                "| reppo-strong-novelty-ppo | 3 | 3 (200k steps) | 3 (200k steps) |",
+            ],
+        ),
+        (
+            "1.5M steps at 0.89, 0.82 and 0.98",
+            &[
+                "| sb3-ppo | 1 | 82 (600k steps) | not reached | 0.68 | 0.89 | 0.89 |",
+                "| sb3-ppo | 2 | 66 (600k steps) | not reached | 0.71 | 0.82 | 0.82 |",
+                "| sb3-ppo | 3 | 28 (300k steps) | 38 (400k steps) | 0.88 | 0.98 | 0.98 |",
+            ],
+        ),
+        (
+            "one seed reached 200k steps and 0.35",
+            &["| sb3-recurrent-ppo | 1 | not reached | not reached | - | - | 0.35 | 0.35 | 200k |"],
+        ),
+    ];
+    for (said, rows) in quotes {
+        assert!(readme.contains(said), "README.md should say `{said}`");
+        for row in *rows {
+            assert!(
+                t.contains(row),
+                "TIME.md should hold `{row}` behind `{said}`"
+            );
+        }
+    }
+}
