@@ -572,6 +572,10 @@ fn readme_time_figures_disagree_with_time_md() {
             ],
         ),
         (
+            "in seed 3 SB3's 0.98 is above every snapshot ours flew (best 0.96)",
+            &["| reppo-strong-novelty-ppo | 3 | 3 (200k steps) | 3 (200k steps) | 0.94 | 0.94 | 0.94 | 0.96 | 1500k |"],
+        ),
+        (
             "one seed reached 200k steps and 0.35",
             &["| sb3-recurrent-ppo | 1 | not reached | not reached | - | - | 0.35 | 0.35 | 200k |"],
         ),
