@@ -257,6 +257,8 @@ def report(out):
         "(design: `python -m bench.time.time_to_quality design`). World `b-far`; each snapshot flown",
         f"with the mean action on {DESIGN['eval']['episodes']} held-out episodes (seed 1000 + training seed);",
         f"seconds are the learner's own wall-clock at {DESIGN['threads']} threads, evaluation excluded.",
+        "Measured one learner at a time with nothing else on the machine's 2 vCPUs (AMD EPYC VM):",
+        "runs that share the cores report 3-4x lower speeds.",
         "",
         "| learner | seed | s to 0.8 | s to 0.9 | success at 60 s | at 300 s | at 1200 s | best | steps flown |",
         "|---|---|---|---|---|---|---|---|---|",
