@@ -22,6 +22,7 @@ import os
 import tempfile
 
 from bench.common import add_commit, commit_note, load_json, rates, repo_path, reppo, run_parallel, write_json, write_text
+from bench.generalist.generalist import DESIGN as GENERALIST
 
 DESIGN = {
     "version": 1,
@@ -30,16 +31,9 @@ DESIGN = {
     # (30 episodes per world) and on the hand-made maze of crates/pilots/tests/frontier.rs;
     # seed 1 was not flown by it before this design was committed.
     "eval": {"episodes": 100, "seed": 1, "actions": "deterministic (hand-written pilots)"},
-    # The strong study's rungs (crates/lab/src/study.rs, `ladder`), as one-world mixtures.
-    "rungs": {
-        "b": ("b", {}),
-        "b-sensor-8": ("b", {"sensor": {"length": 8.0}}),
-        "b-sensor-5": ("b", {"sensor": {"length": 5.0}}),
-        "b-arena-80": ("b", {"arena": {"size": 80.0}, "pillars": {"min_count": 16, "max_count": 32}}),
-        "b-far": ("b", {"spawn": {"min_distance": 25.0}}),
-        "b-dense": ("b", {"pillars": {"min_count": 16, "max_count": 24}}),
-        "city": ("city", {}),
-    },
+    # The strong study's rungs (crates/lab/src/study.rs, `ladder`), as one-world mixtures:
+    # the generalist's design holds them once.
+    "rungs": GENERALIST["rungs"],
     # The paper's scenario the rungs lack, and the generators (a fresh layout per episode).
     "scenarios": ["a", "maze", "forest", "clutter", "blocks"],
     # Fixed files none of the pilots was written against.
