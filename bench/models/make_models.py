@@ -3,27 +3,34 @@ its ONNX export, its full training config and its card (card.json, card.md), the
 figures flown with `reppo eval --model NAME` on the card's own evaluation seed.
 
     python -m bench.models.make_models --bin BINARY --work DIR [--only NAME,...]
-        [--study STUDY_DIR] [--generalist-work DIR] [--generalist-work-v2 DIR]
+        [--generalist-work DIR] [--generalist-work-v2 DIR]
         [--generalist-out DIR]
 
 Sources (fixed before the cards were made; the selection rule never reads the card's
-evaluation seed):
-- `b` and `city`: the strong study's runs (docs/results/strong-study; the run folders,
-  with their checkpoints, under ``--study``'s ``runs/``): the method with the highest IQM
-  success on that rung, and of its three seeds the one with the highest held-out success
-  there (ties: the lower seed).
-- `a`: trained here, DRPAR-PPO under the strong-ppo recipe (the study has no `a` rung;
-  DRPAR-PPO is its best method over the rungs), seed 1, the recipe's 1.5M steps.
+evaluation seed). Version 2 of the cards (issue 42, item 4) takes the specialists from the
+study under the kept aid, `strong-novelty` (docs/results/novelty-study, 1.5M steps, seeds
+1-3), whose per-run files are committed:
+- `b` and `city`: the method with the highest IQM success on that rung in that study
+  (docs/results/STRONG.md, section "The paper's question under the kept aid": DRPAR-PPO in
+  `b`, PPO in the City), and of its three seeds the one with the highest held-out success
+  there (ties: the lower seed), read from the committed ``eval.json`` files. The chosen run
+  is retrained here from its committed ``config.toml`` (training is deterministic: the
+  retrained run's held-out evaluation must equal the committed one, or the build stops).
+- `a`: trained here, DRPAR-PPO under the `strong-novelty-ppo` recipe (the study has no `a`
+  rung; DRPAR-PPO is the best method over its rungs in the strong study), seed 1, the
+  recipe's 1.5M steps.
 - `generalist`: bench/generalist/generalist.py's unlimited-layout runs of its latest design
   version whose three seeds are done (version 2 where done, else 1); of the three seeds the
   one with the highest success on fresh layouts of its training worlds (the
   `mixture-fresh` evaluation; not the held-out scenes), read from ``--generalist-out``
   (default: the committed per-run files, docs/results/generalist); the run folders are
   under ``--generalist-work`` (version 1's ``--work``) and ``--generalist-work-v2``.
+  Issue 42 ships a new generalist only if it beats this one on the held-out scenes.
 
 Every card evaluation flies 100 episodes of evaluation seed 7 (disjoint from the study's
 1001-1003 used to select); `crates/cli/tests/model_cards.rs` reflies them exactly and
-checks 200 fresh episodes (seed 8) of the first against its Wilson interval.
+checks that 200 fresh episodes (seed 8) of the first agree with it (their Wilson interval
+meets the card's).
 """
 
 from __future__ import annotations
@@ -76,11 +83,22 @@ def best_seed(paths):
     return max(scored)
 
 
-def study_source(study, rung, method):
-    runs = os.path.join(_needed(study, "--study"), "runs")
-    paths = [os.path.join(runs, rung, f"{method}-{('b' if rung != 'city' else 'city')}-ASN-s{s}", "eval.json")
-             for s in (1, 2, 3)]
-    success, neg_seed, run = best_seed(paths)
+NOVELTY_STUDY = repo_path("docs", "results", "novelty-study")
+
+
+def study_source(binary, work, rung, method):
+    """The chosen run of ``method`` on ``rung`` in the study under `strong-novelty`:
+    retrained into ``work`` from its committed config, its evaluation checked against the
+    committed one. Returns (run folder, the selection's sentence)."""
+    name = f"{method}-{'city' if rung == 'city' else 'b'}-ASN-s{{}}"
+    committed = [os.path.join(NOVELTY_STUDY, "runs", rung, name.format(s), "eval.json") for s in (1, 2, 3)]
+    success, neg_seed, source = best_seed(committed)
+    run = os.path.join(work, rung, name.format(-neg_seed))
+    train_run(binary, run, ["--config", os.path.join(source, "config.toml")], cwd=REPO)
+    ours, theirs = load_json(os.path.join(run, "eval.json")), load_json(os.path.join(source, "eval.json"))
+    if ours["results"] != theirs["results"]:
+        raise SystemExit(f"{run}: the retrained run's evaluation differs from the committed {source}/eval.json "
+                         "(training is no longer bit-identical to the study's binary)")
     return run, f"seed {-neg_seed} of 3 (held-out success {success:.2f} in the study, the highest)"
 
 
@@ -103,7 +121,7 @@ def train_a(binary, work):
     run = os.path.join(work, "drpar-ppo-a-s1")
     if os.path.exists(os.path.join(run, "eval.json")):
         return run
-    text = _at_root(binary, "train", "--recipe", "strong-ppo", "--scenario", "a", "--seed", "1",
+    text = _at_root(binary, "train", "--recipe", "strong-novelty-ppo", "--scenario", "a", "--seed", "1",
                   "--eval-seed", "1001", "--print-config")
     text = as_method(text, "drpar-ppo", "relative")
     cfg = os.path.join(work, "drpar-ppo-a-s1.toml")
@@ -122,9 +140,9 @@ def specs(binary, work, want, a):
     if want is None or "a" in want:
         out.append(a_spec(train_a(binary, work)))
     if want is None or "b" in want:
-        out.append(b_spec(*study_source(a.study, "b", "re-ppo")))
+        out.append(b_spec(*study_source(binary, work, "b", "drpar-ppo")))
     if want is None or "city" in want:
-        out.append(city_spec(*study_source(a.study, "city", "drpar-ppo")))
+        out.append(city_spec(*study_source(binary, work, "city", "ppo")))
     return out
 
 
@@ -149,10 +167,10 @@ def generalist_spec(g_run, version, g_sel):
 
 def a_spec(a_run):
     return {
-            "name": "a", "run": a_run, "method": "drpar-ppo", "recipe": "strong-ppo",
+            "name": "a", "run": a_run, "method": "drpar-ppo", "recipe": "strong-novelty-ppo",
             "summary": "Scenario A specialist: DRPAR-PPO in the paper's empty walled square.",
             "trained_on": "Scenario A (40 m walled square, nothing inside), the paper's defaults",
-            "training": "reppo train --recipe strong-ppo --scenario a --seed 1 with method drpar-ppo and the start-relative state (bench/models/make_models.py), 1,500,000 env steps",
+            "training": "reppo train --recipe strong-novelty-ppo --scenario a --seed 1 with method drpar-ppo and the start-relative state (bench/models/make_models.py), 1,500,000 env steps",
             "selection": "the only run (seed 1)",
             "evaluations": [("Scenario A", ["--scenario", "a"])] + SCENES[:1],
             "intended_use": "The paper's easy world; a smoke test for a deployment (ONNX) pipeline.",
@@ -162,25 +180,25 @@ def a_spec(a_run):
 
 def b_spec(b_run, b_sel):
     return {
-            "name": "b", "run": b_run, "method": "re-ppo", "recipe": "strong",
-            "summary": "Scenario B specialist: RE-PPO (GRU memory, start-relative state) among random pillars.",
+            "name": "b", "run": b_run, "method": "drpar-ppo", "recipe": "strong-novelty-ppo",
+            "summary": "Scenario B specialist: DRPAR-PPO (start-relative state, memoryless) among random pillars.",
             "trained_on": "Scenario B (40 m square, 4-8 random pillars), the paper's defaults",
-            "training": "reppo study --recipe strong (docs/results/strong-study), 1,500,000 env steps",
-            "selection": f"RE-PPO, the highest IQM in b in the strong study; {b_sel}",
+            "training": "reppo study --recipe strong-novelty (docs/results/novelty-study), 1,500,000 env steps",
+            "selection": f"DRPAR-PPO, the highest IQM in b in the study under strong-novelty; {b_sel}",
             "evaluations": [("Scenario B", ["--scenario", "b"]),
                             ("b-far (start and target 25 m apart)", ["--worlds", "bench/models/b-far.toml"])] + SCENES,
-            "intended_use": "The paper's main world; the paper's method at its best settings here.",
-            "limits": ["A recurrent policy: feed it its hidden state (ONNX inputs h / outputs h_out)."] + COMMON_LIMITS,
+            "intended_use": "The paper's main world, flown by the best pilot of the study under the kept aid.",
+            "limits": COMMON_LIMITS,
         }
 
 
 def city_spec(c_run, c_sel):
     return {
-            "name": "city", "run": c_run, "method": "drpar-ppo", "recipe": "strong-ppo",
-            "summary": "City specialist: DRPAR-PPO in the paper's section-4.4 streets, buildings and trees.",
+            "name": "city", "run": c_run, "method": "ppo", "recipe": "strong-novelty-ppo",
+            "summary": "City specialist: PPO (memoryless, absolute state) in the paper's section-4.4 streets, buildings and trees.",
             "trained_on": "the City (120 m, box buildings along streets, trees), the paper's defaults",
-            "training": "reppo study --recipe strong (docs/results/strong-study), 1,500,000 env steps",
-            "selection": f"DRPAR-PPO, the highest IQM in the City in the strong study; {c_sel}",
+            "training": "reppo study --recipe strong-novelty (docs/results/novelty-study), 1,500,000 env steps",
+            "selection": f"PPO, the highest IQM in the City in the study under strong-novelty; {c_sel}",
             "evaluations": [("the City", ["--scenario", "city"])] + SCENES,
             "intended_use": "Urban-like worlds of streets and blocks.",
             "limits": COMMON_LIMITS,
@@ -221,7 +239,7 @@ def card_md(card):
 |---|---|---|---|---|
 {rows}
 
-`crates/cli/tests/model_cards.rs` reflies every row exactly and 200 fresh episodes (seed {card['evaluations'][0]['seed'] + 1}) of the first, which must fall inside its interval.
+`crates/cli/tests/model_cards.rs` reflies every row exactly and 200 fresh episodes (seed {card['evaluations'][0]['seed'] + 1}) of the first, whose Wilson interval must meet the first row's.
 
 ## Intended use
 
@@ -269,7 +287,6 @@ def main(argv=None):
     p.add_argument("--bin", required=True)
     p.add_argument("--only")
     p.add_argument("--work", required=True, help="folder for the run folders trained here (outside the repository)")
-    p.add_argument("--study", help="the strong study's folder (its runs/ with their checkpoints): models b and city")
     p.add_argument("--generalist-work", help="bench.generalist's --work of design version 1: model generalist")
     p.add_argument("--generalist-work-v2", help="bench.generalist's --work of design version 2: model generalist")
     p.add_argument("--generalist-out", default=repo_path("docs", "results", "generalist"),

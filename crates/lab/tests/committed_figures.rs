@@ -590,3 +590,42 @@ fn readme_time_figures_disagree_with_time_md() {
         }
     }
 }
+
+/// The README's reading of the refreshed specialists (issue 42, item 4) against their cards
+/// (which `model_cards.rs` holds against the models).
+#[test]
+fn readme_specialist_figures_disagree_with_their_cards() {
+    let readme = flat(&read("README.md"));
+    let said = "on their cards B flies 0.96 and the City 1.00, and zero-shot the footprints scene 1.00 and 0.99, the grove 0.73 and 0.41, the maze and the forest at most 0.38";
+    assert!(readme.contains(said), "README.md should say `{said}`");
+    let card = |name: &str| -> Value {
+        serde_json::from_str(&read(&format!("models/{name}/card.json"))).unwrap()
+    };
+    let rate = |c: &Value, world: &str| -> String {
+        let row = c["evaluations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["world"].as_str().unwrap().starts_with(world))
+            .unwrap_or_else(|| panic!("a card row `{world}`"));
+        format!("{:.2}", row["success_rate"].as_f64().unwrap())
+    };
+    let (b, city) = (card("b"), card("city"));
+    assert_eq!(
+        [
+            rate(&b, "Scenario B"),
+            rate(&city, "the City"),
+            rate(&b, "the footprints"),
+            rate(&city, "the footprints"),
+            rate(&b, "the grove"),
+            rate(&city, "the grove"),
+        ],
+        ["0.96", "1.00", "1.00", "0.99", "0.73", "0.41"].map(String::from)
+    );
+    let worst = ["the maze", "the forest"]
+        .iter()
+        .flat_map(|w| [rate(&b, w), rate(&city, w)])
+        .map(|r| r.parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(format!("{worst:.2}"), "0.38");
+}

@@ -13,8 +13,14 @@ use serde::{Deserialize, Serialize};
 pub struct NetConfig {
     /// Leading observation entries that are ray readings (60).
     pub ray_dim: usize,
-    /// Trailing observation entries that are the UAV state (4).
+    /// Trailing observation entries that are the UAV state (4), the map window included
+    /// where the world has one.
     pub state_dim: usize,
+    /// Of `state_dim`, the trailing entries that are the map window (`[map]`; 0 without
+    /// one). A body may embed them on their own (OMI's `map` option) or with the rest of
+    /// the state. Not written when 0, so older configs and checkpoints read the same.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub map_dim: usize,
     /// Action dimension (2).
     pub action_dim: usize,
     /// The feature extractor, by registered kind (see [`crate::body`]).
@@ -37,11 +43,16 @@ fn is_false(b: &bool) -> bool {
     !*b
 }
 
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
 impl Default for NetConfig {
     fn default() -> Self {
         Self {
             ray_dim: 60,
             state_dim: 4,
+            map_dim: 0,
             action_dim: 2,
             body: BodyConfig::default(),
             actor: vec![64, 64],
@@ -70,6 +81,12 @@ impl NetConfig {
             if v > max {
                 return bad(format!("`{name}` = {v} is above {max}"));
             }
+        }
+        if self.map_dim > self.state_dim {
+            return bad(format!(
+                "`map_dim` = {} is above `state_dim` = {} (the map window is the state's tail)",
+                self.map_dim, self.state_dim
+            ));
         }
         if self.action_dim == 0 {
             return bad("`action_dim` must be positive".into());

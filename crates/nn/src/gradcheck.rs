@@ -53,6 +53,7 @@ pub fn small_config(body: BodyConfig) -> NetConfig {
     NetConfig {
         ray_dim: 5,
         state_dim: 3,
+        map_dim: 0,
         action_dim: 2,
         body,
         actor: vec![4, 3],

@@ -63,6 +63,7 @@ fn plan(config: &NetConfig) -> Result<Plan, NetError> {
     let input = BodyInput {
         ray_dim: config.ray_dim,
         state_dim: config.state_dim,
+        map_dim: config.map_dim,
     };
     let build = config.body.entry()?.build;
     let body: Arc<dyn AnyBody> = Arc::from(build(&config.body.options, input, &mut lb)?);
@@ -598,6 +599,7 @@ mod tests {
                 gru: 4,
                 fusion: crate::body::omi::Fusion::Attention,
                 attention_width: 3,
+                map: vec![],
             }
             .to_config(),
         ));
@@ -612,11 +614,97 @@ mod tests {
                 gru: 4,
                 fusion: crate::body::omi::Fusion::Attention,
                 attention_width: 3,
+                map: vec![],
             }
             .to_config(),
         );
         let err = ActorCritic::<f64>::new(&cfg, 0).unwrap_err().to_string();
         assert!(err.contains("perception") && err.contains("state"), "{err}");
+    }
+
+    /// OMI with its own map MLP over a window of 4 trailing state entries (`[map]`).
+    fn omi_with_map() -> NetConfig {
+        NetConfig {
+            state_dim: 3 + 4,
+            map_dim: 4,
+            ..small_config(
+                crate::body::omi::OmiOptions {
+                    perception: vec![6, 4],
+                    state: vec![5, 3],
+                    gru: 4,
+                    map: vec![5, 2],
+                    ..Default::default()
+                }
+                .to_config(),
+            )
+        }
+    }
+
+    #[test]
+    fn omi_with_a_map_mlp_gradients_match_finite_differences_through_time() {
+        let cfg = omi_with_map();
+        crate::gradcheck::check_model_gradients(&cfg);
+        let net = ActorCritic::<f64>::new(&cfg, 0).unwrap();
+        // The state MLP reads the state alone, the map MLP the window, the GRU all three.
+        assert_eq!(net.tensor("state.0.weight").unwrap().shape, vec![5, 3]);
+        assert_eq!(net.tensor("map.0.weight").unwrap().shape, vec![5, 4]);
+        assert_eq!(
+            net.tensor("gru.weight_ih_l0").unwrap().shape,
+            vec![12, 4 + 3 + 2]
+        );
+        crate::gradcheck::check_model_gradients(&NetConfig {
+            separate_critic: true,
+            ..cfg
+        });
+    }
+
+    /// The window changes what the map MLP reads and nothing else: a network without the
+    /// option reads the same window through its state MLP.
+    #[test]
+    fn omi_map_option_needs_a_window_and_plain_concatenation() {
+        let no_window = NetConfig {
+            state_dim: 3,
+            map_dim: 0,
+            ..omi_with_map()
+        };
+        let err = ActorCritic::<f64>::new(&no_window, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`map`") && err.contains("[sim.map]"), "{err}");
+        let mut attention = omi_with_map();
+        attention.body.options.insert("fusion".into(), "attention".into());
+        attention
+            .body
+            .options
+            .insert("state".into(), serde_json::json!([5, 4]));
+        let err = ActorCritic::<f64>::new(&attention, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("attention") && err.contains("`map`"), "{err}");
+        let too_wide = NetConfig {
+            map_dim: 8,
+            ..omi_with_map()
+        };
+        let err = too_wide.validate().unwrap_err().to_string();
+        assert!(err.contains("map_dim"), "{err}");
+        // Without the option the window is state: the paper's body over 7 state entries.
+        let plain = NetConfig {
+            body: BodyConfig {
+                kind: "omi".into(),
+                options: crate::body::omi::OmiOptions {
+                    perception: vec![6, 4],
+                    state: vec![5, 3],
+                    gru: 4,
+                    ..Default::default()
+                }
+                .to_config()
+                .options,
+            },
+            ..omi_with_map()
+        };
+        let net = ActorCritic::<f64>::new(&plain, 0).unwrap();
+        assert_eq!(net.tensor("state.0.weight").unwrap().shape, vec![5, 7]);
+        assert!(net.tensor("map.0.weight").is_none());
     }
 
     #[test]
@@ -810,6 +898,7 @@ mod tests {
             body: crate::body::omi::attention_default(),
             ..NetConfig::default()
         });
+        configs.push(omi_with_map());
         configs
     }
 

@@ -512,8 +512,10 @@ impl TrainConfig {
         let net = self.net_spec();
         NetConfig {
             ray_dim: spec.ray_dim(),
-            // The map window (`[map]`) is read with the state.
+            // The map window (`[map]`) is the state's tail: a body reads it with the state
+            // or on its own (OMI's `map` option).
             state_dim: spec.net_state_dim(),
+            map_dim: spec.map_dim(),
             action_dim: spec.action_dim,
             body: net.body,
             actor: net.actor,

@@ -930,6 +930,15 @@ pub fn check_net_fits(spec: &EnvSpec, net: &reppo_nn::NetConfig) -> Result<(), S
             });
         }
     }
+    // A network that names its map window (0: read with the state, as before the field
+    // existed) must name the world's.
+    if net.map_dim != 0 && net.map_dim != spec.map_dim() {
+        return Err(SpecMismatch {
+            what: "map window width of the network".into(),
+            expected: spec.map_dim().to_string(),
+            got: net.map_dim.to_string(),
+        });
+    }
     Ok(())
 }
 

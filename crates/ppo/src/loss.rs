@@ -167,6 +167,7 @@ mod tests {
         NetConfig {
             ray_dim: 6,
             state_dim: 2,
+            map_dim: 0,
             action_dim: 2,
             body,
             actor: vec![5],

@@ -34,8 +34,10 @@ use std::sync::{LazyLock, RwLock};
 pub struct BodyInput {
     /// Leading observation entries that are ray readings.
     pub ray_dim: usize,
-    /// Trailing observation entries that are the UAV state.
+    /// Trailing observation entries that are the UAV state (the map window included).
     pub state_dim: usize,
+    /// Of `state_dim`, the trailing entries that are the map window (0 without one).
+    pub map_dim: usize,
 }
 
 impl BodyInput {

@@ -2,8 +2,13 @@
 //! the state through a state MLP (ReLU after every layer of both), the two feature
 //! vectors concatenated (perception first) and fed to a GRU whose state is the feature.
 //!
+//! Beyond the paper, the `map` option gives the map window (`[map]`, the observation's
+//! last [`BodyInput::map_dim`] entries) its own MLP beside the other two, whose features
+//! join the GRU's input after the state's: the map read as a map, not as 324 more
+//! state numbers. Without it the state MLP reads the window with the state.
+//!
 //! Tensors: `perception.{0,2,..}`, `state.{0,2,..}` (PyTorch `nn.Sequential` indices),
-//! `gru.weight_ih_l0` `[3H, P + S]`, `gru.weight_hh_l0` `[3H, H]`, `gru.bias_ih_l0`,
+//! `map.{0,2,..}` (with the `map` option), `gru.weight_ih_l0` `[3H, P + S (+ M)]`, `gru.weight_hh_l0` `[3H, H]`, `gru.bias_ih_l0`,
 //! `gru.bias_hh_l0` (`nn.GRU`'s names and gate order `r, z, n`).
 
 use super::{
@@ -63,6 +68,11 @@ pub struct OmiOptions {
     /// Width of the attention's projection (with `fusion = "attention"`).
     #[serde(skip_serializing_if = "is_default_attention_width")]
     pub attention_width: usize,
+    /// Map MLP widths (e.g. `[128, 64]`): the map window embedded on its own, its
+    /// features joining the GRU's input after the state's. Empty (the default, not
+    /// written): the state MLP reads the window with the state. Needs a map window.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub map: Vec<usize>,
 }
 
 impl Default for OmiOptions {
@@ -73,6 +83,7 @@ impl Default for OmiOptions {
             gru: 128,
             fusion: Fusion::Concat,
             attention_width: default_attention_width(),
+            map: Vec::new(),
         }
     }
 }
@@ -125,11 +136,31 @@ fn build(
     check_widths("omi", "perception", &o.perception, false)?;
     check_widths("omi", "state", &o.state, false)?;
     check_widths("omi", "gru", &[o.gru], false)?;
-    if input.ray_dim == 0 || input.state_dim == 0 {
-        return Err(NetError::BodyOptions {
+    let bad = |reason: String| {
+        Err(NetError::BodyOptions {
             kind: "omi".into(),
-            reason: "needs ray readings and a state (ray_dim > 0 and state_dim > 0)".into(),
-        });
+            reason,
+        })
+    };
+    if input.ray_dim == 0 || input.state_dim == 0 {
+        return bad("needs ray readings and a state (ray_dim > 0 and state_dim > 0)".into());
+    }
+    // With its own map MLP, the state MLP reads the state without the window.
+    let map_dim = if o.map.is_empty() { 0 } else { input.map_dim };
+    if !o.map.is_empty() {
+        check_widths("omi", "map", &o.map, false)?;
+        if input.map_dim == 0 || input.map_dim >= input.state_dim {
+            return bad(format!(
+                "`map` = {:?} embeds the map window, but the world has none (map_dim = {}): add a `[sim.map]` table, or drop `map`",
+                o.map, input.map_dim
+            ));
+        }
+        if o.fusion != Fusion::Concat {
+            return bad(
+                "`map` joins a third feature vector; fusion = \"attention\" weighs two: use one or the other"
+                    .into(),
+            );
+        }
     }
     let relu = |n: usize| vec![Activation::Relu; n];
     let perception = Mlp::push(
@@ -139,7 +170,14 @@ fn build(
         &o.perception,
         &relu(o.perception.len()),
     );
-    let state = Mlp::push(lb, "state", input.state_dim, &o.state, &relu(o.state.len()));
+    let state = Mlp::push(
+        lb,
+        "state",
+        input.state_dim - map_dim,
+        &o.state,
+        &relu(o.state.len()),
+    );
+    let map = (!o.map.is_empty()).then(|| Mlp::push(lb, "map", map_dim, &o.map, &relu(o.map.len())));
     let fusion = match o.fusion {
         Fusion::Concat => None,
         Fusion::Attention => {
@@ -163,7 +201,8 @@ fn build(
             ))
         }
     };
-    let (h, gru_in) = (o.gru, perception.out_dim() + state.out_dim());
+    let map_out = map.as_ref().map_or(0, Mlp::out_dim);
+    let (h, gru_in) = (o.gru, perception.out_dim() + state.out_dim() + map_out);
     let gru = GruCell {
         input: gru_in,
         hidden: h,
@@ -176,6 +215,7 @@ fn build(
         ray_dim: input.ray_dim,
         perception,
         state,
+        map,
         fusion,
         gru,
     }))
@@ -187,6 +227,8 @@ pub struct Omi {
     ray_dim: usize,
     perception: Mlp,
     state: Mlp,
+    /// The map window's own MLP (the `map` option).
+    map: Option<Mlp>,
     fusion: Option<AttentionFusion>,
     gru: GruCell,
 }
@@ -198,9 +240,11 @@ struct OmiCache<T> {
     b: usize,
     rays: Vec<T>,
     state_in: Vec<T>,
+    map_in: Vec<T>,
     perception: MlpCache<T>,
     state: MlpCache<T>,
-    /// Concatenated MLP features `[rows, P + S]`.
+    map: MlpCache<T>,
+    /// Concatenated MLP features `[rows, P + S (+ M)]`.
     feat: Vec<T>,
     /// The attention fusion of `feat` (its output is the GRU input when fused).
     att: AttentionCache<T>,
@@ -220,6 +264,7 @@ struct OmiCache<T> {
     d_feat: Vec<T>,
     d_perception: Vec<T>,
     d_state: Vec<T>,
+    d_map: Vec<T>,
     dgi: Vec<T>,
     dgh: Vec<T>,
     dh: Vec<T>,
@@ -229,10 +274,10 @@ struct OmiCache<T> {
 }
 
 impl Omi {
-    /// Splits `n` observations, runs both MLPs and concatenates (perception first) into
-    /// `c.feat` (`[n, P + S]`), then the fusion where there is one. `step`: an inference
-    /// step's parameters, whose transposed weights the embeddings and the fusion then read
-    /// (the same bits).
+    /// Splits `n` observations, runs the MLPs and concatenates (perception, state, map)
+    /// into `c.feat` (`[n, P + S (+ M)]`), then the fusion where there is one. `step`: an
+    /// inference step's parameters, whose transposed weights the embeddings and the fusion
+    /// then read (the same bits).
     fn features_in<T: Real>(
         &self,
         p: &[T],
@@ -242,27 +287,41 @@ impl Omi {
         c: &mut OmiCache<T>,
     ) {
         let (rd, sd) = (self.ray_dim, self.state.in_dim());
-        let od = rd + sd;
+        let md = self.map.as_ref().map_or(0, Mlp::in_dim);
+        let od = rd + sd + md;
         fit(&mut c.rays, n * rd);
         fit(&mut c.state_in, n * sd);
+        fit(&mut c.map_in, n * md);
         for (row, o) in obs.chunks_exact(od).enumerate().take(n) {
             c.rays[row * rd..(row + 1) * rd].copy_from_slice(&o[..rd]);
-            c.state_in[row * sd..(row + 1) * sd].copy_from_slice(&o[rd..]);
+            c.state_in[row * sd..(row + 1) * sd].copy_from_slice(&o[rd..rd + sd]);
+            c.map_in[row * md..(row + 1) * md].copy_from_slice(&o[rd + sd..]);
         }
         if let Some(sp) = step {
             self.perception
                 .forward_step(sp, &c.rays, n, &mut c.perception);
             self.state.forward_step(sp, &c.state_in, n, &mut c.state);
+            if let Some(m) = &self.map {
+                m.forward_step(sp, &c.map_in, n, &mut c.map);
+            }
         } else {
             self.perception.forward(p, &c.rays, n, &mut c.perception);
             self.state.forward(p, &c.state_in, n, &mut c.state);
+            if let Some(m) = &self.map {
+                m.forward(p, &c.map_in, n, &mut c.map);
+            }
         }
         let (po, so) = (self.perception.out_dim(), self.state.out_dim());
-        fit(&mut c.feat, n * (po + so));
+        let mo = self.map.as_ref().map_or(0, Mlp::out_dim);
+        let w = po + so + mo;
+        fit(&mut c.feat, n * w);
         for row in 0..n {
-            let f = &mut c.feat[row * (po + so)..(row + 1) * (po + so)];
+            let f = &mut c.feat[row * w..(row + 1) * w];
             f[..po].copy_from_slice(&c.perception.output()[row * po..(row + 1) * po]);
-            f[po..].copy_from_slice(&c.state.output()[row * so..(row + 1) * so]);
+            f[po..po + so].copy_from_slice(&c.state.output()[row * so..(row + 1) * so]);
+            if mo > 0 {
+                f[po + so..].copy_from_slice(&c.map.output()[row * mo..(row + 1) * mo]);
+            }
         }
         match (&self.fusion, step) {
             (Some(f), Some(sp)) => f.forward_step(sp, &c.feat, n, &mut c.att),
@@ -297,6 +356,9 @@ impl BodyPlan for Omi {
         self.perception
             .init(p, &vec![s2; self.perception.layers.len()], rng);
         self.state.init(p, &vec![s2; self.state.layers.len()], rng);
+        if let Some(m) = &self.map {
+            m.init(p, &vec![s2; m.layers.len()], rng);
+        }
         if let Some(f) = &self.fusion {
             f.init(p, rng);
         }
@@ -314,15 +376,19 @@ impl BodyPlan for Omi {
         let lin = |l: &crate::Linear| 2 * (l.in_dim * l.out_dim) as u64;
         self.perception.flops()
             + self.state.flops()
+            + self.map.as_ref().map_or(0, Mlp::flops)
             + self.fusion.as_ref().map_or(0, AttentionFusion::flops)
             + lin(&self.gru.input_linear())
             + lin(&self.gru.hidden_linear())
     }
 
     fn backward_flops(&self) -> u64 {
-        // Weight and input gradients of every product but the two reading the observation.
+        // Weight and input gradients of every product but those reading the observation.
         let lin = |l: &crate::Linear| 2 * (l.in_dim * l.out_dim) as u64;
-        2 * self.forward_flops() - lin(&self.perception.layers[0]) - lin(&self.state.layers[0])
+        2 * self.forward_flops()
+            - lin(&self.perception.layers[0])
+            - lin(&self.state.layers[0])
+            - self.map.as_ref().map_or(0, |m| lin(&m.layers[0]))
     }
 }
 
@@ -499,12 +565,16 @@ impl<T: Real> Body<T> for Omi {
             std::mem::swap(&mut c.d_feat, &mut c.d_concat);
         }
         let (po, so) = (self.perception.out_dim(), self.state.out_dim());
+        let mo = self.map.as_ref().map_or(0, Mlp::out_dim);
+        let w = po + so + mo;
         fit(&mut c.d_perception, n * po);
         fit(&mut c.d_state, n * so);
+        fit(&mut c.d_map, n * mo);
         for row in 0..n {
-            let f = &c.d_feat[row * (po + so)..(row + 1) * (po + so)];
+            let f = &c.d_feat[row * w..(row + 1) * w];
             c.d_perception[row * po..(row + 1) * po].copy_from_slice(&f[..po]);
-            c.d_state[row * so..(row + 1) * so].copy_from_slice(&f[po..]);
+            c.d_state[row * so..(row + 1) * so].copy_from_slice(&f[po..po + so]);
+            c.d_map[row * mo..(row + 1) * mo].copy_from_slice(&f[po + so..]);
         }
         self.perception.backward(
             p,
@@ -517,5 +587,8 @@ impl<T: Real> Body<T> for Omi {
         );
         self.state
             .backward(p, &c.state_in, n, &mut c.state, &c.d_state, None, grads);
+        if let Some(m) = &self.map {
+            m.backward(p, &c.map_in, n, &mut c.map, &c.d_map, None, grads);
+        }
     }
 }
