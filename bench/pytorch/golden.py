@@ -3,7 +3,7 @@ batch with episode starts, the outputs, the gradients of a fixed scalar loss and
 parameters after 3 Adam steps, all in float64. Run by hand (`pip install torch numpy`); the
 Rust test `crates/nn/tests/torch_golden.rs` only reads the JSON.
 
-    python -m bench.pytorch.golden
+    python -m bench.pytorch.golden [NAME ...]   # only these goldens (default: every one)
 """
 import json
 import os
@@ -38,7 +38,11 @@ BODIES = {
         "attention_width": 3,
     },
     "mlp": {"kind": "mlp", "hidden": [6, 5]},
+    # OMI's `map` option: the last 4 of 7 state entries are a map window with its own MLP.
+    "omi-map": {"kind": "omi", "perception": [6, 4], "state": [5, 3], "gru": 5, "map": [5, 2]},
 }
+#: Configuration fields a golden sets beyond BASE.
+EXTRA = {"omi-map": {"state_dim": 3 + 4, "map_dim": 4}}
 T, B, LR, STEPS = 4, 3, 0.01, 3
 
 
@@ -48,7 +52,7 @@ def flat(x):
 
 def golden(name, body):
     torch.manual_seed(1234)
-    CFG = dict(BASE, body=body)
+    CFG = dict(BASE, body=body, **EXTRA.get(name, {}))
     net = ActorCritic(CFG)
     with torch.no_grad():
         for p in net.parameters():  # everything non-trivial, biases included
@@ -108,8 +112,10 @@ def golden(name, body):
 
 
 def main():
-    for name, body in BODIES.items():
-        golden(name, body)
+    import sys
+
+    for name in sys.argv[1:] or BODIES:
+        golden(name, BODIES[name])
 
 
 if __name__ == "__main__":

@@ -265,13 +265,25 @@ pub fn to_onnx(ck: &Checkpoint) -> Result<Vec<u8>, ExportError> {
     } else {
         let rd = net.ray_dim as i64;
         let rays = b.slice("obs", 0, rd);
-        let state = b.slice("obs", rd, od);
-        let p = b.mlp("perception", &rays, "Relu", true);
-        let s = b.mlp("state", &state, "Relu", true);
-        let fused = if b.has("fusion.proj.weight") {
-            b.attention(&p, &s)
+        let fused = if b.has("map.0.weight") {
+            // OMI's `map` option: the window (the observation's tail) through its own MLP.
+            let sd = od - net.map_dim as i64;
+            let state = b.slice("obs", rd, sd);
+            let window = b.slice("obs", sd, od);
+            let p = b.mlp("perception", &rays, "Relu", true);
+            let s = b.mlp("state", &state, "Relu", true);
+            let m = b.mlp("map", &window, "Relu", true);
+            b.node("Concat", &[&p, &s, &m], vec![attr_int("axis", 1)])
         } else {
-            b.node("Concat", &[&p, &s], vec![attr_int("axis", 1)])
+            // (This order of nodes is the pinned exports'.)
+            let state = b.slice("obs", rd, od);
+            let p = b.mlp("perception", &rays, "Relu", true);
+            let s = b.mlp("state", &state, "Relu", true);
+            if b.has("fusion.proj.weight") {
+                b.attention(&p, &s)
+            } else {
+                b.node("Concat", &[&p, &s], vec![attr_int("axis", 1)])
+            }
         };
         let next = b.gru(&fused, "h");
         b.node_to("Identity", &[&next], vec![], "h_out");

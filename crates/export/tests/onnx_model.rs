@@ -35,6 +35,25 @@ fn init_checkpoint_in(
     checkpoint::load(&path).unwrap()
 }
 
+/// RE-PPO in [`b_with_map`] with OMI's `map` option: the window through its own MLP.
+fn map_body_checkpoint(seed: u64) -> checkpoint::Checkpoint {
+    let mut cfg = TrainConfig {
+        method: Method::RE_PPO,
+        seed,
+        sim: b_with_map(),
+        ..TrainConfig::default()
+    };
+    let mut net = cfg.net_spec();
+    net.body
+        .options
+        .insert("map".into(), serde_json::json!([16, 8]));
+    cfg.net = Some(net);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("init.safetensors");
+    reppo_ppo::checkpoint::write_perturbed_init_of(&path, &cfg).unwrap();
+    checkpoint::load(&path).unwrap()
+}
+
 /// Scenario B with the map observation (`[map]`): the window is read with the state.
 fn b_with_map() -> SimConfig {
     let mut sim = SimConfig::for_scenario(ScenarioKind::B);
@@ -145,18 +164,18 @@ fn run(m: &ModelProto, inputs: &[(&str, T)]) -> HashMap<String, T> {
             }
             "Concat" => {
                 assert_eq!(attr(n, "axis").map(|a| a.i), Some(1));
-                let (a, b) = (get(0), get(1));
-                let rows = a.shape[0];
-                let (ca, cb) = (a.shape[1], b.shape[1]);
+                let parts: Vec<&T> = (0..n.input.len()).map(get).collect();
+                let rows = parts[0].shape[0];
                 let v = (0..rows)
                     .flat_map(|r| {
-                        let mut row = a.v[r * ca..(r + 1) * ca].to_vec();
-                        row.extend_from_slice(&b.v[r * cb..(r + 1) * cb]);
-                        row
+                        parts
+                            .iter()
+                            .flat_map(|p| p.v[r * p.shape[1]..(r + 1) * p.shape[1]].to_vec())
+                            .collect::<Vec<f32>>()
                     })
                     .collect();
                 T {
-                    shape: vec![rows, ca + cb],
+                    shape: vec![rows, parts.iter().map(|p| p.shape[1]).sum()],
                     v,
                 }
             }
@@ -280,8 +299,15 @@ fn every_methods_model_is_well_formed_and_computes_the_rust_policy() {
     let mut all: Vec<_> = cases().into_iter().map(|(m, s)| (m, s, false)).collect();
     // A map-reading pilot exports like every other: its observation is wider.
     all.extend([(Method::RE_PPO, false, true), (Method::PPO, false, true)]);
-    for (method, separate, map) in all {
-        let ck = if map {
+    // And one whose OMI reads the window through its own MLP (the `map` option).
+    let map_body = all.len();
+    all.push((Method::RE_PPO, false, true));
+    for (case, (method, separate, map)) in all.into_iter().enumerate() {
+        let ck = if case == map_body {
+            let ck = map_body_checkpoint(7);
+            assert!(ck.model.tensor("map.0.weight").is_some());
+            ck
+        } else if map {
             init_checkpoint_in(method, 7, separate, b_with_map())
         } else {
             init_checkpoint(method, 7, separate)

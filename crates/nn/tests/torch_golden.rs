@@ -14,13 +14,15 @@ struct Golden {
 }
 
 /// The golden files `bench/pytorch/golden.py` writes, one per body configuration.
-const GOLDENS: [(&str, &str); 3] = [
+const GOLDENS: [(&str, &str); 4] = [
     ("omi", include_str!("data/torch_golden_omi.json")),
     (
         "omi-attention",
         include_str!("data/torch_golden_omi-attention.json"),
     ),
     ("mlp", include_str!("data/torch_golden_mlp.json")),
+    // OMI with its own map MLP (the `map` option).
+    ("omi-map", include_str!("data/torch_golden_omi-map.json")),
 ];
 
 fn golden(text: &str) -> Golden {

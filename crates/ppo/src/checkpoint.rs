@@ -451,6 +451,13 @@ pub fn write_perturbed_init(
         net.separate_critic = true;
         cfg.net = Some(net);
     }
+    write_perturbed_init_of(path, &cfg)
+}
+
+/// [`write_perturbed_init`] for a whole training config `cfg` (its network, world and
+/// seed): e.g. a body with options no method names, such as OMI's `map`.
+pub fn write_perturbed_init_of(path: &Path, cfg: &TrainConfig) -> Result<(), CheckpointError> {
+    let seed = cfg.seed;
     let mut model =
         ActorCritic::<f32>::new(&cfg.net_config(), seed).map_err(|e| CheckpointError::Invalid {
             path: path.to_path_buf(),
@@ -461,7 +468,7 @@ pub fn write_perturbed_init(
         s = reppo_sim::derive_seed(s, 1);
         *p += ((s >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 0.2;
     }
-    save(path, &cfg, &model, None, None)
+    save(path, cfg, &model, None, None)
 }
 
 #[cfg(test)]

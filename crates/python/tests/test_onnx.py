@@ -107,3 +107,27 @@ def test_a_run_folder_exports_its_latest_checkpoint(tmp_path):
 def test_a_missing_checkpoint_names_the_file(tmp_path):
     with pytest.raises(OSError, match="nothing.safetensors"):
         reppo.export_onnx(tmp_path / "nothing.safetensors", tmp_path / "x.onnx")
+
+
+def test_omi_with_its_own_map_mlp_exports_and_matches_the_rust_policy(tmp_path):
+    # OMI's `map` option: the map window (the observation's tail) through its own MLP.
+    run = tmp_path / "map-body"
+    reppo.train(
+        config={"sim": {"map": {"window": 5, "cell": 2.0}},
+                "net": {"obs_mode": "relative", "body": {"kind": "omi", "map": [16, 8]}},
+                "ppo": {"num_envs": 4, "num_steps": 32, "seqs_per_minibatch": 4, "update_epochs": 1}},
+        scenario="b", method="re-ppo", steps=256, out=str(run), eval_episodes=1,
+    )
+    out = tmp_path / "map-body.onnx"
+    reppo.export_onnx(run, out)
+    onnx.checker.check_model(onnx.load(str(out)), full_check=True)
+    sess = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+    pol = reppo.Policy(run / "checkpoints" / "latest.safetensors")
+    assert pol.obs_dim == 60 + 4 + 4 * 25
+    rng = np.random.default_rng(2)
+    obs = rng.uniform(-1, 1, (200, pol.obs_dim)).astype(np.float32)
+    h = rng.uniform(-1, 1, (200, pol.hidden_size)).astype(np.float32)
+    outs = dict(zip([o.name for o in sess.get_outputs()], sess.run(None, {"obs": obs, "h": h})))
+    mean, _, h2 = pol.act(obs, h)
+    np.testing.assert_allclose(outs["mean"], mean, atol=1e-5, rtol=0)
+    np.testing.assert_allclose(outs["h_out"], h2, atol=1e-5, rtol=0)

@@ -109,12 +109,18 @@ class Body(nn.Module):
         self.omi = body["kind"] == "omi"
         self.ray_dim = int(cfg["ray_dim"])
         if self.omi:
+            # OMI's `map` option: the map window (the state's last `map_dim` entries)
+            # through its own MLP, its features after the state's.
+            self.map_dim = int(cfg.get("map_dim", 0)) if body.get("map") else 0
             self.perception = _mlp([cfg["ray_dim"]] + body["perception"], nn.ReLU)
-            self.state = _mlp([cfg["state_dim"]] + body["state"], nn.ReLU)
+            self.state = _mlp([cfg["state_dim"] - self.map_dim] + body["state"], nn.ReLU)
+            if self.map_dim:
+                self.map = _mlp([self.map_dim] + body["map"], nn.ReLU)
             self.fused = body.get("fusion", "concat") == "attention"
             if self.fused:
                 self.fusion = AttentionFusion(body["state"][-1], int(body.get("attention_width", 64)))
-            self.gru = nn.GRU(body["perception"][-1] + body["state"][-1], body["gru"])
+            map_out = body["map"][-1] if self.map_dim else 0
+            self.gru = nn.GRU(body["perception"][-1] + body["state"][-1] + map_out, body["gru"])
             self.out_dim = int(body["gru"])
             self.hidden_size = int(body["gru"])
         else:
@@ -126,6 +132,10 @@ class Body(nn.Module):
     def _gru_input(self, obs: torch.Tensor) -> torch.Tensor:
         """The GRU input: perception and state features, concatenated (or fused)."""
         r = self.ray_dim
+        if self.map_dim:
+            m = obs.shape[-1] - self.map_dim
+            parts = [self.perception(obs[..., :r]), self.state(obs[..., r:m]), self.map(obs[..., m:])]
+            return torch.cat(parts, dim=-1)
         p, s = self.perception(obs[..., :r]), self.state(obs[..., r:])
         return self.fusion(p, s) if self.fused else torch.cat([p, s], dim=-1)
 
