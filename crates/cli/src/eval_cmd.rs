@@ -18,12 +18,7 @@ fn train_flag_error(e: reppo_sim::ConfigError) -> anyhow::Error {
 
 /// Prints an evaluation's summary line.
 pub fn print_eval(r: &EvalReport) {
-    let space = reppo_sim::ScenarioKind::parse(&r.scenario).is_ok_and(|k| k.is_space());
-    let spl = if space {
-        "SPL n/a (no 3D planner)".to_string()
-    } else {
-        format!("SPL {:.3}", r.spl)
-    };
+    let spl = format!("SPL {:.3}", r.spl);
     println!(
         "{} episodes in scenario {}: success {:.1}%  timeout {:.1}%  collision {:.1}%  {spl}  mean return {:.3}  mean length {:.1}{}",
         r.episodes,
@@ -33,7 +28,7 @@ pub fn print_eval(r: &EvalReport) {
         100.0 * r.collision_rate,
         r.mean_return,
         r.mean_length,
-        if r.unreachable > 0 && !space {
+        if r.unreachable > 0 {
             format!("  ({} unreachable targets)", r.unreachable)
         } else {
             String::new()

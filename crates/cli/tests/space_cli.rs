@@ -34,7 +34,8 @@ fn a_b3d_run_trains_evaluates_renders_and_exports() {
     );
     let (so, _) = run_ok(reppo().args(["eval", "--episodes", "3", "--run"]).arg(&run));
     assert!(
-        so.contains("scenario b3d") && so.contains("SPL n/a"),
+        // SPL against the 3D planner's L*.
+        so.contains("scenario b3d") && so.contains("SPL 0.") && !so.contains("n/a"),
         "{so}"
     );
     let pics = dir.path().join("pics");
@@ -74,7 +75,33 @@ fn a_b3d_run_trains_evaluates_renders_and_exports() {
             .arg(&scene),
     );
     assert!(scene.exists() && dir.path().join("scene-side.png").exists());
-    // The pilots fly the plane only.
+    // The oracle flies free altitude (the 3D planner) and its evaluation reports SPL; the
+    // reactive rule flies the plane only.
+    let out = reppo()
+        .args([
+            "eval",
+            "--policy",
+            "astar-oracle",
+            "--scenario",
+            "b3d",
+            "--episodes",
+            "3",
+            "--out",
+        ])
+        .arg(dir.path().join("oracle.json"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("oracle.json")).unwrap())
+            .unwrap();
+    assert_eq!(e["success_rate"].as_f64(), Some(1.0));
+    assert!(e["spl"].as_f64().unwrap() > 0.9, "{e}");
     let out = reppo()
         .args([
             "eval",

@@ -43,23 +43,19 @@ fn every_json_a_command_writes_is_strict_and_its_nulls_documented() {
             .arg(&run),
     );
     let eval = d.join("eval-b3d.json");
-    // A space world: no planner, so no episode has a shortest path.
+    // A space world with the climb held: no L*, so no episode has a shortest path.
+    let cfg3d = d.join("c3d.toml");
+    std::fs::write(
+        &cfg3d,
+        "method = \"ppo\"\ntotal_steps = 512\neval_episodes = 2\n[sim]\nscenario = \"b3d\"\n[sim.space]\nclimb_held = true\n",
+    )
+    .unwrap();
     let run3d = d.join("run3d");
     run_ok(
         reppo()
-            .args([
-                "train",
-                "--quiet",
-                "--scenario",
-                "b3d",
-                "--method",
-                "ppo",
-                "--steps",
-                "512",
-                "--eval-episodes",
-                "2",
-                "--out",
-            ])
+            .args(["train", "--quiet", "--config"])
+            .arg(&cfg3d)
+            .arg("--out")
             .arg(&run3d),
     );
     run_ok(
@@ -128,6 +124,6 @@ fn every_json_a_command_writes_is_strict_and_its_nulls_documented() {
         .1;
     assert!(
         eval3d["results"][0]["shortest"].is_null(),
-        "no planner at free altitude: {eval3d}"
+        "no L* with the climb held: {eval3d}"
     );
 }

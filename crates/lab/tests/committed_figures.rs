@@ -629,3 +629,45 @@ fn readme_specialist_figures_disagree_with_their_cards() {
         .fold(0.0, f64::max);
     assert_eq!(format!("{worst:.2}"), "0.38");
 }
+
+/// The README's reading of the memory ablation's round two against MEMORY-2.md.
+#[test]
+fn readme_memory_round_two_figures_disagree_with_memory_2_md() {
+    let readme = flat(&read("README.md"));
+    let m = read("docs/results/memory/MEMORY-2.md");
+    let quotes: &[(&str, &[&str])] = &[
+        (
+            "fresh mazes 0.97 (the GRU 0.95), but fresh forests 0.60 with 39% timeouts (the GRU 0.93) and the example maze 0.56 (the GRU 0.86)",
+            &[
+                "| maze | maze-fresh | 0.95 [0.91, 0.99] (c 0.01, t 0.04; SPL 0.34) | 0.84 [0.76, 0.91] (c 0.12, t 0.04; SPL 0.27) | 0.97 [",
+                "| forest | forest-fresh | 0.93 [0.88, 0.97] (c 0.05, t 0.02; SPL 0.43) | 0.90 [0.84, 0.95] (c 0.09, t 0.01; SPL 0.38) | 0.60 [0.50, 0.69] (c 0.01, t 0.39;",
+                "| maze | scene-maze | 0.86 [0.79, 0.92] (c 0.14, t 0.00; SPL 0.34) | 0.56 [0.46, 0.66] (c 0.43, t 0.01; SPL 0.20) | 0.56 [",
+            ],
+        ),
+        (
+            "so by its written rule there is no evidence that the map MLP helps anywhere",
+            &[
+                "- the map MLP on maze-fresh: no evidence",
+                "- the map MLP on scene-maze: no evidence",
+                "- the map MLP on forest-fresh: no evidence",
+                "- the map MLP on scene-forest: no evidence",
+            ],
+        ),
+        (
+            "scores IQM 0.71 [0.59, 0.82] against their 0.77 [0.67, 0.83]: the goal of 0.90 is not met",
+            &[
+                "success IQM 0.71 [0.59, 0.82] against the study's DRPAR-PPO 0.77 [0.67, 0.83]",
+                "The issue's goal, b-dense >= 0.90 with the map memory: not met.",
+            ],
+        ),
+    ];
+    for (said, rows) in quotes {
+        assert!(readme.contains(said), "README.md should say `{said}`");
+        for row in *rows {
+            assert!(
+                m.contains(row),
+                "MEMORY-2.md should hold `{row}` behind `{said}`"
+            );
+        }
+    }
+}

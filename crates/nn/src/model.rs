@@ -672,7 +672,10 @@ mod tests {
             .to_string();
         assert!(err.contains("`map`") && err.contains("[sim.map]"), "{err}");
         let mut attention = omi_with_map();
-        attention.body.options.insert("fusion".into(), "attention".into());
+        attention
+            .body
+            .options
+            .insert("fusion".into(), "attention".into());
         attention
             .body
             .options

@@ -1,8 +1,9 @@
 //! Pilots that are not learned: a ceiling and a floor for every learned number.
 //!
 //! * [`AStarOracle`] (`astar-oracle`): knows the layout and the target, plans the
-//!   shortest collision-free path of the UAV's disc ([`reppo_sim::planner`]) and flies it
-//!   under the world's own motion rules. What is possible.
+//!   shortest collision-free path of the UAV's disc ([`reppo_sim::planner`]; at free
+//!   altitude its ball's, [`reppo_sim::planner3`]) and flies it under the world's own
+//!   motion rules. What is possible.
 //! * [`Reactive`] (`reactive`): no learning, no map, no memory: the learner's own
 //!   observation (rays and state) through a hand-written rule. Whether learning is needed
 //!   at all.
@@ -34,12 +35,12 @@ pub const PILOTS: [&str; 3] = ["astar-oracle", "reactive", "frontier"];
 /// wherever it is asked for (`--policy frontier`) and in the studies that name it.
 pub const GRID_BASELINES: [&str; 2] = ["astar-oracle", "reactive"];
 
-/// The world check of the hand-written pilots (`Pilot::check_world`): they fly the
-/// plane only.
+/// The world check of `reactive` and `frontier` (`Pilot::check_world`): they fly the
+/// plane only (the oracle flies both).
 pub(crate) fn planar_only(name: &str, sim: &reppo_sim::SimConfig) -> Result<(), String> {
     if sim.scenario.is_space() {
         Err(format!(
-            "the pilot `{name}` flies the plane only: {} is a space world, which has no 3D planner or reactive rule yet",
+            "the pilot `{name}` flies the plane only: {} is a space world, which has no 3D explorer or reactive rule yet (`astar-oracle` flies it)",
             sim.scenario
         ))
     } else {

@@ -211,8 +211,7 @@ pub struct EvalReport {
     /// Mean distance flown in the successful episodes, metres (none without one).
     #[serde(default)]
     pub mean_success_path_length: Option<f64>,
-    /// Episodes whose target cannot be reached at all (left out of `spl`); 0 in a space
-    /// world, where `spl` is not computed (0) for want of a 3D planner.
+    /// Episodes whose target cannot be reached at all (left out of `spl`).
     #[serde(default)]
     pub unreachable: usize,
     /// Scenario evaluated in.
@@ -374,15 +373,42 @@ fn fly_slots(pilot: &mut dyn Pilot, mut slots: Vec<Slot>, spec: EnvSpec) -> Vec<
         .collect()
 }
 
+/// Whether `sim` is a space world with `space.climb_held` (no `L*`: the UAV keeps its
+/// altitude, which the 3D planner does not).
+fn held_climb(sim: &SimConfig) -> bool {
+    sim.scenario.is_space() && sim.space().climb_held
+}
+
 /// `L*` of the episode `env` is at the start of: the shortest path of the UAV's disc from
-/// its start to the arrival disc (`None` in a space world, which has no planner yet).
+/// its start to the arrival disc (exact, `reppo_sim::planner`); at free altitude its
+/// ball's to the arrival ball (resolution complete on 0.5 m voxels, an upper bound within
+/// about 2% of the optimum: `reppo_sim::planner3`). `None` when the target cannot be
+/// reached, and with a held climb (`space.climb_held`: not computed).
 pub fn shortest_of(env: &UavEnv) -> Option<f32> {
     let cfg = env.config();
-    if cfg.scenario.is_space() {
-        // The planner is planar; a space world has no L* yet (SPL is not computed).
+    let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
+    if held_climb(cfg) {
         return None;
     }
-    let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
+    if cfg.scenario.is_space() {
+        use reppo_sim::geometry3::Vec3;
+        let (z, target_z) = env.space_heights()?;
+        let (s, t) = (env.start().pos, env.target());
+        let scene = reppo_sim::planner3::SpaceScene {
+            solids: env.solids(),
+            half: env.layout().half_size,
+            ceiling: cfg.space().ceiling,
+        };
+        return reppo_sim::planner3::shortest_path_3d(
+            &scene,
+            Vec3::new(s.x, s.y, z),
+            Vec3::new(t.x, t.y, target_z),
+            reach,
+            cfg.uav.radius,
+            reppo_sim::planner3::DEFAULT_CELL,
+        )
+        .map(|p| p.length as f32);
+    }
     reppo_sim::planner::shortest_path(
         env.layout(),
         env.start().pos,
@@ -468,8 +494,9 @@ pub fn summarise(
         // No reachable target at all: 0 (and `unreachable` says why).
         spl: if spls.is_empty() { 0.0 } else { mean(&spls) },
         mean_success_path_length: (!success_paths.is_empty()).then(|| mean(&success_paths)),
-        // A space world has no planner: its episodes are not "unreachable", just unscored.
-        unreachable: if sim.scenario.is_space() {
+        // A held climb's world has no L* (the 3D planner would climb): its episodes are
+        // not "unreachable", just unscored.
+        unreachable: if held_climb(sim) {
             0
         } else {
             results.len() - spls.len()

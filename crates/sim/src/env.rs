@@ -262,7 +262,7 @@ impl UavEnv {
         with_flight!(&self.flight, f => f.altitude())
     }
 
-    /// The target's altitude and the start's in a space world.
+    /// The start's altitude and the target's `(start_z, target_z)` in a space world.
     pub fn space_heights(&self) -> Option<(f32, f32)> {
         with_flight!(&self.flight, f => f.heights())
     }

@@ -29,6 +29,7 @@ pub mod map;
 pub mod mixture;
 pub mod noise;
 pub mod planner;
+pub mod planner3;
 mod pose;
 pub mod ray_encoding;
 pub mod rng;

@@ -348,3 +348,91 @@ fn bad_space_settings_name_the_field() {
     let b = SimConfig::for_scenario(ScenarioKind::B);
     assert!(!b.to_toml().contains("[space]"));
 }
+
+/// `space.climb_held` (issue 44, item 3): the climb action is ignored, so every episode
+/// keeps its start altitude and reports `v_z = 0`, `climb_speed` may be 0, episodes
+/// repeat and resume from a snapshot exactly, and the field is not written when off.
+#[test]
+fn a_held_climb_keeps_the_start_altitude_and_resumes_exactly() {
+    let mut cfg = SimConfig::for_scenario(ScenarioKind::B3d);
+    cfg.space_mut().climb_held = true;
+    cfg.space_mut().climb_speed = 0.0;
+    cfg.validate().expect("a held climb needs no climb speed");
+    let spec = cfg.spec(ObsMode::Absolute);
+    let (mut obs, mut fin) = (vec![0.0; spec.obs_dim()], vec![0.0; spec.obs_dim()]);
+    let mut slot = Slot::new(&cfg, SimRng::seed_from_u64(3));
+    let mut rng = SimRng::seed_from_u64(5);
+    let (mut episodes, mut start_z) = (0, slot.env().altitude().unwrap().0);
+    let mut trace = Vec::new();
+    for _ in 0..3000 {
+        let a = [
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            if rng.random_bool(0.5) { 1.0 } else { -1.0 },
+        ];
+        let st = slot.step(
+            &a,
+            reppo_sim::AutoReset::SameStep,
+            ObsMode::Absolute,
+            &mut obs,
+            &mut fin,
+        );
+        trace.extend_from_slice(&obs);
+        // The state's last entry is v_z / C_z.
+        assert_eq!(obs[spec.obs_dim() - 1], 0.0);
+        if st.terminated || st.truncated {
+            episodes += 1;
+            start_z = slot.env().altitude().unwrap().0;
+        } else {
+            assert_eq!(slot.env().altitude().unwrap(), (start_z, 0.0));
+        }
+    }
+    assert!(episodes >= 10, "{episodes} episodes");
+    // Off by default and then not written; without the hold a zero climb speed is refused.
+    let plain = SimConfig::for_scenario(ScenarioKind::B3d);
+    assert!(!plain.space().climb_held);
+    assert!(!serde_json::to_string(&plain)
+        .unwrap()
+        .contains("climb_held"));
+    let mut zero = plain.clone();
+    zero.space_mut().climb_speed = 0.0;
+    assert!(zero
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("space.climb_speed"));
+    // Snapshot mid-run, restore elsewhere: the same continuation.
+    let snap = slot.snapshot();
+    let mut other = Slot::new(&cfg, SimRng::seed_from_u64(99));
+    other.restore(&snap);
+    let mut ra = SimRng::seed_from_u64(8);
+    let mut rb = ra.clone();
+    let (mut oa, mut ob) = (obs.clone(), obs.clone());
+    for _ in 0..500 {
+        let a = [
+            ra.random_range(-1.0..1.0),
+            ra.random_range(-1.0..1.0),
+            ra.random_range(-1.0..1.0),
+        ];
+        let b = [
+            rb.random_range(-1.0..1.0),
+            rb.random_range(-1.0..1.0),
+            rb.random_range(-1.0..1.0),
+        ];
+        slot.step(
+            &a,
+            reppo_sim::AutoReset::SameStep,
+            ObsMode::Absolute,
+            &mut oa,
+            &mut fin,
+        );
+        other.step(
+            &b,
+            reppo_sim::AutoReset::SameStep,
+            ObsMode::Absolute,
+            &mut ob,
+            &mut fin,
+        );
+        assert_eq!(oa, ob);
+    }
+}

@@ -177,7 +177,8 @@ fn build(
         &o.state,
         &relu(o.state.len()),
     );
-    let map = (!o.map.is_empty()).then(|| Mlp::push(lb, "map", map_dim, &o.map, &relu(o.map.len())));
+    let map =
+        (!o.map.is_empty()).then(|| Mlp::push(lb, "map", map_dim, &o.map, &relu(o.map.len())));
     let fusion = match o.fusion {
         Fusion::Concat => None,
         Fusion::Attention => {

@@ -16,7 +16,8 @@
 //! * **Sensor.** The planar fan (`sensor.rays` over `±sensor.half_fov_deg`) at each of
 //!   `space.elevations_deg`; ray `j * rays + k` is fan `j`'s ray `k`. The ground, the
 //!   ceiling, the walls and every solid are obstacles; the target is a ball.
-//! * **Motion.** Turn and speed as eq. 5, and `v_z = a2 * space.climb_speed`; the UAV's
+//! * **Motion.** Turn and speed as eq. 5, and `v_z = a2 * space.climb_speed` (0 with
+//!   `space.climb_held`); the UAV's
 //!   ball is swept along the whole displacement against everything.
 
 use super::{Flight, StateFrame, Sweep};
@@ -63,6 +64,8 @@ pub struct Space {
     /// Scratch of the footprint grid query.
     idx: Vec<u32>,
     climb_speed: f32,
+    /// `space.climb_held`: the climb action is ignored.
+    climb_held: bool,
     /// Start and unit direction of the last sweep.
     p0: Vec3,
     dir: Vec3,
@@ -101,6 +104,7 @@ impl Space {
             first: Vec::new(),
             idx: Vec::new(),
             climb_speed: cfg.space().climb_speed,
+            climb_held: cfg.space().climb_held,
             p0: Vec3::new(0.0, 0.0, 0.0),
             dir: Vec3::new(1.0, 0.0, 0.0),
         }
@@ -281,7 +285,11 @@ impl Space {
         target: Vec2,
         reach: f32,
     ) -> Sweep {
-        self.vz = a2 * self.climb_speed;
+        self.vz = if self.climb_held {
+            0.0
+        } else {
+            a2 * self.climb_speed
+        };
         let mut disp = Vec3::new(
             speed * heading.cos() * dt,
             speed * heading.sin() * dt,
@@ -401,7 +409,12 @@ impl Flight for Space {
         out[2] = z / self.ceiling;
         out[3] = p.speed / frame.max_speed;
         out[4] = th / PI;
-        out[5] = self.vz / self.climb_speed;
+        // Held, `v_z` is 0 (and `C_z` may be 0: no division).
+        out[5] = if self.climb_held {
+            0.0
+        } else {
+            self.vz / self.climb_speed
+        };
     }
 
     fn near_count(&self) -> usize {

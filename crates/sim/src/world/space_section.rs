@@ -5,6 +5,10 @@ use crate::config::SimConfig;
 use crate::error::{count, ordered, within, ConfigError};
 use serde::{Deserialize, Serialize};
 
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
 /// Free altitude (`b3d`, `city3d`): heights of the solids, the ceiling, the climb action
 /// and the sensor's elevations. The footprints are Scenario B's and the City's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -14,6 +18,12 @@ pub struct SpaceConfig {
     pub ceiling: f32,
     /// Largest climb or descent speed `C_z`, metres per second: `v_z = a2 * C_z`.
     pub climb_speed: f32,
+    /// The climb held (issue 44, a learning aid): the climb action is ignored, the UAV
+    /// keeps its start altitude and its state reports `v_z = 0` (the action and the state
+    /// keep their widths, so a network trained held flies released: a curriculum in stages
+    /// with `--init-from`). `climb_speed` may then be 0. Off, and not written, by default.
+    #[serde(skip_serializing_if = "is_false")]
+    pub climb_held: bool,
     /// Elevations of the sensor's fans, degrees above the horizontal (each fan is the
     /// planar sensor's `sensor.rays` rays).
     pub elevations_deg: Vec<f32>,
@@ -47,6 +57,7 @@ impl Default for SpaceConfig {
         Self {
             ceiling: 30.0,
             climb_speed: 1.5,
+            climb_held: false,
             elevations_deg: vec![-30.0, 0.0, 30.0],
             pillar_min_height: 3.0,
             pillar_max_height: 20.0,
@@ -68,7 +79,14 @@ impl Default for SpaceConfig {
 pub(crate) fn validate_space(cfg: &SimConfig) -> Result<(), ConfigError> {
     let sp = cfg.space();
     within("space.ceiling", sp.ceiling, 2.0, false, 1000.0)?;
-    within("space.climb_speed", sp.climb_speed, 0.0, true, 100.0)?;
+    // Held, the climb speed is never used: 0 is allowed.
+    within(
+        "space.climb_speed",
+        sp.climb_speed,
+        0.0,
+        !sp.climb_held,
+        100.0,
+    )?;
     if sp.elevations_deg.is_empty() || sp.elevations_deg.len() > 16 {
         return Err(ConfigError::new(
             "space.elevations_deg",
