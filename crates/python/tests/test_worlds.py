@@ -55,7 +55,7 @@ def test_a_pretrained_model_flies_from_python_with_its_card():
 
     policy = reppo.Policy.pretrained("city")
     assert policy.card["name"] == "city" and policy.card["evaluations"]
-    assert policy.method == "drpar-ppo"
+    assert policy.method == policy.card["method"] == "ppo"
     with pytest.raises(ValueError, match="available"):
         reppo.Policy.pretrained("no-such-model")
     example = Path(__file__).resolve().parents[3] / "examples" / "fly_pretrained.py"
