@@ -30,7 +30,7 @@ REPORTS = {
     "parity": ["docs/results/PARITY.md", "docs/results/parity_curves.png"],
     "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json"],
     "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md"],
-    "time": ["docs/results/time/TIME.md"],
+    "time": ["docs/results/time/TIME.md", "docs/results/time/time_curves.png"],
 }
 
 

@@ -248,8 +248,38 @@ def run(args):
         print(run_one(args, learner, seed), flush=True)
 
 
+def figure(out, path):
+    """Success against the learner's own wall-clock, a line per run, a colour per learner
+    (log seconds: the learners differ by two orders of magnitude). Needs matplotlib."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for n, learner in enumerate(DESIGN["learners"]):
+        runs = [load_json(p) for s in DESIGN["seeds"] if os.path.exists(p := result_path(out, learner, s))]
+        for k, r in enumerate(runs):
+            xs = [q["seconds"] for q in r["points"]]
+            ys = [q["success"] for q in r["points"]]
+            ax.plot(xs, ys, marker=".", color=f"C{n}", alpha=0.8, linewidth=1.2,
+                    label=f"{learner} ({len(runs)} seeds)" if k == 0 else None)
+    for q in DESIGN["targets"]:
+        ax.axhline(q, color="grey", linewidth=0.6, linestyle=":")
+    ax.set_xscale("log")
+    ax.set_xlabel("learner wall-clock, seconds (2 threads, evaluation excluded)")
+    ax.set_ylabel("held-out success (mean action)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title("Time to a good pilot in b-far")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, metadata={"Software": None})
+    plt.close(fig)
+
+
 def report(out):
-    """Writes TIME.md into ``out`` from its per-run files."""
+    """Writes TIME.md (and its figure, time_curves.png) into ``out`` from its per-run files."""
     lines = [
         "# Time to a good pilot",
         "",
@@ -276,9 +306,12 @@ def report(out):
             best = max((q["success"] for q in r["points"]), default=None)
             last = r["points"][-1]["step"] if r["points"] else 0
             lines.append(f"| {learner} | {seed} | " + " | ".join(cells + ab + [fmt(best), f"{last // 1000}k"]) + " |")
+    figure(out, os.path.join(out, "time_curves.png"))
+    lines += ["", "![success against wall-clock](time_curves.png)"]
     note = commit_note(out)
     if note:
-        lines += ["", f"Run by the binary of commit {note.split()[0]}."]
+        shas = [ln.split()[0] for ln in note.splitlines() if ln.strip()]
+        lines += ["", f"Run by the binary of commit {shas[0]}" + (f" (later runs: {', '.join(shas[1:])}; see COMMIT)." if shas[1:] else ".")]
     write_text(os.path.join(out, "TIME.md"), "\n".join(lines) + "\n")
     print("\n".join(lines))
 

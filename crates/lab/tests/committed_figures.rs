@@ -576,8 +576,12 @@ fn readme_time_figures_disagree_with_time_md() {
             &["| reppo-strong-novelty-ppo | 3 | 3 (200k steps) | 3 (200k steps) | 0.94 | 0.94 | 0.94 | 0.96 | 1500k |"],
         ),
         (
-            "one seed reached 200k steps and 0.35",
-            &["| sb3-recurrent-ppo | 1 | not reached | not reached | - | - | 0.35 | 0.35 | 200k |"],
+            "its three seeds reached 200k-400k steps and 0.35, 0.04 and 0.00 (best snapshots 0.35, 0.16, 0.10)",
+            &[
+                "| sb3-recurrent-ppo | 1 | not reached | not reached | - | - | 0.35 | 0.35 | 200k |",
+                "| sb3-recurrent-ppo | 2 | not reached | not reached | - | - | 0.04 | 0.16 | 300k |",
+                "| sb3-recurrent-ppo | 3 | not reached | not reached | - | 0.10 | 0.00 | 0.10 | 400k |",
+            ],
         ),
     ];
     for (said, rows) in quotes {
