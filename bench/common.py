@@ -158,3 +158,31 @@ def frozen_bootstrap(groups: list, stat: Callable[[list], float], resamples: int
         draws.append(sum(stat([g[rng.randrange(len(g))] for _ in g]) for g in runs) / len(runs))
     draws.sort()
     return point, draws[int(0.025 * resamples)], draws[int(0.975 * resamples) - 1]
+
+
+def design_run_report(doc: str, design: dict, run: Callable[[Any], Any], report: Callable[[str], Any],
+                      work: str, out: str, argv: Optional[Sequence[str]] = None) -> None:
+    """The command line of a committed experiment: ``design`` (print the design), ``run
+    --bin B [--work DIR] [--out DIR] [--jobs N] [--commit SHA]`` and ``report [--out DIR]``;
+    ``work`` and ``out`` are the defaults (``work`` under the system's temporary folder)."""
+    import argparse
+    import tempfile
+
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("design")
+    r = sub.add_parser("run")
+    r.add_argument("--bin", required=True)
+    r.add_argument("--work", default=os.path.join(tempfile.gettempdir(), work))
+    r.add_argument("--out", default=out)
+    r.add_argument("--jobs", type=int, default=2)
+    r.add_argument("--commit")
+    p = sub.add_parser("report")
+    p.add_argument("--out", default=out)
+    args = ap.parse_args(argv)
+    if args.cmd == "design":
+        print(json.dumps(design, indent=1))
+    elif args.cmd == "run":
+        run(args)
+    else:
+        report(args.out)

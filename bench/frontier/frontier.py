@@ -16,12 +16,10 @@ continues. ``report`` writes FRONTIER.md and frontier.json from the per-run file
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import tempfile
 
-from bench.common import add_commit, commit_note, load_json, rates, repo_path, reppo, run_parallel, write_json, write_text
+from bench.common import add_commit, commit_note, design_run_report, load_json, rates, repo_path, reppo, run_parallel, write_json, write_text
 from bench.generalist.generalist import DESIGN as GENERALIST
 
 DESIGN = {
@@ -190,24 +188,7 @@ def report(out):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("design")
-    r = sub.add_parser("run")
-    r.add_argument("--bin", required=True)
-    r.add_argument("--work", default=os.path.join(tempfile.gettempdir(), "reppo-frontier"))
-    r.add_argument("--out", default=repo_path("docs", "results", "frontier"))
-    r.add_argument("--jobs", type=int, default=2)
-    r.add_argument("--commit")
-    p = sub.add_parser("report")
-    p.add_argument("--out", default=repo_path("docs", "results", "frontier"))
-    args = ap.parse_args()
-    if args.cmd == "design":
-        print(json.dumps(DESIGN, indent=1))
-    elif args.cmd == "run":
-        run(args)
-    else:
-        report(args.out)
+    design_run_report(__doc__, DESIGN, run, report, "reppo-frontier", repo_path("docs", "results", "frontier"))
 
 
 if __name__ == "__main__":

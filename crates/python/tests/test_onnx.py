@@ -109,15 +109,9 @@ def test_a_missing_checkpoint_names_the_file(tmp_path):
         reppo.export_onnx(tmp_path / "nothing.safetensors", tmp_path / "x.onnx")
 
 
-def test_omi_with_its_own_map_mlp_exports_and_matches_the_rust_policy(tmp_path):
+def test_omi_with_its_own_map_mlp_exports_and_matches_the_rust_policy(tmp_path, map_body_run):
     # OMI's `map` option: the map window (the observation's tail) through its own MLP.
-    run = tmp_path / "map-body"
-    reppo.train(
-        config={"sim": {"map": {"window": 5, "cell": 2.0}},
-                "net": {"obs_mode": "relative", "body": {"kind": "omi", "map": [16, 8]}},
-                "ppo": {"num_envs": 4, "num_steps": 32, "seqs_per_minibatch": 4, "update_epochs": 1}},
-        scenario="b", method="re-ppo", steps=256, out=str(run), eval_episodes=1,
-    )
+    run = map_body_run
     out = tmp_path / "map-body.onnx"
     reppo.export_onnx(run, out)
     onnx.checker.check_model(onnx.load(str(out)), full_check=True)

@@ -41,23 +41,15 @@ def _checkpoints(tmp_path):
             scenario="b", method=method, steps=256, out=str(run), eval_episodes=1,
         )
         out.append(run / "checkpoints" / "latest.safetensors")
-    # OMI's `map` option: the window through its own MLP beside the GRU's other inputs.
-    run = tmp_path / "re-ppo-map-body"
-    reppo.train(
-        config={"sim": {"map": {"window": 5, "cell": 2.0}},
-                "net": {"obs_mode": "relative", "body": {"kind": "omi", "map": [16, 8]}},
-                "ppo": {"num_envs": 4, "num_steps": 32, "seqs_per_minibatch": 4, "update_epochs": 1}},
-        scenario="b", method="re-ppo", steps=256, out=str(run), eval_episodes=1,
-    )
-    out.append(run / "checkpoints" / "latest.safetensors")
     if os.environ.get("REPPO_TEST_CHECKPOINT"):
         out.append(os.environ["REPPO_TEST_CHECKPOINT"])
     return out
 
 
-def test_rust_and_torch_policies_agree(tmp_path):
+def test_rust_and_torch_policies_agree(tmp_path, map_body_run):
     torch.set_default_dtype(torch.float32)
-    for path in _checkpoints(tmp_path):
+    # And OMI's `map` option: the window through its own MLP beside the other inputs.
+    for path in _checkpoints(tmp_path) + [map_body_run / "checkpoints" / "latest.safetensors"]:
         rust = reppo.Policy(path)
         model = load_torch_policy(path)
         env = reppo.UavVectorEnv(6, **rust.env_kwargs())
