@@ -68,19 +68,11 @@ impl AStarOracle {
     pub fn plan_3d(env: &UavEnv) -> Option<Vec<Vec3>> {
         let cfg = env.config();
         let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
-        let (z, target_z) = env.space_heights()?;
-        let scene = SpaceScene {
-            solids: env.solids(),
-            half: env.layout().half_size,
-            ceiling: cfg.space().ceiling,
-        };
-        let s = env.start().pos;
-        let t = env.target();
-        let goal = Vec3::new(t.x, t.y, target_z);
+        let (scene, start, goal) = SpaceScene::of_episode(env)?;
         MARGINS.iter().find_map(|m| {
             let p = shortest_path_3d(
                 &scene,
-                Vec3::new(s.x, s.y, z),
+                start,
                 goal,
                 (reach - m).max(0.05),
                 cfg.uav.radius + m,

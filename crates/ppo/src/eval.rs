@@ -390,19 +390,11 @@ pub fn shortest_of(env: &UavEnv) -> Option<f32> {
     if held_climb(cfg) {
         return None;
     }
-    if cfg.scenario.is_space() {
-        use reppo_sim::geometry3::Vec3;
-        let (z, target_z) = env.space_heights()?;
-        let (s, t) = (env.start().pos, env.target());
-        let scene = reppo_sim::planner3::SpaceScene {
-            solids: env.solids(),
-            half: env.layout().half_size,
-            ceiling: cfg.space().ceiling,
-        };
+    if let Some((scene, start, goal)) = reppo_sim::planner3::SpaceScene::of_episode(env) {
         return reppo_sim::planner3::shortest_path_3d(
             &scene,
-            Vec3::new(s.x, s.y, z),
-            Vec3::new(t.x, t.y, target_z),
+            start,
+            goal,
             reach,
             cfg.uav.radius,
             reppo_sim::planner3::DEFAULT_CELL,

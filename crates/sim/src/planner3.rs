@@ -62,6 +62,25 @@ pub struct SpaceScene<'a> {
     pub ceiling: f32,
 }
 
+impl<'a> SpaceScene<'a> {
+    /// The scene of `env`'s episode with its start and its goal (the target's centre):
+    /// `None` outside a space world.
+    pub fn of_episode(env: &'a crate::UavEnv) -> Option<(Self, Vec3, Vec3)> {
+        let (start_z, target_z) = env.space_heights()?;
+        let (s, t) = (env.start().pos, env.target());
+        let scene = Self {
+            solids: env.solids(),
+            half: env.layout().half_size,
+            ceiling: env.config().space().ceiling,
+        };
+        Some((
+            scene,
+            Vec3::new(s.x, s.y, start_z),
+            Vec3::new(t.x, t.y, target_z),
+        ))
+    }
+}
+
 /// A path found by [`shortest_path_3d`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannedPath3 {
@@ -146,6 +165,11 @@ struct World {
 
 /// The bucket side, metres.
 const BUCKET: f32 = 4.0;
+
+/// The bucket of coordinate `v` among `nb` over `[-half, half]` (clamped).
+fn bin_of(v: f32, half: f32, nb: usize) -> usize {
+    (((v + half) / BUCKET).floor().max(0.0) as usize).min(nb - 1)
+}
 /// Clearances above this are reported as this (no link is longer than `cell * sqrt 3`
 /// at the default cell, and the start's links at most twice that).
 const CAP: f32 = 2.0;
@@ -155,9 +179,7 @@ impl World {
         let nb = ((2.0 * scene.half / BUCKET).ceil() as usize).max(1);
         let mut buckets = vec![Vec::new(); nb * nb];
         let solids: Vec<PreparedSolid> = scene.solids.iter().map(Solid::prepare).collect();
-        let bin = |v: f32| -> usize {
-            (((v + scene.half) / BUCKET).floor().max(0.0) as usize).min(nb - 1)
-        };
+        let bin = |v: f32| bin_of(v, scene.half, nb);
         for (i, s) in solids.iter().enumerate() {
             // Every bucket a point within the solid's bounding ball + r + CAP may be in.
             let reach = s.br + r + CAP;
@@ -179,9 +201,7 @@ impl World {
     }
 
     fn bucket(&self, p: Vec3) -> &[u32] {
-        let bin = |v: f32| -> usize {
-            (((v + self.half) / BUCKET).floor().max(0.0) as usize).min(self.nb - 1)
-        };
+        let bin = |v: f32| bin_of(v, self.half, self.nb);
         &self.buckets[bin(p.y) * self.nb + bin(p.x)]
     }
 

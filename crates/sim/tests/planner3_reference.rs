@@ -202,6 +202,22 @@ fn in_b3d_and_city3d_every_path_keeps_clear_and_repeats_exactly() {
             };
             let (s, g) = (env.start().pos, env.target());
             let reach = cfg.uav.radius + cfg.target.radius + cfg.reward.d_min;
+            // The episode's query as the oracle and the evaluation make it (the heights'
+            // order is (start, target): a reversed pair once sent the oracle to 17%).
+            let (ep, ep_start, ep_goal) = SpaceScene::of_episode(&env).unwrap();
+            assert_eq!(
+                (ep.half, ep.ceiling, ep.solids.len()),
+                (scene.half, scene.ceiling, scene.solids.len())
+            );
+            assert_eq!(
+                (ep_start, ep_goal),
+                (Vec3::new(s.x, s.y, sz), Vec3::new(g.x, g.y, tz))
+            );
+            assert_eq!(
+                ep_start.z,
+                env.altitude().unwrap().0,
+                "the episode starts at its start altitude"
+            );
             let q = |_: ()| {
                 shortest_path_3d(
                     &scene,
