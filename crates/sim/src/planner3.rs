@@ -497,7 +497,8 @@ fn cut_corners(world: &World, path: &[Vec3]) -> Vec<Vec3> {
         for _ in 0..12 {
             let mid = 0.5 * (lo + hi);
             let (p, q) = at(mid);
-            if world.link_free(p, q) && world.link_free(a, p) && world.link_free(q, c) {
+            // `a -> p` and `q -> c` lie on links already kept free: only the cut is new.
+            if world.link_free(p, q) {
                 lo = mid;
             } else {
                 hi = mid;
