@@ -1,0 +1,335 @@
+"""Free altitude's envelope (issue 44, item 2): which world makes the 3D task well posed, so
+that waiting above the obstacles is not the best a pilot can do. Measured under the recipe,
+with the 3D oracle (``astar-oracle``) on the same held-out episodes as the proof that every
+envelope's episodes can be solved. Written, with its rules, before any of its runs.
+
+    python -m bench.space.envelope design
+    python -m bench.space.envelope run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
+    python -m bench.space.envelope report [--out docs/results/space-envelope]
+
+An envelope is a set of ``[sim.space]`` values over the default ``b3d`` (pillars 3-20 m,
+ceiling 30 m, fans at -30/0/+30 degrees of 13 m rays, targets at 1-12 m, starts at
+1.5-6 m): each changes one thing the diagnosis (docs/results/diagnosis/b3d.md) names,
+``low`` all three at once. The step cost is not among them: above 0.001 per step an early
+crash (-1) beats a 1000-step timeout, which would reward collisions, not search.
+
+Stage 1 screens every envelope with the cheap learner (PPO under ``strong-novelty-ppo``,
+about 90 s per 1.5M steps on one core), one seed, with the reward sets ASN and ASNP (the
+potential-based progress term, its discount the learner's: the one aid that moved free
+altitude so far, STRONG.md). Stage 2, chosen from stage 1's files by the rules below, gives
+the survivors three seeds, the recurrent learner (RE-PPO under ``strong-novelty``) and the
+City. ``run`` resumes (each run folder is ``reppo train --resume``d); ``report`` writes
+ENVELOPE.md from the per-run files alone.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+from bench.common import add_commit, commit_note, design_run_report, load_json, rates, repo_path, reppo, run_parallel, train_run, write_json, write_text
+
+DESIGN = {
+    "version": 1,
+    # envelope -> [sim.space] values over the default b3d / city3d (every other field the default's).
+    "envelopes": {
+        "default": {},
+        # A ceiling near the pillars' heights (3-20 m, so about half reach it): no empty sky
+        # to wait in. 12.5 m keeps the default target band (1-12 m) valid, one change only.
+        "ceiling": {"ceiling": 12.5},
+        # The fans turned down (same ray count): from the flying band the ground is seen.
+        "fan-down": {"elevations_deg": [-60.0, -30.0, 0.0]},
+        # The target stands on the ground (its centre at 0.5-1.5 m for a 0.5 m ball).
+        "ground": {"target_min_altitude": 0.5, "target_max_altitude": 1.5},
+        # Targets in the starts' band (1.5-6 m).
+        "band": {"target_min_altitude": 1.5, "target_max_altitude": 6.0},
+        # All three: a ceiling at 8 m, the fans down, targets at 1-6 m.
+        "low": {"ceiling": 8.0, "elevations_deg": [-60.0, -30.0, 0.0], "target_min_altitude": 1.0, "target_max_altitude": 6.0},
+    },
+    "learners": {
+        "ppo": {"method": "ppo", "recipe": "strong-novelty-ppo"},
+        "re-ppo": {"method": "re-ppo", "recipe": "strong-novelty"},
+    },
+    "rewards": ["ASN", "ASNP"],
+    "budget": 1_500_000,
+    "eval": {"episodes": 100, "seed": "1000 + the training seed", "actions": ["mean", "sampled"],
+             "oracle": "astar-oracle on the same episodes of each envelope and world, with SPL"},
+    "stage1": {"learner": "ppo", "world": "b3d", "seeds": [1], "arms": "every envelope x every reward set"},
+    "stage2": {
+        "seeds": [1, 2, 3],
+        "ppo_b3d": "the two best stage-1 arms not clearly behind",
+        "re_ppo_b3d": "the best stage-1 arm",
+        "city3d": "the best stage-1 arm, both learners",
+    },
+    # Fixed before the runs.
+    "rules": [
+        "An arm's stage-1 score is its mean-action success on its 100 held-out episodes; ties are broken by the sampled-action success, then by the order envelopes and reward sets are listed.",
+        "A stage-1 arm is clearly behind when its score is more than 0.15 below the best arm's and less than half of it.",
+        "Stage 2 takes the two best arms not clearly behind to three seeds with PPO in b3d (seed 1 is stage 1's run), and the best one to three seeds with RE-PPO in b3d and with both learners in city3d.",
+        "An envelope whose oracle solves fewer than 99 of its 100 episodes in a world is reported but cannot become a default.",
+        "The best stage-2 arm's envelope becomes the default of b3d and city3d only if its b3d IQM over three seeds (the better learner) is at least 0.50 and at least 0.30 above the default envelope's stage-1 score; otherwise the defaults stay and the envelope is offered as a config (examples/worlds/).",
+    ],
+    "bootstrap_seed": 44,
+}
+
+RUN_FIELDS = ("success_rate", "collision_rate", "timeout_rate", "mean_steps")
+
+
+def arm_name(envelope: str, rewards: str) -> str:
+    return f"{envelope}-{rewards.lower()}"
+
+
+def run_name(learner: str, envelope: str, rewards: str, world: str, seed: int) -> str:
+    return f"{learner}-{arm_name(envelope, rewards)}-{world}-s{seed}"
+
+
+def with_space(text: str, values: dict) -> str:
+    """A printed config with the given keys of its ``[sim.space]`` table set (every key
+    must be there; lists are written as TOML arrays of floats)."""
+    out, section, left = [], None, dict(values)
+    for ln in text.splitlines():
+        if ln.startswith("["):
+            section = ln.strip()
+        key = ln.split(" = ", 1)[0]
+        if section == "[sim.space]" and key in left:
+            v = left.pop(key)
+            ln = f"{key} = {json.dumps([float(x) for x in v]) if isinstance(v, list) else float(v)}"
+        out.append(ln)
+    if left:
+        raise ValueError(f"[sim.space] has no {sorted(left)}")
+    return "\n".join(out) + "\n"
+
+
+def with_rewards(text: str, rewards: str) -> str:
+    """A printed ASN config with the reward set ``rewards``; ASNP's shaping discount is set
+    to the learner's (``ppo.gamma``), which keeps the shaping potential-based for it."""
+    if rewards == "ASN":
+        return text
+    import tomllib
+
+    gamma = tomllib.loads(text)["ppo"]["gamma"]
+    out = []
+    for ln in text.splitlines():
+        if ln.startswith("progress_gamma = "):
+            ln = f"progress_gamma = {gamma}"
+        elif ln == 'set = "ASN"':
+            ln = f'set = "{rewards}"'
+        out.append(ln)
+    return "\n".join(out) + "\n"
+
+
+def config_text(binary: str, learner: str, envelope: str, rewards: str, world: str, seed: int) -> str:
+    """The run's whole config: the learner's recipe over the world, the envelope's
+    ``[sim.space]`` values, the reward set, the seed and its held-out evaluation seed."""
+    lr = DESIGN["learners"][learner]
+    text = reppo(binary, "train", "--recipe", lr["recipe"], "--method", lr["method"], "--scenario", world,
+                 "--rewards", "ASN", "--seed", str(seed), "--steps", str(DESIGN["budget"]),
+                 "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]), "--print-config")
+    return with_rewards(with_space(text, DESIGN["envelopes"][envelope]), rewards)
+
+
+def sim_config(train_config: str) -> str:
+    """The simulator part (``[sim]`` and ``[sim.*]``) of a printed training config, as a
+    ``reppo eval --config`` file."""
+    out, keep = [], False
+    for ln in train_config.splitlines():
+        if ln.startswith("["):
+            name = ln.strip()[1:-1]
+            keep = name == "sim" or name.startswith("sim.")
+            if keep and name != "sim":
+                out.append(f"[{name[4:]}]")
+            continue
+        if keep:
+            out.append(ln)
+    return "\n".join(out).strip() + "\n"
+
+
+# --- the runs -----------------------------------------------------------------------------
+
+
+def result_path(out: str, name: str) -> str:
+    return os.path.join(out, "runs", f"{name}.json")
+
+
+def oracle_path(out: str, envelope: str, world: str, seed: int) -> str:
+    return os.path.join(out, "oracle", f"{envelope}-{world}-s{seed}.json")
+
+
+def one_run(binary, work, out, learner, envelope, rewards, world, seed, commit):
+    """Trains (or resumes) one run, flies its final model on the held-out episodes with
+    sampled actions too, and writes its per-run file."""
+    name = run_name(learner, envelope, rewards, world, seed)
+    path = result_path(out, name)
+    if os.path.exists(path):
+        return f"{name}: done before"
+    folder = os.path.join(work, name)
+
+    def args():
+        cfg = folder + ".toml"
+        write_text(cfg, config_text(binary, learner, envelope, rewards, world, seed))
+        return ["--config", cfg]
+
+    train_run(binary, folder, args)
+    sampled = os.path.join(folder, "eval_sampled.json")
+    if not os.path.exists(sampled):
+        reppo(binary, "eval", "--run", folder, "--episodes", str(DESIGN["eval"]["episodes"]), "--seed", str(1000 + seed),
+              "--stochastic", "--out", sampled)
+    mean, samp = load_json(os.path.join(folder, "eval.json")), load_json(sampled)
+    timing = os.path.join(folder, "timing.json")
+    rec = {
+        "learner": learner, "envelope": envelope, "rewards": rewards, "world": world, "seed": seed,
+        "design_version": DESIGN["version"], "commit": commit, "eval_seed": 1000 + seed,
+        "mean": {**rates(mean, "spl"), "outcomes": "".join(r["outcome"][0] for r in mean["results"])},
+        "sampled": rates(samp, "spl"),
+        "timing": load_json(timing) if os.path.exists(timing) else None,
+        "config": open(os.path.join(folder, "config.toml")).read(),
+    }
+    write_json(path, rec, newline=True)
+    return f"{name}: success {mean['success_rate']:.2f} (mean) / {samp['success_rate']:.2f} (sampled)"
+
+
+def one_oracle(binary, work, out, envelope, world, seed):
+    """The 3D oracle on an envelope's held-out episodes (those of training seed ``seed``)."""
+    path = oracle_path(out, envelope, world, seed)
+    if os.path.exists(path):
+        return f"oracle {envelope} {world} s{seed}: done before"
+    cfg = os.path.join(work, f"oracle-{envelope}-{world}.toml")
+    text = with_space(reppo(binary, "train", "--recipe", "strong-novelty-ppo", "--scenario", world, "--print-config"),
+                      DESIGN["envelopes"][envelope])
+    write_text(cfg, sim_config(text))
+    tmp = os.path.join(work, f"oracle-{envelope}-{world}-s{seed}.json")
+    reppo(binary, "eval", "--policy", "astar-oracle", "--config", cfg, "--episodes", str(DESIGN["eval"]["episodes"]),
+          "--seed", str(1000 + seed), "--out", tmp)
+    e = load_json(tmp)
+    write_json(path, {"envelope": envelope, "world": world, "eval_seed": 1000 + seed, **rates(e, "spl"),
+                      "outcomes": "".join(r["outcome"][0] for r in e["results"])}, newline=True)
+    return f"oracle {envelope} {world} s{seed}: success {e['success_rate']:.2f}"
+
+
+def stage1_runs():
+    s = DESIGN["stage1"]
+    return [(s["learner"], env, rw, s["world"], seed) for seed in s["seeds"] for env in DESIGN["envelopes"] for rw in DESIGN["rewards"]]
+
+
+def ranked_stage1(out: str):
+    """Stage 1's arms, best first, by the rules (``None`` while a stage-1 run is missing)."""
+    scores = []
+    for i, (learner, env, rw, world, seed) in enumerate(stage1_runs()):
+        p = result_path(out, run_name(learner, env, rw, world, seed))
+        if not os.path.exists(p):
+            return None
+        r = load_json(p)
+        scores.append((r["mean"]["success_rate"], r["sampled"]["success_rate"], -i, env, rw))
+    scores.sort(reverse=True)
+    best = scores[0][0]
+    behind = lambda s: s < best - 0.15 and s < best / 2  # noqa: E731
+    return [(env, rw, s, behind(s)) for s, _, _, env, rw in scores]
+
+
+def stage2_runs(out: str):
+    ranked = ranked_stage1(out)
+    if ranked is None:
+        return None
+    alive = [(env, rw) for env, rw, _, behind in ranked if not behind]
+    top2, top = alive[:2], alive[0]
+    seeds = DESIGN["stage2"]["seeds"]
+    todo = [("ppo", env, rw, "b3d", s) for env, rw in top2 for s in seeds]
+    todo += [("re-ppo", *top, "b3d", s) for s in seeds]
+    todo += [(lr, *top, "city3d", s) for lr in ("ppo", "re-ppo") for s in seeds]
+    return todo
+
+
+def run(args):
+    os.makedirs(args.work, exist_ok=True)
+    if args.commit:
+        add_commit(args.out, args.commit)
+    jobs = [lambda e=e: one_oracle(args.bin, args.work, args.out, e, "b3d", 1) for e in DESIGN["envelopes"]]
+    jobs += [lambda t=t: one_run(args.bin, args.work, args.out, *t, args.commit) for t in stage1_runs()]
+    run_parallel(jobs, args.jobs)
+    todo = stage2_runs(args.out)
+    print("stage 2:", ", ".join(run_name(*t) for t in todo), flush=True)
+    top = todo[-1][1]
+    jobs = [lambda s=s, w=w: one_oracle(args.bin, args.work, args.out, top, w, s) for w in ("b3d", "city3d") for s in DESIGN["stage2"]["seeds"]]
+    jobs += [lambda: one_oracle(args.bin, args.work, args.out, "default", "city3d", 1)]
+    # The recurrent runs first: they take the longest.
+    todo.sort(key=lambda t: t[0] != "re-ppo")
+    jobs += [lambda t=t: one_run(args.bin, args.work, args.out, *t, args.commit) for t in todo]
+    run_parallel(jobs, args.jobs)
+
+
+# --- the report ---------------------------------------------------------------------------
+
+
+def _wilson(k: int, n: int, z: float = 1.959964):
+    """The 95% Wilson score interval of ``k`` successes in ``n``."""
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * ((p * (1 - p) / n + z * z / (4 * n * n)) ** 0.5) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def report(out: str):
+    from reppo.stats import iqm_interval
+
+    lines = [
+        "# Free altitude's envelope: which world makes the 3D task well posed",
+        "",
+        "Made by `python -m bench.space.envelope report` from the per-run files in this folder;",
+        "the design, with its rules, is `bench/space/envelope.py` (committed before its runs).",
+        "Success on 100 held-out episodes per run (eval seed 1000 + the training seed), mean action",
+        "unless said; `c`/`t` the collision and timeout rates; the oracle (`astar-oracle`, the 3D",
+        "planner) flies the same episodes.",
+        "",
+    ]
+    note = commit_note(out)
+    if note:
+        lines += ["Binaries: " + "; ".join(note.strip().splitlines()), ""]
+    lines += ["## The envelopes", "", "| envelope | [sim.space] over the default | oracle in b3d (seed 1001): success, SPL |", "|---|---|---|"]
+    for env, vals in DESIGN["envelopes"].items():
+        p = oracle_path(out, env, "b3d", 1)
+        o = load_json(p) if os.path.exists(p) else None
+        ocell = f"{o['success_rate']:.2f}, {o['spl']:.3f}" if o else "-"
+        lines.append(f"| `{env}` | {', '.join(f'{k} = {v}' for k, v in vals.items()) or '(none)'} | {ocell} |")
+    lines += ["", "## Stage 1: PPO under `strong-novelty-ppo`, b3d, seed 1, 1.5M steps", "",
+              "| envelope | rewards | success (mean) [95% Wilson] | c | t | sampled | clearly behind |", "|---|---|---|---|---|---|---|"]
+    ranked = ranked_stage1(out)
+    flags = {(e, r): b for e, r, _, b in ranked} if ranked else {}
+    for learner, env, rw, world, seed in stage1_runs():
+        p = result_path(out, run_name(learner, env, rw, world, seed))
+        if not os.path.exists(p):
+            lines.append(f"| `{env}` | {rw} | (not run) | | | | |")
+            continue
+        r = load_json(p)
+        m = r["mean"]
+        lo, hi = _wilson(round(m["success_rate"] * 100), 100)
+        lines.append(f"| `{env}` | {rw} | {m['success_rate']:.2f} [{lo:.2f}, {hi:.2f}] | {m['collision_rate']:.2f} | "
+                     f"{m['timeout_rate']:.2f} | {r['sampled']['success_rate']:.2f} | {'yes' if flags.get((env, rw)) else 'no'} |")
+    todo = stage2_runs(out)
+    if todo:
+        lines += ["", "## Stage 2: three seeds", "", "| learner | envelope | rewards | world | seeds | success IQM [95%] | per seed | SPL (mean) | oracle success |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        groups = {}
+        for t in todo:
+            groups.setdefault(t[:4], []).append(t)
+        for (learner, env, rw, world), ts in groups.items():
+            got = [load_json(p) for t in ts if os.path.exists(p := result_path(out, run_name(*t)))]
+            if not got:
+                lines.append(f"| {learner} | `{env}` | {rw} | {world} | 0 | (not run) | | | |")
+                continue
+            succ = [g["mean"]["success_rate"] for g in got]
+            iqm, lo, hi = iqm_interval([succ], DESIGN["bootstrap_seed"]) if len(got) > 1 else (succ[0], succ[0], succ[0])
+            spl = sum(g["mean"].get("spl") or 0.0 for g in got) / len(got)
+            orc = [load_json(p)["success_rate"] for t in ts if os.path.exists(p := oracle_path(out, env, world, t[4]))]
+            lines.append(f"| {learner} | `{env}` | {rw} | {world} | {len(got)} | {iqm:.2f} [{lo:.2f}, {hi:.2f}] | "
+                         f"{' / '.join(f'{s:.2f}' for s in succ)} | {spl:.2f} | {' / '.join(f'{o:.2f}' for o in orc) or '-'} |")
+    write_text(os.path.join(out, "ENVELOPE.md"), "\n".join(lines) + "\n")
+    print(os.path.join(out, "ENVELOPE.md"))
+
+
+def main():
+    design_run_report(__doc__, DESIGN, run, report, "reppo-envelope", repo_path("docs", "results", "space-envelope"))
+
+
+if __name__ == "__main__":
+    main()
