@@ -254,6 +254,12 @@ pub struct PpoConfig {
     /// written only when it differs.
     #[serde(skip_serializing_if = "is_default_novelty_cell")]
     pub novelty_cell: f64,
+    /// At free altitude, the novelty cells cut into altitude bands of this height, metres
+    /// (issue 44: columns do not reward searching the target's altitude), counted from
+    /// the start's altitude. 0 (the default, not written to `config.toml`): columns.
+    /// Needs `novelty_coef > 0` and a free-altitude world.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub novelty_cell_height: f64,
     /// The arithmetic of the epochs' products (forward and backward): `f32` (the
     /// default, not written to `config.toml`), or `bf16`: operands rounded to bfloat16 and
     /// summed in `f32` where the CPU has `avx512_bf16` ([`reppo_nn::bf16`]), `f32`
@@ -385,6 +391,7 @@ impl Default for PpoConfig {
             novelty_coef: 0.0,
             novelty_coef_final: None,
             novelty_cell: DEFAULT_NOVELTY_CELL,
+            novelty_cell_height: 0.0,
             precision: Precision::F32,
         }
     }
@@ -656,6 +663,36 @@ impl TrainConfig {
             }
         }
         real("ppo.novelty_cell", p.novelty_cell, 0.1, false, 100.0)?;
+        real(
+            "ppo.novelty_cell_height",
+            p.novelty_cell_height,
+            0.0,
+            false,
+            100.0,
+        )?;
+        if p.novelty_cell_height > 0.0 {
+            let why = if p.novelty_coef == 0.0 {
+                Some("altitude bands need the novelty bonus (ppo.novelty_coef > 0)")
+            } else if !self.sim.scenario.is_space() {
+                Some("altitude bands need a free-altitude world (b3d, city3d)")
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(ConfigError::new(
+                    "ppo.novelty_cell_height",
+                    p.novelty_cell_height,
+                    why,
+                ));
+            }
+            if p.novelty_cell_height < 0.1 {
+                return Err(ConfigError::new(
+                    "ppo.novelty_cell_height",
+                    p.novelty_cell_height,
+                    "must be 0 (columns) or at least 0.1 m",
+                ));
+            }
+        }
         if let Some(count) = self.planned_steps().checked_div(self.snapshot_every_steps) {
             if count > MAX_SNAPSHOTS {
                 return Err(ConfigError::new(
@@ -741,6 +778,28 @@ mod tests {
         let mut cfg = TrainConfig::default();
         cfg.sim.sensor.rays = 0;
         assert_eq!(cfg.validate().unwrap_err().field, "sim.sensor.rays");
+    }
+
+    #[test]
+    fn altitude_bands_need_the_bonus_and_a_free_altitude_world() {
+        let mut cfg = TrainConfig::default();
+        cfg.ppo.novelty_cell_height = 2.0;
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.field, "ppo.novelty_cell_height");
+        assert!(err.to_string().contains("novelty_coef > 0"), "{err}");
+        cfg.ppo.novelty_coef = 0.01;
+        let err = cfg.validate().unwrap_err();
+        assert!(err.to_string().contains("free-altitude"), "{err}");
+        cfg.sim = SimConfig::for_scenario(ScenarioKind::B3d);
+        cfg.validate().unwrap();
+        for bad in [0.05, -1.0, f64::NAN] {
+            cfg.ppo.novelty_cell_height = bad;
+            assert_eq!(
+                cfg.validate().unwrap_err().field,
+                "ppo.novelty_cell_height",
+                "{bad}"
+            );
+        }
     }
 
     #[test]

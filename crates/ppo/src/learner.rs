@@ -67,6 +67,10 @@ pub struct LearnerState {
     /// when the bonus is off).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub novelty: Vec<crate::novelty::SavedCounts>,
+    /// The same over 3D cells (`ppo.novelty_cell_height`; absent otherwise, so
+    /// checkpoints of every other run are unchanged).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub novelty3: Vec<crate::novelty::SavedCounts3>,
 }
 
 fn all_zero(v: &[f64]) -> bool {
@@ -194,7 +198,7 @@ impl Learner {
             h: vec![0.0; n * hsz],
             starts: vec![true; n],
             components: vec![[0.0; 4]; n],
-            novelty: EpisodicNovelty::new(n, p.novelty_coef, p.novelty_cell),
+            novelty: EpisodicNovelty::new(n, p.novelty_coef, p.novelty_cell, p.novelty_cell_height),
             buf,
             global_step: 0,
             update: 0,
@@ -271,7 +275,7 @@ impl Learner {
             })
             .collect();
         l.novelty
-            .load(&state.novelty)
+            .load(&state.novelty, &state.novelty3)
             .map_err(LearnerError::State)?;
         l.global_step = state.global_step;
         l.update = state.update;
@@ -295,6 +299,7 @@ impl Learner {
             progress: self.components.iter().map(|c| c[3]).collect(),
             episodes: self.episodes,
             novelty: self.novelty.save(),
+            novelty3: self.novelty.save3(),
         }
     }
 
@@ -572,7 +577,12 @@ impl Learner {
             } else {
                 let env = self.envs.env(i);
                 let rel = env.pose().pos - env.start().pos;
-                self.buf.rewards[row + i] += self.novelty.visit(i, [rel.x, rel.y]);
+                // The altitude above the start's (0 in the plane): the bands' frame.
+                let up = match (env.altitude(), env.space_heights()) {
+                    (Some((z, _)), Some((start_z, _))) => z - start_z,
+                    _ => 0.0,
+                };
+                self.buf.rewards[row + i] += self.novelty.visit(i, [rel.x, rel.y, up]);
             }
         }
     }

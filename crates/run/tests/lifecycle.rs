@@ -263,6 +263,49 @@ fn a_novelty_schedule_run_resumes_byte_identical() {
     assert_eq!(files(a.path()), files(b.path()));
 }
 
+/// The novelty bonus over 3D cells (issue 44, `ppo.novelty_cell_height`): the banded
+/// counts travel in the checkpoint in their own format, so a free-altitude run stopped
+/// mid-episode resumes to the same bytes; `config.toml` names the bands, and counting
+/// bands is not counting columns.
+#[test]
+fn a_banded_novelty_run_resumes_byte_identical_and_differs_from_columns() {
+    let b3d = |height: f64| {
+        let mut cfg = small();
+        cfg.sim = SimConfig::for_scenario(ScenarioKind::B3d);
+        cfg.ppo.novelty_coef = 0.05;
+        cfg.ppo.novelty_cell_height = height;
+        cfg
+    };
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), b3d(1.0));
+    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
+    assert!(toml.contains("novelty_cell_height = 1.0"), "{toml}");
+    let b = tempfile::tempdir().unwrap();
+    stopped_after(b3d(1.0), b.path(), 2);
+    let ck = std::fs::read(b.path().join("checkpoints/latest.safetensors")).unwrap();
+    let text = String::from_utf8_lossy(&ck).replace("\\\"", "\"");
+    assert!(
+        text.contains("\"novelty3\":[["),
+        "banded counts are checkpointed"
+    );
+    assert!(
+        !text.contains("\"novelty\":[["),
+        "and only in their own format"
+    );
+    resume_to_the_end(b.path());
+    assert_eq!(files(a.path()), files(b.path()));
+    let c = tempfile::tempdir().unwrap();
+    complete(c.path(), b3d(0.0));
+    assert!(!std::fs::read_to_string(c.path().join("config.toml"))
+        .unwrap()
+        .contains("novelty_cell_height"));
+    assert_ne!(
+        files(a.path())[3],
+        files(c.path())[3],
+        "bands are not columns"
+    );
+}
+
 #[test]
 fn two_runs_with_one_seed_write_identical_checkpoints() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
