@@ -30,6 +30,9 @@ pub type SavedCounts = Vec<(i32, i32, u32)>;
 /// altitude band, steps ended in it)` in cell order.
 pub type SavedCounts3 = Vec<(i32, i32, i32, u32)>;
 
+/// A cell: `(x, y, altitude band)` in cell units (the band 0 over columns).
+type Cell = (i32, i32, i32);
+
 /// The visit counts of every env's current episode.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EpisodicNovelty {
@@ -40,7 +43,7 @@ pub struct EpisodicNovelty {
     cell: f32,
     /// The altitude bands' height, metres; 0: columns (the band is always 0).
     cell_height: f32,
-    counts: Vec<BTreeMap<(i32, i32, i32), u32>>,
+    counts: Vec<BTreeMap<Cell, u32>>,
 }
 
 impl EpisodicNovelty {
@@ -129,7 +132,7 @@ impl EpisodicNovelty {
                 Err("it holds novelty counts, but the config has no novelty bonus".into())
             };
         }
-        let cells: Vec<Vec<((i32, i32, i32), u32)>> = match (self.banded(), saved.is_empty(), saved3.is_empty()) {
+        let cells: Vec<Vec<(Cell, u32)>> = match (self.banded(), saved.is_empty(), saved3.is_empty()) {
             (false, _, false) => {
                 return Err("it holds novelty counts over altitude bands, but the config counts columns (no ppo.novelty_cell_height)".into())
             }
