@@ -251,8 +251,9 @@ def run(args):
     top = todo[-1][1]
     jobs = [lambda s=s, w=w: one_oracle(args.bin, args.work, args.out, top, w, s) for w in ("b3d", "city3d") for s in DESIGN["stage2"]["seeds"]]
     jobs += [lambda: one_oracle(args.bin, args.work, args.out, "default", "city3d", 1)]
-    # The recurrent runs first: they take the longest.
-    todo.sort(key=lambda t: t[0] != "re-ppo")
+    # The cheap runs first (their results come within minutes), then the recurrent ones
+    # in b3d before the City's.
+    todo.sort(key=lambda t: (t[0] == "re-ppo", t[3] == "city3d"))
     jobs += [lambda t=t: one_run(args.bin, args.work, args.out, *t, args.commit) for t in todo]
     run_parallel(jobs, args.jobs)
 
