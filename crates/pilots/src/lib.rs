@@ -9,8 +9,10 @@
 //!   at all.
 //! * [`Frontier`] (`frontier`): the classical explorer a robotics user deploys: an
 //!   occupancy map built from the same observation, the nearest frontier, a planned path;
-//!   the target once a ray labels it. The bar a learned searcher must clear; its SPL is
-//!   the honest reference for a searcher (the oracle knows where the target is).
+//!   the target once a ray labels it; at free altitude a layer of the map at a cruise
+//!   altitude, and the target along the ray of any fan. The bar a learned searcher must
+//!   clear; its SPL is the honest reference for a searcher (the oracle knows where the
+//!   target is).
 //!
 //! All implement [`reppo_ppo::Pilot`], so `reppo eval`, the grids and Python fly them
 //! exactly like a trained network.
@@ -35,12 +37,12 @@ pub const PILOTS: [&str; 3] = ["astar-oracle", "reactive", "frontier"];
 /// wherever it is asked for (`--policy frontier`) and in the studies that name it.
 pub const GRID_BASELINES: [&str; 2] = ["astar-oracle", "reactive"];
 
-/// The world check of `reactive` and `frontier` (`Pilot::check_world`): they fly the
-/// plane only (the oracle flies both).
+/// The world check of `reactive` (`Pilot::check_world`): it flies the plane only (the
+/// oracle and `frontier` fly both).
 pub(crate) fn planar_only(name: &str, sim: &reppo_sim::SimConfig) -> Result<(), String> {
     if sim.scenario.is_space() {
         Err(format!(
-            "the pilot `{name}` flies the plane only: {} is a space world, which has no 3D explorer or reactive rule yet (`astar-oracle` flies it)",
+            "the pilot `{name}` flies the plane only: {} is a space world, which has no reactive rule (`astar-oracle` and `frontier` fly it)",
             sim.scenario
         ))
     } else {

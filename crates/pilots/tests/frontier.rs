@@ -1,5 +1,6 @@
-//! The frontier explorer (issue 42): it reads only what a learned pilot observes, solves a
-//! hand-made maze it has never seen, and flies the same bytes twice.
+//! The frontier explorer (issue 42; at free altitude issue 44): it reads only what a
+//! learned pilot observes, solves a hand-made maze it has never seen, flies `b3d` and
+//! `city3d`, and flies the same bytes twice.
 
 use reppo_pilots::{AStarOracle, Frontier, Reactive};
 use reppo_ppo::eval::evaluate_pilot;
@@ -118,11 +119,101 @@ fn frontier_flies_the_same_episodes_twice_and_in_any_batch() {
     assert_eq!(alone.results[0], once.results[0]);
 }
 
+/// At free altitude (issue 44) the layered explorer finds the target in `b3d` and
+/// `city3d` without a collision, below the 3D oracle's SPL; it flies the same episodes
+/// twice and alone as in a batch.
 #[test]
-fn frontier_is_refused_in_a_space_world() {
-    let sim = SimConfig::for_scenario(ScenarioKind::B3d);
+fn frontier_flies_free_altitude_without_colliding() {
+    for (scenario, episodes, floor) in [
+        (ScenarioKind::B3d, 60, 0.9),
+        (ScenarioKind::City3d, 24, 0.8),
+    ] {
+        let sim = SimConfig::for_scenario(scenario);
+        let r = evaluate_pilot(&mut Frontier::default(), &sim, episodes, 1001, false);
+        eprintln!(
+            "frontier in {scenario}: SR {:.2} TR {:.2} CR {:.2} SPL {:.3}",
+            r.success_rate, r.timeout_rate, r.collision_rate, r.spl
+        );
+        assert!(r.success_rate >= floor, "{scenario}: {r:?}");
+        assert_eq!(r.collision_rate, 0.0, "{scenario}");
+        let ceiling = evaluate_pilot(&mut AStarOracle::default(), &sim, episodes, 1001, false);
+        assert!(
+            r.spl > 0.1 && r.spl < ceiling.spl,
+            "SPL {} vs oracle {}",
+            r.spl,
+            ceiling.spl
+        );
+        let twice = evaluate_pilot(&mut Frontier::default(), &sim, episodes, 1001, false);
+        assert_eq!(r.results, twice.results);
+        let alone = evaluate_pilot(&mut Frontier::default(), &sim, 1, 1001, false);
+        assert_eq!(alone.results[0], r.results[0]);
+    }
+}
+
+/// Flies `pilot` alone in a free-altitude `env` for at most `steps` steps, returning each
+/// step's observation and action.
+fn fly3(pilot: &mut dyn Pilot, env: &mut UavEnv, steps: usize) -> Vec<(Vec<f32>, [f32; 3])> {
+    let d = env.config().spec(ObsMode::Absolute).obs_dim();
+    pilot.begin(&[&*env]);
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let mut obs = vec![0.0; d];
+        env.observe(ObsMode::Absolute, &mut obs);
+        let mut action = [0.0f32; 3];
+        pilot.act(&[0], &[&*env], &obs, &mut action);
+        out.push((obs, action));
+        let st = env.step(&action);
+        if st.terminated || st.truncated {
+            break;
+        }
+    }
+    out
+}
+
+/// At free altitude too it acts only on what its rays saw: two `b3d` worlds whose
+/// layouts differ (the pillars' count range) give the same actions for as long as they
+/// give the same observations, and the observations do differ at some point.
+#[test]
+fn frontier_at_free_altitude_acts_only_on_what_its_rays_saw() {
+    let a = SimConfig::for_scenario(ScenarioKind::B3d);
+    let mut b = a.clone();
+    // Another layout under the same episode seed: different pillars, and the same start
+    // and target only where the spawn draws them alike; the test needs only the first
+    // observations' agreement, so it looks for a seed where the first one agrees.
+    b.pillars.min_count = 8;
+    b.pillars.max_count = 8;
+    let mut checked = 0;
+    for seed in 0..200u64 {
+        let (mut ea, mut eb) = (UavEnv::new(&a, seed), UavEnv::new(&b, seed));
+        let fa = fly3(&mut Frontier::default(), &mut ea, 1000);
+        let fb = fly3(&mut Frontier::default(), &mut eb, 1000);
+        let same_obs = fa.iter().zip(&fb).take_while(|(x, y)| x.0 == y.0).count();
+        if same_obs < 3 || same_obs == fa.len().min(fb.len()) {
+            continue;
+        }
+        for (t, (x, y)) in fa.iter().zip(&fb).take(same_obs).enumerate() {
+            assert_eq!(
+                x.1, y.1,
+                "seed {seed}, step {t}: the same observations, different actions"
+            );
+        }
+        checked += 1;
+        if checked == 3 {
+            return;
+        }
+    }
+    panic!("found only {checked} episodes whose observations agree for a while and then differ");
+}
+
+#[test]
+fn frontier_is_refused_at_free_altitude_without_a_horizontal_fan() {
+    let mut sim = SimConfig::for_scenario(ScenarioKind::B3d);
+    sim.space_mut().elevations_deg = vec![-30.0, 30.0];
     let err = Frontier::default().check_world(&sim).unwrap_err();
-    assert!(err.contains("frontier") && err.contains("plane"), "{err}");
+    assert!(
+        err.contains("frontier") && err.contains("horizontal"),
+        "{err}"
+    );
 }
 
 /// Regression: the hand-written pilots read each observation row as rays plus the

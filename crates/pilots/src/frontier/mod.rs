@@ -28,6 +28,11 @@
 //!
 //! With no frontier left and no target seen it falls back on the `reactive` rule. It is a
 //! planner over what it has seen: it loses SPL to what it had to look at, never to luck.
+//!
+//! At free altitude (`b3d`, `city3d`) it flies a layer of this map at a cruise altitude and
+//! the target along the ray of any fan ([`space`]).
+
+mod space;
 
 use crate::Reactive;
 use pathfinding::directed::astar::astar;
@@ -71,6 +76,8 @@ struct Slot {
     given_up: HashSet<Cell>,
     /// Steps spent turning on the spot at the remembered sighting.
     searched: usize,
+    /// At free altitude, the layer the map is of and the 3D sighting ([`space`]).
+    layer: Option<space::Layer>,
 }
 
 /// The frontier being flown to.
@@ -136,6 +143,7 @@ impl Slot {
             goal: None,
             given_up: HashSet::new(),
             searched: 0,
+            layer: None,
         }
     }
 
@@ -314,6 +322,123 @@ impl Slot {
         }
         self.goal = None;
     }
+
+    /// Steps 2-4 of the module docs on a map that holds this step's scan: the action
+    /// (`speed`, `turn`) into `out`, or `false` when there is nothing to fly to (no
+    /// frontier left, or the UAV off the map), for the caller's fallback.
+    fn plan(
+        &mut self,
+        cfg: &SimConfig,
+        offsets: &[f32],
+        hits: &[RayHit],
+        pose: Pose,
+        out: &mut [f32],
+    ) -> bool {
+        let slot = self;
+        // 2. A target in sight now: along its nearest ray.
+        let seen = offsets
+            .iter()
+            .zip(hits)
+            .filter(|(_, h)| h.kind == HitKind::Target)
+            .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance));
+        if let Some((off, h)) = seen {
+            let a = pose.heading + off;
+            let reach = h.distance + cfg.sensor.cast_radius + cfg.target.radius;
+            let to = pose.pos + Vec2::new(a.cos(), a.sin()).scale(reach);
+            fly_towards(cfg, pose, to, out);
+            return true;
+        }
+        let Some(here) = slot.map.cell_of(pose.pos) else {
+            return false;
+        };
+        // 2b. A target seen before: plan to the sighting.
+        if let Some(t) = slot.map.target() {
+            // At the sighting and no target in sight: the estimate was off (a
+            // grazing ray) and the target is near, so turn on the spot to find it;
+            // after a full turn without it, forget the sighting and explore.
+            if (t.pos - pose.pos).length() <= CELL {
+                let full_turn = (std::f32::consts::TAU
+                    / cfg.uav.max_turn_deg.to_radians().max(1e-3))
+                .ceil() as usize;
+                if slot.searched <= full_turn {
+                    slot.searched += 1;
+                    out[0] = -1.0;
+                    out[1] = 1.0;
+                    return true;
+                }
+                slot.searched = 0;
+                slot.map.forget_target();
+            } else if let Some(cell) = slot.map.cell_of(t.pos) {
+                if let Some(path) = slot.path(here, cell) {
+                    let to = if path.len() <= 2 {
+                        t.pos
+                    } else {
+                        slot.aim(pose.pos, &path)
+                    };
+                    fly_towards(cfg, pose, to, out);
+                    return true;
+                }
+            }
+        }
+        // 3. A frontier.
+        let step = (cfg.uav.max_speed * cfg.uav.dt).max(1e-3);
+        let mut flown = false;
+        for _attempt in 0..4 {
+            let goal = match slot.goal {
+                Some(g) if slot.is_frontier(g.cell) && g.budget > 0 => g,
+                _ => {
+                    slot.goal = None;
+                    match slot.nearest_frontier(here) {
+                        Some(cell) => Goal {
+                            cell,
+                            budget: usize::MAX,
+                            looked: false,
+                        },
+                        None => break,
+                    }
+                }
+            };
+            let Some(path) = slot.path(here, goal.cell) else {
+                slot.give_up(goal.cell);
+                continue;
+            };
+            let budget = if goal.budget == usize::MAX {
+                let metres = path.len() as f32 * CELL * std::f32::consts::SQRT_2;
+                (metres / step).ceil() as usize + GOAL_PATIENCE
+            } else {
+                goal.budget - 1
+            };
+            let target = slot.map.centre(goal.cell.0, goal.cell.1);
+            if here == goal.cell || (pose.pos - target).length() < 0.5 * step.min(CELL * 2.0) {
+                if goal.looked {
+                    slot.give_up(goal.cell);
+                    continue;
+                }
+                // Look at its unknown side.
+                let unknown = [(1isize, 0isize), (-1, 0), (0, 1), (0, -1)]
+                    .into_iter()
+                    .find(|(dc, dr)| {
+                        slot.unknown(goal.cell.0 as isize + dc, goal.cell.1 as isize + dr)
+                    })
+                    .unwrap_or((1, 0));
+                let look = target + Vec2::new(unknown.0 as f32, unknown.1 as f32).scale(CELL * 4.0);
+                look_towards(cfg, pose, look, out);
+                slot.goal = Some(Goal {
+                    looked: true,
+                    budget,
+                    ..goal
+                });
+                flown = true;
+                break;
+            }
+            slot.goal = Some(Goal { budget, ..goal });
+            let to = slot.aim(pose.pos, &path);
+            fly_towards(cfg, pose, to, out);
+            flown = true;
+            break;
+        }
+        flown
+    }
 }
 
 /// The action that turns towards `to` and flies there (or the largest step), turning on
@@ -356,7 +481,9 @@ impl Pilot for Frontier {
     }
 
     fn check_world(&self, sim: &SimConfig) -> Result<(), String> {
-        crate::planar_only("frontier", sim)?;
+        if sim.scenario.is_space() {
+            space::check_world(sim)?;
+        }
         if !sim.sensor.encoding.is_paper() {
             return Err(format!(
                 "the pilot `frontier` reads the paper's ray encoding (eq. 2); this world's sensor.encoding is `{}`",
@@ -373,12 +500,17 @@ impl Pilot for Frontier {
     fn act(&mut self, active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]) {
         let Some(first) = envs.first() else { return };
         // The whole row: a world with a map observation ([map]) has more after the state.
-        let d = first.spec(self.obs_mode()).obs_dim();
+        let spec = first.spec(self.obs_mode());
+        let (d, na) = (spec.obs_dim(), spec.action_dim);
         for (row, (&k, env)) in active.iter().zip(envs).enumerate() {
+            let o = &obs[row * d..(row + 1) * d];
+            let out = &mut actions[row * na..(row + 1) * na];
+            if env.config().scenario.is_space() {
+                self.act_space(k, env, o, out);
+                continue;
+            }
             let cfg = env.config();
             let offsets = env.sensor().offsets();
-            let o = &obs[row * d..(row + 1) * d];
-            let out = &mut actions[row * 2..row * 2 + 2];
             let (hits, pose) = Self::decode(cfg, offsets, o);
             let slot = &mut self.slots[k];
             slot.map.integrate(&Scan {
@@ -391,111 +523,7 @@ impl Pilot for Frontier {
                 target_radius: cfg.target.radius,
             });
             slot.refresh_blocked(cfg.uav.radius + MARGIN);
-            // 2. A target in sight now: along its nearest ray.
-            let seen = offsets
-                .iter()
-                .zip(&hits)
-                .filter(|(_, h)| h.kind == HitKind::Target)
-                .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance));
-            if let Some((off, h)) = seen {
-                let a = pose.heading + off;
-                let reach = h.distance + cfg.sensor.cast_radius + cfg.target.radius;
-                let to = pose.pos + Vec2::new(a.cos(), a.sin()).scale(reach);
-                fly_towards(cfg, pose, to, out);
-                continue;
-            }
-            let Some(here) = slot.map.cell_of(pose.pos) else {
-                self.fallback_act(env, o, out);
-                continue;
-            };
-            // 2b. A target seen before: plan to the sighting.
-            if let Some(t) = slot.map.target() {
-                // At the sighting and no target in sight: the estimate was off (a
-                // grazing ray) and the target is near, so turn on the spot to find it;
-                // after a full turn without it, forget the sighting and explore.
-                if (t.pos - pose.pos).length() <= CELL {
-                    let full_turn = (std::f32::consts::TAU
-                        / cfg.uav.max_turn_deg.to_radians().max(1e-3))
-                    .ceil() as usize;
-                    if slot.searched <= full_turn {
-                        slot.searched += 1;
-                        out[0] = -1.0;
-                        out[1] = 1.0;
-                        continue;
-                    }
-                    slot.searched = 0;
-                    slot.map.forget_target();
-                } else if let Some(cell) = slot.map.cell_of(t.pos) {
-                    if let Some(path) = slot.path(here, cell) {
-                        let to = if path.len() <= 2 {
-                            t.pos
-                        } else {
-                            slot.aim(pose.pos, &path)
-                        };
-                        fly_towards(cfg, pose, to, out);
-                        continue;
-                    }
-                }
-            }
-            // 3. A frontier.
-            let step = (cfg.uav.max_speed * cfg.uav.dt).max(1e-3);
-            let mut flown = false;
-            for _attempt in 0..4 {
-                let goal = match slot.goal {
-                    Some(g) if slot.is_frontier(g.cell) && g.budget > 0 => g,
-                    _ => {
-                        slot.goal = None;
-                        match slot.nearest_frontier(here) {
-                            Some(cell) => Goal {
-                                cell,
-                                budget: usize::MAX,
-                                looked: false,
-                            },
-                            None => break,
-                        }
-                    }
-                };
-                let Some(path) = slot.path(here, goal.cell) else {
-                    slot.give_up(goal.cell);
-                    continue;
-                };
-                let budget = if goal.budget == usize::MAX {
-                    let metres = path.len() as f32 * CELL * std::f32::consts::SQRT_2;
-                    (metres / step).ceil() as usize + GOAL_PATIENCE
-                } else {
-                    goal.budget - 1
-                };
-                let target = slot.map.centre(goal.cell.0, goal.cell.1);
-                if here == goal.cell || (pose.pos - target).length() < 0.5 * step.min(CELL * 2.0) {
-                    if goal.looked {
-                        slot.give_up(goal.cell);
-                        continue;
-                    }
-                    // Look at its unknown side.
-                    let unknown = [(1isize, 0isize), (-1, 0), (0, 1), (0, -1)]
-                        .into_iter()
-                        .find(|(dc, dr)| {
-                            slot.unknown(goal.cell.0 as isize + dc, goal.cell.1 as isize + dr)
-                        })
-                        .unwrap_or((1, 0));
-                    let look =
-                        target + Vec2::new(unknown.0 as f32, unknown.1 as f32).scale(CELL * 4.0);
-                    look_towards(cfg, pose, look, out);
-                    slot.goal = Some(Goal {
-                        looked: true,
-                        budget,
-                        ..goal
-                    });
-                    flown = true;
-                    break;
-                }
-                slot.goal = Some(Goal { budget, ..goal });
-                let to = slot.aim(pose.pos, &path);
-                fly_towards(cfg, pose, to, out);
-                flown = true;
-                break;
-            }
-            if !flown {
+            if !slot.plan(cfg, offsets, &hits, pose, out) {
                 self.fallback_act(env, o, out);
             }
         }
