@@ -6,6 +6,7 @@ envelope's episodes can be solved. Written, with its rules, before any of its ru
     python -m bench.space.envelope design
     python -m bench.space.envelope run --bin BINARY --work DIR [--jobs 2] [--commit SHA]
     python -m bench.space.envelope report [--out docs/results/space-envelope]
+    python -m bench.space.envelope frontier --bin BINARY --work DIR   # the frontier baseline
 
 An envelope is a set of ``[sim.space]`` values over the default ``b3d`` (pillars 3-20 m,
 ceiling 30 m, fans at -30/0/+30 degrees of 13 m rays, targets at 1-12 m, starts at
@@ -28,6 +29,11 @@ import json
 import os
 
 from bench.common import add_commit, commit_note, design_run_report, load_json, rates, repo_path, reppo, run_parallel, train_run, write_json, write_text
+
+#: The envelope every one below is laid over: the defaults of the study's binary (631033a),
+#: written out so that a later binary (whose defaults are the study's choice) makes the
+#: same configs.
+BASE = {"ceiling": 30.0, "elevations_deg": [-30.0, 0.0, 30.0], "target_min_altitude": 1.0, "target_max_altitude": 12.0}
 
 DESIGN = {
     "version": 1,
@@ -125,7 +131,7 @@ def config_text(binary: str, learner: str, envelope: str, rewards: str, world: s
     text = reppo(binary, "train", "--recipe", lr["recipe"], "--method", lr["method"], "--scenario", world,
                  "--rewards", "ASN", "--seed", str(seed), "--steps", str(DESIGN["budget"]),
                  "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]), "--print-config")
-    return with_rewards(with_space(text, DESIGN["envelopes"][envelope]), rewards)
+    return with_rewards(with_space(text, {**BASE, **DESIGN["envelopes"][envelope]}), rewards)
 
 
 def sim_config(train_config: str) -> str:
@@ -195,7 +201,7 @@ def one_oracle(binary, work, out, envelope, world, seed):
         return f"oracle {envelope} {world} s{seed}: done before"
     cfg = os.path.join(work, f"oracle-{envelope}-{world}.toml")
     text = with_space(reppo(binary, "train", "--recipe", "strong-novelty-ppo", "--scenario", world, "--print-config"),
-                      DESIGN["envelopes"][envelope])
+                      {**BASE, **DESIGN["envelopes"][envelope]})
     write_text(cfg, sim_config(text))
     tmp = os.path.join(work, f"oracle-{envelope}-{world}-s{seed}.json")
     reppo(binary, "eval", "--policy", "astar-oracle", "--config", cfg, "--episodes", str(DESIGN["eval"]["episodes"]),
@@ -204,6 +210,34 @@ def one_oracle(binary, work, out, envelope, world, seed):
     write_json(path, {"envelope": envelope, "world": world, "eval_seed": 1000 + seed, **rates(e, "spl"),
                       "outcomes": "".join(r["outcome"][0] for r in e["results"])}, newline=True)
     return f"oracle {envelope} {world} s{seed}: success {e['success_rate']:.2f}"
+
+
+def frontier_path(out: str, envelope: str, world: str, seed: int) -> str:
+    return os.path.join(out, "frontier", f"{envelope}-{world}-s{seed}.json")
+
+
+def one_frontier(binary, work, out, envelope, world, seed):
+    """The frontier explorer (a baseline added after stage 2's PPO runs, not part of any
+    rule) on an envelope's held-out episodes; it reuses the oracle's world file."""
+    path = frontier_path(out, envelope, world, seed)
+    if os.path.exists(path):
+        return f"frontier {envelope} {world} s{seed}: done before"
+    cfg = os.path.join(work, f"oracle-{envelope}-{world}.toml")
+    if not os.path.exists(cfg):
+        one_oracle(binary, work, out, envelope, world, seed)
+    tmp = os.path.join(work, f"frontier-{envelope}-{world}-s{seed}.json")
+    reppo(binary, "eval", "--policy", "frontier", "--config", cfg, "--episodes", str(DESIGN["eval"]["episodes"]),
+          "--seed", str(1000 + seed), "--out", tmp)
+    e = load_json(tmp)
+    write_json(path, {"envelope": envelope, "world": world, "eval_seed": 1000 + seed, **rates(e, "spl"),
+                      "outcomes": "".join(r["outcome"][0] for r in e["results"])}, newline=True)
+    return f"frontier {envelope} {world} s{seed}: success {e['success_rate']:.2f}"
+
+
+def frontier_runs():
+    """Every envelope in b3d and the chosen one in city3d, the three seeds' episodes."""
+    out = [(env, "b3d", s) for env in DESIGN["envelopes"] for s in DESIGN["stage2"]["seeds"]]
+    return out + [(env, "city3d", s) for env in ("default", "low") for s in DESIGN["stage2"]["seeds"]]
 
 
 def stage1_runs():
@@ -256,6 +290,12 @@ def run(args):
     todo.sort(key=lambda t: (t[0] == "re-ppo", t[3] == "city3d"))
     jobs += [lambda t=t: one_run(args.bin, args.work, args.out, *t, args.commit) for t in todo]
     run_parallel(jobs, args.jobs)
+
+
+def run_frontier(binary, work, out, jobs=2):
+    """The frontier baseline's evaluations (``python -m bench.space.envelope frontier``)."""
+    os.makedirs(work, exist_ok=True)
+    run_parallel([lambda t=t: one_frontier(binary, work, out, *t) for t in frontier_runs()], jobs)
 
 
 # --- the report ---------------------------------------------------------------------------
@@ -324,11 +364,78 @@ def report(out: str):
             orc = [load_json(p)["success_rate"] for t in ts if os.path.exists(p := oracle_path(out, env, world, t[4]))]
             lines.append(f"| {learner} | `{env}` | {rw} | {world} | {len(got)} | {iqm:.2f} [{lo:.2f}, {hi:.2f}] | "
                          f"{' / '.join(f'{s:.2f}' for s in succ)} | {spl:.2f} | {' / '.join(f'{o:.2f}' for o in orc) or '-'} |")
+    lines += _decision(out, todo)
+    lines += _frontier_table(out)
     write_text(os.path.join(out, "ENVELOPE.md"), "\n".join(lines) + "\n")
     print(os.path.join(out, "ENVELOPE.md"))
 
 
+def _decision(out, todo):
+    """The last rule applied to the per-run files: which envelope becomes the default."""
+    from reppo.stats import iqm_interval
+
+    if not todo:
+        return []
+    best = None
+    for learner in ("ppo", "re-ppo"):
+        for env, rw in {(t[1], t[2]) for t in todo if t[0] == learner and t[3] == "b3d"}:
+            got = [load_json(p)["mean"]["success_rate"] for s in DESIGN["stage2"]["seeds"]
+                   if os.path.exists(p := result_path(out, run_name(learner, env, rw, "b3d", s)))]
+            if len(got) == len(DESIGN["stage2"]["seeds"]):
+                iqm = iqm_interval([got], DESIGN["bootstrap_seed"])[0]
+                if best is None or iqm > best[0]:
+                    best = (iqm, learner, env, rw)
+    if best is None:
+        return []
+    iqm, learner, env, rw = best
+    base = max(load_json(result_path(out, run_name("ppo", "default", r, "b3d", 1)))["mean"]["success_rate"] for r in DESIGN["rewards"])
+    oracle = [load_json(p)["success_rate"] for w in ("b3d", "city3d") for s in DESIGN["stage2"]["seeds"]
+              if os.path.exists(p := oracle_path(out, env, w, s))]
+    solvable = all(o >= 0.99 for o in oracle)
+    met = iqm >= 0.50 and iqm >= base + 0.30 and solvable
+    return ["", "## Decision (the last rule)", "",
+            f"The best stage-2 arm in b3d with all three seeds: {learner} in `{env}` ({rw}), IQM {iqm:.2f}; the default "
+            f"envelope's best stage-1 score {base:.2f}; its oracle solves {min(oracle):.2f} or more of every world's episodes "
+            f"({len(oracle)} evaluations). " + (f"By the rule `{env}` becomes the default envelope of b3d and city3d." if met
+                                               else "By the rule the defaults stay.")]
+
+
+def _frontier_table(out):
+    got = [(t, load_json(p)) for t in frontier_runs() if os.path.exists(p := frontier_path(out, *t))]
+    if not got:
+        return []
+    lines = ["", "## The frontier explorer on the same episodes (a baseline, added after the PPO runs)", "",
+             "`frontier` at free altitude (`crates/pilots/src/frontier/space.rs`, written during the study and not",
+             "part of its rules): a layered map at a cruise altitude, the target along any fan's ray. Its cruise",
+             "rule (the band's top when the fans look only down) was changed after its first flight in `low` on",
+             "seed 1001's episodes (0.72 before); seeds 1002-1003's episodes had not been flown by it.", "",
+             "| envelope | world | success per eval seed (1001 / 1002 / 1003) | SPL | collisions |", "|---|---|---|---|---|"]
+    groups = {}
+    for (env, w, s), r in got:
+        groups.setdefault((env, w), []).append(r)
+    for (env, w), rs in groups.items():
+        per = " / ".join(format(r["success_rate"], ".2f") for r in rs)
+        lines.append(f"| `{env}` | {w} | {per} | "
+                     f"{sum(r['spl'] for r in rs) / len(rs):.2f} | {sum(r['collision_rate'] for r in rs) / len(rs):.2f} |")
+    return lines
+
+
 def main():
+    import sys
+
+    if sys.argv[1:2] == ["frontier"]:
+        import argparse
+        import tempfile
+
+        ap = argparse.ArgumentParser(prog="python -m bench.space.envelope frontier")
+        ap.add_argument("cmd")
+        ap.add_argument("--bin", required=True)
+        ap.add_argument("--work", default=os.path.join(tempfile.gettempdir(), "reppo-envelope"))
+        ap.add_argument("--out", default=repo_path("docs", "results", "space-envelope"))
+        ap.add_argument("--jobs", type=int, default=2)
+        a = ap.parse_args()
+        run_frontier(a.bin, a.work, a.out, a.jobs)
+        return
     design_run_report(__doc__, DESIGN, run, report, "reppo-envelope", repo_path("docs", "results", "space-envelope"))
 
 

@@ -5,8 +5,10 @@
 //! City's trees are trunks under a canopy), so the horizontal fan (elevation 0, which the
 //! pilot needs) sees at the UAV's altitude exactly what is in its way there. The pilot:
 //!
-//! 1. **Climbs** at its start, on the spot, to a cruise altitude: the middle of the
-//!    config's target band, kept below the ceiling by the UAV's radius and a metre, and
+//! 1. **Climbs** at its start, on the spot, to a cruise altitude: where its fans see the
+//!    config's whole target band (its middle when they look up and down, its top when
+//!    they look only down, its bottom when only up), kept below the ceiling by the UAV's
+//!    radius and a metre, and
 //!    never below the start's (it never descends blindly: the column below a free place
 //!    may hold a pillar's top). With `space.climb_held` it cruises at the start's.
 //! 2. **Maps a layer** there: the horizontal fan's rays go into the planar explorer's
@@ -68,7 +70,16 @@ fn cruise_altitude(cfg: &SimConfig, z: f32) -> f32 {
     if sp.climb_held {
         return z;
     }
-    let band = 0.5 * (sp.target_min_altitude + sp.target_max_altitude);
+    // Where the fans see the whole band: its middle when they look both up and down, its
+    // top when they look only down (level or below), its bottom when only up.
+    let (lo, hi) = (sp.target_min_altitude, sp.target_max_altitude);
+    let up = sp.elevations_deg.iter().any(|e| *e > 0.0);
+    let down = sp.elevations_deg.iter().any(|e| *e < 0.0);
+    let band = match (up, down) {
+        (true, false) => lo,
+        (false, true) => hi,
+        _ => 0.5 * (lo + hi),
+    };
     band.min(sp.ceiling - cfg.uav.radius - 1.0).max(z)
 }
 

@@ -53,12 +53,15 @@ pub struct SpaceConfig {
 }
 
 impl Default for SpaceConfig {
+    /// The `low` envelope (issue 44): a ceiling at 8 m (near the obstacles: most pillars
+    /// and buildings reach it, so there is no empty sky to wait in), the fans turned down
+    /// (-60, -30, 0 degrees) and targets at 1-6 m, where those fans see them.
     fn default() -> Self {
         Self {
-            ceiling: 30.0,
+            ceiling: 8.0,
             climb_speed: 1.5,
             climb_held: false,
-            elevations_deg: vec![-30.0, 0.0, 30.0],
+            elevations_deg: vec![-60.0, -30.0, 0.0],
             pillar_min_height: 3.0,
             pillar_max_height: 20.0,
             building_min_height: 5.0,
@@ -69,7 +72,24 @@ impl Default for SpaceConfig {
             start_min_altitude: 1.5,
             start_max_altitude: 6.0,
             target_min_altitude: 1.0,
+            target_max_altitude: 6.0,
+        }
+    }
+}
+
+impl SpaceConfig {
+    /// The envelope before issue 44's study: a ceiling at 30 m, fans at -30/0/+30 degrees,
+    /// targets at 1-12 m, every other field the default's. The world of every
+    /// free-altitude result committed before the study (their configs name it in full),
+    /// reachable by config (`examples/b3d-open.toml`). Its empty sky above the pillars
+    /// was the return-maximising place to wait out the step limit
+    /// (docs/results/diagnosis/b3d.md), which the default envelope removed.
+    pub fn open() -> Self {
+        Self {
+            ceiling: 30.0,
+            elevations_deg: vec![-30.0, 0.0, 30.0],
             target_max_altitude: 12.0,
+            ..Self::default()
         }
     }
 }
