@@ -36,7 +36,7 @@ from bench.common import add_commit, commit_note, design_run_report, load_json, 
 BASE = {"ceiling": 30.0, "elevations_deg": [-30.0, 0.0, 30.0], "target_min_altitude": 1.0, "target_max_altitude": 12.0}
 
 DESIGN = {
-    "version": 1,
+    "version": 2,
     # envelope -> [sim.space] values over the default b3d / city3d (every other field the default's).
     "envelopes": {
         "default": {},
@@ -55,6 +55,9 @@ DESIGN = {
     "learners": {
         "ppo": {"method": "ppo", "recipe": "strong-novelty-ppo"},
         "re-ppo": {"method": "re-ppo", "recipe": "strong-novelty"},
+        # Version 2: the novelty bonus over 3D cells (ppo.novelty_cell_height, altitude
+        # bands of 2 m: the cells are cubes of the recipe's 2 m side).
+        "ppo-bands": {"method": "ppo", "recipe": "strong-novelty-ppo", "ppo": {"novelty_cell_height": 2.0}},
     },
     "rewards": ["ASN", "ASNP"],
     "budget": 1_500_000,
@@ -66,6 +69,17 @@ DESIGN = {
         "ppo_b3d": "the two best stage-1 arms not clearly behind",
         "re_ppo_b3d": "the best stage-1 arm",
         "city3d": "the best stage-1 arm, both learners",
+    },
+    # Version 2 (2026-12-25, written after stage 2's PPO results and before any of its own
+    # runs): does counting altitude bands, which the columns do not reward, help the pilot
+    # search the target's altitude? In the old default envelope (where the pilot waits in
+    # the sky) and in `low`; three seeds each, the columns' twins the stage-1/2 PPO runs
+    # of the same seeds (plus `default` seeds 2-3 with columns, which stage 1 did not run).
+    "stage3": {
+        "runs": [("ppo-bands", "default", "ASN"), ("ppo-bands", "low", "ASN"), ("ppo", "default", "ASN")],
+        "world": "b3d",
+        "seeds": [1, 2, 3],
+        "rule": "Bands help in an envelope when their success IQM over three seeds is above the columns' with non-overlapping 95% intervals; they hurt when below with non-overlapping intervals; otherwise no evidence either way. Nothing becomes a default by it.",
     },
     # Fixed before the runs.
     "rules": [
@@ -131,6 +145,10 @@ def config_text(binary: str, learner: str, envelope: str, rewards: str, world: s
     text = reppo(binary, "train", "--recipe", lr["recipe"], "--method", lr["method"], "--scenario", world,
                  "--rewards", "ASN", "--seed", str(seed), "--steps", str(DESIGN["budget"]),
                  "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]), "--print-config")
+    for key, value in lr.get("ppo", {}).items():
+        if "\n[ppo]\n" not in text:
+            raise SystemExit("the printed config has no [ppo] table")
+        text = text.replace("\n[ppo]\n", f"\n[ppo]\n{key} = {float(value)}\n", 1)
     return with_rewards(with_space(text, {**BASE, **DESIGN["envelopes"][envelope]}), rewards)
 
 
@@ -289,6 +307,10 @@ def run(args):
     # in b3d before the City's.
     todo.sort(key=lambda t: (t[0] == "re-ppo", t[3] == "city3d"))
     jobs += [lambda t=t: one_run(args.bin, args.work, args.out, *t, args.commit) for t in todo]
+    run_parallel(jobs, args.jobs)
+    st = DESIGN["stage3"]
+    jobs = [lambda t=(lr, env, rw, st["world"], seed): one_run(args.bin, args.work, args.out, *t, args.commit)
+            for lr, env, rw in st["runs"] for seed in st["seeds"]]
     run_parallel(jobs, args.jobs)
 
 
