@@ -164,6 +164,13 @@ fn attention_scene_and_space_runs_match_their_pinned_hashes() {
             Method::PPO,
             SimConfig::for_scenario(ScenarioKind::B3d),
         ),
+        // The envelope before issue 44 (`SpaceConfig::open()`): its hashes are the ones
+        // `b3d-ppo` had then, so the old world stays reachable and its training unchanged.
+        ("b3d-open-ppo", Method::PPO, {
+            let mut sim = SimConfig::for_scenario(ScenarioKind::B3d);
+            sim.space = Some(reppo_sim::config::SpaceConfig::open());
+            sim
+        }),
     ];
     let mut got = Vec::new();
     for (name, method, sim) in cases {
@@ -188,12 +195,18 @@ fn attention_scene_and_space_runs_match_their_pinned_hashes() {
             "maze-re-ppo",
             (0x8afba038e85bd74c, 0x3da6c7eda918addb, 0x569ad489a7a7d586),
         ),
+        // b3d's default envelope changed (issue 44, the envelope study's `low`): new
+        // hashes for these two, 2026-12-25.
         (
             "b3d-re-ppo",
-            (0x278ab7fe203d5d4e, 0x429912966b6fe4a5, 0x96613a090b41efe3),
+            (0x5f54e3826620de52, 0x108ae831c174d79e, 0xf236917684c6d84a),
         ),
         (
             "b3d-ppo",
+            (0xc7de8c5a1d53c3cf, 0xd851df83b455546b, 0x8509e0881e0cfece),
+        ),
+        (
+            "b3d-open-ppo",
             (0x534b3ac532775474, 0x05cb486a2ef4d680, 0x9adb5e9cbad283e6),
         ),
     ];
