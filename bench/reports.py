@@ -1,5 +1,5 @@
 """Regenerates every committed report that is made from committed per-run files alone:
-docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md, MEMORY.md, MEMORY-2.md and TIME.md
+docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md, MEMORY.md, MEMORY-2.md, TIME.md and ENVELOPE.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -31,6 +31,7 @@ REPORTS = {
     "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json"],
     "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md"],
     "time": ["docs/results/time/TIME.md", "docs/results/time/time_curves.png"],
+    "envelope": ["docs/results/space-envelope/ENVELOPE.md"],
 }
 
 
@@ -101,6 +102,11 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
 
         _copy_into(root, "docs/results/time")
         time_to_quality.report(out("docs/results/time"))
+    elif name == "envelope":
+        from bench.space import envelope
+
+        _copy_into(root, "docs/results/space-envelope")
+        envelope.report(out("docs/results/space-envelope"))
     else:
         raise ValueError(f"unknown report {name!r}: expected one of {', '.join(REPORTS)}")
     return [out(rel) for rel in REPORTS[name]]
