@@ -634,6 +634,43 @@ fn readme_specialist_figures_disagree_with_their_cards() {
     assert_eq!(format!("{worst:.2}"), "0.38");
 }
 
+/// The README's reading of the free-altitude envelope study against ENVELOPE.md.
+#[test]
+fn readme_envelope_figures_disagree_with_envelope_md() {
+    let readme = flat(&read("README.md"));
+    let m = read("docs/results/space-envelope/ENVELOPE.md");
+    let quotes: &[(&str, &[&str])] = &[
+        (
+            "PPO under `strong-novelty-ppo` goes from 0.01 to 0.97 in `b3d`",
+            &[
+                "| `default` | ASN | 0.01 [0.00, 0.05] |",
+                "| `ceiling` | ASN | 0.97 [0.92, 0.99] |",
+            ],
+        ),
+        (
+            "PPO succeeds in 0.98 [0.96, 1.00] of held-out `b3d` episodes and 0.81 [0.78, 0.84] in `city3d`, RE-PPO in 0.97 [0.96, 0.98] in `b3d`",
+            &[
+                "| ppo | `low` | ASN | b3d | 3 | 0.98 [0.96, 1.00] |",
+                "| ppo | `low` | ASN | city3d | 3 | 0.81 [0.78, 0.84] |",
+                "| re-ppo | `low` | ASN | b3d | 3 | 0.97 [0.96, 0.98] |",
+            ],
+        ),
+        (
+            "now the default of `b3d` and `city3d` by the study's rule",
+            &["By the rule `low` becomes the default envelope of b3d and city3d."],
+        ),
+    ];
+    for (quote, rows) in quotes {
+        assert!(readme.contains(quote), "README lost: {quote}");
+        for row in *rows {
+            assert!(
+                m.contains(row),
+                "ENVELOPE.md does not say {row:?} (README: {quote})"
+            );
+        }
+    }
+}
+
 /// The README's reading of the memory ablation's round two against MEMORY-2.md.
 #[test]
 fn readme_memory_round_two_figures_disagree_with_memory_2_md() {
