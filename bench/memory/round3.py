@@ -50,7 +50,7 @@ def places():
     return [(world, w, ablation.where_name(world, w)) for world in DESIGN["worlds"] for w in ablation.DESIGN["eval"]["where"][world]]
 
 
-def train(binary, work, arm, world, seed):
+def train_one(binary, work, arm, world, seed):
     if arm == "gru+mapnet":
         return round2.part_a_run(binary, work, arm, world, seed)
     return ablation.train_arm(binary, work, arm, world, seed)
@@ -70,7 +70,7 @@ def run(args):
                 jobs.append(lambda b=b, world=world, seed=seed, w=w: ablation.evaluate(args.bin, args.out, args.work, b, seed, world, w))
     for arm, world, seed in todo:
         def job(arm=arm, world=world, seed=seed):
-            folder = train(args.bin, args.work, arm, world, seed)
+            folder = train_one(args.bin, args.work, arm, world, seed)
             return "\n".join(ablation.evaluate(args.bin, args.out, args.work, f"{arm}-{world}", seed, world, w, folder)
                              for w in ablation.DESIGN["eval"]["where"][world])
         jobs.append(job)

@@ -32,9 +32,10 @@ impl Pilot {
         })
     }
 
-    /// The action `(a0, a1)` for the env's current state (the pilot plans again when a
-    /// new episode has started).
-    fn act(&mut self, env: PyRef<'_, Env>) -> PyResult<(f32, f32)> {
+    /// The action for the env's current state, its `action_dim` numbers (`(a0, a1)` in the
+    /// plane, with the climb at free altitude; the pilot plans again when a new episode
+    /// has started).
+    fn act(&mut self, env: PyRef<'_, Env>) -> PyResult<Vec<f32>> {
         let world = env.core.env();
         self.pilot
             .check_world(world.config())
@@ -48,7 +49,7 @@ impl Pilot {
         world.observe(spec.obs_mode, &mut obs);
         let mut a = vec![0.0f32; spec.action_dim];
         self.pilot.act(&[0], &[world], &obs, &mut a);
-        Ok((a[0], a[1]))
+        Ok(a)
     }
 
     /// The pilot's name.

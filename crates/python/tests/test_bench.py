@@ -60,6 +60,7 @@ def test_bench_scripts_share_one_runner_and_reach_only_public_parts():
     "bench.parity.parity", "bench.parity.report", "bench.robustness.robustness",
     "bench.scaling.make_pillars", "bench.strong.collect", "bench.strong.space", "bench.strong.strong",
     "bench.frontier.frontier", "bench.memory.ablation", "bench.memory.round2", "bench.time.time_to_quality",
+    "bench.memory.round3", "bench.space.envelope",
 ])
 def test_every_bench_script_imports_as_a_module(module):
     importlib.import_module(module)

@@ -42,6 +42,24 @@ def test_the_frontier_explorer_finds_targets_in_a_maze_it_maps_itself():
     assert [_fly(env, floor, s)["outcome"] for s in range(10)].count("success") < 9
 
 
+def test_the_frontier_explorer_flies_free_altitude():
+    env = gym.make("reppo/UAV-B3D-v0")
+    pilot = reppo.policies.Frontier(env)
+    outcomes = [_fly(env, pilot, s)["outcome"] for s in range(10)]
+    assert outcomes.count("success") >= 8, outcomes
+    assert "collision" not in outcomes
+
+
+def test_regression_pilots_give_the_climb_at_free_altitude():
+    # The pilots' Python binding returned (a0, a1) only, so at free altitude the env
+    # refused every action of the oracle.
+    env = gym.make("reppo/UAV-B3D-v0")
+    pilot = reppo.policies.AStarOracle(env)
+    env.reset(seed=0)
+    assert pilot().shape == (3,)
+    assert _fly(env, pilot, 1)["outcome"] == "success"
+
+
 def test_pilots_refuse_other_envs():
     with pytest.raises(TypeError):
         reppo.policies.AStarOracle(gym.make("CartPole-v1"))
