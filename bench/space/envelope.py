@@ -387,7 +387,11 @@ def report(out: str):
             lines.append(f"| {learner} | `{env}` | {rw} | {world} | {len(got)} | {iqm:.2f} [{lo:.2f}, {hi:.2f}] | "
                          f"{' / '.join(f'{s:.2f}' for s in succ)} | {spl:.2f} | {' / '.join(f'{o:.2f}' for o in orc) or '-'} |")
     lines += _decision(out, todo)
+    lines += _bands_table(out)
     lines += _frontier_table(out)
+    notes = os.path.join(out, "notes.md")
+    if os.path.exists(notes):
+        lines += ["", "## Reading (written after the runs)", "", open(notes).read().rstrip("\n")]
     write_text(os.path.join(out, "ENVELOPE.md"), "\n".join(lines) + "\n")
     print(os.path.join(out, "ENVELOPE.md"))
 
@@ -420,6 +424,32 @@ def _decision(out, todo):
             f"envelope's best stage-1 score {base:.2f}; its oracle solves {min(oracle):.2f} or more of every world's episodes "
             f"({len(oracle)} evaluations). " + (f"By the rule `{env}` becomes the default envelope of b3d and city3d." if met
                                                else "By the rule the defaults stay.")]
+
+
+def _bands_table(out):
+    """Version 2's question: novelty over altitude bands against columns, by its rule."""
+    from reppo.stats import iqm_interval
+
+    st = DESIGN["stage3"]
+    rows = []
+    for env in ("default", "low"):
+        got = {}
+        for lr in ("ppo", "ppo-bands"):
+            rs = [load_json(p)["mean"]["success_rate"] for s in st["seeds"]
+                  if os.path.exists(p := result_path(out, run_name(lr, env, "ASN", st["world"], s)))]
+            got[lr] = rs if len(rs) == len(st["seeds"]) else None
+        if not all(got.values()):
+            rows.append(f"| `{env}` | (not every run done) | | |")
+            continue
+        ci = {lr: iqm_interval([v], DESIGN["bootstrap_seed"]) for lr, v in got.items()}
+        (c, clo, chi), (b, blo, bhi) = ci["ppo"], ci["ppo-bands"]
+        verdict = "help" if blo > chi else "hurt" if bhi < clo else "no evidence either way"
+        cell = lambda lr: f"{ci[lr][0]:.2f} [{ci[lr][1]:.2f}, {ci[lr][2]:.2f}] ({' / '.join(format(x, '.2f') for x in got[lr])})"  # noqa: E731
+        rows.append(f"| `{env}` | {cell('ppo')} | {cell('ppo-bands')} | {verdict} |")
+    return ["", "## Version 2: the novelty bonus over altitude bands (PPO, ASN, b3d, three seeds)", "",
+            "`ppo-bands` is `strong-novelty-ppo` with `ppo.novelty_cell_height = 2` (cells of 2 x 2 x 2 m counted from the",
+            "start); its twins are the same runs with columns. Rule: " + st["rule"], "",
+            "| envelope | columns: IQM [95%] (per seed) | bands: IQM [95%] (per seed) | bands |", "|---|---|---|---|", *rows]
 
 
 def _frontier_table(out):

@@ -89,6 +89,11 @@ def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None 
         "--print-config", *(["--steps", str(steps)] if steps else []),
         *(["--init-from", init_from] if init_from else []),
     )
+    # The envelope these runs flew (the defaults of their binaries), written out so that a
+    # later binary, whose default envelope is issue 44's, makes the same configs.
+    from bench.space.envelope import BASE, with_space
+
+    text = with_space(text, BASE)
     if space:
         text = set_space(text, space)
     if a["rewards"] != "ASN":

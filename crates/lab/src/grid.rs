@@ -310,10 +310,16 @@ fn spec(
     study: bool,
     zero_shot_city: bool,
 ) -> RunSpec {
+    let mut sim = SimConfig::for_scenario(scenario);
+    if scenario.is_space() {
+        // The grid's free-altitude rows fly the envelope they were committed with
+        // (docs/results/REPORT.md), not the default chosen after them (issue 44).
+        sim.space = Some(reppo_sim::config::SpaceConfig::open());
+    }
     let mut r = RunSpec {
         name: String::new(),
         world: scenario.name().into(),
-        sim: SimConfig::for_scenario(scenario),
+        sim,
         method,
         scenario,
         rewards,
@@ -609,5 +615,22 @@ mod tests {
             vec![50_000, 100_000, 150_000, 200_000, 250_000, 300_000]
         );
         assert!(cost(&g[0]) >= cost(g.last().unwrap()));
+    }
+
+    /// The grid's free-altitude rows keep the envelope of their committed report when the
+    /// default changes (issue 44), so `reppo reproduce` still makes that report.
+    #[test]
+    fn the_grids_space_runs_fly_the_envelope_they_were_committed_with() {
+        let g = grid(&ReproduceConfig::default());
+        let space: Vec<_> = g.iter().filter(|r| r.scenario.is_space()).collect();
+        assert_eq!(space.len(), 4 * 2 * 3);
+        for r in space {
+            assert_eq!(
+                r.sim.space(),
+                &reppo_sim::config::SpaceConfig::open(),
+                "{}",
+                r.name
+            );
+        }
     }
 }
