@@ -39,7 +39,7 @@ DESIGN = {
     # Fixed before the runs.
     "rules": [
         "An arm's score is the mean over the four places (maze-fresh, scene-maze, forest-fresh, scene-forest) of its success IQM over seeds 1-3 (mean action).",
-        "The winner is the arm of the highest score; an arm within 0.02 of a cheaper arm's score loses to it (cheapest first: none, map, gru, gru+map, gru+mapnet). The winner is the memory of the generalist, version 3.",
+        "The winner is the cheapest arm whose score is at least the best score minus 0.02 (cheapest first: none, map, gru, gru+map, gru+mapnet; scores rounded to 1e-9 before comparing). The winner is the memory of the generalist, version 3. (Worded so on 2026-12-25 before any arm had its three seeds: the first wording, 'an arm within 0.02 of a cheaper arm's score loses to it', was ambiguous when such losses chain.)",
         "Beside it, per place, P(arm > none) over the three seeds with its 95% interval: 'helps' where the interval lies above 0.5, 'hurts' where below, else 'undecided'.",
     ],
     "bootstrap_seed": 43,
@@ -125,10 +125,8 @@ def report(out):
             lines.append(f"- `{a}`: not every run done")
     if len(done) == len(ARMS):
         score = {a: sum(scores[a]) / len(scores[a]) for a in ARMS}
-        winner = None
-        for a in ARMS:
-            if winner is None or score[a] > score[winner] + 0.02:
-                winner = a
+        best = max(round(v, 9) for v in score.values())
+        winner = next(a for a in ARMS if round(score[a], 9) >= round(best - 0.02, 9))
         lines.append(f"- the winner, the generalist's memory: `{winner}`")
     lines += ["", "P(arm > none) per place over the three seeds:", "", "| arm | " + " | ".join(p for _, _, p in places()) + " |",
               "|---|" + "---|" * len(places())]

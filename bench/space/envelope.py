@@ -8,9 +8,9 @@ envelope's episodes can be solved. Written, with its rules, before any of its ru
     python -m bench.space.envelope report [--out docs/results/space-envelope]
     python -m bench.space.envelope frontier --bin BINARY --work DIR   # the frontier baseline
 
-An envelope is a set of ``[sim.space]`` values over the default ``b3d`` (pillars 3-20 m,
-ceiling 30 m, fans at -30/0/+30 degrees of 13 m rays, targets at 1-12 m, starts at
-1.5-6 m): each changes one thing the diagnosis (docs/results/diagnosis/b3d.md) names,
+An envelope is a set of ``[sim.space]`` values over the default ``b3d`` of the study's
+binary (pillars 3-20 m, ceiling 30 m, fans at -30/0/+30 degrees of 13 m rays, targets at
+1-12 m, starts at 1.5-6 m; written out as ``BASE``, since the study made ``low`` the default): each changes one thing the diagnosis (docs/results/diagnosis/b3d.md) names,
 ``low`` all three at once. The step cost is not among them: above 0.001 per step an early
 crash (-1) beats a 1000-step timeout, which would reward collisions, not search.
 
@@ -240,9 +240,10 @@ def one_frontier(binary, work, out, envelope, world, seed):
     path = frontier_path(out, envelope, world, seed)
     if os.path.exists(path):
         return f"frontier {envelope} {world} s{seed}: done before"
-    cfg = os.path.join(work, f"oracle-{envelope}-{world}.toml")
-    if not os.path.exists(cfg):
-        one_oracle(binary, work, out, envelope, world, seed)
+    cfg = os.path.join(work, f"frontier-{envelope}-{world}.toml")
+    text = with_space(reppo(binary, "train", "--recipe", "strong-novelty-ppo", "--scenario", world, "--print-config"),
+                      {**BASE, **DESIGN["envelopes"][envelope]})
+    write_text(cfg, sim_config(text))
     tmp = os.path.join(work, f"frontier-{envelope}-{world}-s{seed}.json")
     reppo(binary, "eval", "--policy", "frontier", "--config", cfg, "--episodes", str(DESIGN["eval"]["episodes"]),
           "--seed", str(1000 + seed), "--out", tmp)
@@ -253,7 +254,8 @@ def one_frontier(binary, work, out, envelope, world, seed):
 
 
 def frontier_runs():
-    """Every envelope in b3d and the chosen one in city3d, the three seeds' episodes."""
+    """Every envelope in b3d, and in city3d the old envelope and the chosen one (`low`), the
+    three seeds' episodes."""
     out = [(env, "b3d", s) for env in DESIGN["envelopes"] for s in DESIGN["stage2"]["seeds"]]
     return out + [(env, "city3d", s) for env in ("default", "low") for s in DESIGN["stage2"]["seeds"]]
 
@@ -404,7 +406,8 @@ def _decision(out, todo):
         return []
     best = None
     for learner in ("ppo", "re-ppo"):
-        for env, rw in {(t[1], t[2]) for t in todo if t[0] == learner and t[3] == "b3d"}:
+        arms = [(t[1], t[2]) for t in todo if t[0] == learner and t[3] == "b3d"]
+        for env, rw in dict.fromkeys(arms):  # in the design's order: ties go to the first
             got = [load_json(p)["mean"]["success_rate"] for s in DESIGN["stage2"]["seeds"]
                    if os.path.exists(p := result_path(out, run_name(learner, env, rw, "b3d", s)))]
             if len(got) == len(DESIGN["stage2"]["seeds"]):
@@ -415,8 +418,11 @@ def _decision(out, todo):
         return []
     iqm, learner, env, rw = best
     base = max(load_json(result_path(out, run_name("ppo", "default", r, "b3d", 1)))["mean"]["success_rate"] for r in DESIGN["rewards"])
-    oracle = [load_json(p)["success_rate"] for w in ("b3d", "city3d") for s in DESIGN["stage2"]["seeds"]
-              if os.path.exists(p := oracle_path(out, env, w, s))]
+    paths = [oracle_path(out, env, w, s) for w in ("b3d", "city3d") for s in DESIGN["stage2"]["seeds"]]
+    if not all(os.path.exists(p) for p in paths):
+        return ["", "## Decision (the last rule)", "",
+                f"Not decided: the oracle has not flown every held-out episode set of `{env}` (b3d and city3d, seeds 1-3)."]
+    oracle = [load_json(p)["success_rate"] for p in paths]
     solvable = all(o >= 0.99 for o in oracle)
     met = iqm >= 0.50 and iqm >= base + 0.30 and solvable
     return ["", "## Decision (the last rule)", "",

@@ -205,6 +205,23 @@ fn frontier_at_free_altitude_acts_only_on_what_its_rays_saw() {
     panic!("found only {checked} episodes whose observations agree for a while and then differ");
 }
 
+/// With the climb held (and no climb speed at all) the explorer flies level and finds the
+/// targets its ball can reach from its altitude (the unit test
+/// `regression_a_held_climb_flies_level_towards_a_target_off_its_altitude` pins the step).
+#[test]
+fn frontier_flies_level_when_the_climb_is_held() {
+    let mut sim = SimConfig::for_scenario(ScenarioKind::B3d);
+    let sp = sim.space_mut();
+    sp.climb_held = true;
+    sp.climb_speed = 0.0;
+    (sp.start_min_altitude, sp.start_max_altitude) = (3.0, 3.0);
+    // A target a little above the UAV's altitude, within reach of its ball flying level.
+    (sp.target_min_altitude, sp.target_max_altitude) = (3.3, 3.5);
+    let r = evaluate_pilot(&mut Frontier::default(), &sim, 30, 1001, false);
+    assert!(r.success_rate >= 0.9, "{r:?}");
+    assert_eq!(r.collision_rate, 0.0);
+}
+
 #[test]
 fn frontier_is_refused_at_free_altitude_without_a_horizontal_fan() {
     let mut sim = SimConfig::for_scenario(ScenarioKind::B3d);

@@ -41,7 +41,7 @@ pub trait Pilot {
     fn act(&mut self, active: &[usize], envs: &[&UavEnv], obs: &[f32], actions: &mut [f32]);
     /// Whether this pilot can fly the world of `sim`: `Err` says why not, in a sentence
     /// every front end shows as it is (a trained network flies the world it fits; the
-    /// hand-written pilots are planar).
+    /// reactive rule is planar, and the oracle refuses a held climb).
     fn check_world(&self, sim: &reppo_sim::SimConfig) -> Result<(), String> {
         let _ = sim;
         Ok(())

@@ -3,11 +3,15 @@
 //!
 //! The space worlds' solids are prisms standing on the ground (pillars, buildings; the
 //! City's trees are trunks under a canopy), so the horizontal fan (elevation 0, which the
-//! pilot needs) sees at the UAV's altitude exactly what is in its way there. The pilot:
+//! pilot needs) sees at the UAV's altitude what is in its way there, as long as its sphere
+//! casts are at least as wide as the UAV (`sensor.cast_radius >= uav.radius`, 0.5 and 0.3 m
+//! by default; a narrower cast can miss a pillar's top just below the UAV). What the layer
+//! does not model: a canopy above the UAV when it climbs on the spot (a ball, not a prism),
+//! and, under actuation noise, a drift above the layer restarts its map. The pilot:
 //!
 //! 1. **Climbs** at its start, on the spot, to a cruise altitude: where its fans see the
-//!    config's whole target band (its middle when they look up and down, its top when
-//!    they look only down, its bottom when only up), kept below the ceiling by the UAV's
+//!    config's whole target band (its middle when they look up and down or only level,
+//!    its top when they look only down, its bottom when only up), kept below the ceiling by the UAV's
 //!    radius and a metre, and
 //!    never below the start's (it never descends blindly: the column below a free place
 //!    may hold a pillar's top). With `space.climb_held` it cruises at the start's.
@@ -119,11 +123,30 @@ fn decode(cfg: &SimConfig, rays: usize, o: &[f32]) -> (Vec<RayHit>, Pose, f32) {
 /// else the largest step along the line that the speed and the climb allow.
 fn fly_along(cfg: &SimConfig, pose: Pose, z: f32, to: [f32; 3], out: &mut [f32]) {
     let d = Vec2::new(to[0], to[1]) - pose.pos;
-    let (h, v) = (d.length(), to[2] - z);
-    let turn = wrap_angle(d.y.atan2(d.x) - pose.heading);
+    let sp = cfg.space();
+    // Held (or without a climb), the flight keeps its altitude: fly level towards the
+    // point, the step not cut for a climb that would be ignored.
+    let climb = if sp.climb_held {
+        0.0
+    } else {
+        sp.climb_speed * cfg.uav.dt
+    };
+    let (h, v) = (d.length(), if climb > 0.0 { to[2] - z } else { 0.0 });
     let max_turn = cfg.uav.max_turn_deg.to_radians();
     let step = cfg.uav.max_speed * cfg.uav.dt;
-    let climb = cfg.space().climb_speed * cfg.uav.dt;
+    // Straight above or below (a fan near +-90 degrees): no heading to turn to, only the
+    // climb.
+    if h < 1e-3 {
+        out[0] = -1.0;
+        out[1] = 0.0;
+        out[2] = if climb > 0.0 {
+            (v / climb).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+        return;
+    }
+    let turn = wrap_angle(d.y.atan2(d.x) - pose.heading);
     if turn.abs() > max_turn + 1e-6 || step <= 0.0 {
         out[0] = -1.0;
         out[1] = turn.signum();
@@ -131,14 +154,10 @@ fn fly_along(cfg: &SimConfig, pose: Pose, z: f32, to: [f32; 3], out: &mut [f32])
         return;
     }
     let mut s = h.min(step);
-    if h > 1e-6 && v.abs() * s > climb * h {
+    if v.abs() * s > climb * h {
         s = h * climb / v.abs();
     }
-    let dz = if h > 1e-6 {
-        v * s / h
-    } else {
-        v.clamp(-climb, climb)
-    };
+    let dz = v * s / h;
     out[0] = 2.0 * s / step - 1.0;
     out[1] = if max_turn > 0.0 {
         (turn / max_turn).clamp(-1.0, 1.0)
@@ -263,5 +282,53 @@ impl Frontier {
             out[0] = -1.0;
             out[1] = 1.0;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use reppo_sim::ScenarioKind;
+
+    fn pose() -> Pose {
+        Pose {
+            pos: Vec2::new(0.0, 0.0),
+            heading: 0.0,
+        }
+    }
+
+    /// Regression: with the climb held (and `climb_speed` 0, which held worlds allow) a
+    /// target seen above or below cut the step to nothing, so the pilot hovered.
+    #[test]
+    fn regression_a_held_climb_flies_level_towards_a_target_off_its_altitude() {
+        let mut cfg = SimConfig::for_scenario(ScenarioKind::B3d);
+        cfg.space_mut().climb_held = true;
+        cfg.space_mut().climb_speed = 0.0;
+        let mut out = [0.0f32; 3];
+        fly_along(&cfg, pose(), 3.0, [5.0, 0.0, 5.0], &mut out);
+        assert_eq!(out, [1.0, 0.0, 0.0], "the largest level step");
+    }
+
+    /// Released, the step follows the line: cut so that the climb's limit keeps the UAV on
+    /// it; straight above, only the climb.
+    #[test]
+    fn a_released_climb_keeps_the_uav_on_the_line_and_climbs_straight_up_without_turning() {
+        let cfg = SimConfig::for_scenario(ScenarioKind::B3d);
+        let (step, climb) = (
+            cfg.uav.max_speed * cfg.uav.dt,
+            cfg.space().climb_speed * cfg.uav.dt,
+        );
+        let mut out = [0.0f32; 3];
+        // Up 10 m over 10 m: the climb limits the step to `climb` horizontally.
+        fly_along(&cfg, pose(), 1.0, [10.0, 0.0, 11.0], &mut out);
+        let s = (out[0] + 1.0) / 2.0 * step;
+        assert!(
+            (s - climb).abs() < 1e-5 && (out[2] - 1.0).abs() < 1e-6,
+            "{out:?}"
+        );
+        fly_along(&cfg, pose(), 1.0, [0.0, 0.0, 1.5], &mut out);
+        assert_eq!(out[0], -1.0);
+        assert_eq!(out[1], 0.0);
+        assert!((out[2] - 0.5 / climb).abs() < 1e-6, "{out:?}");
     }
 }
