@@ -39,7 +39,7 @@ DESIGN = {
     # Fixed before the runs.
     "rules": [
         "An arm's score is the mean over the four places (maze-fresh, scene-maze, forest-fresh, scene-forest) of its success IQM over seeds 1-3 (mean action).",
-        "The winner is the cheapest arm whose score is at least the best score minus 0.02 (cheapest first: none, map, gru, gru+map, gru+mapnet; scores rounded to 1e-9 before comparing). The winner is the memory of the generalist, version 3. (Worded so on 2026-12-25 before any arm had its three seeds: the first wording, 'an arm within 0.02 of a cheaper arm's score loses to it', was ambiguous when such losses chain.)",
+        "The winner is the cheapest arm whose score is at least the best score minus 0.02 (cheapest first: none, map, gru, gru+map, gru+mapnet; scores rounded to 1e-9 before comparing). The winner is the memory of the generalist, version 3. (Worded so on 2026-12-25, after a review found the first wording, 'an arm within 0.02 of a cheaper arm's score loses to it', ambiguous when such losses chain; by then the memoryless arms' seeds 2-3 had finished (their per-run lines were in the run's log) but no recurrent arm's, and no score had been computed.)",
         "Beside it, per place, P(arm > none) over the three seeds with its 95% interval: 'helps' where the interval lies above 0.5, 'hurts' where below, else 'undecided'.",
     ],
     "bootstrap_seed": 43,
