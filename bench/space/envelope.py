@@ -212,45 +212,41 @@ def one_run(binary, work, out, learner, envelope, rewards, world, seed, commit):
     return f"{name}: success {mean['success_rate']:.2f} (mean) / {samp['success_rate']:.2f} (sampled)"
 
 
-def one_oracle(binary, work, out, envelope, world, seed):
-    """The 3D oracle on an envelope's held-out episodes (those of training seed ``seed``)."""
-    path = oracle_path(out, envelope, world, seed)
-    if os.path.exists(path):
-        return f"oracle {envelope} {world} s{seed}: done before"
-    cfg = os.path.join(work, f"oracle-{envelope}-{world}.toml")
-    text = with_space(reppo(binary, "train", "--recipe", "strong-novelty-ppo", "--scenario", world, "--print-config"),
-                      {**BASE, **DESIGN["envelopes"][envelope]})
-    write_text(cfg, sim_config(text))
-    tmp = os.path.join(work, f"oracle-{envelope}-{world}-s{seed}.json")
-    reppo(binary, "eval", "--policy", "astar-oracle", "--config", cfg, "--episodes", str(DESIGN["eval"]["episodes"]),
-          "--seed", str(1000 + seed), "--out", tmp)
-    e = load_json(tmp)
-    write_json(path, {"envelope": envelope, "world": world, "eval_seed": 1000 + seed, **rates(e, "spl"),
-                      "outcomes": "".join(r["outcome"][0] for r in e["results"])}, newline=True)
-    return f"oracle {envelope} {world} s{seed}: success {e['success_rate']:.2f}"
-
-
 def frontier_path(out: str, envelope: str, world: str, seed: int) -> str:
     return os.path.join(out, "frontier", f"{envelope}-{world}-s{seed}.json")
 
 
-def one_frontier(binary, work, out, envelope, world, seed):
-    """The frontier explorer (a baseline added after stage 2's PPO runs, not part of any
-    rule) on an envelope's held-out episodes; it reuses the oracle's world file."""
-    path = frontier_path(out, envelope, world, seed)
+#: A hand-written pilot's name -> (its ``reppo eval --policy``, its per-run file's path).
+PILOT_FILES = {"oracle": ("astar-oracle", oracle_path), "frontier": ("frontier", frontier_path)}
+
+
+def one_pilot(binary, work, out, who, envelope, world, seed):
+    """A hand-written pilot (``who``: the 3D oracle, or the frontier explorer, a baseline
+    added after stage 2's PPO runs and not part of any rule) on an envelope's held-out
+    episodes (those of training seed ``seed``)."""
+    policy, where = PILOT_FILES[who]
+    path = where(out, envelope, world, seed)
     if os.path.exists(path):
-        return f"frontier {envelope} {world} s{seed}: done before"
-    cfg = os.path.join(work, f"frontier-{envelope}-{world}.toml")
+        return f"{who} {envelope} {world} s{seed}: done before"
+    cfg = os.path.join(work, f"world-{envelope}-{world}.toml")
     text = with_space(reppo(binary, "train", "--recipe", "strong-novelty-ppo", "--scenario", world, "--print-config"),
                       {**BASE, **DESIGN["envelopes"][envelope]})
     write_text(cfg, sim_config(text))
-    tmp = os.path.join(work, f"frontier-{envelope}-{world}-s{seed}.json")
-    reppo(binary, "eval", "--policy", "frontier", "--config", cfg, "--episodes", str(DESIGN["eval"]["episodes"]),
+    tmp = os.path.join(work, f"{who}-{envelope}-{world}-s{seed}.json")
+    reppo(binary, "eval", "--policy", policy, "--config", cfg, "--episodes", str(DESIGN["eval"]["episodes"]),
           "--seed", str(1000 + seed), "--out", tmp)
     e = load_json(tmp)
     write_json(path, {"envelope": envelope, "world": world, "eval_seed": 1000 + seed, **rates(e, "spl"),
                       "outcomes": "".join(r["outcome"][0] for r in e["results"])}, newline=True)
-    return f"frontier {envelope} {world} s{seed}: success {e['success_rate']:.2f}"
+    return f"{who} {envelope} {world} s{seed}: success {e['success_rate']:.2f}"
+
+
+def one_oracle(binary, work, out, envelope, world, seed):
+    return one_pilot(binary, work, out, "oracle", envelope, world, seed)
+
+
+def one_frontier(binary, work, out, envelope, world, seed):
+    return one_pilot(binary, work, out, "frontier", envelope, world, seed)
 
 
 def frontier_runs():

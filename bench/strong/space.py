@@ -91,24 +91,12 @@ def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None 
     )
     # The envelope these runs flew (the defaults of their binaries), written out so that a
     # later binary, whose default envelope is issue 44's, makes the same configs.
-    from bench.space.envelope import BASE, with_space
+    from bench.space.envelope import BASE, with_rewards, with_space
 
     text = with_space(text, BASE)
     if space:
         text = set_space(text, space)
-    if a["rewards"] != "ASN":
-        import tomllib
-
-        gamma = tomllib.loads(text)["ppo"]["gamma"]
-        out = []
-        for ln in text.splitlines():
-            if ln.startswith("progress_gamma = "):
-                ln = f"progress_gamma = {gamma}"
-            elif ln == 'set = "ASN"':
-                ln = f'set = "{a["rewards"]}"'
-            out.append(ln)
-        text = "\n".join(out) + "\n"
-    return text
+    return with_rewards(text, a["rewards"])
 
 
 def set_space(text: str, values: dict) -> str:

@@ -38,18 +38,18 @@ pairs = [{ start = [-15.0, -15.0], target = [15.0, 15.0], heading_deg = 0.0 }]
 "#;
 
 /// Flies `pilot` alone in `env` for at most `steps` steps, returning each step's
-/// observation and action.
-fn fly(pilot: &mut dyn Pilot, env: &mut UavEnv, steps: usize) -> Vec<(Vec<f32>, [f32; 2])> {
-    let d = env.config().spec(ObsMode::Absolute).obs_dim();
+/// observation and action (the world's action width: 2 in the plane, 3 at free altitude).
+fn fly(pilot: &mut dyn Pilot, env: &mut UavEnv, steps: usize) -> Vec<(Vec<f32>, Vec<f32>)> {
+    let spec = env.config().spec(ObsMode::Absolute);
     pilot.begin(&[&*env]);
     let mut out = Vec::new();
     for _ in 0..steps {
-        let mut obs = vec![0.0; d];
+        let mut obs = vec![0.0; spec.obs_dim()];
         env.observe(ObsMode::Absolute, &mut obs);
-        let mut action = [0.0f32; 2];
+        let mut action = vec![0.0f32; spec.action_dim];
         pilot.act(&[0], &[&*env], &obs, &mut action);
-        out.push((obs, action));
         let st = env.step(&action);
+        out.push((obs, action));
         if st.terminated || st.truncated {
             break;
         }
@@ -150,26 +150,6 @@ fn frontier_flies_free_altitude_without_colliding() {
     }
 }
 
-/// Flies `pilot` alone in a free-altitude `env` for at most `steps` steps, returning each
-/// step's observation and action.
-fn fly3(pilot: &mut dyn Pilot, env: &mut UavEnv, steps: usize) -> Vec<(Vec<f32>, [f32; 3])> {
-    let d = env.config().spec(ObsMode::Absolute).obs_dim();
-    pilot.begin(&[&*env]);
-    let mut out = Vec::new();
-    for _ in 0..steps {
-        let mut obs = vec![0.0; d];
-        env.observe(ObsMode::Absolute, &mut obs);
-        let mut action = [0.0f32; 3];
-        pilot.act(&[0], &[&*env], &obs, &mut action);
-        out.push((obs, action));
-        let st = env.step(&action);
-        if st.terminated || st.truncated {
-            break;
-        }
-    }
-    out
-}
-
 /// At free altitude too it acts only on what its rays saw: two `b3d` worlds whose
 /// layouts differ (the pillars' count range) give the same actions for as long as they
 /// give the same observations, and the observations do differ at some point.
@@ -185,8 +165,8 @@ fn frontier_at_free_altitude_acts_only_on_what_its_rays_saw() {
     let mut checked = 0;
     for seed in 0..200u64 {
         let (mut ea, mut eb) = (UavEnv::new(&a, seed), UavEnv::new(&b, seed));
-        let fa = fly3(&mut Frontier::default(), &mut ea, 1000);
-        let fb = fly3(&mut Frontier::default(), &mut eb, 1000);
+        let fa = fly(&mut Frontier::default(), &mut ea, 1000);
+        let fb = fly(&mut Frontier::default(), &mut eb, 1000);
         let same_obs = fa.iter().zip(&fb).take_while(|(x, y)| x.0 == y.0).count();
         if same_obs < 3 || same_obs == fa.len().min(fb.len()) {
             continue;

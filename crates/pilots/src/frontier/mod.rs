@@ -97,31 +97,35 @@ struct Pose {
     heading: f32,
 }
 
+/// The first `rays` ray readings of an observation (the paper's encoding), decoded with
+/// the sensor's reach: what each ray's label and distance say.
+fn decode_rays(cfg: &SimConfig, rays: usize, o: &[f32]) -> Vec<RayHit> {
+    let length = cfg.sensor.length;
+    (0..rays)
+        .map(|k| {
+            let r = &o[RAY_FEATURES * k..RAY_FEATURES * (k + 1)];
+            let kind = if r[2] > 0.5 {
+                HitKind::Target
+            } else if r[1] > 0.5 {
+                HitKind::Obstacle
+            } else {
+                HitKind::Void
+            };
+            let distance = if kind == HitKind::Void {
+                length
+            } else {
+                r[3] * length
+            };
+            RayHit { kind, distance }
+        })
+        .collect()
+}
+
 impl Frontier {
     /// The observation's rays and pose (absolute mode), decoded with the config's facts.
     fn decode(cfg: &SimConfig, offsets: &[f32], o: &[f32]) -> (Vec<RayHit>, Pose) {
         let n = offsets.len();
-        let length = cfg.sensor.length;
-        let hits = (0..n)
-            .map(|k| {
-                let r = &o[RAY_FEATURES * k..RAY_FEATURES * (k + 1)];
-                let kind = if r[2] > 0.5 {
-                    HitKind::Target
-                } else if r[1] > 0.5 {
-                    HitKind::Obstacle
-                } else {
-                    HitKind::Void
-                };
-                RayHit {
-                    kind,
-                    distance: if kind == HitKind::Void {
-                        length
-                    } else {
-                        r[3] * length
-                    },
-                }
-            })
-            .collect();
+        let hits = decode_rays(cfg, n, o);
         let s = &o[RAY_FEATURES * n..];
         let scale = cfg.position_scale();
         let pose = Pose {

@@ -33,7 +33,7 @@
 //! sensor, the UAV, the ceiling, the target band's spawn range). With no frontier left and
 //! no target seen it turns on the spot.
 
-use super::{fly_towards, Frontier, Pose, Slot, MARGIN};
+use super::{decode_rays, fly_towards, Frontier, Pose, Slot, MARGIN};
 use reppo_sim::geometry::wrap_angle;
 use reppo_sim::map::Scan;
 use reppo_sim::spec::RAY_FEATURES;
@@ -90,25 +90,7 @@ fn cruise_altitude(cfg: &SimConfig, z: f32) -> f32 {
 /// Every fan's rays of an absolute free-altitude observation, with the pose and the
 /// altitude.
 fn decode(cfg: &SimConfig, rays: usize, o: &[f32]) -> (Vec<RayHit>, Pose, f32) {
-    let length = cfg.sensor.length;
-    let hits = (0..rays)
-        .map(|k| {
-            let r = &o[RAY_FEATURES * k..RAY_FEATURES * (k + 1)];
-            let kind = if r[2] > 0.5 {
-                HitKind::Target
-            } else if r[1] > 0.5 {
-                HitKind::Obstacle
-            } else {
-                HitKind::Void
-            };
-            let distance = if kind == HitKind::Void {
-                length
-            } else {
-                r[3] * length
-            };
-            RayHit { kind, distance }
-        })
-        .collect();
+    let hits = decode_rays(cfg, rays, o);
     let s = &o[RAY_FEATURES * rays..];
     let scale = cfg.position_scale();
     let pose = Pose {
