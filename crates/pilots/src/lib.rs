@@ -61,7 +61,7 @@ pub fn pilot_summary(name: &str) -> Option<&'static str> {
             "the floor: no learning, no memory; steers away from the nearest ray hit, toward a seen target",
         ),
         "frontier" => Some(
-            "the classical explorer: a map of what its rays saw, the nearest frontier, a planned path; the bar to clear",
+            "the classical explorer: a map of what its rays saw, the nearest frontier, a planned path (at free altitude a layer of it); the bar to clear",
         ),
         _ => None,
     }
