@@ -1,5 +1,5 @@
 """Regenerates every committed report that is made from committed per-run files alone:
-docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md, MEMORY.md, MEMORY-2.md, TIME.md and ENVELOPE.md
+docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md, MEMORY.md, MEMORY-2.md, MEMORY-3.md, TIME.md and ENVELOPE.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -29,7 +29,7 @@ REPORTS = {
     "strong": ["docs/results/STRONG.md", "docs/results/STRONG.json"],
     "parity": ["docs/results/PARITY.md", "docs/results/parity_curves.png"],
     "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json"],
-    "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md"],
+    "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md", "docs/results/memory/MEMORY-3.md"],
     "time": ["docs/results/time/TIME.md", "docs/results/time/time_curves.png"],
     "envelope": ["docs/results/space-envelope/ENVELOPE.md"],
 }
@@ -92,11 +92,12 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
         _copy_into(root, "docs/results/frontier")
         frontier.report(out("docs/results/frontier"))
     elif name == "memory":
-        from bench.memory import ablation, round2
+        from bench.memory import ablation, round2, round3
 
         _copy_into(root, "docs/results/memory")
         ablation.report(out("docs/results/memory"))
         round2.report(out("docs/results/memory"))
+        round3.report(out("docs/results/memory"))
     elif name == "time":
         from bench.time import time_to_quality
 
