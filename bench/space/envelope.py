@@ -346,7 +346,7 @@ def report(out: str):
     note = commit_note(out)
     if note:
         lines += ["Binaries: " + "; ".join(note.strip().splitlines()), ""]
-    lines += ["## The envelopes", "", "| envelope | [sim.space] over the default | oracle in b3d (seed 1001): success, SPL |", "|---|---|---|"]
+    lines += ["## The envelopes", "", "| envelope | [sim.space] over the study's base (the then default, now `SpaceConfig::open()`) | oracle in b3d (seed 1001): success, SPL |", "|---|---|---|"]
     for env, vals in DESIGN["envelopes"].items():
         p = oracle_path(out, env, "b3d", 1)
         o = load_json(p) if os.path.exists(p) else None
