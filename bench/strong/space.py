@@ -95,24 +95,8 @@ def config_text(binary: str, arm: str, world: str, seed: int, steps: int | None 
 
     text = with_space(text, BASE)
     if space:
-        text = set_space(text, space)
+        text = with_space(text, space)
     return with_rewards(text, a["rewards"])
-
-
-def set_space(text: str, values: dict) -> str:
-    """``text`` (a printed config) with the given keys of its ``[sim.space]`` table set;
-    every key must be there."""
-    out, section, left = [], None, dict(values)
-    for ln in text.splitlines():
-        if ln.startswith("["):
-            section = ln.strip()
-        key = ln.split(" = ", 1)[0]
-        if section == "[sim.space]" and key in left:
-            ln = f"{key} = {float(left.pop(key))}"
-        out.append(ln)
-    if left:
-        raise ValueError(f"[sim.space] has no {sorted(left)}")
-    return "\n".join(out) + "\n"
 
 
 def stage_dirs(work: str, name: str, arm: str) -> list[str]:

@@ -77,54 +77,35 @@ fn a_b3d_run_trains_evaluates_renders_and_exports() {
     assert!(scene.exists() && dir.path().join("scene-side.png").exists());
     // The oracle flies free altitude (the 3D planner) and its evaluation reports SPL, so
     // does the frontier explorer (a layered map); the reactive rule flies the plane only.
-    let out = reppo()
-        .args([
-            "eval",
-            "--policy",
-            "astar-oracle",
-            "--scenario",
-            "b3d",
-            "--episodes",
-            "3",
-            "--out",
-        ])
-        .arg(dir.path().join("oracle.json"))
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let e: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("oracle.json")).unwrap())
+    // A hand-written pilot's evaluation in b3d: its eval.json.
+    let pilot_eval = |policy: &str| -> serde_json::Value {
+        let path = dir.path().join(format!("{policy}.json"));
+        let out = reppo()
+            .args([
+                "eval",
+                "--policy",
+                policy,
+                "--scenario",
+                "b3d",
+                "--episodes",
+                "3",
+                "--out",
+            ])
+            .arg(&path)
+            .current_dir(dir.path())
+            .output()
             .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+    };
+    let e = pilot_eval("astar-oracle");
     assert_eq!(e["success_rate"].as_f64(), Some(1.0));
     assert!(e["spl"].as_f64().unwrap() > 0.9, "{e}");
-    let out = reppo()
-        .args([
-            "eval",
-            "--policy",
-            "frontier",
-            "--scenario",
-            "b3d",
-            "--episodes",
-            "3",
-            "--out",
-        ])
-        .arg(dir.path().join("frontier.json"))
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let f: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("frontier.json")).unwrap())
-            .unwrap();
+    let f = pilot_eval("frontier");
     assert!(f["spl"].as_f64().is_some(), "{f}");
     let out = reppo()
         .args([

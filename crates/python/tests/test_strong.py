@@ -118,5 +118,7 @@ def test_a_curriculum_arm_trains_its_stages_in_order_each_from_the_last(tmp_path
     assert "target_max_altitude = 6.0" in second
     assert f'init_from = "{tmp_path / "w" / "re-ppo-plane-b3d-s2-stage2"}"' in last
     assert "target_max_altitude = 12.0" in last and last == rec["config"]
+    from bench.space.envelope import with_space
+
     with pytest.raises(ValueError, match="no_such"):
-        space.set_space(first, {"no_such": 1.0})
+        with_space(first, {"no_such": 1.0})

@@ -361,16 +361,9 @@ impl Slot {
             // grazing ray) and the target is near, so turn on the spot to find it;
             // after a full turn without it, forget the sighting and explore.
             if (t.pos - pose.pos).length() <= CELL {
-                let full_turn = (std::f32::consts::TAU
-                    / cfg.uav.max_turn_deg.to_radians().max(1e-3))
-                .ceil() as usize;
-                if slot.searched <= full_turn {
-                    slot.searched += 1;
-                    out[0] = -1.0;
-                    out[1] = 1.0;
+                if turn_to_search(cfg, &mut slot.searched, out) {
                     return true;
                 }
-                slot.searched = 0;
                 slot.map.forget_target();
             } else if let Some(cell) = slot.map.cell_of(t.pos) {
                 if let Some(path) = slot.path(here, cell) {
@@ -464,6 +457,22 @@ fn fly_towards(cfg: &SimConfig, pose: Pose, to: Vec2, out: &mut [f32]) {
             0.0
         };
     }
+}
+
+/// One step of a full turn on the spot at a lost sighting (`searched` counts its steps):
+/// `true` and the action in `out` while the turn lasts, `false` (the count reset) once it
+/// has gone all the way round.
+fn turn_to_search(cfg: &SimConfig, searched: &mut usize, out: &mut [f32]) -> bool {
+    let full_turn =
+        (std::f32::consts::TAU / cfg.uav.max_turn_deg.to_radians().max(1e-3)).ceil() as usize;
+    if *searched <= full_turn {
+        *searched += 1;
+        out[0] = -1.0;
+        out[1] = 1.0;
+        return true;
+    }
+    *searched = 0;
+    false
 }
 
 /// A turn on the spot towards `to`.

@@ -33,7 +33,7 @@
 //! sensor, the UAV, the ceiling, the target band's spawn range). With no frontier left and
 //! no target seen it turns on the spot.
 
-use super::{decode_rays, fly_towards, Frontier, Pose, Slot, MARGIN};
+use super::{decode_rays, fly_towards, turn_to_search, Frontier, Pose, Slot, MARGIN};
 use reppo_sim::geometry::wrap_angle;
 use reppo_sim::map::Scan;
 use reppo_sim::spec::RAY_FEATURES;
@@ -226,13 +226,7 @@ impl Frontier {
         let flown = layer.sighting.is_some_and(|t| {
             let below = Vec2::new(t[0], t[1]);
             if (below - pose.pos).length() <= SIGHTING_NEAR {
-                let full_turn = (std::f32::consts::TAU
-                    / cfg.uav.max_turn_deg.to_radians().max(1e-3))
-                .ceil() as usize;
-                if layer.searched <= full_turn {
-                    layer.searched += 1;
-                    out[0] = -1.0;
-                    out[1] = 1.0;
+                if turn_to_search(cfg, &mut layer.searched, out) {
                     return true;
                 }
                 slot.map.forget_target();
