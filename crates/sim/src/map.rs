@@ -328,6 +328,12 @@ impl OccupancyMap {
         self.visit(scan.pos);
     }
 
+    /// Marks the cell at `p` occupied (a planner's own knowledge that is not a ray's
+    /// reading: the frontier explorer marks where its sensor went blind).
+    pub fn mark_occupied(&mut self, p: Vec2) {
+        self.mark(p, OCCUPIED);
+    }
+
     /// Marks the cell under the UAV visited (and free).
     pub fn visit(&mut self, pos: Vec2) {
         self.mark(pos, FREE);

@@ -8,6 +8,11 @@
 //!
 //! 1. **Map.** The rays go into an occupancy grid of [`CELL`]-metre cells
 //!    ([`reppo_sim::map::OccupancyMap`], the same module the map observation uses).
+//!    A *blind* scan (every ray an obstacle at no distance: the cast's sphere, wider than
+//!    the UAV, already touches something, in no direction the rays can tell) is not
+//!    mapped; the UAV's cell is marked occupied instead, so no plan leads back into it,
+//!    and the pilot flies back to the last place its sensor was not blind (the straight
+//!    way it came, which it flew without touching anything).
 //! 2. **Target.** Once a ray has labelled the target, fly to where it was seen: straight
 //!    along the ray while one sees it now (its sphere's path is free and wider than the
 //!    UAV), else along a planned path to the remembered sighting. Arrived at the sighting
@@ -17,7 +22,10 @@
 //!    occupied cell within the UAV's radius plus [`MARGIN`]) next to an unknown one (four
 //!    neighbours), by this rule: the nearest by path length over traversable cells
 //!    (Dijkstra from the UAV's cell, 8-connected, no corner cutting), skipping frontiers
-//!    given up on. The goal is kept until it is no longer a frontier, cannot be reached,
+//!    given up on. When no frontier or no path is found so, the search is repeated with
+//!    the seen-free cells within [`ESCAPE`] metres of the UAV counted traversable even
+//!    inside the margin: a UAV boxed in by the margins of what it has just seen (a wide
+//!    cast places a grazed trunk on every ray's axis) can still leave. The goal is kept until it is no longer a frontier, cannot be reached,
 //!    or is reached; a goal reached that stays a frontier (its unknown side is out of the
 //!    fan) is looked at once by turning towards it, and given up on if that does not
 //!    clear it; so is a goal not reached in [`GOAL_PATIENCE`] steps past its path's length.
@@ -54,6 +62,14 @@ pub const MARGIN: f32 = 0.35;
 /// Steps a goal may take beyond its path's length in largest steps before it is given up.
 pub const GOAL_PATIENCE: usize = 20;
 
+/// How far from the UAV, metres, a search that found nothing may cross the margin on
+/// seen-free cells (step 3 of the module docs): a little more than the margin's reach.
+pub const ESCAPE: f32 = 1.5;
+
+/// A ray reading no farther than this, metres, reads "touching" (a blind scan when every
+/// ray does).
+const BLIND: f32 = 1e-3;
+
 /// A grid cell `(column, row)`.
 type Cell = (usize, usize);
 
@@ -78,6 +94,10 @@ struct Slot {
     searched: usize,
     /// At free altitude, the layer the map is of and the 3D sighting ([`space`]).
     layer: Option<space::Layer>,
+    /// The last position at which the scan was not blind (step 1 of the module docs).
+    last_clear: Option<Vec2>,
+    /// Whether this step's search may cross the margin near the UAV (step 3).
+    escape: bool,
 }
 
 /// The frontier being flown to.
@@ -148,6 +168,45 @@ impl Slot {
             given_up: HashSet::new(),
             searched: 0,
             layer: None,
+            last_clear: None,
+            escape: false,
+        }
+    }
+
+    /// Step 1 of the module docs: the scan into the map, or, when it is blind, the UAV's
+    /// cell marked occupied; then the inflated obstacles refreshed. Returns whether the
+    /// scan was blind.
+    fn sense(&mut self, cfg: &SimConfig, offsets: &[f32], hits: &[RayHit], pose: Pose) -> bool {
+        let blind = !hits.is_empty()
+            && hits
+                .iter()
+                .all(|h| h.kind == HitKind::Obstacle && h.distance <= BLIND);
+        if blind {
+            self.map.mark_occupied(pose.pos);
+        } else {
+            self.map.integrate(&Scan {
+                pos: pose.pos,
+                heading: pose.heading,
+                offsets,
+                hits,
+                length: cfg.sensor.length,
+                cast_radius: cfg.sensor.cast_radius,
+                target_radius: cfg.target.radius,
+            });
+            self.last_clear = Some(pose.pos);
+        }
+        self.refresh_blocked(cfg.uav.radius + MARGIN);
+        blind
+    }
+
+    /// After a blind scan: the action back towards the last clear position, if any.
+    fn retreat(&self, cfg: &SimConfig, pose: Pose, out: &mut [f32]) -> bool {
+        match self.last_clear {
+            Some(back) if (back - pose.pos).length() > 1e-3 => {
+                fly_towards(cfg, pose, back, out);
+                true
+            }
+            _ => false,
         }
     }
 
@@ -219,13 +278,21 @@ impl Slot {
     /// The traversable 8-neighbours of `cell` with their costs (10 straight, 14
     /// diagonal; a diagonal needs both of its sides). `start` and `end` count as
     /// traversable, so a UAV inside an inflated margin can still leave it and a goal
-    /// inside one (the target's cell) can be entered.
+    /// inside one (the target's cell) can be entered; so do the seen-free cells near
+    /// `start` while the search may escape (module docs, step 3).
     fn neighbours(&self, cell: Cell, start: Cell, end: Option<Cell>) -> Vec<(Cell, u32)> {
         let n = self.side() as isize;
+        let reach = (ESCAPE / CELL) as usize;
         let ok = |c: isize, r: isize| {
             c >= 0 && r >= 0 && c < n && r < n && {
                 let cell = (c as usize, r as usize);
-                cell == start || Some(cell) == end || self.traversable(cell)
+                cell == start
+                    || Some(cell) == end
+                    || self.traversable(cell)
+                    || (self.escape
+                        && cell.0.abs_diff(start.0).max(cell.1.abs_diff(start.1)) <= reach
+                        && self.map.cells()[cell.1 * self.side() + cell.0] & (FREE | OCCUPIED)
+                            == FREE)
             }
         };
         let (c, r) = (cell.0 as isize, cell.1 as isize);
@@ -380,7 +447,8 @@ impl Slot {
         // 3. A frontier.
         let step = (cfg.uav.max_speed * cfg.uav.dt).max(1e-3);
         let mut flown = false;
-        for _attempt in 0..4 {
+        slot.escape = false;
+        for _attempt in 0..5 {
             let goal = match slot.goal {
                 Some(g) if slot.is_frontier(g.cell) && g.budget > 0 => g,
                 _ => {
@@ -391,11 +459,19 @@ impl Slot {
                             budget: usize::MAX,
                             looked: false,
                         },
+                        None if !slot.escape => {
+                            slot.escape = true;
+                            continue;
+                        }
                         None => break,
                     }
                 }
             };
             let Some(path) = slot.path(here, goal.cell) else {
+                if !slot.escape {
+                    slot.escape = true;
+                    continue;
+                }
                 slot.give_up(goal.cell);
                 continue;
             };
@@ -434,6 +510,7 @@ impl Slot {
             flown = true;
             break;
         }
+        slot.escape = false;
         flown
     }
 }
@@ -526,16 +603,9 @@ impl Pilot for Frontier {
             let offsets = env.sensor().offsets();
             let (hits, pose) = Self::decode(cfg, offsets, o);
             let slot = &mut self.slots[k];
-            slot.map.integrate(&Scan {
-                pos: pose.pos,
-                heading: pose.heading,
-                offsets,
-                hits: &hits,
-                length: cfg.sensor.length,
-                cast_radius: cfg.sensor.cast_radius,
-                target_radius: cfg.target.radius,
-            });
-            slot.refresh_blocked(cfg.uav.radius + MARGIN);
+            if slot.sense(cfg, offsets, &hits, pose) && slot.retreat(cfg, pose, out) {
+                continue;
+            }
             if !slot.plan(cfg, offsets, &hits, pose, out) {
                 self.fallback_act(env, o, out);
             }
@@ -548,5 +618,133 @@ impl Frontier {
     /// which are the same in both modes).
     fn fallback_act(&mut self, env: &UavEnv, o: &[f32], out: &mut [f32]) {
         self.fallback.act(&[0], &[env], o, out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use reppo_sim::ScenarioKind;
+
+    fn b() -> SimConfig {
+        SimConfig::for_scenario(ScenarioKind::B)
+    }
+
+    fn offsets(cfg: &SimConfig) -> Vec<f32> {
+        UavEnv::new(cfg, 1).sensor().offsets().to_vec()
+    }
+
+    /// Regression (scene-forest, 3 of its 7 timeouts in FRONTIER.md): a step ended within
+    /// the cast's radius of an unmapped trunk, every ray read an obstacle at 0 m, the scan
+    /// put a ring of obstacles half a metre ahead, and the UAV hovered for the rest of the
+    /// episode. Now a blind scan is not mapped, the UAV's cell is marked occupied, and the
+    /// pilot turns back towards where it last saw.
+    #[test]
+    fn regression_a_blind_scan_turns_back_instead_of_hovering() {
+        let cfg = b();
+        let offs = offsets(&cfg);
+        let mut slot = Slot::new(&cfg);
+        let clear = vec![
+            RayHit {
+                kind: HitKind::Void,
+                distance: cfg.sensor.length,
+            };
+            offs.len()
+        ];
+        let start = Pose {
+            pos: Vec2::new(0.0, 0.0),
+            heading: 0.0,
+        };
+        assert!(!slot.sense(&cfg, &offs, &clear, start));
+        let blind = vec![
+            RayHit {
+                kind: HitKind::Obstacle,
+                distance: 0.0,
+            };
+            offs.len()
+        ];
+        let there = Pose {
+            pos: Vec2::new(2.8, 0.0),
+            heading: 0.0,
+        };
+        let before = slot.map.cells().to_vec();
+        assert!(slot.sense(&cfg, &offs, &blind, there));
+        let changed: Vec<usize> = (0..before.len())
+            .filter(|&i| before[i] != slot.map.cells()[i])
+            .collect();
+        let (c, r) = slot.map.cell_of(there.pos).unwrap();
+        assert_eq!(changed, vec![r * slot.side() + c], "only the UAV's cell");
+        assert!(slot.map.at(there.pos) & OCCUPIED != 0);
+        let mut out = [0.0f32; 2];
+        assert!(slot.retreat(&cfg, there, &mut out));
+        assert_eq!(out[0], -1.0, "a half turn is done on the spot: {out:?}");
+        assert_eq!(out[1].abs(), 1.0, "{out:?}");
+        // Facing back, it flies the way it came.
+        let back = Pose {
+            heading: std::f32::consts::PI,
+            ..there
+        };
+        assert!(slot.retreat(&cfg, back, &mut out));
+        assert_eq!(out, [1.0, 0.0], "{out:?}");
+    }
+
+    /// Regression (scene-forest, the other timeouts): the margins of what the UAV had just
+    /// seen closed every cell around it, the search found no frontier, and the `reactive`
+    /// fallback hovered in front of a trunk. A search that finds nothing may now cross the
+    /// margin on seen-free cells near the UAV.
+    #[test]
+    fn regression_a_uav_boxed_in_by_margins_leaves_over_seen_free_cells() {
+        let cfg = b();
+        let offs = offsets(&cfg);
+        let mut slot = Slot::new(&cfg);
+        let grid = slot.map.clone();
+        let at = |c: usize, r: usize| grid.centre(c, r);
+        let (c, r) = slot.map.cell_of(Vec2::new(0.0, 0.0)).unwrap();
+        // Seen free: the pocket and a patch to the west, unknown beyond it.
+        let mut free = Vec::new();
+        for cc in c - 8..=c {
+            for rr in r - 4..=r + 4 {
+                free.push(at(cc, rr));
+            }
+        }
+        // A pocket one cell wide: walls north and south, a trunk east.
+        let mut walls = vec![at(c + 1, r)];
+        for cc in c - 2..=c + 1 {
+            walls.push(at(cc, r + 1));
+            walls.push(at(cc, r - 1));
+        }
+        for p in free {
+            slot.map.visit(p);
+        }
+        for p in walls {
+            slot.map.mark_occupied(p);
+        }
+        slot.refresh_blocked(cfg.uav.radius + MARGIN);
+        let pose = Pose {
+            pos: at(c, r),
+            heading: 0.0,
+        };
+        assert!(
+            (c - 2..=c - 1).all(|cc| !slot.traversable((cc, r))),
+            "the way out lies in the margin"
+        );
+        let none = vec![
+            RayHit {
+                kind: HitKind::Void,
+                distance: cfg.sensor.length,
+            };
+            offs.len()
+        ];
+        let mut out = [0.0f32; 2];
+        assert!(
+            slot.plan(&cfg, &offs, &none, pose, &mut out),
+            "a frontier found"
+        );
+        assert_eq!(out[0], -1.0, "it turns west on the spot: {out:?}");
+        assert!(
+            slot.goal.is_some_and(|g| g.cell.0 < c - 2),
+            "{:?}",
+            slot.goal
+        );
     }
 }

@@ -33,9 +33,8 @@
 //! sensor, the UAV, the ceiling, the target band's spawn range). With no frontier left and
 //! no target seen it turns on the spot.
 
-use super::{decode_rays, fly_towards, turn_to_search, Frontier, Pose, Slot, MARGIN};
+use super::{decode_rays, fly_towards, turn_to_search, Frontier, Pose, Slot};
 use reppo_sim::geometry::wrap_angle;
-use reppo_sim::map::Scan;
 use reppo_sim::spec::RAY_FEATURES;
 use reppo_sim::{HitKind, RayHit, SimConfig, UavEnv, Vec2};
 
@@ -211,16 +210,11 @@ impl Frontier {
             *slot = Slot::new(cfg);
             slot.layer = Some(keep);
         }
-        slot.map.integrate(&Scan {
-            pos: pose.pos,
-            heading: pose.heading,
-            offsets,
-            hits: &hits[level * n..(level + 1) * n],
-            length: cfg.sensor.length,
-            cast_radius: cfg.sensor.cast_radius,
-            target_radius: cfg.target.radius,
-        });
-        slot.refresh_blocked(cfg.uav.radius + MARGIN);
+        if slot.sense(cfg, offsets, &hits[level * n..(level + 1) * n], pose)
+            && slot.retreat(cfg, pose, &mut out[..2])
+        {
+            return;
+        }
         // 3b. A target seen before: below it on the layer, then one full turn.
         let mut layer = slot.layer.expect("set above");
         let flown = layer.sighting.is_some_and(|t| {
