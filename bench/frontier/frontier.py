@@ -50,6 +50,13 @@ DESIGN = {
     # The issue's goal for the explorer, stated before the runs.
     "goals": {"frontier_success_every_planar_world": 0.95, "frontier_beats_reactive_everywhere": True},
     "bootstrap_seed": 42,
+    # Added on 2026-12-25, after the runs: version 1 (f67fa88) met the goal in 16 of 17
+    # worlds; its scene-forest timeouts were looked at on seed 1's episodes (the UAV hovered
+    # where its sensor went blind beside a trunk, or where the margins of what it had just
+    # seen closed every cell around it), and version 2 (38af911) fixes both. Seed 1 is then
+    # no longer held out for version 2: bench/frontier/check.py flies both versions on
+    # seed 2, which neither had flown (seed-2/CHECK.md).
+    "version_2": "the frontier pilot re-flown on seed 1 by 38af911; reactive and astar-oracle unchanged (f67fa88)",
 }
 
 
@@ -181,7 +188,10 @@ def report(out):
     ]
     note = commit_note(out)
     if note:
-        lines += ["", f"Flown by the binary of commit {note.split()[0]}."]
+        lines += ["", "Flown by the binaries of these commits: " + "; ".join(note.splitlines()) + "."]
+    lines += ["", "The frontier pilot is version 2, fixed after version 1's scene-forest failures were looked at",
+              "on these episodes (the design's `version_2`); both versions on seed 2, which neither had",
+              "flown: [seed-2/CHECK.md](seed-2/CHECK.md)."]
     write_text(os.path.join(out, "FRONTIER.md"), "\n".join(lines) + "\n")
     write_json(os.path.join(out, "frontier.json"), {"design": DESIGN, "rows": rows}, newline=True)
     print("\n".join(lines))

@@ -471,21 +471,18 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
     let f = read("docs/results/frontier/FRONTIER.md");
     let quotes: &[(&str, &[&str])] = &[
         (
-            "it succeeds in 16 of 17 planar worlds at 0.97-1.00, with no collision anywhere",
-            &["met in 16 of 17 worlds flown (not in scene-forest)"],
+            "it succeeds in all 17 planar worlds at 0.98-1.00, with no collision anywhere",
+            &["met in 17 of 17 worlds flown."],
         ),
         (
-            "the maze generator 1.00 (`reactive` 0.22), the example maze 1.00 (`reactive` 0.10), the grove 0.97, the City 0.99",
+            "the maze generator 1.00 (`reactive` 0.22), the example maze 1.00 (`reactive` 0.10), the dense example forest 1.00 (`reactive` 0.07), the grove 0.98, the City 1.00",
             &[
                 "| scenario-maze | 1.00 [1.00, 1.00] | 0.52 | 0.22 [",
                 "| scene-maze | 1.00 [1.00, 1.00] | 0.49 | 0.10 [",
-                "| scene-grove | 0.97 [",
-                "| rung-city | 0.99 [",
+                "| scene-forest | 1.00 [1.00, 1.00] | 0.31 | 0.07 [",
+                "| scene-grove | 0.98 [",
+                "| rung-city | 1.00 [",
             ],
-        ),
-        (
-            "0.93 [0.88, 0.97], where its 7 failures are timeouts",
-            &["| scene-forest | 0.93 [0.88, 0.97] | 0.31 | 0.07 [0.03, 0.12] | 0.06 | 1.00 [1.00, 1.00] | 1.00 | 0.00 collisions, 0.07 timeouts |"],
         ),
     ];
     for (said, rows) in quotes {
@@ -499,6 +496,18 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
     }
     // No collision anywhere, and the SPL range quoted.
     assert_eq!(f.matches("0.00 collisions").count(), 17);
+    // The check on seed 2.
+    let check = read("docs/results/frontier/seed-2/CHECK.md");
+    assert!(readme.contains("both stay at or above 0.96 everywhere"));
+    assert!(readme.contains("version 2 0.98 in the dense forest with 2 collisions in 100"));
+    assert!(check.contains("| 0.98 [0.95, 1.00] | 0.31 | 0.02 collisions, 0.00 timeouts |"));
+    let lowest = check
+        .lines()
+        .filter(|l| l.starts_with("| rung") || l.starts_with("| scen") || l.starts_with("| mix"))
+        .flat_map(|l| l.split('|').skip(2).step_by(3).take(2).map(str::trim).collect::<Vec<_>>())
+        .map(|c| c.split(' ').next().unwrap().parse::<f64>().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(lowest, 0.96, "the lowest success on seed 2");
     assert!(readme.contains("Its SPL (0.25-0.61)"));
     for spl in ["| 0.25 |", "| 0.61 |"] {
         assert!(f.contains(spl), "FRONTIER.md should hold SPL `{spl}`");
