@@ -504,7 +504,14 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
     let lowest = check
         .lines()
         .filter(|l| l.starts_with("| rung") || l.starts_with("| scen") || l.starts_with("| mix"))
-        .flat_map(|l| l.split('|').skip(2).step_by(3).take(2).map(str::trim).collect::<Vec<_>>())
+        .flat_map(|l| {
+            l.split('|')
+                .skip(2)
+                .step_by(3)
+                .take(2)
+                .map(str::trim)
+                .collect::<Vec<_>>()
+        })
         .map(|c| c.split(' ').next().unwrap().parse::<f64>().unwrap())
         .fold(f64::INFINITY, f64::min);
     assert_eq!(lowest, 0.96, "the lowest success on seed 2");

@@ -17,8 +17,8 @@ use reppo_nn::{
     clip_factor, grad_norm, ActorCritic, Adam, DiagGaussian, NetError, SeqCache, StepWorkspace,
 };
 use reppo_sim::{
-    derive_seed, ConfigError, EnvSpec, Pool, SimRng, SpecMismatch, VecEnv, VecEnvError,
-    VecEnvSnapshot,
+    derive_seed, ConfigError, Curriculum, CurriculumState, EnvSpec, Outcome, Pool, SimRng,
+    SpecMismatch, VecEnv, VecEnvError, VecEnvSnapshot,
 };
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -71,6 +71,10 @@ pub struct LearnerState {
     /// checkpoints of every other run are unchanged).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub novelty3: Vec<crate::novelty::SavedCounts3>,
+    /// The curriculum's running success per world (a mixture with `[curriculum]`;
+    /// absent otherwise, so checkpoints of every other run are unchanged).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curriculum: Option<CurriculumState>,
 }
 
 fn all_zero(v: &[f64]) -> bool {
@@ -140,6 +144,8 @@ pub struct Learner {
     /// Whether the epochs' products run in bf16 (`ppo.precision = "bf16"` on a CPU that
     /// has it and not forced off, [`reppo_nn::bf16::available`]).
     bf16: bool,
+    /// A mixture's curriculum and its running success per world ([`Curriculum`]).
+    curriculum: Option<(Curriculum, CurriculumState)>,
 }
 
 impl Learner {
@@ -190,10 +196,14 @@ impl Learner {
             Some(mix) => VecEnv::new_mixed(mix, n, env_seed, spec.obs_mode, cfg.threads)?,
             None => VecEnv::new(&cfg.sim, n, env_seed, spec.obs_mode, cfg.threads)?,
         };
+        let curriculum = cfg.worlds.as_ref().and_then(|m| {
+            m.curriculum
+                .map(|c| (c, Curriculum::start(m.entries.len())))
+        });
         let hsz = model.hidden_size();
         let buf = RolloutBuffer::new(p.num_steps, n, spec, hsz, p.seq_len);
         let np = model.num_params();
-        Ok(Self {
+        Self {
             rng: SimRng::seed_from_u64(derive_seed(cfg.seed, 300)),
             h: vec![0.0; n * hsz],
             starts: vec![true; n],
@@ -207,12 +217,41 @@ impl Learner {
             shards: (0..p.grad_shards).map(|_| Shard::new(np)).collect(),
             times: PhaseTimes::default(),
             bf16: cfg.ppo.precision == Precision::Bf16 && reppo_nn::bf16::available(),
+            curriculum,
             spec,
             model,
             adam,
             envs,
             cfg,
-        })
+        }
+        .with_curriculum_weights()
+    }
+
+    /// Sets the envs' weights from the curriculum's state (nothing without one).
+    fn with_curriculum_weights(mut self) -> Result<Self, LearnerError> {
+        self.reweigh()?;
+        Ok(self)
+    }
+
+    fn reweigh(&mut self) -> Result<(), LearnerError> {
+        if let (Some((c, state)), Some(mix)) = (&self.curriculum, &self.cfg.worlds) {
+            self.envs.set_weights(&c.weights(&mix.weights(), state))?;
+        }
+        Ok(())
+    }
+
+    /// The weights new episodes' worlds are drawn by, as shares (a mixture's; empty for
+    /// one world).
+    pub fn world_shares(&self) -> Vec<f64> {
+        let Some(mix) = &self.cfg.worlds else {
+            return Vec::new();
+        };
+        let w = match &self.curriculum {
+            Some((c, state)) => c.weights(&mix.weights(), state),
+            None => mix.weights(),
+        };
+        let total: f64 = w.iter().sum();
+        w.iter().map(|x| x / total).collect()
     }
 
     /// A learner continuing from a saved state: `model`, `adam`, `state` and the GRU
@@ -277,6 +316,21 @@ impl Learner {
         l.novelty
             .load(&state.novelty, &state.novelty3)
             .map_err(LearnerError::State)?;
+        match (&mut l.curriculum, state.curriculum) {
+            (None, None) => {}
+            (Some((c, mine)), Some(saved)) => {
+                c.check_state(&saved, mine.success.len())
+                    .map_err(LearnerError::State)?;
+                *mine = saved;
+            }
+            (Some(_), None) => {
+                return bad("no curriculum state, in a run whose mixture has [curriculum]".into())
+            }
+            (None, Some(_)) => {
+                return bad("a curriculum state, in a run whose mixture has no [curriculum]".into())
+            }
+        }
+        l.reweigh()?;
         l.global_step = state.global_step;
         l.update = state.update;
         l.episodes = state.episodes;
@@ -300,6 +354,7 @@ impl Learner {
             episodes: self.episodes,
             novelty: self.novelty.save(),
             novelty3: self.novelty.save3(),
+            curriculum: self.curriculum.as_ref().map(|(_, s)| s.clone()),
         }
     }
 
@@ -380,6 +435,12 @@ impl Learner {
         let result = self.rollout_and_learn(&mut times);
         self.times = times;
         let (episodes, lr, mut metrics) = result?;
+        if let Some((c, state)) = &mut self.curriculum {
+            for e in &episodes {
+                c.observe(state, e.world as usize, e.outcome == Outcome::Success);
+            }
+        }
+        self.reweigh()?;
         self.update += 1;
         metrics.update = self.update;
         metrics.global_step = self.global_step;
@@ -389,6 +450,9 @@ impl Learner {
         metrics.summarise_episodes(&episodes);
         let worlds = self.cfg.worlds.as_ref().map_or(1, |m| m.entries.len());
         metrics.summarise_worlds(&episodes, worlds);
+        if self.curriculum.is_some() {
+            metrics.world_weights = self.world_shares();
+        }
         self.times.updates += 1;
         Ok(Update { metrics, episodes })
     }

@@ -78,6 +78,9 @@ pub struct UpdateMetrics {
     /// finished in this update and their success fraction (NaN if none); empty for one
     /// world. Written after the fixed columns as [`UpdateMetrics::world_columns`].
     pub worlds: Vec<(u64, f64)>,
+    /// With a curriculum, each world's share of new episodes after this update (empty
+    /// otherwise).
+    pub world_weights: Vec<f64>,
 }
 
 impl UpdateMetrics {
@@ -117,25 +120,30 @@ impl UpdateMetrics {
     }
 
     /// The names of the per-world columns of a run on the mixture whose worlds are
-    /// `worlds`: `worlds/<name>/episodes` and `worlds/<name>/success_rate` for each.
-    pub fn world_column_names(worlds: &[String]) -> Vec<String> {
+    /// `worlds`: `worlds/<name>/episodes` and `worlds/<name>/success_rate` for each, and
+    /// with a curriculum (`weights`) `worlds/<name>/weight`, the world's share of new
+    /// episodes after the update.
+    pub fn world_column_names(worlds: &[String], weights: bool) -> Vec<String> {
         worlds
             .iter()
             .flat_map(|w| {
                 [
-                    format!("worlds/{w}/episodes"),
-                    format!("worlds/{w}/success_rate"),
+                    Some(format!("worlds/{w}/episodes")),
+                    Some(format!("worlds/{w}/success_rate")),
+                    weights.then(|| format!("worlds/{w}/weight")),
                 ]
             })
+            .flatten()
             .collect()
     }
 
     /// The `metrics.csv` header of a run on a mixture of `worlds` (the fixed columns
-    /// alone, [`UpdateMetrics::csv_header`], when there is one world).
-    pub fn csv_header_for(worlds: &[String]) -> String {
+    /// alone, [`UpdateMetrics::csv_header`], when there is one world), with a curriculum's
+    /// weight columns when `weights`.
+    pub fn csv_header_for(worlds: &[String], weights: bool) -> String {
         let mut h = Self::csv_header();
         if worlds.len() > 1 {
-            for n in Self::world_column_names(worlds) {
+            for n in Self::world_column_names(worlds, weights) {
                 h.push(',');
                 h.push_str(&n);
             }
@@ -147,7 +155,15 @@ impl UpdateMetrics {
     pub fn world_columns(&self) -> Vec<MetricValue> {
         self.worlds
             .iter()
-            .flat_map(|&(n, s)| [MetricValue::Count(n), MetricValue::Real(s)])
+            .enumerate()
+            .flat_map(|(i, &(n, s))| {
+                [
+                    Some(MetricValue::Count(n)),
+                    Some(MetricValue::Real(s)),
+                    self.world_weights.get(i).map(|&w| MetricValue::Real(w)),
+                ]
+            })
+            .flatten()
             .collect()
     }
 
@@ -314,10 +330,10 @@ mod tests {
     fn a_mixture_adds_one_pair_of_columns_per_world() {
         let names = vec!["b".to_string(), "city".to_string()];
         assert_eq!(
-            UpdateMetrics::csv_header_for(&names[..1]),
+            UpdateMetrics::csv_header_for(&names[..1], true),
             UpdateMetrics::csv_header()
         );
-        let header = UpdateMetrics::csv_header_for(&names);
+        let header = UpdateMetrics::csv_header_for(&names, false);
         assert!(
             header.ends_with(",worlds/b/episodes,worlds/b/success_rate,worlds/city/episodes,worlds/city/success_rate"),
             "{header}"
@@ -345,6 +361,16 @@ mod tests {
         let row = m.csv_row();
         assert_eq!(row.split(',').count(), header.split(',').count());
         assert!(row.ends_with(",4,0.5,0,NaN"), "{row}");
+        // With a curriculum, a third column per world: its share of new episodes.
+        let header = UpdateMetrics::csv_header_for(&names, true);
+        assert!(
+            header.ends_with(",worlds/b/success_rate,worlds/b/weight,worlds/city/episodes,worlds/city/success_rate,worlds/city/weight"),
+            "{header}"
+        );
+        m.world_weights = vec![0.25, 0.75];
+        let row = m.csv_row();
+        assert_eq!(row.split(',').count(), header.split(',').count());
+        assert!(row.ends_with(",0.75"), "{row}");
         m.summarise_worlds(&eps, 1);
         assert!(m.worlds.is_empty());
     }

@@ -60,7 +60,7 @@ def test_bench_scripts_share_one_runner_and_reach_only_public_parts():
     "bench.parity.parity", "bench.parity.report", "bench.robustness.robustness",
     "bench.scaling.make_pillars", "bench.strong.collect", "bench.strong.space", "bench.strong.strong",
     "bench.frontier.frontier", "bench.memory.ablation", "bench.memory.round2", "bench.time.time_to_quality",
-    "bench.memory.round3", "bench.space.envelope",
+    "bench.memory.round3", "bench.space.envelope", "bench.frontier.check", "bench.generalist.v3",
 ])
 def test_every_bench_script_imports_as_a_module(module):
     importlib.import_module(module)
@@ -124,3 +124,24 @@ def test_every_committed_report_regenerates_from_its_per_run_files(tmp_path):
             assert re.sub(r"`python -m bench\.[a-z0-9_.]+", "", x.replace("reppo.stats", "reppo._reppo")) == re.sub(
                 r"`python bench/[a-z0-9_/]+\.py", "", y
             ), (rel, x, y)
+
+
+@pytest.mark.skipif(not os.environ.get("REPPO_BIN"), reason="needs the reppo binary (REPPO_BIN)")
+@pytest.mark.parametrize("arm", ["none", "gru", "gru+map", "gru+mapnet"])
+def test_the_generalist_v3_configs_resolve_for_every_memory_arm(arm, tmp_path):
+    """Whichever arm round three names, every training config of the v3 design (both
+    weightings, each family left out) and every evaluation file resolve with the binary."""
+    from bench.generalist import v3
+
+    binary = os.environ["REPPO_BIN"]
+    method = v3.arm_settings(arm)[0]
+    for weighting, left_out in [("fixed", None), ("curriculum", None), ("fixed", "maze"), ("curriculum", "blocks")]:
+        cfg = v3.config_text(binary, str(tmp_path), arm, weighting, 1, left_out)
+        assert f'method = "{method}"' in cfg
+        assert ("[sim.map]" in cfg or "[worlds.sim.map]" in cfg or "window = 9" in cfg) == v3.arm_settings(arm)[2]
+        assert ("[worlds.curriculum]" in cfg) == (weighting == "curriculum"), cfg[-400:]
+        assert (f'scenario = "{left_out}"' not in cfg) if left_out else ('scenario = "maze"' in cfg)
+    for _, args in v3.places(str(tmp_path), arm):
+        if args[0] == "--worlds":
+            common.reppo(binary, "train", "--worlds", args[1], "--recipe", v3.arm_settings(arm)[1],
+                         "--method", method, "--print-config")

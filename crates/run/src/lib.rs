@@ -160,7 +160,12 @@ pub fn run_name(cfg: &TrainConfig) -> String {
 /// The `metrics.csv` header of a run: the fixed columns, and for a mixture of worlds a
 /// pair of columns per world ([`UpdateMetrics::csv_header_for`]).
 pub fn metrics_header(cfg: &TrainConfig) -> String {
-    UpdateMetrics::csv_header_for(&world_names(cfg))
+    UpdateMetrics::csv_header_for(&world_names(cfg), has_curriculum(cfg))
+}
+
+/// Whether a run's mixture has a curriculum (its weights are logged per world).
+fn has_curriculum(cfg: &TrainConfig) -> bool {
+    cfg.worlds.as_ref().is_some_and(|m| m.curriculum.is_some())
 }
 
 /// The names of a run's worlds (its mixture's, or none for one world).
@@ -629,7 +634,9 @@ impl Run {
             .map_err(RunError::io("cannot write", &episodes_path))?;
         let cols = update.metrics.columns();
         let world_tags = match world_names(self.learner.config()) {
-            w if w.len() > 1 => UpdateMetrics::world_column_names(&w),
+            w if w.len() > 1 => {
+                UpdateMetrics::world_column_names(&w, has_curriculum(self.learner.config()))
+            }
             _ => Vec::new(),
         };
         let mut scalars: Vec<(&str, f64)> = cols

@@ -16,13 +16,17 @@
 //! [[worlds]]
 //! scenario = "forest"
 //! world = { density = 0.06 }
+//!
+//! [curriculum]                 # optional: training draws more of what it fails
+//! floor = 0.25                 # (reppo_sim::Curriculum; defaults shown)
+//! window = 200
 //! ```
 //!
 //! Paths are read relative to the mixture file's folder. Every error names the file and
 //! the field (`worlds.<name>.<field>`, or `worlds[<i>].<field>` before a name is known).
 
 use crate::world::{parse_sim_config, resolve_world};
-use reppo_sim::{ConfigError, MixEntry, Scene, SimConfig, WorldMix};
+use reppo_sim::{ConfigError, Curriculum, MixEntry, Scene, SimConfig, WorldMix};
 use std::path::{Path, PathBuf};
 
 /// Why a mixture file could not be read, naming the file.
@@ -113,6 +117,13 @@ pub fn parse_mixture(
             ))
         }
     };
+    let curriculum = match top.remove("curriculum") {
+        None => None,
+        Some(v) => Some(
+            v.try_into::<Curriculum>()
+                .map_err(|e| ConfigError::new("curriculum", "", e.to_string().trim()))?,
+        ),
+    };
     // What is left at the top are sections every world gets.
     let shared = top;
     let mut out = Vec::with_capacity(entries.len());
@@ -126,7 +137,11 @@ pub fn parse_mixture(
         };
         out.push(entry(i, t, &shared, dir)?);
     }
-    let mix = WorldMix { name, entries: out };
+    let mix = WorldMix {
+        name,
+        entries: out,
+        curriculum,
+    };
     mix.validate()?;
     Ok(mix)
 }

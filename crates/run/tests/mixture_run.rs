@@ -142,3 +142,103 @@ fn a_mixture_run_logs_each_world_resumes_exactly_and_evaluates_each_world() {
     assert_eq!(strip_sps(&whole), strip_sps(&broken));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A mixture whose second world cannot be solved (one largest step, 2.8 m, falls short of
+/// any target) beside one a random pilot sometimes solves, with a curriculum.
+const CURRICULUM_MIX: &str = r#"
+name = "lesson"
+[[worlds]]
+name = "easy"
+scenario = "b"
+spawn = { min_distance = 1.0 }
+arena = { size = 12.0 }
+pillars = { min_count = 0, max_count = 0 }
+
+[[worlds]]
+name = "hopeless"
+scenario = "b"
+episode = { max_steps = 1 }
+spawn = { min_distance = 5.0 }
+arena = { size = 12.0 }
+pillars = { min_count = 0, max_count = 0 }
+
+[curriculum]
+floor = 0.5
+window = 20
+"#;
+
+/// The curriculum by success (`reppo_sim::Curriculum`): the learner's shares follow the
+/// documented rule applied to its own training episodes in the order they finished, move
+/// towards the world it fails, are logged per world, and a run stopped and resumed draws
+/// the same worlds (the same bytes).
+#[test]
+fn a_curriculum_moves_weight_to_the_world_it_fails_and_resumes_exactly() {
+    use reppo_ppo::Learner;
+    use reppo_sim::{Curriculum, Outcome};
+    let dir = tmp("curriculum");
+    let mix = dir.join("lesson.toml");
+    std::fs::write(&mix, CURRICULUM_MIX).unwrap();
+    let cfg = small(&mix);
+    let c = cfg.worlds.as_ref().unwrap().curriculum.unwrap();
+    assert_eq!((c.floor, c.window), (0.5, 20));
+    let mut learner = Learner::new(cfg.clone()).unwrap();
+    assert_eq!(
+        learner.world_shares(),
+        vec![0.5, 0.5],
+        "starts at the fixed shares"
+    );
+    let mut state = Curriculum::start(2);
+    let mut wins = [0usize; 2];
+    while !learner.finished() {
+        let u = learner.update().unwrap();
+        for e in &u.episodes {
+            let won = e.outcome == Outcome::Success;
+            wins[e.world as usize] += won as usize;
+            c.observe(&mut state, e.world as usize, won);
+        }
+        let w = c.weights(&[1.0, 1.0], &state);
+        let shares: Vec<f64> = w.iter().map(|x| x / (w[0] + w[1])).collect();
+        assert_eq!(learner.world_shares(), shares);
+        assert_eq!(u.metrics.world_weights, shares);
+    }
+    assert_eq!(wins[1], 0, "the hopeless world is never solved");
+    assert!(wins[0] > 0, "the easy one is: {wins:?}");
+    let shares = learner.world_shares();
+    assert!(
+        shares[1] > 0.5,
+        "weight moved to the failing world: {shares:?}"
+    );
+    drop(learner);
+
+    let whole = dir.join("whole");
+    let mut run = Run::create(cfg.clone(), &whole).unwrap();
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    drop(run);
+    let (names, rows) = read_metrics(&whole).unwrap();
+    let col = names
+        .iter()
+        .position(|n| n == "worlds/hopeless/weight")
+        .unwrap();
+    assert_eq!(rows.last().unwrap()[col], shares[1]);
+    let broken = dir.join("broken");
+    let mut run = Run::create(cfg, &broken).unwrap();
+    assert_eq!(run.train(|_| false).unwrap(), TrainEnd::Stopped);
+    drop(run);
+    let mut run = Run::resume(&broken).unwrap();
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    for f in [
+        "config.toml",
+        "episodes.csv",
+        "eval.json",
+        "checkpoints/latest.safetensors",
+    ] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(broken.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -96,6 +96,9 @@ pub struct Slot {
     path: f32,
     /// NEXT_STEP: the episode ended and the next call starts a new one.
     pending_reset: bool,
+    /// Whether the weights were set apart from the mixture's ([`Slot::set_cumulative`]):
+    /// then a snapshot names the running episode's world.
+    reweighted: bool,
 }
 
 /// The state of a [`Slot`] that, with its config, determines its future (checkpoints).
@@ -123,6 +126,11 @@ pub struct SlotSnapshot {
     /// The episode's map so far, in a world with a map observation (`[map]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map: Option<crate::map::MapSnapshot>,
+    /// The running episode's world in the mixture, once the weights have moved (a
+    /// curriculum): under other weights its seed may pick another. Absent, and not
+    /// written, otherwise: the seed picks it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<u16>,
 }
 
 impl Slot {
@@ -186,7 +194,35 @@ impl Slot {
             ret: 0.0,
             path: 0.0,
             pending_reset: false,
+            reweighted: false,
         }
+    }
+
+    /// The worlds this slot can fly (1 for a single world).
+    pub fn worlds(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Draws new episodes' worlds by the running weight sums `cumulative` (one per
+    /// world); the running episode keeps its world. Ignored by a slot of one world.
+    pub fn set_cumulative(&mut self, cumulative: Arc<[f64]>) {
+        if self.envs.len() > 1 {
+            debug_assert_eq!(cumulative.len(), self.envs.len());
+            self.cumulative = cumulative;
+            self.reweighted = true;
+        }
+    }
+
+    /// The world `snap`'s running episode flies: the one it names, else its seed's.
+    fn world_of(&self, snap: &SlotSnapshot) -> usize {
+        snap.world
+            .map_or_else(|| pick(&self.cumulative, snap.episode_seed), usize::from)
+    }
+
+    /// The config of the world `snap`'s running episode flies (checked: a world the
+    /// snapshot names exists, [`crate::VecEnv::restore`]).
+    pub fn config_of(&self, snap: &SlotSnapshot) -> &SimConfig {
+        self.envs[self.world_of(snap).min(self.envs.len() - 1)].config()
     }
 
     /// The environment of the running episode.
@@ -294,13 +330,14 @@ impl Slot {
             pending_reset: self.pending_reset,
             altitude: self.env().altitude().map(|(z, vz)| [z, vz]),
             map: self.env().map().map(|m| m.snapshot()),
+            world: self.reweighted.then_some(self.active as u16),
         }
     }
 
     /// Whether [`Slot::restore`] can take `snap`'s map: one exactly where the episode's
     /// world has a map observation, of that world's size, in hex digits; else why not.
     pub fn check_snapshot_map(&self, snap: &SlotSnapshot) -> Result<(), String> {
-        let env = &self.envs[pick(&self.cumulative, snap.episode_seed)];
+        let env = &self.envs[self.world_of(snap).min(self.envs.len() - 1)];
         match (env.map(), &snap.map) {
             (None, None) => Ok(()),
             (Some(_), None) => Err("no map, in a world with a map observation ([map])".into()),
@@ -319,7 +356,8 @@ impl Slot {
         self.ret = snap.ret;
         self.path = snap.path;
         self.pending_reset = snap.pending_reset;
-        self.reset_env(snap.episode_seed);
+        self.active = self.world_of(snap);
+        self.env_mut().reset(snap.episode_seed);
         let env = self.env_mut();
         env.restore_progress(snap.pose, snap.steps);
         if let Some([z, vz]) = snap.altitude {

@@ -45,7 +45,7 @@ pub use env::{clip_action, ObsMode, Outcome, Pose, RewardComponents, StepInfo, U
 pub use episode::{AutoReset, Slot, SlotSnapshot, SlotStep, TRAIN_SEED_LIMIT};
 pub use geometry::{Shape, Vec2};
 pub use layout::{Layout, LayoutError};
-pub use mixture::{MixEntry, WorldMix, MAX_MIX_WORLDS};
+pub use mixture::{Curriculum, CurriculumState, MixEntry, WorldMix, MAX_MIX_WORLDS};
 pub use ray_encoding::{
     register_ray_encoding, registered_ray_encodings, RayEncoding, RayEncodingKind,
 };

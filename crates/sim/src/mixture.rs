@@ -33,6 +33,91 @@ pub struct WorldMix {
     pub name: String,
     /// The worlds, in the order their statistics are reported.
     pub entries: Vec<MixEntry>,
+    /// Training only: weights that move towards the worlds the pilot fails
+    /// ([`Curriculum`]); absent, and not written, for fixed weights. Evaluation ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curriculum: Option<Curriculum>,
+}
+
+/// A curriculum by success (`[curriculum]` of a mixture file): during training each
+/// world's share of new episodes is its weight times `floor + 1 - s`, where `s` is the
+/// running success rate of its finished training episodes (the mean of its first
+/// `window`, then an exponential average with rate `1 / window`). A world never flown
+/// yet counts as failing (`s = 0`), so training starts at the fixed weights' shares; a
+/// world the pilot always solves keeps `floor / (1 + floor)` of its share, so it is
+/// still rehearsed. The estimate is updated after each rollout from its episodes in the
+/// order they finished and checkpointed with the learner, so a resumed run draws the same
+/// worlds. Prioritised Level Replay (Jiang et al. 2021) and teacher-student curricula
+/// (Matiisen et al. 2019) reweight by learning signals of this kind; success is the
+/// simplest, and the one a user can read.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Curriculum {
+    /// Share kept by a world the pilot always solves, relative to a failing one's 1 + floor.
+    #[serde(default = "Curriculum::default_floor")]
+    pub floor: f64,
+    /// Episodes the running success rate averages over.
+    #[serde(default = "Curriculum::default_window")]
+    pub window: u32,
+}
+
+/// The running success of each world of a [`Curriculum`] (checkpointed).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurriculumState {
+    /// Each world's running success rate (0 before its first episode).
+    pub success: Vec<f64>,
+    /// Each world's finished training episodes.
+    pub episodes: Vec<u64>,
+}
+
+impl Curriculum {
+    fn default_floor() -> f64 {
+        0.25
+    }
+
+    fn default_window() -> u32 {
+        200
+    }
+
+    /// The state before any episode, for `worlds` worlds.
+    pub fn start(worlds: usize) -> CurriculumState {
+        CurriculumState {
+            success: vec![0.0; worlds],
+            episodes: vec![0; worlds],
+        }
+    }
+
+    /// Adds one finished episode of world `world` to `state`.
+    pub fn observe(&self, state: &mut CurriculumState, world: usize, success: bool) {
+        let n = &mut state.episodes[world];
+        *n += 1;
+        let rate = 1.0 / (*n).min(self.window as u64) as f64;
+        let s = &mut state.success[world];
+        *s += rate * (if success { 1.0 } else { 0.0 } - *s);
+    }
+
+    /// The weights new episodes are drawn by: `base[i] * (floor + 1 - success[i])`.
+    pub fn weights(&self, base: &[f64], state: &CurriculumState) -> Vec<f64> {
+        base.iter()
+            .zip(&state.success)
+            .map(|(b, s)| b * (self.floor + 1.0 - s))
+            .collect()
+    }
+
+    /// Checks a checkpointed state against a mixture of `worlds` worlds.
+    pub fn check_state(&self, state: &CurriculumState, worlds: usize) -> Result<(), String> {
+        if state.success.len() != worlds || state.episodes.len() != worlds {
+            return Err(format!(
+                "the curriculum's state holds {} worlds, the mixture {worlds}",
+                state.success.len()
+            ));
+        }
+        if !state.success.iter().all(|s| (0.0..=1.0).contains(s)) {
+            return Err("a curriculum success rate outside [0, 1]".into());
+        }
+        Ok(())
+    }
 }
 
 /// One world of a [`WorldMix`].
@@ -67,6 +152,7 @@ impl WorldMix {
                 weight: 1.0,
                 sim,
             }],
+            curriculum: None,
         }
     }
 
@@ -126,6 +212,29 @@ impl WorldMix {
                 .validate()
                 .map_err(|err| err.within(&format!("worlds.{}", e.name)))?;
             self.check_shared(e)?;
+        }
+        if let Some(c) = &self.curriculum {
+            if self.entries.len() < 2 {
+                return Err(ConfigError::new(
+                    "curriculum",
+                    "(set)",
+                    "a curriculum moves weight between worlds; this mixture has one",
+                ));
+            }
+            if !(c.floor.is_finite() && c.floor > 0.0 && c.floor <= 100.0) {
+                return Err(ConfigError::new(
+                    "curriculum.floor",
+                    c.floor,
+                    "must be in (0, 100]",
+                ));
+            }
+            if !(1..=1_000_000).contains(&c.window) {
+                return Err(ConfigError::new(
+                    "curriculum.window",
+                    c.window,
+                    "must be 1 to 1000000 episodes",
+                ));
+            }
         }
         Ok(())
     }
@@ -209,19 +318,29 @@ impl WorldMix {
 
     /// The running sums of the weights (what [`WorldMix::pick`] reads).
     pub fn cumulative_weights(&self) -> Vec<f64> {
-        self.entries
-            .iter()
-            .scan(0.0, |sum, e| {
-                *sum += e.weight;
-                Some(*sum)
-            })
-            .collect()
+        cumulative(&self.weights())
+    }
+
+    /// The entries' weights, in order.
+    pub fn weights(&self) -> Vec<f64> {
+        self.entries.iter().map(|e| e.weight).collect()
     }
 
     /// The world of episode seed `seed` (module docs).
     pub fn pick(&self, seed: u64) -> usize {
         pick(&self.cumulative_weights(), seed)
     }
+}
+
+/// The running sums of `weights`.
+pub fn cumulative(weights: &[f64]) -> Vec<f64> {
+    weights
+        .iter()
+        .scan(0.0, |sum, w| {
+            *sum += w;
+            Some(*sum)
+        })
+        .collect()
 }
 
 /// The entry of episode seed `seed` under the running weight sums `cumulative`: 0 for
@@ -267,6 +386,7 @@ mod tests {
                 entry("a", 1.0, SimConfig::for_scenario(ScenarioKind::A)),
                 entry("b", 3.0, SimConfig::for_scenario(ScenarioKind::B)),
             ],
+            curriculum: None,
         };
         mix.validate().unwrap();
         let n = 20_000;
@@ -285,6 +405,7 @@ mod tests {
         let mix = |e: Vec<MixEntry>| WorldMix {
             name: "m".into(),
             entries: e,
+            curriculum: None,
         };
         let err = mix(vec![entry("a", 1.0, a.clone()), entry("b9", 1.0, far)])
             .validate()
@@ -330,6 +451,67 @@ mod tests {
         assert_eq!(mix(vec![]).validate().unwrap_err().field, "worlds");
     }
 
+    /// The rule of the docs, by hand: a running mean for `window` episodes, then an
+    /// exponential average; weights `base * (floor + 1 - s)`.
+    #[test]
+    fn the_curriculum_averages_success_and_weighs_failure() {
+        let c = Curriculum {
+            floor: 0.5,
+            window: 2,
+        };
+        let mut s = Curriculum::start(2);
+        assert_eq!(
+            c.weights(&[1.0, 3.0], &s),
+            vec![1.5, 4.5],
+            "the fixed shares"
+        );
+        c.observe(&mut s, 0, true);
+        assert_eq!(s.success, vec![1.0, 0.0]);
+        c.observe(&mut s, 0, false);
+        assert_eq!(s.success[0], 0.5, "mean of two");
+        c.observe(&mut s, 0, false);
+        assert_eq!(s.success[0], 0.25, "then rate 1/2");
+        assert_eq!(s.episodes, vec![3, 0]);
+        assert_eq!(c.weights(&[1.0, 3.0], &s), vec![1.25, 4.5]);
+        assert!(c.check_state(&s, 2).is_ok());
+        assert!(c.check_state(&s, 3).unwrap_err().contains("holds 2 worlds"));
+        s.success[1] = 1.5;
+        assert!(c.check_state(&s, 2).is_err());
+    }
+
+    #[test]
+    fn a_curriculum_is_refused_where_it_cannot_work_naming_the_field() {
+        let two = |c| WorldMix {
+            name: "m".into(),
+            entries: vec![
+                entry("a", 1.0, SimConfig::for_scenario(ScenarioKind::B)),
+                entry("b", 1.0, SimConfig::for_scenario(ScenarioKind::B)),
+            ],
+            curriculum: Some(c),
+        };
+        let ok = Curriculum {
+            floor: 0.25,
+            window: 200,
+        };
+        two(ok).validate().unwrap();
+        for (c, field) in [
+            (Curriculum { floor: 0.0, ..ok }, "curriculum.floor"),
+            (
+                Curriculum {
+                    floor: f64::NAN,
+                    ..ok
+                },
+                "curriculum.floor",
+            ),
+            (Curriculum { window: 0, ..ok }, "curriculum.window"),
+        ] {
+            assert_eq!(two(c).validate().unwrap_err().field, field);
+        }
+        let mut one = WorldMix::single(SimConfig::for_scenario(ScenarioKind::B));
+        one.curriculum = Some(ok);
+        assert_eq!(one.validate().unwrap_err().field, "curriculum");
+    }
+
     #[test]
     fn the_spec_bounds_positions_in_the_largest_world() {
         let mix = WorldMix {
@@ -338,6 +520,7 @@ mod tests {
                 entry("a", 1.0, scaled(ScenarioKind::A)),
                 entry("city", 1.0, scaled(ScenarioKind::City)),
             ],
+            curriculum: None,
         };
         let city_half = mix.entries[1].sim.half_size();
         let reach = (city_half / 40.0).ceil() as u32;

@@ -78,6 +78,19 @@ pub enum VecEnvError {
         /// What does not fit.
         reason: String,
     },
+    /// A snapshot whose running episode's world is not one of the mixture's.
+    #[error("env {env} of the snapshot flies world {world}; the mixture has {worlds}")]
+    SnapshotWorld {
+        /// Env index.
+        env: usize,
+        /// The snapshot's world.
+        world: usize,
+        /// The mixture's worlds.
+        worlds: usize,
+    },
+    /// Weights that cannot be a mixture's ([`VecEnv::set_weights`]).
+    #[error("mixture weights: {0}")]
+    Weights(String),
 }
 
 impl VecEnv {
@@ -273,6 +286,30 @@ impl VecEnv {
         }
     }
 
+    /// Draws new episodes' worlds by `weights` (one per world of the mixture, positive)
+    /// instead of the mixture's own: a curriculum ([`crate::Curriculum`]). Running
+    /// episodes keep their worlds, and from now on snapshots name each one's world, so a
+    /// restore does not re-draw it under other weights.
+    pub fn set_weights(&mut self, weights: &[f64]) -> Result<(), VecEnvError> {
+        let worlds = self.slots[0].worlds();
+        if weights.len() != worlds || worlds < 2 {
+            return Err(VecEnvError::Weights(format!(
+                "{} weights for a mixture of {worlds} worlds",
+                weights.len()
+            )));
+        }
+        if !weights.iter().all(|w| w.is_finite() && *w > 0.0) {
+            return Err(VecEnvError::Weights(format!(
+                "{weights:?} are not all positive and finite"
+            )));
+        }
+        let cumulative: std::sync::Arc<[f64]> = crate::mixture::cumulative(weights).into();
+        for slot in &mut self.slots {
+            slot.set_cumulative(cumulative.clone());
+        }
+        Ok(())
+    }
+
     /// Restores a [`VecEnv::snapshot`] taken from a vector env of the same config and
     /// size; a snapshot that cannot be from one is an error and changes nothing.
     pub fn restore(&mut self, snap: &VecEnvSnapshot) -> Result<(), VecEnvError> {
@@ -283,7 +320,15 @@ impl VecEnv {
             });
         }
         for (i, s) in snap.envs.iter().enumerate() {
-            let limit = self.slots[i].config_for(s.episode_seed).episode.max_steps;
+            let worlds = self.slots[i].worlds();
+            if let Some(w) = s.world.map(usize::from).filter(|&w| w >= worlds) {
+                return Err(VecEnvError::SnapshotWorld {
+                    env: i,
+                    world: w,
+                    worlds,
+                });
+            }
+            let limit = self.slots[i].config_of(s).episode.max_steps;
             if s.steps > limit {
                 return Err(VecEnvError::SnapshotSteps {
                     env: i,

@@ -30,6 +30,7 @@ fn mix() -> WorldMix {
             entry("b-far", 1.0, far),
             entry("city", 2.0, scaled(ScenarioKind::City)),
         ],
+        curriculum: None,
     };
     m.check_feasible().unwrap();
     m
@@ -124,6 +125,87 @@ fn a_snapshot_restores_each_env_into_its_world() {
     assert_eq!(v.obs(), back.obs());
     assert_eq!(worlds, (0..8).map(|i| back.world(i)).collect::<Vec<_>>());
     assert_eq!(fly(v, 200), fly(back, 200));
+}
+
+/// Random actions until every env has ended at least one episode.
+fn warm(v: &mut VecEnv, steps: usize) {
+    let mut rng = SimRng::seed_from_u64(2);
+    let mut actions = vec![0.0; 2 * v.len()];
+    for _ in 0..steps {
+        actions
+            .iter_mut()
+            .for_each(|a| *a = uniform(&mut rng, -1.0, 1.0));
+        v.step(&actions);
+    }
+}
+
+/// A curriculum moves the weights while episodes run: a restore must put each running
+/// episode back in the world it flies, not in the one its seed picks under the new
+/// weights; and new episodes follow the weights.
+#[test]
+fn reweighted_envs_resume_their_running_episodes_in_their_worlds_and_follow_the_weights() {
+    let m = mix();
+    let mut v = VecEnv::new_mixed(&m, 8, 11, ObsMode::Relative, 1).unwrap();
+    warm(&mut v, 150);
+    // Almost everything to the first world: new episodes go there.
+    let weights = [1.0, 1e-6, 1e-6];
+    v.set_weights(&weights).unwrap();
+    let before: Vec<usize> = (0..8).map(|i| v.world(i)).collect();
+    assert!(
+        before.iter().any(|&w| w != 0),
+        "some episode runs elsewhere"
+    );
+    let snap = v.snapshot();
+    assert!(snap.envs.iter().all(|s| s.world.is_some()));
+    let mut back = VecEnv::new_mixed(&m, 8, 0, ObsMode::Relative, 1).unwrap();
+    back.set_weights(&weights).unwrap();
+    back.restore(&snap).unwrap();
+    assert_eq!(before, (0..8).map(|i| back.world(i)).collect::<Vec<_>>());
+    assert_eq!(v.obs(), back.obs());
+    let (a, b) = (fly(v, 400), fly(back, 400));
+    assert_eq!(a, b);
+    let ended = &a.2;
+    assert!(ended.len() > 8);
+    // Only the running episodes (at most one per env) end outside the first world.
+    let elsewhere = |w: &mut dyn Iterator<Item = usize>| w.filter(|&w| w != 0).count();
+    assert!(
+        elsewhere(&mut ended.iter().map(|(w, _)| *w as usize))
+            <= elsewhere(&mut before.iter().copied()),
+        "{ended:?}"
+    );
+
+    // Without the named worlds, the new weights would re-draw some running episodes.
+    let mut v = VecEnv::new_mixed(&m, 8, 11, ObsMode::Relative, 1).unwrap();
+    warm(&mut v, 150);
+    v.set_weights(&weights).unwrap();
+    let mut stripped = v.snapshot();
+    stripped.envs.iter_mut().for_each(|s| s.world = None);
+    let mut wrong = VecEnv::new_mixed(&m, 8, 0, ObsMode::Relative, 1).unwrap();
+    wrong.set_weights(&weights).unwrap();
+    wrong.restore(&stripped).unwrap();
+    assert_ne!(before, (0..8).map(|i| wrong.world(i)).collect::<Vec<_>>());
+}
+
+#[test]
+fn weights_and_snapshot_worlds_that_cannot_be_the_mixtures_are_refused() {
+    let m = mix();
+    let mut v = VecEnv::new_mixed(&m, 4, 1, ObsMode::Relative, 1).unwrap();
+    for bad in [&[1.0, 1.0][..], &[1.0, 0.0, 1.0], &[1.0, f64::NAN, 1.0]] {
+        let e = v.set_weights(bad).unwrap_err();
+        assert!(e.to_string().contains("mixture weights"), "{e}");
+    }
+    v.set_weights(&[1.0, 2.0, 3.0]).unwrap();
+    let mut snap = v.snapshot();
+    snap.envs[2].world = Some(3);
+    let e = v.restore(&snap).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("env 2 of the snapshot flies world 3"),
+        "{e}"
+    );
+    // Nothing changed: the unaltered snapshot still restores.
+    snap.envs[2].world = Some(0);
+    v.restore(&snap).unwrap();
 }
 
 #[test]
