@@ -47,7 +47,7 @@ DESIGN = {
     },
     "stages": {
         "a": "both weightings, seed 1, the full mixture",
-        "b": "the picked weighting, seed 1, the mixture without one family (each of maze, forest, clutter, blocks)",
+        "b": "the picked weighting, seed 1, the mixture without one family (each of maze, forest, clutter, blocks), the same 13.5M steps over its eight worlds",
         "c": "the picked weighting, seeds 2 and 3, the full mixture",
     },
     "eval": {
@@ -58,10 +58,13 @@ DESIGN = {
             "scenes": "the four committed example scenes (maze, forest, footprints, grove): never trained on",
             "families": "each generator's fresh layouts (held out in stage b for the family left out)",
             "rungs": "the strong study's seven rungs (the sensor rungs zero-shot: a mixture shares one sensor)",
-            "mixture": "the training mixture's fresh episodes",
+            "mixture": "the run's own training mixture's fresh episodes (eight worlds in stage b)",
         },
     },
     "baselines": ["frontier", "reactive", "astar-oracle"],
+    # The shipped generalist (models/generalist), flown on the same episodes as every seed's
+    # runs: what the shipping rule compares with.
+    "shipped": "generalist",
     "rules": [
         "Stage a: the curriculum is picked when its mean success (mean action) over the four example scenes and the five trained rungs (b, b-far, b-arena-80, b-dense, city) exceeds the fixed weights' by more than 0.02; else the fixed weights (the simpler).",
         "The model shipped as models/generalist is the final arm's seed whose mean success over the four example scenes is the median of the three seeds (not the best), and only if that mean exceeds the shipped generalist's on the same episodes by more than 0.05 with no scene more than 0.05 below it.",
@@ -78,7 +81,8 @@ DESIGN = {
 
 
 def winner():
-    """Round three's winner by its rule, from its per-run files (None until complete)."""
+    """Round three's winner by its rule, from its per-run files (None until complete).
+    Regenerates MEMORY-3.md on the way (the same bytes from the same files)."""
     import io
     from contextlib import redirect_stdout
 
@@ -148,7 +152,7 @@ def config_text(binary, work, arm, weighting, seed, left_out):
     return cfg
 
 
-def places(work, arm):
+def places(work, arm, left_out=None):
     """(name, eval args) of a run's evaluations (without --run/--seed/--out); a scene or a
     scenario is flown with the run's own sensor, state scale and map, a mixture file as
     written, so the rungs' and the mixture's files carry the arm's map."""
@@ -158,8 +162,8 @@ def places(work, arm):
         path = os.path.join(work, f"eval-{arm.replace('+', '-')}-rung-{rung}.toml")
         write_text(path, with_map(v1.one_world_mixture(rung, scenario, sections), arm))
         ev.append((f"rung-{rung}", ["--worlds", path]))
-    path = os.path.join(work, f"eval-{arm.replace('+', '-')}-mixture.toml")
-    write_text(path, mixture_text(arm, "fixed"))
+    path = os.path.join(work, f"eval-{arm.replace('+', '-')}-mixture{'-no-' + left_out if left_out else ''}.toml")
+    write_text(path, mixture_text(arm, "fixed", left_out))
     ev.append(("mixture-fresh", ["--worlds", path]))
     return ev
 
@@ -174,7 +178,7 @@ def train_and_evaluate(binary, work, arm, weighting, seed, left_out, commit):
         return ["--config", path]
 
     train_run(binary, folder, config)
-    for place, args in places(work, arm):
+    for place, args in places(work, arm, left_out):
         for actions in DESIGN["eval"]["actions"]:
             path = os.path.join(OUT, "runs", name, f"{place}-{actions}.json")
             if os.path.exists(path):
@@ -202,6 +206,18 @@ def baselines(binary, work, seed, commit):
                   str(DESIGN["eval"]["episodes"]), *args, "--out", tmp)
             write_json(path, {"pilot": pilot, "seed": seed, "place": place, "commit": commit,
                               **v1.eval_record(load_json(tmp))})
+    model = DESIGN["shipped"]
+    for place, args in places(work, "none"):
+        if not place.startswith("scene-"):
+            continue
+        path = os.path.join(OUT, "baselines", f"model-{model}-s{seed}", f"{place}.json")
+        if os.path.exists(path):
+            continue
+        tmp = os.path.join(work, "baselines", f"model-{model}-s{seed}-{place}.json")
+        reppo(binary, "eval", "--model", model, "--seed", str(1000 + seed), "--episodes",
+              str(DESIGN["eval"]["episodes"]), *args, "--out", tmp)
+        write_json(path, {"model": model, "seed": seed, "place": place, "commit": commit,
+                          **v1.eval_record(load_json(tmp))})
     return f"baselines s{seed}: done"
 
 

@@ -211,7 +211,7 @@ impl EnvCore {
         let world = Self::world_of(&state);
         let mut core = EnvCore::new(&world, state.mode, state.path.is_some());
         core.slot
-            .check_snapshot_map(&state.slot)
+            .check_snapshot(&state.slot)
             .map_err(|e| PyValueError::new_err(format!("pickled env: its snapshot holds {e}")))?;
         core.slot.restore(&state.slot);
         core.seeded = state.seeded;

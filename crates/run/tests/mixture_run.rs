@@ -209,6 +209,28 @@ fn a_curriculum_moves_weight_to_the_world_it_fails_and_resumes_exactly() {
         "weight moved to the failing world: {shares:?}"
     );
     drop(learner);
+    // And the envs draw by those shares: more hopeless episodes than under fixed weights.
+    let hopeless = |cfg: reppo_ppo::TrainConfig| {
+        let mut l = Learner::new(cfg).unwrap();
+        let mut n = 0;
+        while !l.finished() {
+            n += l
+                .update()
+                .unwrap()
+                .episodes
+                .iter()
+                .filter(|e| e.world == 1)
+                .count();
+        }
+        n
+    };
+    let mut fixed = cfg.clone();
+    fixed.worlds.as_mut().unwrap().curriculum = None;
+    let (with, without) = (hopeless(cfg.clone()), hopeless(fixed));
+    assert!(
+        with > without,
+        "hopeless episodes {with} with the curriculum, {without} without"
+    );
 
     let whole = dir.join("whole");
     let mut run = Run::create(cfg.clone(), &whole).unwrap();
@@ -240,5 +262,9 @@ fn a_curriculum_moves_weight_to_the_world_it_fails_and_resumes_exactly() {
             "{f}"
         );
     }
+    let (_, a) = read_metrics(&whole).unwrap();
+    let (_, b) = read_metrics(&broken).unwrap();
+    let weights = |rows: &[Vec<f64>]| rows.iter().map(|r| r[col]).collect::<Vec<_>>();
+    assert_eq!(weights(&a), weights(&b), "the logged weights");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -219,10 +219,12 @@ impl Slot {
             .map_or_else(|| pick(&self.cumulative, snap.episode_seed), usize::from)
     }
 
-    /// The config of the world `snap`'s running episode flies (checked: a world the
-    /// snapshot names exists, [`crate::VecEnv::restore`]).
+    /// The config of the world `snap`'s running episode flies.
+    ///
+    /// # Panics
+    /// If `snap` names a world the slot does not have ([`Slot::check_snapshot`] first).
     pub fn config_of(&self, snap: &SlotSnapshot) -> &SimConfig {
-        self.envs[self.world_of(snap).min(self.envs.len() - 1)].config()
+        self.envs[self.world_of(snap)].config()
     }
 
     /// The environment of the running episode.
@@ -334,10 +336,18 @@ impl Slot {
         }
     }
 
-    /// Whether [`Slot::restore`] can take `snap`'s map: one exactly where the episode's
-    /// world has a map observation, of that world's size, in hex digits; else why not.
-    pub fn check_snapshot_map(&self, snap: &SlotSnapshot) -> Result<(), String> {
-        let env = &self.envs[self.world_of(snap).min(self.envs.len() - 1)];
+    /// Whether [`Slot::restore`] can take `snap`: a world it names is one of the slot's,
+    /// and its map is one exactly where the episode's world has a map observation, of
+    /// that world's size, in hex digits; else why not.
+    pub fn check_snapshot(&self, snap: &SlotSnapshot) -> Result<(), String> {
+        let world = self.world_of(snap);
+        if world >= self.envs.len() {
+            return Err(format!(
+                "world {world}, in a slot of {} worlds",
+                self.envs.len()
+            ));
+        }
+        let env = &self.envs[world];
         match (env.map(), &snap.map) {
             (None, None) => Ok(()),
             (Some(_), None) => Err("no map, in a world with a map observation ([map])".into()),
@@ -349,13 +359,15 @@ impl Slot {
     /// Puts the slot back in the state of `snap` (taken from a slot of the same config).
     ///
     /// # Panics
-    /// If `snap`'s map does not fit (a snapshot of another config): check untrusted ones
-    /// with [`Slot::check_snapshot_map`] first, as [`crate::VecEnv::restore`] does.
+    /// If `snap`'s world or map does not fit (a snapshot of another config): check
+    /// untrusted ones with [`Slot::check_snapshot`] first, as [`crate::VecEnv::restore`]
+    /// does. A snapshot that names its world keeps naming it in later snapshots.
     pub fn restore(&mut self, snap: &SlotSnapshot) {
         self.seeds = snap.seeds.clone();
         self.ret = snap.ret;
         self.path = snap.path;
         self.pending_reset = snap.pending_reset;
+        self.reweighted |= snap.world.is_some();
         self.active = self.world_of(snap);
         self.env_mut().reset(snap.episode_seed);
         let env = self.env_mut();

@@ -7,9 +7,11 @@
 //!
 //! # Which world an episode flies
 //! The world of episode seed `s` is drawn from `derive_seed(s, WORLD_STREAM)` in
-//! proportion to the weights ([`WorldMix::pick`]): a pure function of the seed, so an
-//! episode is still a pure function of its seed and a rerun is bit-identical. A mixture
-//! of one world draws nothing, so it flies exactly as that world's config alone.
+//! proportion to the weights ([`WorldMix::pick`]): a pure function of the seed and the
+//! weights, so an episode is still a pure function of its seed and a rerun is
+//! bit-identical (under a [`Curriculum`] the weights move with the run's own training
+//! episodes, which are a function of its config and seed). A mixture of one world draws
+//! nothing, so it flies exactly as that world's config alone.
 
 use crate::config::SimConfig;
 use crate::error::ConfigError;
@@ -44,8 +46,9 @@ pub struct WorldMix {
 /// running success rate of its finished training episodes (the mean of its first
 /// `window`, then an exponential average with rate `1 / window`). A world never flown
 /// yet counts as failing (`s = 0`), so training starts at the fixed weights' shares; a
-/// world the pilot always solves keeps `floor / (1 + floor)` of its share, so it is
-/// still rehearsed. The estimate is updated after each rollout from its episodes in the
+/// world the pilot always solves weighs `floor / (1 + floor)` of what it would if it
+/// always failed, so it is still rehearsed (and when every world is solved alike, the
+/// shares are the fixed ones again). The estimate is updated after each rollout from its episodes in the
 /// order they finished and checkpointed with the learner, so a resumed run draws the same
 /// worlds. Prioritised Level Replay (Jiang et al. 2021) and teacher-student curricula
 /// (Matiisen et al. 2019) reweight by learning signals of this kind; success is the
@@ -109,8 +112,9 @@ impl Curriculum {
     pub fn check_state(&self, state: &CurriculumState, worlds: usize) -> Result<(), String> {
         if state.success.len() != worlds || state.episodes.len() != worlds {
             return Err(format!(
-                "the curriculum's state holds {} worlds, the mixture {worlds}",
-                state.success.len()
+                "the curriculum's state holds {} success rates and {} episode counts, the mixture {worlds} worlds",
+                state.success.len(),
+                state.episodes.len()
             ));
         }
         if !state.success.iter().all(|s| (0.0..=1.0).contains(s)) {
@@ -474,7 +478,10 @@ mod tests {
         assert_eq!(s.episodes, vec![3, 0]);
         assert_eq!(c.weights(&[1.0, 3.0], &s), vec![1.25, 4.5]);
         assert!(c.check_state(&s, 2).is_ok());
-        assert!(c.check_state(&s, 3).unwrap_err().contains("holds 2 worlds"));
+        assert!(c
+            .check_state(&s, 3)
+            .unwrap_err()
+            .contains("holds 2 success rates and 2 episode counts"));
         s.success[1] = 1.5;
         assert!(c.check_state(&s, 2).is_err());
     }

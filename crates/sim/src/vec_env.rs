@@ -344,7 +344,7 @@ impl VecEnv {
                 return Err(VecEnvError::SnapshotNotFinite(i));
             }
             self.slots[i]
-                .check_snapshot_map(s)
+                .check_snapshot(s)
                 .map_err(|reason| VecEnvError::SnapshotMap { env: i, reason })?;
         }
         for (slot, s) in self.slots.iter_mut().zip(&snap.envs) {

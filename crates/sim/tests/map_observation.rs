@@ -211,7 +211,7 @@ fn a_slot_with_a_map_resumes_byte_identical_through_json() {
     let back: reppo_sim::SlotSnapshot = serde_json::from_str(&json).unwrap();
     assert_eq!(back, snap);
     let mut b = Slot::new(&cfg, SimRng::seed_from_u64(1));
-    b.check_snapshot_map(&back).unwrap();
+    b.check_snapshot(&back).unwrap();
     b.restore(&back);
     assert_eq!(b.env().map(), a.env().map());
     let (mut ob, mut fb) = (vec![0.0; d], vec![0.0; d]);

@@ -195,7 +195,8 @@ fn weights_and_snapshot_worlds_that_cannot_be_the_mixtures_are_refused() {
         assert!(e.to_string().contains("mixture weights"), "{e}");
     }
     v.set_weights(&[1.0, 2.0, 3.0]).unwrap();
-    let mut snap = v.snapshot();
+    let before = v.snapshot();
+    let mut snap = before.clone();
     snap.envs[2].world = Some(3);
     let e = v.restore(&snap).unwrap_err();
     assert!(
@@ -203,9 +204,12 @@ fn weights_and_snapshot_worlds_that_cannot_be_the_mixtures_are_refused() {
             .contains("env 2 of the snapshot flies world 3"),
         "{e}"
     );
-    // Nothing changed: the unaltered snapshot still restores.
-    snap.envs[2].world = Some(0);
-    v.restore(&snap).unwrap();
+    assert_eq!(v.snapshot(), before, "a refused restore changes nothing");
+    // The slot's own check says the same (Python's pickles go through it).
+    assert!(Slot::with_mixed_episode(&m, 1)
+        .check_snapshot(&snap.envs[2])
+        .unwrap_err()
+        .contains("world 3, in a slot of 3 worlds"));
 }
 
 #[test]

@@ -8,9 +8,10 @@
 //!
 //! 1. **Map.** The rays go into an occupancy grid of [`CELL`]-metre cells
 //!    ([`reppo_sim::map::OccupancyMap`], the same module the map observation uses).
-//!    A *blind* scan (every ray an obstacle at no distance: the cast's sphere, wider than
-//!    the UAV, already touches something, in no direction the rays can tell) is not
-//!    mapped; the UAV's cell is marked occupied instead, so no plan leads back into it,
+//!    A *blind* scan (at least [`BLIND_SHARE`] of the rays an obstacle within [`BLIND`]
+//!    metres and none the target: the cast's sphere, wider than the UAV, already touches
+//!    something, in no direction the rays can tell; a share, not all, so that dropout
+//!    and distance noise do not hide it) is not mapped; the UAV's cell is marked occupied instead, so no plan leads back into it,
 //!    and the pilot flies back to the last place its sensor was not blind (the straight
 //!    way it came, which it flew without touching anything).
 //! 2. **Target.** Once a ray has labelled the target, fly to where it was seen: straight
@@ -23,9 +24,10 @@
 //!    neighbours), by this rule: the nearest by path length over traversable cells
 //!    (Dijkstra from the UAV's cell, 8-connected, no corner cutting), skipping frontiers
 //!    given up on. When no frontier or no path is found so, the search is repeated with
-//!    the seen-free cells within [`ESCAPE`] metres of the UAV counted traversable even
-//!    inside the margin: a UAV boxed in by the margins of what it has just seen (a wide
-//!    cast places a grazed trunk on every ray's axis) can still leave. The goal is kept until it is no longer a frontier, cannot be reached,
+//!    the seen-free cells within [`ESCAPE`] metres of the UAV along each axis (a square)
+//!    counted traversable even inside the margin, except the world's outermost cells: a
+//!    UAV boxed in by the margins of what it has just seen (a wide cast places a grazed
+//!    trunk on every ray's axis) can still leave, at the risk of grazing what it saw. The goal is kept until it is no longer a frontier, cannot be reached,
 //!    or is reached; a goal reached that stays a frontier (its unknown side is out of the
 //!    fan) is looked at once by turning towards it, and given up on if that does not
 //!    clear it; so is a goal not reached in [`GOAL_PATIENCE`] steps past its path's length.
@@ -66,9 +68,13 @@ pub const GOAL_PATIENCE: usize = 20;
 /// seen-free cells (step 3 of the module docs): a little more than the margin's reach.
 pub const ESCAPE: f32 = 1.5;
 
-/// A ray reading no farther than this, metres, reads "touching" (a blind scan when every
-/// ray does).
-const BLIND: f32 = 1e-3;
+/// A ray reading an obstacle no farther than this, metres, reads "touching" (a blind
+/// scan when [`BLIND_SHARE`] of the rays do): well above the 0 m of a sphere cast that
+/// starts inside its obstacle, and above most of a 0.1 m distance noise.
+pub const BLIND: f32 = 0.15;
+
+/// The share of the rays that must read "touching" for a blind scan.
+pub const BLIND_SHARE: f32 = 0.8;
 
 /// A grid cell `(column, row)`.
 type Cell = (usize, usize);
@@ -177,10 +183,13 @@ impl Slot {
     /// cell marked occupied; then the inflated obstacles refreshed. Returns whether the
     /// scan was blind.
     fn sense(&mut self, cfg: &SimConfig, offsets: &[f32], hits: &[RayHit], pose: Pose) -> bool {
+        let touching = hits
+            .iter()
+            .filter(|h| h.kind == HitKind::Obstacle && h.distance <= BLIND)
+            .count();
         let blind = !hits.is_empty()
-            && hits
-                .iter()
-                .all(|h| h.kind == HitKind::Obstacle && h.distance <= BLIND);
+            && touching as f32 >= BLIND_SHARE * hits.len() as f32
+            && hits.iter().all(|h| h.kind != HitKind::Target);
         if blind {
             self.map.mark_occupied(pose.pos);
         } else {
@@ -291,6 +300,8 @@ impl Slot {
                     || self.traversable(cell)
                     || (self.escape
                         && cell.0.abs_diff(start.0).max(cell.1.abs_diff(start.1)) <= reach
+                        && (1..n as usize - 1).contains(&cell.0)
+                        && (1..n as usize - 1).contains(&cell.1)
                         && self.map.cells()[cell.1 * self.side() + cell.0] & (FREE | OCCUPIED)
                             == FREE)
             }
@@ -473,6 +484,7 @@ impl Slot {
                     continue;
                 }
                 slot.give_up(goal.cell);
+                slot.escape = false;
                 continue;
             };
             let budget = if goal.budget == usize::MAX {
@@ -686,6 +698,45 @@ mod tests {
         };
         assert!(slot.retreat(&cfg, back, &mut out));
         assert_eq!(out, [1.0, 0.0], "{out:?}");
+    }
+
+    /// Under dropout and distance noise a blind scan is still blind (a share of the rays
+    /// touching, not all, not exactly at 0 m); a scan of a wall ahead is not.
+    #[test]
+    fn a_blind_scan_is_recognised_through_noise_and_a_near_wall_is_not_blind() {
+        let cfg = b();
+        let offs = offsets(&cfg);
+        let n = offs.len();
+        let pose = Pose {
+            pos: Vec2::new(0.0, 0.0),
+            heading: 0.0,
+        };
+        let noisy: Vec<RayHit> = (0..n)
+            .map(|k| match k {
+                // Two rays dropped out (void), the others touching with noise.
+                3 | 9 => RayHit {
+                    kind: HitKind::Void,
+                    distance: cfg.sensor.length,
+                },
+                _ => RayHit {
+                    kind: HitKind::Obstacle,
+                    distance: 0.01 * k as f32,
+                },
+            })
+            .collect();
+        assert!(Slot::new(&cfg).sense(&cfg, &offs, &noisy, pose));
+        // A wall 0.6 m ahead: the middle rays touch it (0.1 m), the outer ones read it
+        // farther, so the scan says where it is.
+        let wall: Vec<RayHit> = offs
+            .iter()
+            .map(|a| RayHit {
+                kind: HitKind::Obstacle,
+                distance: ((0.6 - cfg.sensor.cast_radius) / a.cos()).min(cfg.sensor.length),
+            })
+            .collect();
+        let touching = wall.iter().filter(|h| h.distance <= BLIND).count();
+        assert!(touching > n / 2 && touching < n, "{touching} of {n}");
+        assert!(!Slot::new(&cfg).sense(&cfg, &offs, &wall, pose));
     }
 
     /// Regression (scene-forest, the other timeouts): the margins of what the UAV had just
