@@ -1,10 +1,14 @@
 """A check of the frontier explorer's version 2 on episodes neither version had flown.
 
-Version 2 of the pilot (commit 38af911: a blind scan is not mapped and the pilot backs out
+Version 2 of the pilot (commit 8c47a98: a blind scan is not mapped and the pilot backs out
 the way it came; a search that finds nothing may cross the margin near the UAV) was
 written after looking at version 1's failures on the design's held-out seed 1 (scene-forest,
 FRONTIER.md). So seed 1 no longer holds out version 2; this check flies both versions on
-seed 2, which neither had flown, in every world of the design, 100 episodes each.
+seed 2, which neither had flown, in every world of the design, 100 episodes each. (A first
+cut of version 2, 38af911, was flown here once: 0.98 in scene-forest with 2 collisions,
+every world at or above 0.96. A code review then made its blind test tolerate dropout and
+distance noise and kept the escape off the world's outermost cells; those changes were not
+made for seed 2's episodes, which are re-flown by the final version.)
 
     python -m bench.frontier.check run --bin BINARY_V2 --before BINARY_V1 [--jobs 2]
     python -m bench.frontier.check report

@@ -53,10 +53,10 @@ DESIGN = {
     # Added on 2026-12-25, after the runs: version 1 (f67fa88) met the goal in 16 of 17
     # worlds; its scene-forest timeouts were looked at on seed 1's episodes (the UAV hovered
     # where its sensor went blind beside a trunk, or where the margins of what it had just
-    # seen closed every cell around it), and version 2 (38af911) fixes both. Seed 1 is then
+    # seen closed every cell around it), and version 2 (8c47a98) fixes both. Seed 1 is then
     # no longer held out for version 2: bench/frontier/check.py flies both versions on
     # seed 2, which neither had flown (seed-2/CHECK.md).
-    "version_2": "the frontier pilot re-flown on seed 1 by 38af911; reactive and astar-oracle unchanged (f67fa88)",
+    "version_2": "the frontier pilot re-flown on seed 1 by 8c47a98; reactive and astar-oracle unchanged (f67fa88)",
 }
 
 

@@ -478,8 +478,8 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
             "the maze generator 1.00 (`reactive` 0.22), the example maze 1.00 (`reactive` 0.10), the dense example forest 1.00 (`reactive` 0.07), the grove 0.98, the City 1.00",
             &[
                 "| scenario-maze | 1.00 [1.00, 1.00] | 0.52 | 0.22 [",
-                "| scene-maze | 1.00 [1.00, 1.00] | 0.49 | 0.10 [",
-                "| scene-forest | 1.00 [1.00, 1.00] | 0.31 | 0.07 [",
+                "| scene-maze | 1.00 [1.00, 1.00] | 0.48 | 0.10 [",
+                "| scene-forest | 1.00 [1.00, 1.00] | 0.30 | 0.07 [",
                 "| scene-grove | 0.98 [",
                 "| rung-city | 1.00 [",
             ],
@@ -499,22 +499,27 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
     // The check on seed 2.
     let check = read("docs/results/frontier/seed-2/CHECK.md");
     assert!(readme.contains("both stay at or above 0.96 everywhere"));
-    assert!(readme.contains("version 2 0.98 in the dense forest with 2 collisions in 100"));
-    assert!(check.contains("| 0.98 [0.95, 1.00] | 0.31 | 0.02 collisions, 0.00 timeouts |"));
+    assert!(readme.contains(
+        "version 2 at or above 0.99 everywhere, 0.99 in the dense forest with 1 collision in 100"
+    ));
+    assert!(check.contains("| 0.99 [0.97, 1.00] | 0.31 | 0.01 collisions, 0.00 timeouts |"));
     let lowest = check
         .lines()
         .filter(|l| l.starts_with("| rung") || l.starts_with("| scen") || l.starts_with("| mix"))
-        .flat_map(|l| {
+        .map(|l| {
             l.split('|')
                 .skip(2)
                 .step_by(3)
                 .take(2)
-                .map(str::trim)
+                .map(|c| c.trim().split(' ').next().unwrap().parse::<f64>().unwrap())
                 .collect::<Vec<_>>()
         })
-        .map(|c| c.split(' ').next().unwrap().parse::<f64>().unwrap())
-        .fold(f64::INFINITY, f64::min);
-    assert_eq!(lowest, 0.96, "the lowest success on seed 2");
+        .fold([f64::INFINITY; 2], |m, v| [m[0].min(v[0]), m[1].min(v[1])]);
+    assert_eq!(
+        lowest,
+        [0.96, 0.99],
+        "the lowest success on seed 2 (v1, v2)"
+    );
     assert!(readme.contains("Its SPL (0.25-0.61)"));
     for spl in ["| 0.25 |", "| 0.61 |"] {
         assert!(f.contains(spl), "FRONTIER.md should hold SPL `{spl}`");
