@@ -527,6 +527,32 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
 }
 
 #[test]
+fn readme_round_three_figures_disagree_with_memory_3_md() {
+    let readme = flat(&read("README.md"));
+    let m = read("docs/results/memory/MEMORY-3.md");
+    assert!(readme.contains("No memory scores 0.677, the GRU 0.689, the map 0.526, both 0.558, the map MLP beside the GRU 0.553"));
+    for line in [
+        "- `none`: score 0.677",
+        "- `gru`: score 0.689",
+        "- `map`: score 0.526",
+        "- `gru+map`: score 0.558",
+        "- `gru+mapnet`: score 0.553",
+        "- the winner, the generalist's memory: `none`",
+    ] {
+        assert!(m.contains(line), "MEMORY-3.md should hold `{line}`");
+    }
+    assert!(readme.contains("the GRU helps only in the dense example forest (0.17 against 0.08)"));
+    assert!(m.contains("| forest | scene-forest | 0.08 ["));
+    assert!(m.contains("| 0.17 [0.08, 0.22]"));
+    let helps: Vec<&str> = m.lines().filter(|l| l.contains(" helps")).collect();
+    assert_eq!(helps.len(), 1, "{helps:?}");
+    assert!(helps[0].starts_with("| gru |") && helps[0].ends_with("helps |"));
+    let map = m.lines().find(|l| l.starts_with("| map |")).unwrap();
+    assert_eq!(map.matches("hurts").count(), 3);
+    assert!(readme.contains("the map window hurts the memoryless pilot on three of four places"));
+}
+
+#[test]
 fn readme_memory_figures_disagree_with_memory_md() {
     let readme = flat(&read("README.md"));
     let m = read("docs/results/memory/MEMORY.md");
