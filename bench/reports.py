@@ -1,5 +1,6 @@
 """Regenerates every committed report that is made from committed per-run files alone:
-docs/results/BF16.md, FINETUNE.md, GENERALIST.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md, MEMORY.md, MEMORY-2.md, MEMORY-3.md, TIME.md and ENVELOPE.md
+docs/results/BF16.md, FINETUNE.md, GENERALIST.md, GENERALIST-3.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md
+(with the frontier's seed-2 CHECK.md), MEMORY.md, MEMORY-2.md, MEMORY-3.md, TIME.md and ENVELOPE.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -25,10 +26,12 @@ REPORTS = {
     "bf16": ["docs/results/BF16.md", "docs/results/BF16.json"],
     "finetune": ["docs/results/finetune/FINETUNE.md"],
     "generalist": ["docs/results/generalist/GENERALIST.md", "docs/results/generalist/generalist.json"],
+    "generalist-v3": ["docs/results/generalist-v3/GENERALIST-3.md"],
     "robustness": ["docs/results/robustness/ROBUSTNESS.md", "docs/results/robustness/robustness.json"],
     "strong": ["docs/results/STRONG.md", "docs/results/STRONG.json"],
     "parity": ["docs/results/PARITY.md", "docs/results/parity_curves.png"],
-    "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json"],
+    "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json",
+                 "docs/results/frontier/seed-2/CHECK.md"],
     "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md", "docs/results/memory/MEMORY-3.md"],
     "time": ["docs/results/time/TIME.md", "docs/results/time/time_curves.png"],
     "envelope": ["docs/results/space-envelope/ENVELOPE.md"],
@@ -71,6 +74,12 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
         # The report is written into the folder of its per-run files.
         _copy_into(root, "docs/results/generalist")
         report.write_report(out("docs/results/generalist"), generalist.DESIGN)
+    elif name == "generalist-v3":
+        from bench.generalist import v3
+
+        # It reads the committed per-run files (and MEMORY-3.md's winner) where they are.
+        os.makedirs(out("docs/results/generalist-v3"), exist_ok=True)
+        v3.report(out("docs/results/generalist-v3"))
     elif name == "robustness":
         from bench.robustness import robustness
 
@@ -89,8 +98,11 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
     elif name == "frontier":
         from bench.frontier import frontier
 
+        from bench.frontier import check
+
         _copy_into(root, "docs/results/frontier")
         frontier.report(out("docs/results/frontier"))
+        check.report(out("docs/results/frontier/seed-2"))
     elif name == "memory":
         from bench.memory import ablation, round2, round3
 

@@ -47,7 +47,8 @@ def fly(binary, world, kind, value, version, work):
     return f"{world} {version}: success {e['success_rate']:.2f} SPL {e['spl']:.3f}"
 
 
-def report():
+def report(out=OUT):
+    """Writes CHECK.md into ``out`` (default: beside the per-run files, which it reads)."""
     lines = [
         "# The frontier explorer, versions 1 and 2, on seed 2",
         "",
@@ -71,7 +72,7 @@ def report():
                       f"{r['collision_rate']:.2f} collisions, {r['timeout_rate']:.2f} timeouts"]
         lines.append(f"| {world} | " + " | ".join(cells) + " |")
     lines += [""] + [f"- Below 0.95 with {v}: {', '.join(low[v]) or 'none'}." for v in VERSIONS]
-    write_text(os.path.join(OUT, "CHECK.md"), "\n".join(lines) + "\n")
+    write_text(os.path.join(out, "CHECK.md"), "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

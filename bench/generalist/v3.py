@@ -6,14 +6,15 @@ held-out episodes. The design below, with its rules, is committed before any of 
 
     python -m bench.generalist.v3 design
     python -m bench.generalist.v3 run --bin BINARY --work DIR --stage a|b|c [--jobs 2] [--commit SHA]
+    python -m bench.generalist.v3 pictures --bin BINARY --work DIR
+    python -m bench.generalist.v3 report
 
 Stage a trains the two weightings on seed 1; stage b (the left-out families) and stage c
 (seeds 2 and 3) train the weighting stage a's rule picks, and refuse to start before stage
 a's evaluations exist. Every run is resumable (``reppo train --resume``), every evaluation
 one JSON file under docs/results/generalist-v3/runs/<run>/ (written atomically, each
-episode's outcome kept), so stopping and rerunning continues. The report
-(GENERALIST-3.md, the goal table, the pictures) is written by the session that has the
-runs' results, from these files alone.
+episode's outcome kept), so stopping and rerunning continues. ``report`` writes
+GENERALIST-3.md (the stages' tables, the gap, the goal table) from these files alone.
 """
 
 from __future__ import annotations
@@ -62,8 +63,8 @@ DESIGN = {
         },
     },
     "baselines": ["frontier", "reactive", "astar-oracle"],
-    # The shipped generalist (models/generalist), flown on the same episodes as every seed's
-    # runs: what the shipping rule compares with.
+    # The shipped generalist (models/generalist as of the design: version 2), flown on the
+    # same episodes as every seed's runs: what the shipping rule compares with.
     "shipped": "generalist",
     "rules": [
         "Stage a: the curriculum is picked when its mean success (mean action) over the four example scenes and the five trained rungs (b, b-far, b-arena-80, b-dense, city) exceeds the fixed weights' by more than 0.02; else the fixed weights (the simpler).",
@@ -247,9 +248,19 @@ def main(argv=None) -> int:
     r.add_argument("--stage", required=True, choices=sorted(DESIGN["stages"]))
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--commit", help="the commit the binary was built from")
+    sub.add_parser("report", help="write GENERALIST-3.md from the per-run files")
+    pic = sub.add_parser("pictures", help="fly the shipped seed's first failure of each kind")
+    pic.add_argument("--bin", required=True)
+    pic.add_argument("--work", required=True, help="the run folders (run's --work)")
     a = p.parse_args(argv)
     if a.cmd == "design":
         print(json.dumps(DESIGN, indent=2))
+        return 0
+    if a.cmd == "report":
+        report()
+        return 0
+    if a.cmd == "pictures":
+        print("\n".join(pictures(a.bin, os.path.abspath(a.work))))
         return 0
     arm = winner()
     if arm is None:
@@ -270,6 +281,226 @@ def main(argv=None) -> int:
     print(f"memory `{arm}`; stage {a.stage}: {len(todo)} runs, {a.jobs} at a time", flush=True)
     run_parallel([lambda t=t: train_and_evaluate(a.bin, a.work, *t, a.commit) for t in todo] + extra, a.jobs)
     return 0
+
+
+
+# ---------------------------------------------------------------------------------------
+# The report: GENERALIST-3.md and generalist-3.json from the per-run files alone.
+
+def _rec(path):
+    return load_json(path) if os.path.exists(path) else None
+
+
+def _run_rec(name, place, actions="mean"):
+    return _rec(os.path.join(OUT, "runs", name, f"{place}-{actions}.json"))
+
+
+def _cell(recs):
+    """Success (one run: its rate and bootstrap interval over episodes; several: the IQM
+    over seeds with its interval) and SPL, or a dash."""
+    from reppo.stats import bootstrap, iqm_interval
+
+    recs = [r for r in recs if r]
+    if not recs:
+        return "-", None
+    rates = [r["success_rate"] for r in recs]
+    if len(recs) == 1:
+        wins = [1.0 if o == "success" else 0.0 for o, *_ in recs[0]["results"]]
+        p, lo, hi = bootstrap([wins], 42)
+    else:
+        p, lo, hi = iqm_interval([rates], 42)
+    spl = sum(r["spl"] for r in recs) / len(recs)
+    return f"{p:.2f} [{lo:.2f}, {hi:.2f}] SPL {spl:.2f}", p
+
+
+#: The specialists the rung goal compares with: the design's words say the strong study's
+#: (docs/results/strong-study); the issue means the study under the kept aid
+#: (`strong-novelty`, docs/results/novelty-study), the stricter. Both are reported (the
+#: second added after stage a's results were seen). 1.5M steps per run, seeds 1-3,
+#: held-out episodes of seed 1000 + seed.
+SPECIALISTS = {"strong study (the design's words)": repo_path("docs", "results", "strong-study", "runs"),
+               "study under strong-novelty (the issue's)": repo_path("docs", "results", "novelty-study", "runs")}
+
+
+def specialists(rung, study):
+    """Per method, the mean held-out success over `study`'s seeds on `rung`."""
+    import glob
+
+    by = {}
+    for path in sorted(glob.glob(os.path.join(SPECIALISTS[study], rung, "*", "eval.json"))):
+        method = os.path.basename(os.path.dirname(path)).split(f"-{rung}-")[0]
+        by.setdefault(method, []).append(load_json(path)["success_rate"])
+    return {m: sum(v) / len(v) for m, v in by.items()}
+
+
+def report(out=OUT):
+    from bench.common import commit_note
+
+    arm = winner() or "(round three incomplete)"
+    scenes = [f"scene-{s}" for s in v1.DESIGN["held_out_scenes"]]
+    families = [f"family-{f}" for f in FAMILIES]
+    rungs = [f"rung-{r}" for r in v1.DESIGN["rungs"]]
+    all_places = scenes + families + rungs + ["mixture-fresh"]
+    base = lambda pilot, place, s=1: _rec(os.path.join(OUT, "baselines", f"{pilot}-s{s}", f"{place}.json"))  # noqa: E731
+    lines = [
+        "# The generalist, version 3",
+        "",
+        "Made by `python -m bench.generalist.v3 report` from the per-run files in this folder; the",
+        "design and its rules, committed before any run: `python -m bench.generalist.v3 design`.",
+        f"Memory (round three's winner): `{arm}`. 100 held-out episodes per place (seed 1000 + the",
+        "training seed); one run: success with a 95% bootstrap interval over episodes; three seeds:",
+        "the IQM over seeds with its stratified-bootstrap interval; SPL against the exact planner.",
+        "",
+        "## Stage a: fixed weights against the curriculum (seed 1)",
+        "",
+        "| place | fixed, mean | fixed, sampled | curriculum, mean | curriculum, sampled | frontier | reactive | astar-oracle | generalist shipped before (v2) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for place in all_places:
+        cells = [_cell([_run_rec(run_name(arm, w, 1), place, a)])[0]
+                 for w in DESIGN["weightings"] for a in DESIGN["eval"]["actions"]]
+        cells += [_cell([base(p, place)])[0] for p in DESIGN["baselines"]]
+        cells.append(_cell([_rec(os.path.join(OUT, "baselines", f"model-{DESIGN['shipped']}-s1", f"{place}.json"))])[0]
+                     if place.startswith("scene-") else "")
+        lines.append(f"| {place} | " + " | ".join(cells) + " |")
+    try:
+        picked = picked_weighting(arm)
+    except SystemExit as e:
+        picked = None
+        lines += ["", f"Stage a's rule: not yet ({e})."]
+    if picked:
+        lines += ["", f"By stage a's rule the picked weighting is **{picked}**."]
+        lines += ["", f"## The picked weighting over seeds 1-3 (mean action; sampled after the slash)", "",
+                  "| place | success, mean | success, sampled | frontier (seed 1) |", "|---|---|---|---|"]
+        finals = {}
+        for place in all_places:
+            mean_recs = [_run_rec(run_name(arm, picked, s), place) for s in (1, 2, 3)]
+            cell, p = _cell(mean_recs)
+            finals[place] = (p, [r for r in mean_recs if r])
+            sampled = _cell([_run_rec(run_name(arm, picked, s), place, "sampled") for s in (1, 2, 3)])[0]
+            lines.append(f"| {place} | {cell} | {sampled} | {_cell([base('frontier', place)])[0]} |")
+        lines += ["", "## Each family left out (stage b, seed 1, mean action)", "",
+                  "| family | left out of training | in the full mixture (seed 1) | gap |", "|---|---|---|---|"]
+        left = {}
+        for f in FAMILIES:
+            out_rec = _run_rec(run_name(arm, picked, 1, f), f"family-{f}")
+            in_rec = _run_rec(run_name(arm, picked, 1), f"family-{f}")
+            left[f] = out_rec["success_rate"] if out_rec else None
+            gap = f"{in_rec['success_rate'] - out_rec['success_rate']:+.2f}" if out_rec and in_rec else "-"
+            lines.append(f"| {f} | {_cell([out_rec])[0]} | {_cell([in_rec])[0]} | {gap} |")
+        mix = finals["mixture-fresh"][0]
+        sc = [finals[s][0] for s in scenes if finals[s][0] is not None]
+        if mix is not None and len(sc) == len(scenes):
+            lines += ["", f"Procgen-style gap: the training mixture's fresh episodes {mix:.2f} against the example scenes' mean "
+                      f"{sum(sc) / len(sc):.2f}: {mix - sum(sc) / len(sc):+.2f}."]
+        # The goals, as the design states them.
+        lines += ["", "## Goals (from the design)", "", "| goal | where it stands | met? |", "|---|---|---|"]
+        held = {s: finals[s][0] for s in scenes}
+        held.update({f"family-{f} (left out)": left[f] for f in FAMILIES})
+        known = {k: v for k, v in held.items() if v is not None}
+        lines.append("| >= 0.90 on every example scene and left-out family | " + ", ".join(f"{k} {v:.2f}" for k, v in known.items())
+                     + f" | {'yes' if len(known) == len(held) and all(v >= 0.90 for v in known.values()) else 'no'} |")
+        beats = []
+        for s in scenes:
+            f_rec, runs = base("frontier", s), finals[s][1]
+            if f_rec and runs:
+                spl = sum(r["spl"] for r in runs) / len(runs)
+                beats.append(finals[s][0] >= f_rec["success_rate"] and spl >= f_rec["spl"])
+        lines.append(f"| at least frontier's success and SPL on each example scene | {sum(beats)} of {len(beats)} | "
+                     f"{'yes' if beats and all(beats) else 'no'} |")
+        for study in SPECIALISTS:
+            short = []
+            for r in ["b", "b-far", "b-arena-80", "b-dense", "city"]:
+                best = max(specialists(r, study).values(), default=None)
+                mine = finals[f"rung-{r}"][0]
+                if best is not None and mine is not None:
+                    short.append((r, mine, best))
+            lines.append(f"| no trained rung more than 0.05 below its best specialist, {study}, mean of 3 seeds | "
+                         + ", ".join(f"{r} {m:.2f} vs {b:.2f}" for r, m, b in short)
+                         + f" | {'yes' if short and all(m >= b - 0.05 for _, m, b in short) else 'no'} |")
+    decision = ship_decision(arm) if picked else None
+    if decision:
+        verdict = "ships as models/generalist" if decision[0] else "does not ship"
+        lines += ["", f"## Shipping (the design's rule)", "", f"The final arm {verdict}: {decision[1]}."]
+    shots = os.path.join(OUT, "pictures.txt")
+    if os.path.exists(shots):
+        lines += ["", "## Failures, flown (the shipped seed, the first of each kind in the example scenes)", ""]
+        for ln in read_text(shots).splitlines():
+            kind = ln.split(":")[0]
+            lines += [f"- {ln}", "", f"![{kind}](fly_{kind}.png)", ""]
+    note = commit_note(OUT)
+    if note:
+        lines += ["", "Trained and flown by the binaries of: " + "; ".join(note.splitlines()) + "."]
+    write_text(os.path.join(out, "GENERALIST-3.md"), "\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def ship_decision(arm=None):
+    """The design's shipping rule on the per-run files: ``(seed, reason)`` of the run to
+    ship as models/generalist, ``(None, reason)`` when it does not ship, or None while a
+    file it reads is missing."""
+    arm = arm or winner()
+    try:
+        picked = picked_weighting(arm)
+    except SystemExit:
+        return None
+    scenes = [f"scene-{s}" for s in v1.DESIGN["held_out_scenes"]]
+    means = {}
+    for seed in (1, 2, 3):
+        recs = [_run_rec(run_name(arm, picked, seed), sc) for sc in scenes]
+        if not all(recs):
+            return None
+        means[seed] = sum(r["success_rate"] for r in recs) / len(recs)
+    order = sorted(means, key=lambda s: (means[s], s))
+    seed = order[1]
+    mine = {sc: _run_rec(run_name(arm, picked, seed), sc)["success_rate"] for sc in scenes}
+    old = {}
+    for sc in scenes:
+        r = _rec(os.path.join(OUT, "baselines", f"model-{DESIGN['shipped']}-s{seed}", f"{sc}.json"))
+        if r is None:
+            return None
+        old[sc] = r["success_rate"]
+    new_mean, old_mean = sum(mine.values()) / len(mine), sum(old.values()) / len(old)
+    worst = min(mine[sc] - old[sc] for sc in scenes)
+    reason = (f"seed {seed} (the median of the three seeds' scene means: "
+              + ", ".join(f"seed {s} {means[s]:.3f}" for s in (1, 2, 3))
+              + f"): scene mean {new_mean:.3f} against {old_mean:.3f} for the generalist shipped before it (version 2) on the same "
+              f"episodes, its worst scene {worst:+.2f} against that one")
+    ships = new_mean > old_mean + 0.05 and worst >= -0.05
+    return (seed if ships else None), reason
+
+
+def pictures(binary, work):
+    """The design's pictures: for the shipped seed, the first failing episode of each kind
+    in the example scenes (scene order), flown with `reppo render`; PNGs into OUT."""
+    decision = ship_decision()
+    if decision is None or decision[0] is None:
+        raise SystemExit("no shipped seed: " + ("files missing" if decision is None else decision[1]))
+    seed, arm = decision[0], winner()
+    run = os.path.join(work, run_name(arm, picked_weighting(arm), seed))
+    kinds = {"parking": None, "circling": None, "collision": None}
+    for scene, path in v1.DESIGN["held_out_scenes"].items():
+        rec = _run_rec(os.path.basename(run), f"scene-{scene}")
+        for k, (outcome, _w, flown, _sh) in enumerate(rec["results"]):
+            kind = ("collision" if outcome == "collision" else
+                    "parking" if outcome == "timeout" and flown < 30.0 else
+                    "circling" if outcome == "timeout" else None)
+            if kind and kinds[kind] is None:
+                kinds[kind] = (scene, path, k)
+    made = []
+    for kind, found in kinds.items():
+        if found is None:
+            continue
+        scene, path, k = found
+        tmp = os.path.join(work, f"render-{kind}")
+        reppo(binary, "render", "--run", run, "--scene", repo_path(path), "--seed", str(1000 + seed),
+              "--episodes", str(k + 1), "--out", tmp)
+        import shutil
+
+        shutil.copyfile(os.path.join(tmp, f"episode_{k}.png"), os.path.join(OUT, f"fly_{kind}.png"))
+        made.append(f"{kind}: scene {scene}, episode {k}")
+    write_text(os.path.join(OUT, "pictures.txt"), "\n".join(made) + "\n")
+    return made
 
 
 if __name__ == "__main__":

@@ -19,7 +19,10 @@ study under the kept aid, `strong-novelty` (docs/results/novelty-study, 1.5M ste
 - `a`: trained here, DRPAR-PPO under the `strong-novelty-ppo` recipe (the study has no `a`
   rung; DRPAR-PPO is the best method over its rungs in the strong study), seed 1, the
   recipe's 1.5M steps.
-- `generalist`: bench/generalist/generalist.py's unlimited-layout runs of its latest design
+- `generalist` (with ``--generalist-v3-work``): the run bench/generalist/v3.py's shipping rule
+  names (the median seed of the final arm, only if it beats the shipped generalist on the
+  held-out scenes), from the folders under that flag.
+- `generalist` (otherwise): bench/generalist/generalist.py's unlimited-layout runs of its latest design
   version whose three seeds are done (version 2 where done, else 1); of the three seeds the
   one with the highest success on fresh layouts of its training worlds (the
   `mixture-fresh` evaluation; not the held-out scenes), read from ``--generalist-out``
@@ -134,7 +137,9 @@ def specs(binary, work, want, a):
     """The specs of the models in `want` (None: all); sources found only for those
     (``a``: the command line's source folders)."""
     out = []
-    if want is None or "generalist" in want:
+    if (want is None or "generalist" in want) and a.generalist_v3_work:
+        out.append(generalist_v3_spec(a.generalist_v3_work))
+    elif want is None or "generalist" in want:
         g_run, version, g_sel = generalist_source(a.generalist_out, {1: a.generalist_work, 2: a.generalist_work_v2})
         out.append(generalist_spec(g_run, version, g_sel))
     if want is None or "a" in want:
@@ -163,6 +168,37 @@ def generalist_spec(g_run, version, g_sel):
             "intended_use": "Flying a user's scene or a procedural world zero-shot, as a baseline to beat or a starting point; docs/results/generalist/GENERALIST.md has its full evaluation.",
             "limits": ["Zero-shot success in the held-out example scenes is far below the issue's 0.85 (see the card's rows); it is not a pilot to trust in a new world."] + COMMON_LIMITS,
         }
+
+
+def generalist_v3_spec(work):
+    """The generalist of bench/generalist/v3.py, when its shipping rule ships one: the run
+    of the seed the rule names, from the run folders under ``work`` (v3's ``--work``)."""
+    from bench.generalist import v3
+
+    decision = v3.ship_decision()
+    if decision is None:
+        raise SystemExit("bench.generalist.v3: its runs or the shipped generalist's evaluations are not all done")
+    seed, reason = decision
+    if seed is None:
+        raise SystemExit(f"bench.generalist.v3's rule does not ship a generalist: {reason}")
+    arm = v3.winner()
+    method, recipe, _, _ = v3.arm_settings(arm)
+    run = os.path.join(_needed(work, "--generalist-v3-work"), v3.run_name(arm, v3.picked_weighting(arm), seed))
+    return {
+        "name": "generalist", "run": run, "method": method, "recipe": recipe,
+        "summary": f"One pilot for many worlds, version 3: {method.upper()} (memory `{arm}`, round three's winner) trained on nine worlds at once (bench/generalist/generalist.toml) under `{recipe}`.",
+        "trained_on": "bench/generalist/generalist.toml: b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode, equal weights; state scale 20 m",
+        "training": f"python -m bench.generalist.v3 run (design version 3), {v3.DESIGN['budget']:,} env steps",
+        "selection": "bench.generalist.v3's shipping rule: " + reason,
+        "evaluations": [
+            ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
+        ] + SCENES + [
+            ("Scenario B", ["--scenario", "b"]),
+            ("the City", ["--scenario", "city"]),
+        ],
+        "intended_use": "Flying a user's scene or a procedural world zero-shot, as a baseline to beat or a starting point; docs/results/generalist-v3/GENERALIST-3.md has its full evaluation.",
+        "limits": ["Zero-shot success in the example maze and forest is far below `frontier`'s (see the card's rows and GENERALIST-3.md): in an unknown scene of another shape, fly `frontier`."] + COMMON_LIMITS,
+    }
 
 
 def a_spec(a_run):
@@ -291,6 +327,8 @@ def main(argv=None):
     p.add_argument("--generalist-work-v2", help="bench.generalist's --work of design version 2: model generalist")
     p.add_argument("--generalist-out", default=repo_path("docs", "results", "generalist"),
                    help="the generalist's per-run files (default: the committed ones)")
+    p.add_argument("--generalist-v3-work", help="bench.generalist.v3's --work: model generalist from version 3, "
+                   "when its shipping rule ships one (refused otherwise)")
     a = p.parse_args(argv)
     a.work = os.path.abspath(a.work)
     want = set(a.only.split(",")) if a.only else None

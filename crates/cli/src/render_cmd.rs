@@ -9,6 +9,9 @@ use reppo_ppo::io::write_atomic;
 use reppo_ppo::NetPilot;
 use std::path::PathBuf;
 
+/// Most episodes `figure.png` shows (one row each; the rest have their own PNGs).
+const FIGURE_EPISODES: usize = 16;
+
 /// Which policy flies which episodes: shared by `reppo render` and `reppo view`.
 #[derive(Args)]
 pub struct FlyArgs {
@@ -114,11 +117,18 @@ pub fn render(a: RenderArgs) -> Result<()> {
             t.summary.length
         );
     }
-    reppo_viz::render_episodes_figure(
-        &traces,
-        reppo_viz::DEFAULT_FRAMES,
-        &a.out.join("figure.png"),
-    )?;
+    // One row per episode: past FIGURE_EPISODES the picture would outgrow what a PNG
+    // holds (16384 px a side), so the figure shows the first ones; every episode still
+    // has its own episode_<k>.png, GIF and trace.
+    let shown = &traces[..traces.len().min(FIGURE_EPISODES)];
+    reppo_viz::render_episodes_figure(shown, reppo_viz::DEFAULT_FRAMES, &a.out.join("figure.png"))?;
+    if shown.len() < traces.len() {
+        eprintln!(
+            "figure.png shows the first {} of {} episodes (each has its own episode_<k>.png)",
+            shown.len(),
+            traces.len()
+        );
+    }
     write_atomic(
         &a.out.join("viewer.html"),
         reppo_viz::viewer_html(&traces)?.as_bytes(),

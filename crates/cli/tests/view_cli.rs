@@ -160,3 +160,33 @@ fn viewer_and_trace_keep_seeds_above_2_pow_53_exact() {
     let html = std::fs::read_to_string(out.join("viewer.html")).unwrap();
     assert_eq!(viewer_data(&html)["episodes"][0]["episode_seed"], seed);
 }
+
+/// Regression: `reppo render --episodes 52` (the CLI allows 1 to 100) failed at the end,
+/// "picture size 1760x26312", because the combined figure had a row per episode; the
+/// figure now shows the first 16, and every episode keeps its own picture.
+#[test]
+fn regression_render_of_many_episodes_writes_every_picture() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("render");
+    let (ok, e) = run(reppo()
+        .args([
+            "render",
+            "--policy",
+            "astar-oracle",
+            "--scenario",
+            "a",
+            "--episodes",
+            "40",
+            "--out",
+        ])
+        .arg(&out));
+    assert!(ok, "{e}");
+    assert!(
+        e.contains("figure.png shows the first 16 of 40 episodes"),
+        "{e}"
+    );
+    for k in [0, 39] {
+        assert!(out.join(format!("episode_{k}.png")).exists());
+    }
+    assert!(out.join("figure.png").exists() && out.join("viewer.html").exists());
+}

@@ -527,6 +527,73 @@ fn readme_frontier_figures_disagree_with_frontier_md() {
 }
 
 #[test]
+fn readme_generalist_v3_figures_disagree_with_generalist_3_md_and_the_card() {
+    let readme = flat(&read("README.md"));
+    let g = read("docs/results/generalist-v3/GENERALIST-3.md");
+    let final_rows = &g[g.find("## The picked weighting over seeds 1-3").unwrap()..];
+    assert!(readme.contains("it flies the example maze 0.42, the forest 0.21, the footprints 0.99 and the grove 0.53 zero-shot (version 2 on seed 1's episodes: 0.00, 0.04, 0.74, 0.45)"));
+    for row in [
+        "| scene-maze | 0.42 [",
+        "| scene-forest | 0.21 [",
+        "| scene-footprints | 0.99 [",
+        "| scene-grove | 0.53 [",
+    ] {
+        assert!(
+            final_rows.contains(row),
+            "GENERALIST-3.md should hold `{row}`"
+        );
+    }
+    let stage_a = &g[..g.find("## The picked weighting").unwrap()];
+    for (place, v2) in [
+        ("scene-maze", "0.00"),
+        ("scene-forest", "0.04"),
+        ("scene-footprints", "0.74"),
+        ("scene-grove", "0.45"),
+    ] {
+        let line = stage_a
+            .lines()
+            .find(|l| l.starts_with(&format!("| {place} |")))
+            .unwrap();
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let last = cells[cells.len() - 2];
+        assert!(
+            last.starts_with(&format!("{v2} [")),
+            "the last column of {line}"
+        );
+    }
+    assert!(readme.contains("the trained rungs at 0.86-0.99"));
+    assert!(readme.contains("each generator family left out of training at 0.57 (maze), 0.89 (forest), 0.92 (clutter) and 0.95 (blocks)"));
+    for row in [
+        "| maze | 0.57 [",
+        "| forest | 0.89 [",
+        "| clutter | 0.92 [",
+        "| blocks | 0.95 [",
+    ] {
+        assert!(g.contains(row), "GENERALIST-3.md should hold `{row}`");
+    }
+    assert!(readme.contains("the example maze 0.04 against 0.48 with fixed weights"));
+    assert!(stage_a.contains("| scene-maze | 0.48 [") && stage_a.contains("| 0.04 [0.01, 0.08]"));
+    assert!(g.contains("By stage a's rule the picked weighting is **fixed**."));
+    assert!(g.contains("The final arm ships as models/generalist: seed 2"));
+    let card = read("models/generalist/card.md");
+    assert!(card.contains("bench.generalist.v3's shipping rule: seed 2"));
+    assert!(readme
+        .contains("the example maze 0.51, the forest 0.19, the footprints 1.00, the grove 0.52"));
+    for (scene, v) in [
+        ("maze", "0.51"),
+        ("forest", "0.19"),
+        ("footprints", "1.00"),
+        ("grove", "0.52"),
+    ] {
+        let line = card
+            .lines()
+            .find(|l| l.starts_with(&format!("| the {scene} scene (held out)")))
+            .unwrap();
+        assert!(line.contains(&format!("| {v} [")), "{line}");
+    }
+}
+
+#[test]
 fn readme_round_three_figures_disagree_with_memory_3_md() {
     let readme = flat(&read("README.md"));
     let m = read("docs/results/memory/MEMORY-3.md");
