@@ -58,6 +58,14 @@ SCENES = [
     ("the grove scene (held out)", ["--scene", "examples/scenes/grove.toml"]),
 ]
 
+#: Every generalist card's rows (each version's the same, so cards compare).
+GENERALIST_EVALUATIONS = [
+    ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
+] + SCENES + [
+    ("Scenario B", ["--scenario", "b"]),
+    ("the City", ["--scenario", "city"]),
+]
+
 COMMON_LIMITS = [
     "Flies at fixed altitude with the paper's sensor (15 rays of 13 m, 140 degrees) and UAV; other sensors or bodies are out of its contract.",
     "Trained and scored in simulation only: no sensor noise unless a card row says so, no dynamics beyond eq. 5.",
@@ -159,12 +167,7 @@ def generalist_spec(g_run, version, g_sel):
             "trained_on": "bench/generalist/generalist.toml: b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode; state scale 20 m",
             "training": f"python -m bench.generalist.generalist run (design version {version}), {budget} env steps",
             "selection": g_sel,
-            "evaluations": [
-                ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
-            ] + SCENES + [
-                ("Scenario B", ["--scenario", "b"]),
-                ("the City", ["--scenario", "city"]),
-            ],
+            "evaluations": GENERALIST_EVALUATIONS,
             "intended_use": "Flying a user's scene or a procedural world zero-shot, as a baseline to beat or a starting point; docs/results/generalist/GENERALIST.md has its full evaluation.",
             "limits": ["Zero-shot success in the held-out example scenes is far below the issue's 0.85 (see the card's rows); it is not a pilot to trust in a new world."] + COMMON_LIMITS,
         }
@@ -190,12 +193,7 @@ def generalist_v3_spec(work):
         "trained_on": "bench/generalist/generalist.toml: b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode, equal weights; state scale 20 m",
         "training": f"python -m bench.generalist.v3 run (design version 3), {v3.DESIGN['budget']:,} env steps",
         "selection": "bench.generalist.v3's shipping rule: " + reason,
-        "evaluations": [
-            ("its training worlds, fresh layouts", ["--worlds", "bench/generalist/generalist.toml"]),
-        ] + SCENES + [
-            ("Scenario B", ["--scenario", "b"]),
-            ("the City", ["--scenario", "city"]),
-        ],
+        "evaluations": GENERALIST_EVALUATIONS,
         "intended_use": "Flying a user's scene or a procedural world zero-shot, as a baseline to beat or a starting point; docs/results/generalist-v3/GENERALIST-3.md has its full evaluation.",
         "limits": ["Zero-shot success in the example maze and forest is far below `frontier`'s (see the card's rows and GENERALIST-3.md): in an unknown scene of another shape, fly `frontier`."] + COMMON_LIMITS,
     }

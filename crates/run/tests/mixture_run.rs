@@ -52,6 +52,33 @@ fn small(mix: &Path) -> reppo_ppo::TrainConfig {
     cfg
 }
 
+/// Trains `cfg` into `broken`, stopped after one update and resumed, and checks its files
+/// are the unbroken run `whole`'s.
+fn stopped_and_resumed_writes_the_same_files(
+    cfg: reppo_ppo::TrainConfig,
+    whole: &Path,
+    broken: &Path,
+) {
+    let mut run = Run::create(cfg, broken).unwrap();
+    assert_eq!(run.train(|_| false).unwrap(), TrainEnd::Stopped);
+    drop(run);
+    let mut run = Run::resume(broken).unwrap();
+    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
+    run.finish().unwrap();
+    for f in [
+        "config.toml",
+        "episodes.csv",
+        "eval.json",
+        "checkpoints/latest.safetensors",
+    ] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(broken.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
 #[test]
 fn the_options_make_a_run_on_every_world_of_the_file() {
     let dir = tmp("options");
@@ -110,24 +137,7 @@ fn a_mixture_run_logs_each_world_resumes_exactly_and_evaluates_each_world() {
 
     // Stopped after one update and resumed: the same files.
     let broken = dir.join("broken");
-    let mut run = Run::create(small(&mix), &broken).unwrap();
-    assert_eq!(run.train(|_| false).unwrap(), TrainEnd::Stopped);
-    drop(run);
-    let mut run = Run::resume(&broken).unwrap();
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    run.finish().unwrap();
-    for f in [
-        "config.toml",
-        "episodes.csv",
-        "eval.json",
-        "checkpoints/latest.safetensors",
-    ] {
-        assert_eq!(
-            std::fs::read(whole.join(f)).unwrap(),
-            std::fs::read(broken.join(f)).unwrap(),
-            "{f}"
-        );
-    }
+    stopped_and_resumed_writes_the_same_files(small(&mix), &whole, &broken);
     let strip_sps = |p: &Path| -> Vec<String> {
         std::fs::read_to_string(p.join("metrics.csv"))
             .unwrap()
@@ -244,24 +254,7 @@ fn a_curriculum_moves_weight_to_the_world_it_fails_and_resumes_exactly() {
         .unwrap();
     assert_eq!(rows.last().unwrap()[col], shares[1]);
     let broken = dir.join("broken");
-    let mut run = Run::create(cfg, &broken).unwrap();
-    assert_eq!(run.train(|_| false).unwrap(), TrainEnd::Stopped);
-    drop(run);
-    let mut run = Run::resume(&broken).unwrap();
-    assert_eq!(run.train(|_| true).unwrap(), TrainEnd::Finished);
-    run.finish().unwrap();
-    for f in [
-        "config.toml",
-        "episodes.csv",
-        "eval.json",
-        "checkpoints/latest.safetensors",
-    ] {
-        assert_eq!(
-            std::fs::read(whole.join(f)).unwrap(),
-            std::fs::read(broken.join(f)).unwrap(),
-            "{f}"
-        );
-    }
+    stopped_and_resumed_writes_the_same_files(cfg, &whole, &broken);
     let (_, a) = read_metrics(&whole).unwrap();
     let (_, b) = read_metrics(&broken).unwrap();
     let weights = |rows: &[Vec<f64>]| rows.iter().map(|r| r[col]).collect::<Vec<_>>();
