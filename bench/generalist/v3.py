@@ -370,7 +370,7 @@ def report(out=OUT):
         lines += ["", f"Stage a's rule: not yet ({e})."]
     if picked:
         lines += ["", f"By stage a's rule the picked weighting is **{picked}**."]
-        lines += ["", f"## The picked weighting over seeds 1-3 (mean action; sampled after the slash)", "",
+        lines += ["", "## The picked weighting over seeds 1-3 (mean and sampled actions)", "",
                   "| place | success, mean | success, sampled | frontier (seed 1) |", "|---|---|---|---|"]
         finals = {}
         for place in all_places:
@@ -421,7 +421,7 @@ def report(out=OUT):
     decision = ship_decision(arm) if picked else None
     if decision:
         verdict = "ships as models/generalist" if decision[0] else "does not ship"
-        lines += ["", f"## Shipping (the design's rule)", "", f"The final arm {verdict}: {decision[1]}."]
+        lines += ["", "## Shipping (the design's rule)", "", f"The final arm {verdict}: {decision[1]}."]
     shots = os.path.join(OUT, "pictures.txt")
     if os.path.exists(shots):
         lines += ["", "## Failures, flown (the shipped seed, the first of each kind in the example scenes)", ""]
