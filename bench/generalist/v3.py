@@ -22,9 +22,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 
-from bench.common import load_json, read_text, repo_path, reppo, run_parallel, train_run, write_json, write_text
+from bench.common import (add_commit, commit_note, load_json, read_text, repo_path, reppo, run_parallel, train_run,
+                          write_json, write_text)
 from bench.generalist import generalist as v1
 from bench.memory import ablation, round2, round3
 
@@ -268,8 +270,6 @@ def main(argv=None) -> int:
     os.makedirs(a.work, exist_ok=True)
     a.work = os.path.abspath(a.work)
     if a.commit:
-        from bench.common import add_commit
-
         add_commit(OUT, a.commit)
     if a.stage == "a":
         todo = [(arm, w, 1, None) for w in DESIGN["weightings"]]
@@ -334,7 +334,6 @@ def specialists(rung, study):
 
 
 def report(out=OUT):
-    from bench.common import commit_note
 
     arm = winner() or "(round three incomplete)"
     scenes = [f"scene-{s}" for s in v1.DESIGN["held_out_scenes"]]
@@ -495,8 +494,6 @@ def pictures(binary, work):
         tmp = os.path.join(work, f"render-{kind}")
         reppo(binary, "render", "--run", run, "--scene", repo_path(path), "--seed", str(1000 + seed),
               "--episodes", str(k + 1), "--out", tmp)
-        import shutil
-
         shutil.copyfile(os.path.join(tmp, f"episode_{k}.png"), os.path.join(OUT, f"fly_{kind}.png"))
         made.append(f"{kind}: scene {scene}, episode {k}")
     write_text(os.path.join(OUT, "pictures.txt"), "\n".join(made) + "\n")
