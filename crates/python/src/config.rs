@@ -309,6 +309,14 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
         cfg["map"] = serde_json::to_value(reppo_sim::map::MapObsConfig::default())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
     }
+    // And `[guide]` (`guide=True`, `guide={"cell": 0.5}`, `guide_margin=0.5`), off when
+    // absent: offered with its defaults, kept when `guide=True` or a keyword sets a field.
+    let guide_offered = cfg.get("guide").is_none_or(Value::is_null);
+    if guide_offered {
+        cfg["guide"] = serde_json::to_value(reppo_sim::explore::GuideConfig::default())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+    let mut guide_switch: Option<bool> = None;
     let params = kind.world().params();
     if !params.is_empty() {
         let defaults = params
@@ -335,6 +343,12 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
                 .map_err(|_| PyTypeError::new_err("keyword names must be str"))?;
             if name == "scene" {
                 continue;
+            }
+            if name == "guide" {
+                if let Ok(on) = v.extract::<bool>() {
+                    guide_switch = Some(on);
+                    continue;
+                }
             }
             let value = to_json(&name, &v)?;
             let root = cfg.as_object_mut().expect("config is an object");
@@ -393,6 +407,18 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
     }
     if map_offered && !set_by.keys().any(|f| f.starts_with("map.")) {
         cfg["map"] = Value::Null;
+    }
+    let guide_fields = set_by.keys().any(|f| f.starts_with("guide."));
+    match guide_switch {
+        Some(false) if guide_fields => {
+            return Err(PyTypeError::new_err(
+                "`guide=False` turns the guide off, but a keyword also sets one of its fields",
+            ))
+        }
+        Some(false) => cfg["guide"] = Value::Null,
+        Some(true) => {}
+        None if guide_offered && !guide_fields => cfg["guide"] = Value::Null,
+        None => {}
     }
     let mut cfg: SimConfig =
         serde_json::from_value(cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -259,6 +259,10 @@ pub fn spec_json(spec: &reppo_sim::EnvSpec) -> String {
         contract["map_window"] = spec.map_window.into();
         contract["map_channels"] = reppo_sim::map::WINDOW_CHANNELS.as_slice().into();
     }
+    // And only a world with a guide (`[guide]`) names its numbers.
+    if spec.guide_dim > 0 {
+        contract["guide"] = reppo_sim::explore::GUIDE_FEATURES.as_slice().into();
+    }
     contract.to_string()
 }
 

@@ -263,3 +263,37 @@ def test_the_map_observation_reaches_the_spaces_and_survives_a_pickle():
         assert r1 == r2
     with pytest.raises(ValueError, match="map.window"):
         reppo.UavEnv("b", map={"window": 4})
+
+
+def test_the_guide_reaches_the_spaces_and_survives_a_pickle():
+    """``guide=True`` (the config's ``[guide]``, issue 42): the frontier explorer's
+    waypoint follows the state, inside the space's bounds, and a pickled env resumes with
+    the guide's map."""
+    import pickle
+
+    env = reppo.UavEnv("maze", guide=True)
+    assert env.contract["guide"] == [
+        "has waypoint", "cos bearing", "sin bearing", "distance / ray length",
+        "waypoint is the target"]
+    assert env.observation_space.shape == (60 + 4 + 5,)
+    assert "guide" not in reppo.UavEnv("maze").contract
+    assert reppo.UavEnv("maze", guide=False).observation_space.shape == (64,)
+    assert reppo.UavEnv("maze", guide_margin=0.5).observation_space.shape == (69,)
+    obs, _ = env.reset(seed=3)
+    for k in range(60):
+        obs, _, term, trunc, _ = env.step(np.array([0.4, ((k % 9) - 4) / 4], dtype=np.float32))
+        assert env.observation_space.contains(obs)
+        assert obs[64] in (0.0, 1.0)
+        if term or trunc:
+            obs, _ = env.reset()
+    other = pickle.loads(pickle.dumps(env))
+    for _ in range(30):
+        a = np.array([0.3, 0.2], dtype=np.float32)
+        o1, r1, *_ = env.step(a)
+        o2, r2, *_ = other.step(a)
+        np.testing.assert_array_equal(o1, o2)
+        assert r1 == r2
+    with pytest.raises(ValueError, match="guide.cell"):
+        reppo.UavEnv("b", guide={"cell": 0.1})
+    with pytest.raises(TypeError, match="guide=False"):
+        reppo.UavEnv("b", guide=False, guide_cell=0.5)

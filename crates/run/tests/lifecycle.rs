@@ -419,3 +419,27 @@ fn a_map_observation_run_resumes_byte_identical() {
     complete(c.path(), small());
     assert_ne!(files(a.path())[3], files(c.path())[3]);
 }
+
+/// The guide observation (`[guide]`, issue 42): its maps travel in the checkpoint with
+/// the in-flight episodes, so a run stopped mid-episode resumes to the same bytes; the
+/// network reads the waypoint with the state.
+#[test]
+fn a_guide_run_resumes_byte_identical() {
+    let guided = || {
+        let mut cfg = small();
+        cfg.sim.guide = Some(reppo_sim::explore::GuideConfig::default());
+        cfg
+    };
+    assert_eq!(guided().net_config().state_dim, 4 + 5);
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), guided());
+    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
+    assert!(toml.contains("[sim.guide]"), "{toml}");
+    let b = tempfile::tempdir().unwrap();
+    stopped_after(guided(), b.path(), 2);
+    resume_to_the_end(b.path());
+    assert_eq!(files(a.path()), files(b.path()));
+    let c = tempfile::tempdir().unwrap();
+    complete(c.path(), small());
+    assert_ne!(files(a.path())[3], files(c.path())[3]);
+}

@@ -345,6 +345,11 @@ pub struct SimConfig {
     /// absent (the paper's observation).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub map: Option<crate::map::MapObsConfig>,
+    /// The guide observation (`[guide]`, [`crate::explore::GuideConfig`]): the waypoint
+    /// of the frontier explorer's plan over the UAV's own map, after the state in every
+    /// observation. Off, and not written, when absent (the paper's observation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub guide: Option<crate::explore::GuideConfig>,
 }
 
 impl Default for SimConfig {
@@ -388,6 +393,7 @@ impl SimConfig {
             noise: Default::default(),
             state: Default::default(),
             map: None,
+            guide: None,
         }
     }
 
@@ -485,6 +491,7 @@ impl SimConfig {
                 obs_mode: mode,
                 position_reach: self.position_reach(),
                 map_window: 0,
+                guide_dim: 0,
             };
         }
         crate::spec::EnvSpec {
@@ -496,6 +503,11 @@ impl SimConfig {
             obs_mode: mode,
             position_reach: self.position_reach(),
             map_window: self.map.map_or(0, |m| m.window),
+            guide_dim: if self.guide.is_some() {
+                crate::explore::GUIDE_DIM as u32
+            } else {
+                0
+            },
         }
     }
 
@@ -662,6 +674,16 @@ impl SimConfig {
                     "map.window",
                     map.window,
                     "the map observation is planar; a free-altitude world has none yet",
+                ));
+            }
+        }
+        if let Some(guide) = &self.guide {
+            guide.validate()?;
+            if self.scenario.is_space() {
+                return Err(ConfigError::new(
+                    "guide.cell",
+                    guide.cell,
+                    "the guide plans on a planar map; a free-altitude world has none yet",
                 ));
             }
         }

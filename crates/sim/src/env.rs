@@ -2,6 +2,7 @@
 //! segment, and score the step with eqs. 22-25.
 
 use crate::config::{ScenarioKind, SimConfig};
+use crate::explore::Guide;
 pub use crate::flight::clip_action;
 use crate::flight::{with_flight, Flight, HeldFlight, StateFrame};
 use crate::geometry::{wrap_angle, Vec2};
@@ -152,6 +153,9 @@ struct Core {
     /// The UAV's own map of this episode (`[map]`; `None` when off): built in
     /// [`Core::sense`] from the readings the observation shows, windowed into it.
     map: Option<Box<OccupancyMap>>,
+    /// The guide of this episode (`[guide]`; `None` when off): its own map and the
+    /// waypoint of its plan, updated in [`Core::sense`] from the same readings.
+    guide: Option<Box<Guide>>,
 }
 
 /// See [`UavEnv`]'s `fallback`.
@@ -208,6 +212,7 @@ impl UavEnv {
             noisy_sensor: cfg.noise.senses(),
             noisy_action: cfg.noise.action_sd > 0.0,
             map: None,
+            guide: None,
         };
         core.fallback = core
             .find_fallback()
@@ -363,6 +368,23 @@ impl UavEnv {
             None => Err("a map, in a world without a map observation".into()),
         }
     }
+
+    /// The guide of this episode (`[guide]`; `None` when the config has none).
+    pub fn guide(&self) -> Option<&Guide> {
+        self.core.guide.as_deref()
+    }
+
+    /// Puts the guide's map back in the state of `snap` and re-plans its waypoint
+    /// (checkpoint restore, after [`UavEnv::restore_progress`]), or says why it cannot be
+    /// this env's.
+    pub fn restore_guide(&mut self, snap: &crate::map::MapSnapshot) -> Result<(), String> {
+        let p = self.core.pose;
+        let length = self.core.cfg.sensor.length;
+        match &mut self.core.guide {
+            Some(g) => g.restore(snap, p.pos, p.heading, length),
+            None => Err("a guide's map, in a world without a guide observation".into()),
+        }
+    }
 }
 
 impl Core {
@@ -457,10 +479,17 @@ impl Core {
         self.sense(flight);
     }
 
-    /// Starts a new, empty map (`[map]`) over the episode's world.
+    /// Starts a new, empty map (`[map]`) and guide (`[guide]`) over the episode's world.
     fn clear_map(&mut self) {
-        let Some(cfg) = self.cfg.map else { return };
         let half = self.layout.half_size;
+        if let Some(cfg) = self.cfg.guide {
+            let radius = self.cfg.uav.radius;
+            match &mut self.guide {
+                Some(g) if g.fits(&cfg, half, radius) => g.clear(),
+                g => *g = Some(Box::new(Guide::new(&cfg, half, radius))),
+            }
+        }
+        let Some(cfg) = self.cfg.map else { return };
         match &mut self.map {
             Some(m) if m.half() == half && m.cell() == cfg.cell => m.clear(),
             m => *m = Some(Box::new(OccupancyMap::new(half, cfg.cell))),
@@ -481,13 +510,13 @@ impl Core {
         if self.noisy_sensor {
             self.perturb_observed(flight.hits());
         }
-        if let Some(map) = &mut self.map {
+        if self.map.is_some() || self.guide.is_some() {
             let hits = if self.noisy_sensor {
                 &self.observed[..]
             } else {
                 flight.hits()
             };
-            map.integrate(&Scan {
+            let scan = Scan {
                 pos: self.pose.pos,
                 heading: self.pose.heading,
                 offsets: self.sensor.offsets(),
@@ -495,7 +524,13 @@ impl Core {
                 length: self.cfg.sensor.length,
                 cast_radius: self.cfg.sensor.cast_radius,
                 target_radius: self.cfg.target.radius,
-            });
+            };
+            if let Some(map) = &mut self.map {
+                map.integrate(&scan);
+            }
+            if let Some(guide) = &mut self.guide {
+                guide.update(&scan);
+            }
         }
     }
 
@@ -639,10 +674,11 @@ impl Core {
         };
         let rays = self.sensor.features() * hits.len();
         let state_end = rays + flight.state_dim();
+        let guide_end = state_end + self.guide.as_ref().map_or(0, |g| g.features().len());
         let map_dim = self.cfg.map.map_or(0, |m| m.dim());
         assert_eq!(
             out.len(),
-            state_end + map_dim,
+            guide_end + map_dim,
             "UavEnv::observe writes one whole observation"
         );
         self.sensor.encode(hits, &mut out[..rays]);
@@ -658,6 +694,9 @@ impl Core {
             max_speed: self.cfg.uav.max_speed,
         };
         flight.write_state(&frame, &mut out[rays..state_end]);
+        if let Some(guide) = &self.guide {
+            out[state_end..guide_end].copy_from_slice(guide.features());
+        }
         if let (Some(map), Some(cfg)) = (&self.map, self.cfg.map) {
             let p = self.pose;
             map.window(
@@ -665,7 +704,7 @@ impl Core {
                 p.heading,
                 cfg.window as usize,
                 cfg.cell,
-                &mut out[state_end..],
+                &mut out[guide_end..],
             );
         }
     }

@@ -126,6 +126,9 @@ pub struct SlotSnapshot {
     /// The episode's map so far, in a world with a map observation (`[map]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map: Option<crate::map::MapSnapshot>,
+    /// The guide's own map so far, in a world with a guide observation (`[guide]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guide: Option<crate::map::MapSnapshot>,
     /// The running episode's world in the mixture, once the weights have moved (a
     /// curriculum): under other weights its seed may pick another. Absent, and not
     /// written, otherwise: the seed picks it.
@@ -332,13 +335,14 @@ impl Slot {
             pending_reset: self.pending_reset,
             altitude: self.env().altitude().map(|(z, vz)| [z, vz]),
             map: self.env().map().map(|m| m.snapshot()),
+            guide: self.env().guide().map(|g| g.map().snapshot()),
             world: self.reweighted.then_some(self.active as u16),
         }
     }
 
     /// Whether [`Slot::restore`] can take `snap`: a world it names is one of the slot's,
-    /// and its map is one exactly where the episode's world has a map observation, of
-    /// that world's size, in hex digits; else why not.
+    /// and its map (and guide's map) is one exactly where the episode's world has a map
+    /// (guide) observation, of that world's size, in hex digits; else why not.
     pub fn check_snapshot(&self, snap: &SlotSnapshot) -> Result<(), String> {
         let world = self.world_of(snap);
         if world >= self.envs.len() {
@@ -353,6 +357,12 @@ impl Slot {
             (Some(_), None) => Err("no map, in a world with a map observation ([map])".into()),
             (None, Some(_)) => Err("a map, in a world without a map observation ([map])".into()),
             (Some(m), Some(s)) => m.clone().restore(s),
+        }?;
+        match (env.guide(), &snap.guide) {
+            (None, None) => Ok(()),
+            (Some(_), None) => Err("no guide's map, in a world with a guide ([guide])".into()),
+            (None, Some(_)) => Err("a guide's map, in a world without a guide ([guide])".into()),
+            (Some(g), Some(s)) => g.map().clone().restore(s),
         }
     }
 
@@ -378,6 +388,10 @@ impl Slot {
         if let Some(map) = &snap.map {
             env.restore_map(map)
                 .unwrap_or_else(|e| panic!("Slot::restore: the snapshot's map: {e}"));
+        }
+        if let Some(guide) = &snap.guide {
+            env.restore_guide(guide)
+                .unwrap_or_else(|e| panic!("Slot::restore: the snapshot's guide: {e}"));
         }
     }
 }

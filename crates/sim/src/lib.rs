@@ -20,6 +20,7 @@ pub mod config;
 pub mod env;
 pub mod episode;
 mod error;
+pub mod explore;
 mod feasible;
 pub mod flight;
 pub mod geometry;

@@ -66,9 +66,11 @@ pub const REWARD_TERMS: [&str; 4] = ["avoidance", "step", "navigation", "progres
 
 /// Shapes of what a world observes and accepts.
 ///
-/// An observation is `[rays * ray_features | state_dim | map_dim]`: the ray readings
-/// first (ray order in [`crate::RaySensor`]), then the UAV state, then (with `[map]`)
-/// the map window. An action is `action_dim` numbers.
+/// An observation is `[rays * ray_features | state_dim | guide_dim | map_dim]`: the ray
+/// readings first (ray order in [`crate::RaySensor`]), then the UAV state, then (with
+/// `[guide]`) the guide's waypoint, then (with `[map]`) the map window, last so that a
+/// body that reads the window apart finds it at the end. An action is `action_dim`
+/// numbers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct EnvSpec {
     /// Rays of the sensor.
@@ -92,6 +94,10 @@ pub struct EnvSpec {
     /// [`crate::map::MapObsConfig`]); 0, and not written, without one.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub map_window: u32,
+    /// Numbers of the guide's waypoint after the state (`[guide]`,
+    /// [`crate::explore::GUIDE_DIM`]); 0, and not written, without one.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub guide_dim: u32,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -121,7 +127,7 @@ impl EnvSpec {
     }
     /// Numbers per observation.
     pub fn obs_dim(&self) -> usize {
-        self.ray_dim() + self.state_dim + self.map_dim()
+        self.ray_dim() + self.net_state_dim()
     }
 
     /// Numbers of the map window (`4 * map_window^2`; 0 without a map observation).
@@ -129,10 +135,11 @@ impl EnvSpec {
         crate::map::WINDOW_CHANNELS.len() * (self.map_window as usize).pow(2)
     }
 
-    /// Numbers a network reads after the rays: the state, then the map window (a body
-    /// embeds them together, so a map-reading pilot needs no new body).
+    /// Numbers a network reads after the rays: the state, the guide's waypoint, then the
+    /// map window (a body embeds them together, so a map- or guide-reading pilot needs no
+    /// new body).
     pub fn net_state_dim(&self) -> usize {
-        self.state_dim + self.map_dim()
+        self.state_dim + self.guide_dim as usize + self.map_dim()
     }
 
     /// Whether this is the free-altitude contract (state `(x, y, z, v, theta, v_z)`,
@@ -194,6 +201,13 @@ impl EnvSpec {
             low.push(lo);
             high.push(hi);
         }
+        // The guide: a flag, the bearing's cosine and sine, a distance share, a flag.
+        let guide = self.guide_dim as usize;
+        if guide > 0 {
+            debug_assert_eq!(guide, crate::explore::GUIDE_DIM);
+            low.extend([0.0, -1.0, -1.0, 0.0, 0.0]);
+            high.extend([1.0; crate::explore::GUIDE_DIM]);
+        }
         // The map window's flags are 0 or 1.
         low.resize(low.len() + self.map_dim(), 0.0);
         high.resize(high.len() + self.map_dim(), 1.0);
@@ -206,6 +220,7 @@ impl EnvSpec {
         let pairs = [
             ("ray readings", self.ray_dim(), other.ray_dim()),
             ("state", self.state_dim, other.state_dim),
+            ("guide", self.guide_dim as usize, other.guide_dim as usize),
             ("map window", self.map_dim(), other.map_dim()),
             ("action", self.action_dim, other.action_dim),
         ];

@@ -70,7 +70,7 @@ pub enum VecEnvError {
     /// A snapshot with a non-finite number.
     #[error("env {0} of the snapshot has a non-finite pose or return")]
     SnapshotNotFinite(usize),
-    /// A snapshot whose map does not fit the env's world (`[map]`).
+    /// A snapshot whose map does not fit the env's world (`[map]`, `[guide]`).
     #[error("env {env} of the snapshot holds {reason}")]
     SnapshotMap {
         /// Env index.

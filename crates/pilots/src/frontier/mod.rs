@@ -24,7 +24,7 @@
 //!    neighbours), by this rule: the nearest by path length over traversable cells
 //!    (Dijkstra from the UAV's cell, 8-connected, no corner cutting), skipping frontiers
 //!    given up on. When no frontier or no path is found so, the search is repeated with
-//!    the seen-free cells within [`ESCAPE`] metres of the UAV along each axis (a square)
+//!    the seen-free cells within [`reppo_sim::explore::ESCAPE`] metres of the UAV along each axis (a square)
 //!    counted traversable even inside the margin, except the world's outermost cells: a
 //!    UAV boxed in by the margins of what it has just seen (a wide cast places a grazed
 //!    trunk on every ray's axis) can still leave, at the risk of grazing what it saw. The goal is kept until it is no longer a frontier, cannot be reached,
@@ -45,11 +45,10 @@
 mod space;
 
 use crate::Reactive;
-use pathfinding::directed::astar::astar;
-use pathfinding::directed::dijkstra::dijkstra_partial;
 use reppo_ppo::Pilot;
+use reppo_sim::explore::{Cell, Planner};
 use reppo_sim::geometry::wrap_angle;
-use reppo_sim::map::{OccupancyMap, Scan, FREE, OCCUPIED};
+use reppo_sim::map::{OccupancyMap, Scan};
 use reppo_sim::spec::RAY_FEATURES;
 use reppo_sim::{HitKind, ObsMode, RayHit, SimConfig, UavEnv, Vec2};
 use std::collections::HashSet;
@@ -64,10 +63,6 @@ pub const MARGIN: f32 = 0.35;
 /// Steps a goal may take beyond its path's length in largest steps before it is given up.
 pub const GOAL_PATIENCE: usize = 20;
 
-/// How far from the UAV, metres, a search that found nothing may cross the margin on
-/// seen-free cells (step 3 of the module docs): a little more than the margin's reach.
-pub const ESCAPE: f32 = 1.5;
-
 /// A ray reading an obstacle no farther than this, metres, reads "touching" (a blind
 /// scan when [`BLIND_SHARE`] of the rays do): well above the 0 m of a sphere cast that
 /// starts inside its obstacle, and above most of a 0.1 m distance noise.
@@ -75,9 +70,6 @@ pub const BLIND: f32 = 0.15;
 
 /// The share of the rays that must read "touching" for a blind scan.
 pub const BLIND_SHARE: f32 = 0.8;
-
-/// A grid cell `(column, row)`.
-type Cell = (usize, usize);
 
 /// The frontier explorer (module docs).
 #[derive(Clone, Debug, Default)]
@@ -90,10 +82,8 @@ pub struct Frontier {
 #[derive(Clone, Debug)]
 struct Slot {
     map: OccupancyMap,
-    /// Cells within the inflated radius of an occupied cell, recomputed when the map's
-    /// occupied cells change.
-    blocked: Vec<bool>,
-    occupied: usize,
+    /// The inflated obstacles and the searches over them (the guide observation's too).
+    planner: Planner,
     goal: Option<Goal>,
     given_up: HashSet<Cell>,
     /// Steps spent turning on the spot at the remembered sighting.
@@ -165,11 +155,9 @@ impl Frontier {
 impl Slot {
     fn new(cfg: &SimConfig) -> Self {
         let map = OccupancyMap::new(cfg.half_size(), CELL);
-        let n = map.side() * map.side();
         Self {
+            planner: Planner::new(&map),
             map,
-            blocked: vec![false; n],
-            occupied: 0,
             goal: None,
             given_up: HashSet::new(),
             searched: 0,
@@ -225,169 +213,39 @@ impl Slot {
 
     /// Recomputes the inflated obstacles when the occupied cells changed.
     fn refresh_blocked(&mut self, radius: f32) {
-        let occupied = self
-            .map
-            .cells()
-            .iter()
-            .filter(|&&c| c & OCCUPIED != 0)
-            .count();
-        if occupied == self.occupied && occupied > 0 {
-            return;
-        }
-        self.occupied = occupied;
-        let side = self.side() as isize;
-        let reach = (radius / CELL).ceil() as isize;
-        let r2 = (radius / CELL) * (radius / CELL);
-        self.blocked.fill(false);
-        let mark = |c: isize, r: isize, blocked: &mut Vec<bool>| {
-            for dr in -reach..=reach {
-                for dc in -reach..=reach {
-                    if ((dr * dr + dc * dc) as f32) > r2 {
-                        continue;
-                    }
-                    let (cc, rr) = (c + dc, r + dr);
-                    if cc >= 0 && rr >= 0 && cc < side && rr < side {
-                        blocked[(rr * side + cc) as usize] = true;
-                    }
-                }
-            }
-        };
-        for (i, &v) in self.map.cells().iter().enumerate() {
-            if v & OCCUPIED != 0 {
-                let (c, r) = ((i as isize) % side, (i as isize) / side);
-                mark(c, r, &mut self.blocked);
-            }
-        }
-        // The world's edge is a wall too.
-        for k in 0..side {
-            for (c, r) in [(k, -1), (k, side), (-1, k), (side, k)] {
-                mark(c, r, &mut self.blocked);
-            }
-        }
+        self.planner.refresh(&self.map, radius);
     }
 
-    fn traversable(&self, (c, r): Cell) -> bool {
-        let i = r * self.side() + c;
-        self.map.cells()[i] & FREE != 0 && !self.blocked[i]
+    #[cfg(test)]
+    fn traversable(&self, cell: Cell) -> bool {
+        self.planner.traversable(&self.map, cell)
     }
 
     fn unknown(&self, c: isize, r: isize) -> bool {
-        let n = self.side() as isize;
-        c >= 0 && r >= 0 && c < n && r < n && self.map.get(c, r) & (FREE | OCCUPIED) == 0
+        Planner::unknown(&self.map, c, r)
     }
 
     fn is_frontier(&self, cell: Cell) -> bool {
-        let (c, r) = (cell.0 as isize, cell.1 as isize);
-        self.traversable(cell)
-            && [(1, 0), (-1, 0), (0, 1), (0, -1)]
-                .iter()
-                .any(|(dc, dr)| self.unknown(c + dc, r + dr))
-    }
-
-    /// The traversable 8-neighbours of `cell` with their costs (10 straight, 14
-    /// diagonal; a diagonal needs both of its sides). `start` and `end` count as
-    /// traversable, so a UAV inside an inflated margin can still leave it and a goal
-    /// inside one (the target's cell) can be entered; so do the seen-free cells near
-    /// `start` while the search may escape (module docs, step 3).
-    fn neighbours(&self, cell: Cell, start: Cell, end: Option<Cell>) -> Vec<(Cell, u32)> {
-        let n = self.side() as isize;
-        let reach = (ESCAPE / CELL) as usize;
-        let ok = |c: isize, r: isize| {
-            c >= 0 && r >= 0 && c < n && r < n && {
-                let cell = (c as usize, r as usize);
-                cell == start
-                    || Some(cell) == end
-                    || self.traversable(cell)
-                    || (self.escape
-                        && cell.0.abs_diff(start.0).max(cell.1.abs_diff(start.1)) <= reach
-                        && (1..n as usize - 1).contains(&cell.0)
-                        && (1..n as usize - 1).contains(&cell.1)
-                        && self.map.cells()[cell.1 * self.side() + cell.0] & (FREE | OCCUPIED)
-                            == FREE)
-            }
-        };
-        let (c, r) = (cell.0 as isize, cell.1 as isize);
-        let mut out = Vec::with_capacity(8);
-        for (dc, dr) in [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
-            if !ok(c + dc, r + dr) {
-                continue;
-            }
-            let diagonal = dc != 0 && dr != 0;
-            if diagonal && !(ok(c + dc, r) && ok(c, r + dr)) {
-                continue;
-            }
-            out.push((
-                ((c + dc) as usize, (r + dr) as usize),
-                if diagonal { 14 } else { 10 },
-            ));
-        }
-        out
+        self.planner.is_frontier(&self.map, cell)
     }
 
     /// The nearest frontier not given up on, by path length (Dijkstra).
     fn nearest_frontier(&self, start: Cell) -> Option<Cell> {
-        let (_, found) = dijkstra_partial(
-            &start,
-            |&c| self.neighbours(c, start, None),
-            |&c| c != start && self.is_frontier(c) && !self.given_up.contains(&c),
-        );
-        found
+        self.planner
+            .nearest_frontier(&self.map, start, self.escape, |c| {
+                self.given_up.contains(&c)
+            })
+            .and_then(|path| path.last().copied())
     }
 
     /// The shortest path from `start` to `end` over traversable cells (A*).
     fn path(&self, start: Cell, end: Cell) -> Option<Vec<Cell>> {
-        let h = |&(c, r): &Cell| {
-            let (dc, dr) = (c.abs_diff(end.0) as u32, r.abs_diff(end.1) as u32);
-            10 * dc.max(dr) + 4 * dc.min(dr)
-        };
-        astar(
-            &start,
-            |&c| self.neighbours(c, start, Some(end)),
-            h,
-            |&c| c == end,
-        )
-        .map(|(p, _)| p)
-    }
-
-    /// Whether the straight segment from `a` to `b` stays in traversable cells (or the
-    /// cells of `a` and `b`).
-    fn clear_line(&self, a: Vec2, b: Vec2) -> bool {
-        let (ca, cb) = (self.map.cell_of(a), self.map.cell_of(b));
-        let d = (b - a).length();
-        let samples = (d / (0.25 * CELL)).ceil() as usize;
-        (0..=samples).all(|k| {
-            let p = a + (b - a).scale(k as f32 / samples.max(1) as f32);
-            match self.map.cell_of(p) {
-                Some(c) => Some(c) == ca || Some(c) == cb || self.traversable(c),
-                None => false,
-            }
-        })
+        self.planner.path(&self.map, start, end, self.escape)
     }
 
     /// The farthest point of `path` in straight traversable sight of `pos`.
     fn aim(&self, pos: Vec2, path: &[Cell]) -> Vec2 {
-        let mut best = path
-            .get(1)
-            .map(|&(c, r)| self.map.centre(c, r))
-            .unwrap_or(pos);
-        for &(c, r) in path.iter().skip(2) {
-            let p = self.map.centre(c, r);
-            if self.clear_line(pos, p) {
-                best = p;
-            } else {
-                break;
-            }
-        }
-        best
+        self.planner.aim(&self.map, pos, path)
     }
 
     /// Gives up on `cell` and its neighbours within a metre.
@@ -636,6 +494,7 @@ impl Frontier {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use reppo_sim::map::OCCUPIED;
     use reppo_sim::ScenarioKind;
 
     fn b() -> SimConfig {
