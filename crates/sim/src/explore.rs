@@ -17,9 +17,10 @@
 
 use crate::geometry::{wrap_angle, Vec2};
 use crate::map::{OccupancyMap, Scan, FREE, OCCUPIED, VISITED};
-use pathfinding::directed::astar::astar;
-use pathfinding::directed::dijkstra::{build_path, dijkstra_partial};
+use crate::sensor::HitKind;
 use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 
 /// A grid cell `(column, row)`.
 pub type Cell = (usize, usize);
@@ -30,40 +31,202 @@ pub type Cell = (usize, usize);
 pub const ESCAPE: f32 = 1.5;
 
 /// The inflated obstacles of an [`OccupancyMap`] and the searches over them.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Planner {
     /// Cells within the inflated radius of an occupied cell (or of the world's edge).
     blocked: Vec<bool>,
-    /// Occupied cells when `blocked` was last computed.
-    occupied: usize,
+    /// Occupied cells whose disc is in `blocked`.
+    stamped: Vec<bool>,
+    /// The radius `blocked` was stamped with (`None`: nothing stamped yet).
+    radius: Option<f32>,
+    /// The margin of the world's edge alone, for `edge_radius`: where `blocked` starts.
+    edge: Vec<bool>,
+    edge_radius: Option<f32>,
     side: usize,
+    /// The searches' buffers, kept between calls (not part of the planner's state).
+    scratch: Scratch,
+}
+
+impl PartialEq for Planner {
+    fn eq(&self, other: &Self) -> bool {
+        (&self.blocked, &self.stamped, self.radius, self.side)
+            == (&other.blocked, &other.stamped, other.radius, other.side)
+    }
+}
+
+/// The buffers of [`Planner::nearest_frontier`] and [`Planner::path`]: per cell its best
+/// cost and parent so far, valid where `seen` holds this search's generation, so a new
+/// search clears nothing.
+///
+/// These two searches are `pathfinding`'s `dijkstra_partial` and `astar` (4.17) over flat
+/// arrays: the same relaxation rule (a cell's cost replaced only by a smaller one), the
+/// same `std` binary heap ordered by the same keys (Dijkstra: the cost alone; A*: the
+/// estimate, then the larger cost first), fed in the same order, so they pop the cells in
+/// the same order and return the same paths, ties included (tested against `pathfinding`
+/// on random maps). The frontier pilot's episodes are unchanged by the move; the guide's
+/// searches, run every step of training, cost no allocation and no hashing.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    generation: u32,
+    seen: Vec<u32>,
+    cost: Vec<u32>,
+    parent: Vec<u32>,
+    heap: BinaryHeap<Entry>,
+    open: BinaryHeap<Estimate>,
+}
+
+impl Scratch {
+    /// A new search over `n` cells.
+    fn begin(&mut self, n: usize) {
+        if self.seen.len() != n {
+            self.seen = vec![0; n];
+            self.cost = vec![0; n];
+            self.parent = vec![0; n];
+            self.generation = 0;
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.seen.fill(0);
+            self.generation = 1;
+        }
+        self.heap.clear();
+        self.open.clear();
+    }
+
+    /// `pathfinding`'s `relax`: records `parent` and `cost` for cell `i` when it is new or
+    /// the cost is smaller; whether it did.
+    fn relax(&mut self, i: u32, parent: u32, cost: u32) -> bool {
+        let k = i as usize;
+        if self.seen[k] != self.generation {
+            self.seen[k] = self.generation;
+        } else if self.cost[k] <= cost {
+            return false;
+        }
+        self.cost[k] = cost;
+        self.parent[k] = parent;
+        true
+    }
+
+    /// The cells from the search's start to cell `i`.
+    fn path_to(&self, mut i: u32, cell: impl Fn(u32) -> Cell) -> Vec<Cell> {
+        let mut path = Vec::new();
+        while i != u32::MAX {
+            path.push(cell(i));
+            i = self.parent[i as usize];
+        }
+        path.reverse();
+        path
+    }
+}
+
+/// A Dijkstra heap entry: the smallest cost pops first; equal costs are equal.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    cost: u32,
+    at: u32,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cost == other.cost
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.cost.cmp(&self.cost)
+    }
+}
+
+/// An A* heap entry: the smallest estimate pops first, then the larger cost.
+#[derive(Clone, Copy, Debug)]
+struct Estimate {
+    estimate: u32,
+    cost: u32,
+    at: u32,
+}
+
+impl PartialEq for Estimate {
+    fn eq(&self, other: &Self) -> bool {
+        self.estimate == other.estimate && self.cost == other.cost
+    }
+}
+impl Eq for Estimate {}
+impl PartialOrd for Estimate {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Estimate {
+    fn cmp(&self, other: &Self) -> Ordering {
+        match other.estimate.cmp(&self.estimate) {
+            Ordering::Equal => self.cost.cmp(&other.cost),
+            s => s,
+        }
+    }
 }
 
 impl Planner {
     /// A planner for maps of `map`'s grid, nothing blocked until [`Planner::refresh`].
     pub fn new(map: &OccupancyMap) -> Self {
+        let n = map.side() * map.side();
         Self {
-            blocked: vec![false; map.side() * map.side()],
-            occupied: 0,
+            blocked: vec![false; n],
+            stamped: vec![false; n],
+            radius: None,
+            edge: vec![false; n],
+            edge_radius: None,
             side: map.side(),
+            scratch: Scratch::default(),
         }
     }
 
-    /// Recomputes the inflated obstacles (`radius` metres around each occupied cell and
-    /// beyond the world's edge) when the map's occupied cells changed. Occupied is sticky
-    /// in the map, so the count says whether they did.
+    /// Brings the inflated obstacles up to date with the map: `radius` metres around each
+    /// occupied cell and beyond the world's edge. Occupied is sticky in the map and a
+    /// union of discs does not depend on their order, so only the cells occupied since
+    /// the last call are stamped: the same cells as stamping them all.
     pub fn refresh(&mut self, map: &OccupancyMap, radius: f32) {
-        debug_assert_eq!(map.side(), self.side);
-        let occupied = map.cells().iter().filter(|&&c| c & OCCUPIED != 0).count();
-        if occupied == self.occupied && occupied > 0 {
-            return;
+        let n = self.side;
+        self.stamp(map, radius, (0, n), (0, n));
+    }
+
+    /// [`Planner::refresh`] looking only at the cells within `reach` metres of `centre`
+    /// (a square): for a caller that knows no cell farther away became occupied since
+    /// the last refresh (a scan from `centre` marks nothing beyond the rays' length plus
+    /// the cast's radius). Falls back on the whole grid when nothing was stamped yet.
+    pub fn refresh_near(&mut self, map: &OccupancyMap, radius: f32, centre: Vec2, reach: f32) {
+        if self.radius != Some(radius) {
+            return self.refresh(map, radius);
         }
-        self.occupied = occupied;
+        let cell = map.cell();
+        let n = self.side as isize;
+        let span = |v: f32| {
+            let lo = ((v - reach + map.half()) / cell).floor() as isize;
+            let hi = ((v + reach + map.half()) / cell).floor() as isize + 1;
+            (lo.clamp(0, n) as usize, hi.clamp(0, n) as usize)
+        };
+        self.stamp(map, radius, span(centre.x), span(centre.y));
+    }
+
+    /// Stamps the discs of the occupied cells not yet stamped in columns `cols` and rows
+    /// `rows` (half-open ranges); starts from the world's edge when the radius is new.
+    fn stamp(
+        &mut self,
+        map: &OccupancyMap,
+        radius: f32,
+        cols: (usize, usize),
+        rows: (usize, usize),
+    ) {
+        debug_assert_eq!(map.side(), self.side);
         let side = self.side as isize;
         let cell = map.cell();
         let reach = (radius / cell).ceil() as isize;
         let r2 = (radius / cell) * (radius / cell);
-        self.blocked.fill(false);
         let mark = |c: isize, r: isize, blocked: &mut Vec<bool>| {
             for dr in -reach..=reach {
                 for dc in -reach..=reach {
@@ -77,18 +240,37 @@ impl Planner {
                 }
             }
         };
-        for (i, &v) in map.cells().iter().enumerate() {
-            if v & OCCUPIED != 0 {
-                let (c, r) = ((i as isize) % side, (i as isize) / side);
-                mark(c, r, &mut self.blocked);
+        if self.radius != Some(radius) {
+            // The world's edge is a wall too: its margin, computed once per radius.
+            if self.edge_radius != Some(radius) {
+                self.edge.fill(false);
+                for k in 0..side {
+                    for (c, r) in [(k, -1), (k, side), (-1, k), (side, k)] {
+                        mark(c, r, &mut self.edge);
+                    }
+                }
+                self.edge_radius = Some(radius);
+            }
+            self.blocked.copy_from_slice(&self.edge);
+            self.stamped.fill(false);
+            self.radius = Some(radius);
+            return self.stamp(map, radius, (0, self.side), (0, self.side));
+        }
+        let cells = map.cells();
+        for r in rows.0..rows.1 {
+            for c in cols.0..cols.1 {
+                let i = r * self.side + c;
+                if cells[i] & OCCUPIED != 0 && !self.stamped[i] {
+                    self.stamped[i] = true;
+                    mark(c as isize, r as isize, &mut self.blocked);
+                }
             }
         }
-        // The world's edge is a wall too.
-        for k in 0..side {
-            for (c, r) in [(k, -1), (k, side), (-1, k), (side, k)] {
-                mark(c, r, &mut self.blocked);
-            }
-        }
+    }
+
+    /// Forgets every stamp (the map was cleared or replaced); the grid is kept.
+    pub fn clear(&mut self) {
+        self.radius = None;
     }
 
     /// Seen free and outside every inflated obstacle.
@@ -126,7 +308,7 @@ impl Planner {
         start: Cell,
         end: Option<Cell>,
         escape: bool,
-    ) -> Vec<(Cell, u32)> {
+    ) -> impl Iterator<Item = (Cell, u32)> {
         let n = self.side as isize;
         let reach = (ESCAPE / map.cell()) as usize;
         let ok = |c: isize, r: isize| {
@@ -143,7 +325,9 @@ impl Planner {
             }
         };
         let (c, r) = (cell.0 as isize, cell.1 as isize);
-        let mut out = Vec::with_capacity(8);
+        // A fixed array, not a `Vec`: searches call this once per cell they expand.
+        let mut out = [((0, 0), 0); 8];
+        let mut len = 0;
         for (dc, dr) in [
             (1, 0),
             (-1, 0),
@@ -161,50 +345,103 @@ impl Planner {
             if diagonal && !(ok(c + dc, r) && ok(c, r + dr)) {
                 continue;
             }
-            out.push((
+            out[len] = (
                 ((c + dc) as usize, (r + dr) as usize),
                 if diagonal { 14 } else { 10 },
-            ));
+            );
+            len += 1;
         }
-        out
+        out.into_iter().take(len)
     }
 
     /// The nearest frontier other than `start` for which `skip` is false, by path length
     /// (Dijkstra), and the path to it (from `start`, both ends included).
     pub fn nearest_frontier(
-        &self,
+        &mut self,
         map: &OccupancyMap,
         start: Cell,
         escape: bool,
         skip: impl Fn(Cell) -> bool,
     ) -> Option<Vec<Cell>> {
-        let (parents, found) = dijkstra_partial(
-            &start,
-            |&c| self.neighbours(map, c, start, None, escape),
-            |&c| c != start && self.is_frontier(map, c) && !skip(c),
-        );
-        found.map(|end| build_path(&end, &parents))
+        let mut s = std::mem::take(&mut self.scratch);
+        let side = self.side;
+        let at = |c: Cell| (c.1 * side + c.0) as u32;
+        let cell = |i: u32| (i as usize % side, i as usize / side);
+        s.begin(side * side);
+        s.relax(at(start), u32::MAX, 0);
+        s.heap.push(Entry {
+            cost: 0,
+            at: at(start),
+        });
+        let mut found = None;
+        while let Some(Entry { cost, at: i }) = s.heap.pop() {
+            let node = cell(i);
+            if node != start && self.is_frontier(map, node) && !skip(node) {
+                found = Some(i);
+                break;
+            }
+            if cost > s.cost[i as usize] {
+                continue;
+            }
+            for (next, step) in self.neighbours(map, node, start, None, escape) {
+                let (j, c) = (at(next), cost + step);
+                if s.relax(j, i, c) {
+                    s.heap.push(Entry { cost: c, at: j });
+                }
+            }
+        }
+        let path = found.map(|i| s.path_to(i, cell));
+        self.scratch = s;
+        path
     }
 
     /// The shortest path from `start` to `end` (A*, both ends included).
     pub fn path(
-        &self,
+        &mut self,
         map: &OccupancyMap,
         start: Cell,
         end: Cell,
         escape: bool,
     ) -> Option<Vec<Cell>> {
-        let h = |&(c, r): &Cell| {
+        let mut s = std::mem::take(&mut self.scratch);
+        let side = self.side;
+        let at = |c: Cell| (c.1 * side + c.0) as u32;
+        let cell = |i: u32| (i as usize % side, i as usize / side);
+        let h = |(c, r): Cell| {
             let (dc, dr) = (c.abs_diff(end.0) as u32, r.abs_diff(end.1) as u32);
             10 * dc.max(dr) + 4 * dc.min(dr)
         };
-        astar(
-            &start,
-            |&c| self.neighbours(map, c, start, Some(end), escape),
-            h,
-            |&c| c == end,
-        )
-        .map(|(p, _)| p)
+        s.begin(side * side);
+        s.relax(at(start), u32::MAX, 0);
+        s.open.push(Estimate {
+            estimate: 0,
+            cost: 0,
+            at: at(start),
+        });
+        let mut found = None;
+        while let Some(Estimate { cost, at: i, .. }) = s.open.pop() {
+            let node = cell(i);
+            if node == end {
+                found = Some(i);
+                break;
+            }
+            if cost > s.cost[i as usize] {
+                continue;
+            }
+            for (next, step) in self.neighbours(map, node, start, Some(end), escape) {
+                let (j, c) = (at(next), cost + step);
+                if s.relax(j, i, c) {
+                    s.open.push(Estimate {
+                        estimate: c + h(next),
+                        cost: c,
+                        at: j,
+                    });
+                }
+            }
+        }
+        let path = found.map(|i| s.path_to(i, cell));
+        self.scratch = s;
+        path
     }
 
     /// Whether the straight segment from `a` to `b` stays in traversable cells (or the
@@ -289,6 +526,8 @@ pub struct Guide {
     map: OccupancyMap,
     planner: Planner,
     radius: f32,
+    /// Whether the last scan's rays saw the target (then the waypoint is straight at it).
+    in_sight: bool,
     features: [f32; GUIDE_DIM],
 }
 
@@ -301,6 +540,7 @@ impl Guide {
             map,
             planner,
             radius: uav_radius + cfg.margin,
+            in_sight: false,
             features: [0.0; GUIDE_DIM],
         }
     }
@@ -315,7 +555,8 @@ impl Guide {
     /// Forgets everything (a new episode).
     pub fn clear(&mut self) {
         self.map.clear();
-        self.planner = Planner::new(&self.map);
+        self.planner.clear();
+        self.in_sight = false;
         self.features = [0.0; GUIDE_DIM];
     }
 
@@ -325,7 +566,8 @@ impl Guide {
     }
 
     /// Puts the map back (checkpoint restore) and recomputes the waypoint for the UAV at
-    /// `pos` facing `heading` with rays of `length` metres.
+    /// `pos` facing `heading` with rays of `length` metres, after an [`Guide::update`]
+    /// with the scan of that pose (which says whether the target is in sight).
     pub fn restore(
         &mut self,
         snap: &crate::map::MapSnapshot,
@@ -334,7 +576,8 @@ impl Guide {
         length: f32,
     ) -> Result<(), String> {
         self.map.restore(snap)?;
-        self.planner = Planner::new(&self.map);
+        self.planner.clear();
+        self.planner.refresh(&self.map, self.radius);
         self.plan(pos, heading, length);
         Ok(())
     }
@@ -342,6 +585,11 @@ impl Guide {
     /// Adds a scan to the map and plans the waypoint from the scan's pose.
     pub fn update(&mut self, scan: &Scan<'_>) {
         self.map.integrate(scan);
+        self.in_sight = scan.hits.iter().any(|h| h.kind == HitKind::Target);
+        // A scan marks nothing beyond its rays' length plus the cast's radius.
+        let reach = scan.length + scan.cast_radius + 2.0 * self.map.cell();
+        self.planner
+            .refresh_near(&self.map, self.radius, scan.pos, reach);
         self.plan(scan.pos, scan.heading, scan.length);
     }
 
@@ -350,31 +598,38 @@ impl Guide {
         &self.features
     }
 
-    /// The rule: to a target sighting if the map holds one (along the A* path's farthest
-    /// cell in sight, or straight when no path is known); else towards the nearest
-    /// frontier not yet visited (a visited frontier's unknown side lies outside the
-    /// fan), the search repeated across the margin near the UAV when the first finds
-    /// none (the frontier pilot's escape). No waypoint when neither exists.
+    /// The rule: to the target if the map holds a sighting, straight while a ray sees it
+    /// now (the frontier pilot's step 2), else along the A* path's farthest cell in sight
+    /// (straight when no path is known); else towards the nearest frontier not yet visited
+    /// (a visited frontier's unknown side lies outside the fan), the search repeated
+    /// across the margin near the UAV when the first finds none (the frontier pilot's
+    /// escape). No waypoint when neither exists.
     fn plan(&mut self, pos: Vec2, heading: f32, length: f32) {
-        self.planner.refresh(&self.map, self.radius);
         self.features = [0.0; GUIDE_DIM];
         let Some(here) = self.map.cell_of(pos) else {
             return;
         };
-        let (map, planner) = (&self.map, &self.planner);
+        let map = &self.map;
         let waypoint = if let Some(t) = map.target() {
-            let to = map
-                .cell_of(t.pos)
-                .and_then(|cell| planner.path(map, here, cell, false))
-                .filter(|path| path.len() > 2)
-                .map_or(t.pos, |path| planner.aim(map, pos, &path));
+            let path = match map.cell_of(t.pos) {
+                Some(cell) if !self.in_sight => self.planner.path(map, here, cell, false),
+                _ => None,
+            };
+            let to = match path {
+                Some(path) if path.len() > 2 => self.planner.aim(map, pos, &path),
+                _ => t.pos,
+            };
             Some((to, 1.0))
         } else {
             let visited = |(c, r): Cell| map.cells()[r * map.side() + c] & VISITED != 0;
-            [false, true]
-                .into_iter()
-                .find_map(|escape| planner.nearest_frontier(map, here, escape, visited))
-                .map(|path| (planner.aim(map, pos, &path), 0.0))
+            let mut found = None;
+            for escape in [false, true] {
+                found = self.planner.nearest_frontier(map, here, escape, visited);
+                if found.is_some() {
+                    break;
+                }
+            }
+            found.map(|path| (self.planner.aim(map, pos, &path), 0.0))
         };
         if let Some((to, is_target)) = waypoint {
             let d = to - pos;

@@ -233,10 +233,15 @@ impl OccupancyMap {
 
     /// The cell `(column, row)` holding `p`, `None` outside the square.
     pub fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
-        let c = ((p.x + self.half) / self.cell).floor();
-        let r = ((p.y + self.half) / self.cell).floor();
-        let n = self.side as f32;
-        (c >= 0.0 && r >= 0.0 && c < n && r < n).then_some((c as usize, r as usize))
+        let x = (p.x + self.half) / self.cell;
+        let y = (p.y + self.half) / self.cell;
+        // Truncation is the floor at and above 0 (and a call cheaper than `floor`'s on
+        // x86-64's baseline); below 0, and NaN, is outside.
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (c, r) = (x as usize, y as usize);
+        (c < self.side && r < self.side).then_some((c, r))
     }
 
     /// The centre of cell `(column, row)`.

@@ -230,16 +230,15 @@ impl Slot {
     }
 
     /// The nearest frontier not given up on, by path length (Dijkstra).
-    fn nearest_frontier(&self, start: Cell) -> Option<Cell> {
+    fn nearest_frontier(&mut self, start: Cell) -> Option<Cell> {
+        let given_up = &self.given_up;
         self.planner
-            .nearest_frontier(&self.map, start, self.escape, |c| {
-                self.given_up.contains(&c)
-            })
+            .nearest_frontier(&self.map, start, self.escape, |c| given_up.contains(&c))
             .and_then(|path| path.last().copied())
     }
 
     /// The shortest path from `start` to `end` over traversable cells (A*).
-    fn path(&self, start: Cell, end: Cell) -> Option<Vec<Cell>> {
+    fn path(&mut self, start: Cell, end: Cell) -> Option<Vec<Cell>> {
         self.planner.path(&self.map, start, end, self.escape)
     }
 

@@ -1,0 +1,183 @@
+"""The guided generalist (issue 42): a learned pilot over the classical explorer's plan.
+
+Version 3 showed that a memoryless learned pilot on the nine-world mixture still fails the
+example maze and forest (0.42 and 0.21) where the frontier explorer flies 1.00, and that a
+map window in the observation did not help (round three). What the field found works in
+unseen spaces is modular: a map, a planner over it, a learned policy that follows the
+plan (Gervet et al. 2023; Active Neural SLAM, Chaplot et al. 2020). The guide observation
+(`[guide]`, reppo_sim::explore) puts the frontier explorer's next waypoint (from the
+UAV's own map: bearing, distance, and whether it is the target) into every observation;
+this experiment trains the memoryless recipe with it on the same mixture and flies it on
+the same held-out places as version 3. The design and its rules are committed before any
+of its runs.
+
+    python -m bench.generalist.guided design
+    python -m bench.generalist.guided run --bin BINARY --work DIR --stage main|b [--jobs 2] [--commit SHA]
+    python -m bench.generalist.guided report
+
+Stage main trains seeds 1-3 on the full mixture; stage b (the left-out families, seed 1)
+refuses to start before stage main's seed 1 is evaluated. Every run is resumable, every
+evaluation one JSON file under docs/results/generalist-guided/runs/<run>/, so stopping
+and rerunning continues. ``report`` writes GUIDED.md from these files and version 3's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+from bench.common import add_commit, load_json, repo_path, reppo, run_parallel, train_run, write_json, write_text
+from bench.generalist import generalist as v1
+from bench.generalist import v3
+
+OUT = repo_path("docs", "results", "generalist-guided")
+FAMILIES = v3.FAMILIES
+
+DESIGN = {
+    "name": "the guided generalist",
+    # DRPAR-PPO under strong-novelty-ppo (version 3's memory `none`, its method and
+    # recipe), with the guide observation at its defaults (the frontier pilot's 0.5 m
+    # cells and 0.35 m margin), fixed weights (version 3's stage a).
+    "method": "drpar-ppo",
+    "recipe": "strong-novelty-ppo",
+    "guide": {"cell": 0.5, "margin": 0.35},
+    "mixture": v1.MIXTURE,
+    # A third of version 3's 13.5M: the guide re-plans every env step (a Dijkstra to the
+    # nearest frontier), which took training from about 46k to about 5k env steps/s at one
+    # thread on the development machine (measured before this design, 300k-step runs), so
+    # 13.5M steps would take about 45 minutes a run. Fewer steps handicap the guided arm:
+    # a win at a third of the budget is conservative. Wall-clock is reported beside it.
+    "budget": 4_500_000,
+    "stages": {
+        "main": "seeds 1, 2 and 3, the full mixture",
+        "b": "seed 1, the mixture without one family (each of maze, forest, clutter, blocks), the same budget over its eight worlds",
+    },
+    "eval": v3.DESIGN["eval"],
+    # Compared on the same episodes (seed 1000 + the training seed, the same places):
+    # version 3's per-run files (fixed weights, seeds 1-3; the shipped models/generalist is
+    # its seed 2) and its baselines' files (frontier version 2, reactive, astar-oracle;
+    # the frontier pilot flies the same episodes bit for bit at this design's commit).
+    "compared_with": ["docs/results/generalist-v3/runs", "docs/results/generalist-v3/baselines"],
+    "rules": [
+        "Shipping: the seed whose mean success over the four example scenes (mean action) is the median of the three ships as models/guided (a new model: models/generalist stays the end-to-end pilot), only if that mean exceeds version 3's (IQM over its three seeds, per scene, averaged) by more than 0.05 and no scene is more than 0.05 below version 3's.",
+        "The Procgen-style gap and the goal table as version 3 computes them.",
+    ],
+    "goals": {
+        "scenes_and_left_out_families": ">= 0.90 success, mean action, on every example scene and each left-out family",
+        "beats_frontier": "at least frontier's success and SPL on each example scene (IQM over seeds against frontier's mean over the same seeds' episodes)",
+        "rungs": "no trained rung more than 0.05 below its best specialist of the study under strong-novelty",
+    },
+}
+
+
+def with_guide(text):
+    """A mixture file's text with the design's guide as a shared section."""
+    g = DESIGN["guide"]
+    if text.count("[state]\n") != 1:
+        raise SystemExit("a mixture without one [state] section")
+    return text.replace("[state]\n", f"[guide]\ncell = {g['cell']}\nmargin = {g['margin']}\n\n[state]\n", 1)
+
+
+def mixture_text(left_out=None):
+    text = with_guide(v1.mixture_text(None))
+    if left_out:
+        blocks = text.split("[[worlds]]")
+        keep = [b for b in blocks[1:] if f'scenario = "{left_out}"' not in b]
+        if len(keep) != len(blocks) - 2:
+            raise SystemExit(f"the mixture has no single world of family {left_out}")
+        text = blocks[0] + "".join("[[worlds]]" + b for b in keep)
+    return text
+
+
+def run_name(seed, left_out=None):
+    return f"guided{'-no-' + left_out if left_out else ''}-s{seed}"
+
+
+def places(work, left_out=None):
+    """(name, eval args) as version 3's places, the guide carried into every file."""
+    ev = [(f"scene-{s}", ["--scene", repo_path(p)]) for s, p in v1.DESIGN["held_out_scenes"].items()]
+    ev += [(f"family-{f}", ["--scenario", f]) for f in FAMILIES]
+    for rung, (scenario, sections) in v1.DESIGN["rungs"].items():
+        path = os.path.join(work, f"eval-guided-rung-{rung}.toml")
+        write_text(path, with_guide(v1.one_world_mixture(rung, scenario, sections)))
+        ev.append((f"rung-{rung}", ["--worlds", path]))
+    path = os.path.join(work, f"eval-guided-mixture{'-no-' + left_out if left_out else ''}.toml")
+    write_text(path, mixture_text(left_out))
+    ev.append(("mixture-fresh", ["--worlds", path]))
+    return ev
+
+
+def train_and_evaluate(binary, work, seed, left_out, commit):
+    name = run_name(seed, left_out)
+    folder = os.path.join(work, name)
+
+    def config():
+        mix = os.path.join(work, f"mix-guided{'-no-' + left_out if left_out else ''}.toml")
+        write_text(mix, mixture_text(left_out))
+        return ["--recipe", DESIGN["recipe"], "--worlds", mix, "--method", DESIGN["method"], "--seed", str(seed),
+                "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
+                "--steps", str(DESIGN["budget"]), "--threads", "1"]
+
+    # Wall-clock of training (two runs share the machine's two cores), summed over resumes.
+    timing = os.path.join(OUT, "runs", name, "timing.json")
+    fresh = not os.path.exists(os.path.join(folder, "eval.json"))
+    start = time.monotonic()
+    train_run(binary, folder, config)
+    if fresh:
+        before = load_json(timing)["train_seconds"] if os.path.exists(timing) else 0.0
+        write_json(timing, {"train_seconds": round(before + time.monotonic() - start, 1),
+                            "note": "wall-clock of `reppo train --threads 1`, two runs at a time on 2 vCPUs"})
+    for place, args in places(work, left_out):
+        for actions in DESIGN["eval"]["actions"]:
+            path = os.path.join(OUT, "runs", name, f"{place}-{actions}.json")
+            if os.path.exists(path):
+                continue
+            tmp = os.path.join(folder, "eval", f"{place}-{actions}.json")
+            os.makedirs(os.path.dirname(tmp), exist_ok=True)
+            extra = ["--stochastic"] if actions == "sampled" else []
+            reppo(binary, "eval", "--run", folder, "--seed", str(1000 + seed), "--episodes",
+                  str(DESIGN["eval"]["episodes"]), *args, *extra, "--out", tmp)
+            write_json(path, {"run": name, "seed": seed, "left_out": left_out, "place": place, "actions": actions,
+                              "commit": commit, **v1.eval_record(load_json(tmp))})
+    return f"{name}: done"
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m bench.generalist.guided", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("design", help="print the design")
+    r = sub.add_parser("run", help="train and evaluate a stage's runs not yet done")
+    r.add_argument("--bin", required=True, help="a copy of the reppo binary")
+    r.add_argument("--work", required=True, help="folder for run folders (outside the repository)")
+    r.add_argument("--stage", required=True, choices=sorted(DESIGN["stages"]))
+    r.add_argument("--jobs", type=int, default=2)
+    r.add_argument("--commit", help="the commit the binary was built from")
+    sub.add_parser("report", help="write GUIDED.md from the per-run files")
+    a = p.parse_args(argv)
+    if a.cmd == "design":
+        print(json.dumps(DESIGN, indent=2))
+        return 0
+    if a.cmd == "report":
+        from bench.generalist import guided_report
+
+        guided_report.report()
+        return 0
+    os.makedirs(a.work, exist_ok=True)
+    a.work = os.path.abspath(a.work)
+    if a.commit:
+        add_commit(OUT, a.commit)
+    if a.stage == "main":
+        todo = [(s, None) for s in (1, 2, 3)]
+    else:
+        if not os.path.exists(os.path.join(OUT, "runs", run_name(1), "scene-maze-mean.json")):
+            raise SystemExit("stage b starts after stage main's seed 1 is evaluated")
+        todo = [(1, f) for f in FAMILIES]
+    print(f"stage {a.stage}: {len(todo)} runs, {a.jobs} at a time", flush=True)
+    run_parallel([lambda t=t: train_and_evaluate(a.bin, a.work, *t, a.commit) for t in todo], a.jobs)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
