@@ -154,6 +154,7 @@ def main(argv=None) -> int:
     r.add_argument("--stage", required=True, choices=sorted(DESIGN["stages"]))
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--commit", help="the commit the binary was built from")
+    r.add_argument("--only", help="stage b: the comma-separated families to train (to split the stage between processes)")
     sub.add_parser("report", help="write GUIDED.md from the per-run files")
     a = p.parse_args(argv)
     if a.cmd == "design":
@@ -173,7 +174,7 @@ def main(argv=None) -> int:
     else:
         if not os.path.exists(os.path.join(OUT, "runs", run_name(1), "scene-maze-mean.json")):
             raise SystemExit("stage b starts after stage main's seed 1 is evaluated")
-        todo = [(1, f) for f in FAMILIES]
+        todo = [(1, f) for f in FAMILIES if not a.only or f in a.only.split(",")]
     print(f"stage {a.stage}: {len(todo)} runs, {a.jobs} at a time", flush=True)
     run_parallel([lambda t=t: train_and_evaluate(a.bin, a.work, *t, a.commit) for t in todo], a.jobs)
     return 0

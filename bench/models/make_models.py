@@ -19,6 +19,8 @@ study under the kept aid, `strong-novelty` (docs/results/novelty-study, 1.5M ste
 - `a`: trained here, DRPAR-PPO under the `strong-novelty-ppo` recipe (the study has no `a`
   rung; DRPAR-PPO is the best method over its rungs in the strong study), seed 1, the
   recipe's 1.5M steps.
+- `guided` (only with ``--only guided --guided-work DIR``): the run bench/generalist/guided.py's
+  shipping rule names (its median seed, only if it beats version 3 on the held-out scenes).
 - `generalist` (with ``--generalist-v3-work``): the run bench/generalist/v3.py's shipping rule
   names (the median seed of the final arm, only if it beats the shipped generalist on the
   held-out scenes), from the folders under that flag.
@@ -150,6 +152,8 @@ def specs(binary, work, want, a):
     elif want is None or "generalist" in want:
         g_run, version, g_sel = generalist_source(a.generalist_out, {1: a.generalist_work, 2: a.generalist_work_v2})
         out.append(generalist_spec(g_run, version, g_sel))
+    if want is not None and "guided" in want:
+        out.append(guided_spec(a.guided_work))
     if want is None or "a" in want:
         out.append(a_spec(train_a(binary, work)))
     if want is None or "b" in want:
@@ -284,6 +288,31 @@ def card_md(card):
 {limits}
 """
 
+def guided_spec(work):
+    """The guided generalist of bench/generalist/guided.py, when its shipping rule ships
+    one: the run of the seed the rule names, from the run folders under ``work``."""
+    from bench.generalist import guided, guided_report
+
+    guided_report.report()
+    decision = load_json(os.path.join(guided.OUT, "guided.json"))["ship"]
+    if not decision:
+        raise SystemExit("bench.generalist.guided: its runs are not all evaluated")
+    if not decision["ship"]:
+        raise SystemExit(f"bench.generalist.guided's rule does not ship it: {decision['text']}")
+    d = guided.DESIGN
+    run = os.path.join(_needed(work, "--guided-work"), guided.run_name(decision["seed"]))
+    return {
+        "name": "guided", "run": run, "method": d["method"], "recipe": d["recipe"],
+        "summary": f"One pilot for many worlds over a classical plan: {d['method'].upper()} with the guide observation ([guide]: the frontier explorer's next waypoint from the UAV's own map) trained on nine worlds at once (bench/generalist/generalist.toml) under `{d['recipe']}`.",
+        "trained_on": "bench/generalist/generalist.toml with [guide] (cell 0.5 m, margin 0.35 m): b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode, equal weights; state scale 20 m",
+        "training": f"python -m bench.generalist.guided run --stage main, {d['budget']:,} env steps",
+        "selection": "bench.generalist.guided's shipping rule: " + decision["text"].replace("**", ""),
+        "evaluations": GENERALIST_EVALUATIONS,
+        "intended_use": "Flying a user's planar scene or a procedural world zero-shot: a learned pilot that follows the classical explorer's plan; docs/results/generalist-guided/GUIDED.md has its full evaluation.",
+        "limits": ["It needs the guide in its observation: the env computes it (Rust, Python); a deployment of model.onnx must compute the same five numbers (docs/ENVIRONMENT.md, section 15) from its own map.",
+                   "Planar worlds only (the guide plans on a planar map)."] + COMMON_LIMITS,
+    }
+
 
 def build(binary, spec):
     name = spec["name"]
@@ -327,6 +356,8 @@ def main(argv=None):
                    help="the generalist's per-run files (default: the committed ones)")
     p.add_argument("--generalist-v3-work", help="bench.generalist.v3's --work: model generalist from version 3, "
                    "when its shipping rule ships one (refused otherwise)")
+    p.add_argument("--guided-work", help="bench.generalist.guided's --work: model guided, when its shipping rule "
+                   "ships it (refused otherwise; only with --only guided)")
     a = p.parse_args(argv)
     a.work = os.path.abspath(a.work)
     want = set(a.only.split(",")) if a.only else None

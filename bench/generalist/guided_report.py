@@ -1,0 +1,173 @@
+"""GUIDED.md from the guided generalist's per-run files and version 3's (the design:
+``python -m bench.generalist.guided design``)."""
+
+from __future__ import annotations
+
+import os
+
+from bench.common import commit_note, load_json, repo_path, write_json, write_text
+from bench.generalist import generalist as v1
+from bench.generalist import v3
+from bench.generalist.guided import DESIGN, FAMILIES, OUT, run_name
+
+V3 = repo_path("docs", "results", "generalist-v3")
+SEEDS = (1, 2, 3)
+TRAINED_RUNGS = ["b", "b-far", "b-arena-80", "b-dense", "city"]
+
+
+def _rec(path):
+    return load_json(path) if os.path.exists(path) else None
+
+
+def guided_rec(seed, place, actions="mean", left_out=None):
+    return _rec(os.path.join(OUT, "runs", run_name(seed, left_out), f"{place}-{actions}.json"))
+
+
+def v3_rec(seed, place, actions="mean"):
+    return _rec(os.path.join(V3, "runs", v3.run_name("none", "fixed", seed), f"{place}-{actions}.json"))
+
+
+def base_rec(pilot, seed, place):
+    return _rec(os.path.join(V3, "baselines", f"{pilot}-s{seed}", f"{place}.json"))
+
+
+def _mean(xs):
+    xs = [x for x in xs if x is not None]
+    return sum(xs) / len(xs) if xs else None
+
+
+def report(out=OUT):
+    scenes = [f"scene-{s}" for s in v1.DESIGN["held_out_scenes"]]
+    families = [f"family-{f}" for f in FAMILIES]
+    rungs = [f"rung-{r}" for r in v1.DESIGN["rungs"]]
+    all_places = scenes + families + rungs + ["mixture-fresh"]
+    lines = [
+        "# The guided generalist",
+        "",
+        "Made by `python -m bench.generalist.guided report` from the per-run files in this folder and",
+        "version 3's (docs/results/generalist-v3); the design and its rules, committed before any run:",
+        "`python -m bench.generalist.guided design`. DRPAR-PPO under `strong-novelty-ppo`, memoryless,",
+        f"with the guide observation (`[guide]`: the frontier explorer's next waypoint), {DESIGN['budget'] / 1e6:.1f}M steps",
+        "on the nine-world mixture (version 3: 13.5M steps, no guide). 100 held-out episodes per place",
+        "(seed 1000 + the training seed, the same episodes for every pilot); three seeds: the IQM over",
+        "seeds with its stratified-bootstrap interval; one run: its rate with a bootstrap interval over",
+        "episodes; SPL against the exact planner. Baselines: the mean over the same three seeds' episodes.",
+        "",
+        "## Seeds 1-3 on the full mixture",
+        "",
+        "| place | guided, mean | guided, sampled | version 3, mean | frontier | reactive | astar-oracle |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    finals, v3_finals, frontier = {}, {}, {}
+    for place in all_places:
+        recs = [guided_rec(s, place) for s in SEEDS]
+        cell, p = v3._cell(recs)
+        finals[place] = (p, [r for r in recs if r])
+        sampled = v3._cell([guided_rec(s, place, "sampled") for s in SEEDS])[0]
+        v3_cell, v3_p = v3._cell([v3_rec(s, place) for s in SEEDS])
+        v3_finals[place] = v3_p
+        cells = [cell, sampled, v3_cell]
+        for pilot in DESIGN_BASELINES:
+            brecs = [base_rec(pilot, s, place) for s in SEEDS]
+            brecs = [r for r in brecs if r]
+            if brecs:
+                succ = _mean([r["success_rate"] for r in brecs])
+                spl = _mean([r["spl"] for r in brecs])
+                cells.append(f"{succ:.2f} SPL {spl:.2f}")
+                if pilot == "frontier":
+                    frontier[place] = (succ, spl)
+            else:
+                cells.append("-")
+        lines.append(f"| {place} | " + " | ".join(cells) + " |")
+    lines += ["", "## Each family left out (seed 1, mean action)", "",
+              "| family | left out of training | in the full mixture (seed 1) | gap |", "|---|---|---|---|"]
+    left = {}
+    for f in FAMILIES:
+        out_rec = guided_rec(1, f"family-{f}", left_out=f)
+        in_rec = guided_rec(1, f"family-{f}")
+        left[f] = out_rec["success_rate"] if out_rec else None
+        gap = f"{in_rec['success_rate'] - out_rec['success_rate']:+.2f}" if out_rec and in_rec else "-"
+        lines.append(f"| {f} | {v3._cell([out_rec])[0]} | {v3._cell([in_rec])[0]} | {gap} |")
+    mix = finals["mixture-fresh"][0]
+    sc = [finals[s][0] for s in scenes if finals[s][0] is not None]
+    if mix is not None and len(sc) == len(scenes):
+        lines += ["", f"Procgen-style gap: the training mixture's fresh episodes {mix:.2f} against the example scenes' "
+                  f"mean {sum(sc) / len(sc):.2f}: {mix - sum(sc) / len(sc):+.2f}."]
+    # Wall-clock.
+    times = []
+    for s in SEEDS:
+        t = _rec(os.path.join(OUT, "runs", run_name(s), "timing.json"))
+        if t:
+            times.append(f"seed {s} {t['train_seconds']:.0f} s")
+    if times:
+        lines += ["", "Training wall-clock (`reppo train --threads 1`, two runs at a time on the machine's 2 vCPUs: "
+                  "context, not a benchmark): " + ", ".join(times) + "."]
+    # The goals, as the design states them.
+    lines += ["", "## Goals (from the design)", "", "| goal | where it stands | met? |", "|---|---|---|"]
+    held = {s: finals[s][0] for s in scenes}
+    held.update({f"family-{f} (left out)": left[f] for f in FAMILIES})
+    known = {k: v for k, v in held.items() if v is not None}
+    lines.append("| >= 0.90 on every example scene and left-out family | "
+                 + ", ".join(f"{k} {v:.2f}" for k, v in known.items())
+                 + f" | {'yes' if len(known) == len(held) and all(v >= 0.90 for v in known.values()) else 'no'} |")
+    beats = []
+    for s in scenes:
+        p, runs = finals[s]
+        if s in frontier and runs:
+            spl = _mean([r["spl"] for r in runs])
+            beats.append((s, p, spl, *frontier[s]))
+    won = [b for b in beats if b[1] >= b[3] and b[2] >= b[4]]
+    lines.append("| at least frontier's success and SPL on each example scene | "
+                 + ", ".join(f"{s} {p:.2f}/{spl:.2f} vs {fs:.2f}/{fspl:.2f}" for s, p, spl, fs, fspl in beats)
+                 + f" ({len(won)} of {len(beats)}) | {'yes' if beats and len(won) == len(beats) else 'no'} |")
+    study = "study under strong-novelty (the issue's)"
+    short = []
+    for r in TRAINED_RUNGS:
+        best = max(v3.specialists(r, study).values(), default=None)
+        mine = finals[f"rung-{r}"][0]
+        if best is not None and mine is not None:
+            short.append((r, mine, best))
+    lines.append("| no trained rung more than 0.05 below its best specialist (study under strong-novelty) | "
+                 + ", ".join(f"{r} {m:.2f} vs {b:.2f}" for r, m, b in short)
+                 + f" | {'yes' if short and all(m >= b - 0.05 for _, m, b in short) else 'no'} |")
+    # The shipping rule.
+    decision = ship_decision(scenes, v3_finals)
+    if decision:
+        lines += ["", "## Shipping (the design's rule)", "", decision["text"]]
+    note = commit_note(OUT)
+    if note:
+        lines += ["", "Run by the binary of commit " + note.replace("\n", "; ") + "."]
+    write_text(os.path.join(out, "GUIDED.md"), "\n".join(lines) + "\n")
+    write_json(os.path.join(out, "guided.json"), {
+        "places": {k: v[0] for k, v in finals.items()},
+        "version_3": v3_finals,
+        "left_out": left,
+        "ship": decision,
+    })
+    print(os.path.join(out, "GUIDED.md"))
+
+
+DESIGN_BASELINES = ["frontier", "reactive", "astar-oracle"]
+
+
+def ship_decision(scenes, v3_finals):
+    """The design's rule: the median seed by scene mean, against version 3's per-scene
+    IQMs; None until every seed's scenes are flown."""
+    means = {}
+    for s in SEEDS:
+        recs = [guided_rec(s, p) for p in scenes]
+        if not all(recs):
+            return None
+        means[s] = sum(r["success_rate"] for r in recs) / len(recs)
+    median = sorted(means, key=lambda s: (means[s], s))[1]
+    if any(v3_finals.get(p) is None for p in scenes):
+        return None
+    v3_mean = sum(v3_finals[p] for p in scenes) / len(scenes)
+    per = {p: guided_rec(median, p)["success_rate"] for p in scenes}
+    worst = min(per[p] - v3_finals[p] for p in scenes)
+    ship = means[median] > v3_mean + 0.05 and worst >= -0.05
+    text = (f"The median seed by its scene mean is seed {median} ({means[median]:.2f}; seeds "
+            + ", ".join(f"{s}: {m:.2f}" for s, m in means.items())
+            + f"); version 3's scene mean is {v3_mean:.2f}; its worst scene against version 3's is {worst:+.2f}. "
+            + ("**It ships as `models/guided`.**" if ship else "**It does not ship.**"))
+    return {"seed": median, "mean": means[median], "v3_mean": v3_mean, "worst": worst, "ship": ship, "text": text}
