@@ -50,6 +50,18 @@ pub(crate) fn planar_only(name: &str, sim: &reppo_sim::SimConfig) -> Result<(), 
     }
 }
 
+/// Every hand-written pilot's world check: a world whose env adds the guide's follower
+/// to each action (`guide.follow`) would fly another action than the pilot's.
+pub(crate) fn plain_actions(name: &str, sim: &reppo_sim::SimConfig) -> Result<(), String> {
+    if sim.guide.is_some_and(|g| g.follow) {
+        Err(format!(
+            "the pilot `{name}` gives the action to fly; this world has `guide.follow`, which adds the guide's follower to it (for a learned residual pilot)"
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// One line on the hand-written pilot `name` (what `reppo models` lists beside the
 /// pretrained models), `None` for another name.
 pub fn pilot_summary(name: &str) -> Option<&'static str> {

@@ -133,6 +133,7 @@ impl AStarOracle {
 
 impl Pilot for AStarOracle {
     fn check_world(&self, sim: &reppo_sim::SimConfig) -> Result<(), String> {
+        crate::plain_actions("astar-oracle", sim)?;
         if sim.scenario.is_space() && sim.space().climb_held {
             return Err(format!(
                 "the pilot `astar-oracle` plans climbs: {} has `space.climb_held`, which its 3D planner does not know",

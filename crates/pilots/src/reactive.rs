@@ -36,6 +36,7 @@ impl Pilot for Reactive {
 
     fn check_world(&self, sim: &reppo_sim::SimConfig) -> Result<(), String> {
         crate::planar_only("reactive", sim)?;
+        crate::plain_actions("reactive", sim)?;
         if !sim.sensor.encoding.is_paper() {
             return Err(format!(
                 "the pilot `reactive` reads the paper's ray encoding (eq. 2); this world's sensor.encoding is `{}`",

@@ -231,3 +231,26 @@ fn regression_hand_written_pilots_read_rows_of_a_world_with_a_map_observation() 
     let r = |sim: &SimConfig| strip(evaluate_pilot(&mut Reactive, sim, 8, 4, false));
     assert_eq!(r(&plain), r(&mapped));
 }
+
+/// A hand-written pilot gives the action to fly: a world whose env adds the guide's
+/// follower to it (`guide.follow`) is refused, naming the field.
+#[test]
+fn the_hand_written_pilots_refuse_a_world_that_follows_the_guide() {
+    let mut sim = reppo_sim::SimConfig::for_scenario(reppo_sim::ScenarioKind::B);
+    sim.guide = Some(reppo_sim::explore::GuideConfig {
+        follow: true,
+        ..Default::default()
+    });
+    for name in reppo_pilots::PILOTS {
+        let p = reppo_pilots::pilot_by_name(name).unwrap();
+        let e = p.check_world(&sim).unwrap_err();
+        assert!(e.contains("guide.follow"), "{name}: {e}");
+    }
+    sim.guide.as_mut().unwrap().follow = false;
+    for name in reppo_pilots::PILOTS {
+        reppo_pilots::pilot_by_name(name)
+            .unwrap()
+            .check_world(&sim)
+            .unwrap();
+    }
+}

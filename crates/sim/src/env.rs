@@ -555,6 +555,20 @@ impl Core {
             width,
             "UavEnv::step takes {width} action numbers in this world"
         );
+        // With `guide.follow`, the action is a residual on the guide's follower.
+        let followed: [f32; crate::spec::PLANAR_ACTION_DIM];
+        let action = match (&self.guide, self.cfg.guide) {
+            (Some(g), Some(c)) if c.follow => {
+                let base = g.follower_action(
+                    self.max_turn,
+                    self.cfg.uav.max_speed * self.cfg.uav.dt,
+                    self.cfg.sensor.length,
+                );
+                followed = [action[0] + base[0], action[1] + base[1]];
+                &followed[..]
+            }
+            _ => action,
+        };
         // Actuation noise (off in the paper's world: the action is used as given).
         let mut noisy = [0.0f32; crate::spec::SPACE_ACTION_DIM];
         let action = if self.noisy_action {

@@ -500,6 +500,11 @@ pub struct GuideConfig {
     /// Clearance planned beyond the UAV's radius, metres (0 to 2; the frontier
     /// pilot's 0.35).
     pub margin: f32,
+    /// Whether the env adds the guide's follower action ([`Guide::follower_action`]) to
+    /// every action it is given before clipping: a learned pilot then acts as a residual
+    /// on the plan (off, and not written, by default: the action is used as given).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub follow: bool,
 }
 
 impl Default for GuideConfig {
@@ -508,6 +513,7 @@ impl Default for GuideConfig {
         Self {
             cell: 0.5,
             margin: 0.35,
+            follow: false,
         }
     }
 }
@@ -591,6 +597,24 @@ impl Guide {
         self.planner
             .refresh_near(&self.map, self.radius, scan.pos, reach);
         self.plan(scan.pos, scan.heading, scan.length);
+    }
+
+    /// The action that flies this step's waypoint (`(speed, turn)` in `[-1, 1]`, eq. 5's
+    /// units): turn towards it, on the spot when the turn is beyond `max_turn` radians,
+    /// else fly the rest of the way or the largest step (`step` metres), whichever is
+    /// shorter; with no waypoint, turn on the spot to the left to look for one. The rule
+    /// `crates/sim/tests/guide_observation.rs` flies to the target in 95-100% of episodes.
+    pub fn follower_action(&self, max_turn: f32, step: f32, length: f32) -> [f32; 2] {
+        let g = &self.features;
+        if g[0] == 0.0 {
+            return [-1.0, 1.0];
+        }
+        let turn = g[2].atan2(g[1]);
+        if turn.abs() > max_turn || step <= 0.0 || max_turn <= 0.0 {
+            return [-1.0, turn.signum()];
+        }
+        let dist = (g[3] * length).min(step);
+        [2.0 * dist / step - 1.0, turn / max_turn]
     }
 
     /// This step's numbers ([`GUIDE_FEATURES`]): all 0 when there is no waypoint.

@@ -6,7 +6,6 @@
 
 use rand::SeedableRng;
 use reppo_sim::explore::{GuideConfig, GUIDE_DIM};
-use reppo_sim::geometry::wrap_angle;
 use reppo_sim::map::MapObsConfig;
 use reppo_sim::{
     AutoReset, ObsMode, Outcome, Pose, ScenarioKind, SimConfig, SimRng, Slot, UavEnv, Vec2, VecEnv,
@@ -65,7 +64,8 @@ fn the_guide_is_off_by_default_and_adds_five_numbers_after_the_state() {
         cfg.guide,
         Some(GuideConfig {
             cell: 0.25,
-            margin: 0.5
+            margin: 0.5,
+            follow: false,
         })
     );
     assert!(SimConfig::from_toml(&cfg.to_toml()).unwrap().guide == cfg.guide);
@@ -163,8 +163,11 @@ fn a_pilot_that_only_follows_the_guide_finds_the_target() {
         for e in 0..episodes {
             let mut env = UavEnv::new(&cfg, 1000 + e);
             loop {
-                let g = *env.guide().unwrap().features();
-                let turn = wrap_angle(g[2].atan2(g[1]));
+                // The rule by hand from the observation's numbers, then the env's own.
+                let mut obs = vec![0.0; cfg.spec(ObsMode::Absolute).obs_dim()];
+                env.observe(ObsMode::Absolute, &mut obs);
+                let g = guide_of(&cfg, &obs);
+                let turn = g[2].atan2(g[1]);
                 let act = if g[0] == 0.0 {
                     [-1.0, 1.0]
                 } else if turn.abs() > max_turn {
@@ -173,6 +176,11 @@ fn a_pilot_that_only_follows_the_guide_finds_the_target() {
                     let dist = (g[3] * cfg.sensor.length).min(step);
                     [2.0 * dist / step - 1.0, turn / max_turn]
                 };
+                let theirs =
+                    env.guide()
+                        .unwrap()
+                        .follower_action(max_turn, step, cfg.sensor.length);
+                assert_eq!(act, theirs, "Guide::follower_action is this rule");
                 let info = env.step(&act);
                 if info.terminated || info.truncated {
                     found += usize::from(info.outcome == Outcome::Success);
@@ -267,7 +275,11 @@ fn a_bad_guide_setting_is_refused_naming_its_field() {
         (0.5, -0.1, "guide.margin"),
         (0.5, f32::NAN, "guide.margin"),
     ] {
-        cfg.guide = Some(GuideConfig { cell, margin });
+        cfg.guide = Some(GuideConfig {
+            cell,
+            margin,
+            follow: false,
+        });
         let e = cfg.validate().unwrap_err();
         assert_eq!(e.field, field, "{e}");
     }
@@ -276,4 +288,44 @@ fn a_bad_guide_setting_is_refused_naming_its_field() {
     let e = space.validate().unwrap_err();
     assert_eq!(e.field, "guide.cell");
     assert!(e.reason.contains("planar"), "{e}");
+}
+
+/// `guide.follow`: the env adds the guide's follower action to the one it is given, so a
+/// zero action flies the follower (a learned pilot is a residual on the plan); without
+/// it the action is used as given, and the follower alone finds the target.
+#[test]
+fn with_follow_a_zero_action_flies_the_guides_follower() {
+    let plain = with_guide(ScenarioKind::Maze);
+    let mut follow = plain.clone();
+    follow.guide.as_mut().unwrap().follow = true;
+    follow.validate().unwrap();
+    assert!(follow.to_toml().contains("follow = true"));
+    assert!(!plain.to_toml().contains("follow"));
+    let max_turn = plain.uav.max_turn_deg.to_radians();
+    let step = plain.uav.max_speed * plain.uav.dt;
+    let (mut found, episodes) = (0, 10);
+    for e in 0..episodes {
+        let mut a = UavEnv::new(&follow, 200 + e);
+        let mut b = UavEnv::new(&plain, 200 + e);
+        for k in 0..1000 {
+            let base = b
+                .guide()
+                .unwrap()
+                .follower_action(max_turn, step, plain.sensor.length);
+            let (ia, ib) = (a.step(&[0.0, 0.0]), b.step(&base));
+            assert_eq!(a.pose(), b.pose(), "episode {e} step {k}");
+            assert_eq!(ia.reward.to_bits(), ib.reward.to_bits());
+            if ia.terminated || ia.truncated {
+                found += usize::from(ia.outcome == Outcome::Success);
+                break;
+            }
+        }
+    }
+    assert!(found >= 8, "the follower found {found} of {episodes}");
+    // A residual moves it: full speed ahead on top of the follower is not the follower.
+    let mut a = UavEnv::new(&follow, 7);
+    let mut b = UavEnv::new(&follow, 7);
+    a.step(&[0.0, 0.0]);
+    b.step(&[0.0, 1.0]);
+    assert_ne!(a.pose(), b.pose());
 }

@@ -440,6 +440,7 @@ impl Pilot for Frontier {
     }
 
     fn check_world(&self, sim: &SimConfig) -> Result<(), String> {
+        crate::plain_actions("frontier", sim)?;
         if sim.scenario.is_space() {
             space::check_world(sim)?;
         }
