@@ -19,8 +19,11 @@ def _rec(path):
     return load_json(path) if os.path.exists(path) else None
 
 
-def guided_rec(seed, place, actions="mean", left_out=None):
-    return _rec(os.path.join(OUT, "runs", run_name(seed, left_out), f"{place}-{actions}.json"))
+ARMS = ["guided", "follow"]
+
+
+def guided_rec(seed, place, actions="mean", left_out=None, arm="guided"):
+    return _rec(os.path.join(OUT, "runs", run_name(seed, left_out, arm), f"{place}-{actions}.json"))
 
 
 def v3_rec(seed, place, actions="mean"):
@@ -55,21 +58,28 @@ def report(out=OUT):
         "",
         "## Seeds 1-3 on the full mixture",
         "",
-        "| place | guided, mean | guided, sampled | version 3, mean | frontier | reactive | astar-oracle |",
-        "|---|---|---|---|---|---|---|",
+        "Arm `guided`: the guide in the observation (the design as first committed). Arm `follow`: also",
+        "`guide.follow`, the env adding the guide's follower action to the policy's (a residual pilot),",
+        "added to the design after `guided`'s seeds 1 and 2 were flown on these places (its reason is in",
+        "the design): for it the example scenes are not untouched.",
+        "",
+        "| place | guided, mean | guided, sampled | follow, mean | follow, sampled | version 3, mean | frontier | reactive | astar-oracle |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    finals, v3_finals, frontier = {}, {}, {}
+    finals = {arm: {} for arm in ARMS}
+    v3_finals, frontier = {}, {}
     for place in all_places:
-        recs = [guided_rec(s, place) for s in SEEDS]
-        cell, p = v3._cell(recs)
-        finals[place] = (p, [r for r in recs if r])
-        sampled = v3._cell([guided_rec(s, place, "sampled") for s in SEEDS])[0]
+        cells = []
+        for arm in ARMS:
+            recs = [guided_rec(s, place, arm=arm) for s in SEEDS]
+            cell, p = v3._cell(recs)
+            finals[arm][place] = (p, [r for r in recs if r])
+            cells += [cell, v3._cell([guided_rec(s, place, "sampled", arm=arm) for s in SEEDS])[0]]
         v3_cell, v3_p = v3._cell([v3_rec(s, place) for s in SEEDS])
         v3_finals[place] = v3_p
-        cells = [cell, sampled, v3_cell]
+        cells.append(v3_cell)
         for pilot in DESIGN_BASELINES:
-            brecs = [base_rec(pilot, s, place) for s in SEEDS]
-            brecs = [r for r in brecs if r]
+            brecs = [r for r in (base_rec(pilot, s, place) for s in SEEDS) if r]
             if brecs:
                 succ = _mean([r["success_rate"] for r in brecs])
                 spl = _mean([r["spl"] for r in brecs])
@@ -80,66 +90,80 @@ def report(out=OUT):
                 cells.append("-")
         lines.append(f"| {place} | " + " | ".join(cells) + " |")
     lines += ["", "## Each family left out (seed 1, mean action)", "",
-              "| family | left out of training | in the full mixture (seed 1) | gap |", "|---|---|---|---|"]
-    left = {}
-    for f in FAMILIES:
-        out_rec = guided_rec(1, f"family-{f}", left_out=f)
-        in_rec = guided_rec(1, f"family-{f}")
-        left[f] = out_rec["success_rate"] if out_rec else None
-        gap = f"{in_rec['success_rate'] - out_rec['success_rate']:+.2f}" if out_rec and in_rec else "-"
-        lines.append(f"| {f} | {v3._cell([out_rec])[0]} | {v3._cell([in_rec])[0]} | {gap} |")
-    mix = finals["mixture-fresh"][0]
-    sc = [finals[s][0] for s in scenes if finals[s][0] is not None]
-    if mix is not None and len(sc) == len(scenes):
-        lines += ["", f"Procgen-style gap: the training mixture's fresh episodes {mix:.2f} against the example scenes' "
-                  f"mean {sum(sc) / len(sc):.2f}: {mix - sum(sc) / len(sc):+.2f}."]
+              "| arm | family | left out of training | in the full mixture (seed 1) | gap |", "|---|---|---|---|---|"]
+    left = {arm: {} for arm in ARMS}
+    for arm in ARMS:
+        for f in FAMILIES:
+            out_rec = guided_rec(1, f"family-{f}", left_out=f, arm=arm)
+            in_rec = guided_rec(1, f"family-{f}", arm=arm)
+            left[arm][f] = out_rec["success_rate"] if out_rec else None
+            gap = f"{in_rec['success_rate'] - out_rec['success_rate']:+.2f}" if out_rec and in_rec else "-"
+            lines.append(f"| {arm} | {f} | {v3._cell([out_rec])[0]} | {v3._cell([in_rec])[0]} | {gap} |")
+    for arm in ARMS:
+        mix = finals[arm]["mixture-fresh"][0]
+        sc = [finals[arm][s][0] for s in scenes if finals[arm][s][0] is not None]
+        if mix is not None and len(sc) == len(scenes):
+            lines += ["", f"Procgen-style gap, `{arm}`: the training mixture's fresh episodes {mix:.2f} against the example "
+                      f"scenes' mean {sum(sc) / len(sc):.2f}: {mix - sum(sc) / len(sc):+.2f}."]
     # Wall-clock.
     times = []
-    for s in SEEDS:
-        t = _rec(os.path.join(OUT, "runs", run_name(s), "timing.json"))
-        if t:
-            times.append(f"seed {s} {t['train_seconds']:.0f} s")
+    for arm in ARMS:
+        for s in SEEDS:
+            t = _rec(os.path.join(OUT, "runs", run_name(s, arm=arm), "timing.json"))
+            if t:
+                times.append(f"{arm} seed {s} {t['train_seconds']:.0f} s")
     if times:
         lines += ["", "Training wall-clock (`reppo train --threads 1`, two runs at a time on the machine's 2 vCPUs: "
                   "context, not a benchmark): " + ", ".join(times) + "."]
     # The goals, as the design states them.
-    lines += ["", "## Goals (from the design)", "", "| goal | where it stands | met? |", "|---|---|---|"]
-    held = {s: finals[s][0] for s in scenes}
-    held.update({f"family-{f} (left out)": left[f] for f in FAMILIES})
-    known = {k: v for k, v in held.items() if v is not None}
-    lines.append("| >= 0.90 on every example scene and left-out family | "
-                 + ", ".join(f"{k} {v:.2f}" for k, v in known.items())
-                 + f" | {'yes' if len(known) == len(held) and all(v >= 0.90 for v in known.values()) else 'no'} |")
-    beats = []
-    for s in scenes:
-        p, runs = finals[s]
-        if s in frontier and runs:
-            spl = _mean([r["spl"] for r in runs])
-            beats.append((s, p, spl, *frontier[s]))
-    won = [b for b in beats if b[1] >= b[3] and b[2] >= b[4]]
-    lines.append("| at least frontier's success and SPL on each example scene | "
-                 + ", ".join(f"{s} {p:.2f}/{spl:.2f} vs {fs:.2f}/{fspl:.2f}" for s, p, spl, fs, fspl in beats)
-                 + f" ({len(won)} of {len(beats)}) | {'yes' if beats and len(won) == len(beats) else 'no'} |")
-    study = "study under strong-novelty (the issue's)"
-    short = []
-    for r in TRAINED_RUNGS:
-        best = max(v3.specialists(r, study).values(), default=None)
-        mine = finals[f"rung-{r}"][0]
-        if best is not None and mine is not None:
-            short.append((r, mine, best))
-    lines.append("| no trained rung more than 0.05 below its best specialist (study under strong-novelty) | "
-                 + ", ".join(f"{r} {m:.2f} vs {b:.2f}" for r, m, b in short)
-                 + f" | {'yes' if short and all(m >= b - 0.05 for _, m, b in short) else 'no'} |")
-    # The shipping rule.
-    decision = ship_decision(scenes, v3_finals)
-    if decision:
-        lines += ["", "## Shipping (the design's rule)", "", decision["text"]]
+    lines += ["", "## Goals (from the design)", "", "| arm | goal | where it stands | met? |", "|---|---|---|---|"]
+    for arm in ARMS:
+        fin = finals[arm]
+        held = {s: fin[s][0] for s in scenes}
+        held.update({f"family-{f} (left out)": left[arm][f] for f in FAMILIES})
+        known = {k: v for k, v in held.items() if v is not None}
+        lines.append(f"| {arm} | >= 0.90 on every example scene and left-out family | "
+                     + ", ".join(f"{k} {v:.2f}" for k, v in known.items())
+                     + f" | {'yes' if len(known) == len(held) and all(v >= 0.90 for v in known.values()) else 'no'} |")
+        beats = []
+        for s in scenes:
+            p, runs = fin[s]
+            if s in frontier and runs:
+                beats.append((s, p, _mean([r["spl"] for r in runs]), *frontier[s]))
+        won = [b for b in beats if b[1] >= b[3] and b[2] >= b[4]]
+        lines.append(f"| {arm} | at least frontier's success and SPL on each example scene | "
+                     + ", ".join(f"{s} {p:.2f}/{spl:.2f} vs {fs:.2f}/{fspl:.2f}" for s, p, spl, fs, fspl in beats)
+                     + f" ({len(won)} of {len(beats)}) | {'yes' if beats and len(won) == len(beats) else 'no'} |")
+        study = "study under strong-novelty (the issue's)"
+        short = []
+        for r in TRAINED_RUNGS:
+            best = max(v3.specialists(r, study).values(), default=None)
+            mine = fin[f"rung-{r}"][0]
+            if best is not None and mine is not None:
+                short.append((r, mine, best))
+        lines.append(f"| {arm} | no trained rung more than 0.05 below its best specialist (study under strong-novelty) | "
+                     + ", ".join(f"{r} {m:.2f} vs {b:.2f}" for r, m, b in short)
+                     + f" | {'yes' if short and all(m >= b - 0.05 for _, m, b in short) else 'no'} |")
+    # The shipping rule, per arm, then the arm rule.
+    decisions = {arm: ship_decision(scenes, v3_finals, arm) for arm in ARMS}
+    decision = None
+    if any(decisions.values()):
+        lines += ["", "## Shipping (the design's rule)", ""]
+        for arm in ARMS:
+            if decisions[arm]:
+                lines.append(f"- `{arm}`: " + decisions[arm]["text"])
+        shipping = [d for d in decisions.values() if d and d["ship"]]
+        if shipping:
+            decision = max(shipping, key=lambda d: d["mean"])
+            lines += ["", f"By the arm rule, arm `{decision['arm']}` (seed {decision['seed']}) ships as `models/guided`."]
+        elif all(decisions.values()):
+            decision = {"ship": False, "text": "neither arm ships"}
     note = commit_note(OUT)
     if note:
         lines += ["", "Run by the binary of commit " + note.replace("\n", "; ") + "."]
     write_text(os.path.join(out, "GUIDED.md"), "\n".join(lines) + "\n")
     write_json(os.path.join(out, "guided.json"), {
-        "places": {k: v[0] for k, v in finals.items()},
+        "places": {arm: {k: v[0] for k, v in finals[arm].items()} for arm in ARMS},
         "version_3": v3_finals,
         "left_out": left,
         "ship": decision,
@@ -150,12 +174,12 @@ def report(out=OUT):
 DESIGN_BASELINES = ["frontier", "reactive", "astar-oracle"]
 
 
-def ship_decision(scenes, v3_finals):
-    """The design's rule: the median seed by scene mean, against version 3's per-scene
-    IQMs; None until every seed's scenes are flown."""
+def ship_decision(scenes, v3_finals, arm):
+    """The design's rule for `arm`: the median seed by scene mean, against version 3's
+    per-scene IQMs; None until every seed's scenes are flown."""
     means = {}
     for s in SEEDS:
-        recs = [guided_rec(s, p) for p in scenes]
+        recs = [guided_rec(s, p, arm=arm) for p in scenes]
         if not all(recs):
             return None
         means[s] = sum(r["success_rate"] for r in recs) / len(recs)
@@ -163,11 +187,11 @@ def ship_decision(scenes, v3_finals):
     if any(v3_finals.get(p) is None for p in scenes):
         return None
     v3_mean = sum(v3_finals[p] for p in scenes) / len(scenes)
-    per = {p: guided_rec(median, p)["success_rate"] for p in scenes}
+    per = {p: guided_rec(median, p, arm=arm)["success_rate"] for p in scenes}
     worst = min(per[p] - v3_finals[p] for p in scenes)
     ship = means[median] > v3_mean + 0.05 and worst >= -0.05
     text = (f"The median seed by its scene mean is seed {median} ({means[median]:.2f}; seeds "
             + ", ".join(f"{s}: {m:.2f}" for s, m in means.items())
             + f"); version 3's scene mean is {v3_mean:.2f}; its worst scene against version 3's is {worst:+.2f}. "
-            + ("**It ships as `models/guided`.**" if ship else "**It does not ship.**"))
-    return {"seed": median, "mean": means[median], "v3_mean": v3_mean, "worst": worst, "ship": ship, "text": text}
+            + ("**By the rule it ships.**" if ship else "**It does not ship.**"))
+    return {"arm": arm, "seed": median, "mean": means[median], "v3_mean": v3_mean, "worst": worst, "ship": ship, "text": text}
