@@ -30,7 +30,8 @@ DESIGN = {
 def world_text(density, with_guide):
     """A one-world mixture of the forest generator at `density`, the mixture's state scale
     (and the guide for the guided pilot)."""
-    text = v1.one_world_mixture(f"forest-{density}", "forest", {"world": {"density": density}})
+    name = f"forest-d{int(round(density * 10))}"  # a mixture name holds no dot
+    text = v1.one_world_mixture(name, "forest", {"world": {"density": density}})
     return guided.with_guide(text) if with_guide else text
 
 
