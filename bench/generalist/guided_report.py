@@ -158,6 +158,7 @@ def report(out=OUT):
             lines += ["", f"By the arm rule, arm `{decision['arm']}` (seed {decision['seed']}) ships as `models/guided`."]
         elif all(decisions.values()):
             decision = {"ship": False, "text": "neither arm ships"}
+    lines += density_section() + dense_section(all_places)
     note = commit_note(OUT)
     if note:
         lines += ["", "Run by the binary of commit " + note.replace("\n", "; ") + "."]
@@ -195,3 +196,42 @@ def ship_decision(scenes, v3_finals, arm):
             + f"); version 3's scene mean is {v3_mean:.2f}; its worst scene against version 3's is {worst:+.2f}. "
             + ("**By the rule it ships.**" if ship else "**It does not ship.**"))
     return {"arm": arm, "seed": median, "mean": means[median], "v3_mean": v3_mean, "worst": worst, "ship": ship, "text": text}
+
+
+def density_section():
+    """The forest-density diagnosis (bench/generalist/density.py), when flown."""
+    from bench.generalist import density
+
+    recs = {(who, d): _rec(os.path.join(density.OUT, f"{who}__forest-{d}.json"))
+            for who in density.DESIGN["pilots"] for d in density.DESIGN["densities"]}
+    if not any(recs.values()):
+        return []
+    lines = ["", "## Diagnosis: success against the forest's density", "",
+             "`python -m bench.generalist.density run` (grid committed before its evaluations): the forest generator's "
+             "fresh layouts at four densities (trunks per 100 m^2; the mixture trains at 1.5, the example forest is about "
+             "5.6), 100 episodes (seed 1001), mean action; the seed-1 runs. Success with a 95% bootstrap interval over "
+             "episodes.", "",
+             "| pilot | " + " | ".join(f"density {d}" for d in density.DESIGN["densities"]) + " |",
+             "|---|" + "---|" * len(density.DESIGN["densities"])]
+    for who in density.DESIGN["pilots"]:
+        lines.append(f"| {who} | " + " | ".join(v3._cell([recs[(who, d)]])[0] for d in density.DESIGN["densities"]) + " |")
+    return lines
+
+
+def dense_section(all_places):
+    """The exploration with denser training worlds (bench/generalist/dense.py), when run."""
+    from bench.generalist import dense
+
+    name = f"dense-s{dense.DESIGN['seed']}"
+    recs = {p: _rec(os.path.join(dense.OUT, name, f"{p}-mean.json")) for p in all_places}
+    if not any(recs.values()):
+        return []
+    lines = ["", "## Exploration: denser training worlds (one seed)", "",
+             "`python -m bench.generalist.dense run` (committed before its run; designed after the example scenes were "
+             "looked at, so its example-forest row is not a held-out result): version 3's pilot and budget on version 3's "
+             "nine worlds plus the forest at densities 3.0 and 6.0 and the clutter at 3.0, seed 1, against version 3's "
+             "seed 1 on the same episodes.", "",
+             "| place | denser worlds, seed 1 | version 3, seed 1 |", "|---|---|---|"]
+    for p in all_places:
+        lines.append(f"| {p} | {v3._cell([recs[p]])[0]} | {v3._cell([v3_rec(1, p)])[0]} |")
+    return lines
