@@ -42,6 +42,25 @@ def mixture_text():
     return text
 
 
+def training_summary(folder):
+    """Each world's training success (metrics.csv's `worlds/<name>/success_rate`) as the
+    mean over the 50 updates before a quarter, a half and the end of the run."""
+    import csv
+
+    with open(os.path.join(folder, "metrics.csv")) as f:
+        rows = list(csv.DictReader(f))
+    keys = [k for k in rows[0] if k.startswith("worlds/") and k.endswith("/success_rate")]
+    out = {}
+    for i in (len(rows) // 4, len(rows) // 2, len(rows) - 1):
+        window = rows[max(0, i - 50):i + 1]
+        means = {}
+        for k in keys:
+            v = [float(r[k]) for r in window if r[k] not in ("", "NaN", "nan")]
+            means[k.split("/")[1]] = round(sum(v) / len(v), 3) if v else None
+        out[rows[i]["global_step"]] = means
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m bench.generalist.dense", description=__doc__.split("\n\n")[0])
     p.add_argument("cmd", choices=["run", "design"])
@@ -64,6 +83,7 @@ def main(argv=None) -> int:
     train_run(a.bin, folder, ["--recipe", DESIGN["recipe"], "--worlds", mix, "--method", DESIGN["method"],
                               "--seed", str(seed), "--eval-seed", str(1000 + seed), "--eval-episodes", "100",
                               "--steps", str(DESIGN["budget"]), "--threads", "1"])
+    write_json(os.path.join(OUT, name, "training.json"), training_summary(folder))
     # Version 3's places without a map (its arm `none`), the run's own mixture last.
     places = [(pl, args) for pl, args in v3.places(work, "none") if pl != "mixture-fresh"]
     places.append(("mixture-fresh", ["--worlds", mix]))

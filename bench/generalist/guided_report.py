@@ -158,7 +158,7 @@ def report(out=OUT):
             lines += ["", f"By the arm rule, arm `{decision['arm']}` (seed {decision['seed']}) ships as `models/guided`."]
         elif all(decisions.values()):
             decision = {"ship": False, "text": "neither arm ships"}
-    lines += density_section() + dense_section(all_places)
+    lines += follower_section() + density_section() + dense_section(all_places)
     note = commit_note(OUT)
     if note:
         lines += ["", "Run by the binary of commit " + note.replace("\n", "; ") + "."]
@@ -234,4 +234,29 @@ def dense_section(all_places):
              "| place | denser worlds, seed 1 | version 3, seed 1 |", "|---|---|---|"]
     for p in all_places:
         lines.append(f"| {p} | {v3._cell([recs[p]])[0]} | {v3._cell([v3_rec(1, p)])[0]} |")
+    training = _rec(os.path.join(dense.OUT, name, "training.json"))
+    if training:
+        steps = sorted(training, key=int)
+        worlds = list(training[steps[0]])
+        lines += ["", "Its training success per world (mean over the 50 updates before each step; "
+                  "`training.json`):", "", "| world | " + " | ".join(f"at {int(s) / 1e6:.1f}M" for s in steps) + " |",
+                  "|---|" + "---|" * len(steps)]
+        for w in worlds:
+            lines.append(f"| {w} | " + " | ".join("-" if training[s][w] is None else f"{training[s][w]:.2f}"
+                                                  for s in steps) + " |")
+    return lines
+
+
+def follower_section():
+    """The guide's follower alone on the example scenes (bench/generalist/follower.py)."""
+    rec = _rec(os.path.join(OUT, "follower.json"))
+    if not rec:
+        return []
+    lines = ["", "## The guide's follower alone (no learning)", "",
+             "`python -m bench.generalist.follower`: a zero action in a `guide.follow` world, so the UAV flies the "
+             f"guide's follower; {rec['episodes']} episodes per scene (Python reset seeds, not the evaluations' episodes).", "",
+             "| scene | success | collision | timeout |", "|---|---|---|---|"]
+    for scene, o in rec["scenes"].items():
+        n = sum(o.values())
+        lines.append(f"| scene-{scene} | {o['success'] / n:.2f} | {o['collision'] / n:.2f} | {o['timeout'] / n:.2f} |")
     return lines

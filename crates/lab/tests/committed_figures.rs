@@ -826,3 +826,91 @@ fn readme_memory_round_two_figures_disagree_with_memory_2_md() {
         }
     }
 }
+
+/// The cell `k` (0: the place) of the row of `place` in the first table of `doc` after
+/// `heading`.
+fn cell_of(doc: &str, heading: &str, place: &str, k: usize) -> String {
+    let from = doc
+        .find(heading)
+        .unwrap_or_else(|| panic!("no `{heading}`"));
+    let line = doc[from..]
+        .lines()
+        .find(|l| l.starts_with(&format!("| {place} |")))
+        .unwrap_or_else(|| panic!("no row `{place}` after `{heading}`"));
+    line.split('|')
+        .map(str::trim)
+        .nth(k + 1)
+        .unwrap()
+        .to_string()
+}
+
+#[test]
+fn readme_guided_figures_disagree_with_guided_md() {
+    let readme = flat(&read("README.md"));
+    let g = read("docs/results/generalist-guided/GUIDED.md");
+    let main = "## Seeds 1-3 on the full mixture";
+    // Columns: guided mean 1, follow mean 3, version 3 mean 5.
+    let starts = |place: &str, k: usize, v: &str| {
+        let c = cell_of(&g, main, place, k);
+        assert!(c.starts_with(&format!("{v} [")), "{place} column {k}: {c}");
+    };
+    assert!(readme.contains("the example maze 0.40 and forest 0.11 (version 3, at three times the steps: 0.42 and 0.21), the grove 0.80 (0.53) and the City 0.97 (0.88)"));
+    for (place, guided, v3) in [
+        ("scene-maze", "0.40", "0.42"),
+        ("scene-forest", "0.11", "0.21"),
+        ("scene-grove", "0.80", "0.53"),
+        ("rung-city", "0.97", "0.88"),
+    ] {
+        starts(place, 1, guided);
+        starts(place, 5, v3);
+    }
+    assert!(readme.contains("does worse (maze 0.04, forest 0.08)"));
+    starts("scene-maze", 3, "0.04");
+    starts("scene-forest", 3, "0.08");
+    assert!(g.contains("- `guided`: The median seed") && g.contains("**It does not ship.**"));
+    assert!(!g.contains("By the rule it ships"));
+    // The follower alone.
+    assert!(readme.contains("finds the target in 100, 96, 100 and 94 of 100 episodes of the example maze, forest, footprints and grove"));
+    let follower = "## The guide's follower alone";
+    for (scene, v) in [
+        ("scene-maze", "1.00"),
+        ("scene-forest", "0.96"),
+        ("scene-footprints", "1.00"),
+        ("scene-grove", "0.94"),
+    ] {
+        assert_eq!(cell_of(&g, follower, scene, 1), v, "{scene}");
+    }
+    // The density diagnosis.
+    assert!(readme.contains("the learned pilots fly 0.97-0.99 at the trained density (1.5 trunks per 100 m^2), 0.78-0.80 at 3, 0.32-0.39 at 4.5 and 0.20-0.22 at 6, timing out, while `frontier` flies 1.00 to 0.93"));
+    let density = "## Diagnosis: success against the forest's density";
+    for (who, cells) in [
+        ("guided-s1", ["0.99", "0.78", "0.32", "0.22"]),
+        ("v3-none-fixed-s1", ["0.97", "0.80", "0.39", "0.20"]),
+        ("frontier", ["1.00", "1.00", "0.99", "0.93"]),
+    ] {
+        for (k, v) in cells.iter().enumerate() {
+            let c = cell_of(&g, density, who, k + 1);
+            assert!(
+                c.starts_with(&format!("{v} [")),
+                "{who} density column {k}: {c}"
+            );
+        }
+    }
+    // The dense exploration.
+    assert!(readme.contains("success in the mixture's own worlds decayed during training (the maze 0.56 to 0.29, the forest 0.97 to 0.67) and the example scenes fell to 0.00-0.81"));
+    let training = "Its training success per world";
+    assert_eq!(cell_of(&g, training, "maze", 1), "0.56");
+    assert_eq!(cell_of(&g, training, "maze", 3), "0.29");
+    assert_eq!(cell_of(&g, training, "forest", 1), "0.97");
+    assert_eq!(cell_of(&g, training, "forest", 3), "0.67");
+    let dense = "## Exploration: denser training worlds";
+    for (scene, v) in [
+        ("scene-maze", "0.00"),
+        ("scene-forest", "0.01"),
+        ("scene-footprints", "0.81"),
+        ("scene-grove", "0.37"),
+    ] {
+        let c = cell_of(&g, dense, scene, 1);
+        assert!(c.starts_with(&format!("{v} [")), "{scene}: {c}");
+    }
+}

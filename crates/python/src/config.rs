@@ -309,12 +309,14 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
         cfg["map"] = serde_json::to_value(reppo_sim::map::MapObsConfig::default())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
     }
-    // And `[guide]` (`guide=True`, `guide={"cell": 0.5}`, `guide_margin=0.5`), off when
+    // And `[guide]` (`guide=True`, `guide={"follow": True}`, `guide_margin=0.5`), off when
     // absent: offered with its defaults, kept when `guide=True` or a keyword sets a field.
     let guide_offered = cfg.get("guide").is_none_or(Value::is_null);
     if guide_offered {
         cfg["guide"] = serde_json::to_value(reppo_sim::explore::GuideConfig::default())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        // `follow` is not written while false; offered all the same.
+        cfg["guide"]["follow"] = Value::Bool(false);
     }
     let mut guide_switch: Option<bool> = None;
     let params = kind.world().params();

@@ -293,6 +293,17 @@ def test_the_guide_reaches_the_spaces_and_survives_a_pickle():
         o2, r2, *_ = other.step(a)
         np.testing.assert_array_equal(o1, o2)
         assert r1 == r2
+    # guide.follow: a zero action flies the guide's follower, which finds the target.
+    follow = reppo.UavEnv("maze", guide={"follow": True})
+    found = 0
+    for k in range(5):
+        follow.reset(seed=40 + k)
+        while True:
+            _, _, term, trunc, info = follow.step(np.zeros(2, np.float32))
+            if term or trunc:
+                found += info["outcome"] == "success"
+                break
+    assert found >= 4, found
     with pytest.raises(ValueError, match="guide.cell"):
         reppo.UavEnv("b", guide={"cell": 0.1})
     with pytest.raises(TypeError, match="guide=False"):
