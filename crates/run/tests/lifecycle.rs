@@ -395,6 +395,25 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     out
 }
 
+/// A run of `cfg()` (an observation with episode state: `section` in its config, the
+/// network's state part `state_dim` wide) resumes byte-identical when stopped mid-episode,
+/// and is not the plain run.
+fn assert_observation_run_resumes(cfg: impl Fn() -> TrainConfig, section: &str, state_dim: usize) {
+    assert_eq!(cfg().net_config().state_dim, state_dim);
+    let a = tempfile::tempdir().unwrap();
+    complete(a.path(), cfg());
+    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
+    assert!(toml.contains(section), "{toml}");
+    let b = tempfile::tempdir().unwrap();
+    stopped_after(cfg(), b.path(), 2);
+    resume_to_the_end(b.path());
+    assert_eq!(files(a.path()), files(b.path()));
+    // The extra numbers change what the network sees, so the run is not the plain one.
+    let c = tempfile::tempdir().unwrap();
+    complete(c.path(), small());
+    assert_ne!(files(a.path())[3], files(c.path())[3]);
+}
+
 /// The map observation (`[map]`, issue 42): its maps travel in the checkpoint with the
 /// in-flight episodes, so a run stopped mid-episode resumes to the same bytes; the
 /// network reads the window with the state, and the run's config keeps the section.
@@ -405,19 +424,7 @@ fn a_map_observation_run_resumes_byte_identical() {
         cfg.sim.map = Some(reppo_sim::map::MapObsConfig::default());
         cfg
     };
-    assert_eq!(mapped().net_config().state_dim, 4 + 324);
-    let a = tempfile::tempdir().unwrap();
-    complete(a.path(), mapped());
-    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
-    assert!(toml.contains("[sim.map]"), "{toml}");
-    let b = tempfile::tempdir().unwrap();
-    stopped_after(mapped(), b.path(), 2);
-    resume_to_the_end(b.path());
-    assert_eq!(files(a.path()), files(b.path()));
-    // The window changes what the network sees, so the run is not the plain one.
-    let c = tempfile::tempdir().unwrap();
-    complete(c.path(), small());
-    assert_ne!(files(a.path())[3], files(c.path())[3]);
+    assert_observation_run_resumes(mapped, "[sim.map]", 4 + 324);
 }
 
 /// The guide observation (`[guide]`, issue 42): its maps travel in the checkpoint with
@@ -430,16 +437,5 @@ fn a_guide_run_resumes_byte_identical() {
         cfg.sim.guide = Some(reppo_sim::explore::GuideConfig::default());
         cfg
     };
-    assert_eq!(guided().net_config().state_dim, 4 + 5);
-    let a = tempfile::tempdir().unwrap();
-    complete(a.path(), guided());
-    let toml = std::fs::read_to_string(a.path().join("config.toml")).unwrap();
-    assert!(toml.contains("[sim.guide]"), "{toml}");
-    let b = tempfile::tempdir().unwrap();
-    stopped_after(guided(), b.path(), 2);
-    resume_to_the_end(b.path());
-    assert_eq!(files(a.path()), files(b.path()));
-    let c = tempfile::tempdir().unwrap();
-    complete(c.path(), small());
-    assert_ne!(files(a.path())[3], files(c.path())[3]);
+    assert_observation_run_resumes(guided, "[sim.guide]", 4 + 5);
 }

@@ -4,12 +4,9 @@
 //! alone finds the target, resumed byte-identical from a snapshot, refused where it does
 //! not fit.
 
-use rand::SeedableRng;
 use reppo_sim::explore::{GuideConfig, GUIDE_DIM};
 use reppo_sim::map::MapObsConfig;
-use reppo_sim::{
-    AutoReset, ObsMode, Outcome, Pose, ScenarioKind, SimConfig, SimRng, Slot, UavEnv, Vec2, VecEnv,
-};
+use reppo_sim::{ObsMode, Outcome, Pose, ScenarioKind, SimConfig, UavEnv, Vec2, VecEnv};
 
 fn with_guide(scenario: ScenarioKind) -> SimConfig {
     let mut cfg = SimConfig::for_scenario(scenario);
@@ -19,10 +16,9 @@ fn with_guide(scenario: ScenarioKind) -> SimConfig {
     cfg
 }
 
-/// A fixed, wandering action sequence.
-fn action(k: usize) -> [f32; 2] {
-    [0.4, ((k % 11) as f32 - 5.0) / 5.0]
-}
+#[path = "support/resume.rs"]
+mod resume;
+use resume::action;
 
 /// The guide's numbers of an observation.
 fn guide_of(cfg: &SimConfig, obs: &[f32]) -> [f32; GUIDE_DIM] {
@@ -200,53 +196,8 @@ fn a_pilot_that_only_follows_the_guide_finds_the_target() {
 fn a_slot_with_a_guide_resumes_byte_identical_through_json() {
     let mut cfg = with_guide(ScenarioKind::Forest);
     cfg.map = Some(MapObsConfig::default());
-    let d = cfg.spec(ObsMode::Relative).obs_dim();
-    let mut a = Slot::new(&cfg, SimRng::seed_from_u64(9));
-    let (mut o, mut fo) = (vec![0.0; d], vec![0.0; d]);
-    for k in 0..40 {
-        a.step(
-            &action(k),
-            AutoReset::SameStep,
-            ObsMode::Relative,
-            &mut o,
-            &mut fo,
-        );
-    }
-    let snap = a.snapshot();
+    let snap = resume::assert_slot_resumes_byte_identical(&cfg);
     assert!(snap.guide.is_some() && snap.map.is_some());
-    let json = serde_json::to_string(&snap).unwrap();
-    let back: reppo_sim::SlotSnapshot = serde_json::from_str(&json).unwrap();
-    assert_eq!(back, snap);
-    let mut b = Slot::new(&cfg, SimRng::seed_from_u64(1));
-    b.check_snapshot(&back).unwrap();
-    b.restore(&back);
-    assert_eq!(b.env().guide(), a.env().guide());
-    let (mut ob, mut fb) = (vec![0.0; d], vec![0.0; d]);
-    b.env().observe(ObsMode::Relative, &mut ob);
-    a.env().observe(ObsMode::Relative, &mut o);
-    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&o), bits(&ob), "the restored observation");
-    for k in 0..400 {
-        let sa = a.step(
-            &action(k + 3),
-            AutoReset::SameStep,
-            ObsMode::Relative,
-            &mut o,
-            &mut fo,
-        );
-        let sb = b.step(
-            &action(k + 3),
-            AutoReset::SameStep,
-            ObsMode::Relative,
-            &mut ob,
-            &mut fb,
-        );
-        assert_eq!(sa.reward.to_bits(), sb.reward.to_bits());
-        assert_eq!(bits(&o), bits(&ob), "step {k}");
-        if sa.ended() {
-            assert_eq!(bits(&fo), bits(&fb), "step {k}");
-        }
-    }
 }
 
 #[test]

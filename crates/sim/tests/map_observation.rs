@@ -3,12 +3,9 @@
 //! inside the spec's bounds, resumed byte-identical from a snapshot, refused where it
 //! does not fit.
 
-use rand::SeedableRng;
 use reppo_sim::map::{MapObsConfig, OccupancyMap, Scan, WINDOW_CHANNELS};
 use reppo_sim::noise::NoiseConfig;
-use reppo_sim::{
-    AutoReset, ObsMode, ScenarioKind, SimConfig, SimRng, Slot, UavEnv, VecEnv, VecEnvError,
-};
+use reppo_sim::{ObsMode, ScenarioKind, SimConfig, UavEnv, VecEnv, VecEnvError};
 
 fn with_map(scenario: ScenarioKind) -> SimConfig {
     let mut cfg = SimConfig::for_scenario(scenario);
@@ -18,10 +15,9 @@ fn with_map(scenario: ScenarioKind) -> SimConfig {
     cfg
 }
 
-/// A fixed, wandering action sequence.
-fn action(k: usize) -> [f32; 2] {
-    [0.4, ((k % 11) as f32 - 5.0) / 5.0]
-}
+#[path = "support/resume.rs"]
+mod resume;
+use resume::action;
 
 #[test]
 fn the_map_observation_is_off_by_default_and_the_paper_observation_unchanged() {
@@ -192,52 +188,8 @@ fn the_first_window_shows_only_the_start_visited() {
 
 #[test]
 fn a_slot_with_a_map_resumes_byte_identical_through_json() {
-    let cfg = with_map(ScenarioKind::B);
-    let d = cfg.spec(ObsMode::Relative).obs_dim();
-    let mut a = Slot::new(&cfg, SimRng::seed_from_u64(9));
-    let (mut o, mut fo) = (vec![0.0; d], vec![0.0; d]);
-    for k in 0..40 {
-        a.step(
-            &action(k),
-            AutoReset::SameStep,
-            ObsMode::Relative,
-            &mut o,
-            &mut fo,
-        );
-    }
-    let snap = a.snapshot();
-    assert!(snap.map.is_some());
-    let json = serde_json::to_string(&snap).unwrap();
-    let back: reppo_sim::SlotSnapshot = serde_json::from_str(&json).unwrap();
-    assert_eq!(back, snap);
-    let mut b = Slot::new(&cfg, SimRng::seed_from_u64(1));
-    b.check_snapshot(&back).unwrap();
-    b.restore(&back);
-    assert_eq!(b.env().map(), a.env().map());
-    let (mut ob, mut fb) = (vec![0.0; d], vec![0.0; d]);
-    for k in 0..400 {
-        let sa = a.step(
-            &action(k + 3),
-            AutoReset::SameStep,
-            ObsMode::Relative,
-            &mut o,
-            &mut fo,
-        );
-        let sb = b.step(
-            &action(k + 3),
-            AutoReset::SameStep,
-            ObsMode::Relative,
-            &mut ob,
-            &mut fb,
-        );
-        assert_eq!(sa.reward.to_bits(), sb.reward.to_bits());
-        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&o), bits(&ob), "step {k}");
-        // The final observation is written only when an episode ends.
-        if sa.ended() {
-            assert_eq!(bits(&fo), bits(&fb), "step {k}");
-        }
-    }
+    let snap = resume::assert_slot_resumes_byte_identical(&with_map(ScenarioKind::B));
+    assert!(snap.map.is_some() && snap.guide.is_none());
 }
 
 #[test]
