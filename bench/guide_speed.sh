@@ -21,7 +21,7 @@ if [ -n "$old" ]; then
     for s in maze forest city; do
         for b in "$old" "$new"; do
             start=$(date +%s.%N)
-            "$b" eval --policy frontier --scenario "$s" --episodes 100 --out "$tmp/f.json" > /dev/null
+            "$b" eval --policy frontier --scenario "$s" --episodes 100 --out "$tmp/f.json" > /dev/null 2>&1
             echo "frontier eval $s, $(basename "$b"): $(python3 -c "print(round($(date +%s.%N) - $start, 2))") s"
         done
     done
@@ -40,6 +40,6 @@ PY
 for m in plain guided follow; do
     start=$(date +%s.%N)
     "$new" train --recipe strong-novelty-ppo --method drpar-ppo --worlds "$tmp/$m.toml" --steps 300000 \
-        --threads 1 --out "$tmp/run-$m" --eval-episodes 10 --quiet > /dev/null
+        --threads 1 --out "$tmp/run-$m" --eval-episodes 10 --quiet > /dev/null 2>&1
     echo "train 300k steps on the mixture, $m: $(python3 -c "print(round($(date +%s.%N) - $start, 1))") s"
 done

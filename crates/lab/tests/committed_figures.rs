@@ -864,6 +864,18 @@ fn readme_guided_figures_disagree_with_guided_md() {
         starts(place, 1, guided);
         starts(place, 5, v3);
     }
+    assert!(readme.contains("each generator family left out of training (seed 1) 0.41 (maze), 0.96 (forest), 0.90 (clutter) and 0.87 (blocks)"));
+    for (family, v) in [
+        ("maze", "0.41"),
+        ("forest", "0.96"),
+        ("clutter", "0.90"),
+        ("blocks", "0.87"),
+    ] {
+        assert!(
+            g.contains(&format!("| guided | {family} | {v} [")),
+            "GUIDED.md: {family} left out"
+        );
+    }
     assert!(readme.contains("does worse (maze 0.04, forest 0.08)"));
     starts("scene-maze", 3, "0.04");
     starts("scene-forest", 3, "0.08");
