@@ -3,7 +3,7 @@
 
 use crate::util::check_range;
 use anyhow::Result;
-use reppo_ppo::{Learner, Method, PhaseTimes, TrainConfig};
+use reppo_ppo::{ComputeCount, Learner, Method, PhaseTimes, TrainConfig};
 use reppo_run::TrainOptions;
 use reppo_sim::{ScenarioKind, SimConfig};
 
@@ -74,13 +74,10 @@ fn configs(b: &TrainBench) -> Result<Vec<TrainConfig>> {
 
 /// FLOPs of one update's matrix products: the rollout's inference steps (one per step
 /// and one after the rollout, bootstraps of truncated episodes not counted) and the
-/// epochs' forward and backward passes.
-fn update_flops(t: &Learner) -> (u64, u64) {
-    let (p, m) = (&t.config().ppo, t.model());
-    let rows = p.num_envs * p.num_steps;
-    let inference = (p.num_steps as u64 + 1) * m.forward_flops(p.num_envs);
-    let learn = p.update_epochs as u64 * (m.forward_flops(rows) + m.backward_flops(rows));
-    (inference, learn)
+/// epochs' forward and backward passes ([`ComputeCount`]'s accounting).
+fn update_flops(t: &Learner) -> Result<(u64, u64)> {
+    let c = ComputeCount::of(t.config())?.per_update();
+    Ok((c.inference_flops, c.learn_flops))
 }
 
 /// Runs `reppo bench train`.
@@ -99,7 +96,7 @@ pub fn run(b: TrainBench) -> Result<()> {
         let secs = t0.elapsed().as_secs_f64();
         let sps = t.global_step() as f64 / secs;
         let times = *t.phase_times();
-        let (fi, fl) = update_flops(&t);
+        let (fi, fl) = update_flops(&t)?;
         if b.json {
             let mut j = serde_json::json!({"method": m.name(), "scenario": kind.name(), "threads": b.threads, "steps": t.global_step(), "seconds": secs, "steps_per_second": sps, "arithmetic": t.arithmetic()});
             if b.phases {

@@ -61,11 +61,16 @@ pub struct TrainArgs {
     out: Option<PathBuf>,
     /// Continue the run in this folder from its last checkpoint, with its own config.
     /// (--threads may be given: it changes no result.)
-    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "worlds", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "precision", "init_from", "out", "print_config"])]
+    #[arg(long, conflicts_with_all = ["config", "scenario", "scene", "worlds", "method", "rewards", "recipe", "steps", "seed", "eval_seed", "eval_episodes", "precision", "init_from", "out", "print_config", "print_compute"])]
     resume: Option<PathBuf>,
     /// Print the resolved config and exit.
     #[arg(long)]
     print_config: bool,
+    /// Print what the resolved config computes and exit: one JSON line of its updates,
+    /// env steps, products' FLOPs (rollout inference, learning), optimiser steps and
+    /// parameters, counted without training (the unit of bench/fast's compute budget).
+    #[arg(long, conflicts_with = "print_config")]
+    print_compute: bool,
     /// No progress bar (for scripts); a line per 10% instead.
     #[arg(long)]
     quiet: bool,
@@ -133,6 +138,11 @@ pub fn train(a: TrainArgs) -> Result<()> {
                     println!("# {note}");
                 }
                 print!("{}", cfg.to_toml());
+                return Ok(());
+            }
+            if a.print_compute {
+                let count = reppo_ppo::ComputeCount::of(&cfg)?;
+                println!("{}", serde_json::to_string(&count)?);
                 return Ok(());
             }
             if let Some(note) = &note {

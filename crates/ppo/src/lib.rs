@@ -7,11 +7,14 @@
 //! * [`Learner`]: rollout + update, its state in and out; no files.
 //! * [`checkpoint`]: reproducible, validated `safetensors` checkpoints.
 //! * [`eval`]: held-out evaluation of any [`eval::Pilot`].
+//! * [`ComputeCount`]: the work a config implies (env steps, FLOPs, optimiser steps),
+//!   counted without training.
 //!
 //! The run folder (CSV files, checkpoints on schedule, resume, report) is `reppo-run`'s.
 #![warn(missing_docs)]
 
 pub mod checkpoint;
+pub mod compute;
 pub mod config;
 pub mod eval;
 pub mod io;
@@ -23,6 +26,7 @@ pub mod phases;
 pub mod rollout;
 
 pub use checkpoint::{Checkpoint, CheckpointError};
+pub use compute::ComputeCount;
 pub use config::{
     paper_budget, Method, MethodInfo, NetSpec, PpoConfig, Precision, TrainConfig, METHODS,
 };
