@@ -55,13 +55,21 @@ DESIGN = {
             "optimizer_steps * params (the gradient sum, clipping norm, Adam)",
             "optimizer_steps * seq_len (a minibatch's sequential GRU steps)",
             "updates * num_steps (the rollout's sequential inference calls)",
+            "optimizer_steps (a minibatch's fixed cost: gathering, the pool's hand-offs)",
+            "updates (an update's fixed cost)",
         ],
-        "fit": "non-negative least squares of the seconds on the features, no intercept",
-        "calibration": "the incumbent and the first 15 trials' draws, each `reppo bench train --recipe FILE "
-        "--scenario b --method re-ppo --threads 2 --json` over 3 updates, the fastest of 3 repeats, "
+        "fit": "non-negative least squares of the relative error (each timing's row divided by its "
+        "seconds, so cheap configs, which the budget favours, are fitted as well as dear ones), no intercept",
+        "calibration": "the incumbent and the first 23 trials' draws, each `reppo bench train --recipe FILE "
+        "--scenario b --method re-ppo --threads 2 --json` over 10 updates, the fastest of 3 repeats, "
         "on a quiet machine, once (calibration.json)",
-        "calibration_draws": 15,
-        "calibration_updates": 3,
+        # Amended before any trial ran: the first calibration (15 draws, 3 updates, the first
+        # six features, absolute least squares) fitted its own timings with leave-one-out
+        # errors up to 106% (runs of 0.05-1 s, cheap configs overpriced and some with
+        # four sequences per minibatch underpriced by 35%), too loose to be a budget.
+        "amended": "protocol of the calibration changed before any trial ran (see the comment)",
+        "calibration_draws": 23,
+        "calibration_updates": 10,
         "calibration_repeats": 3,
         "threads": 2,
     },
@@ -186,7 +194,7 @@ def features(c: dict, sample: dict) -> list[float]:
     """The cost model's features (DESIGN["cost_model"]["features"]) of a count."""
     return [float(c["env_steps"]), float(c["inference_flops"]), float(c["learn_flops"]),
             float(c["optimizer_steps"] * c["params"]), float(c["optimizer_steps"] * sample["seq_len"]),
-            float(c["updates"] * sample["rollout"][1])]
+            float(c["updates"] * sample["rollout"][1]), float(c["optimizer_steps"]), float(c["updates"])]
 
 
 def predict(coef: list[float], feats: list[float]) -> float:
@@ -232,13 +240,18 @@ def calibrate(args) -> None:
     y = np.array([r["seconds"] for r in rows])
     scale = X.max(axis=0)
     scale[scale == 0] = 1.0
-    w, _ = nnls(X / scale, y)
-    coef = (w / scale).tolist()
+
+    def fit(keep):
+        # relative error: each row over its own seconds (target 1)
+        A = (X[keep] / scale) / y[keep, None]
+        w, _ = nnls(A, np.ones(len(keep)))
+        return w / scale
+
+    coef = fit(list(range(len(rows)))).tolist()
     loo = []
     for k in range(len(rows)):
-        keep = [j for j in range(len(rows)) if j != k]
-        wk, _ = nnls(X[keep] / scale, y[keep])
-        loo.append(float((X[k] / scale) @ wk / y[k] - 1.0))
+        wk = fit([j for j in range(len(rows)) if j != k])
+        loo.append(float(X[k] @ wk / y[k] - 1.0))
     for r, x in zip(rows, X):
         r["predicted"] = predict(coef, x.tolist())
     write_json(path, {"design_version": DESIGN["version"], "coefficients": coef, "features": cm["features"],
