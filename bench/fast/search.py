@@ -287,10 +287,23 @@ def _run(binary: str, work: str, name: str, sample: dict, sim: dict, seed: int, 
 
     train_run(binary, folder, args)
     ev = load_json(os.path.join(folder, "eval.json"))
-    timing = load_json(os.path.join(folder, "timing.json"))
     return {"success": ev["success_rate"], "spl": ev["spl"], "collision": ev["collision_rate"],
-            "timeout": ev["timeout_rate"], "steps": steps, "seconds": timing["seconds"],
-            "threads": timing["threads"]}
+            "timeout": ev["timeout_rate"], "steps": steps, "seconds": learner_seconds(folder),
+            "threads": threads}
+
+
+def learner_seconds(folder: str) -> float:
+    """The learner's own wall-clock (evaluation excluded): each update's steps over its
+    `charts/SPS` in metrics.csv, summed."""
+    import csv
+
+    t, prev = 0.0, 0
+    with open(os.path.join(folder, "metrics.csv")) as f:
+        for row in csv.DictReader(f):
+            step, sps = int(row["global_step"]), float(row["charts/SPS"])
+            t += (step - prev) / max(sps, 1e-9)
+            prev = step
+    return t
 
 
 def _job(args, coef, key: str, sample: dict, sim: dict, seed: int, eval_seed: int, budget=None, steps=None):
