@@ -20,7 +20,7 @@ held-out result for the example forest, which motivated the dense run); committe
 its runs.
 
     python -m bench.generalist.stability run --bin BINARY --work DIR [--arm ent-0.003] [--commit SHA]
-    python -m bench.generalist.stability report [--dense-run /work/densework/dense-s1]
+    python -m bench.generalist.stability report [--dense-run DIR]
 """
 
 from __future__ import annotations

@@ -37,10 +37,7 @@ fn compute_count_matches_what_the_learner_does() {
         let times = t.phase_times();
         assert_eq!(count.updates, 2, "{method:?}");
         assert_eq!(count.env_steps, t.global_step(), "{method:?}");
-        assert_eq!(
-            count.optimizer_steps, times.minibatches as u64,
-            "{method:?}"
-        );
+        assert_eq!(count.optimizer_steps, times.minibatches, "{method:?}");
         assert_eq!(count.optimizer_steps, 2 * 2 * 3, "{method:?}");
         assert_eq!(count.learn_flops, times.shard_product_flops, "{method:?}");
         // No episode is truncated in 32 steps (the timeout is 1000), so no bootstrap

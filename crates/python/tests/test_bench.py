@@ -61,6 +61,7 @@ def test_bench_scripts_share_one_runner_and_reach_only_public_parts():
     "bench.scaling.make_pillars", "bench.strong.collect", "bench.strong.space", "bench.strong.strong",
     "bench.frontier.frontier", "bench.memory.ablation", "bench.memory.round2", "bench.time.time_to_quality",
     "bench.memory.round3", "bench.space.envelope", "bench.frontier.check", "bench.generalist.v3",
+    "bench.fast.search", "bench.fast.report", "bench.generalist.stability",
 ])
 def test_every_bench_script_imports_as_a_module(module):
     importlib.import_module(module)
@@ -145,3 +146,22 @@ def test_the_generalist_v3_configs_resolve_for_every_memory_arm(arm, tmp_path):
         if args[0] == "--worlds":
             common.reppo(binary, "train", "--worlds", args[1], "--recipe", v3.arm_settings(arm)[1],
                          "--method", method, "--print-config")
+
+
+def test_the_fast_search_starts_from_the_incumbent_and_draws_the_same_trials(tmp_path):
+    """Trial 0 of the fast-recipe search is `strong-novelty` to the byte (the search's
+    recipe writer loses nothing), and the draws are the design's seeded ones."""
+    from bench.fast import search
+
+    ds = search.draws()
+    assert len(ds) == search.DESIGN["trials"] + 1 and ds == search.draws()
+    path = tmp_path / "t0.toml"
+    path.write_text(search.recipe_toml(ds[0]))
+    mine, _ = reppo.train_config(scenario="b", recipe=str(path))
+    theirs, _ = reppo.train_config(scenario="b", recipe="strong-novelty")
+    assert mine == theirs
+    for s in ds[1:]:
+        assert all(s[k] in v for k, v in search.DESIGN["space"].items())
+        path.write_text(search.recipe_toml(s))
+        cfg, _ = reppo.train_config(scenario="b", recipe=str(path))
+        assert f"gru = {s['gru']}" in cfg and f"update_epochs = {s['update_epochs']}" in cfg
