@@ -354,6 +354,17 @@ def selection(out: str, per_step: dict) -> int:
     return best[1]
 
 
+def write_selection(out: str) -> str:
+    """The selection as a recipe file (`selection.toml`), with a header naming the search."""
+    sel = load_json(os.path.join(out, "ranking.json"))["selection"]
+    head = (f"# The fast-recipe search's selection (bench/fast/search.py, design version {DESIGN['version']}): "
+            f"trial {sel} of {len(draws())}, chosen by\n# validation success at {DESIGN['budget_cs']:g} "
+            "compute-seconds in b-far (seeds 101-103); FAST.md has the search and its test.\n")
+    path = os.path.join(out, "selection.toml")
+    write_text(path, head + recipe_toml(draws()[sel]))
+    return path
+
+
 def run(args) -> None:
     coef = coefficients(args.out)
     os.makedirs(args.work, exist_ok=True)
@@ -375,6 +386,7 @@ def run(args) -> None:
         rank = load_json(os.path.join(args.out, "ranking.json"))
         rank["selection"] = selection(args.out, per_step)
         write_json(os.path.join(args.out, "ranking.json"), rank, newline=True)
+        write_selection(args.out)
     if args.stage in ("test", "all"):
         sel = load_json(os.path.join(args.out, "ranking.json"))["selection"]
         t = DESIGN["test"]

@@ -29,7 +29,7 @@ import time
 from bench.common import add_commit, commit_note, load_json, repo_path, reppo, train_run, write_json, write_text
 
 DESIGN = {
-    "version": 1,
+    "version": 2,
     "world": {"name": "b-far", "scenario": "b", "kwargs": {"spawn_min_distance": 25.0}},
     # learner -> what trains it. Ours: a built-in recipe, 2 threads. SB3's PPO with the
     # parity settings (bench/parity: SB3's common continuous-control settings, MlpPolicy),
@@ -38,6 +38,10 @@ DESIGN = {
     "learners": {
         "reppo-strong-novelty": {"recipe": "strong-novelty", "method": "re-ppo"},
         "reppo-strong-novelty-ppo": {"recipe": "strong-novelty-ppo", "method": "ppo"},
+        # Version 2 (added after version 1's runs, once the fast-recipe search had chosen
+        # it: bench/fast, docs/results/fast/FAST.md): the search's selection, a recurrent
+        # recipe file; its runs are made by a later binary (COMMIT).
+        "reppo-fast-selection": {"recipe": "docs/results/fast/selection.toml", "method": "re-ppo"},
         "sb3-ppo": {"sb3": "PPO"},
         "sb3-recurrent-ppo": {"sb3": "RecurrentPPO"},
     },
@@ -112,7 +116,8 @@ def run_reppo(binary, work, learner, seed, steps):
     cfg_path = os.path.join(work, "b-far.toml")
     # The world and the snapshots through a config (no `reppo train` flag sets them).
     write_text(cfg_path, f"snapshot_every_steps = {DESIGN['snapshot_every']}\n[sim.spawn]\nmin_distance = 25.0\n")
-    args = ["--config", cfg_path, "--recipe", spec["recipe"], "--method", spec["method"], "--scenario", "b",
+    recipe = repo_path(spec["recipe"]) if spec["recipe"].endswith(".toml") else spec["recipe"]
+    args = ["--config", cfg_path, "--recipe", recipe, "--method", spec["method"], "--scenario", "b",
             "--seed", str(seed), "--steps", str(steps), "--threads", str(DESIGN["threads"]),
             "--eval-episodes", "0"]
     train_run(binary, folder, args)
