@@ -1,6 +1,6 @@
 """Regenerates every committed report that is made from committed per-run files alone:
 docs/results/BF16.md, FINETUNE.md, GENERALIST.md, GENERALIST-3.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md
-(with the frontier's seed-2 CHECK.md), MEMORY.md, MEMORY-2.md, MEMORY-3.md, TIME.md and ENVELOPE.md
+(with the frontier's seed-2 CHECK.md), MEMORY.md, MEMORY-2.md, MEMORY-3.md, TIME.md, ENVELOPE.md, FAST.md and STABILITY.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -35,6 +35,8 @@ REPORTS = {
     "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md", "docs/results/memory/MEMORY-3.md"],
     "time": ["docs/results/time/TIME.md", "docs/results/time/time_curves.png"],
     "envelope": ["docs/results/space-envelope/ENVELOPE.md"],
+    "fast": ["docs/results/fast/FAST.md"],
+    "stability": ["docs/results/generalist-guided/stability/STABILITY.md"],
 }
 
 
@@ -120,6 +122,16 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
 
         _copy_into(root, "docs/results/space-envelope")
         envelope.report(out("docs/results/space-envelope"))
+    elif name == "fast":
+        from bench.fast import report as fast_report
+
+        _copy_into(root, "docs/results/fast")
+        fast_report.report(out("docs/results/fast"))
+    elif name == "stability":
+        from bench.generalist import stability
+
+        _copy_into(root, "docs/results/generalist-guided/stability")
+        stability.report(out("docs/results/generalist-guided/stability"))
     else:
         raise ValueError(f"unknown report {name!r}: expected one of {', '.join(REPORTS)}")
     return [out(rel) for rel in REPORTS[name]]

@@ -49,7 +49,7 @@ def verdict(out, sel):
         ok = _mean(mine) >= _mean(inc) - 0.03
         kept &= ok
         reasons.append(f"{rung} at {t['equal_steps']:,} steps: {_mean(mine):.2f} against {_mean(inc):.2f} "
-                       f"({'within' if ok else 'more than'} 0.03)")
+                       f"(needs {_mean(inc) - 0.03:.2f}: {'met' if ok else 'not met'})")
     b = t["budgets_cs"][0]
     mine = [(_run(out, f"test-selection-{r}-b{int(b)}-s{s}") or {}).get("success") for r in t["rungs"] for s in t["seeds"]]
     inc = [(_run(out, f"test-incumbent-{r}-b{int(b)}-s{s}") or {}).get("success") for r in t["rungs"] for s in t["seeds"]]
@@ -57,7 +57,8 @@ def verdict(out, sel):
         return None, [f"runs at {b:g} cs missing"]
     ok = _mean(mine) >= _mean(inc)
     kept &= ok
-    reasons.append(f"at {b:g} cs, nine runs: {_mean(mine):.2f} against {_mean(inc):.2f}")
+    reasons.append(f"at {b:g} cs, nine runs: {_mean(mine):.2f} against {_mean(inc):.2f} "
+                   f"(needs {_mean(inc):.2f}: {'met' if ok else 'not met'})")
     return kept, reasons
 
 
@@ -132,10 +133,14 @@ def report(out):
                          f" (mean {_f(_mean(inc))}) | " + " / ".join(_f((r or {}).get('success')) for r in mine) +
                          f" (mean {_f(_mean([(r or {}).get('success') for r in mine]))}) | novelty study | "
                          f"{_f(_mean([(r or {}).get('seconds') for r in mine]), '{:.0f}')} |")
+        per_m = lambda i: (lambda r: 1e6 * r["predicted_cs"] / r["steps"])(_run(out, f"t{i:02d}-s{seed}"))  # noqa: E731
+        lines += ["", f"Predicted cost per million env steps: the selection (trial {sel}) {per_m(sel):.1f} cs, the "
+                  f"incumbent {per_m(0):.1f} cs ({per_m(0) / per_m(sel):.1f}x as many steps in the same compute)."]
         kept, reasons = verdict(out, sel)
-        lines += ["", "## The keep rule", "", DESIGN["keep_rule"] + ".", ""]
+        lines += ["", "## The keep rule", "", DESIGN["keep_rule"][0].upper() + DESIGN["keep_rule"][1:] + ".", ""]
         lines += [f"- {r}" for r in reasons]
-        lines += ["", {True: "**Kept.**", False: "**Not kept.**", None: "Not decided yet."}[kept]]
+        lines += ["", {True: "**Kept**: built in as `--recipe fast` (recipes/fast.toml).", False: "**Not kept.**",
+                        None: "Not decided yet."}[kept]]
     note = commit_note(out)
     if note:
         lines += ["", f"Run by the binary of commit {note.replace(chr(10), ', ')}."]

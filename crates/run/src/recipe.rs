@@ -40,6 +40,11 @@ pub const BUILTIN_RECIPES: &[(&str, &str)] = &[
         "strong-novelty-ppo",
         include_str!("../../../recipes/aids/strong-ppo-novelty.toml"),
     ),
+    // The fast-recipe search's selection (bench/fast, docs/results/fast/FAST.md): RE-PPO
+    // with the novelty bonus, more success than `strong-novelty` within the same compute
+    // and no less at equal steps on the rungs it was tested on. Its settings are the
+    // search's `selection.toml` (a test holds them equal).
+    ("fast", include_str!("../../../recipes/fast.toml")),
 ];
 
 /// The top-level keys a recipe may set.
@@ -210,6 +215,21 @@ mod tests {
             paper.apply(&TrainConfig::default()).unwrap(),
             TrainConfig::default()
         );
+    }
+
+    /// `fast` is the search's selection as committed beside its results, setting for setting.
+    #[test]
+    fn the_fast_recipe_is_the_fast_searchs_selection() {
+        let file = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../docs/results/fast/selection.toml"
+        );
+        let selection = Recipe::load(file).unwrap();
+        let fast = Recipe::load("fast").unwrap();
+        assert_eq!(fast.table, selection.table);
+        let cfg = fast.apply(&TrainConfig::default()).unwrap();
+        assert_eq!(cfg.method, Method::RE_PPO);
+        assert_eq!(cfg.ppo.novelty_coef, 0.01);
     }
 
     /// A learning aid's ablation arm is its recipe plus the aid and nothing else, so the

@@ -3,7 +3,9 @@
 //! paper-settings goldens (`crates/ppo/tests/golden_runs.rs`) cover neither the recipes'
 //! minibatching (32-step sequences, 8 per minibatch, two gradient shards, a separate
 //! critic) nor the novelty bonus, so a change to either shows here. Pinned at 0eefba7
-//! (before the learner's round-three refactor) and unchanged by it.
+//! (before the learner's round-three refactor) and unchanged by it; `fast` (the fast-recipe
+//! search's selection: 8-step sequences, 16 per minibatch, a 64-wide GRU) pinned when it
+//! was built in.
 
 use reppo_ppo::{Learner, TrainConfig};
 use reppo_run::recipe::Recipe;
@@ -58,6 +60,7 @@ fn recipe_runs_match_their_pinned_hashes_at_one_and_two_threads() {
         "strong-novelty",
         "strong-ppo",
         "strong-novelty-ppo",
+        "fast",
     ] {
         let one = run(recipe, 1);
         let two = run(recipe, 2);
@@ -75,6 +78,7 @@ fn recipe_runs_match_their_pinned_hashes_at_one_and_two_threads() {
             "strong-novelty-ppo",
             (7393323568567375055, 18395604381055204104),
         ),
+        ("fast", (12125714910216717329, 9107190380215147322)),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v))
