@@ -126,7 +126,7 @@ def report(out: str = OUT, dense_run=None) -> None:
             continue
         lines += [f"### {label}", "", "| step | entropy | clip fraction | approx KL | grad norm | training success |",
                   "|---:|---:|---:|---:|---:|---:|"]
-        for step, m in load_json(losses).items():
+        for step, m in sorted(load_json(losses).items(), key=lambda kv: int(kv[0])):
             g = lambda k: "-" if m[k] is None else f"{m[k]:.3g}"  # noqa: E731
             lines.append(f"| {int(step):,} | {g('losses/entropy')} | {g('losses/clipfrac')} | {g('losses/approx_kl')} | "
                          f"{g('losses/grad_norm')} | {g('charts/success_rate')} |")
@@ -139,7 +139,7 @@ def report(out: str = OUT, dense_run=None) -> None:
         t = load_json(p)
         worlds = list(next(iter(t.values())))
         lines += [f"### {label}", "", "| step | " + " | ".join(worlds) + " |", "|---:|" + "---:|" * len(worlds)]
-        for step, m in t.items():
+        for step, m in sorted(t.items(), key=lambda kv: int(kv[0])):
             lines.append(f"| {int(step):,} | " + " | ".join("-" if m[w] is None else f"{m[w]:.2f}" for w in worlds) + " |")
         lines.append("")
     import tempfile
