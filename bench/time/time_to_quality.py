@@ -295,8 +295,8 @@ def report(out):
         "Measured one learner at a time with nothing else on the machine's 2 vCPUs (AMD EPYC VM):",
         "runs that share the cores report 3-4x lower speeds.",
         "",
-        "| learner | seed | s to 0.8 | s to 0.9 | success at 60 s | at 300 s | at 1200 s | best | steps flown |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| learner | seed | s to 0.8 | s to 0.9 | success at 60 s | at 300 s | at 1200 s | best | steps flown | s to the last |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
     for learner in DESIGN["learners"]:
@@ -310,7 +310,8 @@ def report(out):
             ab = [fmt(r["at_budget"][str(b)]) for b in DESIGN["budgets_s"]]
             best = max((q["success"] for q in r["points"]), default=None)
             last = r["points"][-1]["step"] if r["points"] else 0
-            lines.append(f"| {learner} | {seed} | " + " | ".join(cells + ab + [fmt(best), f"{last // 1000}k"]) + " |")
+            secs = f"{r['points'][-1]['seconds']:.0f}" if r["points"] else "-"
+            lines.append(f"| {learner} | {seed} | " + " | ".join(cells + ab + [fmt(best), f"{last // 1000}k", secs]) + " |")
     figure(out, os.path.join(out, "time_curves.png"))
     lines += ["", "![success against wall-clock](time_curves.png)"]
     note = commit_note(out)

@@ -670,6 +670,30 @@ fn readme_time_figures_disagree_with_time_md() {
             ],
         ),
         (
+            "the recipe `fast`, found by a search for success within a fixed compute budget ([FAST.md](docs/results/fast/FAST.md)), reaches 0.9 in 4-13 s",
+            &[
+                "| reppo-fast-selection | 1 | 4 (100k steps) | 4 (100k steps) |",
+                "| reppo-fast-selection | 2 | 8 (200k steps) | 8 (200k steps) |",
+                "| reppo-fast-selection | 3 | 4 (100k steps) | 13 (300k steps) |",
+            ],
+        ),
+        (
+            "reaches 0.9 in 4-13 s and finishes 1.5M steps in 63-69 s",
+            &[
+                "| reppo-fast-selection | 1 | 4 (100k steps) | 4 (100k steps) | 0.97 | 0.99 | 0.99 | 0.99 | 1500k | 69 |",
+                "| reppo-fast-selection | 2 | 8 (200k steps) | 8 (200k steps) | 0.99 | 0.98 | 0.98 | 1.00 | 1500k | 66 |",
+                "| reppo-fast-selection | 3 | 4 (100k steps) | 13 (300k steps) | 0.96 | 0.95 | 0.95 | 0.96 | 1500k | 63 |",
+            ],
+        ),
+        (
+            "finishes 1.5M steps in 215-245 s",
+            &[
+                "| reppo-strong-novelty | 1 | 24 (200k steps) | 24 (200k steps) | 0.96 | 0.96 | 0.96 | 0.98 | 1500k | 215 |",
+                "| reppo-strong-novelty | 2 | 16 (100k steps) | 16 (100k steps) | 0.94 | 0.98 | 0.98 | 0.99 | 1500k | 245 |",
+                "| reppo-strong-novelty | 3 | 14 (100k steps) | 28 (200k steps) | 0.93 | 0.91 | 0.91 | 0.97 | 1500k | 220 |",
+            ],
+        ),
+        (
             "memoryless PPO under `strong-novelty-ppo` reaches 0.9 in 1-3 s",
             &[
                 "| reppo-strong-novelty-ppo | 1 | 1 (100k steps) | 1 (100k steps) |",
