@@ -62,20 +62,22 @@ def run_name(seed, left_out=None):
     return f"v4{'-no-' + left_out if left_out else ''}-s{seed}"
 
 
-def _train_and_evaluate(binary, work, seed, left_out, commit):
-    name = run_name(seed, left_out)
+def _train_and_evaluate(binary, work, seed, left_out, commit, name=None, recipe_text=None, out=OUT):
+    """Trains one run of version 3's mixture under `recipe_text` (version 4's by default)
+    and flies version 3's places; per-run files under `out`/runs/`name`."""
+    name = name or run_name(seed, left_out)
     folder = os.path.join(work, name)
     mix = os.path.join(work, f"mix{'-no-' + left_out if left_out else ''}.toml")
     write_text(mix, v3.mixture_text("none", "fixed", left_out))
-    recipe = os.path.join(work, "v4.recipe.toml")
-    write_text(recipe, stability.recipe_text(DESIGN["change"]["ppo.ent_coef"]))
+    recipe = os.path.join(work, f"{name}.recipe.toml")
+    write_text(recipe, recipe_text or stability.recipe_text(DESIGN["change"]["ppo.ent_coef"]))
     train_run(binary, folder, ["--recipe", recipe, "--worlds", mix, "--method", DESIGN["method"], "--seed", str(seed),
                                "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
                                "--steps", str(DESIGN["budget"]), "--threads", "1"])
-    write_json(os.path.join(OUT, "runs", name, "losses.json"), stability.loss_summary(folder))
+    write_json(os.path.join(out, "runs", name, "losses.json"), stability.loss_summary(folder))
     for place, args in v3.places(work, "none", left_out):
         for actions in DESIGN["eval"]["actions"]:
-            path = os.path.join(OUT, "runs", name, f"{place}-{actions}.json")
+            path = os.path.join(out, "runs", name, f"{place}-{actions}.json")
             if os.path.exists(path):
                 continue
             tmp = os.path.join(folder, "eval", f"{place}-{actions}.json")

@@ -260,6 +260,25 @@ impl<T: BodyScalar> ActorCritic<T> {
         }
         clamped
     }
+    /// Raises every `log_std` value below `floor` to it (`ppo.min_log_std`'s projected
+    /// step); returns whether any value was raised.
+    pub fn raise_log_std(&mut self, floor: T) -> bool
+    where
+        T: PartialOrd,
+    {
+        let mut raised = false;
+        for v in &mut self.params[self.log_std..self.log_std + self.config.action_dim] {
+            if *v < floor {
+                *v = floor;
+                raised = true;
+            }
+        }
+        if raised {
+            // the step's transposed copy of the weights is stale
+            self.transposed.take();
+        }
+        raised
+    }
     /// Offset of `log_std` in the flat buffer (its gradient lives at the same offset).
     pub fn log_std_offset(&self) -> usize {
         self.log_std

@@ -229,6 +229,13 @@ pub struct PpoConfig {
     pub norm_adv: bool,
     /// Initial log standard deviation of the Gaussian policy (CleanRL 0).
     pub init_log_std: f64,
+    /// A floor under the policy's learned log standard deviation: after each optimiser
+    /// step a value below it is raised to it (a projected step), so the policy cannot
+    /// collapse to a near-deterministic one whose probability ratios swing with every
+    /// update (the late collapse of long memoryless runs, docs/results/generalist-v4).
+    /// `None` (the default, not written to `config.toml`): only the checkpoints' range.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_log_std: Option<f64>,
     /// Gradient shards per minibatch. The shards' gradients are summed in a fixed order,
     /// so results are identical for any thread count; with 2 threads they run in parallel.
     pub grad_shards: usize,
@@ -383,6 +390,7 @@ impl Default for PpoConfig {
             vf_coef: 0.5,
             ent_coef: 0.0,
             ent_coef_final: None,
+            min_log_std: None,
             max_grad_norm: 0.5,
             norm_adv: true,
             init_log_std: 0.0,
@@ -650,6 +658,9 @@ impl TrainConfig {
         }
         real("ppo.max_grad_norm", p.max_grad_norm, 0.0, true, 1e6)?;
         real("ppo.init_log_std", p.init_log_std, -10.0, false, 2.0)?;
+        if let Some(f) = p.min_log_std {
+            real("ppo.min_log_std", f, -10.0, false, 2.0)?;
+        }
         real("ppo.adam_eps", p.adam_eps, 0.0, true, 1.0)?;
         real("ppo.novelty_coef", p.novelty_coef, 0.0, false, 1.0)?;
         if let Some(f) = p.novelty_coef_final {

@@ -836,6 +836,9 @@ impl Learner {
         // A no-op in every run so far (log_std stays near 0); it keeps a run's
         // checkpoints inside what `checkpoint::load` accepts.
         self.model.clamp_log_std();
+        if let Some(floor) = self.cfg.ppo.min_log_std {
+            self.model.raise_log_std(floor as f32);
+        }
     }
 }
 
