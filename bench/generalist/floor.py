@@ -19,13 +19,19 @@ from __future__ import annotations
 import argparse
 import os
 
-from bench.common import add_commit, commit_note, load_json, repo_path, write_text
+from bench.common import add_commit, commit_note, load_json, repo_path, run_parallel, write_text
 from bench.generalist import generalist as v1
 from bench.generalist import v3, v4
 
 OUT = repo_path("docs", "results", "generalist-v4", "floor")
 DESIGN = {"min_log_std": -2.0, "seed": 1, "base": "version 3's seed 1 (v3-none-fixed-s1), ent_coef 0",
-          "compared_with": ["version 3's seed 1", "version 4's seed 1"]}
+          "compared_with": ["version 3's seed 1", "version 4's seed 1"],
+          # Added after seed 1 was flown (its table is above in FLOOR.md): seeds 2 and 3,
+          # the same run otherwise, so that version 3's shipping rule can be applied to three
+          # seeds (for which seed 1 is not a clean held-out result: it chose to go on).
+          "seeds": [1, 2, 3],
+          "rule": v4.DESIGN["rules"][0].replace("replaces models/generalist (version 3's seed 2)",
+                                                 "would replace models/generalist (version 3's seed 2)")}
 
 
 def recipe_text():
@@ -40,8 +46,38 @@ def run(a):
     os.makedirs(work, exist_ok=True)
     if a.commit:
         add_commit(OUT, a.commit)
-    print(v4._train_and_evaluate(a.bin, work, DESIGN["seed"], None, a.commit, name="floor-s1",
-                                 recipe_text=recipe_text(), out=OUT), flush=True)
+    run_parallel([lambda s=s: v4._train_and_evaluate(a.bin, work, s, None, a.commit, name=f"floor-s{s}",
+                                                      recipe_text=recipe_text(), out=OUT)
+                  for s in DESIGN["seeds"]], a.jobs)
+
+
+def three_seeds(out, places):
+    """The three seeds' IQMs beside version 3's, and version 3's shipping rule."""
+    seeds = DESIGN["seeds"]
+    rec = lambda s, pl: (lambda p: load_json(p) if os.path.exists(p) else None)(  # noqa: E731
+        os.path.join(out, "runs", f"floor-s{s}", f"{pl}-mean.json"))
+    if not all(rec(s, places[0]) for s in seeds):
+        return ["", "Seeds 2 and 3: not flown yet."]
+    lines = ["", "## Seeds 1-3 (added after seed 1; IQM over seeds, mean action)", "",
+             "| place | floor -2.0 | version 3 |", "|---|---|---|"]
+    v3_p = {}
+    for pl in places:
+        c, _ = v3._cell([rec(s, pl) for s in seeds])
+        c3, p3 = v3._cell([v4.v3_rec(s, pl) for s in seeds])
+        v3_p[pl] = p3
+        lines.append(f"| {pl} | {c} | {c3} |")
+    scenes = [pl for pl in places if pl.startswith("scene-")]
+    means = {s: sum(rec(s, pl)["success_rate"] for pl in scenes) / len(scenes) for s in seeds}
+    median = sorted(means, key=lambda s: (means[s], s))[1]
+    v3_mean = sum(v3_p[pl] for pl in scenes) / len(scenes)
+    worst = min(rec(median, pl)["success_rate"] - v3_p[pl] for pl in scenes)
+    ship = means[median] > v3_mean + 0.05 and worst >= -0.05
+    lines += ["", DESIGN["rule"], "",
+              f"The median seed by its scene mean is seed {median} ({means[median]:.2f}; seeds "
+              + ", ".join(f"{s}: {m:.2f}" for s, m in means.items())
+              + f"); version 3's scene mean is {v3_mean:.2f}; its worst scene against version 3's is {worst:+.2f}. "
+              + ("**By the rule it would ship.**" if ship else "**By the rule it would not ship.**")]
+    return lines
 
 
 def report(out=OUT):
@@ -60,6 +96,7 @@ def report(out=OUT):
         lines.append(f"| {pl} | {rate(os.path.join(out, 'runs', 'floor-s1', f'{pl}-mean.json'))} | "
                      f"{rate(os.path.join(v4.OUT, 'runs', v4.run_name(seed), f'{pl}-mean.json'))} | "
                      f"{rate(os.path.join(v4.V3, 'runs', v3.run_name('none', 'fixed', seed), f'{pl}-mean.json'))} |")
+    lines += three_seeds(out, places)
     p = os.path.join(out, "runs", "floor-s1", "losses.json")
     if os.path.exists(p):
         lines += ["", "| step | entropy | clip fraction | approx KL | grad norm | training success |",
@@ -80,6 +117,7 @@ def main(argv=None) -> int:
     p.add_argument("--bin")
     p.add_argument("--work")
     p.add_argument("--commit")
+    p.add_argument("--jobs", type=int, default=2)
     a = p.parse_args(argv)
     if a.cmd == "design":
         print(DESIGN)
