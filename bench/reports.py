@@ -1,6 +1,6 @@
 """Regenerates every committed report that is made from committed per-run files alone:
 docs/results/BF16.md, FINETUNE.md, GENERALIST.md, GENERALIST-3.md, ROBUSTNESS.md, STRONG.md, PARITY.md, FRONTIER.md
-(with the frontier's seed-2 CHECK.md), MEMORY.md, MEMORY-2.md, MEMORY-3.md, TIME.md, ENVELOPE.md, FAST.md and STABILITY.md
+(with the frontier's seed-2 CHECK.md), MEMORY.md, MEMORY-2.md, MEMORY-3.md, TIME.md, ENVELOPE.md, FAST.md, STABILITY.md, GENERALIST-4.md and FLOOR.md
 (with their JSON files and PARITY's figure, which needs matplotlib), each by its own
 script's ``report`` command.
 
@@ -37,6 +37,7 @@ REPORTS = {
     "envelope": ["docs/results/space-envelope/ENVELOPE.md"],
     "fast": ["docs/results/fast/FAST.md"],
     "stability": ["docs/results/generalist-guided/stability/STABILITY.md"],
+    "generalist-v4": ["docs/results/generalist-v4/GENERALIST-4.md", "docs/results/generalist-v4/floor/FLOOR.md"],
 }
 
 
@@ -132,6 +133,12 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
 
         _copy_into(root, "docs/results/generalist-guided/stability")
         stability.report(out("docs/results/generalist-guided/stability"))
+    elif name == "generalist-v4":
+        from bench.generalist import floor, v4
+
+        _copy_into(root, "docs/results/generalist-v4")
+        v4.report(out("docs/results/generalist-v4"))
+        floor.report(out("docs/results/generalist-v4/floor"))
     else:
         raise ValueError(f"unknown report {name!r}: expected one of {', '.join(REPORTS)}")
     return [out(rel) for rel in REPORTS[name]]

@@ -950,3 +950,30 @@ fn readme_guided_figures_disagree_with_guided_md() {
         assert!(c.starts_with(&format!("{v} [")), "{scene}: {c}");
     }
 }
+
+/// The README's reading of the collapse, version 4 and the log-std floor against their reports.
+#[test]
+fn readme_stability_figures_disagree_with_their_reports() {
+    let readme = flat(&read("README.md"));
+    let floor = read("docs/results/generalist-v4/floor/FLOOR.md");
+    let v4 = read("docs/results/generalist-v4/GENERALIST-4.md");
+    assert!(readme.contains("the generator families 0.86-0.98 (0.81-0.96), the City 0.94 (0.88) and the grove 0.68 (0.53), but the example forest 0.12 (0.21) and maze 0.40 (0.42), so by version 3's rule it does not ship"));
+    for row in [
+        "| scene-maze | 0.40 [0.02, 0.65] SPL 0.09 | 0.42 [",
+        "| scene-forest | 0.12 [0.10, 0.14] SPL 0.06 | 0.21 [",
+        "| scene-grove | 0.68 [0.57, 0.74] SPL 0.16 | 0.53 [",
+        "| family-maze | 0.86 [0.78, 0.96] SPL 0.38 | 0.81 [",
+        "| family-blocks | 0.98 [0.97, 0.99] SPL 0.45 | 0.96 [",
+        "| rung-city | 0.94 [0.92, 0.95] SPL 0.35 | 0.88 [",
+        "**By the rule it would not ship.**",
+    ] {
+        assert!(floor.contains(row), "FLOOR.md should hold `{row}`");
+    }
+    assert!(v4.contains("**It does not ship.**"));
+    // "entropy to about -6.4": the dense run's last eighth, without the bonus
+    let stability = read("docs/results/generalist-guided/stability/STABILITY.md");
+    assert!(
+        readme.contains("collapses (entropy to about -6.4, half of each epoch's samples clipped")
+    );
+    assert!(stability.contains("| 13,500,416 | -6.38 |"));
+}
