@@ -33,7 +33,7 @@ import random
 import tempfile
 import tomllib
 
-from bench.common import add_commit, commit_note, load_json, repo_path, reppo, run_parallel, train_run, write_json, write_text
+from bench.common import add_commit, load_json, repo_path, reppo, run_parallel, train_run, write_json, write_text
 
 DESIGN = {
     "version": 1,

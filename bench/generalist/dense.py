@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from bench.common import add_commit, load_json, repo_path, reppo, train_run, write_json, write_text
+from bench.common import add_commit, load_json, repo_path, train_run, write_json, write_text
 from bench.generalist import generalist as v1
 from bench.generalist import v3
 
@@ -87,16 +87,9 @@ def main(argv=None) -> int:
     # Version 3's places without a map (its arm `none`), the run's own mixture last.
     places = [(pl, args) for pl, args in v3.places(work, "none") if pl != "mixture-fresh"]
     places.append(("mixture-fresh", ["--worlds", mix]))
-    for place, args in places:
-        path = os.path.join(OUT, name, f"{place}-mean.json")
-        if os.path.exists(path):
-            continue
-        tmp = os.path.join(folder, "eval", f"{place}-mean.json")
-        os.makedirs(os.path.dirname(tmp), exist_ok=True)
-        reppo(a.bin, "eval", "--run", folder, "--seed", str(1000 + seed), "--episodes", "100", *args, "--out", tmp)
-        write_json(path, {"run": name, "seed": seed, "place": place, "actions": "mean", "commit": a.commit,
-                          **v1.eval_record(load_json(tmp))})
-        print(f"{place}: {load_json(path)['success_rate']:.2f}", flush=True)
+    for path in v3.fly_places(a.bin, folder, seed, places, "mean", os.path.join(OUT, name),
+                              {"run": name, "seed": seed, "commit": a.commit}):
+        print(f"{os.path.basename(path)}: {load_json(path)['success_rate']:.2f}", flush=True)
     return 0
 
 

@@ -28,7 +28,7 @@ import json
 import os
 import time
 
-from bench.common import add_commit, load_json, repo_path, reppo, run_parallel, train_run, write_json, write_text
+from bench.common import add_commit, load_json, repo_path, run_parallel, train_run, write_json, write_text
 from bench.generalist import generalist as v1
 from bench.generalist import v3
 
@@ -147,18 +147,9 @@ def train_and_evaluate(binary, work, seed, left_out, commit, arm="guided"):
         before = load_json(timing)["train_seconds"] if os.path.exists(timing) else 0.0
         write_json(timing, {"train_seconds": round(before + time.monotonic() - start, 1),
                             "note": "wall-clock of `reppo train --threads 1`, two runs at a time on 2 vCPUs"})
-    for place, args in places(work, left_out, arm):
-        for actions in DESIGN["eval"]["actions"]:
-            path = os.path.join(OUT, "runs", name, f"{place}-{actions}.json")
-            if os.path.exists(path):
-                continue
-            tmp = os.path.join(folder, "eval", f"{place}-{actions}.json")
-            os.makedirs(os.path.dirname(tmp), exist_ok=True)
-            extra = ["--stochastic"] if actions == "sampled" else []
-            reppo(binary, "eval", "--run", folder, "--seed", str(1000 + seed), "--episodes",
-                  str(DESIGN["eval"]["episodes"]), *args, *extra, "--out", tmp)
-            write_json(path, {"run": name, "arm": arm, "seed": seed, "left_out": left_out, "place": place, "actions": actions,
-                              "commit": commit, **v1.eval_record(load_json(tmp))})
+    v3.fly_places(binary, folder, seed, places(work, left_out, arm), DESIGN["eval"]["actions"],
+                  os.path.join(OUT, "runs", name),
+                  {"run": name, "arm": arm, "seed": seed, "left_out": left_out, "commit": commit})
     return f"{name}: done"
 
 

@@ -29,9 +29,8 @@ import argparse
 import csv
 import os
 
-from bench.common import add_commit, commit_note, load_json, repo_path, reppo, train_run, write_json, write_text
+from bench.common import add_commit, commit_note, load_json, repo_path, train_run, write_json, write_text
 from bench.generalist import dense
-from bench.generalist import generalist as v1
 from bench.generalist import v3
 
 OUT = repo_path("docs", "results", "generalist-guided", "stability")
@@ -94,16 +93,9 @@ def run(a) -> None:
         write_json(os.path.join(OUT, name, "losses.json"), loss_summary(folder))
         places = [(pl, args) for pl, args in v3.places(work, "none") if pl != "mixture-fresh"]
         places.append(("mixture-fresh", ["--worlds", mix]))
-        for place, args in places:
-            path = os.path.join(OUT, name, f"{place}-mean.json")
-            if os.path.exists(path):
-                continue
-            tmp = os.path.join(folder, "eval", f"{place}-mean.json")
-            os.makedirs(os.path.dirname(tmp), exist_ok=True)
-            reppo(a.bin, "eval", "--run", folder, "--seed", str(1000 + seed), "--episodes", "100", *args, "--out", tmp)
-            write_json(path, {"run": name, "seed": seed, "place": place, "actions": "mean", "commit": a.commit,
-                              "ent_coef": ent, **v1.eval_record(load_json(tmp))})
-            print(f"{name} {place}: {load_json(path)['success_rate']:.2f}", flush=True)
+        for path in v3.fly_places(a.bin, folder, seed, places, "mean", os.path.join(OUT, name),
+                                  {"run": name, "seed": seed, "commit": a.commit, "ent_coef": ent}):
+            print(f"{name} {os.path.basename(path)}: {load_json(path)['success_rate']:.2f}", flush=True)
 
 
 def report(out: str = OUT, dense_run=None) -> None:

@@ -181,9 +181,22 @@ def train_and_evaluate(binary, work, arm, weighting, seed, left_out, commit):
         return ["--config", path]
 
     train_run(binary, folder, config)
-    for place, args in places(work, arm, left_out):
-        for actions in DESIGN["eval"]["actions"]:
-            path = os.path.join(OUT, "runs", name, f"{place}-{actions}.json")
+    fly_places(binary, folder, seed, places(work, arm, left_out), DESIGN["eval"]["actions"],
+               os.path.join(OUT, "runs", name),
+               {"run": name, "arm": arm, "weighting": weighting, "seed": seed, "left_out": left_out, "commit": commit})
+    return f"{name}: done"
+
+
+def fly_places(binary, folder, seed, places, actions, dst, record):
+    """Flies the run folder `folder` at each of `places` ((name, `reppo eval` args)) with
+    each of `actions` (mean, sampled) on the design's episodes of eval seed 1000 + `seed`.
+    Each result is `dst`/<place>-<actions>.json: `record`, the place, the actions and the
+    scores kept (v1.eval_record); a place already flown is left as it is. Returns the
+    results written, in order."""
+    written = []
+    for place, args in places:
+        for actions in actions_list(actions):
+            path = os.path.join(dst, f"{place}-{actions}.json")
             if os.path.exists(path):
                 continue
             tmp = os.path.join(folder, "eval", f"{place}-{actions}.json")
@@ -191,9 +204,13 @@ def train_and_evaluate(binary, work, arm, weighting, seed, left_out, commit):
             extra = ["--stochastic"] if actions == "sampled" else []
             reppo(binary, "eval", "--run", folder, "--seed", str(1000 + seed), "--episodes",
                   str(DESIGN["eval"]["episodes"]), *args, *extra, "--out", tmp)
-            write_json(path, {"run": name, "arm": arm, "weighting": weighting, "seed": seed, "left_out": left_out,
-                              "place": place, "actions": actions, "commit": commit, **v1.eval_record(load_json(tmp))})
-    return f"{name}: done"
+            write_json(path, {**record, "place": place, "actions": actions, **v1.eval_record(load_json(tmp))})
+            written.append(path)
+    return written
+
+
+def actions_list(actions):
+    return [actions] if isinstance(actions, str) else list(actions)
 
 
 def baselines(binary, work, seed, commit):

@@ -25,7 +25,7 @@ import argparse
 import json
 import os
 
-from bench.common import add_commit, commit_note, load_json, repo_path, reppo, run_parallel, train_run, write_json, write_text
+from bench.common import add_commit, commit_note, load_json, repo_path, run_parallel, train_run, write_json, write_text
 from bench.generalist import generalist as v1
 from bench.generalist import stability, v3
 
@@ -75,18 +75,8 @@ def _train_and_evaluate(binary, work, seed, left_out, commit, name=None, recipe_
                                "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
                                "--steps", str(DESIGN["budget"]), "--threads", "1"])
     write_json(os.path.join(out, "runs", name, "losses.json"), stability.loss_summary(folder))
-    for place, args in v3.places(work, "none", left_out):
-        for actions in DESIGN["eval"]["actions"]:
-            path = os.path.join(out, "runs", name, f"{place}-{actions}.json")
-            if os.path.exists(path):
-                continue
-            tmp = os.path.join(folder, "eval", f"{place}-{actions}.json")
-            os.makedirs(os.path.dirname(tmp), exist_ok=True)
-            extra = ["--stochastic"] if actions == "sampled" else []
-            reppo(binary, "eval", "--run", folder, "--seed", str(1000 + seed), "--episodes",
-                  str(DESIGN["eval"]["episodes"]), *args, *extra, "--out", tmp)
-            write_json(path, {"run": name, "seed": seed, "left_out": left_out, "place": place, "actions": actions,
-                              "commit": commit, **v1.eval_record(load_json(tmp))})
+    v3.fly_places(binary, folder, seed, v3.places(work, "none", left_out), DESIGN["eval"]["actions"],
+                  os.path.join(out, "runs", name), {"run": name, "seed": seed, "left_out": left_out, "commit": commit})
     return f"{name}: done"
 
 
