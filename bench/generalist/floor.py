@@ -21,7 +21,7 @@ import os
 
 from bench.common import add_commit, commit_note, load_json, repo_path, run_parallel, write_text
 from bench.generalist import generalist as v1
-from bench.generalist import v3, v4
+from bench.generalist import stability, v3, v4
 
 OUT = repo_path("docs", "results", "generalist-v4", "floor")
 DESIGN = {"min_log_std": -2.0, "seed": 1, "base": "version 3's seed 1 (v3-none-fixed-s1), ent_coef 0",
@@ -99,12 +99,8 @@ def report(out=OUT):
     lines += three_seeds(out, places)
     p = os.path.join(out, "runs", "floor-s1", "losses.json")
     if os.path.exists(p):
-        lines += ["", "## Seed 1 over training (mean of each eighth of the updates)", "",
-                  "| step | entropy | clip fraction | approx KL | grad norm | training success |",
-                  "|---:|---:|---:|---:|---:|---:|"]
-        for step, m in sorted(load_json(p).items(), key=lambda kv: int(kv[0])):
-            lines.append(f"| {int(step):,} | {m['losses/entropy']:.2f} | {m['losses/clipfrac']:.3f} | "
-                         f"{m['losses/approx_kl']:.4f} | {m['losses/grad_norm']:.1f} | {m['charts/success_rate']:.2f} |")
+        lines += ["", "## Seed 1 over training (mean of each eighth of the updates)", ""]
+        lines += stability.losses_table(load_json(p))
     note = commit_note(out)
     if note:
         lines += ["", f"Run by the binary of commit {note.replace(chr(10), ', ')}."]

@@ -71,6 +71,16 @@ def loss_summary(folder: str) -> dict:
     return out
 
 
+def losses_table(losses: dict) -> list[str]:
+    """A `loss_summary` as a markdown table, in step order."""
+    lines = ["| step | entropy | clip fraction | approx KL | grad norm | training success |", "|---:|---:|---:|---:|---:|---:|"]
+    for step, m in sorted(losses.items(), key=lambda kv: int(kv[0])):
+        g = lambda k: "-" if m[k] is None else f"{m[k]:.3g}"  # noqa: E731
+        lines.append(f"| {int(step):,} | {g('losses/entropy')} | {g('losses/clipfrac')} | {g('losses/approx_kl')} | "
+                     f"{g('losses/grad_norm')} | {g('charts/success_rate')} |")
+    return lines
+
+
 def run(a) -> None:
     work = os.path.abspath(a.work)
     os.makedirs(work, exist_ok=True)
@@ -116,13 +126,7 @@ def report(out: str = OUT, dense_run=None) -> None:
     for label, (_, losses) in runs.items():
         if not os.path.exists(losses):
             continue
-        lines += [f"### {label}", "", "| step | entropy | clip fraction | approx KL | grad norm | training success |",
-                  "|---:|---:|---:|---:|---:|---:|"]
-        for step, m in sorted(load_json(losses).items(), key=lambda kv: int(kv[0])):
-            g = lambda k: "-" if m[k] is None else f"{m[k]:.3g}"  # noqa: E731
-            lines.append(f"| {int(step):,} | {g('losses/entropy')} | {g('losses/clipfrac')} | {g('losses/approx_kl')} | "
-                         f"{g('losses/grad_norm')} | {g('charts/success_rate')} |")
-        lines.append("")
+        lines += [f"### {label}", ""] + losses_table(load_json(losses)) + [""]
     lines += ["## Training success per world (50 updates before a quarter, a half and the end)", ""]
     for label, (folder, _) in runs.items():
         p = os.path.join(folder, "training.json")
