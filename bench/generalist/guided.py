@@ -12,7 +12,7 @@ the same held-out places as version 3. The design and its rules are committed be
 of its runs.
 
     python -m bench.generalist.guided design
-    python -m bench.generalist.guided run --bin BINARY --work DIR --stage main|b [--arm guided|follow] [--jobs 2] [--commit SHA]
+    python -m bench.generalist.guided run --bin BINARY --work DIR --stage main|b [--arm guided|follow|residual] [--jobs 2] [--commit SHA]
     python -m bench.generalist.guided report
 
 Stage main trains seeds 1-3 on the full mixture; stage b (the left-out families, seed 1)
@@ -77,7 +77,25 @@ DESIGN = {
     "arms": {
         "guided": "the guide in the observation (the design as first committed)",
         "follow": "the guide in the observation and guide.follow = true (the residual arm, added as above)",
+        "residual": "`follow` started near the follower: ppo.init_log_std and ppo.min_log_std = -2.0 (added as below)",
     },
+    # Added after the `follow` arm's three seeds were flown and reported (GUIDED.md) and
+    # after the floor exploration (FLOOR.md), before any run of this arm. The `follow` arm
+    # did not start from the follower: with `init_log_std = 0` each action carries a spread
+    # of 1.0 in [-1, 1] (entropy 2.84 at its first update), so its first updates succeeded
+    # in 13-16% of training episodes where the follower alone succeeds in 94-100% of the
+    # example scenes' episodes; it then lost its spread (entropy -3.05 at the end) and its
+    # mean action flew the example maze at 0.04. Residual policy learning starts at the
+    # base controller and explores little around it (Silver et al. 2018 initialise the
+    # residual at zero; the actor's last layer here has gain 0.01, so the mean residual
+    # starts near zero): this arm starts the spread at exp(-2.0) = 0.14 and holds it there as
+    # a floor (`ppo.min_log_std`, FLOOR.md's value, which kept the trust region in the
+    # nine-world runs). Everything else is `follow`'s: recipe, method, mixture, budget,
+    # seeds, places, rules (shipping as models/guided, against version 3), goals; runs
+    # `guided-residual-*`, stage b (left-out families, seed 1) too. The example scenes are
+    # not untouched for this arm (the `follow` arm's results on them motivated it); the
+    # left-out families of stage b are, and the rungs and the mixture are not held out.
+    "residual": {"ppo.init_log_std": -2.0, "ppo.min_log_std": -2.0},
     "arm_rule": "Each arm is reported on its own; the shipping rule is applied to each, and when both would ship, the one with the higher scene mean of its median seed ships as models/guided.",
     "goals": {
         "scenes_and_left_out_families": ">= 0.90 success, mean action, on every example scene and each left-out family",
@@ -93,7 +111,7 @@ def with_guide(text, arm="guided"):
     g = DESIGN["guide"]
     if text.count("[state]\n") != 1:
         raise SystemExit("a mixture without one [state] section")
-    follow = "follow = true\n" if arm == "follow" else ""
+    follow = "follow = true\n" if arm in ("follow", "residual") else ""
     return text.replace("[state]\n", f"[guide]\ncell = {g['cell']}\nmargin = {g['margin']}\n{follow}\n[state]\n", 1)
 
 
@@ -127,6 +145,26 @@ def places(work, left_out=None, arm="guided"):
     return ev
 
 
+def recipe_text(arm):
+    """The arm's recipe: `strong-novelty-ppo`'s file, with the residual arm's spread."""
+    text = open(repo_path("recipes", "aids", "strong-ppo-novelty.toml")).read()
+    if arm != "residual":
+        return text
+    r = DESIGN["residual"]
+    marker = "\ninit_log_std = 0.0\n"
+    assert marker in text and "min_log_std" not in text
+    return text.replace(marker, f"\ninit_log_std = {r['ppo.init_log_std']}\nmin_log_std = {r['ppo.min_log_std']}\n")
+
+
+def recipe_for(work, arm):
+    """The `--recipe` argument: the built-in name, or the residual arm's file in `work`."""
+    if arm != "residual":
+        return DESIGN["recipe"]
+    path = os.path.join(work, "recipe-residual.toml")
+    write_text(path, recipe_text(arm))
+    return path
+
+
 def train_and_evaluate(binary, work, seed, left_out, commit, arm="guided"):
     name = run_name(seed, left_out, arm)
     folder = os.path.join(work, name)
@@ -134,7 +172,7 @@ def train_and_evaluate(binary, work, seed, left_out, commit, arm="guided"):
     def config():
         mix = os.path.join(work, f"mix-{arm}{'-no-' + left_out if left_out else ''}.toml")
         write_text(mix, mixture_text(left_out, arm))
-        return ["--recipe", DESIGN["recipe"], "--worlds", mix, "--method", DESIGN["method"], "--seed", str(seed),
+        return ["--recipe", recipe_for(work, arm), "--worlds", mix, "--method", DESIGN["method"], "--seed", str(seed),
                 "--eval-seed", str(1000 + seed), "--eval-episodes", str(DESIGN["eval"]["episodes"]),
                 "--steps", str(DESIGN["budget"]), "--threads", "1"]
 
@@ -147,6 +185,10 @@ def train_and_evaluate(binary, work, seed, left_out, commit, arm="guided"):
         before = load_json(timing)["train_seconds"] if os.path.exists(timing) else 0.0
         write_json(timing, {"train_seconds": round(before + time.monotonic() - start, 1),
                             "note": "wall-clock of `reppo train --threads 1`, two runs at a time on 2 vCPUs"})
+    if arm == "residual":
+        from bench.generalist import stability
+
+        write_json(os.path.join(OUT, "runs", name, "losses.json"), stability.loss_summary(folder))
     v3.fly_places(binary, folder, seed, places(work, left_out, arm), DESIGN["eval"]["actions"],
                   os.path.join(OUT, "runs", name),
                   {"run": name, "arm": arm, "seed": seed, "left_out": left_out, "commit": commit})
@@ -163,7 +205,7 @@ def main(argv=None) -> int:
     r.add_argument("--stage", required=True, choices=sorted(DESIGN["stages"]))
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--commit", help="the commit the binary was built from")
-    r.add_argument("--arm", choices=["guided", "follow"], default="guided", help="the design's arm (default guided)")
+    r.add_argument("--arm", choices=sorted(DESIGN["arms"]), default="guided", help="the design's arm (default guided)")
     r.add_argument("--only", help="the comma-separated families (stage b) or seeds (stage main) to train (to split a stage between processes)")
     sub.add_parser("report", help="write GUIDED.md from the per-run files")
     a = p.parse_args(argv)
