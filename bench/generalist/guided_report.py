@@ -19,7 +19,7 @@ def _rec(path):
     return load_json(path) if os.path.exists(path) else None
 
 
-ARMS = ["guided", "follow"]
+ARMS = ["guided", "follow", "residual"]
 
 
 def guided_rec(seed, place, actions="mean", left_out=None, arm="guided"):
@@ -61,10 +61,14 @@ def report(out=OUT):
         "Arm `guided`: the guide in the observation (the design as first committed). Arm `follow`: also",
         "`guide.follow`, the env adding the guide's follower action to the policy's (a residual pilot),",
         "added to the design after `guided`'s seeds 1 and 2 were flown on these places (its reason is in",
-        "the design): for it the example scenes are not untouched.",
+        "the design): for it the example scenes are not untouched. Arm `residual`: `follow` with the",
+        "policy's spread started at and held above exp(-2.0) = 0.14 (`ppo.init_log_std` and",
+        "`ppo.min_log_std`), added after `follow`'s three seeds were reported (its reason is in the",
+        "design): the example scenes are not untouched for it either; stage b's left-out families are.",
         "",
-        "| place | guided, mean | guided, sampled | follow, mean | follow, sampled | version 3, mean | frontier | reactive | astar-oracle |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| place | " + " | ".join(f"{a}, mean | {a}, sampled" for a in ARMS)
+        + " | version 3, mean | frontier | reactive | astar-oracle |",
+        "|---|" + "---|---|" * len(ARMS) + "---|---|---|---|",
     ]
     finals = {arm: {} for arm in ARMS}
     v3_finals, frontier = {}, {}
@@ -157,8 +161,8 @@ def report(out=OUT):
             decision = max(shipping, key=lambda d: d["mean"])
             lines += ["", f"By the arm rule, arm `{decision['arm']}` (seed {decision['seed']}) ships as `models/guided`."]
         elif all(decisions.values()):
-            decision = {"ship": False, "text": "neither arm ships"}
-    lines += follower_section() + density_section() + dense_section(all_places)
+            decision = {"ship": False, "text": "no arm ships"}
+    lines += start_section() + follower_section() + density_section() + dense_section(all_places)
     note = commit_note(OUT)
     if note:
         lines += ["", "Run by the binary of commit " + note.replace("\n", "; ") + "."]
@@ -244,6 +248,29 @@ def dense_section(all_places):
         for w in worlds:
             lines.append(f"| {w} | " + " | ".join("-" if training[s][w] is None else f"{training[s][w]:.2f}"
                                                   for s in steps) + " |")
+    return lines
+
+
+def start_section():
+    """How each arm's untrained pilot flew (its first ten updates' training episodes) and
+    how the residual arm's seed 1 trained, beside the `follow` arm's."""
+    from bench.generalist import stability
+
+    starts = {(arm, s): _rec(os.path.join(OUT, "runs", run_name(s, arm=arm), "start.json")) for arm in ARMS for s in SEEDS}
+    if not any(starts.values()):
+        return []
+    lines = ["", "## Training: the start and the spread", "",
+             "The first ten updates' training episodes (20,480 env steps; the nine worlds; sampled actions), per seed:", "",
+             "| arm | seed | success | collision | entropy |", "|---|---|---|---|---|"]
+    for (arm, s), r in starts.items():
+        if r:
+            lines.append(f"| {arm} | {s} | {r['charts/success_rate']:.2f} | {r['charts/collision_rate']:.2f} | "
+                         f"{r['losses/entropy']:.2f} |")
+    for arm in ["follow", "residual"]:
+        losses = _rec(os.path.join(OUT, "runs", run_name(1, arm=arm), "losses.json"))
+        if losses:
+            lines += ["", f"Arm `{arm}`, seed 1, over training (mean of each eighth of the updates):", ""]
+            lines += stability.losses_table(losses)
     return lines
 
 

@@ -71,6 +71,18 @@ def loss_summary(folder: str) -> dict:
     return out
 
 
+def start_summary(folder: str, updates: int = 10) -> dict:
+    """The mean training success and entropy over a run's first `updates` updates (how
+    the untrained pilot flies while it explores)."""
+    with open(os.path.join(folder, "metrics.csv")) as f:
+        rows = list(csv.DictReader(f))[:updates]
+    out = {"updates": len(rows), "global_step": int(rows[-1]["global_step"]) if rows else 0}
+    for k in ["charts/success_rate", "charts/collision_rate", "losses/entropy"]:
+        v = [float(r[k]) for r in rows if r.get(k) not in (None, "", "NaN", "nan")]
+        out[k] = round(sum(v) / len(v), 5) if v else None
+    return out
+
+
 def losses_table(losses: dict) -> list[str]:
     """A `loss_summary` as a markdown table, in step order."""
     lines = ["| step | entropy | clip fraction | approx KL | grad norm | training success |", "|---:|---:|---:|---:|---:|---:|"]

@@ -300,17 +300,24 @@ def guided_spec(work):
     if not decision["ship"]:
         raise SystemExit(f"bench.generalist.guided's rule does not ship it: {decision['text']}")
     d = guided.DESIGN
-    run = os.path.join(_needed(work, "--guided-work"), guided.run_name(decision["seed"]))
+    arm = decision["arm"]
+    run = os.path.join(_needed(work, "--guided-work"), guided.run_name(decision["seed"], arm=arm))
+    residual = arm in ("follow", "residual")
+    how = ("a residual on the classical explorer's plan: the env adds the guide's follower action "
+           "(guide.follow) to the policy's, and " if residual else "")
+    spread = (" with its spread started at and held above exp(-2.0) (ppo.init_log_std = ppo.min_log_std = -2.0)"
+              if arm == "residual" else "")
     return {
         "name": "guided", "run": run, "method": d["method"], "recipe": d["recipe"],
-        "summary": f"One pilot for many worlds over a classical plan: {d['method'].upper()} with the guide observation ([guide]: the frontier explorer's next waypoint from the UAV's own map) trained on nine worlds at once (bench/generalist/generalist.toml) under `{d['recipe']}`.",
-        "trained_on": "bench/generalist/generalist.toml with [guide] (cell 0.5 m, margin 0.35 m): b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode, equal weights; state scale 20 m",
-        "training": f"python -m bench.generalist.guided run --stage main, {d['budget']:,} env steps",
+        "summary": f"One pilot for many worlds over a classical plan: {how}{d['method'].upper()} with the guide observation ([guide]: the frontier explorer's next waypoint from the UAV's own map) trained on nine worlds at once (bench/generalist/generalist.toml) under `{d['recipe']}`{spread}.",
+        "trained_on": "bench/generalist/generalist.toml with [guide] (cell 0.5 m, margin 0.35 m" + (", follow" if residual else "") + "): b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode, equal weights; state scale 20 m",
+        "training": f"python -m bench.generalist.guided run --stage main --arm {arm}, {d['budget']:,} env steps",
         "selection": "bench.generalist.guided's shipping rule: " + decision["text"].replace("**", ""),
         "evaluations": GENERALIST_EVALUATIONS,
         "intended_use": "Flying a user's planar scene or a procedural world zero-shot: a learned pilot that follows the classical explorer's plan; docs/results/generalist-guided/GUIDED.md has its full evaluation.",
-        "limits": ["It needs the guide in its observation: the env computes it (Rust, Python); a deployment of model.onnx must compute the same five numbers (docs/ENVIRONMENT.md, section 15) from its own map.",
-                   "Planar worlds only (the guide plans on a planar map)."] + COMMON_LIMITS,
+        "limits": ["It needs the guide in its observation: the env computes it (Rust, Python); a deployment of model.onnx must compute the same five numbers (docs/ENVIRONMENT.md, section 15) from its own map."]
+        + (["model.onnx outputs the residual only: a deployment adds the guide's follower action (reppo_sim::explore::Guide::follower_action) before clipping, as the env does with guide.follow."] if residual else [])
+        + ["Planar worlds only (the guide plans on a planar map)."] + COMMON_LIMITS,
     }
 
 
