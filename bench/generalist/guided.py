@@ -189,6 +189,7 @@ def train_and_evaluate(binary, work, seed, left_out, commit, arm="guided"):
         from bench.generalist import stability
 
         write_json(os.path.join(OUT, "runs", name, "losses.json"), stability.loss_summary(folder))
+        write_json(os.path.join(OUT, "runs", name, "start.json"), stability.start_summary(folder))
     v3.fly_places(binary, folder, seed, places(work, left_out, arm), DESIGN["eval"]["actions"],
                   os.path.join(OUT, "runs", name),
                   {"run": name, "arm": arm, "seed": seed, "left_out": left_out, "commit": commit})

@@ -195,16 +195,16 @@ def fly_places(binary, folder, seed, places, actions, dst, record):
     results written, in order."""
     written = []
     for place, args in places:
-        for actions in actions_list(actions):
-            path = os.path.join(dst, f"{place}-{actions}.json")
+        for kind in actions_list(actions):
+            path = os.path.join(dst, f"{place}-{kind}.json")
             if os.path.exists(path):
                 continue
-            tmp = os.path.join(folder, "eval", f"{place}-{actions}.json")
+            tmp = os.path.join(folder, "eval", f"{place}-{kind}.json")
             os.makedirs(os.path.dirname(tmp), exist_ok=True)
-            extra = ["--stochastic"] if actions == "sampled" else []
+            extra = ["--stochastic"] if kind == "sampled" else []
             reppo(binary, "eval", "--run", folder, "--seed", str(1000 + seed), "--episodes",
                   str(DESIGN["eval"]["episodes"]), *args, *extra, "--out", tmp)
-            write_json(path, {**record, "place": place, "actions": actions, **v1.eval_record(load_json(tmp))})
+            write_json(path, {**record, "place": place, "actions": kind, **v1.eval_record(load_json(tmp))})
             written.append(path)
     return written
 

@@ -62,10 +62,39 @@ def test_bench_scripts_share_one_runner_and_reach_only_public_parts():
     "bench.frontier.frontier", "bench.memory.ablation", "bench.memory.round2", "bench.time.time_to_quality",
     "bench.memory.round3", "bench.space.envelope", "bench.frontier.check", "bench.generalist.v3",
     "bench.fast.search", "bench.fast.report", "bench.generalist.stability", "bench.generalist.v4",
-    "bench.generalist.floor",
+    "bench.generalist.floor", "bench.generalist.guided", "bench.generalist.guided_report",
+    "bench.memory.dense_fast",
 ])
 def test_every_bench_script_imports_as_a_module(module):
     importlib.import_module(module)
+
+
+def test_regression_fly_places_flies_every_place_with_every_kind_of_action(tmp_path, monkeypatch):
+    """The loop once reused the name of its `actions` argument, so every place after the
+    first was flown with sampled actions only (the guided residual arm's first seeds lost
+    their mean-action files)."""
+    from bench.generalist import v3
+
+    calls = []
+
+    def fake_reppo(binary, *args, **kw):
+        out = args[args.index("--out") + 1]
+        calls.append((args[args.index("--scene") + 1], "--stochastic" in args))
+        Path(out).write_text('{"episodes": 1, "success_rate": 1.0, "collision_rate": 0.0, "timeout_rate": 0.0, '
+                             '"spl": 1.0, "mean_length": 1.0, "results": []}')
+        return ""
+
+    monkeypatch.setattr(v3, "reppo", fake_reppo)
+    monkeypatch.setattr(v3.v1, "eval_record", lambda e: {"success_rate": e["success_rate"]})
+    places = [("p1", ["--scene", "one"]), ("p2", ["--scene", "two"]), ("p3", ["--scene", "three"])]
+    written = v3.fly_places("reppo", str(tmp_path / "run"), 1, places, ["mean", "sampled"], str(tmp_path / "dst"), {})
+    assert sorted(calls) == sorted((p, s) for p in ["one", "two", "three"] for s in [False, True])
+    assert sorted(os.path.basename(w) for w in written) == sorted(
+        f"{p}-{k}.json" for p in ["p1", "p2", "p3"] for k in ["mean", "sampled"])
+    # A second call flies nothing (each place-and-kind file is kept).
+    calls.clear()
+    assert v3.fly_places("reppo", str(tmp_path / "run"), 1, places, ["mean", "sampled"], str(tmp_path / "dst"), {}) == []
+    assert calls == []
 
 
 def test_the_commit_files_keep_each_commit_once(tmp_path):
