@@ -63,7 +63,7 @@ def test_bench_scripts_share_one_runner_and_reach_only_public_parts():
     "bench.memory.round3", "bench.space.envelope", "bench.frontier.check", "bench.generalist.v3",
     "bench.fast.search", "bench.fast.report", "bench.generalist.stability", "bench.generalist.v4",
     "bench.generalist.floor", "bench.generalist.guided", "bench.generalist.guided_report",
-    "bench.memory.dense_fast",
+    "bench.memory.dense_fast", "bench.generalist.follower_same",
 ])
 def test_every_bench_script_imports_as_a_module(module):
     importlib.import_module(module)
