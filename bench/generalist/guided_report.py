@@ -162,7 +162,8 @@ def report(out=OUT):
             lines += ["", f"By the arm rule, arm `{decision['arm']}` (seed {decision['seed']}) ships as `models/guided`."]
         elif all(decisions.values()):
             decision = {"ship": False, "text": "no arm ships"}
-    lines += start_section() + follower_section() + density_section() + dense_section(all_places)
+    lines += (start_section() + follower_same_section(all_places, finals) + follower_section() + density_section()
+              + dense_section(all_places))
     note = commit_note(OUT)
     if note:
         lines += ["", "Run by the binary of commit " + note.replace("\n", "; ") + "."]
@@ -271,6 +272,27 @@ def start_section():
         if losses:
             lines += ["", f"Arm `{arm}`, seed 1, over training (mean of each eighth of the updates):", ""]
             lines += stability.losses_table(losses)
+    return lines
+
+
+def follower_same_section(all_places, finals):
+    """The follower on the arms' own episodes (bench/generalist/follower_same.py) beside
+    the residual arm, when flown."""
+    recs = {(p, s): _rec(os.path.join(OUT, "runs", f"follower-s{s}", f"{p}-mean.json")) for p in all_places for s in SEEDS}
+    if not all(recs.values()):
+        return []
+    lines = ["", "## The follower on the same episodes (a reference, added after the residual arm's seeds 1-2 were flown)", "",
+             "`python -m bench.generalist.follower_same run`: each residual run folder with the actor's last layer set to "
+             "zero, so the mean action is zero and the env flies the guide's follower unchanged, on every place and "
+             "episode of the arms' seeds 1-3 (no learning). IQM over the three seeds' runs as for the arms.", "",
+             "| place | the follower alone | residual, mean | residual, sampled | frontier |", "|---|---|---|---|---|"]
+    for p in all_places:
+        cell, _ = v3._cell([recs[(p, s)] for s in SEEDS])
+        res = finals["residual"].get(p)
+        fr = [r for r in (base_rec("frontier", s, p) for s in SEEDS) if r]
+        fcell = f"{_mean([r['success_rate'] for r in fr]):.2f} SPL {_mean([r['spl'] for r in fr]):.2f}" if fr else "-"
+        lines.append(f"| {p} | {cell} | {v3._cell(res[1])[0] if res else '-'} | "
+                     f"{v3._cell([guided_rec(s, p, 'sampled', arm='residual') for s in SEEDS])[0]} | {fcell} |")
     return lines
 
 

@@ -97,6 +97,31 @@ def test_regression_fly_places_flies_every_place_with_every_kind_of_action(tmp_p
     assert calls == []
 
 
+def test_the_follower_reference_zeroes_the_mean_head_and_nothing_else(tmp_path):
+    import json
+    import struct
+
+    from bench.generalist import follower_same
+
+    tensors = {"actor.2.bias": [1.0, 2.0], "actor.4.bias": [3.0, 4.0], "actor.4.weight": [5.0, 6.0, 7.0, 8.0],
+               "log_std": [-2.0, -2.0]}
+    header, blob = {"__metadata__": {"format": "x"}}, b""
+    for name, values in tensors.items():
+        raw = struct.pack(f"<{len(values)}f", *values)
+        header[name] = {"dtype": "F32", "shape": [len(values)], "data_offsets": [len(blob), len(blob) + len(raw)]}
+        blob += raw
+    h = json.dumps(header).encode()
+    src, dst = tmp_path / "in.safetensors", tmp_path / "out.safetensors"
+    src.write_bytes(struct.pack("<Q", len(h)) + h + blob)
+    follower_same.zero_mean_head(str(src), str(dst))
+    out = dst.read_bytes()
+    assert out[:8 + len(h)] == src.read_bytes()[:8 + len(h)]
+    got = {name: list(struct.unpack(f"<{len(v)}f", out[8 + len(h) + header[name]["data_offsets"][0]:
+                                                      8 + len(h) + header[name]["data_offsets"][1]]))
+           for name, v in tensors.items()}
+    assert got == {**tensors, "actor.4.bias": [0.0, 0.0], "actor.4.weight": [0.0] * 4}
+
+
 def test_the_commit_files_keep_each_commit_once(tmp_path):
     common.add_commit(str(tmp_path), "abc123")
     (tmp_path / "COMMIT").write_text("abc123 (the first runs)\ndef456\n")
