@@ -21,7 +21,8 @@ import json, sys
 d = json.load(sys.stdin)
 p = d["phases_ms_per_update"]
 name = "2 shards" if sys.argv[1] == "strong-novelty" else "1 shard"
-print(f"round {sys.argv[2]} threads {d[\"threads\"]} {name}: {d[\"steps_per_second\"]:.0f} steps/s, shards {p[\"learn: shards fwd+bwd\"]:.1f} ms, update {p[\"total\"]:.1f} ms")
+sps, t, sh, tot = d["steps_per_second"], d["threads"], p["learn: shards fwd+bwd"], p["total"]
+print(f"round {sys.argv[2]} threads {t} {name}: {sps:.0f} steps/s, shards {sh:.1f} ms, update {tot:.1f} ms")
 ' "$recipe" "$r"
     done
   done

@@ -873,7 +873,7 @@ fn readme_guided_figures_disagree_with_guided_md() {
     let readme = flat(&read("README.md"));
     let g = read("docs/results/generalist-guided/GUIDED.md");
     let main = "## Seeds 1-3 on the full mixture";
-    // Columns: guided mean 1, follow mean 3, version 3 mean 5.
+    // Columns: guided mean 1, follow mean 3, residual mean 5 and sampled 6, version 3 mean 7.
     let starts = |place: &str, k: usize, v: &str| {
         let c = cell_of(&g, main, place, k);
         assert!(c.starts_with(&format!("{v} [")), "{place} column {k}: {c}");
@@ -886,7 +886,7 @@ fn readme_guided_figures_disagree_with_guided_md() {
         ("rung-city", "0.97", "0.88"),
     ] {
         starts(place, 1, guided);
-        starts(place, 5, v3);
+        starts(place, 7, v3);
     }
     assert!(readme.contains("each generator family left out of training (seed 1) 0.41 (maze), 0.96 (forest), 0.90 (clutter) and 0.87 (blocks)"));
     for (family, v) in [
@@ -905,6 +905,60 @@ fn readme_guided_figures_disagree_with_guided_md() {
     starts("scene-forest", 3, "0.08");
     assert!(g.contains("- `guided`: The median seed") && g.contains("**It does not ship.**"));
     assert!(!g.contains("By the rule it ships"));
+    // The residual arm, and the follower on the same episodes.
+    assert!(readme.contains("its first updates succeed in 92-95% of training episodes where the second arm's, with a spread of 1.0, succeeded in 20-23%"));
+    for (arm, seed, v) in [
+        ("residual", 1, "0.94"),
+        ("residual", 2, "0.95"),
+        ("residual", 3, "0.92"),
+        ("follow", 1, "0.20"),
+        ("follow", 3, "0.23"),
+    ] {
+        assert!(
+            g.contains(&format!("| {arm} | {seed} | {v} |")),
+            "GUIDED.md: {arm} seed {seed} starts at {v}"
+        );
+    }
+    assert!(readme.contains("the example maze 0.87, forest 0.33, footprints 0.91, grove 0.66 (version 3: 0.42, 0.21, 0.99, 0.53), each family left out of training (seed 1) 0.90 (maze), 0.85 (forest), 0.99 (clutter), 0.97 (blocks), `b-dense` 0.92; with sampled actions 0.96, 0.50, 1.00, 0.74"));
+    for (place, mean, sampled, v3) in [
+        ("scene-maze", "0.87", "0.96", "0.42"),
+        ("scene-forest", "0.33", "0.50", "0.21"),
+        ("scene-footprints", "0.91", "1.00", "0.99"),
+        ("scene-grove", "0.66", "0.74", "0.53"),
+        ("rung-b-dense", "0.92", "0.96", "0.86"),
+    ] {
+        starts(place, 5, mean);
+        starts(place, 6, sampled);
+        starts(place, 7, v3);
+    }
+    for (family, v) in [
+        ("maze", "0.90"),
+        ("forest", "0.85"),
+        ("clutter", "0.99"),
+        ("blocks", "0.97"),
+    ] {
+        assert!(
+            g.contains(&format!("| residual | {family} | {v} [")),
+            "GUIDED.md: residual, {family} left out"
+        );
+    }
+    assert!(readme.contains("It does not ship by the rule (its median seed's footprints 0.11 below version 3's)"));
+    assert!(g.contains("- `residual`: The median seed") && g.contains("its worst scene against version 3's is -0.11. **It does not ship.**"));
+    assert!(readme.contains("scores 0.98, 0.94, 0.99 and 0.97 on the four scenes and 0.97-1.00 everywhere else"));
+    let same = "## The follower on the same episodes";
+    for (place, v) in [
+        ("scene-maze", "0.98"),
+        ("scene-forest", "0.94"),
+        ("scene-footprints", "0.99"),
+        ("scene-grove", "0.97"),
+        ("rung-b", "0.98"),
+    ] {
+        let c = cell_of(&g, same, place, 1);
+        assert!(c.starts_with(&format!("{v} [")), "{place}: {c}");
+    }
+    assert!(readme.contains("SPL 0.59 against the follower's 0.51 in `b`, sampled"));
+    assert!(cell_of(&g, same, "rung-b", 1).ends_with("SPL 0.51"));
+    assert!(cell_of(&g, same, "rung-b", 3).ends_with("SPL 0.59"));
     // The follower alone.
     assert!(readme.contains("finds the target in 100, 96, 100 and 94 of 100 episodes of the example maze, forest, footprints and grove"));
     let follower = "## The guide's follower alone";
