@@ -32,7 +32,9 @@ REPORTS = {
     "parity": ["docs/results/PARITY.md", "docs/results/parity_curves.png"],
     "frontier": ["docs/results/frontier/FRONTIER.md", "docs/results/frontier/frontier.json",
                  "docs/results/frontier/seed-2/CHECK.md"],
-    "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md", "docs/results/memory/MEMORY-3.md"],
+    "memory": ["docs/results/memory/MEMORY.md", "docs/results/memory/MEMORY-2.md", "docs/results/memory/MEMORY-3.md",
+               "docs/results/memory/MEMORY-4.md"],
+    "guided": ["docs/results/generalist-guided/GUIDED.md", "docs/results/generalist-guided/guided.json"],
     "time": ["docs/results/time/TIME.md", "docs/results/time/time_curves.png"],
     "envelope": ["docs/results/space-envelope/ENVELOPE.md"],
     "fast": ["docs/results/fast/FAST.md"],
@@ -107,12 +109,19 @@ def regenerate(name: str, root: str = REPO) -> list[str]:
         frontier.report(out("docs/results/frontier"))
         check.report(out("docs/results/frontier/seed-2"))
     elif name == "memory":
-        from bench.memory import ablation, round2, round3
+        from bench.memory import ablation, dense_fast, round2, round3
 
         _copy_into(root, "docs/results/memory")
         ablation.report(out("docs/results/memory"))
         round2.report(out("docs/results/memory"))
         round3.report(out("docs/results/memory"))
+        dense_fast.report(out("docs/results/memory"))
+    elif name == "guided":
+        from bench.generalist import guided_report
+
+        # It reads the committed per-run files (its own and version 3's) where they are.
+        os.makedirs(out("docs/results/generalist-guided"), exist_ok=True)
+        guided_report.report(out("docs/results/generalist-guided"))
     elif name == "time":
         from bench.time import time_to_quality
 
