@@ -1005,6 +1005,18 @@ fn readme_guided_figures_disagree_with_guided_md() {
     }
 }
 
+/// The README's reading of memory round four against MEMORY-4.md.
+#[test]
+fn readme_memory_round_four_figures_disagree_with_memory_4_md() {
+    let readme = flat(&read("README.md"));
+    let m = read("docs/results/memory/MEMORY-4.md");
+    assert!(readme.contains("scores IQM 0.68 [0.32, 0.87] in `b-dense` with the window (its own MLP) and 0.84 [0.79, 0.90] without: still not met, and no evidence of the window's effect"));
+    assert!(m.contains("| fast+mapnet |") && m.contains("| 0.68 [0.32, 0.87] |"));
+    assert!(m.contains("| fast |") && m.contains("| 0.84 [0.79, 0.90] |"));
+    assert!(m.contains("IQM 0.68: **not met**"));
+    assert!(m.contains(": **no evidence**"));
+}
+
 /// The README's reading of the collapse, version 4 and the log-std floor against their reports.
 #[test]
 fn readme_stability_figures_disagree_with_their_reports() {
