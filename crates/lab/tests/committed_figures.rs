@@ -942,9 +942,16 @@ fn readme_guided_figures_disagree_with_guided_md() {
             "GUIDED.md: residual, {family} left out"
         );
     }
-    assert!(readme.contains("It does not ship by the rule (its median seed's footprints 0.11 below version 3's)"));
-    assert!(g.contains("- `residual`: The median seed") && g.contains("its worst scene against version 3's is -0.11. **It does not ship.**"));
-    assert!(readme.contains("scores 0.98, 0.94, 0.99 and 0.97 on the four scenes and 0.97-1.00 everywhere else"));
+    assert!(readme.contains(
+        "It does not ship by the rule (its median seed's footprints 0.11 below version 3's)"
+    ));
+    assert!(
+        g.contains("- `residual`: The median seed")
+            && g.contains("its worst scene against version 3's is -0.11. **It does not ship.**")
+    );
+    assert!(readme.contains(
+        "scores 0.98, 0.94, 0.99 and 0.97 on the four scenes and 0.97-1.00 everywhere else"
+    ));
     let same = "## The follower on the same episodes";
     for (place, v) in [
         ("scene-maze", "0.98"),
