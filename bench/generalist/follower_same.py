@@ -11,6 +11,11 @@ residual adds to (or takes from) the rule it corrects. (Checked before this was 
 on 30 episodes of the example forest, seed 1: the follower 0.97, the residual arm 0.47.)
 
     python -m bench.generalist.follower_same run --bin BINARY --work DIR [--commit SHA]
+    python -m bench.generalist.follower_same pictures --bin BINARY --work DIR
+
+``pictures`` flies, with `reppo render`, the first episode of the example forest that the
+residual arm's seed 1 fails and the follower flies, once by each (fly_residual_forest.png,
+fly_follower_forest.png in docs/results/generalist-guided/).
 """
 
 from __future__ import annotations
@@ -21,7 +26,8 @@ import os
 import shutil
 import struct
 
-from bench.common import add_commit, repo_path
+from bench.common import add_commit, load_json, repo_path, reppo, write_text
+from bench.generalist import generalist as v1
 from bench.generalist import guided, v3
 
 OUT = guided.OUT
@@ -73,13 +79,32 @@ def run(a) -> None:
         print(f"follower-s{seed}: done", flush=True)
 
 
+def pictures(a) -> None:
+    work = os.path.abspath(a.work)
+    runs = os.path.join(OUT, "runs")
+    res = load_json(os.path.join(runs, guided.run_name(1, arm="residual"), "scene-forest-mean.json"))["results"]
+    fol = load_json(os.path.join(runs, "follower-s1", "scene-forest-mean.json"))["results"]
+    k = next(i for i, (r, f) in enumerate(zip(res, fol)) if r[0] != "success" and f[0] == "success")
+    scene = repo_path(v1.DESIGN["held_out_scenes"]["forest"])
+    lines = []
+    for who, folder in [("residual", os.path.join(work, guided.run_name(1, arm="residual"))),
+                        ("follower", follower_folder(work, 1))]:
+        tmp = os.path.join(work, f"render-{who}")
+        reppo(a.bin, "render", "--run", folder, "--scene", scene, "--seed", "1001", "--episodes", str(k + 1), "--out", tmp)
+        shutil.copyfile(os.path.join(tmp, f"episode_{k}.png"), os.path.join(OUT, f"fly_{who}_forest.png"))
+        lines.append(f"{who}: scene forest, seed 1, episode {k} ({(res if who == 'residual' else fol)[k][0]})")
+    write_text(os.path.join(OUT, "pictures.txt"), "\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m bench.generalist.follower_same", description=__doc__.split("\n\n")[0])
-    p.add_argument("cmd", choices=["run"])
+    p.add_argument("cmd", choices=["run", "pictures"])
     p.add_argument("--bin", required=True)
     p.add_argument("--work", required=True, help="the residual arm's work folder (its run folders)")
     p.add_argument("--commit")
-    run(p.parse_args(argv))
+    a = p.parse_args(argv)
+    (run if a.cmd == "run" else pictures)(a)
     return 0
 
 

@@ -162,7 +162,8 @@ def report(out=OUT):
             lines += ["", f"By the arm rule, arm `{decision['arm']}` (seed {decision['seed']}) ships as `models/guided`."]
         elif all(decisions.values()):
             decision = {"ship": False, "text": "no arm ships"}
-    lines += (start_section() + follower_same_section(all_places, finals) + follower_section() + density_section()
+    lines += (start_section() + follower_same_section(all_places, finals) + pictures_section() + follower_section()
+              + density_section()
               + dense_section(all_places))
     note = commit_note(OUT)
     if note:
@@ -294,6 +295,22 @@ def follower_same_section(all_places, finals):
         lines.append(f"| {p} | {cell} | {v3._cell(res[1])[0] if res else '-'} | "
                      f"{v3._cell([guided_rec(s, p, 'sampled', arm='residual') for s in SEEDS])[0]} | {fcell} |")
     return lines
+
+
+def pictures_section():
+    """The residual arm's failure and the follower on the same episode (follower_same.py
+    pictures), when drawn."""
+    listed = os.path.join(OUT, "pictures.txt")
+    if not (os.path.exists(listed) and os.path.exists(os.path.join(OUT, "fly_residual_forest.png"))):
+        return []
+    k = int(open(listed).read().split("episode ")[1].split(" ")[0])
+    res = _rec(os.path.join(OUT, "runs", run_name(1, arm="residual"), "scene-forest-mean.json"))["results"][k]
+    fol = _rec(os.path.join(OUT, "runs", "follower-s1", "scene-forest-mean.json"))["results"][k]
+    return ["", "## A residual failure, flown (`python -m bench.generalist.follower_same pictures`)", "",
+            f"The example forest, episode {k} of seed 1 (the first the residual arm fails and the follower flies): "
+            f"the residual pilot's mean action ends in a {res[0]} after {res[2]:.0f} m of flight (shortest path "
+            f"{res[3]:.0f} m); the follower alone reaches the target after {fol[2]:.0f} m.", "",
+            "![residual](fly_residual_forest.png)", "", "![follower](fly_follower_forest.png)"]
 
 
 def follower_section():
