@@ -12,7 +12,7 @@ the same held-out places as version 3. The design and its rules are committed be
 of its runs.
 
     python -m bench.generalist.guided design
-    python -m bench.generalist.guided run --bin BINARY --work DIR --stage main|b [--arm guided|follow|residual] [--jobs 2] [--commit SHA]
+    python -m bench.generalist.guided run --bin BINARY --work DIR --stage main|b [--arm guided|follow|residual|bounded] [--jobs 2] [--commit SHA]
     python -m bench.generalist.guided report
 
 Stage main trains seeds 1-3 on the full mixture; stage b (the left-out families, seed 1)
@@ -78,6 +78,7 @@ DESIGN = {
         "guided": "the guide in the observation (the design as first committed)",
         "follow": "the guide in the observation and guide.follow = true (the residual arm, added as above)",
         "residual": "`follow` started near the follower: ppo.init_log_std and ppo.min_log_std = -2.0 (added as below)",
+        "bounded": "`residual` with the residual bounded: guide.residual_scale = 0.5 (added as below)",
     },
     # Added after the `follow` arm's three seeds were flown and reported (GUIDED.md) and
     # after the floor exploration (FLOOR.md), before any run of this arm. The `follow` arm
@@ -96,6 +97,21 @@ DESIGN = {
     # not untouched for this arm (the `follow` arm's results on them motivated it); the
     # left-out families of stage b are, and the rungs and the mixture are not held out.
     "residual": {"ppo.init_log_std": -2.0, "ppo.min_log_std": -2.0},
+    # Added after the `residual` arm's three seeds and stage b were flown and reported
+    # (GUIDED.md), before any run of this arm. The follower alone flies the same episodes
+    # better than the residual pilot everywhere at the mean action (the example forest 0.94
+    # against 0.33), and the flown failure shows the residual parking after 24 m: learned
+    # corrections that cancel the follower's motion. This arm bounds them
+    # (`guide.residual_scale`): each number of the policy's action is clipped to [-1, 1]
+    # and halved before the follower's action is added, so a residual cannot cancel the
+    # follower's turn on the spot (+-1) nor its forward speed at a distant waypoint. One
+    # value, fixed before its runs (half the action's range), not tuned. So that the bound
+    # is the one change, the policy's spread is doubled to keep the flown spread at the
+    # residual arm's 0.135: ppo.init_log_std = ppo.min_log_std = -2.0 + ln 2. Everything
+    # else is `residual`'s (recipe, mixture, budget, seeds, places, stage b, rules, goals);
+    # runs `guided-bounded-*`. As for `residual`, the example scenes are not untouched for
+    # it; stage b's left-out families are.
+    "bounded": {"ppo.init_log_std": -1.3069, "ppo.min_log_std": -1.3069, "guide.residual_scale": 0.5},
     "arm_rule": "Each arm is reported on its own; the shipping rule is applied to each, and when both would ship, the one with the higher scene mean of its median seed ships as models/guided.",
     "goals": {
         "scenes_and_left_out_families": ">= 0.90 success, mean action, on every example scene and each left-out family",
@@ -111,7 +127,9 @@ def with_guide(text, arm="guided"):
     g = DESIGN["guide"]
     if text.count("[state]\n") != 1:
         raise SystemExit("a mixture without one [state] section")
-    follow = "follow = true\n" if arm in ("follow", "residual") else ""
+    follow = "follow = true\n" if arm in ("follow", "residual", "bounded") else ""
+    if arm == "bounded":
+        follow += f"residual_scale = {DESIGN['bounded']['guide.residual_scale']}\n"
     return text.replace("[state]\n", f"[guide]\ncell = {g['cell']}\nmargin = {g['margin']}\n{follow}\n[state]\n", 1)
 
 
@@ -148,9 +166,9 @@ def places(work, left_out=None, arm="guided"):
 def recipe_text(arm):
     """The arm's recipe: `strong-novelty-ppo`'s file, with the residual arm's spread."""
     text = open(repo_path("recipes", "aids", "strong-ppo-novelty.toml")).read()
-    if arm != "residual":
+    if arm not in ("residual", "bounded"):
         return text
-    r = DESIGN["residual"]
+    r = DESIGN[arm]
     marker = "\ninit_log_std = 0.0\n"
     assert marker in text and "min_log_std" not in text
     return text.replace(marker, f"\ninit_log_std = {r['ppo.init_log_std']}\nmin_log_std = {r['ppo.min_log_std']}\n")
@@ -158,9 +176,9 @@ def recipe_text(arm):
 
 def recipe_for(work, arm):
     """The `--recipe` argument: the built-in name, or the residual arm's file in `work`."""
-    if arm != "residual":
+    if arm not in ("residual", "bounded"):
         return DESIGN["recipe"]
-    path = os.path.join(work, "recipe-residual.toml")
+    path = os.path.join(work, f"recipe-{arm}.toml")
     write_text(path, recipe_text(arm))
     return path
 
@@ -185,7 +203,7 @@ def train_and_evaluate(binary, work, seed, left_out, commit, arm="guided"):
         before = load_json(timing)["train_seconds"] if os.path.exists(timing) else 0.0
         write_json(timing, {"train_seconds": round(before + time.monotonic() - start, 1),
                             "note": "wall-clock of `reppo train --threads 1`, two runs at a time on 2 vCPUs"})
-    if arm == "residual":
+    if arm in ("residual", "bounded"):
         from bench.generalist import stability
 
         write_json(os.path.join(OUT, "runs", name, "losses.json"), stability.loss_summary(folder))

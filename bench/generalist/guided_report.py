@@ -19,7 +19,7 @@ def _rec(path):
     return load_json(path) if os.path.exists(path) else None
 
 
-ARMS = ["guided", "follow", "residual"]
+ARMS = ["guided", "follow", "residual", "bounded"]
 
 
 def guided_rec(seed, place, actions="mean", left_out=None, arm="guided"):
@@ -65,6 +65,8 @@ def report(out=OUT):
         "policy's spread started at and held above exp(-2.0) = 0.14 (`ppo.init_log_std` and",
         "`ppo.min_log_std`), added after `follow`'s three seeds were reported (its reason is in the",
         "design): the example scenes are not untouched for it either; stage b's left-out families are.",
+        "Arm `bounded`: `residual` with the correction bounded (`guide.residual_scale = 0.5`, the policy's",
+        "spread doubled so the flown spread is unchanged), added after `residual` was reported.",
         "",
         "| place | " + " | ".join(f"{a}, mean | {a}, sampled" for a in ARMS)
         + " | version 3, mean | frontier | reactive | astar-oracle |",
@@ -268,7 +270,7 @@ def start_section():
         if r:
             lines.append(f"| {arm} | {s} | {r['charts/success_rate']:.2f} | {r['charts/collision_rate']:.2f} | "
                          f"{r['losses/entropy']:.2f} |")
-    for arm in ["follow", "residual"]:
+    for arm in ["follow", "residual", "bounded"]:
         losses = _rec(os.path.join(OUT, "runs", run_name(1, arm=arm), "losses.json"))
         if losses:
             lines += ["", f"Arm `{arm}`, seed 1, over training (mean of each eighth of the updates):", ""]

@@ -564,7 +564,7 @@ impl Core {
                     self.cfg.uav.max_speed * self.cfg.uav.dt,
                     self.cfg.sensor.length,
                 );
-                followed = [action[0] + base[0], action[1] + base[1]];
+                followed = c.followed([action[0], action[1]], base);
                 &followed[..]
             }
             _ => action,

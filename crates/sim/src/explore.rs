@@ -505,6 +505,13 @@ pub struct GuideConfig {
     /// on the plan (off, and not written, by default: the action is used as given).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub follow: bool,
+    /// With `follow`, the largest residual: each number of the action is clipped to
+    /// `[-1, 1]` and multiplied by this (`0 < s <= 1`) before the follower's action is
+    /// added. Below 1 a residual cannot cancel the follower's turn on the spot (its turn is
+    /// +-1 there), so the plan keeps moving the UAV. Absent (the default, and not
+    /// written), the action is added as given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual_scale: Option<f32>,
 }
 
 impl Default for GuideConfig {
@@ -514,15 +521,38 @@ impl Default for GuideConfig {
             cell: 0.5,
             margin: 0.35,
             follow: false,
+            residual_scale: None,
         }
     }
 }
 
 impl GuideConfig {
-    /// Checks the fields, naming the first bad one (`guide.cell`, `guide.margin`).
+    /// Checks the fields, naming the first bad one (`guide.cell`, `guide.margin`,
+    /// `guide.residual_scale`, which needs `guide.follow`).
     pub fn validate(&self) -> Result<(), crate::error::ConfigError> {
         crate::error::within("guide.cell", self.cell, 0.25, false, 2.0)?;
-        crate::error::within("guide.margin", self.margin, 0.0, false, 2.0)
+        crate::error::within("guide.margin", self.margin, 0.0, false, 2.0)?;
+        if let Some(s) = self.residual_scale {
+            crate::error::within("guide.residual_scale", s, 0.0, true, 1.0)?;
+            if !self.follow {
+                return Err(crate::error::ConfigError::new(
+                    "guide.residual_scale",
+                    s,
+                    "scales the residual on the follower: it needs guide.follow = true",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The action the env flies with `follow`: the residual `action` (scaled by
+    /// `residual_scale` when set) plus the follower's `base`.
+    pub fn followed(&self, action: [f32; 2], base: [f32; 2]) -> [f32; 2] {
+        let r = |a: f32| match self.residual_scale {
+            Some(s) => s * crate::flight::clip_action(a),
+            None => a,
+        };
+        [r(action[0]) + base[0], r(action[1]) + base[1]]
     }
 }
 

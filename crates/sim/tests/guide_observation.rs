@@ -61,7 +61,7 @@ fn the_guide_is_off_by_default_and_adds_five_numbers_after_the_state() {
         Some(GuideConfig {
             cell: 0.25,
             margin: 0.5,
-            follow: false,
+            ..GuideConfig::default()
         })
     );
     assert!(SimConfig::from_toml(&cfg.to_toml()).unwrap().guide == cfg.guide);
@@ -229,7 +229,7 @@ fn a_bad_guide_setting_is_refused_naming_its_field() {
         cfg.guide = Some(GuideConfig {
             cell,
             margin,
-            follow: false,
+            ..GuideConfig::default()
         });
         let e = cfg.validate().unwrap_err();
         assert_eq!(e.field, field, "{e}");
@@ -279,4 +279,52 @@ fn with_follow_a_zero_action_flies_the_guides_follower() {
     a.step(&[0.0, 0.0]);
     b.step(&[0.0, 1.0]);
     assert_ne!(a.pose(), b.pose());
+}
+
+/// `guide.residual_scale`: the residual is clipped and scaled before the follower's action
+/// is added, so a scale of 0.5 flies `0.5 * clip(a)` on top of the follower; absent, the
+/// action is added as given and nothing is written; it needs `guide.follow`.
+#[test]
+fn a_residual_scale_bounds_the_residual_on_the_follower() {
+    let plain = with_guide(ScenarioKind::Maze);
+    let mut follow = plain.clone();
+    follow.guide.as_mut().unwrap().follow = true;
+    let mut scaled = follow.clone();
+    scaled.guide.as_mut().unwrap().residual_scale = Some(0.5);
+    scaled.validate().unwrap();
+    assert!(scaled.to_toml().contains("residual_scale = 0.5"));
+    assert!(!follow.to_toml().contains("residual_scale"));
+    assert_eq!(
+        SimConfig::from_toml(&scaled.to_toml()).unwrap().guide,
+        scaled.guide
+    );
+    for e in 0..3 {
+        let mut a = UavEnv::new(&scaled, 300 + e);
+        let mut b = UavEnv::new(&follow, 300 + e);
+        for k in 0..200 {
+            // A residual far outside [-1, 1]: clipped to (1, -1), then halved.
+            let (ia, ib) = (a.step(&[7.0, -3.0]), b.step(&[0.5, -0.5]));
+            assert_eq!(a.pose(), b.pose(), "episode {e} step {k}");
+            assert_eq!(ia.reward.to_bits(), ib.reward.to_bits());
+            if ia.terminated || ia.truncated {
+                break;
+            }
+        }
+    }
+    let mut bad = scaled.clone();
+    for (s, reason) in [
+        (0.0, "must be in"),
+        (1.5, "must be in"),
+        (f32::NAN, "must be in"),
+    ] {
+        bad.guide.as_mut().unwrap().residual_scale = Some(s);
+        let e = bad.validate().unwrap_err();
+        assert_eq!(e.field, "guide.residual_scale", "{e}");
+        assert!(e.reason.contains(reason), "{e}");
+    }
+    let mut unfollowed = plain.clone();
+    unfollowed.guide.as_mut().unwrap().residual_scale = Some(0.5);
+    let e = unfollowed.validate().unwrap_err();
+    assert_eq!(e.field, "guide.residual_scale");
+    assert!(e.reason.contains("guide.follow"), "{e}");
 }
