@@ -315,8 +315,10 @@ pub fn resolve(scenario_name: &str, overrides: Option<&Bound<'_, PyDict>>) -> Py
     if guide_offered {
         cfg["guide"] = serde_json::to_value(reppo_sim::explore::GuideConfig::default())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        // `follow` is not written while false; offered all the same.
+        // `follow` is not written while false, `residual_scale` while absent; offered all
+        // the same.
         cfg["guide"]["follow"] = Value::Bool(false);
+        cfg["guide"]["residual_scale"] = Value::Null;
     }
     let mut guide_switch: Option<bool> = None;
     let params = kind.world().params();

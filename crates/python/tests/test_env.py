@@ -304,6 +304,21 @@ def test_the_guide_reaches_the_spaces_and_survives_a_pickle():
                 found += info["outcome"] == "success"
                 break
     assert found >= 4, found
+    # guide.residual_scale: the residual clipped and halved; a residual of 7 then flies
+    # as one of 0.5 does without the scale.
+    scaled = reppo.UavEnv("maze", guide={"follow": True, "residual_scale": 0.5})
+    plain = reppo.UavEnv("maze", guide_follow=True)
+    scaled.reset(seed=50)
+    plain.reset(seed=50)
+    for _ in range(20):
+        o1, r1, t1, u1, _ = scaled.step(np.array([7.0, -3.0], np.float32))
+        o2, r2, t2, u2, _ = plain.step(np.array([0.5, -0.5], np.float32))
+        np.testing.assert_array_equal(o1, o2)
+        assert (r1, t1, u1) == (r2, t2, u2)
+        if t1 or u1:
+            break
+    with pytest.raises(ValueError, match="guide.residual_scale"):
+        reppo.UavEnv("b", guide={"residual_scale": 0.5})
     with pytest.raises(ValueError, match="guide.cell"):
         reppo.UavEnv("b", guide={"cell": 0.1})
     with pytest.raises(TypeError, match="guide=False"):
