@@ -873,7 +873,7 @@ fn readme_guided_figures_disagree_with_guided_md() {
     let readme = flat(&read("README.md"));
     let g = read("docs/results/generalist-guided/GUIDED.md");
     let main = "## Seeds 1-3 on the full mixture";
-    // Columns: guided mean 1, follow mean 3, residual mean 5 and sampled 6, version 3 mean 7.
+    // Columns: guided mean 1, follow mean 3, residual mean 5 and sampled 6, bounded mean 7, version 3 mean 9.
     let starts = |place: &str, k: usize, v: &str| {
         let c = cell_of(&g, main, place, k);
         assert!(c.starts_with(&format!("{v} [")), "{place} column {k}: {c}");
@@ -886,7 +886,7 @@ fn readme_guided_figures_disagree_with_guided_md() {
         ("rung-city", "0.97", "0.88"),
     ] {
         starts(place, 1, guided);
-        starts(place, 7, v3);
+        starts(place, 9, v3);
     }
     assert!(readme.contains("each generator family left out of training (seed 1) 0.41 (maze), 0.96 (forest), 0.90 (clutter) and 0.87 (blocks)"));
     for (family, v) in [
@@ -929,7 +929,7 @@ fn readme_guided_figures_disagree_with_guided_md() {
     ] {
         starts(place, 5, mean);
         starts(place, 6, sampled);
-        starts(place, 7, v3);
+        starts(place, 9, v3);
     }
     for (family, v) in [
         ("maze", "0.90"),
