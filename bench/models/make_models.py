@@ -302,21 +302,26 @@ def guided_spec(work):
     d = guided.DESIGN
     arm = decision["arm"]
     run = os.path.join(_needed(work, "--guided-work"), guided.run_name(decision["seed"], arm=arm))
-    residual = arm in ("follow", "residual")
-    how = ("a residual on the classical explorer's plan: the env adds the guide's follower action "
-           "(guide.follow) to the policy's, and " if residual else "")
-    spread = (" with its spread started at and held above exp(-2.0) (ppo.init_log_std = ppo.min_log_std = -2.0)"
-              if arm == "residual" else "")
+    residual = arm in ("follow", "residual", "bounded")
+    # The card's first row flies the training mixture with the arm's guide (a committed file).
+    mix = os.path.join("bench", "generalist", f"guided-{arm}.toml")
+    write_text(repo_path(mix), guided.mixture_text(None, arm))
+    how = (" whose action is a correction to the guide's follower (guide.follow: the env adds the follower's "
+           "action to it)" if residual else "")
+    spread = {"residual": " with its spread started at and held above exp(-2.0) (ppo.init_log_std = ppo.min_log_std = -2.0)",
+              "bounded": " with its correction bounded (guide.residual_scale = 0.5: each action number clipped to [-1, 1] and halved before the follower's is added) and its spread started at and held above exp(-1.31)"}.get(arm, "")
     return {
         "name": "guided", "run": run, "method": d["method"], "recipe": d["recipe"],
-        "summary": f"One pilot for many worlds over a classical plan: {how}{d['method'].upper()} with the guide observation ([guide]: the frontier explorer's next waypoint from the UAV's own map) trained on nine worlds at once (bench/generalist/generalist.toml) under `{d['recipe']}`{spread}.",
-        "trained_on": "bench/generalist/generalist.toml with [guide] (cell 0.5 m, margin 0.35 m" + (", follow" if residual else "") + "): b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode, equal weights; state scale 20 m",
+        "summary": f"One pilot for many worlds over a classical plan: {d['method'].upper()} with the guide observation ([guide]: the frontier explorer's next waypoint from the UAV's own map){how}, trained on nine worlds at once (bench/generalist/generalist.toml) under `{d['recipe']}`{spread}.",
+        "trained_on": f"{mix} (bench/generalist/generalist.toml with [guide]: cell 0.5 m, margin 0.35 m" + (", follow" if residual else "") + (", residual_scale 0.5" if arm == "bounded" else "") + "): b, b-far, b-arena-80, b-dense, the City and the maze, forest, clutter and blocks generators, a fresh layout every episode, equal weights; state scale 20 m",
         "training": f"python -m bench.generalist.guided run --stage main --arm {arm}, {d['budget']:,} env steps",
         "selection": "bench.generalist.guided's shipping rule: " + decision["text"].replace("**", ""),
-        "evaluations": GENERALIST_EVALUATIONS,
+        "evaluations": [("its training worlds, fresh layouts", ["--worlds", mix])] + GENERALIST_EVALUATIONS[1:],
         "intended_use": "Flying a user's planar scene or a procedural world zero-shot: a learned pilot that follows the classical explorer's plan; docs/results/generalist-guided/GUIDED.md has its full evaluation.",
         "limits": ["It needs the guide in its observation: the env computes it (Rust, Python); a deployment of model.onnx must compute the same five numbers (docs/ENVIRONMENT.md, section 15) from its own map."]
-        + (["model.onnx outputs the residual only: a deployment adds the guide's follower action (reppo_sim::explore::Guide::follower_action) before clipping, as the env does with guide.follow."] if residual else [])
+        + (["model.onnx outputs the correction only: a deployment adds the guide's follower action (reppo_sim::explore::Guide::follower_action) before clipping, as the env does with guide.follow"
+            + (", after clipping the correction to [-1, 1] and halving it (guide.residual_scale = 0.5)." if arm == "bounded" else ".")] if residual else [])
+        + (["The guide's follower alone (no learning) flies the example scenes at 0.94-0.99 and `frontier` at 0.99-1.00 (GUIDED.md): in a dense forest (0.35 here) fly `frontier`."] if residual else [])
         + ["Planar worlds only (the guide plans on a planar map)."] + COMMON_LIMITS,
     }
 

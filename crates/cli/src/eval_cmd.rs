@@ -42,7 +42,7 @@ pub struct EvalArgs {
     /// Run folder of a trained policy.
     #[arg(long, required_unless_present_any = ["policy", "model"], conflicts_with_all = ["policy", "model"])]
     run: Option<PathBuf>,
-    /// A pretrained model by name (`models/<name>/`, `reppo models`): `generalist`, or
+    /// A pretrained model by name (`models/<name>/`, `reppo models`): `generalist`, `guided`, or
     /// the specialists `a`, `b`, `city`.
     #[arg(long, conflicts_with_all = ["policy", "checkpoint"])]
     model: Option<String>,

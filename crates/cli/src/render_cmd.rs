@@ -18,7 +18,7 @@ pub struct FlyArgs {
     /// Run folder of a trained policy (flies its mean action).
     #[arg(long, conflicts_with_all = ["policy", "model"])]
     run: Option<PathBuf>,
-    /// A pretrained model by name (`models/<name>/`): `generalist`, `a`, `b`, `city`.
+    /// A pretrained model by name (`models/<name>/`): `generalist`, `guided`, `a`, `b`, `city`.
     #[arg(long, conflicts_with_all = ["policy", "checkpoint"])]
     model: Option<String>,
     // A hand-written pilot; the help lists `reppo_pilots::PILOTS`.

@@ -903,8 +903,14 @@ fn readme_guided_figures_disagree_with_guided_md() {
     assert!(readme.contains("does worse (maze 0.04, forest 0.08)"));
     starts("scene-maze", 3, "0.04");
     starts("scene-forest", 3, "0.08");
-    assert!(g.contains("- `guided`: The median seed") && g.contains("**It does not ship.**"));
-    assert!(!g.contains("By the rule it ships"));
+    // Of the four arms only `bounded` ships (its own test below).
+    for arm in ["guided", "follow", "residual"] {
+        let line = g
+            .lines()
+            .find(|l| l.starts_with(&format!("- `{arm}`: The median seed")))
+            .unwrap_or_else(|| panic!("no shipping line of `{arm}`"));
+        assert!(line.ends_with("**It does not ship.**"), "{line}");
+    }
     // The residual arm, and the follower on the same episodes.
     assert!(readme.contains("its first updates succeed in 92-95% of training episodes where the second arm's, with a spread of 1.0, succeeded in 20-23%"));
     for (arm, seed, v) in [
@@ -1009,6 +1015,68 @@ fn readme_guided_figures_disagree_with_guided_md() {
     ] {
         let c = cell_of(&g, dense, scene, 1);
         assert!(c.starts_with(&format!("{v} [")), "{scene}: {c}");
+    }
+}
+
+/// The README's reading of the guided generalist's bounded arm against GUIDED.md, and the
+/// `guided` model's card figures.
+#[test]
+fn readme_bounded_arm_and_guided_card_figures_disagree_with_their_files() {
+    let readme = flat(&read("README.md"));
+    let g = read("docs/results/generalist-guided/GUIDED.md");
+    let main = "## Seeds 1-3 on the full mixture";
+    assert!(readme.contains("Three seeds, mean action: the example maze 0.93, forest 0.37, footprints 1.00, grove 0.58; the footprints at `frontier`'s success with a higher SPL (0.38 against 0.36)"));
+    for (place, v) in [
+        ("scene-maze", "0.93"),
+        ("scene-forest", "0.37"),
+        ("scene-footprints", "1.00"),
+        ("scene-grove", "0.58"),
+        ("rung-b-far", "0.98"),
+        ("rung-b-dense", "0.95"),
+        ("rung-city", "1.00"),
+    ] {
+        let c = cell_of(&g, main, place, 7);
+        assert!(c.starts_with(&format!("{v} [")), "{place}: {c}");
+    }
+    assert!(cell_of(&g, main, "scene-footprints", 7).ends_with("SPL 0.38"));
+    assert!(cell_of(&g, main, "scene-footprints", 10).starts_with("1.00 SPL 0.36"));
+    assert!(readme.contains("every trained rung within 0.05 of its specialist (b-far 0.98, b-dense 0.95, the City 1.00)"));
+    assert!(g.contains("| bounded | no trained rung more than 0.05 below its best specialist (study under strong-novelty) |") && g.contains("city 1.00 vs 0.98 | yes |"));
+    assert!(readme.contains(
+        "each family left out (seed 1) 1.00 (maze), 0.79 (forest), 0.95 (clutter), 0.92 (blocks)"
+    ));
+    for (family, v) in [
+        ("maze", "1.00"),
+        ("forest", "0.79"),
+        ("clutter", "0.95"),
+        ("blocks", "0.92"),
+    ] {
+        assert!(
+            g.contains(&format!("| bounded | {family} | {v} [")),
+            "GUIDED.md: bounded, {family} left out"
+        );
+    }
+    assert!(readme.contains("It ships by the rule as `models/guided` (median seed's scene mean 0.72 against version 3's 0.54)"));
+    assert!(g.contains("- `bounded`: The median seed by its scene mean is seed 1 (0.72;") && g.contains("version 3's scene mean is 0.54; its worst scene against version 3's is +0.01. **By the rule it ships.**"));
+    assert!(g.contains("By the arm rule, arm `bounded` (seed 1) ships as `models/guided`."));
+    let card = read("models/guided/card.md");
+    assert!(card.contains(
+        "bench.generalist.guided's shipping rule: The median seed by its scene mean is seed 1"
+    ));
+    assert!(readme.contains("on its card the maze 0.90, the forest 0.35, the footprints 1.00, the grove 0.62, Scenario B 1.00, the City 0.99"));
+    for (row, v) in [
+        ("the maze scene (held out)", "0.90"),
+        ("the forest scene (held out)", "0.35"),
+        ("the footprints scene (held out)", "1.00"),
+        ("the grove scene (held out)", "0.62"),
+        ("Scenario B", "1.00"),
+        ("the City", "0.99"),
+    ] {
+        let line = card
+            .lines()
+            .find(|l| l.starts_with(&format!("| {row} |")))
+            .unwrap();
+        assert!(line.contains(&format!("| {v} [")), "{line}");
     }
 }
 

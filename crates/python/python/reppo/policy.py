@@ -39,7 +39,7 @@ class Policy:
     @classmethod
     def pretrained(cls, name: str) -> "Policy":
         """A pretrained model shipped in the repository's ``models/`` (``"generalist"``,
-        or the specialists ``"a"``, ``"b"``, ``"city"``), looked up in ``$REPPO_MODELS``,
+        ``"guided"``, or the specialists ``"a"``, ``"b"``, ``"city"``), looked up in ``$REPPO_MODELS``,
         ``./models`` and the repository the package was built from. ``card`` holds its
         model card: how it was trained and its held-out scores."""
         path = _reppo.model_path(name)
