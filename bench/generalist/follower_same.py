@@ -26,7 +26,7 @@ import os
 import shutil
 import struct
 
-from bench.common import add_commit, load_json, repo_path, reppo, write_text
+from bench.common import add_commit, load_json, repo_path, reppo, write_json
 from bench.generalist import generalist as v1
 from bench.generalist import guided, v3
 
@@ -86,15 +86,14 @@ def pictures(a) -> None:
     fol = load_json(os.path.join(runs, "follower-s1", "scene-forest-mean.json"))["results"]
     k = next(i for i, (r, f) in enumerate(zip(res, fol)) if r[0] != "success" and f[0] == "success")
     scene = repo_path(v1.DESIGN["held_out_scenes"]["forest"])
-    lines = []
     for who, folder in [("residual", os.path.join(work, guided.run_name(1, arm="residual"))),
                         ("follower", follower_folder(work, 1))]:
         tmp = os.path.join(work, f"render-{who}")
         reppo(a.bin, "render", "--run", folder, "--scene", scene, "--seed", "1001", "--episodes", str(k + 1), "--out", tmp)
         shutil.copyfile(os.path.join(tmp, f"episode_{k}.png"), os.path.join(OUT, f"fly_{who}_forest.png"))
-        lines.append(f"{who}: scene forest, seed 1, episode {k} ({(res if who == 'residual' else fol)[k][0]})")
-    write_text(os.path.join(OUT, "pictures.txt"), "\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_json(os.path.join(OUT, "pictures.json"), {"scene": "forest", "seed": 1, "episode": k,
+                                                    "residual": res[k][0], "follower": fol[k][0]}, newline=True)
+    print(f"scene forest, seed 1, episode {k}: residual {res[k][0]}, follower {fol[k][0]}")
 
 
 def main(argv=None) -> int:

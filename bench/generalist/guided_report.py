@@ -302,10 +302,10 @@ def follower_same_section(all_places, finals):
 def pictures_section():
     """The residual arm's failure and the follower on the same episode (follower_same.py
     pictures), when drawn."""
-    listed = os.path.join(OUT, "pictures.txt")
-    if not (os.path.exists(listed) and os.path.exists(os.path.join(OUT, "fly_residual_forest.png"))):
+    drawn = _rec(os.path.join(OUT, "pictures.json"))
+    if not (drawn and os.path.exists(os.path.join(OUT, "fly_residual_forest.png"))):
         return []
-    k = int(open(listed).read().split("episode ")[1].split(" ")[0])
+    k = drawn["episode"]
     res = _rec(os.path.join(OUT, "runs", run_name(1, arm="residual"), "scene-forest-mean.json"))["results"][k]
     fol = _rec(os.path.join(OUT, "runs", "follower-s1", "scene-forest-mean.json"))["results"][k]
     return ["", "## A residual failure, flown (`python -m bench.generalist.follower_same pictures`)", "",

@@ -55,31 +55,34 @@ def recipe_text(ent_coef: float) -> str:
     return text.replace("\nent_coef = 0.0\n", f"\nent_coef = {ent_coef}\n")
 
 
+def _metrics(folder: str) -> list[dict]:
+    with open(os.path.join(folder, "metrics.csv")) as f:
+        return list(csv.DictReader(f))
+
+
+def _column_mean(rows: list[dict], k: str):
+    """The mean of column `k` over `rows` (NaN and empty cells skipped), 5 decimals."""
+    v = [float(r[k]) for r in rows if r.get(k) not in (None, "", "NaN", "nan")]
+    return round(sum(v) / len(v), 5) if v else None
+
+
 def loss_summary(folder: str) -> dict:
     """The mean of each loss column over eight equal spans of the run's updates."""
-    with open(os.path.join(folder, "metrics.csv")) as f:
-        rows = list(csv.DictReader(f))
+    rows = _metrics(folder)
     spans, out = 8, {}
     per = max(1, len(rows) // spans)
     for b in range(spans):
         chunk = rows[b * per:(b + 1) * per]
-        means = {}
-        for k in DESIGN["losses"] + ["charts/success_rate"]:
-            v = [float(r[k]) for r in chunk if r.get(k) not in (None, "", "NaN", "nan")]
-            means[k] = round(sum(v) / len(v), 5) if v else None
-        out[chunk[-1]["global_step"]] = means
+        out[chunk[-1]["global_step"]] = {k: _column_mean(chunk, k) for k in DESIGN["losses"] + ["charts/success_rate"]}
     return out
 
 
 def start_summary(folder: str, updates: int = 10) -> dict:
     """The mean training success and entropy over a run's first `updates` updates (how
     the untrained pilot flies while it explores)."""
-    with open(os.path.join(folder, "metrics.csv")) as f:
-        rows = list(csv.DictReader(f))[:updates]
+    rows = _metrics(folder)[:updates]
     out = {"updates": len(rows), "global_step": int(rows[-1]["global_step"]) if rows else 0}
-    for k in ["charts/success_rate", "charts/collision_rate", "losses/entropy"]:
-        v = [float(r[k]) for r in rows if r.get(k) not in (None, "", "NaN", "nan")]
-        out[k] = round(sum(v) / len(v), 5) if v else None
+    out.update({k: _column_mean(rows, k) for k in ["charts/success_rate", "charts/collision_rate", "losses/entropy"]})
     return out
 
 
